@@ -1,0 +1,78 @@
+"""Plans a scenario long-term (paper Sec. 3): solves the point-mass program, checks every
+constraint family, prints the summary table, and writes the plan (.npz), a figure like
+the paper's Fig. 7 (.png) and a self-contained Meshcat replay (.html).
+
+Example:
+  python apps/plan.py --scenario_file scenarios/walk_flat.yaml --solver snopt
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from drake_locomotion.cli import (
+    add_scenario_arguments,
+    output_dir,
+    print_table,
+    scenario_from_args,
+    write_json,
+)
+from drake_locomotion.planning.long_term import plan_long_term, plan_summary
+from drake_locomotion.planning.plan import save_plan
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_scenario_arguments(parser)
+    parser.add_argument("--meshcat", action="store_true", help="keep a live Meshcat viewer open after planning")
+    parser.add_argument("--no_figures", action="store_true", help="skip the PNG figure and the HTML replay")
+    args = parser.parse_args(argv)
+    scenario, name = scenario_from_args(args)
+    out = output_dir(args, name)
+
+    res = plan_long_term(scenario, name=name)
+    summary = plan_summary(res)
+    summary["scenario"] = name
+    rows = [(k, summary[k]) for k in (
+        "solver", "success", "status", "solve_time_s", "num_variables", "num_constraints",
+        "num_steps", "duration_s", "cost", "com_height_min", "com_height_max",
+        "lateral_sway_max", "cop_offset_max", "final_position_error", "final_velocity_error",
+    )]
+    if summary["smallest_obstacle_clearance"] is not None:
+        rows.append(("smallest_obstacle_clearance", summary["smallest_obstacle_clearance"]))
+    rows += [(f"violation {family}", value) for family, value in summary["max_violation"].items()]
+    print_table(f"long-term plan: {name}", rows)
+    if not res.success:
+        bad = [f for f, v in res.violations.items() if v > summary["tolerance"]]
+        why = f"violated: {', '.join(bad)}" if bad else "the solver reported failure"
+        print(f"PLAN FAILED ({res.result.status}; {why})")
+
+    written = {"plan": save_plan(res.plan, out / "plan.npz")}
+    if not args.no_figures:
+        from drake_locomotion.visualization.replay import write_plan_outputs
+
+        written.update(write_plan_outputs(res.plan, scenario, out, meshcat=None))
+    if args.summary_json:
+        written["summary"] = write_json(args.summary_json, summary)
+    for what, path in written.items():
+        print(f"wrote {what}: {path}")
+
+    if args.meshcat:
+        from pydrake.geometry import StartMeshcat
+
+        from drake_locomotion.visualization.replay import show_plan
+
+        meshcat = StartMeshcat()
+        show_plan(meshcat, res.plan, scenario)
+        print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0 if res.success else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,129 @@
+"""The contact schedule: which samples are in stance, on which step, on which support.
+
+A step j is a stance phase on foothold p^f_j (fixed for the step, Eq. 11), optionally
+followed by an aerial phase (flying trot, Table 1). Sample k covers the interval
+[k T, (k+1) T); its acceleration c̈_k is constant over it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_locomotion.scenario import Gait, Robot
+
+# Support kinds.
+DIAGONAL = "diagonal"  # trot: the line between diagonal feet (Eq. 13)
+SAME_SIDE = "same_side"  # pace: the line between same-side feet
+POINT = "point"  # biped: no line constraint (Eq. 13 dropped)
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of the schedule."""
+
+    # Index of the step [-].
+    index: int
+    # Gait kind of the segment it belongs to.
+    kind: str
+    # First stance sample and one past the last stance sample [-].
+    stance_begin: int
+    stance_end: int
+    # One past the last aerial sample (== stance_end without an aerial phase) [-].
+    aerial_end: int
+    # Which pair of feet supports: DIAGONAL, SAME_SIDE or POINT.
+    support: str
+    # Which of the two pairs (0 or 1): alternates from step to step.
+    pair: int
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """The sampled contact schedule of a whole plan or horizon."""
+
+    # Sampling interval T [s].
+    dt: float
+    # The steps in order.
+    steps: tuple[Step, ...]
+    # Per sample: index of the supporting step, or -1 in an aerial phase [-].
+    step_of_sample: np.ndarray
+    # Per sample: index of the step last in stance (for aerial samples, the step before
+    # the flight) [-].
+    last_step_of_sample: np.ndarray
+
+    @property
+    def num_samples(self) -> int:
+        return len(self.step_of_sample)
+
+    @property
+    def duration(self) -> float:
+        return self.num_samples * self.dt
+
+    @property
+    def stance(self) -> np.ndarray:
+        return self.step_of_sample >= 0
+
+    @property
+    def times(self) -> np.ndarray:
+        """Knot times t_0 .. t_N [s]."""
+        return np.arange(self.num_samples + 1) * self.dt
+
+
+_SUPPORT_OF_KIND = {
+    "walking_trot": DIAGONAL,
+    "flying_trot": DIAGONAL,
+    "pace": SAME_SIDE,
+    "biped": POINT,
+}
+
+
+def build_schedule(gait: Gait, dt: float) -> Schedule:
+    """Samples the gait's segments at interval `dt`."""
+    steps = []
+    step_of_sample: list[int] = []
+    last: list[int] = []
+    k = 0
+    for seg in gait.segments:
+        n_stance = int(round(seg.stance_duration / dt))
+        n_aerial = int(round(seg.aerial_duration / dt))
+        for _ in range(seg.steps):
+            j = len(steps)
+            steps.append(
+                Step(
+                    index=j,
+                    kind=seg.kind,
+                    stance_begin=k,
+                    stance_end=k + n_stance,
+                    aerial_end=k + n_stance + n_aerial,
+                    support=_SUPPORT_OF_KIND[seg.kind],
+                    pair=j % 2,
+                )
+            )
+            step_of_sample += [j] * n_stance + [-1] * n_aerial
+            last += [j] * (n_stance + n_aerial)
+            k += n_stance + n_aerial
+    return Schedule(
+        dt=dt,
+        steps=tuple(steps),
+        step_of_sample=np.array(step_of_sample, dtype=int),
+        last_step_of_sample=np.array(last, dtype=int),
+    )
+
+
+def support_line(step: Step, robot: Robot, heading: float) -> np.ndarray:
+    """r_trot of Eq. (13-14): the horizontal vector from the hind to the front support
+    foot of the step's pair, at the robot's heading ψ [m]; zeros for a point support.
+
+    Diagonal pair 0 is hind-left -> front-right (p_HL p_FR in Fig. 4), pair 1 hind-right
+    -> front-left; a pace's line runs along the body on either side.
+    """
+    L, W = robot.hip_half_length, robot.hip_half_width
+    if step.support == DIAGONAL:
+        body = np.array([2 * L, -2 * W if step.pair == 0 else 2 * W])
+    elif step.support == SAME_SIDE:
+        body = np.array([2 * L, 0.0])
+    else:
+        return np.zeros(3)
+    c, s = np.cos(heading), np.sin(heading)
+    return np.array([c * body[0] - s * body[1], s * body[0] + c * body[1], 0.0])

@@ -1,0 +1,295 @@
+"""One function per constraint family of the paper (Eq. 7-19), each adding its rows to a
+MathematicalProgram over the lifted variables of `formulation.Variables`.
+
+Every nonlinear row is quadratic or bilinear in the lifted variables (CoM state c, ċ,
+acceleration c̈, footholds p^f and the moment μ = r × (c̈ - g)), and is added as a
+Drake QuadraticConstraint; the rest are linear. Functions return their bindings so that
+an MPC can update them between solves.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.obstacles import clearance_radius
+from drake_locomotion.point_mass import GRAVITY, heading_frame
+
+G = -GRAVITY[2]  # [m/s²]
+
+
+class _Rows:
+    """Accumulates sparse linear rows lb <= A z <= ub over all variables z = x.all, so
+    that a family is one binding however long the horizon."""
+
+    def __init__(self):
+        self.rows, self.cols, self.vals, self.lb, self.ub = [], [], [], [], []
+
+    def add(self, cols, vals, lo, hi):
+        r = len(self.lb)
+        self.rows += [r] * len(cols)
+        self.cols += list(cols)
+        self.vals += list(vals)
+        self.lb.append(lo)
+        self.ub.append(hi)
+
+    def add_to(self, prog, x, equality=False):
+        if not self.lb:
+            return []
+        A = sp.csc_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), x.num_vars))
+        if equality:
+            return [prog.AddLinearEqualityConstraint(A, np.array(self.lb), x.all)]
+        return [prog.AddLinearConstraint(A, np.array(self.lb), np.array(self.ub), x.all)]
+
+
+def add_dynamics(prog: MathematicalProgram, x, dt: float):
+    """Exact integration of piecewise-constant c̈ (Eq. 1 and 20):
+
+    c_{k+1} = c_k + T ċ_k + T²/2 c̈_k,  ċ_{k+1} = ċ_k + T c̈_k.
+
+    One sparse linear equality over all knots, so the program grows linearly with N.
+    """
+    N = x.num_samples
+    rows, cols, vals = [], [], []
+    r = 0
+    for k in range(N):
+        for i in range(3):
+            # position row
+            rows += [r, r, r, r]
+            cols += [x.ic(k + 1, i), x.ic(k, i), x.iv(k, i), x.ia(k, i)]
+            vals += [1.0, -1.0, -dt, -0.5 * dt * dt]
+            r += 1
+            # velocity row
+            rows += [r, r, r]
+            cols += [x.iv(k + 1, i), x.iv(k, i), x.ia(k, i)]
+            vals += [1.0, -1.0, -dt]
+            r += 1
+    A = sp.csc_matrix((vals, (rows, cols)), shape=(r, x.num_vars))
+    return [prog.AddLinearEqualityConstraint(A, np.zeros(r), x.all)]
+
+
+def add_initial_state(prog: MathematicalProgram, x, position, velocity):
+    """The CoM starts at the measured state: c_0 = c(t_0), ċ_0 = ċ(t_0)."""
+    b1 = prog.AddBoundingBoxConstraint(position, position, x.c[0])
+    b2 = prog.AddBoundingBoxConstraint(velocity, velocity, x.v[0])
+    return [b1, b2]
+
+
+def add_acceleration_bounds_eq8(prog: MathematicalProgram, x, spec):
+    """Eq. (8) on c̈ and unilateral contact: |c̈| <= a_max in stance with f_z >= 0, i.e.
+    c̈_z >= g_z; c̈ = g exactly in aerial phases (no foothold, no force)."""
+    amax = spec.robot.com_acceleration_max
+    stance = spec.schedule.stance
+    lb = np.where(stance[:, None], np.array([-amax, -amax, max(-amax, -G)]), GRAVITY)
+    ub = np.where(stance[:, None], np.full(3, amax), GRAVITY)
+    return [prog.AddBoundingBoxConstraint(lb.ravel(), ub.ravel(), x.a.ravel())]
+
+
+def add_friction_pyramid(prog: MathematicalProgram, x, spec):
+    """Linearized friction cone (beyond the paper, which assumes enough friction):
+    |f_x|, |f_y| <= μ f_z, i.e. |c̈_x|, |c̈_y| <= μ (c̈_z + g) in stance."""
+    mu = spec.robot.friction_coefficient
+    if mu <= 0:
+        return []
+    rows = _Rows()
+    for k in np.flatnonzero(spec.schedule.stance):
+        for i in (0, 1):
+            for sign in (1.0, -1.0):
+                rows.add([x.ia(k, i), x.ia(k, 2)], [sign, -mu], -np.inf, mu * G)
+    return rows.add_to(prog, x)
+
+
+def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
+    """Eq. (8) on the CoM state: |ċ_x|, |ċ_y| <= v_max at every knot, and the CoM height
+    above the supporting foothold within [h_min, h_max] at every stance knot."""
+    vmax = spec.robot.com_speed_max
+    out = [prog.AddBoundingBoxConstraint(-vmax, vmax, x.v[1:, :2].ravel())]
+    rows = _Rows()
+    for k, j in x.stance_knots():
+        rows.add([x.ic(k, 2), x.ip(j, 2)], [1.0, -1.0], spec.robot.com_height_min, spec.robot.com_height_max)
+    return out + rows.add_to(prog, x)
+
+
+def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
+    """Eq. (9): r_low² <= ||c_k - p^f_j||² <= r_upp² at every knot in stance on step j
+    (both steps at the instant of a support exchange)."""
+    lo = spec.robot.leg_length_min**2
+    hi = spec.robot.leg_length_max**2
+    Q = np.zeros((6, 6))
+    Q[:3, :3] = 2 * np.eye(3)
+    Q[3:, 3:] = 2 * np.eye(3)
+    Q[:3, 3:] = Q[3:, :3] = -2 * np.eye(3)
+    out = []
+    for k, j in x.stance_knots():
+        out.append(
+            prog.AddQuadraticConstraint(Q, np.zeros(6), lo, hi, np.concatenate([x.c[k], x.p[j]]))
+        )
+    return out
+
+
+def add_step_length_eq10(prog: MathematicalProgram, x, spec):
+    """Eq. (10): l_low <= R(ψ_{j+1})ᵀ (p^f_{j+1} - p^f_j)_xy <= l_upp, in the heading frame
+    (forward, lateral) of the later step; the first step is measured from the foothold
+    the robot stands on at the start."""
+    r = spec.robot
+    bounds = ((r.step_forward_min, r.step_forward_max), (r.step_lateral_min, r.step_lateral_max))
+    rows = _Rows()
+    for j in range(x.num_steps):
+        e_f, e_l = heading_frame(spec.headings[j])
+        for e, (lo, hi) in zip((e_f, e_l), bounds):
+            if j == 0:
+                if spec.previous_foothold is None:
+                    continue
+                base = e @ np.asarray(spec.previous_foothold)[:2]
+                rows.add([x.ip(0, 0), x.ip(0, 1)], e, lo + base, hi + base)
+            else:
+                cols = [x.ip(j, 0), x.ip(j, 1), x.ip(j - 1, 0), x.ip(j - 1, 1)]
+                rows.add(cols, [e[0], e[1], -e[0], -e[1]], lo, hi)
+    return rows.add_to(prog, x)
+
+
+def add_moment_definition(prog: MathematicalProgram, x, spec):
+    """The lifted moment per unit mass μ_k = r_k × (c̈_k - g) = (c_k - p^f_j) × (c̈_k - g)
+    at the first knot of every stance interval: three bilinear equalities each.
+
+    Eq. (5), (12) and (13) are linear or quadratic in μ."""
+    out = []
+    # Variables per row: [μ_i, c_k (3), p_j (3), a_k (3)] -> 10.
+    # (r × s)_i with r = c - p and s = a - g = a + (0, 0, G).
+    for i, (k, j) in enumerate(x.moment_intervals):
+        z = np.concatenate([[x.mu[i, 0]], x.c[k], x.p[j], x.a[k]])
+        for comp in range(3):
+            Q = np.zeros((10, 10))
+            b = np.zeros(10)
+            b[0] = 1.0
+            # cross product component comp: r_{c1} s_{c2} - r_{c2} s_{c1}
+            c1, c2 = (comp + 1) % 3, (comp + 2) % 3
+            for (ri, si, sign) in ((c1, c2, -1.0), (c2, c1, 1.0)):
+                # term sign * r_ri * s_si, with r = c - p, s = a + G e_z
+                for (ridx, rs) in ((1 + ri, 1.0), (4 + ri, -1.0)):
+                    aidx = 7 + si
+                    Q[ridx, aidx] += sign * rs
+                    Q[aidx, ridx] += sign * rs
+                    if si == 2:
+                        b[ridx] += sign * rs * G
+            z_i = z.copy()
+            z_i[0] = x.mu[i, comp]
+            out.append(prog.AddQuadraticConstraint(Q, b, 0.0, 0.0, z_i))
+    return out
+
+
+def add_cop_box_eq12(prog: MathematicalProgram, x, spec):
+    """Eq. (12): the CoP stays in a box around the foothold, in the heading frame.
+
+    With d = (p^p - p^f)_xy = (-μ_y, μ_x) / (c̈_z + g), and c̈_z + g >= 0 in stance:
+    l_low (c̈_z + g) <= e · (-μ_y, μ_x) <= l_upp (c̈_z + g) for e = forward, lateral.
+    Linear in (μ, c̈_z)."""
+    r = spec.robot
+    rows = _Rows()
+    for i, (k, j) in enumerate(x.moment_intervals):
+        e_f, e_l = heading_frame(spec.headings[j])
+        cols = [x.imu(i, 0), x.imu(i, 1), x.ia(k, 2)]
+        for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
+            # e · (-μ_y, μ_x) = e_x (-μ_y) + e_y μ_x over [μ_x, μ_y, c̈_z]
+            rows.add(cols, [e[1], -e[0], -hi], -np.inf, hi * G)
+            rows.add(cols, [e[1], -e[0], -lo], lo * G, np.inf)
+    return rows.add_to(prog, x)
+
+
+def add_support_line_eq13(prog: MathematicalProgram, x, spec):
+    """Eq. (13-14): (r × f) · r_trot = 0 with r_trot the line of the supporting pair of
+    feet, fixed per step; μ · r_trot = 0 in the lifted variables. Dropped for a point
+    (biped) support."""
+    lines = spec.support_lines
+    rows = _Rows()
+    for i, (_, j) in enumerate(x.moment_intervals):
+        n = np.linalg.norm(lines[j])
+        if n > 0:
+            rows.add([x.imu(i, 0), x.imu(i, 1), x.imu(i, 2)], lines[j] / n, 0.0, 0.0)
+    return rows.add_to(prog, x, equality=True)
+
+
+def add_terrain_eq15(prog: MathematicalProgram, x, spec):
+    """Eq. (15): p^f_z = f_terr(p^f_x, p^f_y).
+
+    Flat and slope: one affine equality per foothold. Step: each foothold is assigned
+    from the initial guess to the low or the high flat piece and kept on it at least
+    `step_edge_margin` from the edge (linear), so the program never sees the
+    discontinuity. Height map: a smooth nonlinear equality evaluated on the bilinear
+    interpolant with its gradient."""
+    terrain = spec.terrain
+    out = []
+    guess = spec.guess_footholds
+    for j in range(x.num_steps):
+        gx, gy = (guess[j, 0], guess[j, 1]) if guess is not None else (0.0, 0.0)
+        if terrain.kind == "height_map":
+            out.append(_add_height_map_row(prog, terrain, x.p[j]))
+            continue
+        piece = terrain.foothold_region(gx, gy)
+        out.append(
+            prog.AddLinearEqualityConstraint(
+                np.array([[-piece.gx, -piece.gy, 1.0]]), [piece.z0], x.p[j]
+            )
+        )
+        if np.isfinite(piece.x_min) or np.isfinite(piece.x_max):
+            out.append(prog.AddBoundingBoxConstraint(piece.x_min, piece.x_max, x.p[j, 0]))
+    return out
+
+
+def _add_height_map_row(prog, terrain, p):
+    from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    def f(z):
+        if z.dtype == float:
+            return np.array([z[2] - float(terrain.height(z[0], z[1]))])
+        val = ExtractValue(z).ravel()
+        grad = ExtractGradient(z)
+        gxy = terrain.gradient(val[0], val[1])
+        h = float(terrain.height(val[0], val[1]))
+        dval = np.array([-gxy[0], -gxy[1], 1.0]) @ grad
+        out = InitializeAutoDiff(np.array([val[2] - h]), dval.reshape(1, -1))
+        return np.array([AutoDiffXd(out[0, 0].value(), out[0, 0].derivatives())])
+
+    return prog.AddConstraint(f, [0.0], [0.0], p, description="terrain_eq15")
+
+
+def add_obstacles_eq16_17(prog: MathematicalProgram, x, spec):
+    """Eq. (16) at every knot: (r_obs + r_sec)² <= (c_x - P_x)² + (c_y - P_y)² for a
+    vertical cylinder, (c_x - P_x)² + (c_z - P_z)² for a horizontal one; Eq. (17) for
+    every foothold and vertical cylinder. Nonconvex quadratic inequalities."""
+    out = []
+    Q = 2 * np.eye(2)
+    for ob in spec.obstacles:
+        R2 = clearance_radius(ob) ** 2
+        P = np.asarray(ob.center, dtype=float)
+        axes = [0, 1] if ob.kind == "vertical" else [0, 2]
+        b = -2 * P
+        const = P @ P
+        for k in range(1, x.num_samples + 1):
+            out.append(prog.AddQuadraticConstraint(Q, b, R2 - const, np.inf, x.c[k, axes]))
+        if ob.kind == "vertical":
+            for j in range(x.num_steps):
+                out.append(prog.AddQuadraticConstraint(Q, b, R2 - const, np.inf, x.p[j, :2]))
+    return out
+
+
+def add_final_boxes_eq18_19(prog: MathematicalProgram, x, spec):
+    """Eq. (18): |ċ(t_F)| <= ċ_F box; Eq. (19): c_xy(t_F) within the target box."""
+    out = []
+    if spec.final_velocity_tolerance is not None:
+        tol = spec.final_velocity_tolerance
+        out.append(prog.AddBoundingBoxConstraint(-tol, tol, x.v[-1]))
+    if spec.final_position is not None:
+        p = np.asarray(spec.final_position)
+        tol = spec.final_position_tolerance
+        out.append(prog.AddBoundingBoxConstraint(p - tol, p + tol, x.c[-1, :2]))
+    return out
+
+
+def add_fixed_first_foothold(prog: MathematicalProgram, x, spec):
+    """Eq. (11) across solves: a step already in contact keeps its foothold."""
+    if spec.fixed_first_foothold is None:
+        return []
+    p = np.asarray(spec.fixed_first_foothold)
+    return [prog.AddBoundingBoxConstraint(p, p, x.p[0])]

@@ -1,0 +1,97 @@
+"""One function per cost term of the paper (Eq. 3-6), each a Drake QuadraticCost over
+the lifted variables, integrated over time with the rectangle rule (weight × T)."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.point_mass import heading_frame
+
+
+def velocity_tracking_hessian(spec, k: int) -> np.ndarray:
+    """The 3x3 weight of Eq. (4)'s velocity term at knot k+1: forward and lateral along
+    the heading of the step in progress, vertical along z [s/m²]."""
+    w = spec.weights
+    j = spec.schedule.last_step_of_sample[k]
+    e_f, e_l = heading_frame(spec.headings[j])
+    ef = np.array([e_f[0], e_f[1], 0.0])
+    el = np.array([e_l[0], e_l[1], 0.0])
+    ez = np.array([0.0, 0.0, 1.0])
+    return (
+        w.forward_velocity * np.outer(ef, ef)
+        + w.lateral_velocity * np.outer(el, el)
+        + w.vertical_velocity * np.outer(ez, ez)
+    )
+
+
+def add_velocity_cost_eq4(prog: MathematicalProgram, x, spec):
+    """Eq. (4), velocity part: Σ_k T (ċ_k - ṽ_k)ᵀ W_k (ċ_k - ṽ_k), k = 1..N, with W_k the
+    forward/lateral/vertical weights in the heading frame and ṽ_k the reference (the
+    desired speed along the heading, or the vector field's sequence, Eq. 25).
+
+    One binding per knot, so the MPC updates ṽ_k with UpdateCoefficients."""
+    T = spec.schedule.dt
+    out = []
+    for k in range(x.num_samples):
+        W = velocity_tracking_hessian(spec, k)
+        ref = spec.reference_velocity[k]
+        out.append(
+            prog.AddQuadraticCost(2 * T * W, -2 * T * W @ ref, T * ref @ W @ ref, x.v[k + 1], is_convex=True)
+        )
+    return out
+
+
+def add_acceleration_cost_eq4(prog: MathematicalProgram, x, spec):
+    """Eq. (4), acceleration part: Σ_k ω_a T ||c̈_k||² over stance intervals (aerial
+    accelerations are fixed to g)."""
+    T = spec.schedule.dt
+    w = spec.weights.acceleration
+    ks = np.flatnonzero(spec.schedule.stance)
+    if w == 0 or len(ks) == 0:
+        return []
+    z = x.a[ks].ravel()
+    n = len(z)
+    return [prog.AddQuadraticCost(2 * w * T * np.eye(n), np.zeros(n), z, is_convex=True)]
+
+
+def add_cop_cost_eq5(prog: MathematicalProgram, x, spec):
+    """Eq. (5): Σ_k ω_p T ||r_k × f_k||² / m² = Σ_k ω_p T ||μ_k||²."""
+    T = spec.schedule.dt
+    w = spec.weights.cop
+    if w == 0 or x.mu.size == 0:
+        return []
+    z = x.mu.ravel()
+    n = len(z)
+    return [prog.AddQuadraticCost(2 * w * T * np.eye(n), np.zeros(n), z, is_convex=True)]
+
+
+def add_height_cost_eq6(prog: MathematicalProgram, x, spec):
+    """Eq. (6): Σ_k ω_z T (r^z_k - r̃^z)², r^z = c_z - p^f_z over every stance knot; over
+    an aerial knot the support height is interpolated linearly in time between the
+    footholds before and after the flight."""
+    T = spec.schedule.dt
+    w = spec.weights.com_height
+    h = spec.robot.nominal_com_height
+    if w == 0:
+        return []
+    out = []
+    steps = spec.schedule.steps
+    for k in range(1, x.num_samples + 1):
+        kk = k - 1
+        j = spec.schedule.step_of_sample[kk]
+        if j >= 0:
+            coeffs, vars_ = np.array([1.0, -1.0]), [x.c[k, 2], x.p[j, 2]]
+        else:
+            jl = spec.schedule.last_step_of_sample[kk]
+            step = steps[jl]
+            if jl + 1 < len(steps):
+                alpha = (k - step.stance_end) / max(step.aerial_end - step.stance_end, 1)
+                coeffs = np.array([1.0, -(1 - alpha), -alpha])
+                vars_ = [x.c[k, 2], x.p[jl, 2], x.p[jl + 1, 2]]
+            else:
+                coeffs, vars_ = np.array([1.0, -1.0]), [x.c[k, 2], x.p[jl, 2]]
+        Q = 2 * w * T * np.outer(coeffs, coeffs)
+        b = -2 * w * T * h * coeffs
+        out.append(prog.AddQuadraticCost(Q, b, w * T * h * h, vars_, is_convex=True))
+    return out

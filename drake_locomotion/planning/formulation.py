@@ -1,0 +1,207 @@
+"""The one assembler: `build_program(spec)` turns a ProblemSpec into a Drake
+MathematicalProgram over the lifted variables, with every cost and constraint family of
+the paper, and reads a solution back into a Plan.
+
+Decision variables (Eq. 2, 20, lifted so that every row is sparse and at most bilinear):
+c_k, ċ_k per knot k = 0..N; c̈_k per interval k = 0..N-1; p^f_j per step j; and the
+moment per unit mass μ_i = r × (c̈ - g) per stance interval. The states are variables
+with exact integration rows (not condensed), so the program grows linearly with N.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.planning import constraints as C
+from drake_locomotion.planning import costs as J
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.planning.problem import ProblemSpec, guess_accelerations
+from drake_locomotion.point_mass import moment_per_mass
+
+
+@dataclass
+class Variables:
+    """The decision variables, in the order they were created (so index arithmetic is
+    exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3)."""
+
+    c: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    p: np.ndarray
+    mu: np.ndarray
+    # (interval k, step j) of each moment row μ_i.
+    moment_intervals: list
+    # (knot k, step j) pairs in stance: knots stance_begin..stance_end of each step.
+    knots_in_stance: list
+
+    @property
+    def num_samples(self) -> int:
+        return len(self.a)
+
+    @property
+    def num_steps(self) -> int:
+        return len(self.p)
+
+    @property
+    def all(self) -> np.ndarray:
+        return np.concatenate([self.c.ravel(), self.v.ravel(), self.a.ravel(), self.p.ravel(), self.mu.ravel()])
+
+    @property
+    def num_vars(self) -> int:
+        return self.c.size + self.v.size + self.a.size + self.p.size + self.mu.size
+
+    def ic(self, k: int, i: int) -> int:
+        return 3 * k + i
+
+    def iv(self, k: int, i: int) -> int:
+        return self.c.size + 3 * k + i
+
+    def ia(self, k: int, i: int) -> int:
+        return self.c.size + self.v.size + 3 * k + i
+
+    def ip(self, j: int, i: int) -> int:
+        return self.c.size + self.v.size + self.a.size + 3 * j + i
+
+    def imu(self, m: int, i: int) -> int:
+        return self.c.size + self.v.size + self.a.size + self.p.size + 3 * m + i
+
+    def stance_knots(self):
+        return self.knots_in_stance
+
+
+@dataclass
+class Formulation:
+    """A built program with its variables and the bindings of each family."""
+
+    prog: MathematicalProgram
+    spec: ProblemSpec
+    x: Variables
+    # family name -> list of bindings
+    bindings: dict = field(default_factory=dict)
+
+    _sqp: object = None
+
+    def sqp_solver(self):
+        """The SqpSolver of this program, compiled once and reused across solves."""
+        if self._sqp is None:
+            from drake_locomotion.planning.sqp import SqpSolver
+
+            self._sqp = SqpSolver(self.prog)
+        return self._sqp
+
+    @property
+    def num_constraint_rows(self) -> int:
+        return sum(b.evaluator().num_constraints() for b in self.prog.GetAllConstraints())
+
+
+def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
+    sched = spec.schedule
+    N = sched.num_samples
+    S = len(sched.steps)
+    # Vectors reshaped row-major (Drake orders matrix variables column-major), so that
+    # knot k's (x, y, z) are consecutive decision variables.
+    c = prog.NewContinuousVariables(3 * (N + 1), "c").reshape(N + 1, 3)
+    v = prog.NewContinuousVariables(3 * (N + 1), "v").reshape(N + 1, 3)
+    a = prog.NewContinuousVariables(3 * N, "a").reshape(N, 3)
+    p = prog.NewContinuousVariables(3 * S, "p").reshape(S, 3)
+    moment_intervals = [(int(k), int(sched.step_of_sample[k])) for k in np.flatnonzero(sched.stance)]
+    mu = prog.NewContinuousVariables(3 * len(moment_intervals), "mu")
+    knots = []
+    for step in sched.steps:
+        for k in range(step.stance_begin, step.stance_end + 1):
+            knots.append((k, step.index))
+    return Variables(c, v, a, p, mu.reshape(-1, 3), moment_intervals, knots)
+
+
+# Constraint families, in the order they are added; `check` evaluates the same families.
+CONSTRAINT_FAMILIES = {
+    "dynamics": lambda prog, x, spec: C.add_dynamics(prog, x, spec.schedule.dt),
+    "initial_state": lambda prog, x, spec: C.add_initial_state(
+        prog, x, spec.initial_position, spec.initial_velocity
+    ),
+    "acceleration_eq8": C.add_acceleration_bounds_eq8,
+    "friction": C.add_friction_pyramid,
+    "com_bounds_eq8": C.add_com_bounds_eq8,
+    "leg_length_eq9": C.add_leg_length_eq9,
+    "step_length_eq10": C.add_step_length_eq10,
+    "moment_definition": C.add_moment_definition,
+    "cop_box_eq12": C.add_cop_box_eq12,
+    "support_line_eq13": C.add_support_line_eq13,
+    "terrain_eq15": C.add_terrain_eq15,
+    "obstacles_eq16_17": C.add_obstacles_eq16_17,
+    "final_boxes_eq18_19": C.add_final_boxes_eq18_19,
+    "fixed_foothold_eq11": C.add_fixed_first_foothold,
+}
+
+COST_TERMS = {
+    "velocity_eq4": J.add_velocity_cost_eq4,
+    "acceleration_eq4": J.add_acceleration_cost_eq4,
+    "cop_eq5": J.add_cop_cost_eq5,
+    "com_height_eq6": J.add_height_cost_eq6,
+}
+
+
+def build_program(spec: ProblemSpec) -> Formulation:
+    """Assembles the program of Eq. (21) for `spec`, with its initial guess set."""
+    prog = MathematicalProgram()
+    x = _new_variables(prog, spec)
+    form = Formulation(prog=prog, spec=spec, x=x)
+    for name, add in CONSTRAINT_FAMILIES.items():
+        form.bindings[name] = add(prog, x, spec)
+    for name, add in COST_TERMS.items():
+        form.bindings[name] = add(prog, x, spec)
+    prog.SetInitialGuessForAllVariables(initial_guess(form))
+    return form
+
+
+def initial_guess(form: Formulation) -> np.ndarray:
+    """The guess of the spec (positions and footholds) lifted to all variables, with
+    velocities, accelerations and moments consistent with it."""
+    spec, x = form.spec, form.x
+    N = x.num_samples
+    T = spec.schedule.dt
+    c = np.asarray(spec.guess_positions, dtype=float)
+    v = np.gradient(c, T, axis=0)
+    v[0] = spec.initial_velocity
+    c = c.copy()
+    c[0] = spec.initial_position
+    a = guess_accelerations(spec)
+    p = np.asarray(spec.guess_footholds, dtype=float)
+    mu = np.zeros((len(x.moment_intervals), 3))
+    for i, (k, j) in enumerate(x.moment_intervals):
+        mu[i] = moment_per_mass(c[k] - p[j], a[k])
+    assert a.shape == (N, 3)
+    return np.concatenate([c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel()])
+
+
+def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | None = None) -> Plan:
+    """Reads a solution vector (ordered as `Variables.all`) into a Plan."""
+    spec, x = form.spec, form.x
+    n1 = x.c.size
+    n2 = n1 + x.v.size
+    n3 = n2 + x.a.size
+    n4 = n3 + x.p.size
+    sched = spec.schedule
+    return Plan(
+        dt=sched.dt,
+        mass=spec.robot.mass,
+        times=sched.times.copy(),
+        com_position=z[:n1].reshape(-1, 3).copy(),
+        com_velocity=z[n1:n2].reshape(-1, 3).copy(),
+        com_acceleration=z[n2:n3].reshape(-1, 3).copy(),
+        footholds=z[n3:n4].reshape(-1, 3).copy(),
+        step_of_sample=sched.step_of_sample.copy(),
+        headings=np.asarray(spec.headings, dtype=float).copy(),
+        support_lines=spec.support_lines,
+        supports=[s.support for s in sched.steps],
+        gait_kinds=[s.kind for s in sched.steps],
+        initial_foothold=(
+            np.asarray(spec.previous_foothold, dtype=float).copy()
+            if spec.previous_foothold is not None
+            else np.full(3, np.nan)
+        ),
+        metadata=dict(metadata or {}),
+    )

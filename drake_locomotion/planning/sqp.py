@@ -1,0 +1,448 @@
+"""A sequential quadratic programming solver for MathematicalPrograms whose costs are
+quadratic and whose constraints are linear, quadratic (Drake QuadraticConstraint,
+including bilinear rows) or, for a few rows, generic (evaluated with AutoDiffXd).
+
+Why: every row of the locomotion program is at most bilinear in its lifted variables, so
+the Lagrangian's Hessian is exact and cheap, H = P - Σ λ_i Q_i, where Drake's IPOPT and
+SNOPT only run quasi-Newton approximations. Each iteration solves one sparse convex QP
+with one of Drake's QP solvers (Clarabel by default, OSQP on request):
+
+    min_d ½ dᵀ H⁺ d + ∇f(z)ᵀ d   s.t.   lb <= g(z) + J(z) d <= ub,
+
+where H⁺ = P + Σ_i [−λ_i Q_i]⁺ + δ I keeps the positive-semidefinite part of each
+constraint's curvature term (an eigen-decomposition of each small Q_i block, so the
+convexification is local to each row and stays sparse). A backtracking line search on the
+ℓ1 merit φ(z) = f(z) + ρ ||viol(z)||₁ globalizes the iteration.
+
+Everything is read from the program itself (costs, bounds, coefficients), once per
+solve, so a caller can update bindings between solves (the MPC does) without rebuilding.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import (
+    BoundingBoxConstraint,
+    ClarabelSolver,
+    LinearConstraint,
+    LinearCost,
+    LinearEqualityConstraint,
+    MathematicalProgram,
+    OsqpSolver,
+    QuadraticConstraint,
+    QuadraticCost,
+    SolverOptions,
+)
+
+DEFAULTS = {
+    # Largest number of SQP iterations [-].
+    "max_iterations": 60,
+    # Stop when the step's infinity norm falls below this (relative) [-] ...
+    "tolerance": 1e-6,
+    # ... and every row is violated by at most this [-].
+    "feasibility_tolerance": 1e-7,
+    # QP solver: clarabel or osqp.
+    "qp_solver": "clarabel",
+    # Diagonal regularization δ of the QP Hessian [-].
+    "regularization": 1e-6,
+    # Constraint curvature in the QP: "augmented" (exact Lagrangian Hessian made convex
+    # by σ JᵀJ on the equality rows, falling back to "projected" if the QP fails),
+    # "projected" (PSD part of each row's term) or "gauss_newton" (P alone).
+    "hessian": "augmented",
+    # σ of the augmented Hessian [-].
+    "augmentation": 100.0,
+    # Print one line per iteration.
+    "verbose": False,
+}
+
+
+@dataclass
+class SqpOutput:
+    z: np.ndarray
+    success: bool
+    status: str
+    cost: float
+    info: dict = field(default_factory=dict)
+
+
+class _QuadraticRows:
+    """All QuadraticConstraint rows, vectorized: g_i(z) = ½ z_Sᵀ Q_i z_S + b_iᵀ z_S."""
+
+    def __init__(self, prog: MathematicalProgram, bindings):
+        self.bindings = bindings
+        self.m = len(bindings)
+        sizes = [len(b.variables()) for b in bindings]
+        self.width = max(sizes) if sizes else 0
+        w = self.width
+        self.idx = np.zeros((self.m, w), dtype=int)
+        self.mask = np.zeros((self.m, w), dtype=bool)
+        self.Q = np.zeros((self.m, w, w))
+        self.b = np.zeros((self.m, w))
+        self.lb = np.zeros(self.m)
+        self.ub = np.zeros(self.m)
+        for i, binding in enumerate(bindings):
+            ids = prog.FindDecisionVariableIndices(binding.variables())
+            n = len(ids)
+            self.idx[i, :n] = ids
+            self.mask[i, :n] = True
+        self.refresh()
+
+    def refresh(self):
+        for i, binding in enumerate(self.bindings):
+            e = binding.evaluator()
+            n = e.num_vars()
+            self.Q[i, :n, :n] = e.Q()
+            self.b[i, :n] = e.b()
+            self.lb[i] = e.lower_bound()[0]
+            self.ub[i] = e.upper_bound()[0]
+
+    def values(self, z):
+        zs = z[self.idx] * self.mask
+        return 0.5 * np.einsum("mi,mij,mj->m", zs, self.Q, zs) + np.einsum("mi,mi->m", self.b, zs)
+
+    def jacobian(self, z):
+        zs = z[self.idx] * self.mask
+        grad = np.einsum("mij,mj->mi", self.Q, zs) + self.b
+        rows = np.repeat(np.arange(self.m), self.width)
+        keep = self.mask.ravel()
+        return rows[keep], self.idx.ravel()[keep], grad.ravel()[keep]
+
+
+class SqpSolver:
+    """SQP with exact (convexified) curvature on one of Drake's QP solvers.
+
+    The QP over the step d is a MathematicalProgram built once: its Hessian is a sum of
+    small QuadraticCost bindings, one per clique of the problem (each cost binding, each
+    quadratic row, each equality row), so it stays as sparse as the program; every
+    iteration updates the bindings' coefficients and solves it again.
+    """
+
+    def __init__(self, prog: MathematicalProgram):
+        self.prog = prog
+        self.n = prog.num_vars()
+        linear, quadratic, generic = [], [], []
+        for binding in prog.GetAllConstraints():
+            e = binding.evaluator()
+            if isinstance(e, (LinearConstraint, LinearEqualityConstraint, BoundingBoxConstraint)):
+                linear.append(binding)
+            elif isinstance(e, QuadraticConstraint):
+                quadratic.append(binding)
+            else:
+                generic.append(binding)
+        self.linear = linear
+        self.generic = generic
+        self.quad = _QuadraticRows(prog, quadratic)
+        self._linear_ids = [np.asarray(prog.FindDecisionVariableIndices(b.variables())) for b in linear]
+        self._generic_ids = [np.asarray(prog.FindDecisionVariableIndices(b.variables())) for b in generic]
+        self._cost_ids = []
+        for binding in prog.GetAllCosts():
+            e = binding.evaluator()
+            if not isinstance(e, (QuadraticCost, LinearCost)):
+                raise ValueError(f"sqp supports quadratic and linear costs only, not {type(e).__name__}")
+            self._cost_ids.append((binding, np.asarray(prog.FindDecisionVariableIndices(binding.variables()))))
+        self._build_qp()
+
+    # -- the QP, built once --------------------------------------------------------------
+    def _build_qp(self):
+        qp = MathematicalProgram()
+        d = qp.NewContinuousVariables(self.n, "d")
+        self.qp, self.d = qp, d
+        self._qp_cost_blocks = []  # (QP binding, original cost binding)
+        for binding, ids in self._cost_ids:
+            if isinstance(binding.evaluator(), QuadraticCost):
+                w = len(ids)
+                self._qp_cost_blocks.append(
+                    (qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids], is_convex=True), binding)
+                )
+        self._qp_quad_blocks = [
+            qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids[:w]], is_convex=True)
+            for ids, w in zip(self.quad.idx, self.quad.mask.sum(axis=1))
+        ]
+        # Equality rows of the linear constraints: one block per row, over its support.
+        self._eq_rows = []  # (linear binding index, row, support ids, QP binding)
+        for bi, (binding, ids) in enumerate(zip(self.linear, self._linear_ids)):
+            e = binding.evaluator()
+            A = e.get_sparse_A().tocsr()
+            eq = np.flatnonzero(e.lower_bound() == e.upper_bound())
+            for r in eq:
+                cols = A.indices[A.indptr[r] : A.indptr[r + 1]]
+                if len(cols) == 0:
+                    continue
+                w = len(cols)
+                block = qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids[cols]], is_convex=True)
+                self._eq_rows.append((bi, r, cols, block))
+        self._qp_generic_blocks = [
+            qp.AddQuadraticCost(np.zeros((len(ids), len(ids))), np.zeros(len(ids)), d[ids], is_convex=True)
+            for ids in self._generic_ids
+        ]
+        self._qp_regularization = [
+            qp.AddQuadraticCost(np.eye(len(chunk)), np.zeros(len(chunk)), d[chunk], is_convex=True)
+            for chunk in np.array_split(np.arange(self.n), max(1, self.n // 3))
+        ]
+        self._qp_linear = qp.AddLinearCost(np.zeros(self.n), 0.0, d)
+        self._qp_constraint = qp.AddLinearConstraint(
+            sp.csc_matrix((1, self.n)), [-np.inf], [np.inf], d
+        )
+
+    # -- reading the program ----------------------------------------------------------
+    def _read_costs(self):
+        rows, cols, vals = [], [], []
+        q = np.zeros(self.n)
+        const = 0.0
+        for binding, ids in self._cost_ids:
+            e = binding.evaluator()
+            if isinstance(e, QuadraticCost):
+                Q = e.Q()
+                ii, jj = np.nonzero(Q)
+                rows.append(ids[ii])
+                cols.append(ids[jj])
+                vals.append(Q[ii, jj])
+                np.add.at(q, ids, e.b())
+                const += e.c()
+            else:
+                np.add.at(q, ids, e.a())
+                const += e.b()
+        if rows:
+            P = sp.csr_matrix(
+                (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(self.n, self.n)
+            )
+        else:
+            P = sp.csr_matrix((self.n, self.n))
+        return P, q, const
+
+    def _read_linear(self):
+        rows, cols, vals, lbs, ubs = [], [], [], [], []
+        r = 0
+        for binding, ids in zip(self.linear, self._linear_ids):
+            e = binding.evaluator()
+            A = e.get_sparse_A().tocoo()
+            rows.append(A.row + r)
+            cols.append(ids[A.col])
+            vals.append(A.data)
+            lbs.append(e.lower_bound())
+            ubs.append(e.upper_bound())
+            r += A.shape[0]
+        if r == 0:
+            return sp.csr_matrix((0, self.n)), np.zeros(0), np.zeros(0)
+        A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(r, self.n))
+        return A, np.concatenate(lbs), np.concatenate(ubs)
+
+    def _generic(self, z):
+        """Values, Jacobian triplets, bounds and per-binding gradients of generic rows."""
+        vals, rows, cols, data, lbs, ubs, grads = [], [], [], [], [], [], []
+        r = 0
+        for binding, ids in zip(self.generic, self._generic_ids):
+            e = binding.evaluator()
+            ad = e.Eval(InitializeAutoDiff(z[ids]))
+            v = ExtractValue(ad).ravel()
+            G = ExtractGradient(ad).reshape(len(v), len(ids))
+            ii, jj = np.nonzero(np.ones_like(G))
+            rows.append(ii + r)
+            cols.append(ids[jj])
+            data.append(G[ii, jj])
+            vals.append(v)
+            lbs.append(e.lower_bound())
+            ubs.append(e.upper_bound())
+            grads.append(G)
+            r += len(v)
+        if r == 0:
+            empty = np.zeros(0)
+            return empty, (np.zeros(0, int), np.zeros(0, int), empty), empty, empty, grads
+        return (
+            np.concatenate(vals),
+            (np.concatenate(rows), np.concatenate(cols), np.concatenate(data)),
+            np.concatenate(lbs),
+            np.concatenate(ubs),
+            grads,
+        )
+
+    @staticmethod
+    def _violation(g, lb, ub):
+        return np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
+
+    def _violations(self, z, A_lin, lb_lin, ub_lin):
+        parts = [
+            self._violation(A_lin @ z, lb_lin, ub_lin),
+            self._violation(self.quad.values(z), self.quad.lb, self.quad.ub),
+        ]
+        if self.generic:
+            gg, _, lbg, ubg, _ = self._generic(z)
+            parts.append(self._violation(gg, lbg, ubg))
+        return np.concatenate(parts)
+
+    # -- the iteration ------------------------------------------------------------------
+    def solve(self, z0: np.ndarray, options: dict | None = None) -> SqpOutput:
+        """Runs the SQP from z0 with `options` (see DEFAULTS)."""
+        opts = dict(DEFAULTS)
+        for key, value in (options or {}).items():
+            if key not in DEFAULTS:
+                raise ValueError(f"unknown sqp option '{key}' (known: {', '.join(DEFAULTS)})")
+            opts[key] = value
+        self.quad.refresh()
+        P, q, const = self._read_costs()
+        A_lin, lb_lin, ub_lin = self._read_linear()
+        sigma = float(opts["augmentation"])
+        self._refresh_constant_blocks(sigma, float(opts["regularization"]))
+        z = np.array(z0, dtype=float)
+        n = self.n
+        qp_solver = ClarabelSolver() if opts["qp_solver"] == "clarabel" else OsqpSolver()
+        qp_options = SolverOptions()
+        if opts["qp_solver"] == "osqp":
+            for key, value in (("eps_abs", 1e-8), ("eps_rel", 1e-8), ("polishing", 1), ("max_iter", 20000)):
+                qp_options.SetOption(OsqpSolver.id(), key, value)
+
+        def cost(z):
+            return 0.5 * z @ (P @ z) + q @ z + const
+
+        mq = self.quad.m
+        m_lin = A_lin.shape[0]
+        quad_eq = self.quad.lb == self.quad.ub
+        lam_q = np.zeros(mq)
+        rho = 10.0
+        status = "iteration limit"
+        success = False
+        it = 0
+        step_norm = np.inf
+        fallbacks = 0
+        for it in range(1, int(opts["max_iterations"]) + 1):
+            gq = self.quad.values(z)
+            qr, qc, qv = self.quad.jacobian(z)
+            gg, (gr, gc, gv), lbg, ubg, ggrads = self._generic(z)
+            J = sp.csr_matrix(
+                (np.concatenate([qv, gv]), (np.concatenate([qr, gr + mq]), np.concatenate([qc, gc]))),
+                shape=(mq + len(gg), n),
+            )
+            A = sp.vstack([A_lin, J]).tocsc()
+            lin_val = A_lin @ z
+            lb = np.concatenate([lb_lin - lin_val, self.quad.lb - gq, lbg - gg])
+            ub = np.concatenate([ub_lin - lin_val, self.quad.ub - gq, ubg - gg])
+            grad = P @ z + q
+            mode = opts["hessian"]
+            ok = False
+            for attempt in ([mode, "projected"] if mode == "augmented" else [mode]):
+                g_aug = self._update_curvature(attempt, lam_q, quad_eq, gq, qv, ggrads, gg, lbg, ubg, sigma)
+                d, lam, ok = self._solve_qp(qp_solver, qp_options, grad + g_aug, A, lb, ub)
+                if ok and np.all(np.isfinite(d)):
+                    break
+                fallbacks += 1
+            if not ok:
+                status = "QP subproblem failed (linearized constraints infeasible)"
+                break
+            lam_new_q = lam[m_lin : m_lin + mq]
+            # Backtracking on the ℓ1 merit φ = f + ρ Σ viol.
+            rho = max(rho, 1.1 * float(np.max(np.abs(lam))) if lam.size else rho)
+            viol0 = self._violations(z, A_lin, lb_lin, ub_lin).sum()
+            phi0 = cost(z) + rho * viol0
+            dderiv = grad @ d - rho * viol0
+            alpha = 1.0
+            for _ in range(30):
+                zt = z + alpha * d
+                phit = cost(zt) + rho * self._violations(zt, A_lin, lb_lin, ub_lin).sum()
+                if phit <= phi0 + 1e-4 * alpha * min(dderiv, 0.0) + 1e-12 * (1 + abs(phi0)):
+                    break
+                alpha *= 0.5
+            z = zt
+            lam_q = (1 - alpha) * lam_q + alpha * lam_new_q
+            step_norm = alpha * float(np.max(np.abs(d))) if d.size else 0.0
+            viol = self._violations(z, A_lin, lb_lin, ub_lin)
+            maxv = float(viol.max()) if viol.size else 0.0
+            if opts["verbose"]:
+                print(f"sqp {it:3d} f={cost(z):.6e} viol={maxv:.2e} |d|={step_norm:.2e} alpha={alpha:.3g} rho={rho:.3g}")
+            if maxv <= opts["feasibility_tolerance"] and step_norm <= opts["tolerance"] * (1 + np.max(np.abs(z))):
+                status = "converged"
+                success = True
+                break
+        viol = self._violations(z, A_lin, lb_lin, ub_lin)
+        maxv = float(viol.max()) if viol.size else 0.0
+        if not success and status == "iteration limit" and maxv <= opts["feasibility_tolerance"]:
+            status = "iteration limit (feasible)"
+        return SqpOutput(
+            z=z,
+            success=success,
+            status=status,
+            cost=float(cost(z)),
+            info={"iterations": it, "max_violation": maxv, "last_step": step_norm, "qp_fallbacks": fallbacks},
+        )
+
+    def _refresh_constant_blocks(self, sigma: float, delta: float):
+        """Per solve: the cost's own Hessian blocks, σ a aᵀ of each linear equality row
+        and the regularization δ I."""
+        for block, binding in self._qp_cost_blocks:
+            block.evaluator().UpdateCoefficients(binding.evaluator().Q(), np.zeros(len(binding.variables())), 0.0, is_convex=True)
+        cache = {}
+        for bi, r, cols, block in self._eq_rows:
+            if bi not in cache:
+                cache[bi] = self.linear[bi].evaluator().get_sparse_A().tocsr()
+            A = cache[bi]
+            a = A.data[A.indptr[r] : A.indptr[r + 1]]
+            block.evaluator().UpdateCoefficients(2 * sigma * np.outer(a, a), np.zeros(len(a)), 0.0, is_convex=True)
+        for block in self._qp_regularization:
+            w = block.evaluator().num_vars()
+            block.evaluator().UpdateCoefficients(delta * np.eye(w), np.zeros(w), 0.0, is_convex=True)
+        self._eq_linear_rhs = [
+            (bi, r, cols) for bi, r, cols, _ in self._eq_rows
+        ]
+
+    def _update_curvature(self, mode, lam_q, quad_eq, gq, qv, ggrads, gg, lbg, ubg, sigma):
+        """Per iteration: each quadratic row's block -λ_i Q_i (+ 2σ J_iᵀJ_i on equality
+        rows in augmented mode; the PSD part in projected mode; nothing for
+        Gauss-Newton), generic equality rows' 2σ JᵀJ, and the linear term that the
+        augmentation adds, -2σ Σ J_rᵀ (b_r - g_r) over the equality rows. Returns that
+        linear term."""
+        n = self.n
+        g_aug = np.zeros(n)
+        w = self.quad.width
+        mq = self.quad.m
+        if mq:
+            M = -lam_q[:, None, None] * self.quad.Q
+            if mode == "gauss_newton":
+                M = np.zeros_like(M)
+            elif mode == "projected":
+                vals, V = np.linalg.eigh(M)
+                M = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+            else:
+                # Inequality rows keep their PSD part; equality rows are exact and
+                # augmented.
+                ineq = ~quad_eq
+                if np.any(ineq):
+                    vals, V = np.linalg.eigh(M[ineq])
+                    M[ineq] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+                Jrows = qv.reshape(mq, -1) if qv.size == mq * w else None
+                if Jrows is None:
+                    Jrows = np.zeros((mq, w))
+                    Jrows[self.quad.mask] = qv
+                eqi = np.flatnonzero(quad_eq)
+                M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", Jrows[eqi], Jrows[eqi])
+                # linear term: 2σ J_iᵀ (g_i - b_i) for equality rows (b_i = lb_i)
+                res = gq[eqi] - self.quad.lb[eqi]
+                np.add.at(g_aug, self.quad.idx[eqi], 2 * sigma * (Jrows[eqi] * res[:, None]) * self.quad.mask[eqi])
+            for i, block in enumerate(self._qp_quad_blocks):
+                k = int(self.quad.mask[i].sum())
+                block.evaluator().UpdateCoefficients(M[i, :k, :k], np.zeros(k), 0.0, is_convex=True)
+        offset = 0
+        for (binding, ids), G, block in zip(zip(self.generic, self._generic_ids), ggrads, self._qp_generic_blocks):
+            rows = G.shape[0]
+            e = binding.evaluator()
+            eq = e.lower_bound() == e.upper_bound()
+            if mode == "augmented" and np.any(eq):
+                Ge = G[eq]
+                block.evaluator().UpdateCoefficients(2 * sigma * Ge.T @ Ge, np.zeros(len(ids)), 0.0, is_convex=True)
+                res = gg[offset : offset + rows][eq] - e.lower_bound()[eq]
+                np.add.at(g_aug, ids, 2 * sigma * Ge.T @ res)
+            else:
+                block.evaluator().UpdateCoefficients(np.zeros((len(ids), len(ids))), np.zeros(len(ids)), 0.0, is_convex=True)
+            offset += rows
+        return g_aug
+
+    def _solve_qp(self, solver, options, grad, A, lb, ub):
+        self._qp_linear.evaluator().UpdateCoefficients(grad, 0.0)
+        self._qp_constraint.evaluator().UpdateCoefficients(A, lb, ub)
+        result = solver.Solve(self.qp, None, options)
+        if not result.is_success():
+            return None, None, False
+        dual = np.asarray(result.GetDualSolution(self._qp_constraint))
+        return np.asarray(result.GetSolution(self.d)), dual, True

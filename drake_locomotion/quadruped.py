@@ -1,0 +1,458 @@
+"""The quadruped: its model, the feet of a point-mass plan, and whole-body inverse kinematics.
+
+The model (models/quadruped.urdf, package `drake_locomotion_models`) is a 40 kg robot of the
+paper's size: hips at (±0.30, ±0.15, 0) in the torso frame B, three revolute joints per leg
+(hip ab/adduction about x, hip flexion about y, knee about y, knee bent backward), 0.30 m
+upper and lower legs, a foot sphere of radius 0.025 m centred on the frame `<leg>_foot`.
+
+A point-mass foothold p^f_j is the midpoint of the pair of feet supporting step j. The feet
+are placed at p^f_j ± R_z(ψ_j) d, with d the body-frame half offset of the pair:
+
+    diagonal pair 0 (front-right, hind-left):  d = ( L, -W)
+    diagonal pair 1 (front-left, hind-right):  d = ( L,  W)
+    same-side pair 0 (front-left, hind-left):  d = ( L,  0)
+    same-side pair 1 (front-right, hind-right): d = ( L,  0)
+
+(L, W = Robot.hip_half_length, hip_half_width; the front foot takes the + sign.) With the
+torso at the CoM c and yawed to ψ_j, each diagonal stance foot then lies at c - r below its
+hip (r = c - p^f, the planner's leg vector), so ||r|| is the hip-to-foot distance.
+
+Foot positions here are CONTACT points p_WC (on the ground in stance). The foot frame's
+origin, the sphere's centre, is held `contact_offset` (the sphere radius) above p_WC, so a
+foot placed on flat ground touches it without penetrating.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.solvers import ChooseBestSolver, MakeSolver, MathematicalProgramResult
+
+from drake_locomotion.gait import DIAGONAL, POINT, SAME_SIDE
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.scenario import Robot
+
+# Name of the ROS package that holds the robot models.
+PACKAGE_NAME = "drake_locomotion_models"
+# URL of the quadruped model.
+MODEL_URL = f"package://{PACKAGE_NAME}/quadruped.urdf"
+# Name of the model instance (the URDF's robot name).
+MODEL_NAME = "quadruped"
+# Legs, in the order of every (…, 4, …) array of this module.
+LEG_NAMES = ("front_left", "front_right", "hind_left", "hind_right")
+# Joints of a leg, in their order along the leg; joint names are f"{leg}_{joint}".
+LEG_JOINTS = ("hip_aa", "hip_fe", "knee")
+FRONT_LEFT, FRONT_RIGHT, HIND_LEFT, HIND_RIGHT = range(4)
+
+
+def models_dir() -> Path:
+    """The folder holding package.xml and quadruped.urdf."""
+    return Path(__file__).resolve().parent.parent / "models"
+
+
+def _read_model_constants() -> tuple[np.ndarray, float, float, float]:
+    """Hip offsets p_BH (4, 3) [m], upper and lower leg lengths [m], foot radius [m], as
+    written in the URDF."""
+    root = ET.parse(models_dir() / "quadruped.urdf").getroot()
+    joints = {j.get("name"): j for j in root.findall("joint")}
+
+    def xyz(joint_name: str) -> np.ndarray:
+        return np.array([float(v) for v in joints[joint_name].find("origin").get("xyz").split()])
+
+    hips = np.array([xyz(f"{leg}_hip_aa") for leg in LEG_NAMES])
+    upper = float(-xyz(f"{LEG_NAMES[0]}_knee")[2])
+    lower = float(-xyz(f"{LEG_NAMES[0]}_foot_fixed")[2])
+    links = {link.get("name"): link for link in root.findall("link")}
+    sphere = links[f"{LEG_NAMES[0]}_foot"].find("collision/geometry/sphere")
+    return hips, upper, lower, float(sphere.get("radius"))
+
+
+# Hip positions p_BH in the torso frame B, shape (4, 3), rows in LEG_NAMES order [m].
+HIP_OFFSETS, UPPER_LEG_LENGTH, LOWER_LEG_LENGTH, FOOT_RADIUS = _read_model_constants()
+HIP_OFFSETS.setflags(write=False)
+
+
+def standing_joint_angles(hip_height: float) -> tuple[float, float]:
+    """(hip_fe, knee) [rad] that put a foot's contact point straight below its hip at
+    `hip_height` [m] (hip_aa = 0), on the knee-backward branch (knee < 0)."""
+    d = hip_height - FOOT_RADIUS  # hip to foot-sphere centre [m]
+    l1, l2 = UPPER_LEG_LENGTH, LOWER_LEG_LENGTH
+    cos_knee = (d**2 - l1**2 - l2**2) / (2 * l1 * l2)
+    if not -1.0 <= cos_knee <= 1.0:
+        raise ValueError(f"hip height {hip_height} m is out of the leg's reach")
+    knee = -float(np.arccos(cos_knee))
+    # Foot at angle (hip_fe + knee) below the thigh's line; straight down needs
+    # l1 sin(hip_fe) + l2 sin(hip_fe + knee) = 0.
+    hip_fe = float(np.arctan2(-l2 * np.sin(knee), l1 + l2 * np.cos(knee)))
+    return hip_fe, knee
+
+
+def add_quadruped(plant: MultibodyPlant, parser: Parser | None = None) -> ModelInstanceIndex:
+    """Registers the models package with `parser` (made on `plant` if None), loads the
+    quadruped (floating base), and sets its default posture: standing with the hips
+    0.54 m above flat ground at z = 0."""
+    if parser is None:
+        parser = Parser(plant)
+    package_map = parser.package_map()
+    if not package_map.Contains(PACKAGE_NAME):
+        package_map.AddPackageXml(str(models_dir() / "package.xml"))
+    (model,) = parser.AddModelsFromUrl(MODEL_URL)
+    hip_fe, knee = standing_joint_angles(0.54)
+    for leg in LEG_NAMES:
+        plant.GetJointByName(f"{leg}_hip_aa", model).set_default_angle(0.0)
+        plant.GetJointByName(f"{leg}_hip_fe", model).set_default_angle(hip_fe)
+        plant.GetJointByName(f"{leg}_knee", model).set_default_angle(knee)
+    plant.SetDefaultFloatingBaseBodyPose(
+        plant.GetBodyByName("torso", model), RigidTransform([0.0, 0.0, 0.54])
+    )
+    return model
+
+
+@dataclass
+class FootTrajectories:
+    """Feet and torso sampled at a plan's knots."""
+
+    # Knot times t_k, shape (N+1,) [s].
+    times: np.ndarray
+    # Contact point p_WC of each foot, shape (N+1, 4, 3), legs in LEG_NAMES order [m].
+    feet: np.ndarray
+    # Torso origin p_WB (= the CoM), shape (N+1, 3) [m].
+    torso_position: np.ndarray
+    # Torso yaw ψ (roll = pitch = 0), shape (N+1,) [rad].
+    torso_yaw: np.ndarray
+    # Whether each foot supports on interval [t_k, t_k+1) (all True at the last knot),
+    # shape (N+1, 4) [-].
+    in_stance: np.ndarray
+
+    @property
+    def num_knots(self) -> int:
+        return len(self.times)
+
+
+def _rotate(yaw: float, v_xy) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([c * v_xy[0] - s * v_xy[1], s * v_xy[0] + c * v_xy[1]])
+
+
+def pair_of_step(support: str, parity: int, robot: Robot) -> tuple[tuple[int, int], np.ndarray]:
+    """(front leg, hind leg) of a step's supporting pair and its body-frame half offset d
+    (front foot at p^f + R d, hind foot at p^f - R d) [m]. A point support (biped) is given
+    the diagonal pairs."""
+    L, W = robot.hip_half_length, robot.hip_half_width
+    if support == SAME_SIDE:
+        legs = (FRONT_LEFT, HIND_LEFT) if parity == 0 else (FRONT_RIGHT, HIND_RIGHT)
+        return legs, np.array([L, 0.0])
+    if support not in (DIAGONAL, POINT):
+        raise ValueError(f"unknown support kind '{support}'")
+    if parity == 0:
+        return (FRONT_RIGHT, HIND_LEFT), np.array([L, -W])
+    return (FRONT_LEFT, HIND_RIGHT), np.array([L, W])
+
+
+def _hip_xy(robot: Robot) -> np.ndarray:
+    """Body-frame hip positions (x, y) of Robot's parameters, shape (4, 2) [m]."""
+    L, W = robot.hip_half_length, robot.hip_half_width
+    return np.array([[L, W], [L, -W], [-L, W], [-L, -W]])
+
+
+def _smoothstep(s: float) -> float:
+    """Quintic 10s³ - 15s⁴ + 6s⁵: zero velocity and acceleration at both ends."""
+    return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+
+
+def swing_point(
+    p_start: np.ndarray,
+    p_end: np.ndarray,
+    s: float,
+    swing_height: float,
+    terrain_height_fn: Callable,
+) -> np.ndarray:
+    """Swing foot at phase s ∈ [0, 1] from contact point p_start to p_end [m].
+
+    Horizontal: p_start + σ(s) (p_end - p_start), σ the quintic smoothstep. Vertical:
+    z = z_0 + (z_top - z_0) sin(π s) for s ≤ 1/2 and z_1 + (z_top - z_1) sin(π s) after,
+    z_top = max(z_0, z_1) + swing_height (C¹ at the apex), then lifted to at least
+    f_terr(x, y) + swing_height sin(π s) so that the arc clears the terrain beneath it.
+    """
+    xy = p_start[:2] + _smoothstep(s) * (p_end[:2] - p_start[:2])
+    z_top = max(p_start[2], p_end[2]) + swing_height
+    z_from = p_start[2] if s <= 0.5 else p_end[2]
+    lift = np.sin(np.pi * s)
+    z = z_from + (z_top - z_from) * lift
+    z = max(z, float(terrain_height_fn(xy[0], xy[1])) + swing_height * lift)
+    return np.array([xy[0], xy[1], z])
+
+
+def feet_from_plan(
+    plan: Plan,
+    robot: Robot,
+    swing_height: float,
+    terrain_height_fn: Callable,
+) -> FootTrajectories:
+    """The four feet and the torso at each knot of `plan`.
+
+    Step j's pair stands at p^f_j ± R_z(ψ_j) d (see `pair_of_step`), each foot at the
+    terrain height f_terr(x, y) of its own position. Before the first step all four feet
+    stand under their hips around `plan.initial_foothold` (heading ψ_0); after the last
+    step the feet not in the last stance land under their hips around the final CoM
+    (heading of the last step). A foot out of stance (including every foot in an aerial
+    interval) swings on `swing_point` from where it last stood to where it stands next,
+    lifted `swing_height` [m]. The torso is at the CoM with the yaw of the current step.
+
+    A foot in stance from knot 0 stands at its step-0 place from knot 0 on, and a foot in
+    two consecutive steps (the shared foot at a trot-pace transition) moves to its new
+    place at the transition knot: the plan leaves it no time to swing.
+    """
+    n = plan.num_samples
+    times = np.asarray(plan.times, dtype=float)
+    step_of_sample = np.asarray(plan.step_of_sample, dtype=int)
+    num_steps = len(plan.footholds)
+    if num_steps == 0:
+        raise ValueError("the plan has no steps")
+
+    def terrain_z(xy) -> float:
+        return float(terrain_height_fn(xy[0], xy[1]))
+
+    def on_ground(xy) -> np.ndarray:
+        return np.array([xy[0], xy[1], terrain_z(xy)])
+
+    # Step of each knot, for the torso yaw: the supporting step, or during an aerial
+    # interval the step before it (step 0 before any stance); the last step at knot N.
+    current = np.maximum.accumulate(step_of_sample)
+    current = np.maximum(current, 0)
+    current = np.append(current, current[-1] if n else 0)
+
+    # Stance windows per leg: (first knot, last knot, contact point); the leg supports
+    # on intervals first..last-1 and stands still at knots first..last.
+    windows: list[list[tuple[int, int, np.ndarray]]] = [[] for _ in LEG_NAMES]
+    for j in range(num_steps):
+        samples = np.flatnonzero(step_of_sample == j)
+        if len(samples) == 0:
+            continue
+        (front, hind), d = pair_of_step(plan.supports[j], j % 2, robot)
+        offset = _rotate(float(plan.headings[j]), d)
+        p = np.asarray(plan.footholds[j], dtype=float)
+        first, last = int(samples[0]), int(samples[-1]) + 1
+        windows[front].append((first, last, on_ground(p[:2] + offset)))
+        windows[hind].append((first, last, on_ground(p[:2] - offset)))
+
+    hip_xy = _hip_xy(robot)
+    psi_0 = float(plan.headings[0])
+    psi_end = float(plan.headings[current[-1]])
+    p_init = np.asarray(plan.initial_foothold, dtype=float)[:2]
+    c_end = np.asarray(plan.com_position[-1], dtype=float)[:2]
+
+    feet = np.zeros((n + 1, 4, 3))
+    in_stance = np.zeros((n + 1, 4), dtype=bool)
+    for i in range(4):
+        seq = list(windows[i])
+        if not seq or seq[0][0] > 0:
+            seq.insert(0, (0, 0, on_ground(p_init + _rotate(psi_0, hip_xy[i]))))
+        if seq[-1][1] < n:
+            seq.append((n, n, on_ground(c_end + _rotate(psi_end, hip_xy[i]))))
+        for first, last, p in seq:
+            feet[first : last + 1, i] = p
+            in_stance[first:last, i] = True
+        for (_, a, p_a), (b, _, p_b) in zip(seq[:-1], seq[1:], strict=True):
+            for k in range(a + 1, b):
+                s = (times[k] - times[a]) / (times[b] - times[a])
+                feet[k, i] = swing_point(p_a, p_b, s, swing_height, terrain_height_fn)
+    in_stance[n] = True
+
+    return FootTrajectories(
+        times=times.copy(),
+        feet=feet,
+        torso_position=np.asarray(plan.com_position, dtype=float).copy(),
+        torso_yaw=np.asarray(plan.headings, dtype=float)[current],
+        in_stance=in_stance,
+    )
+
+
+class LegIk:
+    """Whole-body inverse kinematics of the quadruped with the torso pose given.
+
+    One `InverseKinematics` program, built once: q = [q_WB (quaternion wxyz, xyz), the
+    twelve joint angles]; a bounding box pins q_WB to the requested torso pose; four
+    position constraints p_WF = p_WC + contact_offset ẑ hold each foot frame F over its
+    target contact point C; the plant's joint limits bound the joints; a small cost
+    pulls the joints toward the standing posture, to pick a solution when a leg has
+    slack. Each solve updates the bounds in place and is warm-started from the last
+    solution that reached every foot.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant | None = None,
+        *,
+        tolerance: float = 0.01,
+        contact_offset: float = FOOT_RADIUS,
+        posture_weight: float = 1e-3,
+    ):
+        """`plant`: a finalized plant holding only the quadruped with a floating torso
+        (one is built if None). `tolerance` [m]: a foot farther than this from its target
+        is reported unreachable. `contact_offset` [m]: height of the foot frame's origin
+        above the contact point. `posture_weight` [1/rad²]: weight of the posture cost."""
+        if plant is None:
+            plant = MultibodyPlant(time_step=0.0)
+            add_quadruped(plant)
+            plant.Finalize()
+        self._plant = plant
+        self._tolerance = float(tolerance)
+        self._contact_offset = float(contact_offset)
+        model = plant.GetModelInstanceByName(MODEL_NAME)
+        torso = plant.GetBodyByName("torso", model)
+        if not torso.is_floating_base_body():
+            raise ValueError("the quadruped's torso must be a floating base")
+        self._torso_start = torso.floating_positions_start()
+        self._foot_frames = [plant.GetFrameByName(f"{leg}_foot", model) for leg in LEG_NAMES]
+        # Position index of each leg's joints, shape (4, 3), in LEG_JOINTS order.
+        self._joint_index = np.array(
+            [
+                [plant.GetJointByName(f"{leg}_{j}", model).position_start() for j in LEG_JOINTS]
+                for leg in LEG_NAMES
+            ]
+        )
+        self._fk_context = plant.CreateDefaultContext()
+
+        self._ik = InverseKinematics(plant, with_joint_limits=True)
+        prog = self._ik.get_mutable_prog()
+        q = self._ik.q()
+        self._q_nominal = plant.GetDefaultPositions()
+        hip_fe, knee = standing_joint_angles(0.54)
+        self._q_nominal[self._joint_index] = [0.0, hip_fe, knee]
+        torso_q = self._torso_q(np.array([0.0, 0.0, 0.54]), 0.0)
+        self._torso_binding = prog.AddBoundingBoxConstraint(
+            torso_q, torso_q, q[self._torso_start : self._torso_start + 7]
+        )
+        self._foot_bindings = []
+        for frame in self._foot_frames:
+            p = np.zeros(3)
+            self._foot_bindings.append(
+                self._ik.AddPositionConstraint(frame, np.zeros(3), plant.world_frame(), p, p)
+            )
+        joints = self._joint_index.ravel()
+        prog.AddQuadraticErrorCost(
+            posture_weight * np.eye(len(joints)), self._q_nominal[joints], q[joints]
+        )
+        self._solver = MakeSolver(ChooseBestSolver(prog))
+        self._result = MathematicalProgramResult()
+        self._q_guess = self._q_nominal.copy()
+        self._lower = plant.GetPositionLowerLimits()
+        self._upper = plant.GetPositionUpperLimits()
+
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
+    @property
+    def tolerance(self) -> float:
+        """Foot error above which a target counts as unreachable [m]."""
+        return self._tolerance
+
+    @property
+    def joint_position_indices(self) -> np.ndarray:
+        """Index in q of each leg's (hip_aa, hip_fe, knee), shape (4, 3) [-]."""
+        return self._joint_index.copy()
+
+    @property
+    def nominal_positions(self) -> np.ndarray:
+        """Standing posture q (hips 0.54 m above the feet), shape (nq,)."""
+        return self._q_nominal.copy()
+
+    def reset(self) -> None:
+        """Warm-starts the next solve from the standing posture."""
+        self._q_guess = self._q_nominal.copy()
+
+    def _torso_q(self, torso_position, torso_yaw: float) -> np.ndarray:
+        half = 0.5 * float(torso_yaw)
+        return np.concatenate(
+            [[np.cos(half), 0.0, 0.0, np.sin(half)], np.asarray(torso_position, dtype=float)]
+        )
+
+    def foot_positions(self, q: np.ndarray) -> np.ndarray:
+        """Contact points p_WC = p_WF - contact_offset ẑ of the four feet at q, (4, 3) [m]."""
+        self._plant.SetPositions(self._fk_context, q)
+        out = np.array(
+            [
+                self._plant.CalcPointsPositions(
+                    self._fk_context, frame, np.zeros(3), self._plant.world_frame()
+                ).ravel()
+                for frame in self._foot_frames
+            ]
+        )
+        out[:, 2] -= self._contact_offset
+        return out
+
+    def solve_feet(self, torso_position, torso_yaw: float, feet) -> tuple[np.ndarray, np.ndarray]:
+        """Like `solve`, returning each foot's error ||p_WC(q) - target||, shape (4,) [m]."""
+        feet = np.asarray(feet, dtype=float).reshape(4, 3)
+        torso_q = self._torso_q(torso_position, torso_yaw)
+        self._torso_binding.evaluator().set_bounds(torso_q, torso_q)
+        for binding, target in zip(self._foot_bindings, feet, strict=True):
+            p_WF = target + [0.0, 0.0, self._contact_offset]
+            binding.evaluator().set_bounds(p_WF, p_WF)
+        guess = self._q_guess.copy()
+        guess[self._torso_start : self._torso_start + 7] = torso_q
+        self._solver.Solve(self._ik.prog(), guess, None, self._result)
+        q = self._result.GetSolution(self._ik.q())
+        errors = np.linalg.norm(self.foot_positions(q) - feet, axis=1)
+        within_limits = np.all(q >= self._lower - 1e-6) and np.all(q <= self._upper + 1e-6)
+        if errors.max() <= self._tolerance and within_limits:
+            self._q_guess = q.copy()
+        return q, errors
+
+    def solve(self, torso_position, torso_yaw: float, feet) -> tuple[np.ndarray, float]:
+        """Joint positions q (nq,) that put the contact points of the feet (4, 3) [m], in
+        LEG_NAMES order, on their targets with the torso at `torso_position` [m] and yawed
+        `torso_yaw` [rad]; and the largest foot error [m]. The solver's q is returned as
+        is, also when a foot is out of reach."""
+        q, errors = self.solve_feet(torso_position, torso_yaw, feet)
+        return q, float(errors.max())
+
+    def solve_trajectory(
+        self, trajectories: FootTrajectories
+    ) -> tuple[np.ndarray, np.ndarray, list[tuple[int, str]]]:
+        """q at every knot, shape (N+1, nq); foot errors, shape (N+1, 4) [m]; and every
+        (knot, leg name) whose foot ends farther than `tolerance` from its target."""
+        n = trajectories.num_knots
+        q_traj = np.zeros((n, self._plant.num_positions()))
+        errors = np.zeros((n, 4))
+        for k in range(n):
+            q_traj[k], errors[k] = self.solve_feet(
+                trajectories.torso_position[k], trajectories.torso_yaw[k], trajectories.feet[k]
+            )
+        unreachable = [
+            (int(k), LEG_NAMES[i])
+            for k, i in zip(*np.nonzero(errors > self._tolerance), strict=True)
+        ]
+        return q_traj, errors, unreachable
+
+
+__all__ = [
+    "FOOT_RADIUS",
+    "HIP_OFFSETS",
+    "LEG_JOINTS",
+    "LEG_NAMES",
+    "LOWER_LEG_LENGTH",
+    "MODEL_NAME",
+    "MODEL_URL",
+    "PACKAGE_NAME",
+    "UPPER_LEG_LENGTH",
+    "FootTrajectories",
+    "LegIk",
+    "add_quadruped",
+    "feet_from_plan",
+    "models_dir",
+    "pair_of_step",
+    "standing_joint_angles",
+    "swing_point",
+]

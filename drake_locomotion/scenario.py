@@ -1,0 +1,552 @@
+"""The scenario tree: every input of the planners, the MPC and the simulation.
+
+A scenario file is a YAML mapping from scenario names to `Scenario` nodes. It is read
+only through `load_scenario`, which checks the raw YAML against this tree first (so that
+an unknown field or a wrong type is reported with its path), then builds the dataclasses
+with `pydrake.common.yaml.yaml_load_typed`, then checks physical consistency. Every field
+carries its unit. A scenario is not edited after loading: derived scenarios are made with
+`dataclasses.replace` or with `--scenario_text` overrides at load time.
+"""
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+SOLVER_NAMES = ("sqp", "snopt", "ipopt")
+GAIT_KINDS = ("walking_trot", "flying_trot", "pace", "biped")
+TERRAIN_KINDS = ("flat", "slope", "step", "height_map")
+OBSTACLE_KINDS = ("vertical", "horizontal")
+
+
+class ScenarioError(Exception):
+    """A bad scenario: the message names the file and the field or the cause."""
+
+
+@dataclass
+class Robot:
+    """The point-mass robot: mass, leg and step reach, CoP box (paper Sec. 2-3)."""
+
+    # Total mass m of the robot [kg].
+    mass: float = 40.0
+    # Nominal CoM height above the supporting foothold r̃^z (Eq. 6) [m]; the paper uses
+    # the hip height, 0.54 m.
+    nominal_com_height: float = 0.54
+    # Lower leg length bound r_low of ||c - p^f|| (Eq. 9) [m].
+    leg_length_min: float = 0.45
+    # Upper leg length bound r_upp of ||c - p^f|| (Eq. 9) [m].
+    leg_length_max: float = 0.62
+    # Step length box l^{df} of p^f_{j+1} - p^f_j along the heading (Eq. 10) [m].
+    step_forward_min: float = -0.15
+    # Upper forward step length [m].
+    step_forward_max: float = 0.35
+    # Lateral step length bounds, across the heading (Eq. 10) [m].
+    step_lateral_min: float = -0.10
+    # Upper lateral step length [m].
+    step_lateral_max: float = 0.10
+    # CoP box l^p around the foothold, along the heading (Eq. 12) [m].
+    cop_forward_min: float = -0.05
+    # Upper forward CoP offset [m].
+    cop_forward_max: float = 0.05
+    # CoP box across the heading (Eq. 12) [m].
+    cop_lateral_min: float = -0.03
+    # Upper lateral CoP offset [m].
+    cop_lateral_max: float = 0.03
+    # Half the distance between front and hind hips, along the body [m]; sets the trot
+    # and pace lines r_trot (Eq. 13).
+    hip_half_length: float = 0.30
+    # Half the distance between left and right hips, across the body [m].
+    hip_half_width: float = 0.15
+    # Coulomb friction coefficient of the linearized friction pyramid [-]; 0 disables it.
+    friction_coefficient: float = 0.8
+    # CoM height bounds above the supporting foothold (Eq. 8) [m].
+    com_height_min: float = 0.40
+    # Upper CoM height above the supporting foothold [m].
+    com_height_max: float = 0.62
+    # Bound on each horizontal CoM velocity component (Eq. 8) [m/s].
+    com_speed_max: float = 1.5
+    # Bound on each CoM acceleration component in stance (Eq. 8) [m/s²].
+    com_acceleration_max: float = 15.0
+
+
+@dataclass
+class GaitSegment:
+    """A run of steps of one gait; segments follow each other in order."""
+
+    # One of walking_trot, flying_trot, pace, biped.
+    kind: str = "walking_trot"
+    # Number of steps in this segment [-].
+    steps: int = 8
+    # Stance (support) duration of each step [s] (Table 1: walk 0.5, jump 0.4).
+    stance_duration: float = 0.5
+    # Aerial (flight) duration after each stance [s]; > 0 only for flying_trot (Table 1:
+    # 0.3).
+    aerial_duration: float = 0.0
+
+
+@dataclass
+class Gait:
+    """The contact schedule (paper Table 1), written as a list of segments."""
+
+    # The segments, in time order; a transition is a change of segment.
+    segments: typing.List[GaitSegment] = field(default_factory=lambda: [GaitSegment()])
+
+
+@dataclass
+class Terrain:
+    """The ground height f_terr(x, y) of Eq. (15)."""
+
+    # One of flat, slope, step, height_map.
+    kind: str = "flat"
+    # Height of the flat ground and of the slope at the origin [m].
+    height: float = 0.0
+    # Slope angle, rising along slope_direction_deg [deg].
+    slope_angle_deg: float = 0.0
+    # Direction in which the slope rises, from the x axis [deg].
+    slope_direction_deg: float = 0.0
+    # Height of the step above `height` [m] (the paper's step is 0.23 m).
+    step_height: float = 0.0
+    # Position of the step edge along x [m]; the ground is higher for x > step_x.
+    step_x: float = 1.0
+    # Footholds keep at least this distance from the step edge in the planner [m].
+    step_edge_margin: float = 0.05
+    # Height map: grid origin (x, y) [m].
+    map_origin: typing.List[float] = field(default_factory=lambda: [0.0, 0.0])
+    # Height map: grid spacing [m].
+    map_spacing: float = 0.25
+    # Height map: heights [m], heights[i][j] at (origin_x + i·spacing, origin_y +
+    # j·spacing); bilinear in between, clamped at the edges.
+    map_heights: typing.List[typing.List[float]] = field(default_factory=list)
+
+
+@dataclass
+class Obstacle:
+    """A cylinder obstacle of Eq. (16-17)."""
+
+    # vertical (axis along z: CoM and footholds kept out in x-y) or horizontal (axis
+    # along y: CoM kept out in x-z).
+    kind: str = "vertical"
+    # Vertical: axis position (x, y); horizontal: axis position (x, z) [m].
+    center: typing.List[float] = field(default_factory=lambda: [1.0, 0.0])
+    # Cylinder radius r_obs [m].
+    radius: float = 0.1
+    # Security radius r_sec added to r_obs [m].
+    security_radius: float = 0.05
+    # False: the long-term planner does not know this obstacle; only the MPC sees it.
+    known_to_planner: bool = True
+
+
+@dataclass
+class Task:
+    """Where the robot starts and where it must stop (Eq. 18-19)."""
+
+    # CoM start position (x, y) [m]; the CoM starts at rest at the nominal height.
+    start: typing.List[float] = field(default_factory=lambda: [0.0, 0.0])
+    # CoM target position (x, y) [m].
+    target: typing.List[float] = field(default_factory=lambda: [2.0, 0.0])
+    # Half-size of the final CoM position box c_F (Eq. 19) [m].
+    final_position_tolerance: float = 0.005
+    # Half-size of the final CoM velocity box ċ_F (Eq. 18) [m/s].
+    final_velocity_tolerance: float = 0.05
+    # Desired walking speed along the heading ṽ^x (Eq. 4) [m/s]; 0 means the distance
+    # divided by the planned duration.
+    desired_speed: float = 0.0
+
+
+@dataclass
+class CostWeights:
+    """Weights ω of the least-squares costs (Eq. 3-6), each integrated over time."""
+
+    # CoM velocity along the heading against the desired speed (Eq. 4) [s/m²].
+    forward_velocity: float = 1.0
+    # CoM velocity across the heading (Eq. 4) [s/m²].
+    lateral_velocity: float = 1.0
+    # Vertical CoM velocity (Eq. 4) [s/m²].
+    vertical_velocity: float = 1.0
+    # CoM acceleration (Eq. 4) [s³/m²].
+    acceleration: float = 0.01
+    # CoP alignment ||r × (c̈ - g)||² per unit mass (Eq. 5) [s³/m⁴].
+    cop: float = 1.0
+    # CoM height above the support against the nominal height (Eq. 6) [1/(m² s)].
+    com_height: float = 50.0
+
+
+@dataclass
+class Solver:
+    """The nonlinear programming solver; the solver is data."""
+
+    # sqp (this package's SQP on Drake's QP solvers, exact curvature), snopt or ipopt.
+    name: str = "sqp"
+    # Options handed to the solver as Drake SolverOptions (for sqp, its own options:
+    # max_iterations, tolerance, qp_solver).
+    options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(
+        default_factory=dict
+    )
+
+
+@dataclass
+class Planner:
+    """The long-term program's discretization."""
+
+    # Sampling interval T of the CoM trajectory (Eq. 20) [s].
+    sample_interval: float = 0.05
+
+
+@dataclass
+class VectorField:
+    """The vector field guidance of Eq. (22-25)."""
+
+    # Largest convergence speed v_C [m/s].
+    convergence_speed: float = 0.3
+    # Convergence ratio κ >= 1 [-].
+    convergence_ratio: float = 1.0
+    # Convergence space half-width d [m]; |ε| > d halts the robot and re-plans.
+    convergence_distance: float = 0.3
+
+
+@dataclass
+class Mpc:
+    """The receding-horizon program of Sec. 4."""
+
+    # Horizon length in steps [-] (the paper: 3).
+    horizon_steps: int = 3
+    # The MPC's own solver; same names as the long-term solver.
+    solver: Solver = field(
+        default_factory=lambda: Solver(
+            name="sqp", options={"max_iterations": 3, "tolerance": 1e-4}
+        )
+    )
+    # Consecutive failed solves after which the robot halts and re-plans [-].
+    max_consecutive_failures: int = 3
+
+
+@dataclass
+class Push:
+    """One push: a constant extra CoM acceleration over a window."""
+
+    # First and last step index (0-based) during which the push acts; used when
+    # time_window is empty.
+    steps: typing.List[int] = field(default_factory=list)
+    # Start and end time [s]; overrides `steps` when given.
+    time_window: typing.List[float] = field(default_factory=list)
+    # Extra CoM acceleration (x, y, z) [m/s²]; the force is mass times this.
+    acceleration: typing.List[float] = field(default_factory=lambda: [0.3, 0.0, 0.0])
+
+
+@dataclass
+class Simulation:
+    """The closed-loop run of apps/simulate.py."""
+
+    # point_mass or multibody.
+    plant: str = "point_mass"
+    # Pushes applied to the robot, in any order.
+    pushes: typing.List[Push] = field(default_factory=list)
+    # Longest simulated time [s].
+    time_limit: float = 40.0
+    # Target reached when the CoM is within this distance of it [m] ...
+    target_tolerance: float = 0.05
+    # ... and slower than this [m/s].
+    stop_speed: float = 0.05
+    # Discrete time step of the multibody plant [s].
+    multibody_time_step: float = 0.001
+    # Swing foot lift height above the terrain [m].
+    swing_height: float = 0.08
+
+
+@dataclass
+class Scenario:
+    """One complete task: robot, gait, terrain, obstacles, costs, solvers, run."""
+
+    robot: Robot = field(default_factory=Robot)
+    gait: Gait = field(default_factory=Gait)
+    terrain: Terrain = field(default_factory=Terrain)
+    obstacles: typing.List[Obstacle] = field(default_factory=list)
+    task: Task = field(default_factory=Task)
+    costs: CostWeights = field(default_factory=CostWeights)
+    solver: Solver = field(default_factory=Solver)
+    planner: Planner = field(default_factory=Planner)
+    vector_field: VectorField = field(default_factory=VectorField)
+    mpc: Mpc = field(default_factory=Mpc)
+    simulation: Simulation = field(default_factory=Simulation)
+
+
+# ----------------------------------------------------------------------------------
+# Loading.
+
+
+def _type_name(t) -> str:
+    return getattr(t, "__name__", str(t))
+
+
+def _check_node(value, schema, path: str) -> None:
+    """Raises ScenarioError naming `path` where raw YAML `value` does not fit `schema`."""
+    origin = typing.get_origin(schema)
+    args = typing.get_args(schema)
+    if dataclasses.is_dataclass(schema):
+        if value is None:
+            return
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{path}: expected a mapping, got {value!r}")
+        hints = typing.get_type_hints(schema)
+        for key, item in value.items():
+            if key not in hints:
+                known = ", ".join(hints)
+                raise ScenarioError(f"{path}.{key}: unknown field (known: {known})")
+            _check_node(item, hints[key], f"{path}.{key}")
+        return
+    if origin is typing.Union:
+        if value is None and type(None) in args:
+            return
+        errors = []
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                _check_node(value, arg, path)
+                return
+            except ScenarioError as e:
+                errors.append(str(e))
+        raise ScenarioError(errors[0] if len(errors) == 1 else f"{path}: {value!r} fits none of {args}")
+    if origin in (list, typing.List):
+        if not isinstance(value, list):
+            raise ScenarioError(f"{path}: expected a list, got {value!r}")
+        for i, item in enumerate(value):
+            _check_node(item, args[0], f"{path}[{i}]")
+        return
+    if origin in (dict, typing.Dict):
+        if not isinstance(value, dict):
+            raise ScenarioError(f"{path}: expected a mapping, got {value!r}")
+        for key, item in value.items():
+            _check_node(item, args[1], f"{path}.{key}")
+        return
+    if schema is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{path}: expected a number, got {value!r}")
+        return
+    if schema is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{path}: expected an integer, got {value!r}")
+        return
+    if schema is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{path}: expected true or false, got {value!r}")
+        return
+    if schema is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{path}: expected a string, got {value!r}")
+        return
+    raise ScenarioError(f"{path}: unsupported schema type {_type_name(schema)}")
+
+
+def _merge(base: dict, override: dict) -> dict:
+    out = dict(base)
+    for key, item in override.items():
+        if isinstance(item, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], item)
+        else:
+            out[key] = item
+    return out
+
+
+def _parse_yaml(text: str, where: str):
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        line = f" line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+        raise ScenarioError(f"{where}:{line}: malformed YAML: {problem}") from None
+
+
+def scenario_names(scenario_file: str | Path) -> list[str]:
+    """The names of the scenarios in a file."""
+    path = Path(scenario_file)
+    raw = _read_file(path)
+    return list(raw)
+
+
+def _read_file(path: Path) -> dict:
+    if not path.is_file():
+        raise ScenarioError(f"{path}: no such scenario file")
+    raw = _parse_yaml(path.read_text(), str(path))
+    if not isinstance(raw, dict) or not raw:
+        raise ScenarioError(f"{path}: expected a mapping from scenario names to scenarios")
+    return raw
+
+
+def resolve_scenario_name(scenario_file: str | Path, scenario_name: str | None) -> str:
+    """The scenario that `scenario_name` picks in the file: the only one, or the one
+    named after the file's stem when no name is given."""
+    path = Path(scenario_file)
+    raw = _read_file(path)
+    if scenario_name is None:
+        if len(raw) == 1:
+            return next(iter(raw))
+        if path.stem in raw:
+            return path.stem
+        raise ScenarioError(
+            f"{path}: holds several scenarios ({', '.join(raw)}); pick one with --scenario_name"
+        )
+    if scenario_name not in raw:
+        raise ScenarioError(f"{path}: no scenario named '{scenario_name}' (has: {', '.join(raw)})")
+    return scenario_name
+
+
+def load_scenario(
+    scenario_file: str | Path | None = None,
+    scenario_name: str | None = None,
+    scenario_text: str = "{}",
+    solver_name: str | None = None,
+) -> Scenario:
+    """Loads, checks and returns one scenario.
+
+    `scenario_file` holds named scenarios; `scenario_name` picks one (see
+    `resolve_scenario_name`). `scenario_text` is YAML merged over the chosen scenario
+    (e.g. "{task: {target: [3, 0]}}"); `solver_name` then overrides solver.name. Raises
+    ScenarioError with a one-line message naming the file and the field.
+    """
+    where = "<defaults>"
+    node: dict = {}
+    if scenario_file is not None:
+        path = Path(scenario_file)
+        scenario_name = resolve_scenario_name(path, scenario_name)
+        node = _read_file(path)[scenario_name] or {}
+        where = f"{path}: {scenario_name}"
+    override = _parse_yaml(scenario_text or "{}", "--scenario_text") or {}
+    if not isinstance(override, dict):
+        raise ScenarioError(f"--scenario_text: expected a mapping, got {override!r}")
+    if solver_name is not None:
+        override = _merge(override, {"solver": {"name": solver_name}})
+    for source, data in ((where, node), ("--scenario_text", override)):
+        try:
+            _check_node(data, Scenario, "scenario")
+        except ScenarioError as e:
+            raise ScenarioError(f"{source}: {str(e).removeprefix('scenario.')}") from None
+    merged = _merge(node, override)
+    try:
+        scenario = yaml_load_typed(
+            schema=Scenario, data=yaml.safe_dump(merged), allow_schema_with_no_yaml=True
+        )
+    except Exception as e:  # noqa: BLE001 - any loader failure is a bad scenario
+        message = (str(e).strip().splitlines() or [type(e).__name__])[0]
+        raise ScenarioError(f"{where}: {message}") from None
+    try:
+        validate_scenario(scenario)
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+    return scenario
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise ScenarioError(message)
+
+
+def validate_scenario(s: Scenario) -> None:
+    """Checks physical consistency; raises ScenarioError naming the field."""
+    r = s.robot
+    _require(r.mass > 0, f"robot.mass: must be positive, got {r.mass}")
+    _require(
+        0 < r.leg_length_min < r.leg_length_max,
+        "robot.leg_length_min/leg_length_max: need 0 < min < max",
+    )
+    _require(
+        r.com_height_min < r.nominal_com_height < r.com_height_max,
+        "robot.nominal_com_height: must lie between com_height_min and com_height_max",
+    )
+    _require(
+        r.nominal_com_height <= r.leg_length_max,
+        "robot.nominal_com_height: longer than leg_length_max",
+    )
+    for a, b in (
+        ("step_forward_min", "step_forward_max"),
+        ("step_lateral_min", "step_lateral_max"),
+        ("cop_forward_min", "cop_forward_max"),
+        ("cop_lateral_min", "cop_lateral_max"),
+    ):
+        _require(getattr(r, a) < getattr(r, b), f"robot.{a}: must be below {b}")
+    _require(r.friction_coefficient >= 0, "robot.friction_coefficient: must be >= 0")
+    _require(len(s.gait.segments) > 0, "gait.segments: needs at least one segment")
+    for i, seg in enumerate(s.gait.segments):
+        p = f"gait.segments[{i}]"
+        _require(seg.kind in GAIT_KINDS, f"{p}.kind: unknown gait '{seg.kind}' (expected one of {', '.join(GAIT_KINDS)})")
+        _require(seg.steps >= 1, f"{p}.steps: must be >= 1")
+        _require(seg.stance_duration > 0, f"{p}.stance_duration: must be positive")
+        _require(seg.aerial_duration >= 0, f"{p}.aerial_duration: must be >= 0")
+        if seg.kind == "flying_trot":
+            _require(seg.aerial_duration > 0, f"{p}.aerial_duration: a flying_trot needs an aerial phase")
+    T = s.planner.sample_interval
+    _require(T > 0, "planner.sample_interval: must be positive")
+    for i, seg in enumerate(s.gait.segments):
+        for name in ("stance_duration", "aerial_duration"):
+            d = getattr(seg, name)
+            _require(
+                abs(d / T - round(d / T)) < 1e-6,
+                f"gait.segments[{i}].{name}: {d} s is not a multiple of planner.sample_interval {T} s",
+            )
+    t = s.terrain
+    _require(t.kind in TERRAIN_KINDS, f"terrain.kind: unknown terrain '{t.kind}' (expected one of {', '.join(TERRAIN_KINDS)})")
+    if t.kind == "height_map":
+        _require(
+            len(t.map_heights) >= 2 and all(len(row) == len(t.map_heights[0]) >= 2 for row in t.map_heights),
+            "terrain.map_heights: needs a rectangular grid of at least 2 x 2",
+        )
+        _require(len(t.map_origin) == 2, "terrain.map_origin: needs (x, y)")
+        _require(t.map_spacing > 0, "terrain.map_spacing: must be positive")
+    if t.kind == "step":
+        _require(t.step_edge_margin >= 0, "terrain.step_edge_margin: must be >= 0")
+    for name in ("start", "target"):
+        _require(len(getattr(s.task, name)) == 2, f"task.{name}: needs (x, y)")
+    _require(s.task.final_position_tolerance > 0, "task.final_position_tolerance: must be positive")
+    _require(s.task.final_velocity_tolerance >= 0, "task.final_velocity_tolerance: must be >= 0")
+    for name in ("name",):
+        _require(
+            s.solver.name in SOLVER_NAMES,
+            f"solver.{name}: unknown solver '{s.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
+        )
+        _require(
+            s.mpc.solver.name in SOLVER_NAMES,
+            f"mpc.solver.{name}: unknown solver '{s.mpc.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
+        )
+    for i, ob in enumerate(s.obstacles):
+        p = f"obstacles[{i}]"
+        _require(ob.kind in OBSTACLE_KINDS, f"{p}.kind: unknown obstacle '{ob.kind}' (expected vertical or horizontal)")
+        _require(len(ob.center) == 2, f"{p}.center: needs two coordinates")
+        _require(ob.radius > 0, f"{p}.radius: must be positive")
+        _require(ob.security_radius >= 0, f"{p}.security_radius: must be >= 0")
+        if ob.kind == "vertical":
+            R = ob.radius + ob.security_radius
+            for name in ("start", "target"):
+                q = getattr(s.task, name)
+                _require(
+                    math.hypot(q[0] - ob.center[0], q[1] - ob.center[1]) > R,
+                    f"task.{name}: {q} lies inside {p} (radius + security radius {R} m)",
+                )
+    vf = s.vector_field
+    _require(vf.convergence_ratio >= 1, "vector_field.convergence_ratio: must be >= 1")
+    _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
+    _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
+    _require(s.simulation.plant in ("point_mass", "multibody"), f"simulation.plant: unknown plant '{s.simulation.plant}' (expected point_mass or multibody)")
+    for i, push in enumerate(s.simulation.pushes):
+        _require(len(push.acceleration) == 3, f"simulation.pushes[{i}].acceleration: needs (x, y, z)")
+        _require(
+            len(push.time_window) in (0, 2) and len(push.steps) in (0, 1, 2)
+            and (push.time_window or push.steps),
+            f"simulation.pushes[{i}]: needs time_window [t0, t1] or steps [first, last]",
+        )
+    # Reachability: the steps must be able to cover the distance.
+    dx = s.task.target[0] - s.task.start[0]
+    dy = s.task.target[1] - s.task.start[1]
+    distance = math.hypot(dx, dy)
+    steps = sum(seg.steps for seg in s.gait.segments)
+    reach = (steps + 1) * r.step_forward_max
+    _require(
+        distance <= reach,
+        f"task.target: {s.task.target} is {distance:.2f} m away but {steps} steps of at "
+        f"most {r.step_forward_max} m reach {reach:.2f} m (add steps or lengthen "
+        "robot.step_forward_max)",
+    )

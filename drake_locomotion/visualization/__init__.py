@@ -1,0 +1,1 @@
+"""Figures (matplotlib, PNG) and Meshcat scenes of plans, runs and environments."""
