@@ -1,7 +1,8 @@
 """The contact schedule: which samples are in stance, on which step, on which support.
 
 A step j is a stance phase on foothold p^f_j (fixed for the step, Eq. 11), optionally
-followed by an aerial phase (flying trot, Table 1). Sample k covers the interval
+followed by an aerial phase (flying trot, Table 1); the last step of a plan has no
+aerial phase, so that every plan ends standing. Sample k covers the interval
 [k T, (k+1) T); its acceleration c̈_k is constant over it.
 """
 
@@ -64,6 +65,16 @@ class Schedule:
     def stance(self) -> np.ndarray:
         return self.step_of_sample >= 0
 
+    def stance_knots(self) -> list[tuple[int, int]]:
+        """(knot k, step j) for every knot at which step j supports: its stance knots
+        stance_begin..stance_end (both steps at a support exchange)."""
+        return [
+            (k, step.index)
+            for step in self.steps
+            if step.stance_end > step.stance_begin
+            for k in range(step.stance_begin, step.stance_end + 1)
+        ]
+
     @property
     def times(self) -> np.ndarray:
         """Knot times t_0 .. t_N [s]."""
@@ -84,11 +95,14 @@ def build_schedule(gait: Gait, dt: float) -> Schedule:
     step_of_sample: list[int] = []
     last: list[int] = []
     k = 0
+    total = sum(seg.steps for seg in gait.segments)
     for seg in gait.segments:
         n_stance = int(round(seg.stance_duration / dt))
-        n_aerial = int(round(seg.aerial_duration / dt))
         for _ in range(seg.steps):
             j = len(steps)
+            # The plan ends in stance: no flight after the very last step (there would
+            # be no foothold to land on).
+            n_aerial = int(round(seg.aerial_duration / dt)) if j < total - 1 else 0
             steps.append(
                 Step(
                     index=j,
@@ -127,3 +141,19 @@ def support_line(step: Step, robot: Robot, heading: float) -> np.ndarray:
         return np.zeros(3)
     c, s = np.cos(heading), np.sin(heading)
     return np.array([c * body[0] - s * body[1], s * body[0] + c * body[1], 0.0])
+
+
+def schedule_from_steps(steps: list[tuple[int, int, str, str, int]], dt: float) -> Schedule:
+    """A schedule from explicit steps (stance samples, aerial samples, gait kind, support,
+    pair), in order; a step may have no stance samples left (an MPC horizon that starts
+    in flight)."""
+    out = []
+    step_of_sample: list[int] = []
+    last: list[int] = []
+    k = 0
+    for j, (n_stance, n_aerial, kind, support, pair) in enumerate(steps):
+        out.append(Step(j, kind, k, k + n_stance, k + n_stance + n_aerial, support, pair))
+        step_of_sample += [j] * n_stance + [-1] * n_aerial
+        last += [j] * (n_stance + n_aerial)
+        k += n_stance + n_aerial
+    return Schedule(dt, tuple(out), np.array(step_of_sample, dtype=int), np.array(last, dtype=int))

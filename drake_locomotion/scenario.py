@@ -222,6 +222,9 @@ class Mpc:
     )
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
+    # Weight of the terminal pull toward the long-term path one horizon ahead [1/(m²)]
+    # (beyond the paper: closes the along-path gap the vector field leaves open).
+    terminal_weight: float = 2.0
 
 
 @dataclass

@@ -61,7 +61,7 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     else:
         out["friction"] = 0.0
 
-    knots = [(k, s.index) for s in spec.schedule.steps for k in range(s.stance_begin, s.stance_end + 1)]
+    knots = spec.schedule.stance_knots()
     kk = np.array([k for k, _ in knots], dtype=int)
     jj = np.array([j for _, j in knots], dtype=int)
     height = c[kk, 2] - p[jj, 2]

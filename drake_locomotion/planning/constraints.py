@@ -34,10 +34,19 @@ class _Rows:
         self.lb.append(lo)
         self.ub.append(hi)
 
+    def matrix(self, x):
+        return sp.csc_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), x.num_vars))
+
+    def update(self, bindings):
+        """Writes new coefficients and bounds into the binding `add_to` made."""
+        if bindings:
+            A = sp.csc_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), bindings[0].evaluator().num_vars()))
+            bindings[0].evaluator().UpdateCoefficients(A, np.array(self.lb), np.array(self.ub))
+
     def add_to(self, prog, x, equality=False):
         if not self.lb:
             return []
-        A = sp.csc_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), x.num_vars))
+        A = self.matrix(x)
         if equality:
             return [prog.AddLinearEqualityConstraint(A, np.array(self.lb), x.all)]
         return [prog.AddLinearConstraint(A, np.array(self.lb), np.array(self.ub), x.all)]
@@ -131,7 +140,12 @@ def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
 def add_step_length_eq10(prog: MathematicalProgram, x, spec):
     """Eq. (10): l_low <= R(ψ_{j+1})ᵀ (p^f_{j+1} - p^f_j)_xy <= l_upp, in the heading frame
     (forward, lateral) of the later step; the first step is measured from the foothold
-    the robot stands on at the start."""
+    the robot stands on at the start (`spec.previous_foothold`, if any)."""
+    return step_length_rows(x, spec).add_to(prog, x)
+
+
+def step_length_rows(x, spec) -> _Rows:
+    """The rows of Eq. (10) (see add_step_length_eq10)."""
     r = spec.robot
     bounds = ((r.step_forward_min, r.step_forward_max), (r.step_lateral_min, r.step_lateral_max))
     rows = _Rows()
@@ -146,7 +160,7 @@ def add_step_length_eq10(prog: MathematicalProgram, x, spec):
             else:
                 cols = [x.ip(j, 0), x.ip(j, 1), x.ip(j - 1, 0), x.ip(j - 1, 1)]
                 rows.add(cols, [e[0], e[1], -e[0], -e[1]], lo, hi)
-    return rows.add_to(prog, x)
+    return rows
 
 
 def add_moment_definition(prog: MathematicalProgram, x, spec):

@@ -31,15 +31,33 @@ def add_velocity_cost_eq4(prog: MathematicalProgram, x, spec):
     desired speed along the heading, or the vector field's sequence, Eq. 25).
 
     One binding per knot, so the MPC updates ṽ_k with UpdateCoefficients."""
+    return [
+        prog.AddQuadraticCost(*velocity_cost_coefficients(spec, k), x.v[k + 1], is_convex=True)
+        for k in range(x.num_samples)
+    ]
+
+
+def velocity_cost_coefficients(spec, k: int):
+    """(Q, b, c) of Eq. (4)'s velocity term at knot k+1: ½ vᵀQv + bᵀv + c."""
     T = spec.schedule.dt
-    out = []
-    for k in range(x.num_samples):
-        W = velocity_tracking_hessian(spec, k)
-        ref = spec.reference_velocity[k]
-        out.append(
-            prog.AddQuadraticCost(2 * T * W, -2 * T * W @ ref, T * ref @ W @ ref, x.v[k + 1], is_convex=True)
-        )
-    return out
+    W = velocity_tracking_hessian(spec, k)
+    ref = spec.reference_velocity[k]
+    return 2 * T * W, -2 * T * W @ ref, T * ref @ W @ ref
+
+
+def add_terminal_cost(prog: MathematicalProgram, x, spec):
+    """MPC only (beyond the paper): ω_F ||c_N,xy - c̃_xy||², pulling the end of the
+    horizon toward the long-term path's point one horizon ahead of the CoM's projection,
+    so the robot also closes the along-path gap that Eq. (22-25) leaves open."""
+    if spec.terminal_position is None:
+        return []
+    return [prog.AddQuadraticCost(*terminal_cost_coefficients(spec), x.c[-1, :2], is_convex=True)]
+
+
+def terminal_cost_coefficients(spec):
+    w = spec.terminal_weight
+    p = np.asarray(spec.terminal_position, dtype=float)[:2]
+    return 2 * w * np.eye(2), -2 * w * p, w * p @ p
 
 
 def add_acceleration_cost_eq4(prog: MathematicalProgram, x, spec):

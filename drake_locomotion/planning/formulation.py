@@ -109,11 +109,7 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
     p = prog.NewContinuousVariables(3 * S, "p").reshape(S, 3)
     moment_intervals = [(int(k), int(sched.step_of_sample[k])) for k in np.flatnonzero(sched.stance)]
     mu = prog.NewContinuousVariables(3 * len(moment_intervals), "mu")
-    knots = []
-    for step in sched.steps:
-        for k in range(step.stance_begin, step.stance_end + 1):
-            knots.append((k, step.index))
-    return Variables(c, v, a, p, mu.reshape(-1, 3), moment_intervals, knots)
+    return Variables(c, v, a, p, mu.reshape(-1, 3), moment_intervals, sched.stance_knots())
 
 
 # Constraint families, in the order they are added; `check` evaluates the same families.
@@ -141,6 +137,7 @@ COST_TERMS = {
     "acceleration_eq4": J.add_acceleration_cost_eq4,
     "cop_eq5": J.add_cop_cost_eq5,
     "com_height_eq6": J.add_height_cost_eq6,
+    "terminal": J.add_terminal_cost,
 }
 
 
@@ -155,6 +152,31 @@ def build_program(spec: ProblemSpec) -> Formulation:
         form.bindings[name] = add(prog, x, spec)
     prog.SetInitialGuessForAllVariables(initial_guess(form))
     return form
+
+
+def update_program(form: Formulation, spec: ProblemSpec) -> None:
+    """Writes the numbers of a new `spec` into a built program, without rebuilding it.
+
+    The spec must have the structure `form` was built for: the same schedule, headings,
+    terrain regions, obstacles and the same optional parts (fixed first foothold,
+    previous foothold, terminal target). What changes between MPC solves is updated: the
+    initial state, the step-length rows from the previous foothold (Eq. 10), the fixed
+    foothold (Eq. 11), the velocity references (Eq. 4) and the terminal target.
+    """
+    b = form.bindings
+    x = form.x
+    b["initial_state"][0].evaluator().set_bounds(spec.initial_position, spec.initial_position)
+    b["initial_state"][1].evaluator().set_bounds(spec.initial_velocity, spec.initial_velocity)
+    C.step_length_rows(x, spec).update(b["step_length_eq10"])
+    if spec.fixed_first_foothold is not None:
+        p = np.asarray(spec.fixed_first_foothold, dtype=float)
+        b["fixed_foothold_eq11"][0].evaluator().set_bounds(p, p)
+    for k, binding in enumerate(b["velocity_eq4"]):
+        binding.evaluator().UpdateCoefficients(*J.velocity_cost_coefficients(spec, k), is_convex=True)
+    if b["terminal"]:
+        b["terminal"][0].evaluator().UpdateCoefficients(*J.terminal_cost_coefficients(spec), is_convex=True)
+    form.spec = spec
+    form.prog.SetInitialGuessForAllVariables(initial_guess(form))
 
 
 def initial_guess(form: Formulation) -> np.ndarray:

@@ -73,7 +73,7 @@ def plan_summary(res: LongTermResult) -> dict:
     d = np.asarray(target) - start
     n = np.array([-d[1], d[0]]) / max(np.linalg.norm(d), 1e-12)
     sway = np.abs((c[:, :2] - start) @ n)
-    knots = [(k, s.index) for s in spec.schedule.steps for k in range(s.stance_begin, s.stance_end + 1)]
+    knots = spec.schedule.stance_knots()
     heights = np.array([c[k, 2] - plan.footholds[j, 2] for k, j in knots])
     cop = plan.cop()
     cop_offset = np.linalg.norm((cop - plan.foothold_of_sample())[plan.stance, :2], axis=1)

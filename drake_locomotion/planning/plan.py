@@ -86,11 +86,13 @@ class Plan:
         return out
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """CoM position, velocity and acceleration at time t (exact within an interval)."""
-        k = int(np.clip(np.floor(t / self.dt), 0, self.num_samples - 1))
-        tau = float(np.clip(t - self.times[k], 0.0, self.dt if k == self.num_samples - 1 else self.dt))
-        if t >= self.times[-1]:
+        """CoM position, velocity and acceleration at time t (exact within an interval;
+        held at rest values before the first and after the last knot)."""
+        rel = t - self.times[0]
+        if rel >= self.times[-1] - self.times[0]:
             return self.com_position[-1].copy(), self.com_velocity[-1].copy(), np.zeros(3)
+        k = int(np.clip(np.floor(rel / self.dt), 0, self.num_samples - 1))
+        tau = float(np.clip(rel - k * self.dt, 0.0, self.dt))
         a = self.com_acceleration[k]
         p = self.com_position[k] + self.com_velocity[k] * tau + 0.5 * a * tau**2
         v = self.com_velocity[k] + a * tau
@@ -98,7 +100,7 @@ class Plan:
 
     @property
     def duration(self) -> float:
-        return float(self.times[-1])
+        return float(self.times[-1] - self.times[0])
 
     def step_start_times(self) -> np.ndarray:
         """Time at which each step's stance begins [s]."""

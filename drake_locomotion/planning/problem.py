@@ -46,6 +46,9 @@ class ProblemSpec:
     final_velocity_tolerance: float | None = None
     # Foothold of step 0 held fixed (a step already in contact), or None [m].
     fixed_first_foothold: np.ndarray | None = None
+    # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
+    terminal_position: np.ndarray | None = None
+    terminal_weight: float = 0.0
     # Initial guess: per-knot CoM positions (N+1, 3) and per-step footholds (S, 3).
     guess_positions: np.ndarray | None = None
     guess_footholds: np.ndarray | None = None

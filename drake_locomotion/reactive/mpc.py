@@ -1,0 +1,324 @@
+"""The receding-horizon program of the paper's Sec. 4: the long-term formulation over the
+next `horizon_steps` step durations, from the measured CoM state, tracking the vector
+field's velocity sequence (Eq. 25), with every constraint that applies (leg, step, CoP,
+support line, terrain, obstacles including those the long-term plan did not know,
+aerial phases).
+
+The MPC keeps its own stepping clock (step index, sample within the step): the robot
+keeps stepping with the long-term plan's gait, step by step, however late it runs, and
+takes as many steps as it needs. A step's gait and durations are those of the long-term
+step with the same index (the last one beyond the plan's end). The foothold of a step
+in contact stays fixed (Eq. 11 across solves): it is chosen by the solve at the step's
+first sample and held from then on.
+
+Programs are built once per horizon structure (the split of the horizon into steps,
+which changes with the sample within the step) and cached; between solves only the
+numbers change (`formulation.update_program`). Warm start: the previous solution shifted
+by one period, and for steps it did not cover, the long-term footholds at the matching
+reference time (the time at the CoM's projection onto the long-term path), as the paper
+warm-starts from the long-term footholds.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from drake_locomotion.gait import schedule_from_steps
+from drake_locomotion.planning.formulation import (
+    Formulation,
+    build_program,
+    solution_vector_to_plan,
+    update_program,
+)
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.planning.solve import solve
+from drake_locomotion.scenario import Scenario
+from drake_locomotion.terrain import TerrainModel
+
+
+@dataclass(frozen=True)
+class MpcState:
+    """The MPC's stepping clock and memory between solves."""
+
+    # Index of the step in progress (0 = the long-term plan's first step) [-].
+    step: int = 0
+    # Sample within that step [-].
+    sample_in_step: int = 0
+    # Foothold of the step in progress once chosen, else None [m].
+    foothold: np.ndarray | None = None
+    # Foothold of the step before (the first step's length is measured from it) [m].
+    previous_foothold: np.ndarray | None = None
+    # The last successful solution, for the warm start and as a fallback.
+    last: MpcSolution | None = None
+    # Failed solves in a row, and in all [-].
+    consecutive_failures: int = 0
+    total_failures: int = 0
+
+
+@dataclass
+class MpcSolution:
+    """One MPC solve."""
+
+    success: bool
+    status: str
+    # Wall time of this solve, including the update of the program [s].
+    solve_time_s: float
+    # c̈ to apply over [t, t + T) [m/s²].
+    acceleration: np.ndarray
+    # The predicted horizon, with absolute times [s].
+    horizon: Plan
+    # Foothold of the step in progress (None in flight) [m].
+    current_foothold: np.ndarray | None
+    in_stance: bool
+    # Index of the step in progress [-].
+    step: int
+    # Global step index of the horizon's first step [-].
+    first_step: int
+    # Time of the solve [s].
+    time: float = 0.0
+
+
+class Mpc:
+    """Receding-horizon point-mass program, tracking the vector field."""
+
+    def __init__(self, scenario: Scenario, long_term: Plan):
+        self.scenario = scenario
+        self.dt = long_term.dt
+        self.terrain = TerrainModel(scenario.terrain)
+        # Every obstacle, including those unknown to the long-term planner.
+        self.obstacles = list(scenario.obstacles)
+        self._cache: dict = {}
+        self.reset(long_term)
+        first = self._step_layout(0)
+        self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
+
+    def reset(self, long_term: Plan) -> None:
+        """Tracks a new long-term plan (after a re-plan); cached programs are dropped
+        since the headings may have changed."""
+        self.plan = long_term
+        self._cache.clear()
+        sos = long_term.step_of_sample
+        S = len(long_term.footholds)
+        self._n_stance = np.array([np.count_nonzero(sos == j) for j in range(S)])
+        self._n_aerial = np.zeros(S, dtype=int)
+        for j in range(S):
+            idx = np.flatnonzero(sos == j)
+            end = idx[-1] + 1
+            k = end
+            while k < len(sos) and sos[k] == -1:
+                k += 1
+            self._n_aerial[j] = k - end
+
+    def initial_state(self) -> MpcState:
+        """Standing at the plan's start, about to take the first step."""
+        return MpcState(previous_foothold=np.asarray(self.plan.initial_foothold, dtype=float))
+
+    # -- the horizon's structure ------------------------------------------------------
+    def _step_layout(self, j: int):
+        S = len(self.plan.footholds)
+        i = min(j, S - 1)
+        # Beyond the plan the robot keeps stepping like the last step (no flight).
+        n_aerial = self._n_aerial[i] if j < S - 1 else 0
+        return (int(self._n_stance[i]), int(n_aerial), self.plan.gait_kinds[i], self.plan.supports[i], j % 2)
+
+    def _horizon_steps(self, state: MpcState):
+        steps = []
+        total = 0
+        j = state.step
+        s = state.sample_in_step
+        n_st, n_ae, kind, support, pair = self._step_layout(j)
+        first = (max(n_st - s, 0), n_ae - max(s - n_st, 0), kind, support, pair)
+        steps.append(first)
+        total += first[0] + first[1]
+        while total < self.horizon_samples:
+            j += 1
+            n_st, n_ae, kind, support, pair = self._step_layout(j)
+            take_st = min(n_st, self.horizon_samples - total)
+            take_ae = min(n_ae, self.horizon_samples - total - take_st)
+            steps.append((take_st, take_ae, kind, support, pair))
+            total += take_st + take_ae
+        if total > self.horizon_samples:  # the first step alone is longer than the horizon
+            n_st, n_ae = first[0], first[1]
+            n_st = min(n_st, self.horizon_samples)
+            steps[0] = (n_st, self.horizon_samples - n_st, *first[2:])
+        return steps
+
+    def _reference_foothold(self, t: float) -> np.ndarray:
+        """The long-term foothold in use (or last used) at long-term time t."""
+        plan = self.plan
+        k = int(np.clip(np.floor(t / plan.dt), 0, plan.num_samples - 1))
+        sos = plan.step_of_sample
+        while k > 0 and sos[k] < 0:
+            k -= 1
+        return plan.footholds[max(sos[k], 0)].copy()
+
+    # -- one solve -------------------------------------------------------------------
+    def solve(
+        self,
+        state: MpcState,
+        com_position,
+        com_velocity,
+        desired_velocity,
+        reference_time: float,
+        t: float = 0.0,
+    ) -> tuple[MpcState, MpcSolution]:
+        """Solves the horizon from the measured CoM state, tracking `desired_velocity`
+        (n, 3), with the long-term reference at `reference_time` (Eq. 22-25)."""
+        t0 = time.perf_counter()
+        c0 = np.asarray(com_position, dtype=float)
+        v0 = np.asarray(com_velocity, dtype=float)
+        steps = self._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 else None
+        spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
+        key = (tuple(steps), fixed is not None, spec.previous_foothold is not None, self._regions(spec))
+        form = self._cache.get(key)
+        if form is None:
+            form = build_program(spec)
+            self._cache[key] = form
+        else:
+            update_program(form, spec)
+        result = solve(form, self.scenario.mpc.solver)
+        elapsed = time.perf_counter() - t0
+        ok = result.success or result.info.get("max_violation", np.inf) <= 1e-5
+        if ok:
+            horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
+            horizon.times = horizon.times + t
+            solution = MpcSolution(
+                success=True,
+                status=result.status,
+                solve_time_s=elapsed,
+                acceleration=horizon.com_acceleration[0].copy(),
+                horizon=horizon,
+                current_foothold=horizon.footholds[0].copy() if steps[0][0] > 0 else None,
+                in_stance=bool(horizon.step_of_sample[0] >= 0),
+                step=state.step,
+                first_step=state.step,
+                time=t,
+            )
+        else:
+            solution = self._fallback(state, result.status, elapsed, reference_time, t)
+        return self._advance(state, solution, ok), solution
+
+    def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
+        sc = self.scenario
+        schedule = schedule_from_steps(steps, self.dt)
+        N = schedule.num_samples
+        headings = np.full(len(steps), float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)]))
+        ref = np.zeros((N, 3))
+        dv = np.atleast_2d(np.asarray(desired_velocity, dtype=float))
+        m = min(N, len(dv))
+        ref[:m, : dv.shape[1]] = dv[:m]
+        if m < N:
+            ref[m:] = ref[m - 1] if m else 0.0
+        # Warm start: previous solution shifted by one period; else the long-term plan at
+        # the reference time, offset to the measured CoM.
+        times = np.arange(N + 1) * self.dt
+        guess = np.zeros((N + 1, 3))
+        last = state.last
+        offset = c0 - self.plan.sample(tau)[0]
+        for i, ti in enumerate(times):
+            if last is not None:
+                guess[i] = last.horizon.sample(last.time + self.dt + ti)[0]
+            else:
+                guess[i] = self.plan.sample(tau + ti)[0] + offset * max(0.0, 1 - ti / max(times[-1], 1e-9))
+        guess[0] = c0
+        footholds = np.zeros((len(steps), 3))
+        k0 = 0
+        for i, (n_st, n_ae, *_rest) in enumerate(steps):
+            g = state.step + i
+            mid = (k0 + n_st / 2.0) * self.dt
+            if i == 0 and fixed is not None:
+                footholds[i] = fixed
+            elif last is not None and 0 <= g - last.first_step < len(last.horizon.footholds) and not (i == len(steps) - 1 and g - last.first_step == len(last.horizon.footholds) - 1):
+                footholds[i] = last.horizon.footholds[g - last.first_step]
+            else:
+                p = self._reference_foothold(tau + mid)
+                p[:2] += offset[:2]
+                footholds[i] = p
+            k0 += n_st + n_ae
+        footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
+        if fixed is not None:
+            footholds[0] = fixed
+        horizon_end = tau + N * self.dt
+        terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
+        return ProblemSpec(
+            robot=sc.robot,
+            weights=sc.costs,
+            terrain=self.terrain,
+            schedule=schedule,
+            headings=headings,
+            obstacles=self.obstacles,
+            initial_position=c0,
+            initial_velocity=v0,
+            previous_foothold=None if fixed is not None else (
+                np.asarray(state.previous_foothold, dtype=float) if state.previous_foothold is not None else None
+            ),
+            reference_velocity=ref,
+            fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
+            guess_positions=guess,
+            guess_footholds=footholds,
+            terminal_position=terminal,
+            terminal_weight=sc.mpc.terminal_weight,
+            name="mpc",
+        )
+
+    def _regions(self, spec: ProblemSpec):
+        if self.terrain.kind != "step":
+            return ()
+        return tuple(bool(x > self.terrain.config.step_x) for x in spec.guess_footholds[:, 0])
+
+    def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float) -> MpcSolution:
+        """A failed solve: keep following the last solution, shifted to now; without one,
+        the long-term plan's acceleration at the reference time."""
+        last = state.last
+        if last is not None and t < last.horizon.times[-1]:
+            acceleration = last.horizon.sample(t)[2]
+            horizon = last.horizon
+            k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
+            in_stance = bool(horizon.step_of_sample[k] >= 0)
+        else:
+            acceleration = self.plan.sample(tau)[2]
+            horizon = last.horizon if last is not None else self.plan
+            in_stance = True
+        return MpcSolution(
+            success=False,
+            status=status,
+            solve_time_s=elapsed,
+            acceleration=np.asarray(acceleration, dtype=float),
+            horizon=horizon,
+            current_foothold=state.foothold,
+            in_stance=in_stance,
+            step=state.step,
+            first_step=last.first_step if last is not None else state.step,
+            time=t,
+        )
+
+    def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:
+        n_st, n_ae, *_ = self._step_layout(state.step)
+        foothold = state.foothold
+        if state.sample_in_step == 0 and ok:
+            foothold = solution.horizon.footholds[0].copy()
+        elif foothold is None and solution.current_foothold is not None:
+            foothold = solution.current_foothold
+        s = state.sample_in_step + 1
+        step = state.step
+        previous = state.previous_foothold
+        if s >= n_st + n_ae:
+            step += 1
+            s = 0
+            previous = foothold
+            foothold = None
+        return replace(
+            state,
+            step=step,
+            sample_in_step=s,
+            foothold=foothold,
+            previous_foothold=previous,
+            last=solution if ok else state.last,
+            consecutive_failures=0 if ok else state.consecutive_failures + 1,
+            total_failures=state.total_failures + (0 if ok else 1),
+        )
