@@ -48,7 +48,7 @@ def center_of_pressure(
     """The CoP p^p: where the GRF's line through the CoM meets the plane z = p^f_z [m]."""
     r = leg_vector(com_position, foothold)
     grf = np.asarray(grf)
-    scale = r[..., 2] / grf[..., 2]
+    scale = np.asarray(r[..., 2] / grf[..., 2])
     return np.asarray(com_position) - grf * scale[..., None]
 
 

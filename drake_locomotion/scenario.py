@@ -222,6 +222,9 @@ class Mpc:
     )
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
+    # A solve stopped at its iteration limit is used if no row is violated by more than
+    # this [-] (real-time iterations); otherwise it counts as failed.
+    accept_violation: float = 1e-3
     # Weight of the terminal pull toward the long-term path one horizon ahead [1/(m²)]
     # (beyond the paper: closes the along-path gap the vector field leaves open).
     terminal_weight: float = 2.0
@@ -444,6 +447,31 @@ def load_scenario(
     return scenario
 
 
+def _validate_solver_options(where: str, solver: Solver) -> None:
+    """The sqp solver's options are this package's: check names and kinds here, so a
+    typo is a bad scenario, not a failure at solve time."""
+    if solver.name != "sqp":
+        return
+    from drake_locomotion.planning.sqp import DEFAULTS, HESSIAN_MODES, QP_SOLVERS
+
+    for key, value in solver.options.items():
+        _require(key in DEFAULTS, f"{where}.options.{key}: unknown sqp option (known: {', '.join(DEFAULTS)})")
+        default = DEFAULTS[key]
+        if isinstance(default, bool):
+            _require(isinstance(value, bool), f"{where}.options.{key}: expected true or false, got {value!r}")
+        elif isinstance(default, (int, float)):
+            _require(
+                isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0,
+                f"{where}.options.{key}: expected a non-negative number, got {value!r}",
+            )
+        else:
+            _require(isinstance(value, str), f"{where}.options.{key}: expected a string, got {value!r}")
+    qp = solver.options.get("qp_solver", DEFAULTS["qp_solver"])
+    _require(qp in QP_SOLVERS, f"{where}.options.qp_solver: unknown QP solver '{qp}' (expected one of {', '.join(QP_SOLVERS)})")
+    mode = solver.options.get("hessian", DEFAULTS["hessian"])
+    _require(mode in HESSIAN_MODES, f"{where}.options.hessian: unknown mode '{mode}' (expected one of {', '.join(HESSIAN_MODES)})")
+
+
 def _require(condition: bool, message: str) -> None:
     if not condition:
         raise ScenarioError(message)
@@ -515,6 +543,8 @@ def validate_scenario(s: Scenario) -> None:
             s.mpc.solver.name in SOLVER_NAMES,
             f"mpc.solver.{name}: unknown solver '{s.mpc.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
         )
+    for where, solver in (("solver", s.solver), ("mpc.solver", s.mpc.solver)):
+        _validate_solver_options(where, solver)
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
         _require(ob.kind in OBSTACLE_KINDS, f"{p}.kind: unknown obstacle '{ob.kind}' (expected vertical or horizontal)")

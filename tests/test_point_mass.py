@@ -148,7 +148,9 @@ def _symbols(n: int | None = None):
     }
     values["c"] = values["p"] + rng.uniform([-0.1, -0.1, 0.45], [0.1, 0.1, 0.6], size=shape)
     env = {
-        v: x for name in symbols for v, x in zip(symbols[name].ravel(), values[name].ravel())
+        v: x
+        for name in symbols
+        for v, x in zip(symbols[name].ravel(), values[name].ravel(), strict=True)
     }
     return symbols, values, env
 

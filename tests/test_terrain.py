@@ -24,7 +24,9 @@ def test_flat():
 def test_slope_closed_form(angle_deg, direction_deg):
     h0 = 0.05
     model = TerrainModel(
-        Terrain(kind="slope", height=h0, slope_angle_deg=angle_deg, slope_direction_deg=direction_deg)
+        Terrain(
+            kind="slope", height=h0, slope_angle_deg=angle_deg, slope_direction_deg=direction_deg
+        )
     )
     tan = np.tan(np.radians(angle_deg))
     psi = np.radians(direction_deg)
@@ -34,7 +36,9 @@ def test_slope_closed_form(angle_deg, direction_deg):
         model.height(x, y), h0 + tan * (x * np.cos(psi) + y * np.sin(psi)), rtol=1e-12, atol=1e-12
     )
     np.testing.assert_allclose(
-        model.gradient(x, y), np.tile([tan * np.cos(psi), tan * np.sin(psi)], (len(x), 1)), rtol=1e-12
+        model.gradient(x, y),
+        np.tile([tan * np.cos(psi), tan * np.sin(psi)], (len(x), 1)),
+        rtol=1e-12,
     )
     # One metre along the rising direction climbs tan(angle); across it stays level.
     np.testing.assert_allclose(model.height(np.cos(psi), np.sin(psi)) - h0, tan, rtol=1e-12)
@@ -43,7 +47,9 @@ def test_slope_closed_form(angle_deg, direction_deg):
     n = model.normal(0.2, 0.1)
     np.testing.assert_allclose(np.degrees(np.arccos(n[2])), angle_deg, rtol=1e-10)
     piece = model.foothold_region(0.3, 0.4)
-    np.testing.assert_allclose([piece.z0, piece.gx, piece.gy], [h0, tan * np.cos(psi), tan * np.sin(psi)])
+    np.testing.assert_allclose(
+        [piece.z0, piece.gx, piece.gy], [h0, tan * np.cos(psi), tan * np.sin(psi)]
+    )
     assert np.isinf(piece.x_min) and np.isinf(piece.x_max)
 
 
@@ -108,7 +114,9 @@ def test_height_map_at_grid_corners():
         for j in range(grid.shape[1]):
             x = MAP_ORIGIN[0] + i * MAP_SPACING
             y = MAP_ORIGIN[1] + j * MAP_SPACING
-            np.testing.assert_allclose(model.height(x, y), grid[i, j], atol=1e-12, err_msg=f"node {i},{j}")
+            np.testing.assert_allclose(
+                model.height(x, y), grid[i, j], atol=1e-12, err_msg=f"node {i},{j}"
+            )
 
 
 def test_height_map_at_cell_centres():
@@ -120,10 +128,14 @@ def test_height_map_at_cell_centres():
             y = MAP_ORIGIN[1] + (j + 0.5) * MAP_SPACING
             # Bilinear at the centre: the mean of the four corners.
             corners = grid[i : i + 2, j : j + 2].mean()
-            np.testing.assert_allclose(model.height(x, y), corners, rtol=1e-12, err_msg=f"cell {i},{j}")
+            np.testing.assert_allclose(
+                model.height(x, y), corners, rtol=1e-12, err_msg=f"cell {i},{j}"
+            )
             # Midpoint of an edge: the mean of its two nodes.
             np.testing.assert_allclose(
-                model.height(x, MAP_ORIGIN[1] + j * MAP_SPACING), grid[i : i + 2, j].mean(), rtol=1e-12
+                model.height(x, MAP_ORIGIN[1] + j * MAP_SPACING),
+                grid[i : i + 2, j].mean(),
+                rtol=1e-12,
             )
 
 
@@ -169,7 +181,9 @@ def test_height_map_is_clamped_outside_the_grid():
     grid = np.array(MAP_HEIGHTS)
     y = MAP_ORIGIN[1] + 1.5 * MAP_SPACING
     # Left of the grid: the first row's profile; gradient along x vanishes there.
-    np.testing.assert_allclose(model.height(MAP_ORIGIN[0] - 1.0, y), grid[0, 1:3].mean(), rtol=1e-12)
+    np.testing.assert_allclose(
+        model.height(MAP_ORIGIN[0] - 1.0, y), grid[0, 1:3].mean(), rtol=1e-12
+    )
     np.testing.assert_allclose(model.gradient(MAP_ORIGIN[0] - 1.0, y)[0], 0.0, atol=1e-15)
     with pytest.raises(ValueError):
         model.foothold_region(0.0, 0.0)

@@ -62,26 +62,27 @@ def terminal_cost_coefficients(spec):
 
 def add_acceleration_cost_eq4(prog: MathematicalProgram, x, spec):
     """Eq. (4), acceleration part: Σ_k ω_a T ||c̈_k||² over stance intervals (aerial
-    accelerations are fixed to g)."""
+    accelerations are fixed to g); one small binding per interval keeps the Hessian
+    sparse for the SQP's QP."""
     T = spec.schedule.dt
     w = spec.weights.acceleration
-    ks = np.flatnonzero(spec.schedule.stance)
-    if w == 0 or len(ks) == 0:
+    if w == 0:
         return []
-    z = x.a[ks].ravel()
-    n = len(z)
-    return [prog.AddQuadraticCost(2 * w * T * np.eye(n), np.zeros(n), z, is_convex=True)]
+    Q = 2 * w * T * np.eye(3)
+    return [
+        prog.AddQuadraticCost(Q, np.zeros(3), x.a[k], is_convex=True)
+        for k in np.flatnonzero(spec.schedule.stance)
+    ]
 
 
 def add_cop_cost_eq5(prog: MathematicalProgram, x, spec):
     """Eq. (5): Σ_k ω_p T ||r_k × f_k||² / m² = Σ_k ω_p T ||μ_k||²."""
     T = spec.schedule.dt
     w = spec.weights.cop
-    if w == 0 or x.mu.size == 0:
+    if w == 0:
         return []
-    z = x.mu.ravel()
-    n = len(z)
-    return [prog.AddQuadraticCost(2 * w * T * np.eye(n), np.zeros(n), z, is_convex=True)]
+    Q = 2 * w * T * np.eye(3)
+    return [prog.AddQuadraticCost(Q, np.zeros(3), mu, is_convex=True) for mu in x.mu]
 
 
 def add_height_cost_eq6(prog: MathematicalProgram, x, spec):

@@ -185,12 +185,20 @@ def initial_guess(form: Formulation) -> np.ndarray:
     spec, x = form.spec, form.x
     N = x.num_samples
     T = spec.schedule.dt
-    c = np.asarray(spec.guess_positions, dtype=float)
-    v = np.gradient(c, T, axis=0)
-    v[0] = spec.initial_velocity
-    c = c.copy()
-    c[0] = spec.initial_position
-    a = guess_accelerations(spec)
+    if spec.guess_accelerations is not None:
+        a = np.asarray(spec.guess_accelerations, dtype=float)
+        c = np.zeros((N + 1, 3))
+        v = np.zeros((N + 1, 3))
+        c[0], v[0] = spec.initial_position, spec.initial_velocity
+        for k in range(N):
+            c[k + 1] = c[k] + T * v[k] + 0.5 * T * T * a[k]
+            v[k + 1] = v[k] + T * a[k]
+    else:
+        c = np.array(spec.guess_positions, dtype=float)
+        v = np.gradient(c, T, axis=0)
+        v[0] = spec.initial_velocity
+        c[0] = spec.initial_position
+        a = guess_accelerations(spec)
     p = np.asarray(spec.guess_footholds, dtype=float)
     mu = np.zeros((len(x.moment_intervals), 3))
     for i, (k, j) in enumerate(x.moment_intervals):

@@ -52,6 +52,9 @@ class ProblemSpec:
     # Initial guess: per-knot CoM positions (N+1, 3) and per-step footholds (S, 3).
     guess_positions: np.ndarray | None = None
     guess_footholds: np.ndarray | None = None
+    # Optional guessed accelerations (N, 3): when given, the guessed CoM trajectory is
+    # their exact integration from the initial state (dynamics rows hold exactly).
+    guess_accelerations: np.ndarray | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)

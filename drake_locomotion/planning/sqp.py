@@ -38,6 +38,9 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
+QP_SOLVERS = ("clarabel", "osqp")
+HESSIAN_MODES = ("augmented", "projected", "gauss_newton")
+
 DEFAULTS = {
     # Largest number of SQP iterations [-].
     "max_iterations": 60,
@@ -45,8 +48,11 @@ DEFAULTS = {
     "tolerance": 1e-6,
     # ... and every row is violated by at most this [-].
     "feasibility_tolerance": 1e-7,
-    # QP solver: clarabel or osqp.
+    # QP solver: clarabel (interior point, accurate) or osqp (ADMM, fast when loose).
     "qp_solver": "clarabel",
+    # Tolerance handed to the QP solver (Clarabel's gap and feasibility tolerances,
+    # OSQP's eps_abs and eps_rel) [-].
+    "qp_tolerance": 1e-8,
     # Diagonal regularization δ of the QP Hessian [-].
     "regularization": 1e-6,
     # Constraint curvature in the QP: "augmented" (exact Lagrangian Hessian made convex
@@ -148,40 +154,69 @@ class SqpSolver:
 
     # -- the QP, built once --------------------------------------------------------------
     def _build_qp(self):
+        """The QP over d: its Hessian is a sum of dense blocks over groups of variables.
+
+        Every contribution to the Hessian lives on a small clique of variables (a cost
+        binding, a quadratic row, an equality row, a generic binding, each variable's
+        regularization). Cliques are packed greedily into groups of at most
+        `_GROUP_SIZE` variables (each clique inside one group), and each group is one
+        QuadraticCost binding, so the QP stays sparse with few bindings to update."""
         qp = MathematicalProgram()
         d = qp.NewContinuousVariables(self.n, "d")
         self.qp, self.d = qp, d
-        self._qp_cost_blocks = []  # (QP binding, original cost binding)
-        for binding, ids in self._cost_ids:
+        cliques = []  # (kind, payload, ids)
+        for ci, (binding, ids) in enumerate(self._cost_ids):
             if isinstance(binding.evaluator(), QuadraticCost):
-                w = len(ids)
-                self._qp_cost_blocks.append(
-                    (qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids], is_convex=True), binding)
-                )
-        self._qp_quad_blocks = [
-            qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids[:w]], is_convex=True)
-            for ids, w in zip(self.quad.idx, self.quad.mask.sum(axis=1))
-        ]
-        # Equality rows of the linear constraints: one block per row, over its support.
-        self._eq_rows = []  # (linear binding index, row, support ids, QP binding)
+                cliques.append(("cost", ci, ids))
+        for i in range(self.quad.m):
+            cliques.append(("quad", i, self.quad.idx[i, self.quad.mask[i]]))
+        self._eq_rows = []  # (linear binding index, row, position of the row's entries)
         for bi, (binding, ids) in enumerate(zip(self.linear, self._linear_ids)):
             e = binding.evaluator()
             A = e.get_sparse_A().tocsr()
-            eq = np.flatnonzero(e.lower_bound() == e.upper_bound())
-            for r in eq:
+            for r in np.flatnonzero(e.lower_bound() == e.upper_bound()):
                 cols = A.indices[A.indptr[r] : A.indptr[r + 1]]
-                if len(cols) == 0:
-                    continue
-                w = len(cols)
-                block = qp.AddQuadraticCost(np.zeros((w, w)), np.zeros(w), d[ids[cols]], is_convex=True)
-                self._eq_rows.append((bi, r, cols, block))
-        self._qp_generic_blocks = [
-            qp.AddQuadraticCost(np.zeros((len(ids), len(ids))), np.zeros(len(ids)), d[ids], is_convex=True)
-            for ids in self._generic_ids
-        ]
-        self._qp_regularization = [
-            qp.AddQuadraticCost(np.eye(len(chunk)), np.zeros(len(chunk)), d[chunk], is_convex=True)
-            for chunk in np.array_split(np.arange(self.n), max(1, self.n // 3))
+                if len(cols):
+                    cliques.append(("eq", len(self._eq_rows), ids[cols]))
+                    self._eq_rows.append((bi, r))
+        for gi, ids in enumerate(self._generic_ids):
+            cliques.append(("generic", gi, ids))
+        groups, where = _pack_cliques([ids for _, _, ids in cliques], self.n, _GROUP_SIZE)
+        # Flat storage of every group's dense block, plus one dummy slot at the end.
+        sizes = np.array([len(g) for g in groups])
+        offsets = np.concatenate([[0], np.cumsum(sizes**2)])
+        self._group_offsets = offsets
+        self._group_sizes = sizes
+        self._flat_size = int(offsets[-1]) + 1
+        pos_in_group = []
+        for g in groups:
+            pos_in_group.append({v: i for i, v in enumerate(g)})
+
+        def targets(ids, gi):
+            pos = np.array([pos_in_group[gi][v] for v in ids])
+            return offsets[gi] + pos[:, None] * sizes[gi] + pos[None, :]
+
+        self._targets = {"cost": {}, "eq": {}, "generic": {}}
+        w = self.quad.width
+        self._quad_targets = np.full((self.quad.m, w, w), self._flat_size - 1)
+        for (kind, payload, ids), gi in zip(cliques, where):
+            t = targets(ids, gi)
+            if kind == "quad":
+                k = len(ids)
+                self._quad_targets[payload, :k, :k] = t
+            else:
+                self._targets[kind][payload] = t
+        self._diag_targets = np.zeros(self.n, dtype=int)
+        covered = np.zeros(self.n, dtype=bool)
+        for gi, g in enumerate(groups):
+            for v in g:
+                if not covered[v]:
+                    i = pos_in_group[gi][v]
+                    self._diag_targets[v] = offsets[gi] + i * sizes[gi] + i
+                    covered[v] = True
+        self._qp_groups = [
+            qp.AddQuadraticCost(np.zeros((len(g), len(g))), np.zeros(len(g)), d[np.asarray(g)], is_convex=True)
+            for g in groups
         ]
         self._qp_linear = qp.AddLinearCost(np.zeros(self.n), 0.0, d)
         self._qp_constraint = qp.AddLinearConstraint(
@@ -289,11 +324,7 @@ class SqpSolver:
         self._refresh_constant_blocks(sigma, float(opts["regularization"]))
         z = np.array(z0, dtype=float)
         n = self.n
-        qp_solver = ClarabelSolver() if opts["qp_solver"] == "clarabel" else OsqpSolver()
-        qp_options = SolverOptions()
-        if opts["qp_solver"] == "osqp":
-            for key, value in (("eps_abs", 1e-8), ("eps_rel", 1e-8), ("polishing", 1), ("max_iter", 20000)):
-                qp_options.SetOption(OsqpSolver.id(), key, value)
+        qp_solver, qp_options = _qp_solver(opts["qp_solver"], float(opts["qp_tolerance"]))
 
         def cost(z):
             return 0.5 * z @ (P @ z) + q @ z + const
@@ -324,7 +355,7 @@ class SqpSolver:
             mode = opts["hessian"]
             ok = False
             for attempt in ([mode, "projected"] if mode == "augmented" else [mode]):
-                g_aug = self._update_curvature(attempt, lam_q, quad_eq, gq, qv, ggrads, gg, lbg, ubg, sigma)
+                g_aug = self._update_curvature(attempt, lam_q, quad_eq, qv, ggrads, sigma, A, lb, ub)
                 d, lam, ok = self._solve_qp(qp_solver, qp_options, grad + g_aug, A, lb, ub)
                 if ok and np.all(np.isfinite(d)):
                     break
@@ -369,74 +400,61 @@ class SqpSolver:
         )
 
     def _refresh_constant_blocks(self, sigma: float, delta: float):
-        """Per solve: the cost's own Hessian blocks, σ a aᵀ of each linear equality row
-        and the regularization δ I."""
-        for block, binding in self._qp_cost_blocks:
-            block.evaluator().UpdateCoefficients(binding.evaluator().Q(), np.zeros(len(binding.variables())), 0.0, is_convex=True)
+        """Per solve: the flat Hessian storage with the cost's own blocks, 2σ a aᵀ of
+        each linear equality row (the augmentation) and the regularization δ I."""
+        flat = np.zeros(self._flat_size)
+        for ci, t in self._targets["cost"].items():
+            np.add.at(flat, t, self._cost_ids[ci][0].evaluator().Q())
         cache = {}
-        for bi, r, cols, block in self._eq_rows:
+        for ri, t in self._targets["eq"].items():
+            bi, r = self._eq_rows[ri]
             if bi not in cache:
                 cache[bi] = self.linear[bi].evaluator().get_sparse_A().tocsr()
             A = cache[bi]
             a = A.data[A.indptr[r] : A.indptr[r + 1]]
-            block.evaluator().UpdateCoefficients(2 * sigma * np.outer(a, a), np.zeros(len(a)), 0.0, is_convex=True)
-        for block in self._qp_regularization:
-            w = block.evaluator().num_vars()
-            block.evaluator().UpdateCoefficients(delta * np.eye(w), np.zeros(w), 0.0, is_convex=True)
-        self._eq_linear_rhs = [
-            (bi, r, cols) for bi, r, cols, _ in self._eq_rows
-        ]
+            np.add.at(flat, t, 2 * sigma * np.outer(a, a))
+        np.add.at(flat, self._diag_targets, delta)
+        self._flat_constant = flat
 
-    def _update_curvature(self, mode, lam_q, quad_eq, gq, qv, ggrads, gg, lbg, ubg, sigma):
-        """Per iteration: each quadratic row's block -λ_i Q_i (+ 2σ J_iᵀJ_i on equality
-        rows in augmented mode; the PSD part in projected mode; nothing for
-        Gauss-Newton), generic equality rows' 2σ JᵀJ, and the linear term that the
-        augmentation adds, -2σ Σ J_rᵀ (b_r - g_r) over the equality rows. Returns that
-        linear term."""
-        n = self.n
-        g_aug = np.zeros(n)
+    def _update_curvature(self, mode, lam_q, quad_eq, qv, ggrads, sigma, A, lb, ub):
+        """Per iteration: each quadratic row's block -λ_i Q_i (exact, plus 2σ J_iᵀJ_i, on
+        equality rows in augmented mode; its PSD part on inequality rows and in
+        projected mode; nothing for Gauss-Newton), and 2σ JᵀJ of generic equality rows
+        in augmented mode, written into the QP's group bindings.
+
+        The augmentation σ ||J_e d - r_e||² over the equality rows (r_e their right-hand
+        side) is constant on the QP's feasible set, so it changes neither the QP's
+        solution nor its multipliers, but it makes the QP convex near a regular minimum
+        and keeps its unconstrained minimizer near the feasible set (the linear term
+        -2σ J_eᵀ r_e, returned, conditions the interior point)."""
+        flat = self._flat_constant.copy()
         w = self.quad.width
         mq = self.quad.m
-        if mq:
+        if mq and mode != "gauss_newton":
             M = -lam_q[:, None, None] * self.quad.Q
-            if mode == "gauss_newton":
-                M = np.zeros_like(M)
-            elif mode == "projected":
-                vals, V = np.linalg.eigh(M)
-                M = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
-            else:
-                # Inequality rows keep their PSD part; equality rows are exact and
-                # augmented.
-                ineq = ~quad_eq
-                if np.any(ineq):
-                    vals, V = np.linalg.eigh(M[ineq])
-                    M[ineq] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
-                Jrows = qv.reshape(mq, -1) if qv.size == mq * w else None
-                if Jrows is None:
-                    Jrows = np.zeros((mq, w))
-                    Jrows[self.quad.mask] = qv
+            psd = np.ones(mq, dtype=bool) if mode == "projected" else ~quad_eq
+            if np.any(psd):
+                vals, V = np.linalg.eigh(M[psd])
+                M[psd] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+            if mode == "augmented":
+                Jrows = np.zeros((mq, w))
+                Jrows[self.quad.mask] = qv
                 eqi = np.flatnonzero(quad_eq)
                 M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", Jrows[eqi], Jrows[eqi])
-                # linear term: 2σ J_iᵀ (g_i - b_i) for equality rows (b_i = lb_i)
-                res = gq[eqi] - self.quad.lb[eqi]
-                np.add.at(g_aug, self.quad.idx[eqi], 2 * sigma * (Jrows[eqi] * res[:, None]) * self.quad.mask[eqi])
-            for i, block in enumerate(self._qp_quad_blocks):
-                k = int(self.quad.mask[i].sum())
-                block.evaluator().UpdateCoefficients(M[i, :k, :k], np.zeros(k), 0.0, is_convex=True)
-        offset = 0
-        for (binding, ids), G, block in zip(zip(self.generic, self._generic_ids), ggrads, self._qp_generic_blocks):
-            rows = G.shape[0]
-            e = binding.evaluator()
-            eq = e.lower_bound() == e.upper_bound()
-            if mode == "augmented" and np.any(eq):
-                Ge = G[eq]
-                block.evaluator().UpdateCoefficients(2 * sigma * Ge.T @ Ge, np.zeros(len(ids)), 0.0, is_convex=True)
-                res = gg[offset : offset + rows][eq] - e.lower_bound()[eq]
-                np.add.at(g_aug, ids, 2 * sigma * Ge.T @ res)
-            else:
-                block.evaluator().UpdateCoefficients(np.zeros((len(ids), len(ids))), np.zeros(len(ids)), 0.0, is_convex=True)
-            offset += rows
-        return g_aug
+            np.add.at(flat, self._quad_targets, M)
+        if mode == "augmented":
+            for gi, G in enumerate(ggrads):
+                e = self.generic[gi].evaluator()
+                eq = e.lower_bound() == e.upper_bound()
+                if np.any(eq):
+                    np.add.at(flat, self._targets["generic"][gi], 2 * sigma * G[eq].T @ G[eq])
+        for g, block in enumerate(self._qp_groups):
+            o, k = self._group_offsets[g], self._group_sizes[g]
+            block.evaluator().UpdateCoefficients(flat[o : o + k * k].reshape(k, k), np.zeros(k), 0.0, is_convex=True)
+        if mode != "augmented":
+            return np.zeros(self.n)
+        eq = np.flatnonzero(np.isfinite(lb) & (lb == ub))
+        return -2 * sigma * (A[eq].T @ lb[eq])
 
     def _solve_qp(self, solver, options, grad, A, lb, ub):
         self._qp_linear.evaluator().UpdateCoefficients(grad, 0.0)
@@ -446,3 +464,62 @@ class SqpSolver:
             return None, None, False
         dual = np.asarray(result.GetDualSolution(self._qp_constraint))
         return np.asarray(result.GetSolution(self.d)), dual, True
+
+
+def _qp_solver(name: str, tol: float):
+    options = SolverOptions()
+    if name == "clarabel":
+        for key in ("tol_gap_abs", "tol_gap_rel", "tol_feas"):
+            options.SetOption(ClarabelSolver.id(), key, tol)
+        return ClarabelSolver(), options
+    if name == "osqp":
+        for key, value in (("eps_abs", tol), ("eps_rel", tol), ("polishing", 1), ("max_iter", 20000)):
+            options.SetOption(OsqpSolver.id(), key, value)
+        return OsqpSolver(), options
+    raise ValueError(f"unknown qp_solver '{name}' (expected clarabel or osqp)")
+
+
+# Largest number of variables in one Hessian group of the QP [-].
+_GROUP_SIZE = 32
+
+
+def _pack_cliques(cliques, n: int, limit: int):
+    """Greedy packing: returns groups (lists of variable ids) and, per clique, the index
+    of a group that contains all of its variables. Groups may overlap; every variable
+    is in at least one group."""
+    groups: list[list[int]] = []
+    members: list[set] = []
+    groups_of: list[list[int]] = [[] for _ in range(n)]
+    where = [0] * len(cliques)
+    order = sorted(range(len(cliques)), key=lambda i: -len(cliques[i]))
+    for ci in order:
+        ids = [int(v) for v in cliques[ci]]
+        cset = set(ids)
+        chosen = None
+        candidates = {g for v in ids for g in groups_of[v]}
+        for g in candidates:
+            if cset <= members[g]:
+                chosen = g
+                break
+        if chosen is None:
+            for g in sorted(candidates, key=lambda g: len(members[g])):
+                if len(members[g] | cset) <= limit:
+                    chosen = g
+                    break
+        if chosen is None:
+            chosen = len(groups)
+            groups.append([])
+            members.append(set())
+        for v in ids:
+            if v not in members[chosen]:
+                members[chosen].add(v)
+                groups[chosen].append(v)
+                groups_of[v].append(chosen)
+        where[ci] = chosen
+    loose = [v for v in range(n) if not groups_of[v]]
+    for start in range(0, len(loose), limit):
+        chunk = loose[start : start + limit]
+        groups.append(chunk)
+        for v in chunk:
+            groups_of[v].append(len(groups) - 1)
+    return groups, where

@@ -36,6 +36,7 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.planning.solve import solve
+from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 
@@ -183,7 +184,12 @@ class Mpc:
             update_program(form, spec)
         result = solve(form, self.scenario.mpc.solver)
         elapsed = time.perf_counter() - t0
-        ok = result.success or result.info.get("max_violation", np.inf) <= 1e-5
+        # A solve that stops at its iteration limit (real-time iterations) is used when
+        # its QP succeeded and it is nearly feasible.
+        ok = result.success or (
+            result.status.startswith("iteration limit")
+            and result.info.get("max_violation", np.inf) <= self.scenario.mpc.accept_violation
+        )
         if ok:
             horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
             horizon.times = horizon.times + t
@@ -216,16 +222,19 @@ class Mpc:
             ref[m:] = ref[m - 1] if m else 0.0
         # Warm start: previous solution shifted by one period; else the long-term plan at
         # the reference time, offset to the measured CoM.
-        times = np.arange(N + 1) * self.dt
-        guess = np.zeros((N + 1, 3))
+        # Accelerations integrated from the measured state, so the guess satisfies the
+        # dynamics rows; stance/aerial as the schedule says.
+        times = np.arange(N) * self.dt
         last = state.last
         offset = c0 - self.plan.sample(tau)[0]
-        for i, ti in enumerate(times):
-            if last is not None:
-                guess[i] = last.horizon.sample(last.time + self.dt + ti)[0]
-            else:
-                guess[i] = self.plan.sample(tau + ti)[0] + offset * max(0.0, 1 - ti / max(times[-1], 1e-9))
-        guess[0] = c0
+        if last is not None:
+            acc = np.array([last.horizon.sample(last.time + self.dt + ti + 0.5 * self.dt)[2] for ti in times])
+        else:
+            acc = np.array([self.plan.sample(tau + ti + 0.5 * self.dt)[2] for ti in times])
+        acc[~schedule.stance] = GRAVITY
+        stance_acc = acc[schedule.stance]
+        stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
+        acc[schedule.stance] = stance_acc
         footholds = np.zeros((len(steps), 3))
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
@@ -259,7 +268,8 @@ class Mpc:
             ),
             reference_velocity=ref,
             fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
-            guess_positions=guess,
+            guess_positions=None,
+            guess_accelerations=acc,
             guess_footholds=footholds,
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,

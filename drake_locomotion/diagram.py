@@ -1,0 +1,424 @@
+"""The reactive closed loop of the paper's Sec. 4-5.3 as a Drake Diagram, and its run.
+
+    PerturbationSource --disturbance_acceleration--> PointMassPlant
+    PointMassPlant --com_state--> VectorFieldSystem --guidance--> MpcSystem
+    PointMassPlant --com_state--> MpcSystem --force--> PointMassPlant
+
+The plant is behind ports: anything with a `force` (3) [N] input and a `com_state` (6)
+output can take the point mass's place. VectorLogSinks record `com_state`, the
+disturbance and the deviation ε at the control period. The Diagram exports `com_state`
+and `mpc_solution`.
+
+`run_reactive` simulates until the target is reached and the robot stopped, or the time
+limit, and returns a `RunResult` (what `visualization.figures.plot_run` draws, plus the
+summary figures). With a `meshcat` (made by the caller) the environment and the
+long-term plan are drawn, a CoM sphere moves during the run, and after the run the
+reactive path, its footholds and an animation of the CoM and leg are added (for
+`meshcat.StaticHtml()`).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Cylinder, Meshcat, MeshcatAnimation, Rgba, Sphere
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.scenario import Scenario
+from drake_locomotion.systems.mpc_system import MpcSystem
+from drake_locomotion.systems.perturbation import PerturbationSource
+from drake_locomotion.systems.point_mass_plant import PointMassPlant
+from drake_locomotion.systems.vector_field_system import VectorFieldSystem
+from drake_locomotion.terrain import TerrainModel
+from drake_locomotion.visualization.meshcat_draw import (
+    FOOTHOLD_RGBA,
+    LEG_RGBA,
+    draw_environment,
+    draw_plan,
+)
+
+# Meshcat prefixes and colours: long-term plan black (as in the paper's Fig. 10),
+# reactive run red.
+LONG_TERM_PREFIX = "long_term"
+REACTIVE_PREFIX = "reactive"
+LONG_TERM_RGBA = Rgba(0.1, 0.1, 0.1, 1.0)
+REACTIVE_RGBA = Rgba(0.9, 0.0, 0.0, 1.0)
+# CoM sphere radius [m] and leg radius [m] in Meshcat.
+COM_RADIUS = 0.05
+LEG_RADIUS = 0.01
+# The run stops as fallen when the CoM is lower than this fraction of
+# robot.com_height_min above the terrain [-].
+FALL_HEIGHT_FRACTION = 0.5
+# Keys of the run summary (apps/simulate.py --summary_json).
+SUMMARY_KEYS = (
+    "steps_planned",
+    "steps_taken",
+    "final_position_error",
+    "max_deviation",
+    "replans",
+    "mpc_failures",
+    "mpc_solve_time_median_s",
+    "mpc_solve_time_p95_s",
+    "mpc_solve_time_max_s",
+    "realtime_factor",
+    "success",
+)
+
+
+@dataclass
+class ReactiveDiagram:
+    """The built Diagram and handles to its systems."""
+
+    diagram: Diagram
+    plant: PointMassPlant
+    perturbation: PerturbationSource
+    vector_field: VectorFieldSystem
+    mpc: MpcSystem
+    # Loggers of com_state (6), disturbance_acceleration (3) and deviation ε (1).
+    com_logger: VectorLogSink
+    disturbance_logger: VectorLogSink
+    deviation_logger: VectorLogSink
+    # Control period T [s].
+    dt: float
+
+
+class ComMeshcatPublisher(LeafSystem):
+    """Moves a CoM sphere in Meshcat every `period` [s] (the live view).
+
+    Input ports:
+        com_state (6): (c, ċ) [m, m/s].
+    """
+
+    def __init__(self, meshcat: Meshcat, period: float, path: str = f"{REACTIVE_PREFIX}/com"):
+        super().__init__()
+        self._meshcat = meshcat
+        self._path = path
+        self.com_state_input = self.DeclareVectorInputPort(name="com_state", size=6)
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0, publish=self._move)
+        meshcat.SetObject(path, Sphere(COM_RADIUS), REACTIVE_RGBA)
+
+    def _move(self, context) -> None:
+        c = self.com_state_input.Eval(context)[:3]
+        self._meshcat.SetTransform(self._path, RigidTransform(c))
+
+
+def nominal_step_duration(scenario: Scenario) -> float:
+    """Stance plus aerial duration of the last gait segment [s]: the nominal step
+    beyond the plan."""
+    last = scenario.gait.segments[-1]
+    return last.stance_duration + last.aerial_duration
+
+
+def build_reactive_diagram(
+    scenario: Scenario,
+    plan: Plan,
+    meshcat: Meshcat | None = None,
+    *,
+    mpc: Mpc | None = None,
+    planner: Callable = plan_long_term,
+) -> ReactiveDiagram:
+    """The closed loop tracking the long-term `plan` (see the module docstring).
+
+    `mpc` defaults to `Mpc(scenario, plan)`; `planner` is the long-term re-planner of
+    the VectorFieldSystem. The plant starts at the plan's first knot.
+    """
+    mpc = mpc or Mpc(scenario, plan)
+    builder = DiagramBuilder()
+    mass = scenario.robot.mass
+    plant = builder.AddNamedSystem(
+        "plant",
+        PointMassPlant(
+            mass, initial_position=plan.com_position[0], initial_velocity=plan.com_velocity[0]
+        ),
+    )
+    perturbation = builder.AddNamedSystem(
+        "perturbation",
+        PerturbationSource(
+            scenario.simulation.pushes, plan.step_start_times(), nominal_step_duration(scenario)
+        ),
+    )
+    vector_field = builder.AddNamedSystem(
+        "vector_field",
+        VectorFieldSystem(scenario, plan, mpc.horizon_samples, mpc.dt, planner=planner),
+    )
+    mpc_system = builder.AddNamedSystem("mpc", MpcSystem(mpc, mass))
+    com_state = plant.GetOutputPort("com_state")
+    builder.Connect(perturbation.GetOutputPort("disturbance_acceleration"),
+                    plant.GetInputPort("disturbance_acceleration"))
+    builder.Connect(com_state, vector_field.GetInputPort("com_state"))
+    builder.Connect(com_state, mpc_system.GetInputPort("com_state"))
+    builder.Connect(vector_field.GetOutputPort("guidance"), mpc_system.GetInputPort("guidance"))
+    builder.Connect(mpc_system.GetOutputPort("force"), plant.GetInputPort("force"))
+    builder.ExportOutput(com_state, "com_state")
+    builder.ExportOutput(mpc_system.GetOutputPort("mpc_solution"), "mpc_solution")
+    dt = mpc.dt
+    loggers = [
+        LogVectorOutput(port, builder, publish_period=dt)
+        for port in (
+            com_state,
+            perturbation.GetOutputPort("disturbance_acceleration"),
+            vector_field.GetOutputPort("deviation"),
+        )
+    ]
+    for logger, name in zip(loggers, ("com_log", "disturbance_log", "deviation_log"), strict=True):
+        logger.set_name(name)
+    if meshcat is not None:
+        draw_environment(meshcat, scenario)
+        draw_plan(meshcat, plan, prefix=LONG_TERM_PREFIX, color=LONG_TERM_RGBA)
+        viewer = builder.AddNamedSystem("com_meshcat", ComMeshcatPublisher(meshcat, dt))
+        builder.Connect(com_state, viewer.GetInputPort("com_state"))
+    diagram = builder.Build()
+    diagram.set_name("reactive_locomotion")
+    return ReactiveDiagram(diagram, plant, perturbation, vector_field, mpc_system, *loggers, dt)
+
+
+# ----------------------------------------------------------------------------------
+# The run.
+
+
+@dataclass
+class RunResult:
+    """A closed-loop run: logs at the control period and the summary figures."""
+
+    # Log times (M,) [s]; CoM position and velocity (M, 3) [m, m/s]; push acceleration
+    # (M, 3) [m/s²]; signed deviation ε (M,) [m].
+    times: np.ndarray
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    disturbance: np.ndarray
+    deviation: np.ndarray
+    # A push acts (M,), and its sign along the start->target direction (M,) in {+1, -1,
+    # 0} (for a push across it, the sign of its largest component).
+    push_active: np.ndarray
+    push_sign: np.ndarray
+    # Footholds the MPC used, one per step taken in stance (K, 3) [m].
+    footholds: np.ndarray
+    # Per log sample, the index into `footholds` of the supporting foothold, -1 aerial.
+    support: np.ndarray
+    # The long-term plan the run started with, and the one tracked at the end.
+    long_term: Plan
+    final_plan: Plan
+    # Simulated times of halts and of successful long-term re-plans [s].
+    halt_times: list
+    replan_times: list
+    # The pushes resolved to (t0, t1, acceleration) [s, s, m/s²].
+    push_windows: list
+    steps_planned: int
+    steps_taken: int
+    # |c_xy - target| at the end [m]; largest |ε| [m].
+    final_position_error: float
+    max_deviation: float
+    replans: int
+    replan_failures: int
+    mpc_failures: int
+    mpc_solve_time_median_s: float
+    mpc_solve_time_p95_s: float
+    mpc_solve_time_max_s: float
+    # Simulated time over wall time of the simulation [-].
+    realtime_factor: float
+    # Target reached within simulation.target_tolerance and stopped before time_limit.
+    success: bool
+    sim_time_s: float
+    wall_time_s: float
+    termination: str = ""
+    solve_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def summary(self) -> dict:
+        """The figures of `SUMMARY_KEYS`."""
+        return {key: getattr(self, key) for key in SUMMARY_KEYS}
+
+
+def _push_sign(acceleration: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """Per row, sign(a · direction), or the sign of the largest component of a push
+    perpendicular to it; 0 without a push."""
+    along = acceleration[:, :2] @ direction
+    largest = acceleration[np.arange(len(acceleration)), np.argmax(np.abs(acceleration), axis=1)]
+    sign = np.where(np.abs(along) > 1e-12, np.sign(along), np.sign(largest))
+    return sign.astype(int)
+
+
+class _Progress:
+    """A one-line progress bar on stderr, redrawn with '\\r' at most every 0.2 s."""
+
+    def __init__(self, time_limit: float, enabled: bool) -> None:
+        self._limit, self._enabled, self._last = time_limit, enabled, -np.inf
+
+    def update(self, t: float, distance: float, mode: str, force: bool = False) -> None:
+        now = time.perf_counter()
+        if not self._enabled or (now - self._last < 0.2 and not force):
+            return
+        self._last = now
+        filled = int(30 * min(t / self._limit, 1.0))
+        sys.stderr.write(
+            f"\r[{'#' * filled}{'.' * (30 - filled)}] t = {t:6.2f} / {self._limit:.1f} s"
+            f"  |c - target| = {distance:.3f} m  {mode:5s}"
+        )
+        sys.stderr.flush()
+
+    def close(self) -> None:
+        if self._enabled:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+def run_reactive(
+    scenario: Scenario,
+    plan: Plan,
+    meshcat: Meshcat | None = None,
+    progress: bool = True,
+    *,
+    mpc: Mpc | None = None,
+    planner: Callable = plan_long_term,
+) -> RunResult:
+    """Simulates the closed loop from the plan's start until the target is reached
+    (horizontal CoM within `simulation.target_tolerance` of `task.target` and slower than
+    `simulation.stop_speed`), the robot falls (CoM below FALL_HEIGHT_FRACTION of
+    robot.com_height_min above the terrain) or `simulation.time_limit`; see the module
+    docstring. `progress` draws a bar on stderr."""
+    built = build_reactive_diagram(scenario, plan, meshcat, mpc=mpc, planner=planner)
+    diagram, sim_config = built.diagram, scenario.simulation
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0.0)
+    context = simulator.get_mutable_context()
+    plant_context = built.plant.GetMyContextFromRoot(context)
+    vf_context = built.vector_field.GetMyContextFromRoot(context)
+    target = np.asarray(scenario.task.target, dtype=float)
+    terrain = TerrainModel(scenario.terrain)
+    fall_height = FALL_HEIGHT_FRACTION * scenario.robot.com_height_min
+    bar = _Progress(sim_config.time_limit, progress)
+    outcome = {"reached": False}
+
+    def monitor(root_context):
+        x = built.plant.com_state_output.Eval(plant_context)
+        distance = float(np.linalg.norm(x[:2] - target))
+        bar.update(root_context.get_time(), distance, built.vector_field.get_state(vf_context).mode)
+        if distance < sim_config.target_tolerance and np.linalg.norm(x[3:5]) < sim_config.stop_speed:
+            outcome["reached"] = True
+            return EventStatus.ReachedTermination(diagram, "target reached")
+        if x[2] - float(terrain.height(x[0], x[1])) < fall_height:
+            return EventStatus.ReachedTermination(diagram, "fell: CoM too close to the ground")
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    wall_start = time.perf_counter()
+    try:
+        simulator.Initialize()
+        status = simulator.AdvanceTo(sim_config.time_limit)
+    finally:
+        wall = time.perf_counter() - wall_start
+        bar.close()
+    run = _collect(scenario, plan, built, context, outcome["reached"], wall, status.message())
+    if meshcat is not None:
+        draw_run(meshcat, run, built.dt)
+    return run
+
+
+def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, message) -> RunResult:
+    """Reads the loggers and the systems' final states into a RunResult."""
+    com = built.com_logger.FindLog(context)
+    times = com.sample_times().copy()
+    x = com.data().T.copy()
+    disturbance = built.disturbance_logger.FindLog(context).data().T.copy()
+    deviation = built.deviation_logger.FindLog(context).data()[0].copy()
+    vf_state = built.vector_field.get_state(built.vector_field.GetMyContextFromRoot(context))
+    stats = built.mpc.get_stats(built.mpc.GetMyContextFromRoot(context))
+    direction = np.asarray(scenario.task.target, float) - np.asarray(scenario.task.start, float)
+    direction = direction / max(float(np.linalg.norm(direction)), 1e-12)
+    active = np.linalg.norm(disturbance, axis=1) > 0.0
+    trace_t = np.array([t for t, _ in stats.support_trace])
+    trace_i = np.array([i for _, i in stats.support_trace], dtype=int)
+    at = np.searchsorted(trace_t, times + 1e-9, side="right") - 1
+    support = np.where(at >= 0, trace_i[np.clip(at, 0, None)], -1) if len(trace_t) else np.full(len(times), -1)
+    solve_times = np.asarray(stats.solve_times, dtype=float)
+    sim_time = float(context.get_time())
+    final_error = float(np.linalg.norm(x[-1, :2] - np.asarray(scenario.task.target, float)))
+    pct = (lambda q: float(np.percentile(solve_times, q))) if len(solve_times) else (lambda q: 0.0)
+    return RunResult(
+        times=times,
+        com_position=x[:, :3],
+        com_velocity=x[:, 3:],
+        disturbance=disturbance,
+        deviation=deviation,
+        push_active=active,
+        push_sign=np.where(active, _push_sign(disturbance, direction), 0),
+        footholds=np.array(stats.footholds, dtype=float).reshape(-1, 3),
+        support=support,
+        long_term=plan,
+        final_plan=vf_state.plan,
+        halt_times=list(vf_state.halt_times),
+        replan_times=list(vf_state.replan_times),
+        push_windows=built.perturbation.push_windows(),
+        steps_planned=len(plan.footholds),
+        steps_taken=len(stats.footholds),
+        final_position_error=final_error,
+        max_deviation=max(vf_state.max_abs_eps, float(np.max(np.abs(deviation), initial=0.0))),
+        replans=vf_state.replans,
+        replan_failures=vf_state.replan_failures,
+        mpc_failures=stats.failures,
+        mpc_solve_time_median_s=pct(50),
+        mpc_solve_time_p95_s=pct(95),
+        mpc_solve_time_max_s=float(solve_times.max(initial=0.0)),
+        realtime_factor=sim_time / max(wall, 1e-9),
+        success=bool(reached),
+        sim_time_s=sim_time,
+        wall_time_s=wall,
+        termination=message or ("target reached" if reached else "time limit"),
+        solve_times=solve_times,
+    )
+
+
+# ----------------------------------------------------------------------------------
+# Meshcat replay of a run.
+
+
+def draw_run(meshcat: Meshcat, run: RunResult, dt: float) -> MeshcatAnimation:
+    """Draws the reactive CoM path (red line) and footholds (green) under "reactive",
+    the final long-term plan if it was re-planned, and sets an animation at 1/dt frames
+    per second: the CoM sphere, each foothold shown from its first use, and the leg
+    from the supporting foothold to the CoM. Returns the animation."""
+    meshcat.SetLine(f"{REACTIVE_PREFIX}/com_path", np.asfortranarray(run.com_position.T), 3.0, REACTIVE_RGBA)
+    if run.replans:
+        draw_plan(meshcat, run.final_plan, prefix=f"{LONG_TERM_PREFIX}_replanned", color=Rgba(0.2, 0.2, 0.8, 1.0))
+    anim = MeshcatAnimation(frames_per_second=1.0 / dt)
+    com_path, leg_path = f"{REACTIVE_PREFIX}/com", f"{REACTIVE_PREFIX}/leg"
+    meshcat.SetObject(com_path, Sphere(COM_RADIUS), REACTIVE_RGBA)
+    meshcat.SetObject(f"{leg_path}/cylinder", Cylinder(LEG_RADIUS, 1.0), LEG_RGBA)
+    first_use = {}
+    for k, i in enumerate(run.support):
+        if i >= 0:
+            first_use.setdefault(int(i), k)
+    for j, p in enumerate(run.footholds):
+        path = f"{REACTIVE_PREFIX}/footholds/{j}"
+        meshcat.SetObject(path, Sphere(0.025), FOOTHOLD_RGBA)
+        meshcat.SetTransform(path, RigidTransform(p))
+        anim.SetProperty(0, path, "visible", first_use.get(j, 0) == 0)
+        anim.SetProperty(first_use.get(j, 0), path, "visible", True)
+    for k, c in enumerate(run.com_position):
+        anim.SetTransform(k, com_path, RigidTransform(c))
+        i = int(run.support[k])
+        anim.SetProperty(k, leg_path, "visible", i >= 0)
+        if i >= 0:
+            pose, length = _leg_pose(run.footholds[i], c)
+            anim.SetTransform(k, leg_path, pose)
+            anim.SetProperty(k, leg_path, "scale", [1.0, 1.0, length])
+    meshcat.SetAnimation(anim)
+    return anim
+
+
+def _leg_pose(foot: np.ndarray, com: np.ndarray) -> tuple[RigidTransform, float]:
+    """The pose that puts a unit-length cylinder (axis z, centred) at the midpoint of
+    the leg r = com - foot with z along r, and the z scale |r| that stretches it."""
+    r = com - foot
+    length = float(np.linalg.norm(r))
+    R = RotationMatrix.MakeFromOneVector(r / max(length, 1e-9), 2)
+    return RigidTransform(R, foot + 0.5 * r), length

@@ -1,0 +1,193 @@
+"""The receding-horizon MPC of the paper's Sec. 4 as a LeafSystem.
+
+At every control period T = mpc.dt (from t = 0), a periodic unrestricted update reads
+the measured `com_state` and the vector field's `guidance`, calls `Mpc.reset` if the
+long-term plan changed (a re-plan bumps `guidance.plan_version`; the MPC's stepping
+clock restarts with the new plan), solves, and stores the MPC's state and solution.
+The `force` output is the ground reaction force of Eq. (1) for the stored solution's
+acceleration, held over [t, t + T):
+
+    f = m (c̈ - g),   g = (0, 0, -9.81) m/s²
+
+A solve that raises is survived: it counts as a failure, the MPC's state keeps its
+clock, and the acceleration is the last solution's prediction at t (the long-term
+plan's at the reference time before any solution). A solve that reports failure brings
+its own fallback (`Mpc.solve`). Note that the `Mpc` object itself is a cache of
+programs and warm starts outside the Context: a simulation is repeatable only from the
+start.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from drake_locomotion.point_mass import grf_eq1
+from drake_locomotion.reactive.mpc import Mpc, MpcSolution, MpcState
+
+
+@dataclass(frozen=True, eq=False)
+class MpcStats:
+    """What the MPC did so far (immutable; replaced at each update)."""
+
+    # Wall time of every solve [s].
+    solve_times: tuple = ()
+    # Failed solves (reported or raised) and the simulated times they happened at [s].
+    failures: int = 0
+    failure_times: tuple = ()
+    # Footholds used, one (x, y, z) [m] per step taken in stance, in order.
+    footholds: tuple = ()
+    # (plan_version, step) of the last foothold, to tell a new step from the same one.
+    foothold_key: tuple | None = None
+    # The long-term plan version the MPC tracks [-].
+    plan_version: int = 0
+    # Per update: (t [s], index into `footholds` or -1 when aerial).
+    support_trace: tuple = ()
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract values with deepcopy; sharing is safe.
+        return self
+
+
+class MpcSystem(LeafSystem):
+    """Solves the MPC every `mpc.dt` and outputs the GRF (see the module docstring).
+
+    Input ports:
+        com_state (6): measured CoM position and velocity (c, ċ) [m, m/s].
+        guidance (abstract `Guidance`): the vector field's output.
+    Output ports:
+        force (3): f = m (c̈ - g) [N], from the stored solution.
+        mpc_solution (abstract `MpcSolution` or None before the first solve).
+    """
+
+    def __init__(self, mpc: Mpc, mass: float) -> None:
+        super().__init__()
+        self._mpc = mpc
+        self._mass = float(mass)
+        self.com_state_input = self.DeclareVectorInputPort(name="com_state", size=6)
+        self.guidance_input = self.DeclareAbstractInputPort(
+            name="guidance", model_value=AbstractValue.Make(object())
+        )
+        self._mpc_state = self.DeclareAbstractState(AbstractValue.Make(mpc.initial_state()))
+        self._solution = self.DeclareAbstractState(AbstractValue.Make(None))
+        self._stats = self.DeclareAbstractState(AbstractValue.Make(MpcStats()))
+        self.force_output = self.DeclareVectorOutputPort(
+            name="force",
+            size=3,
+            calc=self._calc_force,
+            prerequisites_of_calc={self.abstract_state_ticket(self._solution)},
+        )
+        self.mpc_solution_output = self.DeclareStateOutputPort(
+            name="mpc_solution", state_index=self._solution
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=mpc.dt, offset_sec=0.0, update=self._update
+        )
+
+    @property
+    def mpc(self) -> Mpc:
+        return self._mpc
+
+    def get_stats(self, context) -> MpcStats:
+        return context.get_abstract_state(self._stats).get_value()
+
+    def get_solution(self, context) -> MpcSolution | None:
+        return context.get_abstract_state(self._solution).get_value()
+
+    def get_mpc_state(self, context):
+        return context.get_abstract_state(self._mpc_state).get_value()
+
+    def _calc_force(self, context, output) -> None:
+        solution = self.get_solution(context)
+        acceleration = np.zeros(3) if solution is None else solution.acceleration
+        output.SetFromVector(grf_eq1(self._mass, acceleration))
+
+    def _update(self, context, state) -> None:
+        t = context.get_time()
+        x = self.com_state_input.Eval(context)
+        guidance = self.guidance_input.Eval(context)
+        mpc_state = self.get_mpc_state(context)
+        stats = self.get_stats(context)
+        if guidance.plan_version != stats.plan_version:
+            self._mpc.reset(guidance.plan)
+            mpc_state = self._mpc.initial_state()
+            stats = replace(stats, plan_version=guidance.plan_version)
+        t0 = time.perf_counter()
+        try:
+            new_state, solution = self._mpc.solve(
+                mpc_state,
+                x[:3].copy(),
+                x[3:].copy(),
+                guidance.desired_velocity,
+                guidance.reference_time,
+                t=t,
+            )
+        except Exception as e:  # noqa: BLE001 - any solver crash is survived and counted
+            new_state, solution = _survive(mpc_state, guidance, t, time.perf_counter() - t0, e)
+        stats = _record(stats, solution, t)
+        state.get_mutable_abstract_state(self._mpc_state).set_value(new_state)
+        state.get_mutable_abstract_state(self._solution).set_value(solution)
+        state.get_mutable_abstract_state(self._stats).set_value(stats)
+
+
+def _survive(
+    mpc_state: MpcState, guidance, t: float, elapsed: float, error: Exception
+) -> tuple[MpcState, MpcSolution]:
+    """A failed solution for a solve that raised: the last solution's prediction at t
+    (the long-term plan's at the reference time before any), the MPC's clock kept."""
+    last = mpc_state.last
+    if last is not None and t < last.horizon.times[-1]:
+        horizon = last.horizon
+        acceleration = horizon.sample(t)[2]
+        k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
+        in_stance = bool(horizon.step_of_sample[k] >= 0)
+    else:
+        horizon = guidance.plan
+        acceleration = guidance.plan.sample(guidance.reference_time)[2]
+        in_stance = mpc_state.foothold is not None
+    solution = MpcSolution(
+        success=False,
+        status=f"exception: {type(error).__name__}: {error}",
+        solve_time_s=elapsed,
+        acceleration=np.asarray(acceleration, dtype=float),
+        horizon=horizon,
+        current_foothold=mpc_state.foothold,
+        in_stance=in_stance,
+        step=mpc_state.step,
+        first_step=last.first_step if last is not None else mpc_state.step,
+        time=t,
+    )
+    failed_state = replace(
+        mpc_state,
+        consecutive_failures=mpc_state.consecutive_failures + 1,
+        total_failures=mpc_state.total_failures + 1,
+    )
+    return failed_state, solution
+
+
+def _record(stats: MpcStats, solution: MpcSolution, t: float) -> MpcStats:
+    """`stats` with one more solve: its time, failure, and the foothold it stands on."""
+    footholds, key = stats.footholds, stats.foothold_key
+    index = -1
+    foothold = solution.current_foothold
+    if solution.in_stance and foothold is not None:
+        new_key = (stats.plan_version, int(solution.step))
+        point = tuple(float(v) for v in foothold)
+        footholds = footholds[:-1] + (point,) if new_key == key else (*footholds, point)
+        key = new_key
+        index = len(footholds) - 1
+    return replace(
+        stats,
+        solve_times=(*stats.solve_times, float(solution.solve_time_s)),
+        failures=stats.failures + int(not solution.success),
+        failure_times=stats.failure_times if solution.success else (*stats.failure_times, t),
+        footholds=footholds,
+        foothold_key=key,
+        support_trace=(*stats.support_trace, (t, index)),
+    )
+
+

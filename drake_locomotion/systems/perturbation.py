@@ -1,0 +1,103 @@
+"""The pushes of a scenario as a disturbance acceleration over time (paper Sec. 5.3).
+
+A push is a constant extra CoM acceleration a_push [m/s²] (the force is m a_push) over
+a window of time, the sum of all active pushes being the output:
+- `time_window` [t0, t1] acts for t0 <= t < t1 [s];
+- `steps` [first, last] (or [single]) acts over those steps' windows on the *nominal
+  clock*: step i runs from s_i to s_{i+1}, s_i the long-term plan's stance start of step
+  i, extended beyond the plan's last step by one `step_duration` per step. The nominal
+  clock does not follow the robot: a robot running late is pushed at the planned times
+  (the paper pushes "in steps 1-3, 10, 20, 30 and 35-36 with each step time of 0.5 s",
+  35-36 beyond its 30 planned steps).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from drake_locomotion.scenario import Push
+
+
+@dataclass(frozen=True)
+class PushWindow:
+    """One push resolved to times."""
+
+    # Start time t0 and end time t1 of the window [s]; active for t0 <= t < t1.
+    t0: float
+    t1: float
+    # Extra CoM acceleration (x, y, z) [m/s²].
+    acceleration: np.ndarray
+
+
+def nominal_step_start(step: int, step_start_times: np.ndarray, step_duration: float) -> float:
+    """s_i, the nominal start of step i [s]: the plan's stance start, extended beyond
+    the plan's last step by `step_duration` [s] per step."""
+    starts = np.asarray(step_start_times, dtype=float)
+    last = len(starts) - 1
+    if step <= last:
+        return float(starts[step])
+    return float(starts[last] + (step - last) * step_duration)
+
+
+def resolve_push(push: Push, step_start_times: np.ndarray, step_duration: float) -> PushWindow:
+    """The time window of `push` (see the module docstring)."""
+    acceleration = np.asarray(push.acceleration, dtype=float).reshape(3)
+    if push.time_window:
+        t0, t1 = (float(t) for t in push.time_window)
+    else:
+        first, last = int(push.steps[0]), int(push.steps[-1])
+        if not 0 <= first <= last:
+            raise ValueError(f"push steps must be 0 <= first <= last, got {push.steps}")
+        t0 = nominal_step_start(first, step_start_times, step_duration)
+        t1 = nominal_step_start(last + 1, step_start_times, step_duration)
+    if not t1 >= t0:
+        raise ValueError(f"push window must have t1 >= t0, got [{t0}, {t1}]")
+    return PushWindow(t0, t1, acceleration)
+
+
+class PerturbationSource(LeafSystem):
+    """Outputs the sum of the active pushes' accelerations, a function of time only.
+
+    Output ports:
+        disturbance_acceleration (3): a_push [m/s²].
+    """
+
+    def __init__(
+        self,
+        pushes: Sequence[Push],
+        step_start_times: np.ndarray,
+        step_duration: float,
+    ) -> None:
+        """`step_start_times` [s]: the long-term plan's `Plan.step_start_times()`;
+        `step_duration` [s]: the nominal duration of a step beyond the plan."""
+        super().__init__()
+        if len(step_start_times) == 0:
+            raise ValueError("step_start_times must not be empty")
+        self._windows = tuple(
+            resolve_push(p, step_start_times, step_duration) for p in pushes
+        )
+        self.disturbance_output = self.DeclareVectorOutputPort(
+            name="disturbance_acceleration",
+            size=3,
+            calc=self._calc_disturbance,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+
+    def push_windows(self) -> list[tuple[float, float, np.ndarray]]:
+        """[(t0, t1, acceleration)] of every push [s, s, m/s²], in the scenario's order."""
+        return [(w.t0, w.t1, w.acceleration.copy()) for w in self._windows]
+
+    def acceleration_at(self, t: float) -> np.ndarray:
+        """a_push(t) [m/s²]: the sum over the windows with t0 <= t < t1."""
+        total = np.zeros(3)
+        for w in self._windows:
+            if w.t0 <= t < w.t1:
+                total += w.acceleration
+        return total
+
+    def _calc_disturbance(self, context, output) -> None:
+        output.SetFromVector(self.acceleration_at(context.get_time()))

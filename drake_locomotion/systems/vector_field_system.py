@@ -1,0 +1,239 @@
+"""The vector field guidance of the paper's Sec. 4 as a LeafSystem (Eq. 22-25, Fig. 6).
+
+The abstract state holds the long-term plan being tracked, its `ReferencePath`, a plan
+version, the mode ("track" or "halt"), the projection hint and counters. The `guidance`
+output is computed from the `com_state` input and that state, so that the MPC solving
+at time t sees the CoM at t:
+
+- track: the desired velocity sequence ṽ_{k,1..n} of Eq. (24-25) along the long-term
+  path (x-y; the z component is 0), ε the signed lateral deviation, and the reference
+  time at the foot of the perpendicular. If |ε| > d (outside the convergence space), the
+  output is already "halt".
+- halt: the desired velocity is zero: the MPC brings the robot to a stop.
+
+A periodic unrestricted update at the control period dt makes the mode persistent:
+|ε| > d switches to "halt"; halted, once the horizontal CoM speed is below
+`simulation.stop_speed`, the long-term plan is re-planned from the current CoM x-y
+(`planner(scenario, start=c[:2])`, starting at rest); on success the plan version is
+bumped and the mode is back to "track", on failure the robot stays halted, the failure
+is counted and the next attempt waits `REPLAN_RETRY_INTERVAL`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import LeafSystem
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.reactive.vector_field import (
+    ReferencePath,
+    VectorFieldParams,
+    desired_velocity_sequence_eq24_25,
+    outside_convergence_space,
+)
+from drake_locomotion.scenario import Scenario
+
+TRACK = "track"
+HALT = "halt"
+# After a failed re-plan, the next attempt waits this long [s].
+REPLAN_RETRY_INTERVAL = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class Guidance:
+    """What the vector field tells the MPC at one instant."""
+
+    # Desired CoM velocities ṽ_{k,1..n} (Eq. 25), shape (n, 3), z = 0; zero when halted
+    # [m/s].
+    desired_velocity: np.ndarray
+    # Signed lateral deviation ε from the long-term path, > 0 on the left [m].
+    eps: float
+    # Long-term time at the foot of the perpendicular [s].
+    reference_time: float
+    # "track" or "halt".
+    mode: str
+    # The long-term plan being tracked, and its version (bumped at every re-plan).
+    plan: Plan
+    plan_version: int
+    # Arc length of the foot along the long-term path [m].
+    arc_length: float
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract values with deepcopy; sharing is safe.
+        return self
+
+
+@dataclass(frozen=True, eq=False)
+class VectorFieldState:
+    """The abstract state of `VectorFieldSystem` (immutable; replaced at each update)."""
+
+    plan: Plan
+    path: ReferencePath
+    plan_version: int
+    mode: str
+    # Arc length of the last projection foot; the next projection searches from there,
+    # so the foot moves forward monotonically [m].
+    hint: float
+    # Successful and failed re-plans [-].
+    replans: int = 0
+    replan_failures: int = 0
+    # Largest |ε| seen at an update [m].
+    max_abs_eps: float = 0.0
+    # Simulated times of the halts and of the successful re-plans [s].
+    halt_times: tuple = ()
+    replan_times: tuple = ()
+    # No re-plan is attempted before this time (after a failed one) [s].
+    next_replan_time: float = 0.0
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract values with deepcopy; sharing is safe.
+        return self
+
+
+def reference_path_of(plan: Plan) -> ReferencePath:
+    """The long-term plan's CoM knots as a `ReferencePath`."""
+    return ReferencePath(plan.times, plan.com_position, plan.com_velocity)
+
+
+class VectorFieldSystem(LeafSystem):
+    """Eq. (22-25) guidance with halt and long-term re-plan (see the module docstring).
+
+    Input ports:
+        com_state (6): CoM position and velocity (c, ċ) [m, m/s].
+    Output ports:
+        guidance (abstract `Guidance`).
+        deviation (1): the signed lateral deviation ε [m].
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        plan: Plan,
+        horizon_samples: int,
+        dt: float,
+        planner: Callable = plan_long_term,
+    ) -> None:
+        """`horizon_samples` n and `dt` T [s]: the MPC's horizon and control period;
+        `planner(scenario, start=xy)` returns an object with `.plan` and `.success`."""
+        super().__init__()
+        self._scenario = scenario
+        self._params = VectorFieldParams.from_config(scenario.vector_field)
+        self._n = int(horizon_samples)
+        self._dt = float(dt)
+        self._planner = planner
+        # The projection looks ahead of the hint by what the robot can cover over a
+        # horizon plus twice the convergence space [m].
+        self._search_window = (
+            scenario.robot.com_speed_max * self._n * self._dt
+            + 2.0 * self._params.convergence_distance
+        )
+        initial = VectorFieldState(
+            plan=plan, path=reference_path_of(plan), plan_version=0, mode=TRACK, hint=0.0
+        )
+        self._state_index = self.DeclareAbstractState(AbstractValue.Make(initial))
+        self.com_state_input = self.DeclareVectorInputPort(name="com_state", size=6)
+        model = self._guidance_from(initial, plan.com_position[0], plan.com_velocity[0])
+        # Both outputs depend on the CoM state and the abstract state only.
+        depends = {
+            self.input_port_ticket(self.com_state_input.get_index()),
+            self.abstract_state_ticket(self._state_index),
+        }
+        self.guidance_output = self.DeclareAbstractOutputPort(
+            name="guidance",
+            alloc=lambda: AbstractValue.Make(model),
+            calc=self._calc_guidance,
+            prerequisites_of_calc=depends,
+        )
+        self.deviation_output = self.DeclareVectorOutputPort(
+            name="deviation", size=1, calc=self._calc_deviation, prerequisites_of_calc=depends
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self._dt, offset_sec=0.0, update=self._update
+        )
+
+    @property
+    def horizon_samples(self) -> int:
+        return self._n
+
+    def get_state(self, context) -> VectorFieldState:
+        """The `VectorFieldState` in this system's `context`."""
+        return context.get_abstract_state(self._state_index).get_value()
+
+    # -- outputs ---------------------------------------------------------------------
+    def _guidance_from(self, state: VectorFieldState, c: np.ndarray, v: np.ndarray) -> Guidance:
+        velocities, _, projection = desired_velocity_sequence_eq24_25(
+            state.path,
+            np.asarray(c)[:2],
+            self._n,
+            self._dt,
+            self._params,
+            hint=state.hint,
+            search_window=self._search_window,
+        )
+        mode = state.mode
+        if mode == TRACK and outside_convergence_space(projection.eps, self._params):
+            mode = HALT
+        desired = np.zeros((self._n, 3))
+        if mode == TRACK:
+            desired[:, :2] = velocities
+        desired.setflags(write=False)
+        return Guidance(
+            desired_velocity=desired,
+            eps=projection.eps,
+            reference_time=projection.time,
+            mode=mode,
+            plan=state.plan,
+            plan_version=state.plan_version,
+            arc_length=projection.arc_length,
+        )
+
+    def _calc_guidance(self, context, output) -> None:
+        x = self.com_state_input.Eval(context)
+        output.set_value(self._guidance_from(self.get_state(context), x[:3], x[3:]))
+
+    def _calc_deviation(self, context, output) -> None:
+        output.SetFromVector([self.guidance_output.Eval(context).eps])
+
+    # -- the periodic update ---------------------------------------------------------
+    def _update(self, context, state) -> None:
+        old = self.get_state(context)
+        guidance = self.guidance_output.Eval(context)
+        x = self.com_state_input.Eval(context)
+        t = context.get_time()
+        new = replace(
+            old,
+            hint=max(old.hint, guidance.arc_length),
+            max_abs_eps=max(old.max_abs_eps, abs(guidance.eps)),
+        )
+        if guidance.mode == HALT:
+            if old.mode == TRACK:
+                new = replace(new, mode=HALT, halt_times=(*old.halt_times, t))
+            speed = float(np.linalg.norm(x[3:5]))
+            if speed < self._scenario.simulation.stop_speed and t >= old.next_replan_time:
+                new = self._replan(new, x[:2], t)
+        state.get_mutable_abstract_state(self._state_index).set_value(new)
+
+    def _replan(self, state: VectorFieldState, start_xy: np.ndarray, t: float) -> VectorFieldState:
+        """Re-plans long-term from `start_xy` [m]; back to tracking on success."""
+        result = self._planner(self._scenario, start=np.asarray(start_xy, dtype=float).copy())
+        if not result.success:
+            return replace(
+                state,
+                replan_failures=state.replan_failures + 1,
+                next_replan_time=t + REPLAN_RETRY_INTERVAL,
+            )
+        return replace(
+            state,
+            plan=result.plan,
+            path=reference_path_of(result.plan),
+            plan_version=state.plan_version + 1,
+            mode=TRACK,
+            hint=0.0,
+            replans=state.replans + 1,
+            replan_times=(*state.replan_times, t),
+        )
