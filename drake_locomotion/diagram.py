@@ -5,7 +5,9 @@
     PointMassPlant --com_state--> MpcSystem --force--> PointMassPlant
 
 The plant is behind ports: anything with a `force` (3) [N] input and a `com_state` (6)
-output can take the point mass's place. VectorLogSinks record `com_state`, the
+output can take the point mass's place (`add_reactive_planner` adds the vector field
+and the MPC alone). This module builds the point-mass loop whatever
+`simulation.plant` says. VectorLogSinks record `com_state`, the
 disturbance and the deviation ε at the control period. The Diagram exports `com_state`
 and `mpc_solution`.
 
@@ -46,6 +48,7 @@ from drake_locomotion.visualization.meshcat_draw import (
     draw_environment,
     draw_plan,
 )
+from drake_locomotion.visualization.replay import set_camera
 
 # Meshcat prefixes and colours: long-term plan black (as in the paper's Fig. 10),
 # reactive run red.
@@ -119,6 +122,28 @@ def nominal_step_duration(scenario: Scenario) -> float:
     return last.stance_duration + last.aerial_duration
 
 
+def add_reactive_planner(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    plan: Plan,
+    *,
+    mpc: Mpc | None = None,
+    planner: Callable = plan_long_term,
+) -> tuple[VectorFieldSystem, MpcSystem]:
+    """Adds the VectorFieldSystem ("vector_field") and the MpcSystem ("mpc") to
+    `builder`, with guidance connected; the caller connects both `com_state` inputs and
+    uses `force` (or `mpc_solution`) for its plant. `mpc` defaults to
+    `Mpc(scenario, plan)`; `planner` is the vector field's long-term re-planner."""
+    mpc = mpc or Mpc(scenario, plan)
+    vector_field = builder.AddNamedSystem(
+        "vector_field",
+        VectorFieldSystem(scenario, plan, mpc.horizon_samples, mpc.dt, planner=planner),
+    )
+    mpc_system = builder.AddNamedSystem("mpc", MpcSystem(mpc, scenario.robot.mass))
+    builder.Connect(vector_field.GetOutputPort("guidance"), mpc_system.GetInputPort("guidance"))
+    return vector_field, mpc_system
+
+
 def build_reactive_diagram(
     scenario: Scenario,
     plan: Plan,
@@ -127,14 +152,14 @@ def build_reactive_diagram(
     mpc: Mpc | None = None,
     planner: Callable = plan_long_term,
 ) -> ReactiveDiagram:
-    """The closed loop tracking the long-term `plan` (see the module docstring).
-
-    `mpc` defaults to `Mpc(scenario, plan)`; `planner` is the long-term re-planner of
-    the VectorFieldSystem. The plant starts at the plan's first knot.
-    """
-    mpc = mpc or Mpc(scenario, plan)
+    """The point-mass closed loop tracking the long-term `plan` (see the module
+    docstring; `mpc` and `planner` as in `add_reactive_planner`). The plant starts at
+    the plan's first knot."""
     builder = DiagramBuilder()
     mass = scenario.robot.mass
+    vector_field, mpc_system = add_reactive_planner(
+        builder, scenario, plan, mpc=mpc, planner=planner
+    )
     plant = builder.AddNamedSystem(
         "plant",
         PointMassPlant(
@@ -147,21 +172,17 @@ def build_reactive_diagram(
             scenario.simulation.pushes, plan.step_start_times(), nominal_step_duration(scenario)
         ),
     )
-    vector_field = builder.AddNamedSystem(
-        "vector_field",
-        VectorFieldSystem(scenario, plan, mpc.horizon_samples, mpc.dt, planner=planner),
-    )
-    mpc_system = builder.AddNamedSystem("mpc", MpcSystem(mpc, mass))
     com_state = plant.GetOutputPort("com_state")
-    builder.Connect(perturbation.GetOutputPort("disturbance_acceleration"),
-                    plant.GetInputPort("disturbance_acceleration"))
+    builder.Connect(
+        perturbation.GetOutputPort("disturbance_acceleration"),
+        plant.GetInputPort("disturbance_acceleration"),
+    )
     builder.Connect(com_state, vector_field.GetInputPort("com_state"))
     builder.Connect(com_state, mpc_system.GetInputPort("com_state"))
-    builder.Connect(vector_field.GetOutputPort("guidance"), mpc_system.GetInputPort("guidance"))
     builder.Connect(mpc_system.GetOutputPort("force"), plant.GetInputPort("force"))
     builder.ExportOutput(com_state, "com_state")
     builder.ExportOutput(mpc_system.GetOutputPort("mpc_solution"), "mpc_solution")
-    dt = mpc.dt
+    dt = mpc_system.mpc.dt
     loggers = [
         LogVectorOutput(port, builder, publish_period=dt)
         for port in (
@@ -175,6 +196,7 @@ def build_reactive_diagram(
     if meshcat is not None:
         draw_environment(meshcat, scenario)
         draw_plan(meshcat, plan, prefix=LONG_TERM_PREFIX, color=LONG_TERM_RGBA)
+        set_camera(meshcat, plan)
         viewer = builder.AddNamedSystem("com_meshcat", ComMeshcatPublisher(meshcat, dt))
         builder.Connect(com_state, viewer.GetInputPort("com_state"))
     diagram = builder.Build()
@@ -252,8 +274,10 @@ class _Progress:
 
     def __init__(self, time_limit: float, enabled: bool) -> None:
         self._limit, self._enabled, self._last = time_limit, enabled, -np.inf
+        self._latest: tuple | None = None
 
     def update(self, t: float, distance: float, mode: str, force: bool = False) -> None:
+        self._latest = (t, distance, mode)
         now = time.perf_counter()
         if not self._enabled or (now - self._last < 0.2 and not force):
             return
@@ -266,7 +290,10 @@ class _Progress:
         sys.stderr.flush()
 
     def close(self) -> None:
+        """Draws the latest state and ends the line."""
         if self._enabled:
+            if self._latest is not None:
+                self.update(*self._latest, force=True)
             sys.stderr.write("\n")
             sys.stderr.flush()
 
@@ -302,7 +329,10 @@ def run_reactive(
         x = built.plant.com_state_output.Eval(plant_context)
         distance = float(np.linalg.norm(x[:2] - target))
         bar.update(root_context.get_time(), distance, built.vector_field.get_state(vf_context).mode)
-        if distance < sim_config.target_tolerance and np.linalg.norm(x[3:5]) < sim_config.stop_speed:
+        if (
+            distance < sim_config.target_tolerance
+            and np.linalg.norm(x[3:5]) < sim_config.stop_speed
+        ):
             outcome["reached"] = True
             return EventStatus.ReachedTermination(diagram, "target reached")
         if x[2] - float(terrain.height(x[0], x[1])) < fall_height:
@@ -338,7 +368,11 @@ def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, mes
     trace_t = np.array([t for t, _ in stats.support_trace])
     trace_i = np.array([i for _, i in stats.support_trace], dtype=int)
     at = np.searchsorted(trace_t, times + 1e-9, side="right") - 1
-    support = np.where(at >= 0, trace_i[np.clip(at, 0, None)], -1) if len(trace_t) else np.full(len(times), -1)
+    support = (
+        np.where(at >= 0, trace_i[np.clip(at, 0, None)], -1)
+        if len(trace_t)
+        else np.full(len(times), -1)
+    )
     solve_times = np.asarray(stats.solve_times, dtype=float)
     sim_time = float(context.get_time())
     final_error = float(np.linalg.norm(x[-1, :2] - np.asarray(scenario.task.target, float)))
@@ -386,9 +420,16 @@ def draw_run(meshcat: Meshcat, run: RunResult, dt: float) -> MeshcatAnimation:
     the final long-term plan if it was re-planned, and sets an animation at 1/dt frames
     per second: the CoM sphere, each foothold shown from its first use, and the leg
     from the supporting foothold to the CoM. Returns the animation."""
-    meshcat.SetLine(f"{REACTIVE_PREFIX}/com_path", np.asfortranarray(run.com_position.T), 3.0, REACTIVE_RGBA)
+    meshcat.SetLine(
+        f"{REACTIVE_PREFIX}/com_path", np.asfortranarray(run.com_position.T), 3.0, REACTIVE_RGBA
+    )
     if run.replans:
-        draw_plan(meshcat, run.final_plan, prefix=f"{LONG_TERM_PREFIX}_replanned", color=Rgba(0.2, 0.2, 0.8, 1.0))
+        draw_plan(
+            meshcat,
+            run.final_plan,
+            prefix=f"{LONG_TERM_PREFIX}_replanned",
+            color=Rgba(0.2, 0.2, 0.8, 1.0),
+        )
     anim = MeshcatAnimation(frames_per_second=1.0 / dt)
     com_path, leg_path = f"{REACTIVE_PREFIX}/com", f"{REACTIVE_PREFIX}/leg"
     meshcat.SetObject(com_path, Sphere(COM_RADIUS), REACTIVE_RGBA)

@@ -120,7 +120,7 @@ class Terrain:
     map_spacing: float = 0.25
     # Height map: heights [m], heights[i][j] at (origin_x + i·spacing, origin_y +
     # j·spacing); bilinear in between, clamped at the edges.
-    map_heights: typing.List[typing.List[float]] = field(default_factory=list)
+    map_heights: list[list[float]] = field(default_factory=list)
 
 
 @dataclass

@@ -6,9 +6,11 @@ numpy arrays. The planner asks `foothold_region(x, y)` which smooth piece a foot
 on: flat and slope are one affine piece; a step is two flat pieces separated by the edge,
 and the planner assigns each foothold to one of them from the initial guess (a linear
 region constraint keeps it `step_edge_margin` away from the edge), so that the program
-never sees the discontinuity; a height map is bilinear per cell and continuous, and is
-kept as a smooth nonlinear equality with its gradient (piecewise constant in each cell's
-interior).
+never sees the discontinuity; a height map interpolates its grid with smoothstep-bilinear weights
+(the cell fractions u pass through s(u) = 3u² - 2u³), which meets every grid value, is
+continuously differentiable across cell edges, and so is a smooth nonlinear equality for
+Newton-type solvers (plain bilinear interpolation has a gradient that jumps at every
+edge, and SQP iterations chatter there).
 """
 
 from __future__ import annotations
@@ -59,6 +61,10 @@ class TerrainModel:
         j = np.minimum(np.floor(w).astype(int), ny - 2)
         return i, j, u - i, w - j
 
+    @staticmethod
+    def _smoothstep(f):
+        return f * f * (3 - 2 * f), 6 * f * (1 - f)
+
     def height(self, x, y):
         """f_terr(x, y) [m]."""
         x = np.asarray(x, dtype=float)
@@ -69,6 +75,8 @@ class TerrainModel:
         if self.kind == "step":
             return t.height + np.where(x > t.step_x, t.step_height, 0.0) + 0 * y
         i, j, fu, fw = self._cell(x, y)
+        fu, _ = self._smoothstep(fu)
+        fw, _ = self._smoothstep(fw)
         g = self._grid
         return (
             g[i, j] * (1 - fu) * (1 - fw)
@@ -78,16 +86,19 @@ class TerrainModel:
         )
 
     def gradient(self, x, y):
-        """(∂f/∂x, ∂f/∂y) [-]; zero on a step's flat pieces, undefined on its edge."""
+        """(∂f/∂x, ∂f/∂y) [-]; zero on a step's flat pieces, undefined on its edge; zero
+        across the grid lines of a height map (smoothstep weights)."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
         if self.kind in ("flat", "slope", "step"):
             zeros = np.zeros(np.broadcast(x, y).shape)
             return np.stack([zeros + self._g[0], zeros + self._g[1]], axis=-1)
         i, j, fu, fw = self._cell(x, y)
+        fu, du = self._smoothstep(fu)
+        fw, dw = self._smoothstep(fw)
         g = self._grid
-        dfu = (g[i + 1, j] - g[i, j]) * (1 - fw) + (g[i + 1, j + 1] - g[i, j + 1]) * fw
-        dfw = (g[i, j + 1] - g[i, j]) * (1 - fu) + (g[i + 1, j + 1] - g[i + 1, j]) * fu
+        dfu = du * ((g[i + 1, j] - g[i, j]) * (1 - fw) + (g[i + 1, j + 1] - g[i, j + 1]) * fw)
+        dfw = dw * ((g[i, j + 1] - g[i, j]) * (1 - fu) + (g[i + 1, j + 1] - g[i + 1, j]) * fu)
         nx, ny = g.shape
         u = (x - self._origin[0]) / self._h
         w = (y - self._origin[1]) / self._h

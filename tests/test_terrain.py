@@ -139,13 +139,14 @@ def test_height_map_at_cell_centres():
             )
 
 
-def test_height_map_bilinear_by_hand():
+def test_height_map_smoothstep_bilinear_by_hand():
     model = _height_map()
     grid = np.array(MAP_HEIGHTS)
-    # Cell (1, 2) at fractions (0.3, 0.8).
-    fu, fw = 0.3, 0.8
-    x = MAP_ORIGIN[0] + (1 + fu) * MAP_SPACING
-    y = MAP_ORIGIN[1] + (2 + fw) * MAP_SPACING
+    # Cell (1, 2) at fractions (0.3, 0.8), weights through s(u) = 3u² - 2u³.
+    u, w = 0.3, 0.8
+    fu, fw = 3 * u**2 - 2 * u**3, 3 * w**2 - 2 * w**3
+    x = MAP_ORIGIN[0] + (1 + u) * MAP_SPACING
+    y = MAP_ORIGIN[1] + (2 + w) * MAP_SPACING
     expected = (
         grid[1, 2] * (1 - fu) * (1 - fw)
         + grid[2, 2] * fu * (1 - fw)
@@ -174,6 +175,16 @@ def test_height_map_gradient_vs_central_differences():
         axis=-1,
     )
     np.testing.assert_allclose(model.gradient(x, y), fd, rtol=1e-6, atol=1e-8)
+
+
+def test_height_map_gradient_is_continuous_across_cell_edges():
+    model = _height_map()
+    # Just left and right of the grid line x = origin + 2 spacing, inside the grid.
+    y = MAP_ORIGIN[1] + 1.3 * MAP_SPACING
+    x = MAP_ORIGIN[0] + 2 * MAP_SPACING
+    left = model.gradient(x - 1e-7, y)
+    right = model.gradient(x + 1e-7, y)
+    np.testing.assert_allclose(left, right, atol=1e-5)
 
 
 def test_height_map_is_clamped_outside_the_grid():

@@ -1,9 +1,10 @@
 """The receding-horizon MPC of the paper's Sec. 4 as a LeafSystem.
 
-At every control period T = mpc.dt (from t = 0), a periodic unrestricted update reads
-the measured `com_state` and the vector field's `guidance`, calls `Mpc.reset` if the
-long-term plan changed (a re-plan bumps `guidance.plan_version`; the MPC's stepping
-clock restarts with the new plan), solves, and stores the MPC's state and solution.
+At every control period T = mpc.dt (at initialization, t = 0, then by a periodic event
+from t = T), an unrestricted update reads the measured `com_state` and the vector
+field's `guidance`, calls `Mpc.reset` if the long-term plan changed (a re-plan bumps
+`guidance.plan_version`; the MPC's stepping clock restarts with the new plan), solves,
+and stores the MPC's state and solution.
 The `force` output is the ground reaction force of Eq. (1) for the stored solution's
 acceleration, held over [t, t + T):
 
@@ -61,7 +62,7 @@ class MpcSystem(LeafSystem):
         guidance (abstract `Guidance`): the vector field's output.
     Output ports:
         force (3): f = m (c̈ - g) [N], from the stored solution.
-        mpc_solution (abstract `MpcSolution` or None before the first solve).
+        mpc_solution (abstract `MpcSolution`; None only before initialization).
     """
 
     def __init__(self, mpc: Mpc, mass: float) -> None:
@@ -84,8 +85,11 @@ class MpcSystem(LeafSystem):
         self.mpc_solution_output = self.DeclareStateOutputPort(
             name="mpc_solution", state_index=self._solution
         )
+        # The first solve at initialization (so that `mpc_solution` is valid before any
+        # other system's update at t = 0), then one every period from t = T.
+        self.DeclareInitializationUnrestrictedUpdateEvent(update=self._update)
         self.DeclarePeriodicUnrestrictedUpdateEvent(
-            period_sec=mpc.dt, offset_sec=0.0, update=self._update
+            period_sec=mpc.dt, offset_sec=mpc.dt, update=self._update
         )
 
     @property
@@ -189,5 +193,3 @@ def _record(stats: MpcStats, solution: MpcSolution, t: float) -> MpcStats:
         foothold_key=key,
         support_trace=(*stats.support_trace, (t, index)),
     )
-
-

@@ -77,9 +77,7 @@ class PerturbationSource(LeafSystem):
         super().__init__()
         if len(step_start_times) == 0:
             raise ValueError("step_start_times must not be empty")
-        self._windows = tuple(
-            resolve_push(p, step_start_times, step_duration) for p in pushes
-        )
+        self._windows = tuple(resolve_push(p, step_start_times, step_duration) for p in pushes)
         self.disturbance_output = self.DeclareVectorOutputPort(
             name="disturbance_acceleration",
             size=3,

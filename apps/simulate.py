@@ -1,0 +1,101 @@
+"""Runs a scenario's reactive closed loop (paper Sec. 4, 5.3): plans long-term, then
+simulates the point mass driven by the vector field and the MPC, with the scenario's
+pushes, until the target is reached or the time limit; prints the summary table and
+writes a figure like the paper's Fig. 10-11 (run.png) and a self-contained Meshcat
+replay (replay.html) to the output directory. Exits 0 when the target was reached,
+1 when not (or when the long-term plan fails), 2 on bad input.
+
+Example:
+  python apps/simulate.py --scenario_file scenarios/walk_flat.yaml \\
+      --scenario_text '{simulation: {pushes: [{steps: [1, 3], acceleration: [-0.3, 0, 0]}]}}'
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+import time
+
+from drake_locomotion.cli import (
+    add_scenario_arguments,
+    fail,
+    output_dir,
+    print_table,
+    scenario_from_args,
+    write_json,
+)
+from drake_locomotion.diagram import run_reactive
+from drake_locomotion.planning.long_term import plan_long_term
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    add_scenario_arguments(parser)
+    parser.add_argument(
+        "--meshcat", action="store_true", help="keep a live Meshcat viewer open after the run"
+    )
+    parser.add_argument("--no_figures", action="store_true", help="skip run.png and replay.html")
+    parser.add_argument(
+        "--time_limit", type=float, default=None, help="override simulation.time_limit [s]"
+    )
+    parser.add_argument("--no_progress", action="store_true", help="no progress bar on stderr")
+    args = parser.parse_args(argv)
+    scenario, name = scenario_from_args(args)
+    if args.time_limit is not None:
+        if not args.time_limit > 0:
+            fail(f"--time_limit: must be positive, got {args.time_limit}")
+        scenario = dataclasses.replace(
+            scenario,
+            simulation=dataclasses.replace(scenario.simulation, time_limit=args.time_limit),
+        )
+    out = output_dir(args, name)
+
+    long_term = plan_long_term(scenario, name=name)
+    if not long_term.success:
+        print(f"error: the long-term plan failed ({long_term.result.status})", file=sys.stderr)
+        return 1
+    meshcat = None
+    if args.meshcat or not args.no_figures:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+        if args.meshcat:
+            print(f"Meshcat is live at {meshcat.web_url()}")
+    run = run_reactive(scenario, long_term.plan, meshcat=meshcat, progress=not args.no_progress)
+    summary = run.summary()
+    rows = [(key, value) for key, value in summary.items()]
+    rows += [
+        ("replan_failures", run.replan_failures),
+        ("sim_time_s", run.sim_time_s),
+        ("wall_time_s", run.wall_time_s),
+        ("termination", run.termination),
+    ]
+    print_table(f"reactive run: {name}", rows)
+
+    written = {}
+    if not args.no_figures:
+        from drake_locomotion.visualization.figures import plot_run
+        from drake_locomotion.visualization.meshcat_draw import write_static_html
+
+        written["figure"] = plot_run(run, scenario, out / "run.png")
+        written["replay"] = write_static_html(meshcat, out / "replay.html")
+    if args.summary_json:
+        written["summary"] = write_json(args.summary_json, summary)
+    for what, path in written.items():
+        print(f"wrote {what}: {path}")
+
+    if args.meshcat:
+        print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+    return 0 if run.success else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
