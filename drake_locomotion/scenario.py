@@ -217,7 +217,7 @@ class Mpc:
     # The MPC's own solver; same names as the long-term solver.
     solver: Solver = field(
         default_factory=lambda: Solver(
-            name="sqp", options={"max_iterations": 3, "tolerance": 1e-4}
+            name="sqp", options={"max_iterations": 5, "tolerance": 1e-4}
         )
     )
     # Consecutive failed solves after which the robot halts and re-plans [-].

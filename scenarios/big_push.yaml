@@ -1,6 +1,7 @@
-# A lateral push strong enough to drive the CoM past the convergence space (|ε| > d):
-# the robot halts, re-plans long-term from where it stands, and still reaches the
-# target (paper, end of Sec. 4).
+# A lateral push that drives the CoM out of the convergence space (|ε| > d): the robot
+# halts, re-plans long-term from where it stands, and still reaches the target (paper,
+# end of Sec. 4). The space is narrow here (d = 6 cm) so that a push the point mass can
+# still absorb within its CoP box and lateral step bounds leaves it.
 big_push:
   gait:
     segments:
@@ -9,9 +10,9 @@ big_push:
     start: [0.0, 0.0]
     target: [3.0, 0.0]
   vector_field:
-    convergence_distance: 0.2
+    convergence_distance: 0.06
   simulation:
     plant: point_mass
     time_limit: 30.0
     pushes:
-      - {time_window: [2.0, 2.6], acceleration: [0.0, 2.5, 0.0]}
+      - {steps: [2], acceleration: [0.0, 0.4, 0.0]}

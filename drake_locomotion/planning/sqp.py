@@ -61,6 +61,9 @@ DEFAULTS = {
     "hessian": "augmented",
     # σ of the augmented Hessian [-].
     "augmentation": 100.0,
+    # When a QP's linearized constraints are infeasible, solve it again in elastic mode:
+    # the inequality rows get slacks at this ℓ1 price, the equality rows stay hard [-].
+    "elastic_weight": 1e4,
     # Print one line per iteration.
     "verbose": False,
 }
@@ -161,9 +164,6 @@ class SqpSolver:
         regularization). Cliques are packed greedily into groups of at most
         `_GROUP_SIZE` variables (each clique inside one group), and each group is one
         QuadraticCost binding, so the QP stays sparse with few bindings to update."""
-        qp = MathematicalProgram()
-        d = qp.NewContinuousVariables(self.n, "d")
-        self.qp, self.d = qp, d
         cliques = []  # (kind, payload, ids)
         for ci, (binding, ids) in enumerate(self._cost_ids):
             if isinstance(binding.evaluator(), QuadraticCost):
@@ -214,14 +214,9 @@ class SqpSolver:
                     i = pos_in_group[gi][v]
                     self._diag_targets[v] = offsets[gi] + i * sizes[gi] + i
                     covered[v] = True
-        self._qp_groups = [
-            qp.AddQuadraticCost(np.zeros((len(g), len(g))), np.zeros(len(g)), d[np.asarray(g)], is_convex=True)
-            for g in groups
-        ]
-        self._qp_linear = qp.AddLinearCost(np.zeros(self.n), 0.0, d)
-        self._qp_constraint = qp.AddLinearConstraint(
-            sp.csc_matrix((1, self.n)), [-np.inf], [np.inf], d
-        )
+        self._groups = groups
+        self._qp = _QpProgram(self.n, groups)
+        self._qp_elastic = None
 
     # -- reading the program ----------------------------------------------------------
     def _read_costs(self):
@@ -339,6 +334,8 @@ class SqpSolver:
         it = 0
         step_norm = np.inf
         fallbacks = 0
+        elastic_steps = 0
+        eq_rows = np.concatenate([lb_lin == ub_lin, quad_eq])
         for it in range(1, int(opts["max_iterations"]) + 1):
             gq = self.quad.values(z)
             qr, qc, qv = self.quad.jacobian(z)
@@ -360,6 +357,12 @@ class SqpSolver:
                 if ok and np.all(np.isfinite(d)):
                     break
                 fallbacks += 1
+            if not ok and opts["elastic_weight"] > 0:
+                d, lam, ok = self._solve_qp(qp_solver, qp_options, grad + g_aug, A, lb, ub, elastic=float(opts["elastic_weight"]))
+                ok = ok and np.all(np.isfinite(d))
+                if ok:
+                    elastic_steps += 1
+                    rho = max(rho, float(opts["elastic_weight"]))
             if not ok:
                 status = "QP subproblem failed (linearized constraints infeasible)"
                 break
@@ -389,6 +392,7 @@ class SqpSolver:
                 break
         viol = self._violations(z, A_lin, lb_lin, ub_lin)
         maxv = float(viol.max()) if viol.size else 0.0
+        eqv = viol[: len(eq_rows)][eq_rows]
         if not success and status == "iteration limit" and maxv <= opts["feasibility_tolerance"]:
             status = "iteration limit (feasible)"
         return SqpOutput(
@@ -396,7 +400,14 @@ class SqpSolver:
             success=success,
             status=status,
             cost=float(cost(z)),
-            info={"iterations": it, "max_violation": maxv, "last_step": step_norm, "qp_fallbacks": fallbacks},
+            info={
+                "iterations": it,
+                "max_violation": maxv,
+                "max_equality_violation": float(eqv.max()) if eqv.size else 0.0,
+                "last_step": step_norm,
+                "qp_fallbacks": fallbacks,
+                "elastic_steps": elastic_steps,
+            },
         )
 
     def _refresh_constant_blocks(self, sigma: float, delta: float):
@@ -448,21 +459,68 @@ class SqpSolver:
                 eq = e.lower_bound() == e.upper_bound()
                 if np.any(eq):
                     np.add.at(flat, self._targets["generic"][gi], 2 * sigma * G[eq].T @ G[eq])
-        for g, block in enumerate(self._qp_groups):
-            o, k = self._group_offsets[g], self._group_sizes[g]
-            block.evaluator().UpdateCoefficients(flat[o : o + k * k].reshape(k, k), np.zeros(k), 0.0, is_convex=True)
+        self._flat = flat
         if mode != "augmented":
             return np.zeros(self.n)
         eq = np.flatnonzero(np.isfinite(lb) & (lb == ub))
         return -2 * sigma * (A[eq].T @ lb[eq])
 
-    def _solve_qp(self, solver, options, grad, A, lb, ub):
-        self._qp_linear.evaluator().UpdateCoefficients(grad, 0.0)
-        self._qp_constraint.evaluator().UpdateCoefficients(A, lb, ub)
+    def _solve_qp(self, solver, options, grad, A, lb, ub, elastic: float = 0.0):
+        """Solves the QP with the Hessian last written by `_update_curvature`; with
+        `elastic` > 0, the inequality rows are softened at that ℓ1 price."""
+        if elastic > 0:
+            if self._qp_elastic is None:
+                soft = np.flatnonzero(~((lb == ub) & np.isfinite(lb)))
+                self._qp_elastic = _QpProgram(self.n, self._groups, soft_rows=soft, num_rows=len(lb))
+            program = self._qp_elastic
+        else:
+            program = self._qp
+        program.set_hessian(self._flat, self._group_offsets, self._group_sizes)
+        return program.solve(solver, options, grad, A, lb, ub, elastic)
+
+
+class _QpProgram:
+    """The QP over the step d as a Drake program built once: one QuadraticCost per
+    Hessian group, a linear cost, one sparse linear constraint; in elastic form also
+    slacks s⁺, s⁻ >= 0 on the soft rows, lb <= A d + s⁺ - s⁻ <= ub, priced in ℓ1."""
+
+    def __init__(self, n: int, groups, soft_rows=None, num_rows: int = 0):
+        qp = MathematicalProgram()
+        self.n = n
+        self.d = qp.NewContinuousVariables(n, "d")
+        self.groups = [
+            qp.AddQuadraticCost(np.zeros((len(g), len(g))), np.zeros(len(g)), self.d[np.asarray(g)], is_convex=True)
+            for g in groups
+        ]
+        self.linear = qp.AddLinearCost(np.zeros(n), 0.0, self.d)
+        self.soft = None if soft_rows is None else np.asarray(soft_rows)
+        variables = self.d
+        if self.soft is not None:
+            k = len(self.soft)
+            self.s = qp.NewContinuousVariables(2 * k, "s")
+            qp.AddBoundingBoxConstraint(0.0, np.inf, self.s)
+            self.slack_cost = qp.AddLinearCost(np.zeros(2 * k), 0.0, self.s)
+            E = sp.csc_matrix((np.ones(k), (self.soft, np.arange(k))), shape=(num_rows, k))
+            self.E = sp.hstack([E, -E]).tocsc()
+            variables = np.concatenate([self.d, self.s])
+        self.constraint = qp.AddLinearConstraint(sp.csc_matrix((1, len(variables))), [-np.inf], [np.inf], variables)
+        self.qp = qp
+
+    def set_hessian(self, flat, offsets, sizes):
+        for g, block in enumerate(self.groups):
+            o, k = offsets[g], sizes[g]
+            block.evaluator().UpdateCoefficients(flat[o : o + k * k].reshape(k, k), np.zeros(k), 0.0, is_convex=True)
+
+    def solve(self, solver, options, grad, A, lb, ub, elastic):
+        self.linear.evaluator().UpdateCoefficients(grad, 0.0)
+        if self.soft is not None:
+            self.slack_cost.evaluator().UpdateCoefficients(np.full(self.s.size, elastic), 0.0)
+            A = sp.hstack([A, self.E]).tocsc()
+        self.constraint.evaluator().UpdateCoefficients(A, lb, ub)
         result = solver.Solve(self.qp, None, options)
         if not result.is_success():
             return None, None, False
-        dual = np.asarray(result.GetDualSolution(self._qp_constraint))
+        dual = np.asarray(result.GetDualSolution(self.constraint))
         return np.asarray(result.GetSolution(self.d)), dual, True
 
 

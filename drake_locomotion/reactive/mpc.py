@@ -166,15 +166,19 @@ class Mpc:
         desired_velocity,
         reference_time: float,
         t: float = 0.0,
+        halt: bool = False,
     ) -> tuple[MpcState, MpcSolution]:
         """Solves the horizon from the measured CoM state, tracking `desired_velocity`
-        (n, 3), with the long-term reference at `reference_time` (Eq. 22-25)."""
+        (n, 3), with the long-term reference at `reference_time` (Eq. 22-25). With
+        `halt`, the terminal pull holds the CoM where it is, so the robot stops."""
         t0 = time.perf_counter()
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
         steps = self._horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
+        if halt:
+            spec.terminal_position = c0[:2].copy()
         key = (tuple(steps), fixed is not None, spec.previous_foothold is not None, self._regions(spec))
         form = self._cache.get(key)
         if form is None:
@@ -184,18 +188,24 @@ class Mpc:
             update_program(form, spec)
         result = solve(form, self.scenario.mpc.solver)
         elapsed = time.perf_counter() - t0
-        # A solve that stops at its iteration limit (real-time iterations) is used when
-        # its QP succeeded and it is nearly feasible.
+        # A solve that stops at its iteration limit is used when its QPs succeeded and
+        # its equality rows (dynamics, initial state, moment, support line, footholds)
+        # hold: after a hard push the inequality rows (CoP box, leg length, ...) may
+        # not all be satisfiable from the measured state, and the best compromise that
+        # the SQP reached (with elastic QP steps) is applied, reported as "relaxed".
+        tol = self.scenario.mpc.accept_violation
+        info = result.info
+        relaxed = not result.success and info.get("max_violation", np.inf) > tol
         ok = result.success or (
             result.status.startswith("iteration limit")
-            and result.info.get("max_violation", np.inf) <= self.scenario.mpc.accept_violation
+            and info.get("max_equality_violation", np.inf) <= tol
         )
         if ok:
             horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
             horizon.times = horizon.times + t
             solution = MpcSolution(
                 success=True,
-                status=result.status,
+                status=("relaxed: " if relaxed else "") + result.status,
                 solve_time_s=elapsed,
                 acceleration=horizon.com_acceleration[0].copy(),
                 horizon=horizon,
@@ -291,7 +301,9 @@ class Mpc:
             k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
             in_stance = bool(horizon.step_of_sample[k] >= 0)
         else:
-            acceleration = self.plan.sample(tau)[2]
+            # Nothing to follow: brake the CoM within the friction pyramid and hold the
+            # nominal height over the current foothold.
+            acceleration = self._braking_acceleration(state)
             horizon = last.horizon if last is not None else self.plan
             in_stance = True
         return MpcSolution(
@@ -306,6 +318,17 @@ class Mpc:
             first_step=last.first_step if last is not None else state.step,
             time=t,
         )
+
+    def _braking_acceleration(self, state: MpcState) -> np.ndarray:
+        last = state.last
+        if last is None:
+            return np.zeros(3)
+        p, v, _ = last.horizon.sample(last.horizon.times[-1])
+        mu = self.scenario.robot.friction_coefficient or 0.5
+        a = -2.0 * v
+        a[:2] = np.clip(a[:2], -mu * 9.81 * 0.5, mu * 9.81 * 0.5)
+        a[2] = 0.0
+        return a
 
     def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:
         n_st, n_ae, *_ = self._step_layout(state.step)

@@ -129,6 +129,7 @@ class MpcSystem(LeafSystem):
                 guidance.desired_velocity,
                 guidance.reference_time,
                 t=t,
+                halt=guidance.mode == "halt",
             )
         except Exception as e:  # noqa: BLE001 - any solver crash is survived and counted
             new_state, solution = _survive(mpc_state, guidance, t, time.perf_counter() - t0, e)

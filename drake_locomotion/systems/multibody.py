@@ -31,6 +31,8 @@ from pydrake.geometry import (
     Box,
     Cylinder,
     HalfSpace,
+    Meshcat,
+    MeshcatVisualizer,
     ProximityProperties,
     RoleAssign,
     SceneGraph,
@@ -46,7 +48,7 @@ from pydrake.multibody.plant import (
     MultibodyPlantConfig,
 )
 from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
 
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
@@ -242,7 +244,7 @@ def standing_positions(
     R = _rz(yaw)
     shift = np.zeros(2)  # torso origin minus CoM, in the heading frame [m]
     for _ in range(4):
-        for i, idx in enumerate(joint_q):
+        for idx in joint_q:
             hip_fe, knee = _leg_angles(-shift[0], -(hip_height - FOOT_RADIUS))
             q[idx] = (0.0, hip_fe, knee)
         p = com + R[:2, :2] @ shift
@@ -379,9 +381,14 @@ class ControllerGains:
     com_kd: tuple = (12.0, 12.0, 25.0)
     # Torso attitude stiffness about the heading frame's x (roll), y (pitch), z (yaw)
     # [N·m/rad].
-    attitude_kp: tuple = (400.0, 600.0, 200.0)
-    # Torso attitude damping, same axes [N·m·s/rad].
-    attitude_kd: tuple = (30.0, 50.0, 20.0)
+    attitude_kp: tuple = (200.0, 300.0, 200.0)
+    # Torso attitude damping, same axes [N·m·s/rad]; roll and pitch are damped through
+    # the whole robot's angular momentum instead (momentum_kd).
+    attitude_kd: tuple = (0.0, 0.0, 20.0)
+    # Damping of the whole robot's angular momentum about its CoM, added to the attitude
+    # moment: M -= K_L L_Ccm (the swing legs' momentum is carried into the next stance,
+    # where its part along the new support line can no longer be balanced) [1/s].
+    momentum_kd: float = 60.0
     # Cartesian stiffness of a swing foot toward its arc [N/m].
     swing_kp: float = 2000.0
     # Cartesian damping of a swing foot [N·s/m].
@@ -391,8 +398,8 @@ class ControllerGains:
     # Foothold feedback: a swing foot lands shifted by K_c (c - c_d) + K_v (ċ - ċ_d) in
     # x-y (the capture point error for K_v = sqrt(h/g)), against the drift between MPC
     # solves (or, with a plan played back, against all drift) [-] and [s].
-    foothold_kp: float = 1.0
-    foothold_kv: float = 0.22
+    foothold_kp: float = 1.5
+    foothold_kv: float = 0.25
     # Largest foothold shift of that feedback [m].
     foothold_max_shift: float = 0.15
     # Smallest normal force of a stance foot [N].
@@ -406,17 +413,15 @@ class ControllerGains:
     force_regularization: float = 1e-3
 
 
-@dataclass
-class _Memory:
-    """What the controller remembers between updates (in its abstract state)."""
-
-    # Which feet were in stance at the last update.
-    stance: np.ndarray
-    # Lift-off time [s] and contact point [m] of each foot's current swing.
-    liftoff_time: np.ndarray
-    liftoff_position: np.ndarray
-    # Point the CoM is held at while standing (None: not standing) [m].
-    hold: np.ndarray | None = None
+# Layout of the controller's memory vector (its second discrete state group): which feet
+# were in stance at the last update (1/0), each foot's lift-off time [s] and contact
+# point [m], and the point the CoM is held at while standing (flag, x, y, z) [m].
+_STANCE = slice(0, 4)
+_LIFTOFF_TIME = slice(4, 8)
+_LIFTOFF_POSITION = slice(8, 20)
+_HOLD_FLAG = 20
+_HOLD = slice(21, 24)
+_MEMORY_SIZE = 24
 
 
 @dataclass
@@ -442,6 +447,17 @@ class _HorizonInfo:
     # final c, (4, 3) [m], at time t_end [s].
     final_foot: np.ndarray
     t_end: float
+    # The horizon's knots: CoM position, velocity (n+1, 3), acceleration (n, 3).
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+
+    def sample(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """c, ċ, c̈ at time t in interval k (`Plan.sample` without its checks)."""
+        tau = t - self.t0 - k * self.dt
+        a = self.com_acceleration[k]
+        v = self.com_velocity[k]
+        return self.com_position[k] + v * tau + (0.5 * tau * tau) * a, v + a * tau, a
 
 
 def _rz(yaw: float) -> np.ndarray:
@@ -583,19 +599,28 @@ class QuadrupedController(LeafSystem):
         )
         self.desired_grf_input = self.DeclareVectorInputPort(name="desired_grf", size=3)
         self._actuation_state = self.DeclareDiscreteState(len(self._u_v))
-        default_memory = _Memory(
-            stance=np.ones(4, dtype=bool),
-            liftoff_time=np.zeros(4),
-            liftoff_position=np.zeros((4, 3)),
-        )
-        self._memory_state = self.DeclareAbstractState(AbstractValue.Make(default_memory))
+        memory = np.zeros(_MEMORY_SIZE)
+        memory[_STANCE] = 1.0
+        self._memory_state = self.DeclareDiscreteState(memory)
         self.actuation_output = self.DeclareStateOutputPort(
             name="actuation", state_index=self._actuation_state
         )
         self._period = float(period or plant.time_step())
-        self.DeclarePeriodicUnrestrictedUpdateEvent(
+        self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._update
         )
+        self._torso = torso
+        self._zero3 = np.zeros(3)
+        self._eye3 = np.eye(3)
+        self._all_stance = np.ones(4, dtype=bool)
+        self._up = np.array([[0.0, 0.0, 1.0]] * 4)
+        # Scratch arrays: the feet's translational and angular Jacobians, their centres.
+        self._J = np.zeros((12, self._nv))
+        self._J_w = np.zeros((12, self._nv))
+        self._p_feet = np.zeros((4, 3))
+        # Whether the optional inputs are connected (asked once: wiring is fixed).
+        self._mpc_connected: bool | None = None
+        self._grf_connected: bool | None = None
         # Last update's figures, for tests and logs (not part of the Context).
         self.last_grf = np.zeros((4, 3))
         self.last_net_force = np.zeros(3)
@@ -667,84 +692,89 @@ class QuadrupedController(LeafSystem):
             foot=foot,
             final_foot=final_foot,
             t_end=float(plan.times[-1]),
+            com_position=np.asarray(plan.com_position, dtype=float),
+            com_velocity=np.asarray(plan.com_velocity, dtype=float),
+            com_acceleration=np.asarray(plan.com_acceleration, dtype=float),
         )
         self._info_key = key
         return self._info
 
     # -- the update -------------------------------------------------------------------
-    def _update(self, context, state) -> None:
+    def _update(self, context, discrete_state) -> None:
         t = context.get_time()
         plant, ctx = self._plant, self._context
         x = self.plant_state_input.Eval(context)
         plant.SetPositionsAndVelocities(ctx, x)
-        q, v = x[: self._nq], x[self._nq :]
-        memory: _Memory = state.get_mutable_abstract_state(self._memory_state).get_mutable_value()
+        v = x[self._nq :]
+        memory = discrete_state.get_mutable_vector(self._memory_state).get_mutable_value()
+        gains = self._gains
 
-        solution = None
-        if self.mpc_solution_input.HasValue(context):
-            solution = self.mpc_solution_input.Eval(context)
+        solution = self.mpc_solution_input.Eval(context) if self._has_mpc(context) else None
         info = None
         k = -1
         if solution is not None and getattr(solution, "horizon", None) is not None:
             info = self._horizon_info(solution)
-            k = int(np.floor((t - info.t0) / info.dt + 1e-9))
+            k = int((t - info.t0) / info.dt + 1e-9) if t >= info.t0 else -1
             if not 0 <= k < info.n:
                 info = None
-        if info is None:
-            stance = np.ones(4, dtype=bool)
-        else:
-            stance = info.stance[k]
+        stance = self._all_stance if info is None else info.stance[k]
+        legs = [i for i in range(4) if stance[i]]
+        swing = [i for i in range(4) if not stance[i]]
 
-        # Kinematics.
+        # Kinematics: CoM, gravity, torso, and the feet's translational Jacobians (12 x nv,
+        # sphere centres) with their angular parts (12 x nv).
         c = plant.CalcCenterOfMassPositionInWorld(ctx)
         c_dot = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
-        c_pm = c + (0.0, 0.0, self._offset)
-        tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        R_WB = _quat_to_matrix(q[self._q_torso : self._q_torso + 4])
-        w_WB = v[self._v_torso : self._v_torso + 3]
-        p_feet = np.empty((4, 3))
-        J_feet = []
+        c_pm = c.copy()
+        c_pm[2] += self._offset
+        tau = -plant.CalcGravityGeneralizedForces(ctx)
+        R_WB = plant.EvalBodyPoseInWorld(ctx, self._torso).rotation().matrix()
+        J = self._J
+        p_feet = self._p_feet
         for i in range(4):
-            J = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, self._foot_frames[i], np.zeros(3), self._world, self._world
+            Ji = plant.CalcJacobianSpatialVelocity(
+                ctx, JacobianWrtVariable.kV, self._foot_frames[i], self._zero3,
+                self._world, self._world,
             )
-            J_feet.append(J)
+            J[3 * i : 3 * i + 3] = Ji[3:]
+            self._J_w[3 * i : 3 * i + 3] = Ji[:3]
             p_feet[i] = plant.EvalBodyPoseInWorld(ctx, self._foot_bodies[i]).translation()
+        F = np.zeros(12)  # force the actuators put on each foot [N]
 
         # Net force and the attitude target.
-        g = GRAVITY
         if info is None:
-            if memory.hold is None:
+            if memory[_HOLD_FLAG] == 0.0:
                 z = float(self._terrain_height(c_pm[0], c_pm[1])) + self._robot.nominal_com_height
-                memory.hold = np.array([c_pm[0], c_pm[1], z])
-            c_d, v_d, a_d = memory.hold, np.zeros(3), np.zeros(3)
+                memory[_HOLD] = (c_pm[0], c_pm[1], z)
+                memory[_HOLD_FLAG] = 1.0
+            c_d, v_d, a_d = memory[_HOLD].copy(), self._zero3, self._zero3
             heading = float(np.arctan2(R_WB[1, 0], R_WB[0, 0]))
         else:
-            memory.hold = None
-            c_d, v_d, a_d = solution.horizon.sample(t)
+            memory[_HOLD_FLAG] = 0.0
+            c_d, v_d, a_d = info.sample(k, t)
             heading = float(info.heading[k])
-        if self.desired_grf_input.HasValue(context):
+        if self._has_desired_grf(context):
             f = np.array(self.desired_grf_input.Eval(context), dtype=float)
-        elif stance.any():
+        elif legs:
             f = self._mass * (
-                a_d - g + self._com_kp * (c_d - c_pm) + self._com_kd * (v_d - c_dot)
+                a_d - GRAVITY + self._com_kp * (c_d - c_pm) + self._com_kd * (v_d - c_dot)
             )
         else:
             f = np.zeros(3)
 
-        # Attitude PD in the heading frame.
-        R_d = _rz(heading)
-        E = R_d @ R_WB.T
-        e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        e_H = R_d.T @ e_W
-        w_H = R_d.T @ w_WB
-        M = R_d @ (self._att_kp * e_H - self._att_kd * w_H)
-
-        tau = -tau_g
-        legs = np.flatnonzero(stance)
         forces = np.zeros((4, 3))
-        if len(legs):
-            normals = self._normals(p_feet[legs])
+        if legs:
+            # Attitude PD in the heading frame, and the angular momentum damping.
+            R_d = _rz(heading)
+            E = R_d @ R_WB.T
+            e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+            w_WB = v[self._v_torso : self._v_torso + 3]
+            M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
+            if gains.momentum_kd > 0.0:
+                M -= gains.momentum_kd * plant.CalcSpatialMomentumInWorldAboutPoint(
+                    ctx, c
+                ).rotational()
+            normals = self._up[: len(legs)] if self._flat else self._normals(p_feet[legs])
             p_contact = p_feet[legs] - FOOT_RADIUS * normals
             if len(legs) == 2:
                 f = self._onto_line_plane(f, p_contact, c)
@@ -758,37 +788,55 @@ class QuadrupedController(LeafSystem):
             f_legs = self._friction_clip(f_legs, normals)
             forces[legs] = f_legs
             for idx, leg in enumerate(legs):
-                J = J_feet[leg]
-                # Contact point C = F - r n: v_C = v_F + ω × (p_C - p_F).
-                J_C = J[3:] - _skew(-FOOT_RADIUS * normals[idx]) @ J[:3]
-                tau -= J_C.T @ f_legs[idx]
+                # The leg pushes the ground with -f at the contact point C = F - r n:
+                # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f).
+                rows = slice(3 * leg, 3 * leg + 3)
+                F[rows] = -f_legs[idx]
+                n = normals[idx]
+                fi = f_legs[idx]
+                n_cross_T_f = np.array(
+                    [fi[1] * n[2] - fi[2] * n[1], fi[2] * n[0] - fi[0] * n[2],
+                     fi[0] * n[1] - fi[1] * n[0]]
+                )  # [n]×ᵀ f = f × n
+                tau -= FOOT_RADIUS * (self._J_w[rows].T @ n_cross_T_f)
 
-        swing = np.flatnonzero(~stance)
-        if len(swing):
-            gs = self._gains
-            shift = np.zeros(3)
+        if swing:
+            shift = self._zero3
             if info is not None:
-                shift[:2] = gs.foothold_kp * (c_pm - c_d)[:2] + gs.foothold_kv * (c_dot - v_d)[:2]
+                shift = np.zeros(3)
+                shift[:2] = gains.foothold_kp * (c_pm - c_d)[:2] + gains.foothold_kv * (c_dot - v_d)[:2]
                 norm = float(np.sqrt(shift @ shift))
-                if norm > gs.foothold_max_shift:
-                    shift *= gs.foothold_max_shift / norm
+                if norm > gains.foothold_max_shift:
+                    shift *= gains.foothold_max_shift / norm
+            v_feet = J @ v
             for leg in swing:
-                if memory.stance[leg]:
-                    memory.liftoff_time[leg] = t
-                    memory.liftoff_position[leg] = p_feet[leg] - (0.0, 0.0, FOOT_RADIUS)
-                p_d, v_d_foot = self._swing_target(info, k, leg, t, memory, shift)
-                J_v = J_feet[leg][3:]
-                v_foot = J_v @ v
-                F = gs.swing_kp * (p_d - p_feet[leg]) + gs.swing_kd * (v_d_foot - v_foot)
-                tau += J_v.T @ F
+                b = 8 + 3 * leg
+                if memory[leg] != 0.0:  # lift-off
+                    memory[4 + leg] = t
+                    memory[b : b + 3] = p_feet[leg]
+                    memory[b + 2] -= FOOT_RADIUS
+                p_d, v_d_foot = self._swing_target(info, k, leg, t, memory[4 + leg], memory[b : b + 3], shift)
+                rows = slice(3 * leg, 3 * leg + 3)
+                F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (v_d_foot - v_feet[rows])
                 idx = self._leg_v[leg]
-                tau[idx] -= gs.swing_joint_damping * v[idx]
-        memory.stance = stance.copy()
+                tau[idx] -= gains.swing_joint_damping * v[idx]
+        tau += J.T @ F
+        memory[_STANCE] = stance
 
         u = np.clip(tau[self._u_v], -self._effort, self._effort)
-        state.get_mutable_discrete_state(self._actuation_state).set_value(u)
+        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         self.last_grf = forces
         self.last_net_force = f
+
+    def _has_mpc(self, context) -> bool:
+        if self._mpc_connected is None:
+            self._mpc_connected = self.mpc_solution_input.HasValue(context)
+        return self._mpc_connected
+
+    def _has_desired_grf(self, context) -> bool:
+        if self._grf_connected is None:
+            self._grf_connected = self.desired_grf_input.HasValue(context)
+        return self._grf_connected
 
     # -- pieces -----------------------------------------------------------------------
     def _normals(self, points: np.ndarray) -> np.ndarray:
@@ -803,7 +851,10 @@ class QuadrupedController(LeafSystem):
         """f without its component normal to the plane through the support line p_0 p_1
         and the CoM c (Eq. 13 for the true CoM): forces at points of the line then have
         no moment about the line around c, the one moment they cannot balance."""
-        n = np.cross(p[0] - p[1], c - p[1])
+        a, b = p[0] - p[1], c - p[1]
+        n = np.array(
+            [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        )
         nn = float(n @ n)
         if nn < 1e-12:
             return f
@@ -842,36 +893,48 @@ class QuadrupedController(LeafSystem):
         return w / w.sum()
 
     def _moment_difference(self, r: np.ndarray, M: np.ndarray) -> np.ndarray:
-        """Δf (n, 3): min w_F ||Σ Δf_i||² + ||Σ r_i × Δf_i - M||² + λ ||Δf||²."""
-        n = len(r)
-        A = np.zeros((6, 3 * n))
-        for i in range(n):
-            A[:3, 3 * i : 3 * i + 3] = np.eye(3)
-            A[3:, 3 * i : 3 * i + 3] = _skew(r[i])
-        w = np.array([self._gains.net_force_weight] * 3 + [1.0] * 3)
-        AtW = A.T * w
-        H = AtW @ A + self._gains.force_regularization * np.eye(3 * n)
-        b = np.concatenate([np.zeros(3), M])
-        return np.linalg.solve(H, AtW @ b).reshape(n, 3)
+        """Δf (n, 3): min w_F ||Σ Δf_i||² + ||Σ r_i × Δf_i - M||² + λ ||Δf||².
 
-    def _friction_clip(self, f: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        With A = [I ... I; [r_1]× ... [r_n]×] and b = (0, M), Δf = Aᵀ (W A Aᵀ + λ I)⁻¹ W b:
+        a 6 x 6 solve whatever n, A Aᵀ = [n I, -[S]×; [S]×, Σ (|r_i|² I - r_i r_iᵀ)],
+        S = Σ r_i, and Aᵀ y = (y_f + y_m × r_i)_i."""
         g = self._gains
-        out = f.copy()
-        for i in range(len(f)):
-            n = normals[i]
-            fn = max(float(f[i] @ n), g.min_normal_force)
-            ft = f[i] - float(f[i] @ n) * n
-            limit = g.friction_margin * self._mu * fn
-            norm = float(np.sqrt(ft @ ft))
-            if norm > limit:
-                ft *= limit / norm
-            out[i] = fn * n + ft
+        n = len(r)
+        S = r.sum(axis=0)
+        H = np.empty((6, 6))
+        H[:3, :3] = n * self._eye3
+        H[3:, :3] = _skew(S)
+        H[:3, 3:] = -H[3:, :3]
+        H[3:, 3:] = float(np.einsum("ij,ij->", r, r)) * self._eye3 - r.T @ r
+        H[:3] *= g.net_force_weight
+        H[np.diag_indices(6)] += g.force_regularization
+        b = np.zeros(6)
+        b[3:] = M
+        y = np.linalg.solve(H, b)
+        m = y[3:]
+        out = np.empty((n, 3))
+        out[:, 0] = y[0] + m[1] * r[:, 2] - m[2] * r[:, 1]
+        out[:, 1] = y[1] + m[2] * r[:, 0] - m[0] * r[:, 2]
+        out[:, 2] = y[2] + m[0] * r[:, 1] - m[1] * r[:, 0]
         return out
 
-    def _swing_target(self, info, k, leg, t, memory, shift) -> tuple[np.ndarray, np.ndarray]:
-        """Desired position and velocity of a swing foot's sphere centre [m, m/s]."""
-        p0 = memory.liftoff_position[leg]
-        t0 = memory.liftoff_time[leg]
+    def _friction_clip(self, f: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """Each foot's force with normal part ≥ f_min and tangential part ≤ margin μ f_n."""
+        g = self._gains
+        if self._flat:
+            fn_raw = f[:, 2]
+        else:
+            fn_raw = np.einsum("ij,ij->i", f, normals)
+        fn = np.maximum(fn_raw, g.min_normal_force)
+        ft = f - fn_raw[:, None] * normals
+        norm = np.sqrt(np.einsum("ij,ij->i", ft, ft))
+        limit = g.friction_margin * self._mu * fn
+        scale = np.where(norm > limit, limit / np.maximum(norm, 1e-12), 1.0)
+        return fn[:, None] * normals + scale[:, None] * ft
+
+    def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
+        """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
+        swing that left contact point p0 at time t0."""
         if info is None:
             return p0 + (0.0, 0.0, FOOT_RADIUS), np.zeros(3)
         kn = info.next_stance[k, leg]
@@ -885,18 +948,17 @@ class QuadrupedController(LeafSystem):
             p1[2] = float(self._terrain_height(p1[0], p1[1]))
         duration = max(t1 - t0, 1e-3)
         s = min(max((t - t0) / duration, 0.0), 1.0)
-        ds = 1e-3
-        h, terrain = self._swing_height, self._terrain_height
-        a = swing_point(p0, p1, s, h, terrain)
-        if s + ds <= 1.0:
-            b = swing_point(p0, p1, s + ds, h, terrain)
-            v = (b - a) / (ds * duration)
-        else:
-            b = swing_point(p0, p1, s - ds, h, terrain)
-            v = (a - b) / (ds * duration) if s < 1.0 else np.zeros(3)
-        a = a.copy()
-        a[2] += FOOT_RADIUS
-        return a, v
+        p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
+        p[2] += FOOT_RADIUS
+        # Feed-forward velocity of the arc (its terrain clamp ignored).
+        v = np.zeros(3)
+        if s < 1.0:
+            ds_dt = 1.0 / duration
+            v[:2] = (30.0 * s * s * (1.0 - s) ** 2 * ds_dt) * (p1[:2] - p0[:2])
+            z_top = max(p0[2], p1[2]) + self._swing_height
+            z_from = p0[2] if s <= 0.5 else p1[2]
+            v[2] = (z_top - z_from) * np.pi * np.cos(np.pi * s) * ds_dt
+        return p, v
 
 
 # ----------------------------------------------------------------------------------
@@ -996,6 +1058,87 @@ def add_multibody_loop(
     return MultibodyLoop(plant, scene_graph, model, estimator, controller, perturbation)
 
 
+@dataclass
+class MultibodyDiagram:
+    """The built full-physics closed loop and handles to its systems."""
+
+    diagram: Diagram
+    loop: MultibodyLoop
+    # The reactive planner (drake_locomotion.diagram.add_reactive_planner).
+    vector_field: LeafSystem
+    mpc: LeafSystem
+    # The pushes of the scenario (systems.perturbation.PerturbationSource).
+    pushes: LeafSystem
+
+
+def build_multibody_diagram(
+    scenario: Scenario,
+    plan: Plan,
+    meshcat: Meshcat | None = None,
+    *,
+    mpc=None,
+    gains: ControllerGains | None = None,
+) -> MultibodyDiagram:
+    """The reactive loop of the paper on the multibody robot:
+
+        plant → StateEstimator → (VectorFieldSystem, MpcSystem) → QuadrupedController
+        → plant, PerturbationSource → MultibodyPerturbation → plant
+
+    The plant's default state stands the robot at the plan's start (true CoM over c_0,
+    heading ψ_0). With a `meshcat` (made by the caller) the robot and the ground are
+    drawn by a MeshcatVisualizer."""
+    from drake_locomotion.diagram import add_reactive_planner, nominal_step_duration
+    from drake_locomotion.systems.perturbation import PerturbationSource
+
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, scenario, gains=gains)
+    c0 = np.asarray(plan.com_position[0], dtype=float)
+    terrain = TerrainModel(scenario.terrain)
+    loop.plant.SetDefaultPositions(
+        standing_positions(
+            loop.plant,
+            c0[:2],
+            yaw=float(plan.headings[0]),
+            ground_height=float(terrain.height(c0[0], c0[1])),
+        )
+    )
+    vector_field, mpc_system = add_reactive_planner(builder, scenario, plan, mpc=mpc)
+    pushes = builder.AddNamedSystem(
+        "perturbation",
+        PerturbationSource(
+            scenario.simulation.pushes, plan.step_start_times(), nominal_step_duration(scenario)
+        ),
+    )
+    com_state = loop.estimator.com_state_output
+    builder.Connect(com_state, vector_field.GetInputPort("com_state"))
+    builder.Connect(com_state, mpc_system.GetInputPort("com_state"))
+    builder.Connect(mpc_system.GetOutputPort("mpc_solution"), loop.controller.mpc_solution_input)
+    builder.Connect(pushes.GetOutputPort("disturbance_acceleration"), loop.perturbation.disturbance_input)
+    builder.ExportOutput(com_state, "com_state")
+    builder.ExportOutput(mpc_system.GetOutputPort("mpc_solution"), "mpc_solution")
+    if meshcat is not None:
+        MeshcatVisualizer.AddToBuilder(builder, loop.scene_graph, meshcat)
+    diagram = builder.Build()
+    diagram.set_name("multibody_locomotion")
+    return MultibodyDiagram(diagram, loop, vector_field, mpc_system, pushes)
+
+
+def foot_contact_forces(plant: MultibodyPlant, context, model: ModelInstanceIndex) -> np.ndarray:
+    """Contact force the plant applies on each foot, (4, 3) in LEG_NAMES order, world
+    frame [N]."""
+    feet = {plant.GetBodyByName(f"{leg}_foot", model).index(): i for i, leg in enumerate(LEG_NAMES)}
+    results = plant.get_contact_results_output_port().Eval(context)
+    out = np.zeros((4, 3))
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        f = info.contact_force()  # on body B, in W
+        if info.bodyB_index() in feet:
+            out[feet[info.bodyB_index()]] += f
+        if info.bodyA_index() in feet:
+            out[feet[info.bodyA_index()]] -= f
+    return out
+
+
 def contact_force_on_robot(plant: MultibodyPlant, context, model: ModelInstanceIndex) -> np.ndarray:
     """Sum of the contact forces the plant applies on the robot's bodies, from its
     contact results output, in the world frame [N]."""
@@ -1014,6 +1157,7 @@ def contact_force_on_robot(plant: MultibodyPlant, context, model: ModelInstanceI
 
 __all__ = [
     "ControllerGains",
+    "MultibodyDiagram",
     "MultibodyLoop",
     "MultibodyPerturbation",
     "PlanSource",
@@ -1023,6 +1167,8 @@ __all__ = [
     "add_multibody_quadruped",
     "add_obstacle_geometry",
     "add_terrain_geometry",
+    "build_multibody_diagram",
+    "foot_contact_forces",
     "contact_force_on_robot",
     "standing_com_offset",
     "standing_positions",

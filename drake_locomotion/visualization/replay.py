@@ -36,19 +36,22 @@ from drake_locomotion.visualization.robot_replay import (
 POINT_MASS_PREFIX = "robot"
 # Radius of the CoM sphere [m]: with the robot it pokes out of the 0.15 m thick torso.
 COM_RADIUS_WITH_ROBOT = 0.09
-# Direction from the view target to the camera (behind-left of the start, above) [-].
+# Direction from the view target to the camera: behind the robot (-x), on its right (-y),
+# above [-].
 CAMERA_DIRECTION = np.array([-0.45, -1.0, 0.55])
-# Height of the camera's target above the path's lowest CoM minus the hip height [m].
+# Height of the camera's target above the lowest foothold [m].
 CAMERA_TARGET_HEIGHT = 0.25
 
 
 def set_camera(meshcat: Meshcat, plan: Plan) -> None:
-    """Points Meshcat's camera at the CoM path from behind-left and above, far enough
-    that the robot at both ends of the path is in view (vertical field of view 75°)."""
+    """Points Meshcat's camera at the middle of the CoM path from behind, right and above
+    (CAMERA_DIRECTION), far enough that the robot at both ends of the path is in view in
+    Meshcat's default perspective camera (vertical field of view 75°) at 1280 x 800."""
     c = np.asarray(plan.com_position, dtype=float)
     lo, hi = c.min(axis=0), c.max(axis=0)
     target = 0.5 * (lo + hi)
-    target[2] = lo[2] - 0.54 + CAMERA_TARGET_HEIGHT
+    ground = np.asarray(plan.footholds, dtype=float)[:, 2].min() if len(plan.footholds) else lo[2] - 0.54
+    target[2] = ground + CAMERA_TARGET_HEIGHT
     span = float(np.linalg.norm(hi[:2] - lo[:2]))
     distance = max(1.8, 0.75 * span + 1.3)
     direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)

@@ -1,0 +1,147 @@
+"""The quadruped following the walk_flat plan: its feet stand on the footholds, never go
+below the terrain, its joints stay within their limits; and the HTML replay, rendered in
+headless Chromium, shows the robot's blue torso."""
+
+from __future__ import annotations
+
+import base64
+import re
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import matplotlib.image
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.quadruped import LEG_NAMES, models_dir
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.visualization.replay import PlanOutputs, write_plan_outputs
+from drake_locomotion.visualization.robot_replay import RobotReplay, robot_motion_from_plan
+
+SCENARIO_FILE = models_dir().parent / "scenarios" / "walk_flat.yaml"
+# Virtual time Chromium lets the page run before the screenshot [ms]. The replay
+# autoplays, and SwiftShader renders each animation frame at 1280 x 800 in 0.05-0.2 s of
+# CPU on these 2 shared cores, so 8 s of virtual time would take one to two minutes; half
+# a second (the robot still in its first step) keeps the render at 3-10 s.
+VIRTUAL_TIME_BUDGET_MS = 500
+
+
+@pytest.fixture(scope="module")
+def walk_flat():
+    scenario = load_scenario(SCENARIO_FILE)
+    return scenario, plan_long_term(scenario).plan
+
+
+@pytest.fixture(scope="module")
+def motion(walk_flat):
+    scenario, plan = walk_flat
+    return robot_motion_from_plan(plan, scenario)
+
+
+def test_robot_motion_follows_walk_flat(walk_flat, motion):
+    scenario, plan = walk_flat
+    n = len(plan.times)
+    assert motion.q.shape == (n, 19)
+    assert motion.feet.shape == motion.feet_targets.shape == (n, 4, 3)
+    assert motion.unreachable == []
+    # Stance feet: each pair's midpoint on its foothold, each foot on its target.
+    assert motion.max_foothold_error < 0.01, motion.max_foothold_error
+    assert motion.max_stance_foot_error < 0.01, motion.max_stance_foot_error
+    # No foot below the flat ground (z = 0): the contact point is the sphere's bottom.
+    assert motion.min_foot_clearance > -1e-4, motion.min_foot_clearance
+    assert np.all(motion.feet[..., 2] > -1e-4)
+    # Every swing foot is lifted off the ground somewhere in its swing.
+    swinging = ~motion.in_stance[:-1]
+    assert swinging.any()
+    for i, leg in enumerate(LEG_NAMES):
+        if swinging[:, i].any():
+            assert motion.feet[:-1, i, 2][swinging[:, i]].max() > 0.5 * scenario.simulation.swing_height, leg
+    assert motion.joint_limits_ok
+    assert motion.joint_limit_violation == 0.0 and motion.joint_limit_margin > 0.0
+    # The IK of the 81 knots is fast enough for tests.
+    assert motion.ik_time_s < 3.0, motion.ik_time_s
+    figures = motion.figures()
+    assert figures["num_unreachable"] == 0 and figures["joint_limits_ok"] is True
+
+
+def decoded_commands(html: str) -> bytes:
+    """The msgpack commands that StaticHtml embeds as base64 data URLs, concatenated."""
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    return b"".join(base64.b64decode(b) for b in blobs)
+
+
+def test_record_makes_the_meshcat_animation(walk_flat, motion):
+    _, plan = walk_flat
+    meshcat = Meshcat()
+    replay = RobotReplay(meshcat, frames_per_second=1.0 / plan.dt)
+    anim = replay.record(motion.times, motion.q)
+    assert anim.frames_per_second() == pytest.approx(1.0 / plan.dt)
+    assert meshcat.HasPath("robot_model/quadruped/torso")
+    commands = decoded_commands(meshcat.StaticHtml())
+    assert b"set_animation" in commands
+    assert b"/drake/robot_model/quadruped/front_left_foot" in commands
+    with pytest.raises(ValueError):
+        replay.record(motion.times[:3], motion.q[:2])
+
+
+def torso_pixels(rgb: np.ndarray) -> np.ndarray:
+    """Pixels of the torso's blue (RGBA 0.1 0.45 0.85) under Meshcat's shading.
+
+    Calibrated on the walk_flat render: the lit top face renders near (0.22, 0.59, 0.89)
+    and the shaded sides near (0.0, 0.43, 0.80), both blue-dominant with green well above
+    red. The plan's virtual legs (lines of RGBA 0.1 0.3 0.9) are also blue-dominant, but
+    their anti-aliased blends with the grey background and the ground have g - r < 0.17;
+    hence g - r > 0.25. A replay of the same plan without the robot has < 80 such pixels
+    (the origin's z axis), the robot's 7000-10000."""
+    r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]
+    return (b > 0.55) & (b - r > 0.35) & (b - g > 0.15) & (g - r > 0.25)
+
+
+def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("chromium not installed: apt-get install chromium")
+    scenario, plan = walk_flat
+    start = time.perf_counter()
+    outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=Meshcat())
+    assert isinstance(outputs, PlanOutputs)
+    assert dict(outputs) == {"figure": tmp_path / "out" / "plan.png", "replay": tmp_path / "out" / "replay.html"}
+    assert outputs.figure.is_file() and outputs.replay.stat().st_size > 100_000
+    assert outputs.robot["num_unreachable"] == 0
+    assert time.perf_counter() - start < 10.0
+    commands = decoded_commands(outputs.replay.read_text())
+    for path in (b"/drake/robot/com", b"/drake/robot_model/quadruped/torso", b"/drake/plan/com_path"):
+        assert path in commands, path
+
+    png = tmp_path / "replay.png"
+    command = [
+        chromium,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-unsafe-swiftshader",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={tmp_path / 'chromium_profile'}",
+        "--window-size=1280,800",
+        f"--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}",
+        f"--screenshot={png}",
+        outputs.replay.resolve().as_uri(),
+    ]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert png.is_file(), done.stderr[-2000:]
+
+    rgb = matplotlib.image.imread(png)[..., :3]
+    assert rgb.shape[:2] == (800, 1280), rgb.shape
+    assert rgb.var() > 1e-3, rgb.var()  # not a blank page
+    torso = torso_pixels(rgb)
+    assert torso.sum() > 2000, torso.sum()
+    # The torso is in the view, not cut at an edge.
+    rows, cols = np.nonzero(torso)
+    assert 0 < rows.min() and rows.max() < 799 and 0 < cols.min() and cols.max() < 1279
