@@ -49,22 +49,24 @@ def main(argv=None) -> int:
         print(f"PLAN FAILED ({res.result.status}; {why})")
 
     written = {"plan": save_plan(res.plan, out / "plan.npz")}
-    if not args.no_figures:
+    meshcat = None
+    if not args.no_figures or args.meshcat:
+        from pydrake.geometry import Meshcat
+
         from drake_locomotion.visualization.replay import write_plan_outputs
 
-        written.update(write_plan_outputs(res.plan, scenario, out, meshcat=None))
+        meshcat = Meshcat()
+        outputs = write_plan_outputs(res.plan, scenario, out, meshcat=meshcat)
+        written.update(outputs)
+        for key, value in outputs.robot.items():
+            summary[f"robot_{key}"] = value
+            print(f"robot replay {key}: {value}")
     if args.summary_json:
         written["summary"] = write_json(args.summary_json, summary)
     for what, path in written.items():
         print(f"wrote {what}: {path}")
 
     if args.meshcat:
-        from pydrake.geometry import StartMeshcat
-
-        from drake_locomotion.visualization.replay import show_plan
-
-        meshcat = StartMeshcat()
-        show_plan(meshcat, res.plan, scenario)
         print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
         try:
             while True:

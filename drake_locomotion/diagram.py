@@ -34,6 +34,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, Leaf
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.check import smallest_obstacle_clearance
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import Scenario
@@ -75,6 +76,8 @@ SUMMARY_KEYS = (
     "mpc_solve_time_max_s",
     "realtime_factor",
     "success",
+    "smallest_obstacle_clearance",
+    "time_shift_s",
 )
 
 
@@ -252,6 +255,12 @@ class RunResult:
     success: bool
     sim_time_s: float
     wall_time_s: float
+    # Smallest margin |q - P| - (r_obs + r_sec) of the logged CoM and the footholds over
+    # every obstacle, known to the planner or not (None without obstacles) [m].
+    smallest_obstacle_clearance: float | None = None
+    # How much later than the long-term plan the run ended: sim time minus the plan's
+    # duration [s] (the paper saw about 2 s under its pushes).
+    time_shift_s: float = 0.0
     termination: str = ""
     solve_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
@@ -406,6 +415,12 @@ def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, mes
         success=bool(reached),
         sim_time_s=sim_time,
         wall_time_s=wall,
+        smallest_obstacle_clearance=(
+            smallest_obstacle_clearance(x[:, :3], stats.footholds, scenario.obstacles)
+            if scenario.obstacles
+            else None
+        ),
+        time_shift_s=sim_time - plan.duration,
         termination=message or ("target reached" if reached else "time limit"),
         solve_times=solve_times,
     )

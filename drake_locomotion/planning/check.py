@@ -128,14 +128,16 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     return out
 
 
-def smallest_obstacle_clearance(plan: Plan, obstacles) -> float:
-    """Smallest margin |q - P| - (r_obs + r_sec) over CoM knots and footholds [m]; inf
-    without obstacles."""
+def smallest_obstacle_clearance(com_positions, footholds, obstacles) -> float:
+    """Smallest margin |q - P| - (r_obs + r_sec) of Eq. (16-17) over CoM positions
+    (M, 3) and footholds (K, 3) [m]; inf without obstacles."""
+    com_positions = np.asarray(com_positions, dtype=float).reshape(-1, 3)
+    footholds = np.asarray(footholds, dtype=float).reshape(-1, 3)
     best = np.inf
     for ob in obstacles:
-        best = min(best, float(np.min(clearance_eq16(ob, plan.com_position))))
+        best = min(best, float(np.min(clearance_eq16(ob, com_positions), initial=np.inf)))
         if ob.kind == "vertical":
-            best = min(best, float(np.min(clearance_eq16(ob, plan.footholds))))
+            best = min(best, float(np.min(clearance_eq16(ob, footholds), initial=np.inf)))
     return best
 
 

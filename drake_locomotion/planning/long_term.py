@@ -96,7 +96,7 @@ def plan_summary(res: LongTermResult) -> dict:
         "final_position_error": final_pos,
         "final_velocity_error": float(np.linalg.norm(plan.com_velocity[-1])),
         "smallest_obstacle_clearance": (
-            smallest_obstacle_clearance(plan, spec.obstacles) if spec.obstacles else None
+            smallest_obstacle_clearance(plan.com_position, plan.footholds, spec.obstacles) if spec.obstacles else None
         ),
         "max_violation": dict(res.violations),
         "tolerance": TOLERANCE,

@@ -59,7 +59,9 @@ from drake_locomotion.quadruped import (
     LOWER_LEG_LENGTH,
     MODEL_NAME,
     UPPER_LEG_LENGTH,
+    LegIk,
     add_quadruped,
+    feet_from_plan,
     pair_of_step,
     swing_point,
 )
@@ -87,12 +89,17 @@ def add_multibody_quadruped(
     scenario: Scenario,
     *,
     discrete_contact_approximation: str = "lagged",
+    obstacles_collide: bool = True,
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """Adds a finalized discrete MultibodyPlant (time step
-    `scenario.simulation.multibody_time_step`, point contact) holding the quadruped in
-    its standing posture and the scenario's ground and obstacles (collision and visual
-    geometry), every contact with friction `scenario.robot.friction_coefficient`.
-    Returns (plant, scene_graph, model instance of the quadruped)."""
+    `scenario.simulation.multibody_time_step`, point contact, `lagged` or `sap`
+    discrete contact) holding the quadruped in its standing posture and the scenario's
+    ground and obstacles (collision and visual geometry; obstacles visual only when
+    `obstacles_collide` is False), every contact with friction
+    `scenario.robot.friction_coefficient`. Only the feet collide (the URDF gives the
+    torso and legs no collision geometry). Note that the planners keep the CoM and the
+    footholds, midpoints of pairs of feet, out of a vertical cylinder, not each foot:
+    a foot can strike it. Returns (plant, scene_graph, model instance)."""
     config = MultibodyPlantConfig(
         time_step=scenario.simulation.multibody_time_step,
         contact_model="point",
@@ -105,7 +112,14 @@ def add_multibody_quadruped(
     _set_foot_friction(plant, scene_graph, model, friction)
     add_terrain_geometry(plant, scenario.terrain, friction)
     for i, obstacle in enumerate(scenario.obstacles):
-        add_obstacle_geometry(plant, obstacle, TerrainModel(scenario.terrain), friction, f"obstacle_{i}")
+        add_obstacle_geometry(
+            plant,
+            obstacle,
+            TerrainModel(scenario.terrain),
+            friction,
+            f"obstacle_{i}",
+            collide=obstacles_collide,
+        )
     plant.Finalize()
     return plant, scene_graph, model
 
@@ -122,9 +136,7 @@ def _set_foot_friction(plant, scene_graph, model, friction: CoulombFriction) -> 
                 props.UpdateProperty("material", "coulomb_friction", friction)
             else:
                 props.AddProperty("material", "coulomb_friction", friction)
-            scene_graph.AssignRole(
-                plant.get_source_id(), geometry_id, props, RoleAssign.kReplace
-            )
+            scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
 def _register(plant, X_WG: RigidTransform, shape, name: str, friction, color) -> None:
@@ -133,7 +145,9 @@ def _register(plant, X_WG: RigidTransform, shape, name: str, friction, color) ->
     plant.RegisterVisualGeometry(world, X_WG, shape, name, color)
 
 
-def add_terrain_geometry(plant: MultibodyPlant, terrain: Terrain, friction: CoulombFriction) -> None:
+def add_terrain_geometry(
+    plant: MultibodyPlant, terrain: Terrain, friction: CoulombFriction
+) -> None:
     """Registers the ground f_terr(x, y) on the world body: flat, a half-space at
     `terrain.height`; slope, a tilted box through (0, 0, height); step, two boxes meeting
     at x = step_x; height map, one box column per grid node, its top at the node's
@@ -180,6 +194,8 @@ def add_obstacle_geometry(
     terrain: TerrainModel,
     friction: CoulombFriction,
     name: str,
+    *,
+    collide: bool = True,
 ) -> None:
     """Registers a cylinder obstacle (radius r_obs, without the security radius) on the
     world body: vertical, standing on the terrain at (P^x, P^y),
@@ -193,7 +209,10 @@ def add_obstacle_geometry(
     else:
         X = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), [px, 0.0, p2])
         shape = Cylinder(obstacle.radius, HORIZONTAL_OBSTACLE_LENGTH)
-    _register(plant, X, shape, name, friction, OBSTACLE_COLOR)
+    if collide:
+        _register(plant, X, shape, name, friction, OBSTACLE_COLOR)
+    else:
+        plant.RegisterVisualGeometry(plant.world_body(), X, shape, name, OBSTACLE_COLOR)
 
 
 def standing_com_offset(plant: MultibodyPlant) -> float:
@@ -253,6 +272,29 @@ def standing_positions(
         plant.SetPositions(context, q)
         error = plant.CalcCenterOfMassPositionInWorld(context)[:2] - com
         shift -= R[:2, :2].T @ error
+    return q
+
+
+def standing_positions_for_plan(
+    plant: MultibodyPlant, plan: Plan, scenario: Scenario, *, iterations: int = 3
+) -> np.ndarray:
+    """q of the quadruped standing where `plan` starts: the four feet at their places of
+    knot 0 (`quadruped.feet_from_plan`: the first step's pair already on its foothold,
+    the other pair around `plan.initial_foothold`), the torso yawed to ψ_0 at the
+    height of c_0 and shifted so that the true CoM is over c_0 in x-y (whole-body IK)."""
+    robot = scenario.robot
+    terrain = TerrainModel(scenario.terrain)
+    feet = feet_from_plan(plan, robot, scenario.simulation.swing_height, terrain.height).feet[0]
+    ik = LegIk(plant)
+    context = plant.CreateDefaultContext()
+    c0 = np.asarray(plan.com_position[0], dtype=float)
+    yaw = float(plan.headings[0])
+    torso = c0.copy()
+    q = plant.GetPositions(context)
+    for _ in range(iterations):
+        q, _error = ik.solve(torso, yaw, feet)
+        plant.SetPositions(context, q)
+        torso[:2] -= plant.CalcCenterOfMassPositionInWorld(context)[:2] - c0[:2]
     return q
 
 
@@ -406,10 +448,8 @@ class ControllerGains:
     min_normal_force: float = 5.0
     # Fraction of μ the tangential force of a stance foot may use [-].
     friction_margin: float = 0.9
-    # Weight of the net-force rows against the moment rows when the attitude moment is
-    # distributed as a force difference [1/m²] (large: the difference sums to ~0).
-    net_force_weight: float = 100.0
-    # Regularization of that force difference [m²].
+    # Regularization λ of the least-norm force difference that carries the attitude
+    # moment [m²]; it also bounds the moment asked along a two-foot support line.
     force_regularization: float = 1e-3
 
 
@@ -435,8 +475,6 @@ class _HorizonInfo:
     n: int
     # Feet in stance per sample, (n, 4).
     stance: np.ndarray
-    # Planned CoP per sample, (n, 3) [m] (NaN when aerial).
-    cop: np.ndarray
     # Heading per sample [rad].
     heading: np.ndarray
     # Per sample and foot: the first sample >= k where the foot stands (-1: none), (n, 4).
@@ -484,17 +522,17 @@ class QuadrupedController(LeafSystem):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
-    Formulation: Jacobian transpose, no QP. Each update costs a few Drake kinematics
-    calls and a 6n x 6n least squares (n ≤ 4 stance feet), cheap enough in Python at the
-    plant's 1 kHz; a whole-body QP would cost milliseconds per step. The MPC already
-    chose a force consistent with the point-mass dynamics, the CoP and friction, so
-    the controller only has to map it to torques.
+    Formulation: Jacobian transpose, no QP. An update costs eight Drake kinematics
+    calls and a 3 x 3 solve, ~0.2 ms in Python, so it runs at the plant's 1 kHz; a
+    whole-body QP would cost milliseconds per step. The MPC already chose a force
+    consistent with the point-mass dynamics, the CoP and friction, so the controller
+    only has to map it to torques.
 
-    At every period (the plant's time step) a periodic unrestricted update reads the
-    plant state and the latest `mpc_solution` and stores the actuation, which the
-    `actuation` output holds until the next update (one step of delay):
+    At every period (the plant's time step) a periodic discrete update reads the plant
+    state and the latest `mpc_solution` and stores the actuation, which the `actuation`
+    output holds until the next update (one step of delay):
 
-    1. Schedule. The foot's phase at t comes from the solution's horizon: sample
+    1. Schedule. The feet's phase at t comes from the solution's horizon: sample
        k = ⌊(t - t_0)/T⌋, step j = horizon.step_of_sample[k] (aerial: -1), the pair of
        step `first_step + j` (`quadruped.pair_of_step`, parity (first_step + j) % 2).
        No solution, or t outside the horizon: all four feet stand.
@@ -502,23 +540,30 @@ class QuadrupedController(LeafSystem):
        horizon sampled at t (the MPC's prediction between its solves), c the point-mass
        CoM (`com_height_offset`); or the `desired_grf` input when connected. Standing
        (no solution), c_d holds the CoM where standing began, at the nominal height.
-    3. Split. The stance feet share f with weights that put the resultant at the
-       planned CoP: two feet by the lever arms of the CoP's projection on the line
-       between them; four feet by the least-norm weights with Σ w_i p_i = c_xy. Then a
-       torso attitude PD M = K_R e_R - K_ω ω (heading frame; e_R the rotation vector to
-       roll = pitch = 0, yaw = heading) is added as a force difference Δf: the least
-       squares min w_F ||Σ Δf_i||² + ||Σ (p_i - c) × Δf_i - M||² + λ ||Δf||². Each
-       foot's force is then clipped to the friction cone (normal ≥ f_min, tangential ≤
-       margin μ normal, normal of the terrain).
-    4. Stance torque. The ground pushes the foot with f_i, so the leg must push the
+    3. Support line. On two feet, f loses its component normal to the plane through
+       the feet and the true CoM: Eq. (13) for the robot as it is, so that f has no
+       moment about the support line around the CoM, the one moment two point feet
+       cannot balance (without this the torso spins about the diagonal).
+    4. Split. The stance feet share f so that the resultant acts at the CoP, where f's
+       line of action through the true CoM meets the ground (on the plan, the planned
+       CoP): two feet by the lever arms of its projection onto the segment between
+       them, four by the least-norm weights with Σ w_i p_i = CoP. The attitude moment
+       M = K_R e_R - K_ω ω - K_L L is added as a zero-sum force difference (least norm,
+       `_moment_difference`): e_R the rotation vector from the torso to roll = pitch =
+       0, yaw = heading, in the heading frame; L the whole robot's angular momentum
+       about its CoM (damping L rather than the torso's ω keeps the heavy swing legs'
+       momentum from being carried into the next stance). Each foot's force is then
+       clipped to the friction cone (normal ≥ f_min, tangential ≤ margin μ normal).
+    5. Stance torque. The ground pushes the foot with f_i, so the leg must push the
        ground with -f_i: in statics u + J_Ciᵀ f_i + τ_g = 0 on the leg's joints, so
        u = -J_Ciᵀ f_i - τ_g, J_Ci the translational Jacobian (w.r.t. v) of the contact
        point C_i (the sphere's bottom) and τ_g = `CalcGravityGeneralizedForces`.
-    5. Swing torque. The foot (sphere centre) follows `quadruped.swing_point` from its
+    6. Swing torque. The foot (sphere centre) follows `quadruped.swing_point` from its
        lift-off point to its next contact point in the horizon (at the next stance
-       sample's time), lifted `swing_height`: u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ))
-       - τ_g - d q̇.
-    6. Clip each joint's torque to its effort limit.
+       sample's time), lifted `swing_height`, the landing point shifted by
+       K_c (c - c_d) + K_v (ċ - ċ_d) (capture-point feedback on the drift between MPC
+       solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇.
+    7. Clip each joint's torque to its effort limit.
 
     Input ports:
         plant_state (nq + nv): the plant's state output.
@@ -574,7 +619,10 @@ class QuadrupedController(LeafSystem):
         B = plant.MakeActuationMatrix()
         self._u_v = np.argmax(B, axis=0)
         self._effort = np.array(
-            [plant.get_joint_actuator(a).effort_limit() for a in plant.GetJointActuatorIndices(model)]
+            [
+                plant.get_joint_actuator(a).effort_limit()
+                for a in plant.GetJointActuatorIndices(model)
+            ]
         )
         self._hip_xy = np.array(
             [
@@ -589,7 +637,8 @@ class QuadrupedController(LeafSystem):
         self._com_kd = np.asarray(g.com_kd, dtype=float)
         self._att_kp = np.asarray(g.attitude_kp, dtype=float)
         self._att_kd = np.asarray(g.attitude_kd, dtype=float)
-        self._info_key = None
+        # Per-horizon data, cached outside the Context (derived from an input only).
+        self._info_key: tuple = (None, 0)
         self._info: _HorizonInfo | None = None
 
         nx = self._nq + self._nv
@@ -641,8 +690,9 @@ class QuadrupedController(LeafSystem):
 
     # -- the horizon ------------------------------------------------------------------
     def _horizon_info(self, solution: MpcSolution) -> _HorizonInfo:
-        key = (id(solution.horizon), int(solution.first_step))
-        if key == self._info_key and self._info is not None:
+        # The cache holds the horizon itself, so that identity cannot be reused.
+        key = (solution.horizon, int(solution.first_step))
+        if self._info is not None and key[0] is self._info_key[0] and key[1] == self._info_key[1]:
             return self._info
         plan: Plan = solution.horizon
         first = int(solution.first_step)
@@ -673,8 +723,6 @@ class QuadrupedController(LeafSystem):
         for k in range(n - 1, -1, -1):
             nxt = np.where(stance[k], k, nxt)
             next_stance[k] = nxt
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cop = plan.cop()
         c_end = np.asarray(plan.com_position[-1], dtype=float)
         psi_end = heading[-1] if n else 0.0
         final_foot = np.zeros((4, 3))
@@ -686,7 +734,6 @@ class QuadrupedController(LeafSystem):
             dt=float(plan.dt),
             n=n,
             stance=stance,
-            cop=cop,
             heading=heading,
             next_stance=next_stance,
             foot=foot,
@@ -733,8 +780,12 @@ class QuadrupedController(LeafSystem):
         p_feet = self._p_feet
         for i in range(4):
             Ji = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, self._foot_frames[i], self._zero3,
-                self._world, self._world,
+                ctx,
+                JacobianWrtVariable.kV,
+                self._foot_frames[i],
+                self._zero3,
+                self._world,
+                self._world,
             )
             J[3 * i : 3 * i + 3] = Ji[3:]
             self._J_w[3 * i : 3 * i + 3] = Ji[:3]
@@ -771,9 +822,10 @@ class QuadrupedController(LeafSystem):
             w_WB = v[self._v_torso : self._v_torso + 3]
             M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
             if gains.momentum_kd > 0.0:
-                M -= gains.momentum_kd * plant.CalcSpatialMomentumInWorldAboutPoint(
-                    ctx, c
-                ).rotational()
+                M -= (
+                    gains.momentum_kd
+                    * plant.CalcSpatialMomentumInWorldAboutPoint(ctx, c).rotational()
+                )
             normals = self._up[: len(legs)] if self._flat else self._normals(p_feet[legs])
             p_contact = p_feet[legs] - FOOT_RADIUS * normals
             if len(legs) == 2:
@@ -795,8 +847,11 @@ class QuadrupedController(LeafSystem):
                 n = normals[idx]
                 fi = f_legs[idx]
                 n_cross_T_f = np.array(
-                    [fi[1] * n[2] - fi[2] * n[1], fi[2] * n[0] - fi[0] * n[2],
-                     fi[0] * n[1] - fi[1] * n[0]]
+                    [
+                        fi[1] * n[2] - fi[2] * n[1],
+                        fi[2] * n[0] - fi[0] * n[2],
+                        fi[0] * n[1] - fi[1] * n[0],
+                    ]
                 )  # [n]×ᵀ f = f × n
                 tau -= FOOT_RADIUS * (self._J_w[rows].T @ n_cross_T_f)
 
@@ -804,7 +859,9 @@ class QuadrupedController(LeafSystem):
             shift = self._zero3
             if info is not None:
                 shift = np.zeros(3)
-                shift[:2] = gains.foothold_kp * (c_pm - c_d)[:2] + gains.foothold_kv * (c_dot - v_d)[:2]
+                shift[:2] = (
+                    gains.foothold_kp * (c_pm - c_d)[:2] + gains.foothold_kv * (c_dot - v_d)[:2]
+                )
                 norm = float(np.sqrt(shift @ shift))
                 if norm > gains.foothold_max_shift:
                     shift *= gains.foothold_max_shift / norm
@@ -815,9 +872,13 @@ class QuadrupedController(LeafSystem):
                     memory[4 + leg] = t
                     memory[b : b + 3] = p_feet[leg]
                     memory[b + 2] -= FOOT_RADIUS
-                p_d, v_d_foot = self._swing_target(info, k, leg, t, memory[4 + leg], memory[b : b + 3], shift)
+                p_d, v_d_foot = self._swing_target(
+                    info, k, leg, t, memory[4 + leg], memory[b : b + 3], shift
+                )
                 rows = slice(3 * leg, 3 * leg + 3)
-                F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (v_d_foot - v_feet[rows])
+                F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (
+                    v_d_foot - v_feet[rows]
+                )
                 idx = self._leg_v[leg]
                 tau[idx] -= gains.swing_joint_damping * v[idx]
         tau += J.T @ F
@@ -873,8 +934,9 @@ class QuadrupedController(LeafSystem):
     def _line_weights(p: np.ndarray, cop: np.ndarray) -> np.ndarray:
         """Weights (w_a, w_b) of two feet whose resultant acts at the projection of the
         CoP onto the segment between them (clipped inside it)."""
-        d = p[0] - p[1]
-        s = float(np.clip((cop - p[1])[:2] @ d[:2] / max(d[:2] @ d[:2], 1e-9), 0.05, 0.95))
+        dx, dy = p[0, 0] - p[1, 0], p[0, 1] - p[1, 1]
+        s = ((cop[0] - p[1, 0]) * dx + (cop[1] - p[1, 1]) * dy) / max(dx * dx + dy * dy, 1e-9)
+        s = min(max(s, 0.05), 0.95)
         return np.array([s, 1.0 - s])
 
     @staticmethod
@@ -893,30 +955,34 @@ class QuadrupedController(LeafSystem):
         return w / w.sum()
 
     def _moment_difference(self, r: np.ndarray, M: np.ndarray) -> np.ndarray:
-        """Δf (n, 3): min w_F ||Σ Δf_i||² + ||Σ r_i × Δf_i - M||² + λ ||Δf||².
+        """Δf (n, 3): the least-norm force difference (Σ Δf_i = 0) whose moment is
+        closest to M, min ||Σ r_i × Δf_i - M||² + λ ||Δf||² s.t. Σ Δf_i = 0.
 
-        With A = [I ... I; [r_1]× ... [r_n]×] and b = (0, M), Δf = Aᵀ (W A Aᵀ + λ I)⁻¹ W b:
-        a 6 x 6 solve whatever n, A Aᵀ = [n I, -[S]×; [S]×, Σ (|r_i|² I - r_i r_iᵀ)],
-        S = Σ r_i, and Aᵀ y = (y_f + y_m × r_i)_i."""
-        g = self._gains
+        With r̃_i = r_i - r̄ (a zero-sum force has the same moment about any point):
+        Δf_i = m × r̃_i, (Σ (|r̃_i|² I - r̃_i r̃_iᵀ) + λ I) m = M, a 3 x 3 solve. Along a
+        two-foot support line Q is singular but for λ: that moment is left out."""
         n = len(r)
-        S = r.sum(axis=0)
-        H = np.empty((6, 6))
-        H[:3, :3] = n * self._eye3
-        H[3:, :3] = _skew(S)
-        H[:3, 3:] = -H[3:, :3]
-        H[3:, 3:] = float(np.einsum("ij,ij->", r, r)) * self._eye3 - r.T @ r
-        H[:3] *= g.net_force_weight
-        H[np.diag_indices(6)] += g.force_regularization
-        b = np.zeros(6)
-        b[3:] = M
-        y = np.linalg.solve(H, b)
-        m = y[3:]
-        out = np.empty((n, 3))
-        out[:, 0] = y[0] + m[1] * r[:, 2] - m[2] * r[:, 1]
-        out[:, 1] = y[1] + m[2] * r[:, 0] - m[0] * r[:, 2]
-        out[:, 2] = y[2] + m[0] * r[:, 1] - m[1] * r[:, 0]
-        return out
+        rt = (r - r.sum(axis=0) / n).tolist()
+        sxx = syy = szz = sxy = sxz = syz = 0.0
+        for x, y, z in rt:
+            sxx += x * x
+            syy += y * y
+            szz += z * z
+            sxy += x * y
+            sxz += x * z
+            syz += y * z
+        lam = self._gains.force_regularization
+        a, b, c = syy + szz + lam, -sxy, -sxz  # Q, symmetric: [[a, b, c], [b, d, e], [c, e, f]]
+        d, e, f = sxx + szz + lam, -syz, sxx + syy + lam
+        # Q⁻¹ M by the adjugate.
+        A, B, C = d * f - e * e, c * e - b * f, b * e - c * d
+        D, E, F = a * f - c * c, b * c - a * e, a * d - b * b
+        det = a * A + b * B + c * C
+        Mx, My, Mz = float(M[0]), float(M[1]), float(M[2])
+        mx = (A * Mx + B * My + C * Mz) / det
+        my = (B * Mx + D * My + E * Mz) / det
+        mz = (C * Mx + E * My + F * Mz) / det
+        return np.array([(my * z - mz * y, mz * x - mx * z, mx * y - my * x) for x, y, z in rt])
 
     def _friction_clip(self, f: np.ndarray, normals: np.ndarray) -> np.ndarray:
         """Each foot's force with normal part ≥ f_min and tangential part ≤ margin μ f_n."""
@@ -1036,12 +1102,15 @@ def add_multibody_loop(
     scenario: Scenario,
     *,
     gains: ControllerGains | None = None,
+    obstacles_collide: bool = True,
 ) -> MultibodyLoop:
     """Adds the plant, the estimator, the controller and the push converter, and wires
     plant → estimator, plant → controller → plant, perturbation → plant. Left for the
     caller: the controller's `mpc_solution` input, the perturbation's
     `disturbance_acceleration` input, and the estimator's `com_state` output."""
-    plant, scene_graph, model = add_multibody_quadruped(builder, scenario)
+    plant, scene_graph, model = add_multibody_quadruped(
+        builder, scenario, obstacles_collide=obstacles_collide
+    )
     offset = standing_com_offset(plant)
     estimator = builder.AddNamedSystem(
         "state_estimator", StateEstimator(plant, com_height_offset=offset)
@@ -1078,30 +1147,23 @@ def build_multibody_diagram(
     *,
     mpc=None,
     gains: ControllerGains | None = None,
+    obstacles_collide: bool = True,
 ) -> MultibodyDiagram:
     """The reactive loop of the paper on the multibody robot:
 
         plant → StateEstimator → (VectorFieldSystem, MpcSystem) → QuadrupedController
         → plant, PerturbationSource → MultibodyPerturbation → plant
 
-    The plant's default state stands the robot at the plan's start (true CoM over c_0,
-    heading ψ_0). With a `meshcat` (made by the caller) the robot and the ground are
-    drawn by a MeshcatVisualizer."""
+    The plant's default state stands the robot where the plan starts
+    (`standing_positions_for_plan`). With a `meshcat` (made by the caller) the robot and the ground are
+    drawn by a MeshcatVisualizer. `mpc`: as in `diagram.add_reactive_planner`;
+    `obstacles_collide`: see `add_multibody_quadruped`."""
     from drake_locomotion.diagram import add_reactive_planner, nominal_step_duration
     from drake_locomotion.systems.perturbation import PerturbationSource
 
     builder = DiagramBuilder()
-    loop = add_multibody_loop(builder, scenario, gains=gains)
-    c0 = np.asarray(plan.com_position[0], dtype=float)
-    terrain = TerrainModel(scenario.terrain)
-    loop.plant.SetDefaultPositions(
-        standing_positions(
-            loop.plant,
-            c0[:2],
-            yaw=float(plan.headings[0]),
-            ground_height=float(terrain.height(c0[0], c0[1])),
-        )
-    )
+    loop = add_multibody_loop(builder, scenario, gains=gains, obstacles_collide=obstacles_collide)
+    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario))
     vector_field, mpc_system = add_reactive_planner(builder, scenario, plan, mpc=mpc)
     pushes = builder.AddNamedSystem(
         "perturbation",
@@ -1113,7 +1175,9 @@ def build_multibody_diagram(
     builder.Connect(com_state, vector_field.GetInputPort("com_state"))
     builder.Connect(com_state, mpc_system.GetInputPort("com_state"))
     builder.Connect(mpc_system.GetOutputPort("mpc_solution"), loop.controller.mpc_solution_input)
-    builder.Connect(pushes.GetOutputPort("disturbance_acceleration"), loop.perturbation.disturbance_input)
+    builder.Connect(
+        pushes.GetOutputPort("disturbance_acceleration"), loop.perturbation.disturbance_input
+    )
     builder.ExportOutput(com_state, "com_state")
     builder.ExportOutput(mpc_system.GetOutputPort("mpc_solution"), "mpc_solution")
     if meshcat is not None:
@@ -1172,4 +1236,5 @@ __all__ = [
     "contact_force_on_robot",
     "standing_com_offset",
     "standing_positions",
+    "standing_positions_for_plan",
 ]

@@ -1,0 +1,100 @@
+"""Times the MPC (paper Sec. 4) per solve over whole closed-loop runs, per MPC solver.
+
+For each (scenario, MPC solver configuration) the long-term plan is solved once with the
+scenario's solver, then the point-mass closed loop (vector field + MPC, the scenario's
+pushes) runs to the end, and every MPC solve's wall time is collected: median, p95, p99
+and max, the number of solves and failures, and whether the run reached its target.
+The targets (median < 5 ms, p99 < 20 ms) are printed beside the figures, never asserted.
+
+Examples:
+  python benchmarks/mpc_bench.py
+  python benchmarks/mpc_bench.py --configs sqp,sqp_rti,snopt --scenarios walk_flat
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drake_locomotion.cli import write_json
+from drake_locomotion.diagram import run_reactive
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# MPC solver configurations by name: the mpc.solver section they set.
+CONFIGS = {
+    # The scenario default: up to 5 SQP iterations on Clarabel.
+    "sqp": {"name": "sqp", "options": {"max_iterations": 5, "tolerance": 1e-4}},
+    # Two SQP iterations per period, looser QPs.
+    "sqp_fast": {"name": "sqp", "options": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6}},
+    "snopt": {"name": "snopt", "options": {}},
+    "ipopt": {"name": "ipopt", "options": {"tol": 1e-4, "acceptable_tol": 1e-3}},
+}
+
+
+def bench(scenario_file: str, config_name: str) -> dict:
+    config = CONFIGS[config_name]
+    text = json.dumps({"mpc": {"solver": config}})
+    scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", scenario_text=text)
+    plan = plan_long_term(scenario).plan
+    t0 = time.perf_counter()
+    run = run_reactive(scenario, plan, progress=False)
+    wall = time.perf_counter() - t0
+    times = np.asarray(run.solve_times, dtype=float)
+    pct = (lambda q: float(np.percentile(times, q))) if times.size else (lambda q: float("nan"))
+    return {
+        "scenario": scenario_file,
+        "config": config_name,
+        "solves": int(times.size),
+        "median_ms": 1e3 * pct(50),
+        "p95_ms": 1e3 * pct(95),
+        "p99_ms": 1e3 * pct(99),
+        "max_ms": 1e3 * float(times.max(initial=0.0)),
+        "failures": run.mpc_failures,
+        "success": run.success,
+        "final_error_m": run.final_position_error,
+        "realtime_factor": run.realtime_factor,
+        "wall_s": wall,
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--configs", default="sqp,sqp_fast,snopt,ipopt", help=f"comma-separated, from {', '.join(CONFIGS)}")
+    parser.add_argument("--scenarios", default="walk_flat,push_recovery", help="comma-separated scenario file stems")
+    parser.add_argument("--json", default=None, help="write the results to this JSON file")
+    args = parser.parse_args(argv)
+    rows = []
+    for scenario_file in args.scenarios.split(","):
+        for config in args.configs.split(","):
+            if config not in CONFIGS:
+                parser.error(f"unknown config '{config}' (known: {', '.join(CONFIGS)})")
+            row = bench(scenario_file, config)
+            rows.append(row)
+            print(f"{scenario_file} / {config}: median {row['median_ms']:.1f} ms over {row['solves']} solves", flush=True)
+    keys = ["scenario", "config", "solves", "median_ms", "p95_ms", "p99_ms", "max_ms", "failures", "success", "final_error_m", "realtime_factor"]
+    widths = [max(len(k), *(len(_fmt(r[k])) for r in rows)) for k in keys]
+    print("  ".join(k.ljust(w) for k, w in zip(keys, widths)))
+    print("  ".join("-" * w for w in widths))
+    for r in rows:
+        print("  ".join(_fmt(r[k]).ljust(w) for k, w in zip(keys, widths)))
+    print("targets: median < 5 ms, p99 < 20 ms per solve (50 Hz control)")
+    if args.json:
+        write_json(args.json, {"rows": rows})
+    return 0
+
+
+def _fmt(value) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

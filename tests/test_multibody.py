@@ -1,0 +1,256 @@
+"""Full physics: the quadruped as a MultibodyPlant with contact, its state estimator, its
+controller (stance forces by Jacobian transpose, swing arcs) and pushes.
+
+Run with `-s` to see the measured figures (GRF error, walk distance, attitude, torque
+use, real-time factor); the figures are printed, the physics is asserted.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from conftest import SCENARIOS, WALK_FLAT
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.scenario import load_scenario, scenario_names
+from drake_locomotion.systems.multibody import (
+    PlanSource,
+    StateEstimator,
+    add_multibody_loop,
+    add_multibody_quadruped,
+    build_multibody_diagram,
+    contact_force_on_robot,
+    foot_contact_forces,
+    standing_com_offset,
+    standing_positions,
+)
+
+NOMINAL_HEIGHT = 0.54  # torso height standing [m]
+
+
+@pytest.fixture(scope="module")
+def walk_flat():
+    return load_scenario(WALK_FLAT)
+
+
+def _torso_roll_pitch(plant, context) -> tuple[float, float]:
+    rpy = RollPitchYaw(plant.EvalBodyPoseInWorld(context, plant.GetBodyByName("torso")).rotation())
+    return abs(rpy.roll_angle()), abs(rpy.pitch_angle())
+
+
+def _loop(scenario, *, grf=None, source=None, push=(0.0, 0.0, 0.0)):
+    """Plant + estimator + controller + push converter, the controller driven by
+    `source` (a system with an `mpc_solution` output) or standing, optionally on a
+    commanded GRF; the robot standing with its CoM over the origin."""
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, scenario)
+    accel = builder.AddSystem(ConstantVectorSource(np.asarray(push, dtype=float)))
+    builder.Connect(accel.get_output_port(), loop.perturbation.disturbance_input)
+    if grf is not None:
+        command = builder.AddSystem(ConstantVectorSource(np.asarray(grf, dtype=float)))
+        builder.Connect(command.get_output_port(), loop.controller.desired_grf_input)
+    if source is not None:
+        builder.AddSystem(source)
+        builder.Connect(source.GetOutputPort("mpc_solution"), loop.controller.mpc_solution_input)
+    loop.plant.SetDefaultPositions(standing_positions(loop.plant, (0.0, 0.0)))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    return loop, simulator
+
+
+def test_plant_has_scenario_geometry():
+    """Every scenario builds; feet + ground pieces + obstacles collide."""
+    for path in sorted(SCENARIOS.glob("*.yaml")):
+        for name in scenario_names(path):
+            scenario = load_scenario(path, name)
+            builder = DiagramBuilder()
+            plant, _, _ = add_multibody_quadruped(builder, scenario)
+            terrain = scenario.terrain
+            ground = {"flat": 1, "slope": 1, "step": 2}.get(
+                terrain.kind, np.size(terrain.map_heights)
+            )
+            expected = 4 + ground + len(scenario.obstacles)
+            assert plant.num_collision_geometries() == expected, f"{path.name}: {name}"
+            assert plant.time_step() == scenario.simulation.multibody_time_step
+
+
+def test_standing_positions_center_the_com_over_the_feet():
+    builder = DiagramBuilder()
+    plant, _, model = add_multibody_quadruped(builder, load_scenario())
+    q = standing_positions(plant, (0.3, -0.2), yaw=0.4)
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    feet = np.array(
+        [
+            plant.EvalBodyPoseInWorld(
+                context, plant.GetBodyByName(f"{leg}_foot", model)
+            ).translation()
+            for leg in ("front_left", "front_right", "hind_left", "hind_right")
+        ]
+    )
+    np.testing.assert_allclose(
+        plant.CalcCenterOfMassPositionInWorld(context)[:2], (0.3, -0.2), atol=1e-4
+    )
+    np.testing.assert_allclose(feet[:, :2].mean(axis=0), (0.3, -0.2), atol=1e-6)
+    np.testing.assert_allclose(feet[:, 2], 0.025, atol=1e-9)  # spheres resting on z = 0
+
+
+def test_state_estimator_com_matches_plant(walk_flat):
+    builder = DiagramBuilder()
+    plant, _, _ = add_multibody_quadruped(builder, walk_flat)
+    true_com = builder.AddSystem(StateEstimator(plant, com_height_offset=0.0))
+    point_mass = builder.AddSystem(StateEstimator(plant))
+    builder.ExportInput(true_com.plant_state_input, "x0")
+    builder.ExportInput(point_mass.plant_state_input, "x1")
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    plant_context = plant.CreateDefaultContext()
+    rng = np.random.default_rng(0)
+    q = plant.GetPositions(plant_context) + 0.1 * rng.standard_normal(plant.num_positions())
+    q[:4] /= np.linalg.norm(q[:4])
+    v = rng.standard_normal(plant.num_velocities())
+    plant.SetPositionsAndVelocities(plant_context, np.concatenate([q, v]))
+    x = plant.GetPositionsAndVelocities(plant_context)
+    diagram.get_input_port(0).FixValue(context, x)
+    diagram.get_input_port(1).FixValue(context, x)
+    expected = np.concatenate(
+        [
+            plant.CalcCenterOfMassPositionInWorld(plant_context),
+            plant.CalcCenterOfMassTranslationalVelocityInWorld(plant_context),
+        ]
+    )
+    got = true_com.com_state_output.Eval(true_com.GetMyContextFromRoot(context))
+    np.testing.assert_allclose(got, expected, atol=1e-12)
+    shifted = point_mass.com_state_output.Eval(point_mass.GetMyContextFromRoot(context))
+    offset = standing_com_offset(plant)
+    assert 0.05 < offset < 0.11  # the legs carry 18 of the 40 kg
+    np.testing.assert_allclose(shifted - got, [0, 0, offset, 0, 0, 0], atol=1e-12)
+
+
+def test_standing_contact_forces_sum_to_commanded_grf(walk_flat):
+    """Four feet in stance realize f = (0, 0, m g): the plant's contact forces sum to it,
+    and each foot's contact force is the one the controller commanded."""
+    mass = 40.0
+    command = -mass * GRAVITY
+    loop, simulator = _loop(walk_flat, grf=command)
+    simulator.AdvanceTo(0.5)
+    plant_context = loop.plant.GetMyContextFromRoot(simulator.get_context())
+    total = contact_force_on_robot(loop.plant, plant_context, loop.model)
+    error = np.linalg.norm(total - command) / np.linalg.norm(command)
+    print(f"\nstanding: contact force {total.round(2)} N vs {command} N, error {100 * error:.3f} %")
+    np.testing.assert_allclose(total, command, rtol=0.02, atol=0.02 * mass * 9.81)
+    per_foot = foot_contact_forces(loop.plant, plant_context, loop.model)
+    np.testing.assert_allclose(per_foot, loop.controller.last_grf, atol=0.03 * mass * 9.81)
+    np.testing.assert_allclose(loop.controller.last_net_force, command)
+    torso = loop.plant.GetPositions(plant_context)[4:7]
+    assert abs(torso[2] - NOMINAL_HEIGHT) < 0.01
+    assert max(_torso_roll_pitch(loop.plant, plant_context)) < np.radians(1.0)
+
+
+def test_push_changes_com_velocity_by_a_dt(walk_flat):
+    """In the air (no contact), with the legs limp, a push a = F / m changes the CoM
+    velocity by (g + a) Δt exactly: F = m a acts on the torso."""
+    a = np.array([3.0, -1.5, 2.0])
+    dt = 0.2
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, walk_flat)
+    loop.plant.SetDefaultFloatingBaseBodyPose(
+        loop.plant.GetBodyByName("torso"), RigidTransform([0.0, 0.0, 5.0])
+    )
+    builder.Connect(
+        builder.AddSystem(ConstantVectorSource(a)).get_output_port(),
+        loop.perturbation.disturbance_input,
+    )
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    # Limp legs: replace the controller's actuation by zero torques.
+    plant_context = loop.plant.GetMyContextFromRoot(context)
+    loop.plant.get_actuation_input_port().FixValue(plant_context, np.zeros(12))
+    estimator_context = loop.estimator.GetMyContextFromRoot(context)
+    v0 = loop.estimator.com_state_output.Eval(estimator_context)[3:].copy()
+    simulator.AdvanceTo(dt)
+    v1 = loop.estimator.com_state_output.Eval(estimator_context)[3:]
+    np.testing.assert_allclose(loop.perturbation.mass, 40.0)
+    np.testing.assert_allclose(v1 - v0, (GRAVITY + a) * dt, rtol=1e-3, atol=1e-4)
+
+
+def _in_place_plan(steps: int = 6, samples_per_step: int = 10, dt: float = 0.05) -> Plan:
+    """A trot in place: CoM at rest 0.54 m over the origin, every foothold at it."""
+    n = steps * samples_per_step
+    return Plan(
+        dt=dt,
+        mass=40.0,
+        times=np.arange(n + 1) * dt,
+        com_position=np.tile([0.0, 0.0, NOMINAL_HEIGHT], (n + 1, 1)),
+        com_velocity=np.zeros((n + 1, 3)),
+        com_acceleration=np.zeros((n, 3)),
+        footholds=np.zeros((steps, 3)),
+        step_of_sample=np.repeat(np.arange(steps), samples_per_step),
+        headings=np.zeros(steps),
+        support_lines=np.zeros((steps, 3)),
+        supports=["diagonal"] * steps,
+        gait_kinds=["walking_trot"] * steps,
+        initial_foothold=np.zeros(3),
+    )
+
+
+def test_trot_in_place(walk_flat):
+    """Played back, a trot in place lifts each pair in turn and keeps the torso level
+    and over its start."""
+    loop, simulator = _loop(walk_flat, source=PlanSource(_in_place_plan(), start_time=0.2))
+    context = simulator.get_context()
+    plant_context = loop.plant.GetMyContextFromRoot(context)
+    foot = loop.plant.GetBodyByName("front_left_foot")
+    worst, highest = 0.0, 0.0
+    for t in np.arange(0.05, 2.0 + 1e-9, 0.01):
+        simulator.AdvanceTo(t)
+        worst = max(worst, *_torso_roll_pitch(loop.plant, plant_context))
+        highest = max(highest, loop.plant.EvalBodyPoseInWorld(plant_context, foot).translation()[2])
+    c = loop.estimator.com_state_output.Eval(loop.estimator.GetMyContextFromRoot(context))
+    print(f"\ntrot in place: max roll/pitch {np.degrees(worst):.1f} deg, CoM {c[:3].round(3)}")
+    assert highest > 0.025 + 0.05  # the swing arc lifted the foot (swing height 0.08 m)
+    assert worst < np.radians(10.0)
+    np.testing.assert_allclose(c[:3], [0.0, 0.0, NOMINAL_HEIGHT], atol=0.05)
+
+
+def test_walk_flat_closed_loop(walk_flat, walk_flat_sqp):
+    """The reactive loop on the multibody robot: 2 s of walk_flat (four steps) stay
+    upright, at height, and move forward; torques stay within the effort limits."""
+    built = build_multibody_diagram(walk_flat, walk_flat_sqp.plan)
+    plant, model = built.loop.plant, built.loop.model
+    simulator = Simulator(built.diagram)
+    context = simulator.get_mutable_context()
+    plant_context = plant.GetMyContextFromRoot(context)
+    limits = built.loop.controller.effort_limits
+    worst, lowest, torque_use = 0.0, np.inf, 0.0
+    torso = plant.GetBodyByName("torso", model)
+    x0 = plant.EvalBodyPoseInWorld(plant_context, torso).translation()[0]
+    duration = 2.0
+    start = time.perf_counter()
+    for t in np.arange(0.01, duration + 1e-9, 0.01):
+        simulator.AdvanceTo(t)
+        worst = max(worst, *_torso_roll_pitch(plant, plant_context))
+        lowest = min(lowest, plant.EvalBodyPoseInWorld(plant_context, torso).translation()[2])
+        u = plant.get_actuation_input_port().Eval(plant_context)
+        torque_use = max(torque_use, float(np.max(np.abs(u) / limits)))
+    wall = time.perf_counter() - start
+    distance = plant.EvalBodyPoseInWorld(plant_context, torso).translation()[0] - x0
+    stats = built.mpc.get_stats(built.mpc.GetMyContextFromRoot(context))
+    print(
+        f"\nmultibody walk_flat {duration} s: forward {distance:.3f} m, max roll/pitch "
+        f"{np.degrees(worst):.1f} deg, lowest torso {lowest:.3f} m, max |u|/limit "
+        f"{torque_use:.2f}, real-time factor {duration / wall:.2f}, MPC median solve "
+        f"{1e3 * np.median(stats.solve_times):.0f} ms, failures {stats.failures}"
+    )
+    assert worst < np.radians(20.0)
+    assert lowest > 0.6 * NOMINAL_HEIGHT
+    assert distance > 0.3
+    assert torque_use <= 1.0 + 1e-9
