@@ -33,8 +33,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder, EventStatus, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.check import smallest_obstacle_clearance
+from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import Scenario

@@ -23,11 +23,23 @@ from drake_locomotion.visualization.replay import PlanOutputs, write_plan_output
 from drake_locomotion.visualization.robot_replay import RobotReplay, robot_motion_from_plan
 
 SCENARIO_FILE = models_dir().parent / "scenarios" / "walk_flat.yaml"
-# Virtual time Chromium lets the page run before the screenshot [ms]. The replay
-# autoplays, and SwiftShader renders each animation frame at 1280 x 800 in 0.05-0.2 s of
-# CPU on these 2 shared cores, so 8 s of virtual time would take one to two minutes; half
-# a second (the robot still in its first step) keeps the render at 3-10 s.
-VIRTUAL_TIME_BUDGET_MS = 500
+# Headless Chromium without --virtual-time-budget. The replay's animation autoplays, and
+# under a virtual-time budget Chromium renders every animation frame with SwiftShader at
+# 1280 x 800 before taking the screenshot: measured here at 10-45 s for a 0.1-0.5 s budget
+# and > 120 s (killed) for the suggested 8 s. Without it the screenshot is taken once the
+# page has loaded, which here is after Meshcat has applied the scene (13 of 13 renders
+# showed the robot, 3.5-5.5 s each).
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--window-size=1280,800",
+)
 
 
 @pytest.fixture(scope="module")
@@ -120,17 +132,8 @@ def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
     png = tmp_path / "replay.png"
     command = [
         chromium,
-        "--headless",
-        "--no-sandbox",
-        "--disable-gpu",
-        "--enable-unsafe-swiftshader",
-        "--no-first-run",
-        "--disable-background-networking",
-        "--disable-component-update",
-        "--disable-sync",
+        *CHROMIUM_FLAGS,
         f"--user-data-dir={tmp_path / 'chromium_profile'}",
-        "--window-size=1280,800",
-        f"--virtual-time-budget={VIRTUAL_TIME_BUDGET_MS}",
         f"--screenshot={png}",
         outputs.replay.resolve().as_uri(),
     ]

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.obstacles import clearance_eq16
+from drake_locomotion.planning.constraints import supporting_feet
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
@@ -93,7 +94,7 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     offset_fz = np.stack([-moment[:, 1], moment[:, 0]], axis=1)  # (p^p - p^f)_xy f_z / m
     cop_viol = []
     line_viol = []
-    for i, (k, j) in enumerate(zip(ks, js)):
+    for i, j in enumerate(js):
         e_f, e_l = heading_frame(plan.headings[j])
         fz = s_force[i, 2]
         for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
@@ -110,10 +111,12 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["terrain_eq15"] = _max(np.abs(p[:, 2] - terrain.height(p[:, 0], p[:, 1])))
 
     clear = []
+    feet = supporting_feet(p, plan.support_lines).reshape(-1, 3)
     for ob in spec.obstacles:
         clear.append(np.maximum(-clearance_eq16(ob, c[1:]), 0.0))
         if ob.kind == "vertical":
             clear.append(np.maximum(-clearance_eq16(ob, p), 0.0))
+            clear.append(np.maximum(-clearance_eq16(ob, feet), 0.0))
     out["obstacles_eq16_17"] = _max(np.concatenate(clear)) if clear else 0.0
 
     final = []
@@ -130,7 +133,8 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
 
 def smallest_obstacle_clearance(com_positions, footholds, obstacles) -> float:
     """Smallest margin |q - P| - (r_obs + r_sec) of Eq. (16-17) over CoM positions
-    (M, 3) and footholds (K, 3) [m]; inf without obstacles."""
+    (M, 3) and footholds (K, 3) [m] (pass the feet too to include them); inf without
+    obstacles."""
     com_positions = np.asarray(com_positions, dtype=float).reshape(-1, 3)
     footholds = np.asarray(footholds, dtype=float).reshape(-1, 3)
     best = np.inf

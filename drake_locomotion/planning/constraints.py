@@ -271,21 +271,40 @@ def _add_height_map_row(prog, terrain, p):
 def add_obstacles_eq16_17(prog: MathematicalProgram, x, spec):
     """Eq. (16) at every knot: (r_obs + r_sec)² <= (c_x - P_x)² + (c_y - P_y)² for a
     vertical cylinder, (c_x - P_x)² + (c_z - P_z)² for a horizontal one; Eq. (17) for
-    every foothold and vertical cylinder. Nonconvex quadratic inequalities."""
+    every foothold and vertical cylinder, and (beyond the paper, which keeps only the
+    point-mass foothold out) for each of the two feet of the supporting pair, at
+    p^f ± r_trot / 2: the same quadratic row about the shifted center P ∓ r_trot / 2.
+    Nonconvex quadratic inequalities."""
     out = []
     Q = 2 * np.eye(2)
+    lines = spec.support_lines
     for ob in spec.obstacles:
         R2 = clearance_radius(ob) ** 2
         P = np.asarray(ob.center, dtype=float)
         axes = [0, 1] if ob.kind == "vertical" else [0, 2]
-        b = -2 * P
-        const = P @ P
         for k in range(1, x.num_samples + 1):
-            out.append(prog.AddQuadraticConstraint(Q, b, R2 - const, np.inf, x.c[k, axes]))
-        if ob.kind == "vertical":
-            for j in range(x.num_steps):
-                out.append(prog.AddQuadraticConstraint(Q, b, R2 - const, np.inf, x.p[j, :2]))
+            out.append(_outside_circle(prog, Q, P, R2, x.c[k, axes]))
+        if ob.kind != "vertical":
+            continue
+        for j in range(x.num_steps):
+            out.append(_outside_circle(prog, Q, P, R2, x.p[j, :2]))
+            half = 0.5 * lines[j, :2]
+            if np.linalg.norm(half) > 0:
+                for sign in (1.0, -1.0):
+                    out.append(_outside_circle(prog, Q, P - sign * half, R2, x.p[j, :2]))
     return out
+
+
+def _outside_circle(prog, Q, center, R2, z):
+    """||z - center||² >= R², as ½ zᵀQz + bᵀz >= R² - ||center||²."""
+    return prog.AddQuadraticConstraint(Q, -2 * center, R2 - center @ center, np.inf, z)
+
+
+def supporting_feet(footholds: np.ndarray, support_lines: np.ndarray) -> np.ndarray:
+    """The two feet of each step's supporting pair, p^f ± r_trot / 2, shape (S, 2, 3) [m]
+    (both at p^f for a point support)."""
+    half = 0.5 * np.asarray(support_lines)
+    return np.stack([footholds + half, footholds - half], axis=1)
 
 
 def add_final_boxes_eq18_19(prog: MathematicalProgram, x, spec):

@@ -6,8 +6,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_locomotion.planning.check import TOLERANCE, check_plan, is_feasible, smallest_obstacle_clearance
-from drake_locomotion.planning.formulation import Formulation, build_program, solution_vector_to_plan
+from drake_locomotion.planning.check import (
+    TOLERANCE,
+    check_plan,
+    is_feasible,
+    smallest_obstacle_clearance,
+)
+from drake_locomotion.planning.constraints import supporting_feet
+from drake_locomotion.planning.formulation import (
+    Formulation,
+    build_program,
+    solution_vector_to_plan,
+)
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, long_term_spec
 from drake_locomotion.planning.solve import SolveResult, solve
@@ -96,7 +106,11 @@ def plan_summary(res: LongTermResult) -> dict:
         "final_position_error": final_pos,
         "final_velocity_error": float(np.linalg.norm(plan.com_velocity[-1])),
         "smallest_obstacle_clearance": (
-            smallest_obstacle_clearance(plan.com_position, plan.footholds, spec.obstacles) if spec.obstacles else None
+            smallest_obstacle_clearance(
+                plan.com_position,
+                np.concatenate([plan.footholds, supporting_feet(plan.footholds, plan.support_lines).reshape(-1, 3)]),
+                spec.obstacles,
+            ) if spec.obstacles else None
         ),
         "max_violation": dict(res.violations),
         "tolerance": TOLERANCE,

@@ -15,7 +15,6 @@ import numpy as np
 from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
 
 from drake_locomotion.planning.formulation import Formulation
-from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.scenario import Solver
 
 # Defaults that make Drake's solvers stop at the accuracy `check` asks (1e-6 on every

@@ -28,7 +28,6 @@ import numpy as np
 
 from drake_locomotion.gait import schedule_from_steps
 from drake_locomotion.planning.formulation import (
-    Formulation,
     build_program,
     solution_vector_to_plan,
     update_program,
