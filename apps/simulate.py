@@ -1,13 +1,21 @@
 """Runs a scenario's reactive closed loop (paper Sec. 4, 5.3): plans long-term, then
-simulates the point mass driven by the vector field and the MPC, with the scenario's
-pushes, until the target is reached or the time limit; prints the summary table and
-writes a figure like the paper's Fig. 10-11 (run.png) and a self-contained Meshcat
-replay (replay.html) to the output directory. Exits 0 when the target was reached,
-1 when not (or when the long-term plan fails), 2 on bad input.
+simulates the robot driven by the vector field and the MPC, with the scenario's
+pushes, until the target is reached, the robot falls or the time limit; prints the
+summary table and writes a figure like the paper's Fig. 10-11 (run.png) and a
+self-contained Meshcat replay (replay.html) to the output directory. Exits 0 when the
+target was reached, 1 when not (or when the long-term plan fails), 2 on bad input.
 
-Example:
+The robot is `simulation.plant`: point_mass (m c̈ = f + m g), or multibody, the
+quadruped as a discrete MultibodyPlant with contact (time step
+simulation.multibody_time_step) under the whole-body controller, pushes as forces on
+its torso; its replay shows the robot and its contact forces, and its summary adds
+fell, max_roll_pitch_deg and max_torque_ratio.
+
+Examples:
   python apps/simulate.py --scenario_file scenarios/walk_flat.yaml \\
       --scenario_text '{simulation: {pushes: [{steps: [1, 3], acceleration: [-0.3, 0, 0]}]}}'
+  python apps/simulate.py --scenario_file scenarios/push_recovery.yaml \\
+      --scenario_text '{simulation: {plant: multibody}}'
 """
 
 from __future__ import annotations
@@ -71,9 +79,19 @@ def main(argv=None) -> int:
         ("replan_failures", run.replan_failures),
         ("sim_time_s", run.sim_time_s),
         ("wall_time_s", run.wall_time_s),
+        ("target_tolerance", run.target_tolerance),
         ("termination", run.termination),
     ]
-    print_table(f"reactive run: {name}", rows)
+    if run.plant == "multibody":
+        rows += [
+            ("max_torque_joint", f"{run.max_torque_joint} ({run.max_torque_nm:.1f} N·m)"),
+            ("min_torso_height", run.min_torso_height),
+        ]
+        if run.min_foot_obstacle_gap is not None:
+            rows.append(("min_foot_obstacle_gap", run.min_foot_obstacle_gap))
+            touched = run.foot_obstacle_contact_time_s
+            rows.append(("foot_touched_obstacle_at_s", "never" if touched is None else touched))
+    print_table(f"reactive run ({run.plant}): {name}", rows)
 
     written = {}
     if not args.no_figures:

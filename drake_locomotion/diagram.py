@@ -36,9 +36,16 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from drake_locomotion.planning.check import smallest_obstacle_clearance
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
+from drake_locomotion.quadruped import FOOT_RADIUS, LEG_NAMES
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.systems.mpc_system import MpcSystem
+from drake_locomotion.systems.multibody import (
+    ROBOT_MODEL_PREFIX,
+    ControllerGains,
+    MultibodyDiagram,
+    build_multibody_diagram,
+)
 from drake_locomotion.systems.perturbation import PerturbationSource
 from drake_locomotion.systems.point_mass_plant import PointMassPlant
 from drake_locomotion.systems.vector_field_system import VectorFieldSystem
@@ -79,6 +86,19 @@ SUMMARY_KEYS = (
     "smallest_obstacle_clearance",
     "time_shift_s",
 )
+# Keys a multibody run's summary adds to SUMMARY_KEYS.
+MULTIBODY_SUMMARY_KEYS = ("fell", "max_roll_pitch_deg", "max_torque_ratio")
+# A multibody run has fallen when the torso's roll or pitch exceeds this [deg] ...
+FALL_TILT_DEG = 20.0
+# ... or the torso is lower than this fraction of robot.nominal_com_height above the
+# terrain [-].
+FALL_TORSO_HEIGHT_FRACTION = 0.6
+# Smallest target tolerance of a multibody run [m] (the issue's "within 10 cm").
+MULTIBODY_TARGET_TOLERANCE = 0.10
+# A multibody run has reached the target when it stays within the tolerance and slower
+# than simulation.stop_speed this long [s] (the trot's sway crosses the speed bound
+# while the robot still walks).
+MULTIBODY_SETTLE_TIME = 0.3
 
 
 @dataclass
@@ -263,10 +283,35 @@ class RunResult:
     time_shift_s: float = 0.0
     termination: str = ""
     solve_times: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # point_mass or multibody (simulation.plant of the run).
+    plant: str = "point_mass"
+    # The distance to the target that counted as reached [m] (multibody runs:
+    # max(simulation.target_tolerance, MULTIBODY_TARGET_TOLERANCE)).
+    target_tolerance: float = 0.0
+    # Multibody runs only (zero / False / None for the point mass):
+    # the run stopped because the robot fell (see `run_multibody`);
+    fell: bool = False
+    # largest |roll| or |pitch| of the torso over the run [deg];
+    max_roll_pitch_deg: float = 0.0
+    # largest |τ_i| / effort limit_i over the actuators and the run (the controller
+    # clips at 1.0) [-], the joint where it occurred and that torque [N·m];
+    max_torque_ratio: float = 0.0
+    max_torque_joint: str = ""
+    max_torque_nm: float = 0.0
+    # lowest torso height above the terrain beneath it [m];
+    min_torso_height: float | None = None
+    # smallest gap between a foot sphere (any foot, stance or swing) and an obstacle
+    # cylinder's surface (r_obs, no security radius) over the run, ≤ 0 when a foot
+    # touched it [m] (None without obstacles), and when a foot first touched one [s]
+    # (None: never).
+    min_foot_obstacle_gap: float | None = None
+    foot_obstacle_contact_time_s: float | None = None
 
     def summary(self) -> dict:
-        """The figures of `SUMMARY_KEYS`."""
-        return {key: getattr(self, key) for key in SUMMARY_KEYS}
+        """The figures of `SUMMARY_KEYS`, and for a multibody run those of
+        `MULTIBODY_SUMMARY_KEYS` after them."""
+        keys = SUMMARY_KEYS + (MULTIBODY_SUMMARY_KEYS if self.plant == "multibody" else ())
+        return {key: getattr(self, key) for key in keys}
 
 
 def _push_sign(acceleration: np.ndarray, direction: np.ndarray) -> np.ndarray:
@@ -320,7 +365,16 @@ def run_reactive(
     (horizontal CoM within `simulation.target_tolerance` of `task.target` and slower than
     `simulation.stop_speed`), the robot falls (CoM below FALL_HEIGHT_FRACTION of
     robot.com_height_min above the terrain) or `simulation.time_limit`; see the module
-    docstring. `progress` draws a bar on stderr."""
+    docstring. `progress` draws a bar on stderr.
+
+    With `simulation.plant: multibody` the run is `run_multibody`'s (same arguments,
+    same RunResult, plus the multibody figures)."""
+    if scenario.simulation.plant == "multibody":
+        return run_multibody(scenario, plan, meshcat, progress, mpc=mpc, planner=planner)
+    if scenario.simulation.plant != "point_mass":
+        raise ValueError(
+            f"simulation.plant: expected point_mass or multibody, got {scenario.simulation.plant!r}"
+        )
     built = build_reactive_diagram(scenario, plan, meshcat, mpc=mpc, planner=planner)
     diagram, sim_config = built.diagram, scenario.simulation
     simulator = Simulator(diagram)
@@ -356,14 +410,28 @@ def run_reactive(
     finally:
         wall = time.perf_counter() - wall_start
         bar.close()
-    run = _collect(scenario, plan, built, context, outcome["reached"], wall, status.message())
+    run = _collect(
+        scenario,
+        plan,
+        built,
+        built.perturbation,
+        context,
+        outcome["reached"],
+        wall,
+        status.message(),
+    )
+    run.target_tolerance = float(sim_config.target_tolerance)
     if meshcat is not None:
         draw_run(meshcat, run, built.dt)
     return run
 
 
-def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, message) -> RunResult:
-    """Reads the loggers and the systems' final states into a RunResult."""
+def _collect(
+    scenario, plan, built, pushes: PerturbationSource, context, reached, wall, message
+) -> RunResult:
+    """Reads the loggers and the systems' final states into a RunResult. `built` has
+    `com_logger`, `disturbance_logger`, `deviation_logger`, `vector_field` and `mpc`
+    (a ReactiveDiagram or a MultibodyDiagram); `pushes` the PerturbationSource."""
     com = built.com_logger.FindLog(context)
     times = com.sample_times().copy()
     x = com.data().T.copy()
@@ -400,7 +468,7 @@ def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, mes
         final_plan=vf_state.plan,
         halt_times=list(vf_state.halt_times),
         replan_times=list(vf_state.replan_times),
-        push_windows=built.perturbation.push_windows(),
+        push_windows=pushes.push_windows(),
         steps_planned=len(plan.footholds),
         steps_taken=len(stats.footholds),
         final_position_error=final_error,
@@ -427,14 +495,239 @@ def _collect(scenario, plan, built: ReactiveDiagram, context, reached, wall, mes
 
 
 # ----------------------------------------------------------------------------------
+# The run on the multibody robot.
+
+
+class _MultibodyWatch:
+    """What `run_multibody`'s monitor measures at every plant step: the torso's tilt
+    and height, the actuators' torques, the feet's gap to the obstacles, and whether
+    the robot has fallen or settled at the target."""
+
+    def __init__(self, scenario: Scenario, built: MultibodyDiagram, context) -> None:
+        loop = built.loop
+        self.plant = loop.plant
+        self.plant_context = loop.plant.GetMyContextFromRoot(context)
+        self.controller = loop.controller
+        self.controller_context = loop.controller.GetMyContextFromRoot(context)
+        self.torso = self.plant.GetBodyByName("torso", loop.model)
+        self.feet = [self.plant.GetBodyByName(f"{leg}_foot", loop.model) for leg in LEG_NAMES]
+        self.offset = loop.estimator.com_height_offset
+        self.limits = loop.controller.effort_limits
+        self.peak_torque = np.zeros_like(self.limits)
+        self.terrain = TerrainModel(scenario.terrain)
+        self.fall_height = FALL_TORSO_HEIGHT_FRACTION * scenario.robot.nominal_com_height
+        self.max_tilt = np.radians(FALL_TILT_DEG)
+        self.obstacles = [
+            (ob.kind, float(ob.center[0]), float(ob.center[1]), float(ob.radius) + FOOT_RADIUS)
+            for ob in scenario.obstacles
+        ]
+        self.tilt = 0.0
+        self.min_height = np.inf
+        self.gap = np.inf
+        self.contact_time: float | None = None
+        self.fell = ""
+
+    def step(self, t: float) -> str:
+        """Updates the figures from the state at time `t` [s]; returns why the robot
+        fell, or ""."""
+        plant, ctx = self.plant, self.plant_context
+        X = plant.EvalBodyPoseInWorld(ctx, self.torso)
+        R = X.rotation().matrix()
+        p = X.translation()
+        # R = Rz(yaw) Ry(pitch) Rx(roll): R20 = -sin(pitch), R21 / R22 = tan(roll).
+        pitch = abs(float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0))))
+        roll = abs(float(np.arctan2(R[2, 1], R[2, 2])))
+        self.tilt = max(self.tilt, roll, pitch)
+        height = float(p[2] - self.terrain.height(p[0], p[1]))
+        self.min_height = min(self.min_height, height)
+        u = self.controller.actuation_output.Eval(self.controller_context)
+        np.maximum(self.peak_torque, np.abs(u), out=self.peak_torque)
+        for body in self.feet if self.obstacles else ():
+            f = plant.EvalBodyPoseInWorld(ctx, body).translation()
+            for kind, a, b, r in self.obstacles:
+                second = f[1] if kind == "vertical" else f[2]
+                self.gap = min(self.gap, float(np.hypot(f[0] - a, second - b)) - r)
+        if self.contact_time is None and self.gap <= 0.0:
+            self.contact_time = t
+        if roll > self.max_tilt or pitch > self.max_tilt:
+            self.fell = f"fell: torso tilted {np.degrees(max(roll, pitch)):.1f} deg"
+        elif height < self.fall_height:
+            self.fell = f"fell: torso {height:.3f} m above the ground"
+        return self.fell
+
+    def com_state(self) -> np.ndarray:
+        """(c, ċ) of the point mass, as the StateEstimator gives it [m, m/s]."""
+        c = self.plant.CalcCenterOfMassPositionInWorld(self.plant_context)
+        v = self.plant.CalcCenterOfMassTranslationalVelocityInWorld(self.plant_context)
+        return np.concatenate([c + (0.0, 0.0, self.offset), v])
+
+
+def run_multibody(
+    scenario: Scenario,
+    plan: Plan,
+    meshcat: Meshcat | None = None,
+    progress: bool = True,
+    *,
+    mpc: Mpc | None = None,
+    planner: Callable = plan_long_term,
+    gains: ControllerGains | None = None,
+    obstacles_collide: bool = True,
+) -> RunResult:
+    """The reactive loop on the full-physics quadruped (`systems.multibody.
+    build_multibody_diagram`: a discrete MultibodyPlant with contact at
+    `simulation.multibody_time_step`, StateEstimator → VectorFieldSystem + MpcSystem →
+    QuadrupedController, pushes as forces on the torso), from the plan's start until
+
+    - fallen: the torso's roll or pitch exceeds FALL_TILT_DEG (20°), or the torso is
+      lower than FALL_TORSO_HEIGHT_FRACTION (60 %) of `robot.nominal_com_height` above
+      the terrain;
+    - reached: the CoM (horizontal) has stayed within max(`simulation.target_tolerance`,
+      MULTIBODY_TARGET_TOLERANCE) of `task.target` and slower than
+      `simulation.stop_speed` for MULTIBODY_SETTLE_TIME. The tolerance is at least
+      10 cm (the issue's "reaches the target within 10 cm"): the whole-body controller
+      does not put the real CoM within the point mass's 5 cm;
+    - or `simulation.time_limit`.
+
+    Success: reached and not fallen. The RunResult has the point-mass run's figures
+    (logged at the control period, from the estimator's com_state), `plant =
+    "multibody"`, and `fell`, `max_roll_pitch_deg`, `max_torque_ratio` (largest |τ| /
+    effort limit of the applied torques), `max_torque_joint`, `min_torso_height` and
+    `min_foot_obstacle_gap` / `foot_obstacle_contact_time_s`, measured at every plant
+    step; `final_position_error` is
+    the CoM's at the end of the run.
+
+    With a `meshcat` (made by the caller): the environment and the long-term plan are
+    drawn as for the point mass, the robot and its contact forces by a MeshcatVisualizer
+    and a ContactVisualizer (publishing at 30 Hz, live), recorded during the run; the
+    reactive path, its footholds and the CoM are then added to that recording, which is
+    published (for `meshcat.StaticHtml()`). `mpc`, `planner`: as in `run_reactive`;
+    `gains`: the controller's; `obstacles_collide=False` makes the obstacles visual only
+    (a diagnosis: does the robot fall because a foot hits one?)."""
+    built = build_multibody_diagram(
+        scenario,
+        plan,
+        meshcat,
+        mpc=mpc,
+        planner=planner,
+        gains=gains,
+        obstacles_collide=obstacles_collide,
+    )
+    diagram, sim_config = built.diagram, scenario.simulation
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0.0)
+    context = simulator.get_mutable_context()
+    vf_context = built.vector_field.GetMyContextFromRoot(context)
+    watch = _MultibodyWatch(scenario, built, context)
+    target = np.asarray(scenario.task.target, dtype=float)
+    tolerance = max(float(sim_config.target_tolerance), MULTIBODY_TARGET_TOLERANCE)
+    # The target is checked (and the bar drawn) every CHECK_PERIOD of simulated time.
+    check_period = 0.01
+    bar = _Progress(sim_config.time_limit, progress)
+    outcome = {"reached": False, "since": None, "next": 0.0}
+
+    def monitor(root_context):
+        t = root_context.get_time()
+        fell = watch.step(t)
+        if fell:
+            return EventStatus.ReachedTermination(diagram, fell)
+        if t + 1e-9 < outcome["next"]:
+            return EventStatus.DidNothing()
+        outcome["next"] = t + check_period
+        x = watch.com_state()
+        distance = float(np.linalg.norm(x[:2] - target))
+        bar.update(t, distance, built.vector_field.get_state(vf_context).mode)
+        if distance < tolerance and np.linalg.norm(x[3:5]) < sim_config.stop_speed:
+            if outcome["since"] is None:
+                outcome["since"] = t
+            if t - outcome["since"] >= MULTIBODY_SETTLE_TIME - 1e-9:
+                outcome["reached"] = True
+                return EventStatus.ReachedTermination(diagram, "target reached")
+        else:
+            outcome["since"] = None
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(monitor)
+    recording = meshcat is not None and built.visualizer is not None
+    if meshcat is not None:
+        draw_environment(meshcat, scenario)
+        draw_plan(meshcat, plan, prefix=LONG_TERM_PREFIX, color=LONG_TERM_RGBA)
+        set_camera(meshcat, plan)
+    wall_start = time.perf_counter()
+    try:
+        if recording:
+            built.visualizer.StartRecording(set_transforms_while_recording=True)
+        simulator.Initialize()
+        if meshcat is not None:
+            _hide_plant_world_geometry(meshcat, built)
+        status = simulator.AdvanceTo(sim_config.time_limit)
+    finally:
+        wall = time.perf_counter() - wall_start
+        bar.close()
+        if recording:
+            built.visualizer.StopRecording()
+    run = _collect(
+        scenario,
+        plan,
+        built,
+        built.pushes,
+        context,
+        outcome["reached"] and not watch.fell,
+        wall,
+        status.message(),
+    )
+    final = watch.com_state()
+    names = [
+        built.loop.plant.get_joint_actuator(a).name()
+        for a in built.loop.plant.GetJointActuatorIndices(built.loop.model)
+    ]
+    ratio = watch.peak_torque / watch.limits
+    worst = int(np.argmax(ratio))
+    run.plant = "multibody"
+    run.target_tolerance = tolerance
+    run.final_position_error = float(np.linalg.norm(final[:2] - target))
+    run.fell = bool(watch.fell)
+    run.max_roll_pitch_deg = float(np.degrees(watch.tilt))
+    run.max_torque_ratio = float(ratio[worst])
+    run.max_torque_joint = names[worst]
+    run.max_torque_nm = float(watch.peak_torque[worst])
+    run.min_torso_height = float(watch.min_height)
+    run.min_foot_obstacle_gap = float(watch.gap) if scenario.obstacles else None
+    run.foot_obstacle_contact_time_s = watch.contact_time
+    if recording:
+        animation = built.visualizer.get_mutable_recording()
+        draw_run(meshcat, run, built.dt, animation=animation)
+        built.visualizer.PublishRecording()
+    return run
+
+
+def _hide_plant_world_geometry(meshcat: Meshcat, built: MultibodyDiagram) -> None:
+    """Hides the plant's own drawing of the ground and obstacles (world-body
+    illustration geometry), which `draw_environment` draws already: two coincident
+    surfaces flicker."""
+    plant, scene_graph = built.loop.plant, built.loop.scene_graph
+    inspector = scene_graph.model_inspector()
+    for geometry_id in plant.GetVisualGeometriesForBody(plant.world_body()):
+        name = inspector.GetName(geometry_id).split("::")[-1]
+        path = f"{ROBOT_MODEL_PREFIX}/{name}"
+        if meshcat.HasPath(path):
+            meshcat.SetProperty(path, "visible", False)
+
+
+# ----------------------------------------------------------------------------------
 # Meshcat replay of a run.
 
 
-def draw_run(meshcat: Meshcat, run: RunResult, dt: float) -> MeshcatAnimation:
+def draw_run(
+    meshcat: Meshcat, run: RunResult, dt: float, animation: MeshcatAnimation | None = None
+) -> MeshcatAnimation:
     """Draws the reactive CoM path (red line) and footholds (green) under "reactive",
     the final long-term plan if it was re-planned, and sets an animation at 1/dt frames
     per second: the CoM sphere, each foothold shown from its first use, and the leg
-    from the supporting foothold to the CoM. Returns the animation."""
+    from the supporting foothold to the CoM. Returns the animation.
+
+    With an `animation` (e.g. a MeshcatVisualizer's recording) the key frames are added
+    to it instead, at its own frame rate (log sample k at frame round(t_k fps)), and it
+    is not handed to Meshcat: the caller publishes it."""
     meshcat.SetLine(
         f"{REACTIVE_PREFIX}/com_path", np.asfortranarray(run.com_position.T), 3.0, REACTIVE_RGBA
     )
@@ -445,14 +738,19 @@ def draw_run(meshcat: Meshcat, run: RunResult, dt: float) -> MeshcatAnimation:
             prefix=f"{LONG_TERM_PREFIX}_replanned",
             color=Rgba(0.2, 0.2, 0.8, 1.0),
         )
-    anim = MeshcatAnimation(frames_per_second=1.0 / dt)
+    if animation is None:
+        anim = MeshcatAnimation(frames_per_second=1.0 / dt)
+        frames = np.arange(len(run.times))
+    else:
+        anim = animation
+        frames = np.rint(np.asarray(run.times) * anim.frames_per_second()).astype(int)
     com_path, leg_path = f"{REACTIVE_PREFIX}/com", f"{REACTIVE_PREFIX}/leg"
     meshcat.SetObject(com_path, Sphere(COM_RADIUS), REACTIVE_RGBA)
     meshcat.SetObject(f"{leg_path}/cylinder", Cylinder(LEG_RADIUS, 1.0), LEG_RGBA)
     first_use = {}
     for k, i in enumerate(run.support):
         if i >= 0:
-            first_use.setdefault(int(i), k)
+            first_use.setdefault(int(i), int(frames[k]))
     for j, p in enumerate(run.footholds):
         path = f"{REACTIVE_PREFIX}/footholds/{j}"
         meshcat.SetObject(path, Sphere(0.025), FOOTHOLD_RGBA)
@@ -460,14 +758,16 @@ def draw_run(meshcat: Meshcat, run: RunResult, dt: float) -> MeshcatAnimation:
         anim.SetProperty(0, path, "visible", first_use.get(j, 0) == 0)
         anim.SetProperty(first_use.get(j, 0), path, "visible", True)
     for k, c in enumerate(run.com_position):
-        anim.SetTransform(k, com_path, RigidTransform(c))
+        frame = int(frames[k])
+        anim.SetTransform(frame, com_path, RigidTransform(c))
         i = int(run.support[k])
-        anim.SetProperty(k, leg_path, "visible", i >= 0)
+        anim.SetProperty(frame, leg_path, "visible", i >= 0)
         if i >= 0:
             pose, length = _leg_pose(run.footholds[i], c)
-            anim.SetTransform(k, leg_path, pose)
-            anim.SetProperty(k, leg_path, "scale", [1.0, 1.0, length])
-    meshcat.SetAnimation(anim)
+            anim.SetTransform(frame, leg_path, pose)
+            anim.SetProperty(frame, leg_path, "scale", [1.0, 1.0, length])
+    if animation is None:
+        meshcat.SetAnimation(anim)
     return anim
 
 

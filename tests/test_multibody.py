@@ -1,26 +1,44 @@
 """Full physics: the quadruped as a MultibodyPlant with contact, its state estimator, its
 controller (stance forces by Jacobian transpose, swing arcs) and pushes.
 
+The run with the reactive planner (`diagram.run_multibody`, also through
+apps/simulate.py): summary keys, fall detection, the Meshcat recording.
+
 Run with `-s` to see the measured figures (GRF error, walk distance, attitude, torque
 use, real-time factor); the figures are printed, the physics is asserted.
 """
 
 from __future__ import annotations
 
+import base64
+import dataclasses
+import json
+import re
+import subprocess
+import sys
 import time
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS, WALK_FLAT
+from conftest import ROOT, SCENARIOS, WALK_FLAT
+from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
+from drake_locomotion.diagram import (
+    MULTIBODY_SUMMARY_KEYS,
+    SUMMARY_KEYS,
+    run_multibody,
+    run_reactive,
+)
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.scenario import load_scenario, scenario_names
+from drake_locomotion.scenario import Push, load_scenario, scenario_names
 from drake_locomotion.systems.multibody import (
+    CONTACT_FORCES_PREFIX,
+    ROBOT_MODEL_PREFIX,
     PlanSource,
     StateEstimator,
     add_multibody_loop,
@@ -254,3 +272,95 @@ def test_walk_flat_closed_loop(walk_flat, walk_flat_sqp):
     assert lowest > 0.6 * NOMINAL_HEIGHT
     assert distance > 0.3
     assert torque_use <= 1.0 + 1e-9
+
+
+# ----------------------------------------------------------------------------------
+# The run (diagram.run_multibody) and apps/simulate.py with `simulation.plant: multibody`.
+
+
+def test_simulate_app_runs_the_multibody_plant(tmp_path):
+    """apps/simulate.py on walk_flat with a multibody plant for 2 s: the summary JSON has
+    the usual keys and the multibody ones, and the robot did not fall."""
+    summary_path = tmp_path / "summary.json"
+    done = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "apps" / "simulate.py"),
+            "--scenario_file",
+            str(WALK_FLAT),
+            "--scenario_text",
+            "{simulation: {plant: multibody, time_limit: 2.0}}",
+            "--no_figures",
+            "--no_progress",
+            "--summary_json",
+            str(summary_path),
+            "--output_dir",
+            str(tmp_path / "out"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 1, done.stderr[-2000:]  # 2 s: not at the target yet
+    assert "reactive run (multibody)" in done.stdout
+    summary = json.loads(summary_path.read_text())
+    assert list(summary) == [*SUMMARY_KEYS, *MULTIBODY_SUMMARY_KEYS]
+    print(f"\napp, multibody walk_flat 2 s: {summary}")
+    assert summary["fell"] is False and summary["success"] is False
+    assert 0.0 < summary["max_roll_pitch_deg"] < 20.0
+    assert 0.0 < summary["max_torque_ratio"] <= 1.0
+    assert summary["realtime_factor"] > 0.0
+    assert summary["steps_taken"] >= 4
+    assert summary["final_position_error"] < 2.0 - 0.3  # it walked toward (2, 0)
+
+
+def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat_sqp):
+    """With a Meshcat, a short run records the robot (MeshcatVisualizer) and the contact
+    force arrows (ContactVisualizer) into one animation with the reactive CoM, and keeps
+    the point-mass drawing (environment, long-term plan)."""
+    scenario = dataclasses.replace(
+        walk_flat,
+        simulation=dataclasses.replace(walk_flat.simulation, plant="multibody", time_limit=0.6),
+    )
+    meshcat = Meshcat()
+    run = run_reactive(scenario, walk_flat_sqp.plan, meshcat=meshcat, progress=False)
+    assert run.plant == "multibody" and not run.fell
+    np.testing.assert_allclose(run.sim_time_s, 0.6)
+    assert run.target_tolerance == pytest.approx(max(0.10, scenario.simulation.target_tolerance))
+    for path in (
+        f"{ROBOT_MODEL_PREFIX}/quadruped/torso",
+        CONTACT_FORCES_PREFIX,
+        "reactive/com",
+        "long_term",
+        "environment",
+    ):
+        assert meshcat.HasPath(path), path
+    html = meshcat.StaticHtml()
+    blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
+    commands = b"".join(base64.b64decode(b) for b in blobs)
+    assert commands.count(b"set_animation") == 1
+    animation = commands[commands.index(b"set_animation") :]
+    for path in (
+        b"/drake/robot_model/quadruped/front_left_foot",
+        b"/drake/contact_forces/point/",
+        b"/drake/reactive/com",
+    ):
+        assert path in animation, path
+
+
+def test_a_hard_shove_is_a_fall(walk_flat, walk_flat_sqp):
+    """A 0.5 s lateral shove of 12 m/s² (480 N) topples the robot: the run stops as
+    fallen (torso tilt over 20° or torso below 60 % of its height), not a success."""
+    shove = Push(steps=[0], acceleration=[0.0, 12.0, 0.0])
+    scenario = dataclasses.replace(
+        walk_flat,
+        simulation=dataclasses.replace(
+            walk_flat.simulation, plant="multibody", time_limit=3.0, pushes=[shove]
+        ),
+    )
+    run = run_multibody(scenario, walk_flat_sqp.plan, progress=False)
+    print(f"\nshove: {run.termination} at {run.sim_time_s:.2f} s")
+    assert run.fell and not run.success
+    assert run.termination.startswith("fell")
+    assert run.sim_time_s < 3.0
+    assert run.summary()["fell"] is True

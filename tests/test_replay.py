@@ -71,7 +71,10 @@ def test_robot_motion_follows_walk_flat(walk_flat, motion):
     assert swinging.any()
     for i, leg in enumerate(LEG_NAMES):
         if swinging[:, i].any():
-            assert motion.feet[:-1, i, 2][swinging[:, i]].max() > 0.5 * scenario.simulation.swing_height, leg
+            assert (
+                motion.feet[:-1, i, 2][swinging[:, i]].max()
+                > 0.5 * scenario.simulation.swing_height
+            ), leg
     assert motion.joint_limits_ok
     assert motion.joint_limit_violation == 0.0 and motion.joint_limit_margin > 0.0
     # The IK of the 81 knots is fast enough for tests.
@@ -121,12 +124,19 @@ def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
     start = time.perf_counter()
     outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=Meshcat())
     assert isinstance(outputs, PlanOutputs)
-    assert dict(outputs) == {"figure": tmp_path / "out" / "plan.png", "replay": tmp_path / "out" / "replay.html"}
+    assert dict(outputs) == {
+        "figure": tmp_path / "out" / "plan.png",
+        "replay": tmp_path / "out" / "replay.html",
+    }
     assert outputs.figure.is_file() and outputs.replay.stat().st_size > 100_000
     assert outputs.robot["num_unreachable"] == 0
     assert time.perf_counter() - start < 10.0
     commands = decoded_commands(outputs.replay.read_text())
-    for path in (b"/drake/robot/com", b"/drake/robot_model/quadruped/torso", b"/drake/plan/com_path"):
+    for path in (
+        b"/drake/robot/com",
+        b"/drake/robot_model/quadruped/torso",
+        b"/drake/plan/com_path",
+    ):
         assert path in commands, path
 
     png = tmp_path / "replay.png"

@@ -33,12 +33,15 @@ from pydrake.geometry import (
     HalfSpace,
     Meshcat,
     MeshcatVisualizer,
+    MeshcatVisualizerParams,
     ProximityProperties,
+    Role,
     RoleAssign,
     SceneGraph,
 )
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -49,6 +52,7 @@ from pydrake.multibody.plant import (
 )
 from pydrake.multibody.tree import JacobianWrtVariable, ModelInstanceIndex
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
@@ -1138,6 +1142,54 @@ class MultibodyDiagram:
     mpc: LeafSystem
     # The pushes of the scenario (systems.perturbation.PerturbationSource).
     pushes: LeafSystem
+    # Loggers (at the control period `dt`) of the estimator's com_state (6), the push
+    # acceleration (3) and the deviation ε (1).
+    com_logger: VectorLogSink | None = None
+    disturbance_logger: VectorLogSink | None = None
+    deviation_logger: VectorLogSink | None = None
+    # Control period T [s].
+    dt: float = 0.0
+    # With a meshcat: the robot's MeshcatVisualizer (illustration role, under
+    # ROBOT_MODEL_PREFIX) and the ContactVisualizer of the plant's contact forces.
+    visualizer: MeshcatVisualizer | None = None
+    contact_visualizer: ContactVisualizer | None = None
+
+
+# Meshcat prefixes of the robot model and of the contact force arrows of a multibody run.
+ROBOT_MODEL_PREFIX = "robot_model"
+CONTACT_FORCES_PREFIX = "contact_forces"
+# Publish period of both visualizers [s] (also the frame rate of their recording):
+# publishing at the plant's 1 kHz would make a 10 s replay of 10 000 frames.
+VISUALIZER_PUBLISH_PERIOD = 1.0 / 30.0
+# Length of a contact force arrow per newton [m/N] (standing on two feet, ~0.2 m).
+CONTACT_ARROW_METERS_PER_NEWTON = 1e-3
+
+
+def add_multibody_visualizers(
+    builder: DiagramBuilder,
+    loop: MultibodyLoop,
+    meshcat: Meshcat,
+    *,
+    publish_period: float = VISUALIZER_PUBLISH_PERIOD,
+) -> tuple[MeshcatVisualizer, ContactVisualizer]:
+    """Adds a MeshcatVisualizer of the plant's SceneGraph (illustration role, prefix
+    ROBOT_MODEL_PREFIX) and a ContactVisualizer drawing each contact force as a green
+    arrow (prefix CONTACT_FORCES_PREFIX, CONTACT_ARROW_METERS_PER_NEWTON), both
+    publishing every `publish_period` [s]. Meshcat shows no HalfSpace: on flat ground
+    the ground drawn is the caller's (e.g. `meshcat_draw.draw_environment`)."""
+    params = MeshcatVisualizerParams()
+    params.role = Role.kIllustration
+    params.prefix = ROBOT_MODEL_PREFIX
+    params.publish_period = publish_period
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, loop.scene_graph, meshcat, params)
+    contact_params = ContactVisualizerParams()
+    contact_params.prefix = CONTACT_FORCES_PREFIX
+    contact_params.publish_period = publish_period
+    contact_params.newtons_per_meter = 1.0 / CONTACT_ARROW_METERS_PER_NEWTON
+    contact_params.radius = 0.008
+    contact_params.force_threshold = 1.0
+    contact = ContactVisualizer.AddToBuilder(builder, loop.plant, meshcat, contact_params)
+    return visualizer, contact
 
 
 def build_multibody_diagram(
@@ -1148,6 +1200,7 @@ def build_multibody_diagram(
     mpc=None,
     gains: ControllerGains | None = None,
     obstacles_collide: bool = True,
+    planner=None,
 ) -> MultibodyDiagram:
     """The reactive loop of the paper on the multibody robot:
 
@@ -1155,16 +1208,20 @@ def build_multibody_diagram(
         → plant, PerturbationSource → MultibodyPerturbation → plant
 
     The plant's default state stands the robot where the plan starts
-    (`standing_positions_for_plan`). With a `meshcat` (made by the caller) the robot and the ground are
-    drawn by a MeshcatVisualizer. `mpc`: as in `diagram.add_reactive_planner`;
-    `obstacles_collide`: see `add_multibody_quadruped`."""
+    (`standing_positions_for_plan`). VectorLogSinks ("com_log", "disturbance_log",
+    "deviation_log") record the estimator's com_state, the push and ε at the control
+    period. With a `meshcat` (made by the caller) the robot and its contact forces are
+    drawn (`add_multibody_visualizers`). `mpc`, `planner` (default
+    `plan_long_term`): as in `diagram.add_reactive_planner`; `obstacles_collide`: see
+    `add_multibody_quadruped`."""
     from drake_locomotion.diagram import add_reactive_planner, nominal_step_duration
     from drake_locomotion.systems.perturbation import PerturbationSource
 
     builder = DiagramBuilder()
     loop = add_multibody_loop(builder, scenario, gains=gains, obstacles_collide=obstacles_collide)
     loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario))
-    vector_field, mpc_system = add_reactive_planner(builder, scenario, plan, mpc=mpc)
+    extra = {} if planner is None else {"planner": planner}
+    vector_field, mpc_system = add_reactive_planner(builder, scenario, plan, mpc=mpc, **extra)
     pushes = builder.AddNamedSystem(
         "perturbation",
         PerturbationSource(
@@ -1180,11 +1237,24 @@ def build_multibody_diagram(
     )
     builder.ExportOutput(com_state, "com_state")
     builder.ExportOutput(mpc_system.GetOutputPort("mpc_solution"), "mpc_solution")
+    dt = float(mpc_system.mpc.dt)
+    loggers = []
+    for port, name in (
+        (com_state, "com_log"),
+        (pushes.GetOutputPort("disturbance_acceleration"), "disturbance_log"),
+        (vector_field.GetOutputPort("deviation"), "deviation_log"),
+    ):
+        logger = LogVectorOutput(port, builder, publish_period=dt)
+        logger.set_name(name)
+        loggers.append(logger)
+    visualizer = contact = None
     if meshcat is not None:
-        MeshcatVisualizer.AddToBuilder(builder, loop.scene_graph, meshcat)
+        visualizer, contact = add_multibody_visualizers(builder, loop, meshcat)
     diagram = builder.Build()
     diagram.set_name("multibody_locomotion")
-    return MultibodyDiagram(diagram, loop, vector_field, mpc_system, pushes)
+    return MultibodyDiagram(
+        diagram, loop, vector_field, mpc_system, pushes, *loggers, dt, visualizer, contact
+    )
 
 
 def foot_contact_forces(plant: MultibodyPlant, context, model: ModelInstanceIndex) -> np.ndarray:
@@ -1220,6 +1290,8 @@ def contact_force_on_robot(plant: MultibodyPlant, context, model: ModelInstanceI
 
 
 __all__ = [
+    "CONTACT_FORCES_PREFIX",
+    "ROBOT_MODEL_PREFIX",
     "ControllerGains",
     "MultibodyDiagram",
     "MultibodyLoop",
@@ -1229,6 +1301,7 @@ __all__ = [
     "StateEstimator",
     "add_multibody_loop",
     "add_multibody_quadruped",
+    "add_multibody_visualizers",
     "add_obstacle_geometry",
     "add_terrain_geometry",
     "build_multibody_diagram",

@@ -50,7 +50,9 @@ def set_camera(meshcat: Meshcat, plan: Plan) -> None:
     c = np.asarray(plan.com_position, dtype=float)
     lo, hi = c.min(axis=0), c.max(axis=0)
     target = 0.5 * (lo + hi)
-    ground = np.asarray(plan.footholds, dtype=float)[:, 2].min() if len(plan.footholds) else lo[2] - 0.54
+    ground = (
+        np.asarray(plan.footholds, dtype=float)[:, 2].min() if len(plan.footholds) else lo[2] - 0.54
+    )
     target[2] = ground + CAMERA_TARGET_HEIGHT
     span = float(np.linalg.norm(hi[:2] - lo[:2]))
     distance = max(1.8, 0.75 * span + 1.3)

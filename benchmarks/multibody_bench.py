@@ -1,0 +1,156 @@
+"""Real-time factor of the full-physics run (discrete MultibodyPlant with contact, 1 kHz
+whole-body controller) on walk_flat, median over a few runs.
+
+Two configurations, each simulated for the same span of time from the plan's start:
+
+- plant_controller: the plant, the StateEstimator, the QuadrupedController and the
+  push converter, the controller driven by the long-term plan played back
+  (`PlanSource`): the cost of the physics and of the Python controller alone;
+- full_loop: the reactive loop of apps/simulate.py (`build_multibody_diagram`): the same
+  plus the VectorFieldSystem and the MPC solving every control period.
+
+Real-time factor = simulated time / wall time of `Simulator.AdvanceTo` (building the
+Diagram and the long-term plan are not timed). Figures are printed, never asserted;
+other processes on the machine lower them.
+
+Examples:
+  python benchmarks/multibody_bench.py
+  python benchmarks/multibody_bench.py --runs 2 --duration 3 --json outputs/multibody_bench.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_locomotion.cli import write_json
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.multibody import (
+    PlanSource,
+    add_multibody_loop,
+    build_multibody_diagram,
+    standing_positions_for_plan,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def plant_controller_diagram(scenario, plan):
+    """Plant + estimator + controller + push converter, the plan played back."""
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, scenario)
+    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario))
+    source = builder.AddNamedSystem("plan_source", PlanSource(plan))
+    builder.Connect(source.mpc_solution_output, loop.controller.mpc_solution_input)
+    push = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
+    builder.Connect(push.get_output_port(), loop.perturbation.disturbance_input)
+    return builder.Build(), None
+
+
+def full_loop_diagram(scenario, plan):
+    built = build_multibody_diagram(scenario, plan)
+    return built.diagram, built.mpc
+
+
+CONFIGS = {"plant_controller": plant_controller_diagram, "full_loop": full_loop_diagram}
+
+
+def time_run(make, scenario, plan, duration: float) -> dict:
+    diagram, mpc = make(scenario, plan)
+    simulator = Simulator(diagram)
+    simulator.set_target_realtime_rate(0.0)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    out = {"sim_time_s": duration, "wall_time_s": wall, "realtime_factor": duration / wall}
+    if mpc is not None:
+        stats = mpc.get_stats(mpc.GetMyContextFromRoot(simulator.get_context()))
+        solve = np.asarray(stats.solve_times, dtype=float)
+        out["mpc_solves"] = int(solve.size)
+        out["mpc_solve_time_total_s"] = float(solve.sum())
+        out["mpc_solve_time_median_s"] = float(np.median(solve)) if solve.size else 0.0
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--scenario", default="walk_flat", help="scenario file in scenarios/")
+    parser.add_argument("--runs", type=int, default=3, help="runs per configuration")
+    parser.add_argument(
+        "--duration", type=float, default=None, help="simulated time [s] (default: the plan's)"
+    )
+    parser.add_argument(
+        "--configs", default=",".join(CONFIGS), help=f"comma-separated, of {', '.join(CONFIGS)}"
+    )
+    parser.add_argument("--json", default=None, help="write the figures to this JSON file")
+    args = parser.parse_args(argv)
+    names = [n.strip() for n in args.configs.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONFIGS]
+    if unknown or args.runs < 1:
+        parser.error(f"unknown configs {unknown}" if unknown else "--runs must be >= 1")
+
+    scenario = load_scenario(
+        ROOT / "scenarios" / f"{args.scenario}.yaml",
+        scenario_text="{simulation: {plant: multibody}}",
+    )
+    plan = plan_long_term(scenario, name=args.scenario).plan
+    duration = float(args.duration or plan.duration)
+    print(
+        f"{args.scenario}: {duration:.2f} s simulated, plant time step "
+        f"{scenario.simulation.multibody_time_step * 1e3:.1f} ms, {args.runs} runs each"
+    )
+    results = {}
+    for name in names:
+        runs = [time_run(CONFIGS[name], scenario, plan, duration) for _ in range(args.runs)]
+        rtf = [r["realtime_factor"] for r in runs]
+        entry = {
+            "realtime_factor_median": float(np.median(rtf)),
+            "realtime_factor_runs": rtf,
+            "wall_time_median_s": float(np.median([r["wall_time_s"] for r in runs])),
+        }
+        if "mpc_solve_time_total_s" in runs[0]:
+            share = [r["mpc_solve_time_total_s"] / r["wall_time_s"] for r in runs]
+            entry["mpc_share_of_wall_median"] = float(np.median(share))
+            entry["mpc_solve_time_median_s"] = float(
+                np.median([r["mpc_solve_time_median_s"] for r in runs])
+            )
+        results[name] = entry
+        extra = (
+            f", MPC {100 * entry['mpc_share_of_wall_median']:.0f} % of the wall time "
+            f"(median solve {1e3 * entry['mpc_solve_time_median_s']:.0f} ms)"
+            if "mpc_share_of_wall_median" in entry
+            else ""
+        )
+        print(
+            f"  {name:17s} real-time factor {entry['realtime_factor_median']:.2f} "
+            f"(runs: {', '.join(f'{x:.2f}' for x in rtf)}){extra}"
+        )
+    if args.json:
+        path = write_json(
+            args.json,
+            {
+                "scenario": args.scenario,
+                "duration_s": duration,
+                "runs": args.runs,
+                "time_step_s": scenario.simulation.multibody_time_step,
+                "machine": platform.platform(),
+                "results": results,
+            },
+        )
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
