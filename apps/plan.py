@@ -9,10 +9,10 @@ Example:
 from __future__ import annotations
 
 import argparse
-import time
 
 from drake_locomotion.cli import (
     add_scenario_arguments,
+    keep_meshcat_alive,
     output_dir,
     print_table,
     scenario_from_args,
@@ -67,12 +67,7 @@ def main(argv=None) -> int:
         print(f"wrote {what}: {path}")
 
     if args.meshcat:
-        print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        keep_meshcat_alive(meshcat)
     return 0 if res.success else 1
 
 

@@ -23,11 +23,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-import time
 
 from drake_locomotion.cli import (
     add_scenario_arguments,
     fail,
+    keep_meshcat_alive,
     output_dir,
     print_table,
     scenario_from_args,
@@ -106,12 +106,7 @@ def main(argv=None) -> int:
         print(f"wrote {what}: {path}")
 
     if args.meshcat:
-        print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
-        try:
-            while True:
-                time.sleep(1.0)
-        except KeyboardInterrupt:
-            pass
+        keep_meshcat_alive(meshcat)
     return 0 if run.success else 1
 
 

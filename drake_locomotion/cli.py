@@ -92,3 +92,15 @@ def print_table(title: str, rows: list[tuple[str, object]]) -> None:
     print("-" * max(len(title), width + 20))
     for key, value in rows:
         print(f"{key:<{width}}  {format_value(value)}")
+
+
+def keep_meshcat_alive(meshcat) -> None:
+    """Prints the live viewer's URL and serves it until Ctrl-C."""
+    import time
+
+    print(f"Meshcat is live at {meshcat.web_url()} (Ctrl-C to quit)")
+    try:
+        while True:
+            time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass

@@ -214,9 +214,8 @@ class Mpc:
                 first_step=state.step,
                 time=t,
             )
-        else:
-            solution = self._fallback(state, result.status, elapsed, reference_time, t)
-        return self._advance(state, solution, ok), solution
+            return self._advance(state, solution, True), solution
+        return self.failure(state, result.status, elapsed, reference_time, t)
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
@@ -290,9 +289,17 @@ class Mpc:
             return ()
         return tuple(bool(x > self.terrain.config.step_x) for x in spec.guess_footholds[:, 0])
 
+    def failure(
+        self, state: MpcState, status: str, elapsed: float, reference_time: float, t: float
+    ) -> tuple[MpcState, MpcSolution]:
+        """A failed solve (or one that raised, reported by the caller): the clock
+        advances, the failure is counted, and the robot keeps following the last
+        solution shifted to now (see `_fallback`)."""
+        solution = self._fallback(state, status, elapsed, reference_time, t)
+        return self._advance(state, solution, False), solution
+
     def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float) -> MpcSolution:
-        """A failed solve: keep following the last solution, shifted to now; without one,
-        the long-term plan's acceleration at the reference time."""
+        """Keep following the last solution, shifted to now; without one, brake."""
         last = state.last
         if last is not None and t < last.horizon.times[-1]:
             acceleration = last.horizon.sample(t)[2]

@@ -28,7 +28,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from drake_locomotion.point_mass import grf_eq1
-from drake_locomotion.reactive.mpc import Mpc, MpcSolution, MpcState
+from drake_locomotion.reactive.mpc import Mpc, MpcSolution
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,46 +132,19 @@ class MpcSystem(LeafSystem):
                 halt=guidance.mode == "halt",
             )
         except Exception as e:  # noqa: BLE001 - any solver crash is survived and counted
-            new_state, solution = _survive(mpc_state, guidance, t, time.perf_counter() - t0, e)
+            new_state, solution = self._mpc.failure(
+                mpc_state,
+                f"exception: {type(e).__name__}: {e}",
+                time.perf_counter() - t0,
+                guidance.reference_time,
+                t,
+            )
         stats = _record(stats, solution, t)
         state.get_mutable_abstract_state(self._mpc_state).set_value(new_state)
         state.get_mutable_abstract_state(self._solution).set_value(solution)
         state.get_mutable_abstract_state(self._stats).set_value(stats)
 
 
-def _survive(
-    mpc_state: MpcState, guidance, t: float, elapsed: float, error: Exception
-) -> tuple[MpcState, MpcSolution]:
-    """A failed solution for a solve that raised: the last solution's prediction at t
-    (the long-term plan's at the reference time before any), the MPC's clock kept."""
-    last = mpc_state.last
-    if last is not None and t < last.horizon.times[-1]:
-        horizon = last.horizon
-        acceleration = horizon.sample(t)[2]
-        k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
-        in_stance = bool(horizon.step_of_sample[k] >= 0)
-    else:
-        horizon = guidance.plan
-        acceleration = guidance.plan.sample(guidance.reference_time)[2]
-        in_stance = mpc_state.foothold is not None
-    solution = MpcSolution(
-        success=False,
-        status=f"exception: {type(error).__name__}: {error}",
-        solve_time_s=elapsed,
-        acceleration=np.asarray(acceleration, dtype=float),
-        horizon=horizon,
-        current_foothold=mpc_state.foothold,
-        in_stance=in_stance,
-        step=mpc_state.step,
-        first_step=last.first_step if last is not None else mpc_state.step,
-        time=t,
-    )
-    failed_state = replace(
-        mpc_state,
-        consecutive_failures=mpc_state.consecutive_failures + 1,
-        total_failures=mpc_state.total_failures + 1,
-    )
-    return failed_state, solution
 
 
 def _record(stats: MpcStats, solution: MpcSolution, t: float) -> MpcStats:

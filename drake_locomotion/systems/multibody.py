@@ -448,6 +448,13 @@ class ControllerGains:
     foothold_kv: float = 0.25
     # Largest foothold shift of that feedback [m].
     foothold_max_shift: float = 0.15
+    # Clearance a swing foot's sphere keeps from a vertical cylinder obstacle's surface
+    # (r_obs, without the security radius): its landing point is pushed out of the
+    # cylinder grown by this plus the foot radius, and its horizontal path bent around
+    # it (`_obstacle_detour`) [m].
+    swing_obstacle_margin: float = 0.03
+    # Largest sideways detour of a swing foot around an obstacle [m].
+    swing_max_detour: float = 0.3
     # Smallest normal force of a stance foot [N].
     min_normal_force: float = 5.0
     # Fraction of μ the tangential force of a stance foot may use [-].
@@ -602,6 +609,19 @@ class QuadrupedController(LeafSystem):
         self._robot = robot
         self._mu = float(robot.friction_coefficient)
         self._swing_height = float(scenario.simulation.swing_height)
+        # Vertical cylinders a swing foot goes around: (P_x, P_y, R), R = r_obs + foot
+        # radius + margin [m].
+        margin = self._gains.swing_obstacle_margin
+        self._pillars = [
+            (float(ob.center[0]), float(ob.center[1]), ob.radius + FOOT_RADIUS + margin)
+            for ob in scenario.obstacles
+            if ob.kind == "vertical"
+        ]
+        # The detour's phase grid (open interval) and the smoothstep on it.
+        self._detour_s = np.linspace(0.0, 1.0, 33)[1:-1]
+        ds = self._detour_s
+        self._detour_sigma = ds**3 * (10.0 - 15.0 * ds + 6.0 * ds * ds)
+        self._detour_sin = np.sin(np.pi * ds)
         model = plant.GetModelInstanceByName(MODEL_NAME)
         self._mass = float(plant.CalcTotalMass(self._context, [model]))
         self._nq = plant.num_positions()
@@ -1014,6 +1034,14 @@ class QuadrupedController(LeafSystem):
         else:
             p1 = info.final_foot[leg] + shift
             t1 = info.t_end
+        for px, py, radius in self._pillars:
+            # A landing point inside a pillar (the foothold feedback's shift, or a
+            # foothold that keeps only the pair's midpoint out) is pushed out radially.
+            dx, dy = p1[0] - px, p1[1] - py
+            r = float(np.hypot(dx, dy))
+            if r < radius:
+                ux, uy = (dx / r, dy / r) if r > 1e-9 else (1.0, 0.0)
+                p1[0], p1[1] = px + radius * ux, py + radius * uy
         if not self._flat:
             p1[2] = float(self._terrain_height(p1[0], p1[1]))
         duration = max(t1 - t0, 1e-3)
@@ -1028,7 +1056,47 @@ class QuadrupedController(LeafSystem):
             z_top = max(p0[2], p1[2]) + self._swing_height
             z_from = p0[2] if s <= 0.5 else p1[2]
             v[2] = (z_top - z_from) * np.pi * np.cos(np.pi * s) * ds_dt
+        if self._pillars and 0.0 < s < 1.0:
+            bump, n = self._obstacle_detour(p0, p1)
+            if bump > 0.0:
+                p[:2] += bump * np.sin(np.pi * s) * n
+                v[:2] += bump * np.pi * np.cos(np.pi * s) / duration * n
         return p, v
+
+    def _obstacle_detour(self, p0: np.ndarray, p1: np.ndarray) -> tuple[float, np.ndarray]:
+        """The sideways detour D [m] and its direction n (unit, horizontal) that keep a
+        swing foot's horizontal path p0 + σ(s) (p1 - p0) + D sin(π s) n outside every
+        vertical pillar grown by the foot radius and `swing_obstacle_margin` (the
+        straight path between two footholds outside a pillar can cross it). n is
+        perpendicular to the chord, away from the pillar; D is the smallest value that
+        clears the pillar on a grid of s, at most `swing_max_detour`. (0, n) when the
+        chord clears every pillar."""
+        a = p0[:2]
+        d = p1[:2] - a
+        length = float(np.hypot(d[0], d[1]))
+        best, direction = 0.0, np.zeros(2)
+        if length < 1e-6:
+            return best, direction
+        u = d / length
+        n0 = np.array([-u[1], u[0]])
+        for px, py, radius in self._pillars:
+            w = np.array([px - a[0], py - a[1]])
+            along_p = float(w @ u)
+            perp = float(w @ n0)
+            if abs(perp) >= radius or along_p < -radius or along_p > length + radius:
+                continue
+            along = self._detour_sigma * length - along_p
+            inside = along * along < radius * radius
+            if not inside.any():
+                continue
+            need = (np.sqrt(radius * radius - along[inside] ** 2) - abs(perp)) / self._detour_sin[
+                inside
+            ]
+            bump = min(float(need.max()), self._gains.swing_max_detour)
+            if bump > best:
+                best = bump
+                direction = -n0 if perp > 0.0 else n0
+        return best, direction
 
 
 # ----------------------------------------------------------------------------------

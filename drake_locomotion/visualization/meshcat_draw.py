@@ -230,14 +230,20 @@ def _leg_of_frame(plan: Plan, k: int) -> np.ndarray | None:
 
 
 def animate_point_mass(
-    meshcat: Meshcat, plan: Plan, prefix: str = "robot", com_radius: float = 0.05
+    meshcat: Meshcat,
+    plan: Plan,
+    prefix: str = "robot",
+    com_radius: float = 0.05,
+    animation: MeshcatAnimation | None = None,
 ) -> MeshcatAnimation:
     """Animates the point mass at one frame per knot (frames at plan.dt): a red sphere
     at the CoM (`prefix`/com) and the current leg from the foothold to the CoM (one line
     per knot at `prefix`/legs/<k>, visible only at its own frame; none when aerial).
-    Sets the animation on `meshcat` and returns it."""
+    Sets a new animation on `meshcat` and returns it; or, given `animation` (running at
+    1 / plan.dt frames per second, e.g. a robot recording), adds the frames to it and
+    leaves publishing to the caller."""
     meshcat.Delete(prefix)
-    anim = MeshcatAnimation(frames_per_second=1.0 / plan.dt)
+    anim = animation if animation is not None else MeshcatAnimation(frames_per_second=1.0 / plan.dt)
     com_path = f"{prefix}/com"
     meshcat.SetObject(com_path, Sphere(com_radius), COM_RGBA)
     meshcat.SetTransform(com_path, RigidTransform(plan.com_position[0]))
@@ -254,7 +260,8 @@ def animate_point_mass(
         anim.SetProperty(k, leg_path, "visible", True)
         if k + 1 < len(plan.com_position):
             anim.SetProperty(k + 1, leg_path, "visible", False)
-    meshcat.SetAnimation(anim)
+    if animation is None:
+        meshcat.SetAnimation(anim)
     return anim
 
 

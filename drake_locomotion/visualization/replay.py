@@ -14,8 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import Meshcat, MeshcatAnimation
-from pydrake.math import RigidTransform
+from pydrake.geometry import Meshcat
 
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.scenario import Scenario
@@ -60,24 +59,6 @@ def set_camera(meshcat: Meshcat, plan: Plan) -> None:
     meshcat.SetCameraPose(target + distance * direction, target)
 
 
-def _add_point_mass_frames(
-    meshcat: Meshcat, anim: MeshcatAnimation, plan: Plan, prefix: str = POINT_MASS_PREFIX
-) -> None:
-    """Copies the key frames of `animate_point_mass` into `anim` (frame k at knot k; `anim`
-    must run at 1 / plan.dt frames per second): the CoM sphere's pose, and each knot's
-    virtual leg visible at its own frame only."""
-    for k, c in enumerate(np.asarray(plan.com_position, dtype=float)):
-        anim.SetTransform(k, f"{prefix}/com", RigidTransform(c))
-        leg = f"{prefix}/legs/{k}"
-        if not meshcat.HasPath(leg):  # aerial knot: no leg
-            continue
-        if k > 0:
-            anim.SetProperty(0, leg, "visible", False)
-        anim.SetProperty(k, leg, "visible", True)
-        if k + 1 < len(plan.com_position):
-            anim.SetProperty(k + 1, leg, "visible", False)
-
-
 def show_plan(meshcat: Meshcat, plan: Plan, scenario: Scenario, with_robot: bool = True) -> dict:
     """Draws the environment and the plan on `meshcat`, animates the point mass (CoM
     sphere and virtual legs, under "robot") and, with `with_robot`, the quadruped (under
@@ -88,16 +69,16 @@ def show_plan(meshcat: Meshcat, plan: Plan, scenario: Scenario, with_robot: bool
     without the robot."""
     draw_environment(meshcat, scenario)
     draw_plan(meshcat, plan)
-    com_radius = COM_RADIUS_WITH_ROBOT if with_robot else 0.05
-    animate_point_mass(meshcat, plan, prefix=POINT_MASS_PREFIX, com_radius=com_radius)
     set_camera(meshcat, plan)
     if not with_robot:
         meshcat.Delete(ROBOT_PREFIX)
+        animate_point_mass(meshcat, plan, prefix=POINT_MASS_PREFIX, com_radius=0.05)
         return {}
     motion = robot_motion_from_plan(plan, scenario)
     replay = RobotReplay(meshcat, frames_per_second=1.0 / plan.dt)
+    # Meshcat holds one animation: the point mass's frames join the robot's recording.
     anim = replay.record(motion.times, motion.q, publish=False)
-    _add_point_mass_frames(meshcat, anim, plan)
+    animate_point_mass(meshcat, plan, prefix=POINT_MASS_PREFIX, com_radius=COM_RADIUS_WITH_ROBOT, animation=anim)
     replay.visualizer.PublishRecording()
     return motion.figures()
 
