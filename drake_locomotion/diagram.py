@@ -6,10 +6,9 @@
 
 The plant is behind ports: anything with a `force` (3) [N] input and a `com_state` (6)
 output can take the point mass's place (`add_reactive_planner` adds the vector field
-and the MPC alone). This module builds the point-mass loop whatever
-`simulation.plant` says. VectorLogSinks record `com_state`, the
-disturbance and the deviation ε at the control period. The Diagram exports `com_state`
-and `mpc_solution`.
+and the MPC alone). `build_reactive_diagram` builds this point-mass loop whatever
+`simulation.plant` says. VectorLogSinks record `com_state`, the disturbance and the
+deviation ε at the control period. The Diagram exports `com_state` and `mpc_solution`.
 
 `run_reactive` simulates until the target is reached and the robot stopped, or the time
 limit, and returns a `RunResult` (what `visualization.figures.plot_run` draws, plus the
@@ -17,6 +16,13 @@ summary figures). With a `meshcat` (made by the caller) the environment and the
 long-term plan are drawn, a CoM sphere moves during the run, and after the run the
 reactive path, its footholds and an animation of the CoM and leg are added (for
 `meshcat.StaticHtml()`).
+
+With `simulation.plant: multibody`, `run_reactive` hands over to `run_multibody`: the
+same planners drive the quadruped as a discrete MultibodyPlant with contact
+(`systems.multibody.build_multibody_diagram`); the run also stops when the robot falls,
+its RunResult adds `fell`, `max_roll_pitch_deg` and `max_torque_ratio` to the summary
+(`MULTIBODY_SUMMARY_KEYS`), and its Meshcat replay records the robot and its contact
+forces together with the point-mass drawing.
 """
 
 from __future__ import annotations

@@ -35,11 +35,14 @@ from drake_locomotion.diagram import (
 )
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.quadruped import FOOT_RADIUS
 from drake_locomotion.scenario import Push, load_scenario, scenario_names
 from drake_locomotion.systems.multibody import (
     CONTACT_FORCES_PREFIX,
     ROBOT_MODEL_PREFIX,
+    ControllerGains,
     PlanSource,
+    QuadrupedController,
     StateEstimator,
     add_multibody_loop,
     add_multibody_quadruped,
@@ -364,3 +367,27 @@ def test_a_hard_shove_is_a_fall(walk_flat, walk_flat_sqp):
     assert run.termination.startswith("fell")
     assert run.sim_time_s < 3.0
     assert run.summary()["fell"] is True
+
+
+def test_swing_detour_goes_around_a_pillar():
+    """A swing between two footholds beside a pillar, whose straight path crosses it,
+    is bent so that the foot sphere keeps the margin from the pillar's surface; a swing
+    far from it is left straight."""
+    scenario = load_scenario(
+        scenario_text="{obstacles: [{kind: vertical, center: [0.5, 0.1], radius: 0.15}]}"
+    )
+    builder = DiagramBuilder()
+    plant, _, _ = add_multibody_quadruped(builder, scenario)
+    controller = QuadrupedController(plant, scenario)
+    gains = ControllerGains()
+    clear = 0.15 + FOOT_RADIUS + gains.swing_obstacle_margin
+    p0, p1 = np.array([0.2, -0.05, 0.0]), np.array([0.8, -0.05, 0.0])
+    bump, n = controller._obstacle_detour(p0, p1)
+    assert 0.0 < bump <= gains.swing_max_detour
+    np.testing.assert_allclose(n, [0.0, -1.0])  # away from the pillar, on the -y side
+    s = np.linspace(0.0, 1.0, 401)
+    sigma = s**3 * (10 - 15 * s + 6 * s * s)
+    path = p0[:2] + sigma[:, None] * (p1 - p0)[:2] + bump * np.sin(np.pi * s)[:, None] * n
+    gap = np.hypot(path[:, 0] - 0.5, path[:, 1] - 0.1)
+    assert gap.min() > clear - 2e-3, gap.min()
+    assert controller._obstacle_detour(p0 - (0, 1, 0), p1 - (0, 1, 0))[0] == 0.0

@@ -180,3 +180,12 @@ def test_good_run_writes_the_summary_json(tmp_path):
     np.testing.assert_allclose(plan.com_position[-1, :2], [2.0, 0.0], atol=0.01)
     # Nothing was written outside the output directories.
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out", "summary"]
+
+
+def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
+    # YAML 1.1 (PyYAML's default) reads 1e-6 as a string; the loader reads it as 1e-6.
+    path = tmp_path / "s.yaml"
+    path.write_text("s:\n  solver: {name: sqp, options: {qp_tolerance: 1e-6}}\n  planner: {sample_interval: 5e-2}\n")
+    scenario = load_scenario(path)
+    assert scenario.solver.options["qp_tolerance"] == 1e-6
+    assert scenario.planner.sample_interval == 0.05

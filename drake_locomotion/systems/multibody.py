@@ -101,9 +101,10 @@ def add_multibody_quadruped(
     ground and obstacles (collision and visual geometry; obstacles visual only when
     `obstacles_collide` is False), every contact with friction
     `scenario.robot.friction_coefficient`. Only the feet collide (the URDF gives the
-    torso and legs no collision geometry). Note that the planners keep the CoM and the
-    footholds, midpoints of pairs of feet, out of a vertical cylinder, not each foot:
-    a foot can strike it. Returns (plant, scene_graph, model instance)."""
+    torso and legs no collision geometry). The long-term planner keeps the CoM and the
+    supporting feet out of a vertical cylinder, but the straight swing path between
+    two footholds can cross it: `QuadrupedController` bends the swing around it.
+    Returns (plant, scene_graph, model instance)."""
     config = MultibodyPlantConfig(
         time_step=scenario.simulation.multibody_time_step,
         contact_model="point",
@@ -573,7 +574,10 @@ class QuadrupedController(LeafSystem):
        lift-off point to its next contact point in the horizon (at the next stance
        sample's time), lifted `swing_height`, the landing point shifted by
        K_c (c - c_d) + K_v (ċ - ċ_d) (capture-point feedback on the drift between MPC
-       solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇.
+       solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇. Around a vertical
+       cylinder obstacle the landing point is pushed out of it and the path bent
+       sideways by D sin(π s) (`_obstacle_detour`), so that the foot sphere keeps
+       `swing_obstacle_margin` from its surface.
     7. Clip each joint's torque to its effort limit.
 
     Input ports:
