@@ -626,7 +626,7 @@ def run_multibody(
     watch = _MultibodyWatch(scenario, built, context)
     target = np.asarray(scenario.task.target, dtype=float)
     tolerance = max(float(sim_config.target_tolerance), MULTIBODY_TARGET_TOLERANCE)
-    # The target is checked (and the bar drawn) every CHECK_PERIOD of simulated time.
+    # The target is checked (and the bar drawn) every check_period of simulated time [s].
     check_period = 0.01
     bar = _Progress(sim_config.time_limit, progress)
     outcome = {"reached": False, "since": None, "next": 0.0}

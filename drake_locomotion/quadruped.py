@@ -251,6 +251,7 @@ def feet_from_plan(
     p_init = np.asarray(plan.initial_foothold, dtype=float)[:2]
     c_end = np.asarray(plan.com_position[-1], dtype=float)[:2]
 
+    yaw = np.asarray(plan.headings, dtype=float)[current]
     feet = np.zeros((n + 1, 4, 3))
     in_stance = np.zeros((n + 1, 4), dtype=bool)
     for i in range(4):
@@ -265,16 +266,33 @@ def feet_from_plan(
         for (_, a, p_a), (b, _, p_b) in zip(seq[:-1], seq[1:], strict=True):
             for k in range(a + 1, b):
                 s = (times[k] - times[a]) / (times[b] - times[a])
-                feet[k, i] = swing_point(p_a, p_b, s, swing_height, terrain_height_fn)
+                foot = swing_point(p_a, p_b, s, swing_height, terrain_height_fn)
+                feet[k, i] = _tuck(foot, plan.com_position[k], yaw[k], hip_xy[i])
     in_stance[n] = True
 
     return FootTrajectories(
         times=times.copy(),
         feet=feet,
         torso_position=np.asarray(plan.com_position, dtype=float).copy(),
-        torso_yaw=np.asarray(plan.headings, dtype=float)[current],
+        torso_yaw=yaw,
         in_stance=in_stance,
     )
+
+
+# A swinging foot stays within this distance of its hip (the legs tuck in flight, when
+# the CoM rises above the reach of a foot on its way between footholds) [m].
+SWING_REACH = 0.9 * (UPPER_LEG_LENGTH + LOWER_LEG_LENGTH)
+
+
+def _tuck(foot: np.ndarray, torso_position: np.ndarray, yaw: float, hip_xy: np.ndarray) -> np.ndarray:
+    """Pulls a swing-foot target toward its hip until it is within SWING_REACH."""
+    hip = np.asarray(torso_position, dtype=float).copy()
+    hip[:2] += _rotate(yaw, hip_xy)
+    d = foot - hip
+    dist = float(np.linalg.norm(d))
+    if dist <= SWING_REACH:
+        return foot
+    return hip + d * (SWING_REACH / dist)
 
 
 class LegIk:

@@ -8,6 +8,7 @@ carries its unit. A scenario is not edited after loading: derived scenarios are 
 `dataclasses.replace` or with `--scenario_text` overrides at load time.
 """
 
+import copy
 import dataclasses
 import math
 import re
@@ -39,8 +40,10 @@ class Robot:
     nominal_com_height: float = 0.54
     # Lower leg length bound r_low of ||c - p^f|| (Eq. 9) [m].
     leg_length_min: float = 0.45
-    # Upper leg length bound r_upp of ||c - p^f|| (Eq. 9) [m].
-    leg_length_max: float = 0.62
+    # Upper leg length bound r_upp of ||c - p^f|| (Eq. 9) [m]; the model's legs reach
+    # 0.6225 m straight down and 0.615 m leaning 45° (models/quadruped.urdf), less a
+    # margin for the inverse kinematics.
+    leg_length_max: float = 0.60
     # Step length box l^{df} of p^f_{j+1} - p^f_j along the heading (Eq. 10) [m].
     step_forward_min: float = -0.15
     # Upper forward step length [m].
@@ -67,7 +70,7 @@ class Robot:
     # CoM height bounds above the supporting foothold (Eq. 8) [m].
     com_height_min: float = 0.40
     # Upper CoM height above the supporting foothold [m].
-    com_height_max: float = 0.62
+    com_height_max: float = 0.60
     # Bound on each horizontal CoM velocity component (Eq. 8) [m/s].
     com_speed_max: float = 1.5
     # Bound on each CoM acceleration component in stance (Eq. 8) [m/s²].
@@ -215,12 +218,9 @@ class Mpc:
 
     # Horizon length in steps [-] (the paper: 3).
     horizon_steps: int = 3
-    # The MPC's own solver; same names as the long-term solver.
-    solver: Solver = field(
-        default_factory=lambda: Solver(
-            name="sqp", options={"max_iterations": 5, "tolerance": 1e-4}
-        )
-    )
+    # The MPC's own solver; same names as the long-term solver. For sqp, options not
+    # given here default to reactive.mpc.MPC_SQP_OPTIONS (a few iterations per period).
+    solver: Solver = field(default_factory=Solver)
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
     # A solve stopped at its iteration limit is used if no row is violated by more than
@@ -378,6 +378,22 @@ _Loader.add_implicit_resolver(
 )
 
 
+def _drop_options_of_replaced_solvers(base: dict, override: dict) -> dict:
+    """Options belong to their solver: where `override` names another solver than
+    `base` without giving options, returns a copy of `base` without that solver's
+    options (so `--solver ipopt` does not hand sqp options to IPOPT)."""
+    out = copy.deepcopy(base) if isinstance(base, dict) else {}
+    for path in (("solver",), ("mpc", "solver")):
+        b, o = out, override
+        for key in path:
+            b = b.get(key) if isinstance(b, dict) else None
+            o = o.get(key) if isinstance(o, dict) else None
+        if isinstance(o, dict) and isinstance(b, dict) and "name" in o and "options" not in o:
+            if b.get("name", "sqp") != o["name"]:
+                b.pop("options", None)
+    return out
+
+
 def _parse_yaml(text: str, where: str):
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
@@ -447,6 +463,7 @@ def load_scenario(
         raise ScenarioError(f"--scenario_text: expected a mapping, got {override!r}")
     if solver_name is not None:
         override = _merge(override, {"solver": {"name": solver_name}})
+    node = _drop_options_of_replaced_solvers(node, override)
     for source, data in ((where, node), ("--scenario_text", override)):
         try:
             _check_node(data, Scenario, "scenario")

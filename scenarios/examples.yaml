@@ -6,7 +6,7 @@ OneOfEverything:
     mass: 40.0
     nominal_com_height: 0.54
     leg_length_min: 0.45
-    leg_length_max: 0.62
+    leg_length_max: 0.60
     step_forward_min: -0.15
     step_forward_max: 0.35
     step_lateral_min: -0.10
@@ -19,7 +19,7 @@ OneOfEverything:
     hip_half_width: 0.15
     friction_coefficient: 0.8
     com_height_min: 0.40
-    com_height_max: 0.62
+    com_height_max: 0.60
     com_speed_max: 1.5
     com_acceleration_max: 15.0
   gait:
@@ -73,7 +73,7 @@ OneOfEverything:
     convergence_distance: 0.3
   mpc:
     horizon_steps: 3
-    solver: {name: sqp, options: {max_iterations: 3, tolerance: 1.0e-4}}
+    solver: {name: sqp, options: {max_iterations: 5, tolerance: 1.0e-4}}
     max_consecutive_failures: 3
     accept_violation: 1.0e-3
     terminal_weight: 2.0

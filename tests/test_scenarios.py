@@ -189,3 +189,12 @@ def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     scenario = load_scenario(path)
     assert scenario.solver.options["qp_tolerance"] == 1e-6
     assert scenario.planner.sample_interval == 0.05
+
+
+def test_naming_another_solver_drops_the_old_solvers_options():
+    # OneOfEverything sets sqp options; IPOPT must not receive them.
+    scenario = load_scenario(SCENARIOS / "examples.yaml", "OneOfEverything", solver_name="ipopt")
+    assert scenario.solver.name == "ipopt"
+    assert scenario.solver.options == {}
+    same = load_scenario(SCENARIOS / "examples.yaml", "OneOfEverything", solver_name="sqp")
+    assert same.solver.options["max_iterations"] == 60

@@ -17,7 +17,7 @@ from conftest import WALK_FLAT
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import InputPortIndex
 
-from drake_locomotion.diagram import build_reactive_diagram, run_reactive
+from drake_locomotion.diagram import SUMMARY_KEYS, build_reactive_diagram, run_reactive
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc import Mpc
@@ -279,6 +279,8 @@ def test_closed_loop_follows_the_plan_without_pushes(scenario, walk_flat_sqp):
     plan = walk_flat_sqp.plan
     run = run_reactive(_with_time_limit(scenario, 2.5), plan, progress=False)
     assert not run.success and run.mpc_failures == 0 and run.replans == 0
+    # The point mass's summary has the point-mass keys only.
+    assert run.plant == "point_mass" and list(run.summary()) == list(SUMMARY_KEYS)
     np.testing.assert_allclose(run.times[-1], 2.5)
     reference = np.array([plan.sample(t)[0] for t in run.times])
     error = run.com_position - reference
