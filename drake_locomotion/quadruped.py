@@ -279,6 +279,9 @@ def feet_from_plan(
     )
 
 
+# Weight of the IK's pull of the torso quaternion to level at the step's yaw [-].
+ATTITUDE_WEIGHT = 10.0
+
 # A swinging foot stays within this distance of its hip (the legs tuck in flight, when
 # the CoM rises above the reach of a foot on its way between footholds) [m].
 SWING_REACH = 0.9 * (UPPER_LEG_LENGTH + LOWER_LEG_LENGTH)
@@ -348,8 +351,14 @@ class LegIk:
         hip_fe, knee = standing_joint_angles(0.54)
         self._q_nominal[self._joint_index] = [0.0, hip_fe, knee]
         torso_q = self._torso_q(np.array([0.0, 0.0, 0.54]), 0.0)
+        # The torso's position is pinned; its orientation is pulled to level at the
+        # step's yaw by a cost, so it stays level unless a foot is out of reach
+        # otherwise (a pair of feet straddling a step edge pitches the torso).
         self._torso_binding = prog.AddBoundingBoxConstraint(
-            torso_q, torso_q, q[self._torso_start : self._torso_start + 7]
+            torso_q[4:], torso_q[4:], q[self._torso_start + 4 : self._torso_start + 7]
+        )
+        self._attitude_cost = prog.AddQuadraticErrorCost(
+            ATTITUDE_WEIGHT * np.eye(4), torso_q[:4], q[self._torso_start : self._torso_start + 4]
         )
         self._foot_bindings = []
         for frame in self._foot_frames:
@@ -414,7 +423,10 @@ class LegIk:
         """Like `solve`, returning each foot's error ||p_WC(q) - target||, shape (4,) [m]."""
         feet = np.asarray(feet, dtype=float).reshape(4, 3)
         torso_q = self._torso_q(torso_position, torso_yaw)
-        self._torso_binding.evaluator().set_bounds(torso_q, torso_q)
+        self._torso_binding.evaluator().set_bounds(torso_q[4:], torso_q[4:])
+        self._attitude_cost.evaluator().UpdateCoefficients(
+            2 * ATTITUDE_WEIGHT * np.eye(4), -2 * ATTITUDE_WEIGHT * torso_q[:4], ATTITUDE_WEIGHT * torso_q[:4] @ torso_q[:4]
+        )
         for binding, target in zip(self._foot_bindings, feet, strict=True):
             p_WF = target + [0.0, 0.0, self._contact_offset]
             binding.evaluator().set_bounds(p_WF, p_WF)

@@ -108,7 +108,11 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["support_line_eq13"] = _max(line_viol)
 
     terrain = spec.terrain
-    out["terrain_eq15"] = _max(np.abs(p[:, 2] - terrain.height(p[:, 0], p[:, 1])))
+    feet_xy = supporting_feet(p, plan.support_lines)[..., :2]
+    mean_height = 0.5 * (
+        terrain.height(feet_xy[:, 0, 0], feet_xy[:, 0, 1]) + terrain.height(feet_xy[:, 1, 0], feet_xy[:, 1, 1])
+    )
+    out["terrain_eq15"] = _max(np.abs(p[:, 2] - mean_height))
 
     clear = []
     feet = supporting_feet(p, plan.support_lines).reshape(-1, 3)

@@ -225,42 +225,72 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
 
 
 def add_terrain_eq15(prog: MathematicalProgram, x, spec):
-    """Eq. (15): p^f_z = f_terr(p^f_x, p^f_y).
+    """Eq. (15) for the pair of feet that a foothold stands for: the point-mass foothold
+    is the midpoint of its supporting pair (feet at p^f ± r_trot / 2), so
 
-    Flat and slope: one affine equality per foothold. Step: each foothold is assigned
-    from the initial guess to the low or the high flat piece and kept on it at least
-    `step_edge_margin` from the edge (linear), so the program never sees the
-    discontinuity. Height map: a smooth nonlinear equality evaluated on the bilinear
-    interpolant with its gradient."""
+        p^f_z = ½ (f_terr(foot₊) + f_terr(foot₋)),
+
+    which is f_terr(p^f) itself for a point support and on flat or sloped ground.
+
+    Flat and slope: one affine equality per foothold. Step: each foot is assigned from
+    the initial guess to the low or the high flat piece and kept on it at least
+    `step_edge_margin` from the edge (linear bounds on p^f_x), so the program never sees
+    the discontinuity, and a pair may straddle the edge (front feet up, hind feet down).
+    Height map: a smooth nonlinear equality on the C¹ interpolant with its gradient."""
     terrain = spec.terrain
     out = []
-    guess = spec.guess_footholds
-    for j in range(x.num_steps):
-        gx, gy = (guess[j, 0], guess[j, 1]) if guess is not None else (0.0, 0.0)
-        if terrain.kind == "height_map":
-            out.append(_add_height_map_row(prog, terrain, x.p[j]))
-            continue
-        piece = terrain.foothold_region(gx, gy)
-        out.append(
-            prog.AddLinearEqualityConstraint(
-                np.array([[-piece.gx, -piece.gy, 1.0]]), [piece.z0], x.p[j]
-            )
-        )
-        if np.isfinite(piece.x_min) or np.isfinite(piece.x_max):
-            out.append(prog.AddBoundingBoxConstraint(piece.x_min, piece.x_max, x.p[j, 0]))
+    halves = 0.5 * spec.support_lines
+    if terrain.kind == "height_map":
+        for j in range(x.num_steps):
+            out.append(_add_height_map_row(prog, terrain, x.p[j], halves[j]))
+        return out
+    for j, pair in enumerate(pair_pieces(spec)):
+        (p_plus, p_minus), h = pair, halves[j]
+        # z = ½ Σ (z0 + g · foot) over the two feet = z0_mean + g_mean · p + ½ (g₊ - g₋) · h
+        gx = 0.5 * (p_plus.gx + p_minus.gx)
+        gy = 0.5 * (p_plus.gy + p_minus.gy)
+        z0 = 0.5 * (p_plus.z0 + p_minus.z0) + 0.5 * ((p_plus.gx - p_minus.gx) * h[0] + (p_plus.gy - p_minus.gy) * h[1])
+        out.append(prog.AddLinearEqualityConstraint(np.array([[-gx, -gy, 1.0]]), [z0], x.p[j]))
+        lo = max(p_plus.x_min - h[0], p_minus.x_min + h[0])
+        hi = min(p_plus.x_max - h[0], p_minus.x_max + h[0])
+        if np.isfinite(lo) or np.isfinite(hi):
+            out.append(prog.AddBoundingBoxConstraint(lo, hi, x.p[j, 0]))
     return out
 
 
-def _add_height_map_row(prog, terrain, p):
+def pair_pieces(spec):
+    """Per step, the terrain pieces (foot₊, foot₋) that its two feet stand on, assigned
+    from the guessed foothold (flat, slope and step terrain)."""
+    guess = spec.guess_footholds
+    halves = 0.5 * spec.support_lines
+    out = []
+    for j in range(len(spec.schedule.steps)):
+        g = guess[j, :2] if guess is not None else np.zeros(2)
+        h = halves[j, :2]
+        out.append(
+            (spec.terrain.foothold_region(*(g + h)), spec.terrain.foothold_region(*(g - h)))
+        )
+    return out
+
+
+def _add_height_map_row(prog, terrain, p, half):
+    """p_z - ½ (h(p + half) + h(p - half)) = 0 with its gradient, as a generic row."""
     from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    half = np.asarray(half, dtype=float)[:2]
+
+    def mean_height(xy):
+        a, b = xy + half, xy - half
+        h = 0.5 * (float(terrain.height(*a)) + float(terrain.height(*b)))
+        g = 0.5 * (terrain.gradient(*a) + terrain.gradient(*b))
+        return h, g
 
     def f(z):
         if z.dtype == float:
-            return np.array([z[2] - float(terrain.height(z[0], z[1]))])
+            return np.array([z[2] - mean_height(z[:2])[0]])
         val = ExtractValue(z).ravel()
         grad = ExtractGradient(z)
-        gxy = terrain.gradient(val[0], val[1])
-        h = float(terrain.height(val[0], val[1]))
+        h, gxy = mean_height(val[:2])
         dval = np.array([-gxy[0], -gxy[1], 1.0]) @ grad
         out = InitializeAutoDiff(np.array([val[2] - h]), dval.reshape(1, -1))
         return np.array([AutoDiffXd(out[0, 0].value(), out[0, 0].derivatives())])
