@@ -118,7 +118,9 @@ def robot_motion_from_plan(plan: Plan, scenario: Scenario, ik: LegIk | None = No
         if len(samples) == 0:
             continue
         (front, hind), _ = pair_of_step(plan.supports[j], j % 2, scenario.robot)
-        knots = np.union1d(samples, samples + 1)  # the feet stand still at both ends
+        # The knots that open the step's stance intervals (at its closing knot a leg that
+        # the next pair shares, at a trot/pace change, already stands at its next place).
+        knots = samples
         midpoint = 0.5 * (feet[knots, front] + feet[knots, hind])
         foothold_error = max(foothold_error, float(np.linalg.norm(midpoint - p_f, axis=1).max()))
 
