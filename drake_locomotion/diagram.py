@@ -170,6 +170,8 @@ def add_reactive_planner(
     )
     mpc_system = builder.AddNamedSystem("mpc", MpcSystem(mpc, scenario.robot.mass))
     builder.Connect(vector_field.GetOutputPort("guidance"), mpc_system.GetInputPort("guidance"))
+    # Repeated MPC failures halt the robot and re-plan, like leaving the convergence space.
+    builder.Connect(mpc_system.GetOutputPort("mpc_solution"), vector_field.GetInputPort("mpc_solution"))
     return vector_field, mpc_system
 
 

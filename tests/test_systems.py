@@ -333,3 +333,23 @@ def test_injected_mpc_failures_are_survived_and_counted(scenario, walk_flat_sqp,
     np.testing.assert_allclose(run.times[-1], 1.5)
     reference = np.array([plan.sample(t)[0] for t in run.times])
     assert np.max(np.linalg.norm(run.com_position - reference, axis=1)) < 0.05
+
+
+def test_repeated_mpc_failures_halt_and_replan(scenario, walk_flat_sqp, monkeypatch):
+    # Solves 10-12 fail in a row (max_consecutive_failures = 3): the vector field halts
+    # the robot, re-plans once it has stopped, and the run still reaches the target.
+    calls = {"n": 0}
+    original = Mpc.solve
+
+    def failing_solve(self, state, com_position, com_velocity, desired, tau, t=0.0, halt=False):
+        calls["n"] += 1
+        if 10 <= calls["n"] <= 12:
+            return self.failure(state, "injected failure", 0.0, tau, t)
+        return original(self, state, com_position, com_velocity, desired, tau, t=t, halt=halt)
+
+    monkeypatch.setattr(Mpc, "solve", failing_solve)
+    run = run_reactive(scenario, walk_flat_sqp.plan, progress=False)
+    assert run.mpc_failures == 3
+    assert len(run.halt_times) == 1 and run.halt_times[0] < 0.8
+    assert run.replans == 1
+    assert run.success, run.termination

@@ -85,6 +85,8 @@ class MpcSolution:
     first_step: int
     # Time of the solve [s].
     time: float = 0.0
+    # Failed solves in a row, this one included [-].
+    consecutive_failures: int = 0
 
 
 class Mpc:
@@ -304,6 +306,7 @@ class Mpc:
         advances, the failure is counted, and the robot keeps following the last
         solution shifted to now (see `_fallback`)."""
         solution = self._fallback(state, status, elapsed, reference_time, t)
+        solution.consecutive_failures = state.consecutive_failures + 1
         return self._advance(state, solution, False), solution
 
     def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float) -> MpcSolution:

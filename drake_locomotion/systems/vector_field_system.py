@@ -137,6 +137,12 @@ class VectorFieldSystem(LeafSystem):
         )
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(initial))
         self.com_state_input = self.DeclareVectorInputPort(name="com_state", size=6)
+        # Optional: the MPC's last solution; `mpc.max_consecutive_failures` failed solves
+        # in a row halt the robot and re-plan (read in the periodic update only, so there
+        # is no feedthrough from it).
+        self.mpc_solution_input = self.DeclareAbstractInputPort(
+            name="mpc_solution", model_value=AbstractValue.Make(None)
+        )
         model = self._guidance_from(initial, plan.com_position[0], plan.com_velocity[0])
         # Both outputs depend on the CoM state and the abstract state only.
         depends = {
@@ -210,6 +216,10 @@ class VectorFieldSystem(LeafSystem):
             hint=max(old.hint, guidance.arc_length),
             max_abs_eps=max(old.max_abs_eps, abs(guidance.eps)),
         )
+        solution = self.mpc_solution_input.Eval(context) if self.mpc_solution_input.HasValue(context) else None
+        failing = solution is not None and solution.consecutive_failures >= self._scenario.mpc.max_consecutive_failures
+        if failing and old.mode == TRACK:
+            guidance = replace(guidance, mode=HALT)
         if guidance.mode == HALT:
             if old.mode == TRACK:
                 new = replace(new, mode=HALT, halt_times=(*old.halt_times, t))
