@@ -39,7 +39,6 @@ from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import Scenario, Solver
 from drake_locomotion.terrain import TerrainModel
 
-
 # Options of the MPC's sqp solver unless the scenario sets them: a few iterations per
 # control period, stopping at a looser step tolerance than the long-term plan's.
 MPC_SQP_OPTIONS = {"max_iterations": 5, "tolerance": 1e-4}
