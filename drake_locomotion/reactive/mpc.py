@@ -63,6 +63,29 @@ class MpcState:
     total_failures: int = 0
 
 
+@dataclass(frozen=True)
+class StepClock:
+    """Where the robot is in its stepping, at a solve (for viewers and controllers)."""
+
+    # Step in progress and the sample within it [-].
+    step: int
+    sample_in_step: int
+    # Stance and aerial samples of that step [-].
+    stance_samples: int
+    aerial_samples: int
+    # Support kind and pair parity of the step ("diagonal", "same_side", "point"; 0/1).
+    support: str
+    parity: int
+    # Heading of the step [rad].
+    heading: float
+    # Footholds of the step before, and of the next step as planned now, or None [m].
+    previous_foothold: np.ndarray | None
+    next_foothold: np.ndarray | None
+    # Support kind of the step before and of the next step.
+    previous_support: str
+    next_support: str
+
+
 @dataclass
 class MpcSolution:
     """One MPC solve."""
@@ -86,6 +109,8 @@ class MpcSolution:
     time: float = 0.0
     # Failed solves in a row, this one included [-].
     consecutive_failures: int = 0
+    # The stepping clock at this solve.
+    clock: StepClock | None = None
 
 
 class Mpc:
@@ -222,6 +247,7 @@ class Mpc:
                 step=state.step,
                 first_step=state.step,
                 time=t,
+                clock=self._clock(state, horizon.footholds[1] if len(horizon.footholds) > 1 else None),
             )
             return self._advance(state, solution, True), solution
         return self.failure(state, result.status, elapsed, reference_time, t)
@@ -333,6 +359,25 @@ class Mpc:
             step=state.step,
             first_step=last.first_step if last is not None else state.step,
             time=t,
+            clock=last.clock if last is not None and last.clock is not None and last.clock.step == state.step else self._clock(state, None),
+        )
+
+    def _clock(self, state: MpcState, next_foothold) -> StepClock:
+        n_st, n_ae, _kind, support, pair = self._step_layout(state.step)
+        previous = self._step_layout(state.step - 1) if state.step > 0 else (0, 0, "", support, 1 - pair)
+        nxt = self._step_layout(state.step + 1)
+        return StepClock(
+            step=state.step,
+            sample_in_step=state.sample_in_step,
+            stance_samples=n_st,
+            aerial_samples=n_ae,
+            support=support,
+            parity=pair,
+            heading=float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)]),
+            previous_foothold=None if state.previous_foothold is None else np.asarray(state.previous_foothold, dtype=float),
+            next_foothold=None if next_foothold is None else np.asarray(next_foothold, dtype=float).copy(),
+            previous_support=previous[3],
+            next_support=nxt[3],
         )
 
     def _braking_acceleration(self, state: MpcState) -> np.ndarray:

@@ -1258,7 +1258,7 @@ def add_multibody_visualizers(
     contact_params.prefix = CONTACT_FORCES_PREFIX
     contact_params.publish_period = publish_period
     contact_params.newtons_per_meter = 1.0 / CONTACT_ARROW_METERS_PER_NEWTON
-    contact_params.radius = 0.008
+    contact_params.radius = 0.012
     contact_params.force_threshold = 1.0
     contact = ContactVisualizer.AddToBuilder(builder, loop.plant, meshcat, contact_params)
     return visualizer, contact
