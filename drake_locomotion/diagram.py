@@ -54,6 +54,7 @@ from drake_locomotion.systems.multibody import (
 )
 from drake_locomotion.systems.perturbation import PerturbationSource
 from drake_locomotion.systems.point_mass_plant import PointMassPlant
+from drake_locomotion.systems.robot_poser import MpcHorizonPublisher, add_robot_view
 from drake_locomotion.systems.vector_field_system import VectorFieldSystem
 from drake_locomotion.terrain import TerrainModel
 from drake_locomotion.visualization.meshcat_draw import (
@@ -122,6 +123,8 @@ class ReactiveDiagram:
     deviation_logger: VectorLogSink
     # Control period T [s].
     dt: float
+    # The quadruped's MeshcatVisualizer (posed by RobotPoser), with a meshcat only.
+    robot_visualizer: object = None
 
 
 class ComMeshcatPublisher(LeafSystem):
@@ -230,9 +233,19 @@ def build_reactive_diagram(
         set_camera(meshcat, plan)
         viewer = builder.AddNamedSystem("com_meshcat", ComMeshcatPublisher(meshcat, dt))
         builder.Connect(com_state, viewer.GetInputPort("com_state"))
+        # The quadruped posed from the current plan at every publish, and the MPC's
+        # horizon (live).
+        mpc_solution = mpc_system.GetOutputPort("mpc_solution")
+        robot_visualizer = add_robot_view(builder, com_state, mpc_solution, scenario, meshcat, dt)
+        horizon = builder.AddNamedSystem("mpc_horizon_meshcat", MpcHorizonPublisher(meshcat, dt))
+        builder.Connect(mpc_solution, horizon.mpc_solution_input)
+    else:
+        robot_visualizer = None
     diagram = builder.Build()
     diagram.set_name("reactive_locomotion")
-    return ReactiveDiagram(diagram, plant, perturbation, vector_field, mpc_system, *loggers, dt)
+    return ReactiveDiagram(
+        diagram, plant, perturbation, vector_field, mpc_system, *loggers, dt, robot_visualizer
+    )
 
 
 # ----------------------------------------------------------------------------------
@@ -411,13 +424,18 @@ def run_reactive(
         return EventStatus.DidNothing()
 
     simulator.set_monitor(monitor)
+    recording = built.robot_visualizer is not None
     wall_start = time.perf_counter()
     try:
+        if recording:
+            built.robot_visualizer.StartRecording(set_transforms_while_recording=True)
         simulator.Initialize()
         status = simulator.AdvanceTo(sim_config.time_limit)
     finally:
         wall = time.perf_counter() - wall_start
         bar.close()
+        if recording:
+            built.robot_visualizer.StopRecording()
     run = _collect(
         scenario,
         plan,
@@ -429,7 +447,10 @@ def run_reactive(
         status.message(),
     )
     run.target_tolerance = float(sim_config.target_tolerance)
-    if meshcat is not None:
+    if recording:
+        draw_run(meshcat, run, built.dt, animation=built.robot_visualizer.get_mutable_recording())
+        built.robot_visualizer.PublishRecording()
+    elif meshcat is not None:
         draw_run(meshcat, run, built.dt)
     return run
 

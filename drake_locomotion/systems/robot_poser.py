@@ -127,3 +127,48 @@ def add_robot_view(builder, com_state_port, mpc_solution_port, scenario, meshcat
     # Keep the plant alive with the diagram's systems.
     poser._view_plant = plant
     return visualizer
+
+
+class MpcHorizonPublisher(LeafSystem):
+    """Draws the MPC's current horizon in Meshcat every `period` [s] (live view): the
+    predicted CoM path, the footholds of the steps in the horizon and the CoP of the
+    interval being applied.
+
+    Input ports:
+        mpc_solution (abstract MpcSolution).
+    """
+
+    def __init__(self, meshcat, period: float, prefix: str = "mpc_horizon", max_steps: int = 6):
+        from pydrake.geometry import Rgba, Sphere
+
+        super().__init__()
+        self._meshcat, self._prefix, self._max_steps = meshcat, prefix, max_steps
+        self.mpc_solution_input = self.DeclareAbstractInputPort(
+            name="mpc_solution", model_value=AbstractValue.Make(None)
+        )
+        for i in range(max_steps):
+            meshcat.SetObject(f"{prefix}/footholds/{i}", Sphere(0.03), Rgba(1.0, 0.55, 0.0, 0.9))
+            meshcat.SetProperty(f"{prefix}/footholds/{i}", "visible", False)
+        meshcat.SetObject(f"{prefix}/cop", Sphere(0.02), Rgba(0.9, 0.1, 0.8, 1.0))
+        self.DeclarePeriodicPublishEvent(period_sec=period, offset_sec=0.0, publish=self._draw)
+
+    def _draw(self, context) -> None:
+        from pydrake.geometry import Rgba
+        from pydrake.math import RigidTransform
+
+        solution = self.mpc_solution_input.Eval(context)
+        if solution is None:
+            return
+        horizon = solution.horizon
+        m = self._meshcat
+        m.SetLine(f"{self._prefix}/com_path", np.asfortranarray(horizon.com_position.T), 3.0, Rgba(1.0, 0.55, 0.0, 1.0))
+        for i in range(self._max_steps):
+            path = f"{self._prefix}/footholds/{i}"
+            visible = i < len(horizon.footholds)
+            m.SetProperty(path, "visible", visible)
+            if visible:
+                m.SetTransform(path, RigidTransform(horizon.footholds[i]))
+        cop = horizon.cop()[0]
+        m.SetProperty(f"{self._prefix}/cop", "visible", bool(np.all(np.isfinite(cop))))
+        if np.all(np.isfinite(cop)):
+            m.SetTransform(f"{self._prefix}/cop", RigidTransform(cop))
