@@ -412,19 +412,30 @@ class SqpSolver:
 
     def _refresh_constant_blocks(self, sigma: float, delta: float):
         """Per solve: the flat Hessian storage with the cost's own blocks, 2σ a aᵀ of
-        each linear equality row (the augmentation) and the regularization δ I."""
-        flat = np.zeros(self._flat_size)
-        for ci, t in self._targets["cost"].items():
-            np.add.at(flat, t, self._cost_ids[ci][0].evaluator().Q())
+        each linear equality row (the augmentation) and the regularization δ I. Skipped
+        when none of those numbers changed since the last solve (an MPC update changes
+        bounds and linear terms only)."""
+        values = [self._cost_ids[ci][0].evaluator().Q().ravel() for ci in self._targets["cost"]]
         cache = {}
-        for ri, t in self._targets["eq"].items():
+        rows = []
+        for ri in self._targets["eq"]:
             bi, r = self._eq_rows[ri]
             if bi not in cache:
                 cache[bi] = self.linear[bi].evaluator().get_sparse_A().tocsr()
             A = cache[bi]
             a = A.data[A.indptr[r] : A.indptr[r + 1]]
-            np.add.at(flat, t, 2 * sigma * np.outer(a, a))
-        np.add.at(flat, self._diag_targets, delta)
+            rows.append(np.outer(a, a).ravel())
+        data = np.concatenate([*values, 2 * sigma * np.concatenate(rows) if rows else np.zeros(0), [delta]])
+        if getattr(self, "_constant_data", None) is not None and np.array_equal(data, self._constant_data):
+            return
+        if getattr(self, "_constant_targets", None) is None:
+            self._constant_targets = np.concatenate(
+                [*(t.ravel() for t in self._targets["cost"].values()), *(t.ravel() for t in self._targets["eq"].values())]
+            ).astype(int)
+        n_const = len(self._constant_targets)
+        flat = np.bincount(self._constant_targets, weights=data[:n_const], minlength=self._flat_size)
+        flat[self._diag_targets] += delta
+        self._constant_data = data
         self._flat_constant = flat
 
     def _update_curvature(self, mode, lam_q, quad_eq, qv, ggrads, sigma, A, lb, ub):
@@ -452,7 +463,7 @@ class SqpSolver:
                 Jrows[self.quad.mask] = qv
                 eqi = np.flatnonzero(quad_eq)
                 M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", Jrows[eqi], Jrows[eqi])
-            np.add.at(flat, self._quad_targets, M)
+            flat += np.bincount(self._quad_targets.ravel(), weights=M.ravel(), minlength=self._flat_size)
         if mode == "augmented":
             for gi, G in enumerate(ggrads):
                 e = self.generic[gi].evaluator()
