@@ -250,7 +250,7 @@ class Mpc:
                 clock=self._clock(state, horizon.footholds[1] if len(horizon.footholds) > 1 else None),
             )
             return self._advance(state, solution, True), solution
-        return self.failure(state, result.status, elapsed, reference_time, t)
+        return self.failure(state, result.status, elapsed, reference_time, t, com_velocity=v0)
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
@@ -325,16 +325,22 @@ class Mpc:
         return tuple(bool(x > self.terrain.config.step_x) for x in spec.guess_footholds[:, 0])
 
     def failure(
-        self, state: MpcState, status: str, elapsed: float, reference_time: float, t: float
+        self,
+        state: MpcState,
+        status: str,
+        elapsed: float,
+        reference_time: float,
+        t: float,
+        com_velocity=None,
     ) -> tuple[MpcState, MpcSolution]:
         """A failed solve (or one that raised, reported by the caller): the clock
         advances, the failure is counted, and the robot keeps following the last
         solution shifted to now (see `_fallback`)."""
-        solution = self._fallback(state, status, elapsed, reference_time, t)
+        solution = self._fallback(state, status, elapsed, reference_time, t, com_velocity)
         solution.consecutive_failures = state.consecutive_failures + 1
         return self._advance(state, solution, False), solution
 
-    def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float) -> MpcSolution:
+    def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float, com_velocity=None) -> MpcSolution:
         """Keep following the last solution, shifted to now; without one, brake."""
         last = state.last
         if last is not None and t < last.horizon.times[-1]:
@@ -345,7 +351,7 @@ class Mpc:
         else:
             # Nothing to follow: brake the CoM within the friction pyramid and hold the
             # nominal height over the current foothold.
-            acceleration = self._braking_acceleration(state)
+            acceleration = self._braking_acceleration(com_velocity)
             horizon = last.horizon if last is not None else self.plan
             in_stance = True
         return MpcSolution(
@@ -380,15 +386,14 @@ class Mpc:
             next_support=nxt[3],
         )
 
-    def _braking_acceleration(self, state: MpcState) -> np.ndarray:
-        last = state.last
-        if last is None:
+    def _braking_acceleration(self, com_velocity) -> np.ndarray:
+        """Decelerates the horizontal CoM velocity within half the friction pyramid,
+        holding the height (zero without a measured velocity) [m/s²]."""
+        if com_velocity is None:
             return np.zeros(3)
-        p, v, _ = last.horizon.sample(last.horizon.times[-1])
-        mu = self.scenario.robot.friction_coefficient or 0.5
-        a = -2.0 * v
-        a[:2] = np.clip(a[:2], -mu * 9.81 * 0.5, mu * 9.81 * 0.5)
-        a[2] = 0.0
+        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * 9.81
+        a = np.zeros(3)
+        a[:2] = np.clip(-2.0 * np.asarray(com_velocity, dtype=float)[:2], -limit, limit)
         return a
 
     def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:

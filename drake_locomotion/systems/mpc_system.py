@@ -138,6 +138,7 @@ class MpcSystem(LeafSystem):
                 time.perf_counter() - t0,
                 guidance.reference_time,
                 t,
+                com_velocity=x[3:].copy(),
             )
         stats = _record(stats, solution, t)
         state.get_mutable_abstract_state(self._mpc_state).set_value(new_state)
