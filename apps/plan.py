@@ -12,11 +12,10 @@ import argparse
 
 from drake_locomotion.cli import (
     add_scenario_arguments,
-    keep_meshcat_alive,
+    finish,
     output_dir,
     print_table,
     scenario_from_args,
-    write_json,
 )
 from drake_locomotion.planning.long_term import plan_long_term, plan_summary
 from drake_locomotion.planning.plan import save_plan
@@ -61,14 +60,7 @@ def main(argv=None) -> int:
         for key, value in outputs.robot.items():
             summary[f"robot_{key}"] = value
             print(f"robot replay {key}: {value}")
-    if args.summary_json:
-        written["summary"] = write_json(args.summary_json, summary)
-    for what, path in written.items():
-        print(f"wrote {what}: {path}")
-
-    if args.meshcat:
-        keep_meshcat_alive(meshcat)
-    return 0 if res.success else 1
+    return finish(args, written, summary, meshcat, res.success)
 
 
 if __name__ == "__main__":

@@ -27,11 +27,10 @@ import sys
 from drake_locomotion.cli import (
     add_scenario_arguments,
     fail,
-    keep_meshcat_alive,
+    finish,
     output_dir,
     print_table,
     scenario_from_args,
-    write_json,
 )
 from drake_locomotion.diagram import run_reactive
 from drake_locomotion.planning.long_term import plan_long_term
@@ -100,14 +99,7 @@ def main(argv=None) -> int:
 
         written["figure"] = plot_run(run, scenario, out / "run.png")
         written["replay"] = write_static_html(meshcat, out / "replay.html")
-    if args.summary_json:
-        written["summary"] = write_json(args.summary_json, summary)
-    for what, path in written.items():
-        print(f"wrote {what}: {path}")
-
-    if args.meshcat:
-        keep_meshcat_alive(meshcat)
-    return 0 if run.success else 1
+    return finish(args, written, summary, meshcat, run.success)
 
 
 if __name__ == "__main__":

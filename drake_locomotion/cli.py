@@ -104,3 +104,16 @@ def keep_meshcat_alive(meshcat) -> None:
             time.sleep(1.0)
     except KeyboardInterrupt:
         pass
+
+
+def finish(args, written: dict, summary: dict, meshcat, success: bool) -> int:
+    """The end of every app: the JSON summary (with --summary_json), the list of what
+    was written, the live viewer (with --meshcat); returns the exit code (0 on success,
+    1 when the plan or run failed)."""
+    if args.summary_json:
+        written["summary"] = write_json(args.summary_json, summary)
+    for what, path in written.items():
+        print(f"wrote {what}: {path}")
+    if getattr(args, "meshcat", False) and meshcat is not None:
+        keep_meshcat_alive(meshcat)
+    return 0 if success else 1
