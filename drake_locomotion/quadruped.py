@@ -138,7 +138,7 @@ class FootTrajectories:
         return len(self.times)
 
 
-def _rotate(yaw: float, v_xy) -> np.ndarray:
+def rotate_xy(yaw: float, v_xy) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([c * v_xy[0] - s * v_xy[1], s * v_xy[0] + c * v_xy[1]])
 
@@ -239,7 +239,7 @@ def feet_from_plan(
         if len(samples) == 0:
             continue
         (front, hind), d = pair_of_step(plan.supports[j], j % 2, robot)
-        offset = _rotate(float(plan.headings[j]), d)
+        offset = rotate_xy(float(plan.headings[j]), d)
         p = np.asarray(plan.footholds[j], dtype=float)
         first, last = int(samples[0]), int(samples[-1]) + 1
         windows[front].append((first, last, on_ground(p[:2] + offset)))
@@ -257,9 +257,9 @@ def feet_from_plan(
     for i in range(4):
         seq = list(windows[i])
         if not seq or seq[0][0] > 0:
-            seq.insert(0, (0, 0, on_ground(p_init + _rotate(psi_0, hip_xy[i]))))
+            seq.insert(0, (0, 0, on_ground(p_init + rotate_xy(psi_0, hip_xy[i]))))
         if seq[-1][1] < n:
-            seq.append((n, n, on_ground(c_end + _rotate(psi_end, hip_xy[i]))))
+            seq.append((n, n, on_ground(c_end + rotate_xy(psi_end, hip_xy[i]))))
         for first, last, p in seq:
             feet[first : last + 1, i] = p
             in_stance[first:last, i] = True
@@ -290,7 +290,7 @@ SWING_REACH = 0.9 * (UPPER_LEG_LENGTH + LOWER_LEG_LENGTH)
 def _tuck(foot: np.ndarray, torso_position: np.ndarray, yaw: float, hip_xy: np.ndarray) -> np.ndarray:
     """Pulls a swing-foot target toward its hip until it is within SWING_REACH."""
     hip = np.asarray(torso_position, dtype=float).copy()
-    hip[:2] += _rotate(yaw, hip_xy)
+    hip[:2] += rotate_xy(yaw, hip_xy)
     d = foot - hip
     dist = float(np.linalg.norm(d))
     if dist <= SWING_REACH:

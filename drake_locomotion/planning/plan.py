@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 from drake_locomotion.point_mass import (
-    GRAVITY,
     center_of_pressure,
     grf_eq1,
     leg_vector,
@@ -174,4 +173,4 @@ def plans_equal(a: Plan, b: Plan) -> bool:
     return True
 
 
-__all__ = ["Plan", "save_plan", "load_plan", "plans_equal", "GRAVITY"]
+__all__ = ["Plan", "save_plan", "load_plan", "plans_equal"]

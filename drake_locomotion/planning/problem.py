@@ -74,17 +74,6 @@ def _min_jerk(s: np.ndarray) -> np.ndarray:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def heading_of_task(scenario: Scenario) -> float:
-    """The heading of a long-term plan: the direction from start to target [rad].
-
-    The robot faces the target for the whole plan; every step shares this heading.
-    """
-    d = np.subtract(scenario.task.target, scenario.task.start)
-    if np.linalg.norm(d) < 1e-9:
-        return 0.0
-    return float(np.arctan2(d[1], d[0]))
-
-
 def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> ProblemSpec:
     """The whole task of `scenario` as a ProblemSpec, from `start` (x, y) at rest.
 
@@ -98,7 +87,9 @@ def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> Probl
     start_xy = np.asarray(scenario.task.start if start is None else start, dtype=float)[:2]
     target_xy = np.asarray(scenario.task.target, dtype=float)
     d = target_xy - start_xy
-    heading = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else heading_of_task(scenario)
+    # The heading of a long-term plan: the direction from start to target (the robot
+    # faces the target for the whole plan; every step shares it); along x if they meet.
+    heading = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
     headings = np.full(len(schedule.steps), heading)
     obstacles = [ob for ob in scenario.obstacles if ob.known_to_planner]
 

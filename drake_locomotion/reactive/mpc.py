@@ -27,6 +27,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drake_locomotion.gait import schedule_from_steps
+from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.formulation import (
     build_program,
     solution_vector_to_plan,
@@ -320,9 +321,11 @@ class Mpc:
         )
 
     def _regions(self, spec: ProblemSpec):
+        """The terrain pieces each foot is assigned to (part of a program's structure
+        on a step terrain, see constraints.add_terrain_eq15)."""
         if self.terrain.kind != "step":
             return ()
-        return tuple(bool(x > self.terrain.config.step_x) for x in spec.guess_footholds[:, 0])
+        return tuple((a.z0, b.z0) for a, b in pair_pieces(spec))
 
     def failure(
         self,

@@ -65,8 +65,3 @@ class PointMassPlant(LeafSystem):
         # Eq. (1) plus the push: c̈ = f / m + g + a_push.
         xdot[3:] = f / self._mass + GRAVITY + a_push
         derivatives.get_mutable_vector().SetFromVector(xdot[:])
-
-    def set_com_state(self, context, position, velocity) -> None:
-        """Sets c [m] and ċ [m/s] in this system's `context`."""
-        x = np.concatenate([np.asarray(position, float), np.asarray(velocity, float)])
-        context.get_mutable_continuous_state_vector().SetFromVector(x)

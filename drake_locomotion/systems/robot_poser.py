@@ -16,15 +16,10 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
-from drake_locomotion.quadruped import LegIk, pair_of_step, swing_point
+from drake_locomotion.quadruped import LegIk, pair_of_step, rotate_xy, swing_point
 from drake_locomotion.reactive.mpc import StepClock
 from drake_locomotion.scenario import Robot
 from drake_locomotion.terrain import TerrainModel
-
-
-def _rotate(yaw: float, v) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
 
 
 def feet_of_clock(clock: StepClock, foothold, t_in_step: float, dt: float, robot: Robot,
@@ -37,7 +32,7 @@ def feet_of_clock(clock: StepClock, foothold, t_in_step: float, dt: float, robot
 
     feet = np.zeros((4, 3))
     (front, hind), d = pair_of_step(clock.support, clock.parity, robot)
-    offset = _rotate(clock.heading, d)
+    offset = rotate_xy(clock.heading, d)
     here = np.asarray(foothold if foothold is not None else clock.previous_foothold, dtype=float)
     feet[front] = on_ground(here[:2] + offset)
     feet[hind] = on_ground(here[:2] - offset)
@@ -48,8 +43,8 @@ def feet_of_clock(clock: StepClock, foothold, t_in_step: float, dt: float, robot
     duration = max(clock.stance_samples + clock.aerial_samples, 1) * dt
     s = float(np.clip(t_in_step / duration, 0.0, 1.0))
     for leg_prev, leg_next, sign in ((pf, nf, 1.0), (ph, nh, -1.0)):
-        start = on_ground(prev[:2] + sign * _rotate(clock.heading, dp))
-        end = on_ground(nxt[:2] + sign * _rotate(clock.heading, dn))
+        start = on_ground(prev[:2] + sign * rotate_xy(clock.heading, dp))
+        end = on_ground(nxt[:2] + sign * rotate_xy(clock.heading, dn))
         if leg_prev == leg_next:
             feet[leg_prev] = swing_point(start, end, s, swing_height, terrain.height)
         else:  # a trot/pace change: the legs of the pairs differ; both land directly
