@@ -30,9 +30,9 @@ ROOT = Path(__file__).resolve().parents[1]
 # MPC solver configurations by name: the mpc.solver section they set.
 CONFIGS = {
     # The scenario default: up to 5 SQP iterations on Clarabel.
-    "sqp": {"name": "sqp", "options": {"max_iterations": 5, "tolerance": 1e-4}},
+    "sqp": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4}},
     # Two SQP iterations per period, looser QPs.
-    "sqp_fast": {"name": "sqp", "options": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6}},
+    "sqp_fast": {"name": "sqp", "sqp": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6}},
     "snopt": {"name": "snopt", "options": {}},
     "ipopt": {"name": "ipopt", "options": {"tol": 1e-4, "acceptable_tol": 1e-3}},
 }

@@ -180,13 +180,56 @@ class CostWeights:
 
 
 @dataclass
+class SqpOptions:
+    """Options of this package's SQP (`planning/sqp.py`): exact-curvature sequential
+    quadratic programming on a sparse QP solver kept alive between iterations."""
+
+    # Largest number of SQP iterations per solve [-].
+    max_iterations: int = 60
+    # Converged when the undamped QP step's infinity norm is below this, relative to
+    # 1 + ||z||∞ [-] ...
+    tolerance: float = 1e-6
+    # ... or when the scaled KKT residual (stationarity and complementarity) is below
+    # this [-] ...
+    kkt_tolerance: float = 1e-6
+    # ... and, in both cases, every row is violated by at most this [-].
+    feasibility_tolerance: float = 1e-7
+    # QP solver: piqp (sparse proximal interior point, warm-started) or clarabel
+    # (interior point); the other one is the retry when a QP fails numerically.
+    qp_solver: str = "clarabel"
+    # Tolerance handed to the QP solver (PIQP's eps_abs and eps_rel, Clarabel's gap and
+    # feasibility tolerances) [-].
+    qp_tolerance: float = 1e-8
+    # Diagonal regularization δ of the QP Hessian [-].
+    regularization: float = 1e-6
+    # Constraint curvature in the QP: augmented (exact Lagrangian Hessian, made convex
+    # by σ JᵀJ on the equality rows and checked, falling back to projected), projected
+    # (PSD part of each row's term) or gauss_newton (the cost's Hessian alone).
+    hessian: str = "augmented"
+    # σ of the augmented Hessian [-].
+    augmentation: float = 100.0
+    # When a QP's linearized rows are infeasible, it is solved again in elastic mode:
+    # the inequality rows get slacks at this ℓ1 price, the equality rows stay hard [-].
+    elastic_weight: float = 1e4
+    # Real-time iteration: run max_iterations iterations from the warm start and accept
+    # the iterate when every row holds within real_time_tolerance (no convergence test).
+    real_time: bool = False
+    # Largest row violation a real-time iterate may have to be accepted [-].
+    real_time_tolerance: float = 1e-3
+    # Print one line per iteration.
+    verbose: bool = False
+
+
+@dataclass
 class Solver:
     """The nonlinear programming solver; the solver is data."""
 
-    # sqp (this package's SQP on Drake's QP solvers, exact curvature), snopt or ipopt.
+    # sqp (this package's SQP, exact curvature), snopt or ipopt (Drake's).
     name: str = "sqp"
-    # Options handed to the solver as Drake SolverOptions (for sqp, its own options:
-    # max_iterations, tolerance, qp_solver).
+    # The sqp solver's options (used when name is sqp).
+    sqp: SqpOptions = field(default_factory=SqpOptions)
+    # Options handed to snopt or ipopt as Drake SolverOptions, over the defaults in
+    # planning/solve.py (used when name is snopt or ipopt).
     options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(
         default_factory=dict
     )
@@ -218,9 +261,11 @@ class Mpc:
 
     # Horizon length in steps [-] (the paper: 3).
     horizon_steps: int = 3
-    # The MPC's own solver; same names as the long-term solver. For sqp, options not
-    # given here default to reactive.mpc.MPC_SQP_OPTIONS (a few iterations per period).
-    solver: Solver = field(default_factory=Solver)
+    # The MPC's own solver; same names as the long-term solver. Its sqp defaults stop
+    # after a few iterations per control period, at a looser step tolerance.
+    solver: Solver = field(
+        default_factory=lambda: Solver(sqp=SqpOptions(max_iterations=5, tolerance=1e-4))
+    )
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
     # A solve stopped at its iteration limit is used if no row is violated by more than
@@ -484,29 +529,21 @@ def load_scenario(
     return scenario
 
 
-def _validate_solver_options(where: str, solver: Solver) -> None:
-    """The sqp solver's options are this package's: check names and kinds here, so a
-    typo is a bad scenario, not a failure at solve time."""
-    if solver.name != "sqp":
-        return
-    from drake_locomotion.planning.sqp import DEFAULTS, HESSIAN_MODES, QP_SOLVERS
+SQP_QP_SOLVERS = ("piqp", "clarabel")
+SQP_HESSIAN_MODES = ("augmented", "projected", "gauss_newton")
 
-    for key, value in solver.options.items():
-        _require(key in DEFAULTS, f"{where}.options.{key}: unknown sqp option (known: {', '.join(DEFAULTS)})")
-        default = DEFAULTS[key]
-        if isinstance(default, bool):
-            _require(isinstance(value, bool), f"{where}.options.{key}: expected true or false, got {value!r}")
-        elif isinstance(default, (int, float)):
-            _require(
-                isinstance(value, (int, float)) and not isinstance(value, bool) and value >= 0,
-                f"{where}.options.{key}: expected a non-negative number, got {value!r}",
-            )
-        else:
-            _require(isinstance(value, str), f"{where}.options.{key}: expected a string, got {value!r}")
-    qp = solver.options.get("qp_solver", DEFAULTS["qp_solver"])
-    _require(qp in QP_SOLVERS, f"{where}.options.qp_solver: unknown QP solver '{qp}' (expected one of {', '.join(QP_SOLVERS)})")
-    mode = solver.options.get("hessian", DEFAULTS["hessian"])
-    _require(mode in HESSIAN_MODES, f"{where}.options.hessian: unknown mode '{mode}' (expected one of {', '.join(HESSIAN_MODES)})")
+
+def _validate_sqp_options(where: str, o: SqpOptions) -> None:
+    """The sqp options' kinds are checked by the schema; their ranges and names here."""
+    for name in ("tolerance", "kkt_tolerance", "feasibility_tolerance", "qp_tolerance", "real_time_tolerance"):
+        value = getattr(o, name)
+        _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")
+    for name in ("regularization", "augmentation", "elastic_weight"):
+        value = getattr(o, name)
+        _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
+    _require(1 <= o.max_iterations <= 10000, f"{where}.sqp.max_iterations: must lie in [1, 10000], got {o.max_iterations}")
+    _require(o.qp_solver in SQP_QP_SOLVERS, f"{where}.sqp.qp_solver: unknown QP solver '{o.qp_solver}' (expected one of {', '.join(SQP_QP_SOLVERS)})")
+    _require(o.hessian in SQP_HESSIAN_MODES, f"{where}.sqp.hessian: unknown mode '{o.hessian}' (expected one of {', '.join(SQP_HESSIAN_MODES)})")
 
 
 def _require(condition: bool, message: str) -> None:
@@ -581,7 +618,7 @@ def validate_scenario(s: Scenario) -> None:
             f"mpc.solver.{name}: unknown solver '{s.mpc.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
         )
     for where, solver in (("solver", s.solver), ("mpc.solver", s.mpc.solver)):
-        _validate_solver_options(where, solver)
+        _validate_sqp_options(where, solver.sqp)
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
         _require(ob.kind in OBSTACLE_KINDS, f"{p}.kind: unknown obstacle '{ob.kind}' (expected vertical or horizontal)")

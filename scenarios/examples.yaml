@@ -64,7 +64,7 @@ OneOfEverything:
     com_height: 50.0
   solver:
     name: sqp
-    options: {max_iterations: 60, tolerance: 1.0e-6, feasibility_tolerance: 1.0e-7, qp_solver: clarabel, qp_tolerance: 1.0e-8, regularization: 1.0e-6, hessian: augmented, augmentation: 100.0, verbose: false}
+    sqp: {max_iterations: 60, tolerance: 1.0e-6, kkt_tolerance: 1.0e-6, feasibility_tolerance: 1.0e-7, qp_solver: clarabel, qp_tolerance: 1.0e-8, regularization: 1.0e-6, hessian: augmented, augmentation: 100.0, elastic_weight: 1.0e+4, real_time: false, real_time_tolerance: 1.0e-3, verbose: false}
   planner:
     sample_interval: 0.05
   vector_field:
@@ -73,7 +73,7 @@ OneOfEverything:
     convergence_distance: 0.3
   mpc:
     horizon_steps: 3
-    solver: {name: sqp, options: {max_iterations: 5, tolerance: 1.0e-4}}
+    solver: {name: sqp, sqp: {max_iterations: 5, tolerance: 1.0e-4}}
     max_consecutive_failures: 3
     accept_violation: 1.0e-3
     terminal_weight: 2.0

@@ -88,7 +88,7 @@ BAD_INPUTS = {
     ),
     # The sqp options are data too: an unknown one is bad input, not a crash.
     "unknown_sqp_option": (
-        WALK + "  solver: {name: sqp, options: {max_iteratons: 5}}\n",
+        WALK + "  solver: {name: sqp, sqp: {max_iteratons: 5}}\n",
         [],
         ["bad.yaml", "max_iteratons"],
     ),
@@ -185,16 +185,22 @@ def test_good_run_writes_the_summary_json(tmp_path):
 def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     # YAML 1.1 (PyYAML's default) reads 1e-6 as a string; the loader reads it as 1e-6.
     path = tmp_path / "s.yaml"
-    path.write_text("s:\n  solver: {name: sqp, options: {qp_tolerance: 1e-6}}\n  planner: {sample_interval: 5e-2}\n")
+    path.write_text("s:\n  solver: {name: sqp, sqp: {qp_tolerance: 1e-6}}\n  planner: {sample_interval: 5e-2}\n")
     scenario = load_scenario(path)
-    assert scenario.solver.options["qp_tolerance"] == 1e-6
+    assert scenario.solver.sqp.qp_tolerance == 1e-6
     assert scenario.planner.sample_interval == 0.05
 
 
-def test_naming_another_solver_drops_the_old_solvers_options():
-    # OneOfEverything sets sqp options; IPOPT must not receive them.
-    scenario = load_scenario(SCENARIOS / "examples.yaml", "OneOfEverything", solver_name="ipopt")
-    assert scenario.solver.name == "ipopt"
+def test_naming_another_solver_drops_the_old_solvers_options(tmp_path):
+    # IPOPT options in the file must not reach SNOPT when --solver names SNOPT.
+    path = tmp_path / "s.yaml"
+    path.write_text("s:\n  solver: {name: ipopt, options: {tol: 1.0e-7}}\n")
+    scenario = load_scenario(path, solver_name="snopt")
+    assert scenario.solver.name == "snopt"
     assert scenario.solver.options == {}
-    same = load_scenario(SCENARIOS / "examples.yaml", "OneOfEverything", solver_name="sqp")
-    assert same.solver.options["max_iterations"] == 60
+    same = load_scenario(path, solver_name="ipopt")
+    assert same.solver.options["tol"] == 1e-7
+    # The sqp options are typed and stay with sqp.
+    full = load_scenario(SCENARIOS / "examples.yaml", "OneOfEverything")
+    assert full.solver.sqp.max_iterations == 60
+    assert full.mpc.solver.sqp.max_iterations == 5

@@ -8,6 +8,7 @@ that the scenario may override), and to `SqpSolver` for sqp.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -75,7 +76,7 @@ def solve(form: Formulation, config: Solver, initial_guess: np.ndarray | None = 
     if config.name == "sqp":
         sqp = form.sqp_solver()
         t0 = time.perf_counter()
-        out = sqp.solve(z0, dict(config.options))
+        out = sqp.solve(z0, dataclasses.asdict(config.sqp))
         elapsed = time.perf_counter() - t0
         return SolveResult(
             solver="sqp",

@@ -38,7 +38,7 @@ from pydrake.solvers import (
     SolverOptions,
 )
 
-QP_SOLVERS = ("clarabel", "osqp")
+QP_SOLVERS = ("clarabel", "osqp", "piqp")
 HESSIAN_MODES = ("augmented", "projected", "gauss_newton")
 
 DEFAULTS = {
@@ -66,6 +66,9 @@ DEFAULTS = {
     "elastic_weight": 1e4,
     # Print one line per iteration.
     "verbose": False,
+    "kkt_tolerance": 1e-6,
+    "real_time": False,
+    "real_time_tolerance": 1e-3,
 }
 
 

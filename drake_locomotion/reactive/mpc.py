@@ -37,12 +37,8 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.scenario import Scenario, Solver
+from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
-
-# Options of the MPC's sqp solver unless the scenario sets them: a few iterations per
-# control period, stopping at a looser step tolerance than the long-term plan's.
-MPC_SQP_OPTIONS = {"max_iterations": 5, "tolerance": 1e-4}
 
 
 @dataclass(frozen=True)
@@ -124,9 +120,7 @@ class Mpc:
         # Every obstacle, including those unknown to the long-term planner.
         self.obstacles = list(scenario.obstacles)
         self._cache: dict = {}
-        config = scenario.mpc.solver
-        options = {**MPC_SQP_OPTIONS, **config.options} if config.name == "sqp" else dict(config.options)
-        self.solver = Solver(name=config.name, options=options)
+        self.solver = scenario.mpc.solver
         self.reset(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
