@@ -31,8 +31,14 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = {
     # The scenario default: up to 5 SQP iterations on Clarabel.
     "sqp": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4}},
-    # Two SQP iterations per period, looser QPs.
-    "sqp_fast": {"name": "sqp", "sqp": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6}},
+    # Real-time iteration: one or two SQP iterations per period, the iterate applied
+    # when every row holds within real_time_tolerance.
+    "rti1": {"name": "sqp", "sqp": {"max_iterations": 1, "real_time": True, "hessian": "projected"}},
+    "rti2": {"name": "sqp", "sqp": {"max_iterations": 2, "real_time": True, "hessian": "projected"}},
+    # The converged mode with the convex-by-construction Hessian.
+    "sqp_projected": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4, "hessian": "projected"}},
+    # The converged mode on Clarabel instead of PIQP.
+    "sqp_clarabel": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4, "qp_solver": "clarabel"}},
     "snopt": {"name": "snopt", "options": {}},
     "ipopt": {"name": "ipopt", "options": {"tol": 1e-4, "acceptable_tol": 1e-3}},
 }
@@ -66,7 +72,7 @@ def bench(scenario_file: str, config_name: str) -> dict:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--configs", default="sqp,sqp_fast,snopt,ipopt", help=f"comma-separated, from {', '.join(CONFIGS)}")
+    parser.add_argument("--configs", default="sqp,rti1,rti2,snopt,ipopt", help=f"comma-separated, from {', '.join(CONFIGS)}")
     parser.add_argument("--scenarios", default="walk_flat,push_recovery", help="comma-separated scenario file stems")
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
     args = parser.parse_args(argv)

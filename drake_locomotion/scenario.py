@@ -196,7 +196,7 @@ class SqpOptions:
     feasibility_tolerance: float = 1e-7
     # QP solver: piqp (sparse proximal interior point, warm-started) or clarabel
     # (interior point); the other one is the retry when a QP fails numerically.
-    qp_solver: str = "clarabel"
+    qp_solver: str = "piqp"
     # Tolerance handed to the QP solver (PIQP's eps_abs and eps_rel, Clarabel's gap and
     # feasibility tolerances) [-].
     qp_tolerance: float = 1e-8

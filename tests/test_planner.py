@@ -415,30 +415,6 @@ def walk_flat_form(request):
     return build_program(spec)
 
 
-def test_sqp_quadratic_rows_jacobian_vs_central_differences(walk_flat_form):
-    from drake_locomotion.planning.sqp import SqpSolver
-
-    prog = walk_flat_form.prog
-    quad = SqpSolver(prog).quad
-    n = prog.num_vars()
-    rng = np.random.default_rng(8)
-    z = rng.normal(size=n)
-    rows, cols, vals = quad.jacobian(z)
-    J = np.zeros((quad.m, n))
-    np.add.at(J, (rows, cols), vals)
-    h = 1e-6
-    J_fd = np.empty_like(J)
-    for i in range(n):
-        e = np.zeros(n)
-        e[i] = h
-        J_fd[:, i] = (quad.values(z + e) - quad.values(z - e)) / (2 * h)
-    np.testing.assert_allclose(J, J_fd, rtol=1e-6, atol=1e-7)
-    assert np.count_nonzero(J) > quad.m  # not trivially zero
-    # The vectorized values are Drake's own evaluations of the rows.
-    drake = np.array([_eval(prog, b, z) for b in quad.bindings])
-    np.testing.assert_allclose(quad.values(z), drake, rtol=1e-12, atol=1e-12)
-
-
 def test_moment_rows_are_mu_minus_r_cross_specific_force(walk_flat_form):
     form = walk_flat_form
     prog, x = form.prog, form.x

@@ -45,6 +45,25 @@ def velocity_cost_coefficients(spec, k: int):
     return 2 * T * W, -2 * T * W @ ref, T * ref @ W @ ref
 
 
+def velocity_cost_all(spec):
+    """`velocity_cost_coefficients` for every knot at once: Q (N, 3, 3), b (N, 3),
+    c (N,) (the MPC's update of Eq. 4 at every control period)."""
+    T = spec.schedule.dt
+    N = len(spec.reference_velocity)
+    steps = np.asarray(spec.schedule.last_step_of_sample[:N], dtype=int)
+    W_step = np.array([velocity_tracking_hessian(spec, int(k)) for k in _first_knot_of_each(steps)])
+    W = W_step[np.unique(steps, return_inverse=True)[1]]
+    ref = np.asarray(spec.reference_velocity, dtype=float)
+    Wr = np.einsum("kij,kj->ki", W, ref)
+    return 2 * T * W, -2 * T * Wr, T * np.einsum("ki,ki->k", ref, Wr)
+
+
+def _first_knot_of_each(steps: np.ndarray) -> np.ndarray:
+    """The first index of each distinct value of `steps`, in sorted order of values."""
+    _values, first = np.unique(steps, return_index=True)
+    return first
+
+
 def add_terminal_cost(prog: MathematicalProgram, x, spec):
     """MPC only (beyond the paper): ω_F ||c_N,xy - c̃_xy||², pulling the end of the
     horizon toward the long-term path's point one horizon ahead of the CoM's projection,

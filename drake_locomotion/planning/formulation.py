@@ -83,6 +83,7 @@ class Formulation:
     bindings: dict = field(default_factory=dict)
 
     _sqp: object = None
+    _decision_variables: np.ndarray | None = None
 
     def sqp_solver(self):
         """The SqpSolver of this program, compiled once and reused across solves."""
@@ -91,6 +92,13 @@ class Formulation:
 
             self._sqp = SqpSolver(self.prog)
         return self._sqp
+
+    @property
+    def decision_variables(self) -> np.ndarray:
+        """The program's decision variables, read from Drake once."""
+        if self._decision_variables is None:
+            self._decision_variables = self.prog.decision_variables()
+        return self._decision_variables
 
     @property
     def num_constraint_rows(self) -> int:
@@ -171,8 +179,9 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     if spec.fixed_first_foothold is not None:
         p = np.asarray(spec.fixed_first_foothold, dtype=float)
         b["fixed_foothold_eq11"][0].evaluator().set_bounds(p, p)
+    Q, lin, const = J.velocity_cost_all(spec)
     for k, binding in enumerate(b["velocity_eq4"]):
-        binding.evaluator().UpdateCoefficients(*J.velocity_cost_coefficients(spec, k), is_convex=True)
+        binding.evaluator().UpdateCoefficients(Q[k], lin[k], const[k], is_convex=True)
     if b["terminal"]:
         b["terminal"][0].evaluator().UpdateCoefficients(*J.terminal_cost_coefficients(spec), is_convex=True)
     form.spec = spec
@@ -201,8 +210,9 @@ def initial_guess(form: Formulation) -> np.ndarray:
         a = guess_accelerations(spec)
     p = np.asarray(spec.guess_footholds, dtype=float)
     mu = np.zeros((len(x.moment_intervals), 3))
-    for i, (k, j) in enumerate(x.moment_intervals):
-        mu[i] = moment_per_mass(c[k] - p[j], a[k])
+    if x.moment_intervals:
+        ks, js = np.asarray(x.moment_intervals, dtype=int).T
+        mu = moment_per_mass(c[ks] - p[js], a[ks])
     assert a.shape == (N, 3)
     return np.concatenate([c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel()])
 

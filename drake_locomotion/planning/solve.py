@@ -8,7 +8,6 @@ that the scenario may override), and to `SqpSolver` for sqp.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -72,11 +71,11 @@ def solve(form: Formulation, config: Solver, initial_guess: np.ndarray | None = 
     """Solves `form.prog` with the solver `config` names, from `initial_guess` (or the
     program's own initial guess)."""
     prog = form.prog
-    z0 = prog.GetInitialGuess(prog.decision_variables()) if initial_guess is None else initial_guess
+    z0 = prog.GetInitialGuess(form.decision_variables) if initial_guess is None else initial_guess
     if config.name == "sqp":
         sqp = form.sqp_solver()
         t0 = time.perf_counter()
-        out = sqp.solve(z0, dataclasses.asdict(config.sqp))
+        out = sqp.solve(z0, config.sqp)
         elapsed = time.perf_counter() - t0
         return SolveResult(
             solver="sqp",

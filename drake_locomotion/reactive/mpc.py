@@ -12,8 +12,10 @@ in contact stays fixed (Eq. 11 across solves): it is chosen by the solve at the 
 first sample and held from then on.
 
 Programs are built once per horizon structure (the split of the horizon into steps,
-which changes with the sample within the step) and cached; between solves only the
-numbers change (`formulation.update_program`). Warm start: the previous solution shifted
+which changes with the sample within the step), all of them when the MPC starts tracking
+a plan (`prebuild`), so that no control period pays for a build; between solves only the
+numbers change (`formulation.update_program`, then the SQP re-reads just the bindings
+that moved, `UPDATED_FAMILIES`). Warm start: the previous solution shifted
 by one period, and for steps it did not cover, the long-term footholds at the matching
 reference time (the time at the CoM's projection onto the long-term path), as the paper
 warm-starts from the long-term footholds.
@@ -55,6 +57,9 @@ class MpcState:
     previous_foothold: np.ndarray | None = None
     # The last successful solution, for the warm start and as a fallback.
     last: MpcSolution | None = None
+    # The last iterate when it is newer than `last` (a real-time iterate that was not
+    # applied), for the warm start only.
+    iterate: MpcSolution | None = None
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
@@ -110,6 +115,29 @@ class MpcSolution:
     clock: StepClock | None = None
 
 
+# The families `formulation.update_program` writes between MPC solves; the SQP's QP path
+# re-reads only these.
+UPDATED_FAMILIES = ("initial_state", "step_length_eq10", "fixed_foothold_eq11", "velocity_eq4", "terminal")
+
+
+def _flatten(bindings):
+    for b in bindings:
+        if isinstance(b, (list, tuple)):
+            yield from _flatten(b)
+        else:
+            yield b
+
+
+def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
+    """The plan's (piecewise-constant) CoM acceleration at each time of `t`, zero
+    after its end (as `Plan.sample`), vectorized [m/s²]."""
+    rel = np.asarray(t, dtype=float) - plan.times[0]
+    k = np.clip(np.floor(rel / plan.dt).astype(int), 0, plan.num_samples - 1)
+    acc = plan.com_acceleration[k].copy()
+    acc[rel >= plan.times[-1] - plan.times[0]] = 0.0
+    return acc
+
+
 class Mpc:
     """Receding-horizon point-mass program, tracking the vector field."""
 
@@ -121,13 +149,48 @@ class Mpc:
         self.obstacles = list(scenario.obstacles)
         self._cache: dict = {}
         self.solver = scenario.mpc.solver
-        self.reset(long_term)
+        self._set_plan(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
+        self.prebuild()
 
     def reset(self, long_term: Plan) -> None:
         """Tracks a new long-term plan (after a re-plan); cached programs are dropped
-        since the headings may have changed."""
+        since the headings may have changed, and the new plan's are built."""
+        self._set_plan(long_term)
+        self.prebuild()
+
+    def prebuild(self) -> int:
+        """Builds the program (and its QP structure) of every horizon structure the
+        plan can visit: each sample of each step, from the first step to a horizon past
+        the plan's last one, from the plan's own state there. Returns how many."""
+        S = len(self.plan.footholds)
+        state0 = self.initial_state()
+        for j in range(S + self.scenario.mpc.horizon_steps + 1):
+            n_st, n_ae, *_ = self._step_layout(j)
+            for s in range(n_st + n_ae):
+                k = int(np.flatnonzero(self.plan.step_of_sample == j)[0]) if j < S else self.plan.num_samples
+                tau = min(self.plan.duration, (k + s) * self.dt)
+                c0, v0, _ = self.plan.sample(tau)
+                previous = self.plan.footholds[j - 1] if 0 < j <= S else (state0.previous_foothold if j == 0 else self.plan.footholds[-1])
+                state = replace(state0, step=j, sample_in_step=s, foothold=self.plan.footholds[min(j, S - 1)].copy(), previous_foothold=np.asarray(previous, dtype=float))
+                steps = self._horizon_steps(state)
+                fixed = state.foothold if s > 0 else None
+                spec = self._spec(state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed)
+                key = self._key(steps, fixed, spec)
+                if key not in self._cache:
+                    form = build_program(spec)
+                    if self.solver.name == "sqp":
+                        # One iteration sets up the QP solver objects of this structure.
+                        prime = replace(self.solver.sqp, max_iterations=1)
+                        form.sqp_solver().solve(form.prog.GetInitialGuess(form.prog.decision_variables()), prime)
+                    self._cache[key] = form
+        return len(self._cache)
+
+    def _key(self, steps, fixed, spec):
+        return (tuple(steps), fixed is not None, spec.previous_foothold is not None, self._regions(spec))
+
+    def _set_plan(self, long_term: Plan) -> None:
         self.plan = long_term
         self._cache.clear()
         sos = long_term.step_of_sample
@@ -207,33 +270,39 @@ class Mpc:
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
         if halt:
             spec.terminal_position = c0[:2].copy()
-        key = (tuple(steps), fixed is not None, spec.previous_foothold is not None, self._regions(spec))
+        key = self._key(steps, fixed, spec)
         form = self._cache.get(key)
-        if form is None:
+        if form is None:  # a structure the plan did not foresee (a step terrain region)
             form = build_program(spec)
             self._cache[key] = form
         else:
             update_program(form, spec)
+            if self.solver.name == "sqp":
+                form.sqp_solver().refresh(list(_flatten(form.bindings[f] for f in UPDATED_FAMILIES)))
         result = solve(form, self.solver)
+        self._last_info = result.info
         elapsed = time.perf_counter() - t0
-        # A solve that stops at its iteration limit is used when its QPs succeeded and
-        # its equality rows (dynamics, initial state, moment, support line, footholds)
-        # hold: after a hard push the inequality rows (CoP box, leg length, ...) may
-        # not all be satisfiable from the measured state, and the best compromise that
-        # the SQP reached (with elastic QP steps) is applied, reported as "relaxed".
+        # Only physical solutions are applied: a converged solve, or one stopped at its
+        # iteration limit whose every row (equalities and inequalities: contact,
+        # friction, leg, CoP box, obstacles) holds within accept_violation.
         tol = self.scenario.mpc.accept_violation
         info = result.info
-        relaxed = not result.success and info.get("max_violation", np.inf) > tol
+        relaxed = not result.success
         ok = result.success or (
-            result.status.startswith("iteration limit")
-            and info.get("max_equality_violation", np.inf) <= tol
+            result.status.startswith("iteration limit") and info.get("max_violation", np.inf) <= tol
         )
+        if not ok and result.status.startswith("iteration limit") and info.get("elastic_steps", 1) == 0:
+            # Not applied, but carried: the next period's warm start continues from this
+            # iterate (real-time iteration), not from an older solution.
+            carried = solution_vector_to_plan(form, result.z, {"status": result.status})
+            carried.times = carried.times + t
+            state = replace(state, iterate=MpcSolution(False, result.status, elapsed, carried.com_acceleration[0].copy(), carried, None, bool(carried.step_of_sample[0] >= 0), state.step, state.step, time=t))
         if ok:
             horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
             horizon.times = horizon.times + t
             solution = MpcSolution(
                 success=True,
-                status=("relaxed: " if relaxed else "") + result.status,
+                status=("within accept_violation: " if relaxed else "") + result.status,
                 solve_time_s=elapsed,
                 acceleration=horizon.com_acceleration[0].copy(),
                 horizon=horizon,
@@ -263,12 +332,12 @@ class Mpc:
         # Accelerations integrated from the measured state, so the guess satisfies the
         # dynamics rows; stance/aerial as the schedule says.
         times = np.arange(N) * self.dt
-        last = state.last
+        last = state.iterate if state.iterate is not None else state.last
         offset = c0 - self.plan.sample(tau)[0]
         if last is not None:
-            acc = np.array([last.horizon.sample(last.time + self.dt + ti + 0.5 * self.dt)[2] for ti in times])
+            acc = _accelerations_at(last.horizon, last.time + self.dt + times + 0.5 * self.dt)
         else:
-            acc = np.array([self.plan.sample(tau + ti + 0.5 * self.dt)[2] for ti in times])
+            acc = _accelerations_at(self.plan, tau + times + 0.5 * self.dt)
         acc[~schedule.stance] = GRAVITY
         stance_acc = acc[schedule.stance]
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
@@ -346,11 +415,13 @@ class Mpc:
             k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
             in_stance = bool(horizon.step_of_sample[k] >= 0)
         else:
-            # Nothing to follow: brake the CoM within the friction pyramid and hold the
-            # nominal height over the current foothold.
-            acceleration = self._braking_acceleration(com_velocity)
+            # Nothing to follow. The contact schedule still holds: in flight no force
+            # (c̈ = g); in stance brake the CoM within the friction pyramid, holding the
+            # height.
+            n_st, _n_ae, *_ = self._step_layout(state.step)
+            in_stance = state.sample_in_step < n_st
+            acceleration = self._braking_acceleration(com_velocity) if in_stance else GRAVITY.copy()
             horizon = last.horizon if last is not None else self.plan
-            in_stance = True
         return MpcSolution(
             success=False,
             status=status,
@@ -388,7 +459,7 @@ class Mpc:
         holding the height (zero without a measured velocity) [m/s²]."""
         if com_velocity is None:
             return np.zeros(3)
-        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * 9.81
+        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * float(-GRAVITY[2])
         a = np.zeros(3)
         a[:2] = np.clip(-2.0 * np.asarray(com_velocity, dtype=float)[:2], -limit, limit)
         return a
@@ -415,6 +486,7 @@ class Mpc:
             foothold=foothold,
             previous_foothold=previous,
             last=solution if ok else state.last,
+            iterate=None if ok else state.iterate,
             consecutive_failures=0 if ok else state.consecutive_failures + 1,
             total_failures=state.total_failures + (0 if ok else 1),
         )

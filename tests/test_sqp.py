@@ -1,0 +1,229 @@
+"""The SQP and its QP path: same plans on either QP solver and as SNOPT, updates that
+re-read only what changed, and failures reported with their reason."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.planning.check import is_feasible
+from drake_locomotion.planning.formulation import build_program, update_program
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.sqp import QpStructure, SqpSolver, _positive_definite
+from drake_locomotion.reactive.mpc import UPDATED_FAMILIES, Mpc, _flatten
+from drake_locomotion.scenario import SqpOptions, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def _plan(name: str, text: str = "{}"):
+    return plan_long_term(load_scenario(SCENARIOS / f"{name}.yaml", scenario_text=text))
+
+
+@pytest.mark.parametrize("name", ["walk_flat", "jump_slope", "obstacle_target"])
+def test_piqp_and_clarabel_reach_the_same_plan(name):
+    a = _plan(name, "{solver: {sqp: {qp_solver: piqp}}}")
+    b = _plan(name, "{solver: {sqp: {qp_solver: clarabel}}}")
+    for r in (a, b):
+        assert r.success, r.result.status
+        assert is_feasible(r.violations)
+    np.testing.assert_allclose(a.result.cost, b.result.cost, rtol=1e-6)
+    np.testing.assert_allclose(a.plan.com_position, b.plan.com_position, atol=1e-4)
+    np.testing.assert_allclose(a.plan.footholds, b.plan.footholds, atol=1e-4)
+
+
+def test_sqp_reaches_snopts_optimum_on_the_walk():
+    sqp = _plan("walk_flat")
+    snopt = _plan("walk_flat", "{solver: {name: snopt}}")
+    assert sqp.success and snopt.success
+    np.testing.assert_allclose(sqp.result.cost, snopt.result.cost, rtol=1e-5)
+    np.testing.assert_allclose(sqp.plan.footholds, snopt.plan.footholds, atol=2e-3)
+
+
+def test_partial_refresh_reads_the_same_numbers_as_a_fresh_structure():
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    state = mpc.initial_state()
+    for i in range(3):  # moves the MPC off its prebuilt numbers
+        tau = i * mpc.dt
+        c, v, _ = plan.sample(tau)
+        state, _sol = mpc.solve(
+            state, c + [0.01, -0.02, 0.0], v, np.tile(v, (mpc.horizon_samples, 1)), tau, t=tau
+        )
+    form = next(iter(mpc._cache.values()))
+    spec = form.spec
+    shifted = type(spec)(
+        **{
+            **spec.__dict__,
+            "initial_velocity": spec.initial_velocity + [0.1, 0.05, 0.0],
+            "reference_velocity": spec.reference_velocity * 1.3,
+        }
+    )
+    update_program(form, shifted)
+    sqp = form.sqp_solver()
+    sqp.refresh(list(_flatten(form.bindings[f] for f in UPDATED_FAMILIES)))
+    fresh = QpStructure(form.prog)
+    S = sqp.structure
+    np.testing.assert_array_equal(S.q, fresh.q)
+    np.testing.assert_array_equal(S.P.toarray(), fresh.P.toarray())
+    np.testing.assert_array_equal(S.A_lin.toarray(), fresh.A_lin.toarray())
+    for name in ("lin_lb", "lin_ub", "xl", "xu", "box_eq_vals"):
+        np.testing.assert_array_equal(getattr(S, name), getattr(fresh, name))
+
+
+def test_mpc_builds_every_structure_before_the_first_solve():
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    built = len(mpc._cache)
+    state = mpc.initial_state()
+    for i in range(plan.num_samples + mpc.horizon_samples):
+        tau = min(i * mpc.dt, plan.duration)
+        c, v, _ = plan.sample(tau)
+        state, sol = mpc.solve(state, c, v, np.tile(v, (mpc.horizon_samples, 1)), tau, t=i * mpc.dt)
+        assert sol.success, (i, sol.status)
+    assert len(mpc._cache) == built
+
+
+def test_real_time_iterations_apply_the_converged_control():
+    """Along the plan, two real-time iterations per period (the iterate carried over)
+    apply the converged mode's acceleration within 0.05 m/s² (1 % of g)."""
+    controls = {}
+    for mode, text in {
+        "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7}}}}",
+        "rti": "{mpc: {solver: {sqp: {max_iterations: 2, real_time: true, hessian: projected}}}}",
+    }.items():
+        scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
+        plan = plan_long_term(scenario).plan
+        mpc = Mpc(scenario, plan)
+        state = mpc.initial_state()
+        out = []
+        for i in range(40):
+            tau = i * mpc.dt
+            c, v, _ = plan.sample(tau)
+            # A measured state off the plan, as after a small push.
+            state, sol = mpc.solve(
+                state,
+                c + [0.0, 0.01 * np.sin(i), 0.0],
+                v,
+                np.tile(v, (mpc.horizon_samples, 1)),
+                tau,
+                t=tau,
+            )
+            assert sol.success, (mode, i, sol.status)
+            out.append(sol.acceleration)
+        controls[mode] = np.array(out)
+    np.testing.assert_allclose(controls["rti"], controls["converged"], atol=0.05)
+
+
+# -- failures, each with its reason ----------------------------------------------------
+
+
+def test_infeasible_program_fails_as_locally_infeasible():
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    prog.AddLinearConstraint(np.array([[1.0, 1.0]]), [1.0], [np.inf], x)
+    prog.AddLinearConstraint(np.array([[1.0, 1.0]]), [-np.inf], [0.0], x)
+    out = SqpSolver(prog).solve(np.zeros(2))
+    assert not out.success
+    assert "infeasible" in out.status
+    assert out.info["max_violation"] > 0.1
+
+
+def test_wrong_derivatives_stall_the_line_search():
+    """A row whose reported gradient points the wrong way: the QP's step raises the
+    merit, no step length is accepted, and the solve says so (after the retry with the
+    projected Hessian), instead of taking a vanishing step."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(1, "x")
+    prog.AddQuadraticCost(np.eye(1), np.zeros(1), x, is_convex=True)
+
+    def wrong(z):
+        if isinstance(z[0], AutoDiffXd):
+            v = z[0].value()
+            return np.array([AutoDiffXd(v, -z[0].derivatives())])
+        return np.array([z[0]])
+
+    prog.AddConstraint(wrong, [1.0], [1.0], x)
+    out = SqpSolver(prog).solve(np.array([0.0]))
+    assert not out.success
+    assert "line search stalled" in out.status
+    assert out.info["projected_hessians"] >= 1
+
+
+def test_nonconvex_cost_is_refused():
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.diag([1.0, -1.0]), np.zeros(2), x, is_convex=False)
+    prog.AddBoundingBoxConstraint(-1, 1, x)
+    out = SqpSolver(prog).solve(np.zeros(2))
+    assert not out.success
+    assert "not positive semidefinite" in out.status
+
+
+def test_definiteness_check_agrees_with_the_eigenvalues():
+    """The sparse LDLᵀ check on the MPC's actual Hessian pattern, with the multipliers
+    scaled until the exact curvature makes it indefinite."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    form = build_program(plan_long_term(scenario).spec)
+    S = SqpSolver(form.prog).structure
+    z = form.prog.GetInitialGuess(form.prog.decision_variables())
+    _g, _jac, grads, G_gen = S.evaluate(z)
+    rng = np.random.default_rng(0)
+    nu = rng.normal(size=S.quad.m)
+    for scale in (0.0, 1.0, 30.0, 1000.0):
+        data = S.hessian_data("augmented", scale * nu, np.zeros(S.m_gen), grads, G_gen, 100.0, 1e-6)
+        U = S.H.matrix(data).toarray()
+        full = np.triu(U) + np.triu(U, 1).T
+        expected = np.linalg.eigvalsh(full).min() > 0
+        assert S.is_positive_definite(data) == expected, scale
+    assert not _positive_definite(S.H.matrix(-data).tocsc())
+
+
+def test_options_accept_the_dataclass_and_reject_unknown_names():
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(1, "x")
+    prog.AddQuadraticCost(np.eye(1), -np.ones(1), x, is_convex=True)
+    solver = SqpSolver(prog)
+    out = solver.solve(np.zeros(1), SqpOptions(max_iterations=5))
+    assert out.success
+    np.testing.assert_allclose(out.z, [1.0], atol=1e-6)
+    with pytest.raises(ValueError, match="max_iteratons"):
+        solver.solve(np.zeros(1), {"max_iteratons": 3})
+
+
+def test_qp_path_rows_and_jacobian_vs_drake_and_central_differences():
+    """Every row of the QP path (linear, quadratic, box equalities) against Drake's own
+    evaluation, and its Jacobian, scattered through the fixed pattern, against central
+    differences."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    prog = build_program(plan_long_term(scenario).spec).prog
+    S = SqpSolver(prog).structure
+    n = prog.num_vars()
+    z = np.random.default_rng(8).normal(size=n)
+    g, jac, *_ = S.evaluate(z)
+    J = np.zeros((S.m, n))
+    np.add.at(J, (S._jac_rows, S._jac_cols), jac)
+    h = 1e-6
+    J_fd = np.empty_like(J)
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = h
+        J_fd[:, i] = (S.evaluate(z + e)[0] - S.evaluate(z - e)[0]) / (2 * h)
+    np.testing.assert_allclose(J, J_fd, rtol=1e-6, atol=1e-7)
+    assert np.count_nonzero(J) > S.m  # not trivially zero
+    drake_quad = np.array(
+        [
+            b.evaluator().Eval(z[prog.FindDecisionVariableIndices(b.variables())])[0]
+            for b in S.quad.bindings
+        ]
+    )
+    np.testing.assert_allclose(g[S.m_lin : S.m_lin + S.quad.m], drake_quad, rtol=1e-12, atol=1e-12)
+    drake_lin = np.concatenate(
+        [b.evaluator().Eval(z[prog.FindDecisionVariableIndices(b.variables())]) for b in S.linear]
+    )
+    np.testing.assert_allclose(g[: S.m_lin], drake_lin, rtol=1e-12, atol=1e-12)
