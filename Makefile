@@ -15,14 +15,17 @@ $(VENV)/.installed: pyproject.toml
 demo: $(VENV)/.installed
 	$(PY) apps/plan.py --scenario_file scenarios/walk_flat.yaml --summary_json outputs/walk_flat/summary.json
 
+# Every test, the closed-loop runs marked `slow` included (`-m "not slow"` skips them).
 test: $(VENV)/.installed
 	$(PY) -m pytest
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/plan_bench.py
 
+# ruff's lint and format checks on the whole tree (configured in pyproject.toml).
 lint: $(VENV)/.installed
-	$(VENV)/bin/ruff check drake_locomotion apps tests benchmarks
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 clean:
 	rm -rf outputs .pytest_cache

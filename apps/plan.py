@@ -22,10 +22,16 @@ from drake_locomotion.planning.plan import save_plan
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     add_scenario_arguments(parser)
-    parser.add_argument("--meshcat", action="store_true", help="keep a live Meshcat viewer open after planning")
-    parser.add_argument("--no_figures", action="store_true", help="skip the PNG figure and the HTML replay")
+    parser.add_argument(
+        "--meshcat", action="store_true", help="keep a live Meshcat viewer open after planning"
+    )
+    parser.add_argument(
+        "--no_figures", action="store_true", help="skip the PNG figure and the HTML replay"
+    )
     args = parser.parse_args(argv)
     scenario, name = scenario_from_args(args)
     out = output_dir(args, name)
@@ -33,11 +39,26 @@ def main(argv=None) -> int:
     res = plan_long_term(scenario, name=name)
     summary = plan_summary(res)
     summary["scenario"] = name
-    rows = [(k, summary[k]) for k in (
-        "solver", "success", "status", "solve_time_s", "num_variables", "num_constraints",
-        "num_steps", "duration_s", "cost", "com_height_min", "com_height_max",
-        "lateral_sway_max", "cop_offset_max", "final_position_error", "final_velocity_error",
-    )]
+    rows = [
+        (k, summary[k])
+        for k in (
+            "solver",
+            "success",
+            "status",
+            "solve_time_s",
+            "num_variables",
+            "num_constraints",
+            "num_steps",
+            "duration_s",
+            "cost",
+            "com_height_min",
+            "com_height_max",
+            "lateral_sway_max",
+            "cop_offset_max",
+            "final_position_error",
+            "final_velocity_error",
+        )
+    ]
     if summary["smallest_obstacle_clearance"] is not None:
         rows.append(("smallest_obstacle_clearance", summary["smallest_obstacle_clearance"]))
     rows += [(f"violation {family}", value) for family, value in summary["max_violation"].items()]

@@ -32,8 +32,8 @@ from drake_locomotion.cli import (
     print_table,
     scenario_from_args,
 )
-from drake_locomotion.diagram import run_reactive
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.simulation import run
 
 
 def main(argv=None) -> int:
@@ -71,35 +71,35 @@ def main(argv=None) -> int:
         meshcat = Meshcat()
         if args.meshcat:
             print(f"Meshcat is live at {meshcat.web_url()}")
-    run = run_reactive(scenario, long_term.plan, meshcat=meshcat, progress=not args.no_progress)
-    summary = run.summary()
+    result = run(scenario, long_term.plan, meshcat=meshcat, progress=not args.no_progress)
+    summary = result.summary()
     rows = [(key, value) for key, value in summary.items()]
     rows += [
-        ("replan_failures", run.replan_failures),
-        ("sim_time_s", run.sim_time_s),
-        ("wall_time_s", run.wall_time_s),
-        ("target_tolerance", run.target_tolerance),
-        ("termination", run.termination),
+        ("replan_failures", result.replan_failures),
+        ("sim_time_s", result.sim_time_s),
+        ("wall_time_s", result.wall_time_s),
+        ("target_tolerance", result.target_tolerance),
+        ("termination", result.termination),
     ]
-    if run.plant == "multibody":
+    if result.plant == "multibody":
         rows += [
-            ("max_torque_joint", f"{run.max_torque_joint} ({run.max_torque_nm:.1f} N·m)"),
-            ("min_torso_height", run.min_torso_height),
+            ("max_torque_joint", f"{result.max_torque_joint} ({result.max_torque_nm:.1f} N·m)"),
+            ("min_torso_height", result.min_torso_height),
         ]
-        if run.min_foot_obstacle_gap is not None:
-            rows.append(("min_foot_obstacle_gap", run.min_foot_obstacle_gap))
-            touched = run.foot_obstacle_contact_time_s
+        if result.min_foot_obstacle_gap is not None:
+            rows.append(("min_foot_obstacle_gap", result.min_foot_obstacle_gap))
+            touched = result.foot_obstacle_contact_time_s
             rows.append(("foot_touched_obstacle_at_s", "never" if touched is None else touched))
-    print_table(f"reactive run ({run.plant}): {name}", rows)
+    print_table(f"reactive run ({result.plant}): {name}", rows)
 
     written = {}
     if not args.no_figures:
         from drake_locomotion.visualization.figures import plot_run
         from drake_locomotion.visualization.meshcat_draw import write_static_html
 
-        written["figure"] = plot_run(run, scenario, out / "run.png")
+        written["figure"] = plot_run(result, scenario, out / "run.png")
         written["replay"] = write_static_html(meshcat, out / "replay.html")
-    return finish(args, written, summary, meshcat, run.success)
+    return finish(args, written, summary, meshcat, result.success)
 
 
 if __name__ == "__main__":

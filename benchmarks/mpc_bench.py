@@ -8,7 +8,7 @@ The targets (median < 5 ms, p99 < 20 ms) are printed beside the figures, never a
 
 Examples:
   python benchmarks/mpc_bench.py
-  python benchmarks/mpc_bench.py --configs sqp,sqp_rti,snopt --scenarios walk_flat
+  python benchmarks/mpc_bench.py --configs sqp,sqp_fast,snopt --scenarios walk_flat
 """
 
 from __future__ import annotations
@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 
 from drake_locomotion.cli import write_json
-from drake_locomotion.diagram import run_reactive
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
+from drake_locomotion.simulation import run
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,7 +32,10 @@ CONFIGS = {
     # The scenario default: up to 5 SQP iterations on Clarabel.
     "sqp": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4}},
     # Two SQP iterations per period, looser QPs.
-    "sqp_fast": {"name": "sqp", "sqp": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6}},
+    "sqp_fast": {
+        "name": "sqp",
+        "sqp": {"max_iterations": 2, "tolerance": 1e-4, "qp_tolerance": 1e-6},
+    },
     "snopt": {"name": "snopt", "options": {}},
     "ipopt": {"name": "ipopt", "options": {"tol": 1e-4, "acceptable_tol": 1e-3}},
 }
@@ -44,9 +47,9 @@ def bench(scenario_file: str, config_name: str) -> dict:
     scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", scenario_text=text)
     plan = plan_long_term(scenario).plan
     t0 = time.perf_counter()
-    run = run_reactive(scenario, plan, progress=False)
+    result = run(scenario, plan, progress=False)
     wall = time.perf_counter() - t0
-    times = np.asarray(run.solve_times, dtype=float)
+    times = np.asarray(result.solve_times, dtype=float)
     pct = (lambda q: float(np.percentile(times, q))) if times.size else (lambda q: float("nan"))
     return {
         "scenario": scenario_file,
@@ -56,18 +59,26 @@ def bench(scenario_file: str, config_name: str) -> dict:
         "p95_ms": 1e3 * pct(95),
         "p99_ms": 1e3 * pct(99),
         "max_ms": 1e3 * float(times.max(initial=0.0)),
-        "failures": run.mpc_failures,
-        "success": run.success,
-        "final_error_m": run.final_position_error,
-        "realtime_factor": run.realtime_factor,
+        "failures": result.mpc_failures,
+        "success": result.success,
+        "final_error_m": result.final_position_error,
+        "realtime_factor": result.realtime_factor,
         "wall_s": wall,
     }
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--configs", default="sqp,sqp_fast,snopt,ipopt", help=f"comma-separated, from {', '.join(CONFIGS)}")
-    parser.add_argument("--scenarios", default="walk_flat,push_recovery", help="comma-separated scenario file stems")
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--configs",
+        default="sqp,sqp_fast,snopt,ipopt",
+        help=f"comma-separated, from {', '.join(CONFIGS)}",
+    )
+    parser.add_argument(
+        "--scenarios", default="walk_flat,push_recovery", help="comma-separated scenario file stems"
+    )
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
     args = parser.parse_args(argv)
     rows = []
@@ -77,8 +88,24 @@ def main(argv=None) -> int:
                 parser.error(f"unknown config '{config}' (known: {', '.join(CONFIGS)})")
             row = bench(scenario_file, config)
             rows.append(row)
-            print(f"{scenario_file} / {config}: median {row['median_ms']:.1f} ms over {row['solves']} solves", flush=True)
-    keys = ["scenario", "config", "solves", "median_ms", "p95_ms", "p99_ms", "max_ms", "failures", "success", "final_error_m", "realtime_factor"]
+            print(
+                f"{scenario_file} / {config}: median {row['median_ms']:.1f} ms"
+                f" over {row['solves']} solves",
+                flush=True,
+            )
+    keys = [
+        "scenario",
+        "config",
+        "solves",
+        "median_ms",
+        "p95_ms",
+        "p99_ms",
+        "max_ms",
+        "failures",
+        "success",
+        "final_error_m",
+        "realtime_factor",
+    ]
     widths = [max(len(k), *(len(_fmt(r[k])) for r in rows)) for k in keys]
     print("  ".join(k.ljust(w) for k, w in zip(keys, widths)))
     print("  ".join("-" * w for w in widths))

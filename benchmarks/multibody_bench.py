@@ -31,14 +31,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_locomotion.cli import write_json
+from drake_locomotion.diagrams.multibody import add_multibody_loop, build_multibody_diagram
+from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
-from drake_locomotion.systems.multibody import (
-    PlanSource,
-    add_multibody_loop,
-    build_multibody_diagram,
-    standing_positions_for_plan,
-)
+from drake_locomotion.systems.plan_source import PlanSource
+from drake_locomotion.terrain import TerrainModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -46,8 +44,9 @@ ROOT = Path(__file__).resolve().parents[1]
 def plant_controller_diagram(scenario, plan):
     """Plant + estimator + controller + push converter, the plan played back."""
     builder = DiagramBuilder()
-    loop = add_multibody_loop(builder, scenario)
-    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario))
+    terrain = TerrainModel(scenario.terrain)
+    loop = add_multibody_loop(builder, scenario, terrain)
+    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario, terrain))
     source = builder.AddNamedSystem("plan_source", PlanSource(plan))
     builder.Connect(source.mpc_solution_output, loop.controller.mpc_solution_input)
     push = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
@@ -56,8 +55,8 @@ def plant_controller_diagram(scenario, plan):
 
 
 def full_loop_diagram(scenario, plan):
-    built = build_multibody_diagram(scenario, plan)
-    return built.diagram, built.mpc
+    built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain))
+    return built.diagram, built.planner.mpc
 
 
 CONFIGS = {"plant_controller": plant_controller_diagram, "full_loop": full_loop_diagram}

@@ -84,7 +84,8 @@ def sweep_cases(steps: list[int]) -> list[tuple[str, Scenario]]:
     cases = []
     for n in steps:
         text = (
-            f"{{gait: {{segments: [{{kind: {seg.kind}, steps: {n}, stance_duration: {seg.stance_duration!r},"
+            f"{{gait: {{segments: [{{kind: {seg.kind}, steps: {n},"
+            f" stance_duration: {seg.stance_duration!r},"
             f" aerial_duration: {seg.aerial_duration!r}}}]}},"
             f" task: {{target: [{x0 + SWEEP_METERS_PER_STEP * n!r}, {y0!r}]}}}}"
         )
@@ -178,7 +179,8 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--scenarios",
         default=None,
-        help="comma-separated scenario files (stems in scenarios/ or paths); 'none' for the sweep only (default: every file not starting with sim_)",
+        help="comma-separated scenario files (stems in scenarios/ or paths); 'none' for the"
+        " sweep only (default: every file not starting with sim_)",
     )
     parser.add_argument(
         "--steps",

@@ -23,11 +23,23 @@ EXIT_BAD_INPUT = 2
 
 def add_scenario_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenario_file", required=True, help="YAML file of named scenarios")
-    parser.add_argument("--scenario_name", default=None, help="scenario in the file (default: the only one, or the one named after the file)")
-    parser.add_argument("--scenario_text", default="{}", help="YAML merged over the scenario, e.g. '{task: {target: [3, 0]}}'")
-    parser.add_argument("--solver", default=None, help=f"shortcut for solver.name ({', '.join(SOLVER_NAMES)})")
+    parser.add_argument(
+        "--scenario_name",
+        default=None,
+        help="scenario in the file (default: the only one, or the one named after the file)",
+    )
+    parser.add_argument(
+        "--scenario_text",
+        default="{}",
+        help="YAML merged over the scenario, e.g. '{task: {target: [3, 0]}}'",
+    )
+    parser.add_argument(
+        "--solver", default=None, help=f"shortcut for solver.name ({', '.join(SOLVER_NAMES)})"
+    )
     parser.add_argument("--summary_json", default=None, help="write the summary to this JSON file")
-    parser.add_argument("--output_dir", default=None, help="where results go (default outputs/<scenario>)")
+    parser.add_argument(
+        "--output_dir", default=None, help="where results go (default outputs/<scenario>)"
+    )
 
 
 def fail(message: str) -> None:

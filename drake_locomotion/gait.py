@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from drake_locomotion.point_mass import rotate_xy
 from drake_locomotion.scenario import Gait, Robot
 
 # Support kinds.
@@ -139,8 +140,7 @@ def support_line(step: Step, robot: Robot, heading: float) -> np.ndarray:
         body = np.array([2 * L, 0.0])
     else:
         return np.zeros(3)
-    c, s = np.cos(heading), np.sin(heading)
-    return np.array([c * body[0] - s * body[1], s * body[0] + c * body[1], 0.0])
+    return np.array([*rotate_xy(heading, body), 0.0])
 
 
 def schedule_from_steps(steps: list[tuple[int, int, str, str, int]], dt: float) -> Schedule:

@@ -37,9 +37,10 @@ def cop_offset_from_moment(moment: np.ndarray, specific_force_z) -> np.ndarray:
     The force line through the CoM meets the support plane z = p^f_z at
     p^p = c - f r_z / f_z, so (p^p - p^f)_xy f_z / m = (-μ_y, μ_x)."""
     moment = np.asarray(moment)
-    return np.stack([-moment[..., 1], moment[..., 0]], axis=-1) / np.asarray(
-        specific_force_z
-    )[..., None]
+    return (
+        np.stack([-moment[..., 1], moment[..., 0]], axis=-1)
+        / np.asarray(specific_force_z)[..., None]
+    )
 
 
 def center_of_pressure(
@@ -57,3 +58,15 @@ def heading_frame(heading: float) -> tuple[np.ndarray, np.ndarray]:
     forward = np.array([np.cos(heading), np.sin(heading)])
     left = np.array([-np.sin(heading), np.cos(heading)])
     return forward, left
+
+
+def rotate_xy(yaw: float, v_xy) -> np.ndarray:
+    """R_z(ψ) v in x-y: the horizontal vector `v_xy` turned by the yaw ψ [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([c * v_xy[0] - s * v_xy[1], s * v_xy[0] + c * v_xy[1]])
+
+
+def rotation_z(yaw: float) -> np.ndarray:
+    """R_z(ψ), the 3 x 3 rotation about z by the yaw ψ [rad]."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -1,9 +1,11 @@
-"""The quadruped: its model, the feet of a point-mass plan, and whole-body inverse kinematics.
+"""The quadruped: its model, the layout of a step's supporting pair, swing arcs, and
+whole-body inverse kinematics (the feet along a plan are `foot_placement`'s).
 
-The model (models/quadruped.urdf, package `drake_locomotion_models`) is a 40 kg robot of the
-paper's size: hips at (±0.30, ±0.15, 0) in the torso frame B, three revolute joints per leg
-(hip ab/adduction about x, hip flexion about y, knee about y, knee bent backward), 0.30 m
-upper and lower legs, a foot sphere of radius 0.025 m centred on the frame `<leg>_foot`.
+The model (drake_locomotion/models/quadruped.urdf, package `drake_locomotion_models`) is a
+40 kg robot of the paper's size: hips at (±0.30, ±0.15, 0) in the torso frame B, three
+revolute joints per leg (hip ab/adduction about x, hip flexion about y, knee about y, knee
+bent backward), 0.30 m upper and lower legs, a foot sphere of radius 0.025 m centred on
+the frame `<leg>_foot`.
 
 A point-mass foothold p^f_j is the midpoint of the pair of feet supporting step j. The feet
 are placed at p^f_j ± R_z(ψ_j) d, with d the body-frame half offset of the pair:
@@ -28,6 +30,7 @@ import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -38,7 +41,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.solvers import ChooseBestSolver, MakeSolver, MathematicalProgramResult
 
 from drake_locomotion.gait import DIAGONAL, POINT, SAME_SIDE
-from drake_locomotion.planning.plan import Plan
+from drake_locomotion.point_mass import rotate_xy
 from drake_locomotion.scenario import Robot
 
 # Name of the ROS package that holds the robot models.
@@ -55,8 +58,9 @@ FRONT_LEFT, FRONT_RIGHT, HIND_LEFT, HIND_RIGHT = range(4)
 
 
 def models_dir() -> Path:
-    """The folder holding package.xml and quadruped.urdf."""
-    return Path(__file__).resolve().parent.parent / "models"
+    """The folder holding package.xml and quadruped.urdf: the package data folder
+    `drake_locomotion/models`, in a checkout and in an installed package alike."""
+    return Path(__file__).resolve().parent / "models"
 
 
 def _read_model_constants() -> tuple[np.ndarray, float, float, float]:
@@ -138,28 +142,40 @@ class FootTrajectories:
         return len(self.times)
 
 
-def rotate_xy(yaw: float, v_xy) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([c * v_xy[0] - s * v_xy[1], s * v_xy[0] + c * v_xy[1]])
+class StepLayout(NamedTuple):
+    """The supporting pair of a step: its front and hind legs (indices into LEG_NAMES)
+    and the body-frame half offset d between them (front foot at p^f + R_z(ψ) d, hind
+    foot at p^f - R_z(ψ) d) [m]."""
+
+    front: int
+    hind: int
+    offset: np.ndarray
+
+    def feet_xy(self, foothold_xy, heading: float) -> tuple[np.ndarray, np.ndarray]:
+        """(front, hind) foot positions in x-y around the pair's midpoint `foothold_xy`
+        at the heading ψ [rad] [m]."""
+        d = rotate_xy(heading, self.offset)
+        p = np.asarray(foothold_xy, dtype=float)[:2]
+        return p + d, p - d
 
 
-def pair_of_step(support: str, parity: int, robot: Robot) -> tuple[tuple[int, int], np.ndarray]:
-    """(front leg, hind leg) of a step's supporting pair and its body-frame half offset d
-    (front foot at p^f + R d, hind foot at p^f - R d) [m]. A point support (biped) is given
-    the diagonal pairs."""
+def step_layout(support: str, parity: int, robot: Robot) -> StepLayout:
+    """The StepLayout of a step with support kind `support` and pair parity `parity`
+    (see the module docstring). A point support (biped) is given the diagonal pairs."""
     L, W = robot.hip_half_length, robot.hip_half_width
     if support == SAME_SIDE:
         legs = (FRONT_LEFT, HIND_LEFT) if parity == 0 else (FRONT_RIGHT, HIND_RIGHT)
-        return legs, np.array([L, 0.0])
+        return StepLayout(*legs, np.array([L, 0.0]))
     if support not in (DIAGONAL, POINT):
         raise ValueError(f"unknown support kind '{support}'")
     if parity == 0:
-        return (FRONT_RIGHT, HIND_LEFT), np.array([L, -W])
-    return (FRONT_LEFT, HIND_RIGHT), np.array([L, W])
+        return StepLayout(FRONT_RIGHT, HIND_LEFT, np.array([L, -W]))
+    return StepLayout(FRONT_LEFT, HIND_RIGHT, np.array([L, W]))
 
 
-def _hip_xy(robot: Robot) -> np.ndarray:
-    """Body-frame hip positions (x, y) of Robot's parameters, shape (4, 2) [m]."""
+def hip_xy(robot: Robot) -> np.ndarray:
+    """Body-frame hip positions (x, y) of Robot's parameters, shape (4, 2), rows in
+    LEG_NAMES order [m]."""
     L, W = robot.hip_half_length, robot.hip_half_width
     return np.array([[L, W], [L, -W], [-L, W], [-L, -W]])
 
@@ -192,110 +208,8 @@ def swing_point(
     return np.array([xy[0], xy[1], z])
 
 
-def feet_from_plan(
-    plan: Plan,
-    robot: Robot,
-    swing_height: float,
-    terrain_height_fn: Callable,
-) -> FootTrajectories:
-    """The four feet and the torso at each knot of `plan`.
-
-    Step j's pair stands at p^f_j ± R_z(ψ_j) d (see `pair_of_step`), each foot at the
-    terrain height f_terr(x, y) of its own position. Before the first step all four feet
-    stand under their hips around `plan.initial_foothold` (heading ψ_0); after the last
-    step the feet not in the last stance land under their hips around the final CoM
-    (heading of the last step). A foot out of stance (including every foot in an aerial
-    interval) swings on `swing_point` from where it last stood to where it stands next,
-    lifted `swing_height` [m]. The torso is at the CoM with the yaw of the current step.
-
-    A foot in stance from knot 0 stands at its step-0 place from knot 0 on, and a foot in
-    two consecutive steps (the shared foot at a trot-pace transition) moves to its new
-    place at the transition knot: the plan leaves it no time to swing.
-    """
-    n = plan.num_samples
-    times = np.asarray(plan.times, dtype=float)
-    step_of_sample = np.asarray(plan.step_of_sample, dtype=int)
-    num_steps = len(plan.footholds)
-    if num_steps == 0:
-        raise ValueError("the plan has no steps")
-
-    def terrain_z(xy) -> float:
-        return float(terrain_height_fn(xy[0], xy[1]))
-
-    def on_ground(xy) -> np.ndarray:
-        return np.array([xy[0], xy[1], terrain_z(xy)])
-
-    # Step of each knot, for the torso yaw: the supporting step, or during an aerial
-    # interval the step before it (step 0 before any stance); the last step at knot N.
-    current = np.maximum.accumulate(step_of_sample)
-    current = np.maximum(current, 0)
-    current = np.append(current, current[-1] if n else 0)
-
-    # Stance windows per leg: (first knot, last knot, contact point); the leg supports
-    # on intervals first..last-1 and stands still at knots first..last.
-    windows: list[list[tuple[int, int, np.ndarray]]] = [[] for _ in LEG_NAMES]
-    for j in range(num_steps):
-        samples = np.flatnonzero(step_of_sample == j)
-        if len(samples) == 0:
-            continue
-        (front, hind), d = pair_of_step(plan.supports[j], j % 2, robot)
-        offset = rotate_xy(float(plan.headings[j]), d)
-        p = np.asarray(plan.footholds[j], dtype=float)
-        first, last = int(samples[0]), int(samples[-1]) + 1
-        windows[front].append((first, last, on_ground(p[:2] + offset)))
-        windows[hind].append((first, last, on_ground(p[:2] - offset)))
-
-    hip_xy = _hip_xy(robot)
-    psi_0 = float(plan.headings[0])
-    psi_end = float(plan.headings[current[-1]])
-    p_init = np.asarray(plan.initial_foothold, dtype=float)[:2]
-    c_end = np.asarray(plan.com_position[-1], dtype=float)[:2]
-
-    yaw = np.asarray(plan.headings, dtype=float)[current]
-    feet = np.zeros((n + 1, 4, 3))
-    in_stance = np.zeros((n + 1, 4), dtype=bool)
-    for i in range(4):
-        seq = list(windows[i])
-        if not seq or seq[0][0] > 0:
-            seq.insert(0, (0, 0, on_ground(p_init + rotate_xy(psi_0, hip_xy[i]))))
-        if seq[-1][1] < n:
-            seq.append((n, n, on_ground(c_end + rotate_xy(psi_end, hip_xy[i]))))
-        for first, last, p in seq:
-            feet[first : last + 1, i] = p
-            in_stance[first:last, i] = True
-        for (_, a, p_a), (b, _, p_b) in zip(seq[:-1], seq[1:], strict=True):
-            for k in range(a + 1, b):
-                s = (times[k] - times[a]) / (times[b] - times[a])
-                foot = swing_point(p_a, p_b, s, swing_height, terrain_height_fn)
-                feet[k, i] = _tuck(foot, plan.com_position[k], yaw[k], hip_xy[i])
-    in_stance[n] = True
-
-    return FootTrajectories(
-        times=times.copy(),
-        feet=feet,
-        torso_position=np.asarray(plan.com_position, dtype=float).copy(),
-        torso_yaw=yaw,
-        in_stance=in_stance,
-    )
-
-
 # Weight of the IK's pull of the torso quaternion to level at the step's yaw [-].
 ATTITUDE_WEIGHT = 10.0
-
-# A swinging foot stays within this distance of its hip (the legs tuck in flight, when
-# the CoM rises above the reach of a foot on its way between footholds) [m].
-SWING_REACH = 0.9 * (UPPER_LEG_LENGTH + LOWER_LEG_LENGTH)
-
-
-def _tuck(foot: np.ndarray, torso_position: np.ndarray, yaw: float, hip_xy: np.ndarray) -> np.ndarray:
-    """Pulls a swing-foot target toward its hip until it is within SWING_REACH."""
-    hip = np.asarray(torso_position, dtype=float).copy()
-    hip[:2] += rotate_xy(yaw, hip_xy)
-    d = foot - hip
-    dist = float(np.linalg.norm(d))
-    if dist <= SWING_REACH:
-        return foot
-    return hip + d * (SWING_REACH / dist)
 
 
 class LegIk:
@@ -425,7 +339,9 @@ class LegIk:
         torso_q = self._torso_q(torso_position, torso_yaw)
         self._torso_binding.evaluator().set_bounds(torso_q[4:], torso_q[4:])
         self._attitude_cost.evaluator().UpdateCoefficients(
-            2 * ATTITUDE_WEIGHT * np.eye(4), -2 * ATTITUDE_WEIGHT * torso_q[:4], ATTITUDE_WEIGHT * torso_q[:4] @ torso_q[:4]
+            2 * ATTITUDE_WEIGHT * np.eye(4),
+            -2 * ATTITUDE_WEIGHT * torso_q[:4],
+            ATTITUDE_WEIGHT * torso_q[:4] @ torso_q[:4],
         )
         for binding, target in zip(self._foot_bindings, feet, strict=True):
             p_WF = target + [0.0, 0.0, self._contact_offset]
@@ -480,9 +396,10 @@ __all__ = [
     "FootTrajectories",
     "LegIk",
     "add_quadruped",
-    "feet_from_plan",
     "models_dir",
-    "pair_of_step",
+    "StepLayout",
+    "hip_xy",
+    "step_layout",
     "standing_joint_angles",
     "swing_point",
 ]

@@ -307,6 +307,12 @@ class Simulation:
     multibody_time_step: float = 0.001
     # Swing foot lift height above the terrain [m].
     swing_height: float = 0.08
+    # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
+    # can [-].
+    target_realtime_rate: float = 0.0
+    # Publish period of a multibody run's Meshcat visualizers, also the frame period of
+    # its replay [s].
+    visualizer_publish_period: float = 1.0 / 30.0
 
 
 @dataclass

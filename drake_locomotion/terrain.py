@@ -126,6 +126,8 @@ class TerrainModel:
             return AffinePiece(t.height, self._g[0], self._g[1])
         if self.kind == "step":
             if x > t.step_x:
-                return AffinePiece(t.height + t.step_height, 0.0, 0.0, x_min=t.step_x + t.step_edge_margin)
+                return AffinePiece(
+                    t.height + t.step_height, 0.0, 0.0, x_min=t.step_x + t.step_edge_margin
+                )
             return AffinePiece(t.height, 0.0, 0.0, x_max=t.step_x - t.step_edge_margin)
         raise ValueError("a height map has no affine pieces")

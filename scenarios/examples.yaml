@@ -87,3 +87,5 @@ OneOfEverything:
     stop_speed: 0.05
     multibody_time_step: 0.001
     swing_height: 0.08
+    target_realtime_rate: 0.0
+    visualizer_publish_period: 0.04

@@ -1,28 +1,16 @@
 """Shared, expensive fixtures: the solved plans that several tests read.
 
 Each solve runs at most once per session; tests that perturb a plan copy its arrays
-first (see `copy_plan`), so a fixture's plan is never edited.
+first (see `helpers.copy_plan`), so a fixture's plan is never edited.
 """
 
 from __future__ import annotations
 
-import copy
-from pathlib import Path
-
 import pytest
+from helpers import WALK_FLAT
 
 from drake_locomotion.planning.long_term import LongTermResult, plan_long_term
 from drake_locomotion.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
-SCENARIOS = ROOT / "scenarios"
-WALK_FLAT = SCENARIOS / "walk_flat.yaml"
-WALK_LONG = SCENARIOS / "walk_long.yaml"
-
-
-def copy_plan(plan):
-    """A deep copy of a Plan (arrays included), safe to perturb."""
-    return copy.deepcopy(plan)
 
 
 @pytest.fixture(scope="session")

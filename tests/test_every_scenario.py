@@ -6,14 +6,16 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from helpers import SCENARIOS
 
 from drake_locomotion.planning.check import TOLERANCE
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario, scenario_names
 from drake_locomotion.visualization.robot_replay import robot_motion_from_plan
 
-CASES = [(path.stem, name) for path in sorted(SCENARIOS.glob("*.yaml")) for name in scenario_names(path)]
+CASES = [
+    (path.stem, name) for path in sorted(SCENARIOS.glob("*.yaml")) for name in scenario_names(path)
+]
 
 
 @pytest.mark.parametrize(("stem", "name"), CASES, ids=[f"{s}:{n}" for s, n in CASES])

@@ -1,7 +1,7 @@
 """Full physics: the quadruped as a MultibodyPlant with contact, its state estimator, its
 controller (stance forces by Jacobian transpose, swing arcs) and pushes.
 
-The run with the reactive planner (`diagram.run_multibody`, also through
+The run with the reactive planner (`simulation.run` on `plant: multibody`, also through
 apps/simulate.py): summary keys, fall detection, the Meshcat recording.
 
 Run with `-s` to see the measured figures (GRF error, walk distance, attitude, torque
@@ -20,38 +20,31 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, SCENARIOS, WALK_FLAT
+from helpers import ROOT, SCENARIOS, WALK_FLAT, contact_force_on_robot, foot_contact_forces
 from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_locomotion.diagram import (
-    MULTIBODY_SUMMARY_KEYS,
-    SUMMARY_KEYS,
-    run_multibody,
-    run_reactive,
+from drake_locomotion.control.swing import obstacle_detour
+from drake_locomotion.diagrams.multibody import add_multibody_loop, build_multibody_diagram
+from drake_locomotion.multibody_world import (
+    add_multibody_quadruped,
+    standing_com_offset,
+    standing_positions,
 )
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.quadruped import FOOT_RADIUS
+from drake_locomotion.run_result import MULTIBODY_SUMMARY_KEYS, SUMMARY_KEYS
 from drake_locomotion.scenario import Push, load_scenario, scenario_names
-from drake_locomotion.systems.multibody import (
-    CONTACT_FORCES_PREFIX,
-    ROBOT_MODEL_PREFIX,
-    ControllerGains,
-    PlanSource,
-    QuadrupedController,
-    StateEstimator,
-    add_multibody_loop,
-    add_multibody_quadruped,
-    build_multibody_diagram,
-    contact_force_on_robot,
-    foot_contact_forces,
-    standing_com_offset,
-    standing_positions,
-)
+from drake_locomotion.simulation import run
+from drake_locomotion.systems.plan_source import PlanSource
+from drake_locomotion.systems.quadruped_controller import ControllerGains, QuadrupedController
+from drake_locomotion.systems.state_estimator import StateEstimator
+from drake_locomotion.terrain import TerrainModel
+from drake_locomotion.visualization.live import CONTACT_FORCES_PREFIX, ROBOT_MODEL_PREFIX
 
 NOMINAL_HEIGHT = 0.54  # torso height standing [m]
 
@@ -166,9 +159,13 @@ def test_standing_contact_forces_sum_to_commanded_grf(walk_flat):
     total = contact_force_on_robot(loop.plant, plant_context, loop.model)
     error = np.linalg.norm(total - command) / np.linalg.norm(command)
     print(f"\nstanding: contact force {total.round(2)} N vs {command} N, error {100 * error:.3f} %")
-    np.testing.assert_allclose(total, command, rtol=0.02, atol=0.02 * mass * 9.81)
+    np.testing.assert_allclose(
+        total, command, rtol=0.02, atol=0.02 * mass * np.linalg.norm(GRAVITY)
+    )
     per_foot = foot_contact_forces(loop.plant, plant_context, loop.model)
-    np.testing.assert_allclose(per_foot, loop.controller.last_grf, atol=0.03 * mass * 9.81)
+    np.testing.assert_allclose(
+        per_foot, loop.controller.last_grf, atol=0.03 * mass * np.linalg.norm(GRAVITY)
+    )
     np.testing.assert_allclose(loop.controller.last_net_force, command)
     torso = loop.plant.GetPositions(plant_context)[4:7]
     assert abs(torso[2] - NOMINAL_HEIGHT) < 0.01
@@ -223,6 +220,7 @@ def _in_place_plan(steps: int = 6, samples_per_step: int = 10, dt: float = 0.05)
     )
 
 
+@pytest.mark.slow
 def test_trot_in_place(walk_flat):
     """Played back, a trot in place lifts each pair in turn and keeps the torso level
     and over its start."""
@@ -242,10 +240,11 @@ def test_trot_in_place(walk_flat):
     np.testing.assert_allclose(c[:3], [0.0, 0.0, NOMINAL_HEIGHT], atol=0.05)
 
 
+@pytest.mark.slow
 def test_walk_flat_closed_loop(walk_flat, walk_flat_sqp):
     """The reactive loop on the multibody robot: 2 s of walk_flat (four steps) stay
     upright, at height, and move forward; torques stay within the effort limits."""
-    built = build_multibody_diagram(walk_flat, walk_flat_sqp.plan)
+    built = build_multibody_diagram(walk_flat, walk_flat_sqp.plan, TerrainModel(walk_flat.terrain))
     plant, model = built.loop.plant, built.loop.model
     simulator = Simulator(built.diagram)
     context = simulator.get_mutable_context()
@@ -264,7 +263,8 @@ def test_walk_flat_closed_loop(walk_flat, walk_flat_sqp):
         torque_use = max(torque_use, float(np.max(np.abs(u) / limits)))
     wall = time.perf_counter() - start
     distance = plant.EvalBodyPoseInWorld(plant_context, torso).translation()[0] - x0
-    stats = built.mpc.get_stats(built.mpc.GetMyContextFromRoot(context))
+    mpc = built.planner.mpc
+    stats = mpc.get_stats(mpc.GetMyContextFromRoot(context))
     print(
         f"\nmultibody walk_flat {duration} s: forward {distance:.3f} m, max roll/pitch "
         f"{np.degrees(worst):.1f} deg, lowest torso {lowest:.3f} m, max |u|/limit "
@@ -278,9 +278,10 @@ def test_walk_flat_closed_loop(walk_flat, walk_flat_sqp):
 
 
 # ----------------------------------------------------------------------------------
-# The run (diagram.run_multibody) and apps/simulate.py with `simulation.plant: multibody`.
+# The run (simulation.run) and apps/simulate.py with `simulation.plant: multibody`.
 
 
+@pytest.mark.slow
 def test_simulate_app_runs_the_multibody_plant(tmp_path):
     """apps/simulate.py on walk_flat with a multibody plant for 2 s: the summary JSON has
     the usual keys and the multibody ones, and the robot did not fall."""
@@ -317,6 +318,7 @@ def test_simulate_app_runs_the_multibody_plant(tmp_path):
     assert summary["final_position_error"] < 2.0 - 0.3  # it walked toward (2, 0)
 
 
+@pytest.mark.slow
 def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat_sqp):
     """With a Meshcat, a short run records the robot (MeshcatVisualizer) and the contact
     force arrows (ContactVisualizer) into one animation with the reactive CoM, and keeps
@@ -326,10 +328,10 @@ def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat
         simulation=dataclasses.replace(walk_flat.simulation, plant="multibody", time_limit=0.6),
     )
     meshcat = Meshcat()
-    run = run_reactive(scenario, walk_flat_sqp.plan, meshcat=meshcat, progress=False)
-    assert run.plant == "multibody" and not run.fell
-    np.testing.assert_allclose(run.sim_time_s, 0.6)
-    assert run.target_tolerance == pytest.approx(max(0.10, scenario.simulation.target_tolerance))
+    result = run(scenario, walk_flat_sqp.plan, meshcat=meshcat, progress=False)
+    assert result.plant == "multibody" and not result.fell
+    np.testing.assert_allclose(result.sim_time_s, 0.6)
+    assert result.target_tolerance == pytest.approx(max(0.10, scenario.simulation.target_tolerance))
     for path in (
         f"{ROBOT_MODEL_PREFIX}/quadruped/torso",
         CONTACT_FORCES_PREFIX,
@@ -351,6 +353,7 @@ def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat
         assert path in animation, path
 
 
+@pytest.mark.slow
 def test_a_hard_shove_is_a_fall(walk_flat, walk_flat_sqp):
     """A 0.5 s lateral shove of 12 m/s² (480 N) topples the robot: the run stops as
     fallen (torso tilt over 20° or torso below 60 % of its height), not a success."""
@@ -361,12 +364,12 @@ def test_a_hard_shove_is_a_fall(walk_flat, walk_flat_sqp):
             walk_flat.simulation, plant="multibody", time_limit=3.0, pushes=[shove]
         ),
     )
-    run = run_multibody(scenario, walk_flat_sqp.plan, progress=False)
-    print(f"\nshove: {run.termination} at {run.sim_time_s:.2f} s")
-    assert run.fell and not run.success
-    assert run.termination.startswith("fell")
-    assert run.sim_time_s < 3.0
-    assert run.summary()["fell"] is True
+    result = run(scenario, walk_flat_sqp.plan, progress=False)
+    print(f"\nshove: {result.termination} at {result.sim_time_s:.2f} s")
+    assert result.fell and not result.success
+    assert result.termination.startswith("fell")
+    assert result.sim_time_s < 3.0
+    assert result.summary()["fell"] is True
 
 
 def test_swing_detour_goes_around_a_pillar():
@@ -378,11 +381,14 @@ def test_swing_detour_goes_around_a_pillar():
     )
     builder = DiagramBuilder()
     plant, _, _ = add_multibody_quadruped(builder, scenario)
-    controller = QuadrupedController(plant, scenario)
+    controller = QuadrupedController(
+        plant, scenario.robot, TerrainModel(scenario.terrain), obstacles=scenario.obstacles
+    )
     gains = ControllerGains()
     clear = 0.15 + FOOT_RADIUS + gains.swing_obstacle_margin
     p0, p1 = np.array([0.2, -0.05, 0.0]), np.array([0.8, -0.05, 0.0])
-    bump, n = controller._obstacle_detour(p0, p1)
+    pillars = controller._pillars
+    bump, n = obstacle_detour(p0, p1, pillars, gains.swing_max_detour)
     assert 0.0 < bump <= gains.swing_max_detour
     np.testing.assert_allclose(n, [0.0, -1.0])  # away from the pillar, on the -y side
     s = np.linspace(0.0, 1.0, 401)
@@ -390,4 +396,5 @@ def test_swing_detour_goes_around_a_pillar():
     path = p0[:2] + sigma[:, None] * (p1 - p0)[:2] + bump * np.sin(np.pi * s)[:, None] * n
     gap = np.hypot(path[:, 0] - 0.5, path[:, 1] - 0.1)
     assert gap.min() > clear - 2e-3, gap.min()
-    assert controller._obstacle_detour(p0 - (0, 1, 0), p1 - (0, 1, 0))[0] == 0.0
+    far = obstacle_detour(p0 - (0, 1, 0), p1 - (0, 1, 0), pillars, gains.swing_max_detour)
+    assert far[0] == 0.0

@@ -9,7 +9,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import WALK_FLAT, WALK_LONG, copy_plan
+from helpers import WALK_FLAT, WALK_LONG, copy_plan
 
 from drake_locomotion.planning.check import TOLERANCE, check_plan
 from drake_locomotion.planning.formulation import build_program

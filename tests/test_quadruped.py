@@ -8,6 +8,7 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JointActuatorIndex, JointIndex
 
+from drake_locomotion.foot_placement import feet_from_plan
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.quadruped import (
     FOOT_RADIUS,
@@ -16,7 +17,6 @@ from drake_locomotion.quadruped import (
     FootTrajectories,
     LegIk,
     add_quadruped,
-    feet_from_plan,
     standing_joint_angles,
 )
 from drake_locomotion.scenario import Robot, Terrain

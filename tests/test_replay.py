@@ -14,15 +14,16 @@ from pathlib import Path
 import matplotlib.image
 import numpy as np
 import pytest
+from helpers import WALK_FLAT
 from pydrake.geometry import Meshcat
 
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.quadruped import LEG_NAMES, models_dir
+from drake_locomotion.quadruped import LEG_NAMES
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.visualization.replay import PlanOutputs, write_plan_outputs
 from drake_locomotion.visualization.robot_replay import RobotReplay, robot_motion_from_plan
 
-SCENARIO_FILE = models_dir().parent / "scenarios" / "walk_flat.yaml"
+SCENARIO_FILE = WALK_FLAT
 # Headless Chromium without --virtual-time-budget. The replay's animation autoplays, and
 # under a virtual-time budget Chromium renders every animation frame with SwiftShader at
 # 1280 x 800 before taking the screenshot: measured here at 10-45 s for a 0.1-0.5 s budget

@@ -4,11 +4,11 @@ in the reactive Diagram's Meshcat recording."""
 from __future__ import annotations
 
 import numpy as np
-from conftest import WALK_FLAT
+from helpers import WALK_FLAT
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from drake_locomotion.diagram import build_reactive_diagram
+from drake_locomotion.diagrams.point_mass import build_point_mass_diagram
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import FRONT_LEFT, FRONT_RIGHT, HIND_LEFT, HIND_RIGHT
 from drake_locomotion.reactive.mpc import StepClock
@@ -19,9 +19,17 @@ from drake_locomotion.terrain import TerrainModel
 
 def _clock(**kw):
     base = dict(
-        step=3, sample_in_step=0, stance_samples=10, aerial_samples=0, support="diagonal", parity=1,
-        heading=0.0, previous_foothold=np.array([0.5, 0.0, 0.0]), next_foothold=np.array([1.0, 0.0, 0.0]),
-        previous_support="diagonal", next_support="diagonal",
+        step=3,
+        sample_in_step=0,
+        stance_samples=10,
+        aerial_samples=0,
+        support="diagonal",
+        parity=1,
+        heading=0.0,
+        previous_foothold=np.array([0.5, 0.0, 0.0]),
+        next_foothold=np.array([1.0, 0.0, 0.0]),
+        previous_support="diagonal",
+        next_support="diagonal",
     )
     base.update(kw)
     return StepClock(**base)
@@ -51,8 +59,8 @@ def test_the_reactive_recording_animates_the_quadruped():
     scenario = load_scenario(WALK_FLAT, scenario_text="{simulation: {time_limit: 0.5}}")
     plan = plan_long_term(scenario).plan
     meshcat = Meshcat()
-    built = build_reactive_diagram(scenario, plan, meshcat)
-    assert built.robot_visualizer is not None
+    built = build_point_mass_diagram(scenario, plan, TerrainModel(scenario.terrain), meshcat)
+    assert built.recorder is not None
     simulator = Simulator(built.diagram)
     simulator.Initialize()
     simulator.AdvanceTo(0.2)

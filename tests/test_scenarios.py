@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, SCENARIOS, WALK_FLAT
+from helpers import ROOT, SCENARIOS, WALK_FLAT
 
 from drake_locomotion.planning.check import TOLERANCE
 from drake_locomotion.planning.plan import load_plan

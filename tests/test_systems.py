@@ -1,4 +1,5 @@
-"""The reactive loop's LeafSystems and Diagram (drake_locomotion.systems, diagram.py).
+"""The reactive loop's LeafSystems and Diagram (drake_locomotion.systems,
+diagrams.point_mass) and its run (simulation.run on the point mass).
 
 Unit tests on hand-made inputs (Eq. 1 plus a push, push windows, the vector field's
 guidance and its halt / re-plan logic on a synthetic straight plan), the Diagram's
@@ -13,18 +14,21 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from conftest import WALK_FLAT
+from helpers import WALK_FLAT
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import InputPortIndex
 
-from drake_locomotion.diagram import SUMMARY_KEYS, build_reactive_diagram, run_reactive
+from drake_locomotion.diagrams.point_mass import build_point_mass_diagram
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.run_result import SUMMARY_KEYS
 from drake_locomotion.scenario import Push, load_scenario
+from drake_locomotion.simulation import run as simulate
 from drake_locomotion.systems.perturbation import PerturbationSource
 from drake_locomotion.systems.point_mass_plant import PointMassPlant
 from drake_locomotion.systems.vector_field_system import HALT, TRACK, VectorFieldSystem
+from drake_locomotion.terrain import TerrainModel
 
 # Control period and horizon of the synthetic vector field tests [s], [-].
 DT = 0.05
@@ -224,7 +228,7 @@ def test_failed_replan_stays_halted_and_counts(scenario):
 
 
 def test_diagram_ports_are_connected_as_documented(scenario, walk_flat_sqp):
-    built = build_reactive_diagram(scenario, walk_flat_sqp.plan)
+    built = build_point_mass_diagram(scenario, walk_flat_sqp.plan, TerrainModel(scenario.terrain))
     diagram = built.diagram
     names = {s.get_name() for s in diagram.GetSystems()}
     assert {"plant", "perturbation", "vector_field", "mpc"} <= names
@@ -260,7 +264,8 @@ def test_diagram_ports_are_connected_as_documented(scenario, walk_flat_sqp):
     }
     # Before the first solve the force holds the plant up: f = -m g.
     context = diagram.CreateDefaultContext()
-    force = built.mpc.GetOutputPort("force").Eval(built.mpc.GetMyContextFromRoot(context))
+    mpc = built.planner.mpc
+    force = mpc.GetOutputPort("force").Eval(mpc.GetMyContextFromRoot(context))
     np.testing.assert_allclose(force, -scenario.robot.mass * GRAVITY)
 
 
@@ -275,9 +280,10 @@ def _with_time_limit(scenario, time_limit, **simulation):
     )
 
 
+@pytest.mark.slow
 def test_closed_loop_follows_the_plan_without_pushes(scenario, walk_flat_sqp):
     plan = walk_flat_sqp.plan
-    run = run_reactive(_with_time_limit(scenario, 2.5), plan, progress=False)
+    run = simulate(_with_time_limit(scenario, 2.5), plan, progress=False)
     assert not run.success and run.mpc_failures == 0 and run.replans == 0
     # The point mass's summary has the point-mass keys only.
     assert run.plant == "point_mass" and list(run.summary()) == list(SUMMARY_KEYS)
@@ -293,9 +299,10 @@ def test_closed_loop_follows_the_plan_without_pushes(scenario, walk_flat_sqp):
     np.testing.assert_allclose(run.footholds[:5, :2], plan.footholds[:5, :2], atol=0.05)
 
 
+@pytest.mark.slow
 def test_closed_loop_recovers_from_a_lateral_push(scenario, walk_flat_sqp):
     push = Push(steps=[1], acceleration=[0.0, 0.3, 0.0])
-    run = run_reactive(
+    run = simulate(
         _with_time_limit(scenario, 3.0, pushes=[push]), walk_flat_sqp.plan, progress=False
     )
     assert run.mpc_failures == 0 and run.replans == 0
@@ -311,6 +318,7 @@ def test_closed_loop_recovers_from_a_lateral_push(scenario, walk_flat_sqp):
     assert np.all(np.diff(np.abs(eps[peak:])) < 1e-3)
 
 
+@pytest.mark.slow
 def test_injected_mpc_failures_are_survived_and_counted(scenario, walk_flat_sqp, monkeypatch):
     calls = {"n": 0}
     original = Mpc.solve
@@ -326,7 +334,7 @@ def test_injected_mpc_failures_are_survived_and_counted(scenario, walk_flat_sqp,
 
     monkeypatch.setattr(Mpc, "solve", flaky_solve)
     plan = walk_flat_sqp.plan
-    run = run_reactive(_with_time_limit(scenario, 1.5), plan, progress=False)
+    run = simulate(_with_time_limit(scenario, 1.5), plan, progress=False)
     assert run.mpc_failures == 2
     # One solve per period, t = 0 (at initialization), 0.05, ..., 1.45 s.
     assert calls["n"] == len(run.solve_times) == 30
@@ -335,6 +343,7 @@ def test_injected_mpc_failures_are_survived_and_counted(scenario, walk_flat_sqp,
     assert np.max(np.linalg.norm(run.com_position - reference, axis=1)) < 0.05
 
 
+@pytest.mark.slow
 def test_repeated_mpc_failures_halt_and_replan(scenario, walk_flat_sqp, monkeypatch):
     # Solves 10-12 fail in a row (max_consecutive_failures = 3): the vector field halts
     # the robot, re-plans once it has stopped, and the run still reaches the target.
@@ -348,7 +357,7 @@ def test_repeated_mpc_failures_halt_and_replan(scenario, walk_flat_sqp, monkeypa
         return original(self, state, com_position, com_velocity, desired, tau, t=t, halt=halt)
 
     monkeypatch.setattr(Mpc, "solve", failing_solve)
-    run = run_reactive(scenario, walk_flat_sqp.plan, progress=False)
+    run = simulate(scenario, walk_flat_sqp.plan, progress=False)
     assert run.mpc_failures == 3
     assert len(run.halt_times) == 1 and run.halt_times[0] < 0.8
     assert run.replans == 1

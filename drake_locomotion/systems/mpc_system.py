@@ -146,8 +146,6 @@ class MpcSystem(LeafSystem):
         state.get_mutable_abstract_state(self._stats).set_value(stats)
 
 
-
-
 def _record(stats: MpcStats, solution: MpcSolution, t: float) -> MpcStats:
     """`stats` with one more solve: its time, failure, and the foothold it stands on."""
     footholds, key = stats.footholds, stats.foothold_key

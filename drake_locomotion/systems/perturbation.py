@@ -17,8 +17,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
+from drake_locomotion.quadruped import MODEL_NAME
 from drake_locomotion.scenario import Push
 
 
@@ -99,3 +103,47 @@ class PerturbationSource(LeafSystem):
 
     def _calc_disturbance(self, context, output) -> None:
         output.SetFromVector(self.acceleration_at(context.get_time()))
+
+
+class MultibodyPerturbation(LeafSystem):
+    """A push as a force on the torso: F = m a_push, m the robot's total mass, applied at
+    the point of the torso frame where the CoM is in the standing posture (so that a
+    push does not pitch the robot by itself).
+
+    Input ports:
+        disturbance_acceleration (3): a_push [m/s²] (from `PerturbationSource`).
+    Output ports:
+        applied_spatial_force (abstract list of ExternallyAppliedSpatialForce): for the
+            plant's `applied_spatial_force` input.
+    """
+
+    def __init__(self, plant: MultibodyPlant):
+        super().__init__()
+        model = plant.GetModelInstanceByName(MODEL_NAME)
+        torso = plant.GetBodyByName("torso", model)
+        context = plant.CreateDefaultContext()
+        self._mass = float(plant.CalcTotalMass(context, [model]))
+        X_WB = plant.EvalBodyPoseInWorld(context, torso)
+        p_WCcm = plant.CalcCenterOfMassPositionInWorld(context)
+        self._force = ExternallyAppliedSpatialForce()
+        self._force.body_index = torso.index()
+        self._force.p_BoBq_B = X_WB.inverse().multiply(p_WCcm)
+        self.disturbance_input = self.DeclareVectorInputPort(
+            name="disturbance_acceleration", size=3
+        )
+        self.applied_force_output = self.DeclareAbstractOutputPort(
+            name="applied_spatial_force",
+            alloc=lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            calc=self._calc_force,
+            prerequisites_of_calc={self.all_input_ports_ticket()},
+        )
+
+    @property
+    def mass(self) -> float:
+        """m of F = m a_push [kg]."""
+        return self._mass
+
+    def _calc_force(self, context, output) -> None:
+        a = self.disturbance_input.Eval(context)
+        self._force.F_Bq_W = SpatialForce(np.zeros(3), self._mass * a)
+        output.set_value([self._force])

@@ -216,8 +216,15 @@ class VectorFieldSystem(LeafSystem):
             hint=max(old.hint, guidance.arc_length),
             max_abs_eps=max(old.max_abs_eps, abs(guidance.eps)),
         )
-        solution = self.mpc_solution_input.Eval(context) if self.mpc_solution_input.HasValue(context) else None
-        failing = solution is not None and solution.consecutive_failures >= self._scenario.mpc.max_consecutive_failures
+        solution = (
+            self.mpc_solution_input.Eval(context)
+            if self.mpc_solution_input.HasValue(context)
+            else None
+        )
+        failing = (
+            solution is not None
+            and solution.consecutive_failures >= self._scenario.mpc.max_consecutive_failures
+        )
         if failing and old.mode == TRACK:
             guidance = replace(guidance, mode=HALT)
         if guidance.mode == HALT:

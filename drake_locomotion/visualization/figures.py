@@ -159,7 +159,8 @@ def _save_atomic(fig: Figure, path: str | Path) -> Path:
 
 def _plan_title(plan: Plan, scenario: Scenario) -> str:
     gaits = ", ".join(dict.fromkeys(plan.gait_kinds)) or "no steps"
-    return f"Plan {scenario_label(plan, scenario)}; {len(plan.footholds)} steps ({gaits}), T = {plan.dt:g} s"
+    label = scenario_label(plan, scenario)
+    return f"Plan {label}; {len(plan.footholds)} steps ({gaits}), T = {plan.dt:g} s"
 
 
 # ----------------------------------------------------------------------------------

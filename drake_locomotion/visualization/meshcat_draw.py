@@ -269,6 +269,30 @@ def animate_point_mass(
 # Export.
 
 
+# Direction from the view target to the camera: behind the robot (-x), on its right (-y),
+# above [-].
+CAMERA_DIRECTION = np.array([-0.45, -1.0, 0.55])
+# Height of the camera's target above the lowest foothold [m].
+CAMERA_TARGET_HEIGHT = 0.25
+
+
+def set_camera(meshcat: Meshcat, plan: Plan) -> None:
+    """Points Meshcat's camera at the middle of the CoM path from behind, right and above
+    (CAMERA_DIRECTION), far enough that the robot at both ends of the path is in view in
+    Meshcat's default perspective camera (vertical field of view 75°) at 1280 x 800."""
+    c = np.asarray(plan.com_position, dtype=float)
+    lo, hi = c.min(axis=0), c.max(axis=0)
+    target = 0.5 * (lo + hi)
+    ground = (
+        np.asarray(plan.footholds, dtype=float)[:, 2].min() if len(plan.footholds) else lo[2] - 0.54
+    )
+    target[2] = ground + CAMERA_TARGET_HEIGHT
+    span = float(np.linalg.norm(hi[:2] - lo[:2]))
+    distance = max(1.8, 0.75 * span + 1.3)
+    direction = CAMERA_DIRECTION / np.linalg.norm(CAMERA_DIRECTION)
+    meshcat.SetCameraPose(target + distance * direction, target)
+
+
 def write_static_html(meshcat: Meshcat, path: str | Path) -> Path:
     """Writes `meshcat.StaticHtml()` (the whole scene and its animation, viewable
     offline) to `path` through a temporary file in the same directory; returns `path`."""

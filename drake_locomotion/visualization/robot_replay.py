@@ -6,7 +6,7 @@ knot and measures the result: how far the stance feet are from the plan's footho
 high the feet are above the terrain, and how close the joints come to their limits.
 
 `RobotReplay` is a small kinematic Diagram (MultibodyPlant with time_step 0, SceneGraph,
-MeshcatVisualizer under the prefix "robot_model") built once on the caller's `meshcat`;
+MeshcatVisualizer under `live.ROBOT_MODEL_PREFIX`) built once on the caller's `meshcat`;
 `record` turns a joint trajectory into a Meshcat animation through the visualizer's
 recording (StartRecording / ForcedPublish per frame / StopRecording / PublishRecording).
 Nothing here starts a Meshcat server.
@@ -22,14 +22,12 @@ from pydrake.geometry import Meshcat, MeshcatAnimation, MeshcatVisualizer, Meshc
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_locomotion.foot_placement import feet_from_plan
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.quadruped import LegIk, add_quadruped, feet_from_plan, pair_of_step
+from drake_locomotion.quadruped import LegIk, add_quadruped, step_layout
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
-
-# Meshcat prefix of the robot model drawn by `RobotReplay`.
-ROBOT_PREFIX = "robot_model"
-
+from drake_locomotion.visualization.live import ROBOT_MODEL_PREFIX
 
 # ----------------------------------------------------------------------------------
 # Whole-body motion.
@@ -117,7 +115,7 @@ def robot_motion_from_plan(plan: Plan, scenario: Scenario, ik: LegIk | None = No
         samples = np.flatnonzero(step_of_sample == j)
         if len(samples) == 0:
             continue
-        (front, hind), _ = pair_of_step(plan.supports[j], j % 2, scenario.robot)
+        front, hind, _ = step_layout(plan.supports[j], j % 2, scenario.robot)
         # The knots that open the step's stance intervals (at its closing knot a leg that
         # the next pair shares, at a trot/pace change, already stands at its next place).
         knots = samples
@@ -160,7 +158,7 @@ class RobotReplay:
     """
 
     def __init__(
-        self, meshcat: Meshcat, *, frames_per_second: float = 20.0, prefix: str = ROBOT_PREFIX
+        self, meshcat: Meshcat, *, frames_per_second: float = 20.0, prefix: str = ROBOT_MODEL_PREFIX
     ):
         if frames_per_second <= 0:
             raise ValueError(f"frames_per_second must be positive, got {frames_per_second}")
@@ -228,4 +226,4 @@ class RobotReplay:
         return self._visualizer.get_mutable_recording()
 
 
-__all__ = ["ROBOT_PREFIX", "RobotMotion", "RobotReplay", "robot_motion_from_plan"]
+__all__ = ["RobotMotion", "RobotReplay", "robot_motion_from_plan"]

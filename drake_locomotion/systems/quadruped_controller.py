@@ -1,0 +1,569 @@
+"""The whole-body controller of the multibody quadruped: stance legs realize the MPC's
+ground reaction force, swing legs fly their feet to the next footholds (the force split
+is `control.force_distribution`, the swing's way around pillars `control.swing`)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.containers import namedview
+from pydrake.common.value import AbstractValue
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import LeafSystem
+
+from drake_locomotion.control.force_distribution import split_net_force
+from drake_locomotion.control.swing import Pillar, obstacle_detour
+from drake_locomotion.multibody_world import resolve_com_height_offset
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.point_mass import GRAVITY, rotate_xy, rotation_z
+from drake_locomotion.quadruped import (
+    FOOT_RADIUS,
+    LEG_JOINTS,
+    LEG_NAMES,
+    MODEL_NAME,
+    hip_xy,
+    step_layout,
+    swing_point,
+)
+from drake_locomotion.reactive.mpc import MpcSolution
+from drake_locomotion.scenario import Obstacle, Robot
+from drake_locomotion.terrain import TerrainModel
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Gains of `QuadrupedController`, sized for the 40 kg robot at 1 kHz."""
+
+    # CoM position feedback toward the MPC's predicted c(t), per axis x, y, z, added to
+    # the commanded specific force [1/s²].
+    com_kp: tuple = (40.0, 40.0, 150.0)
+    # CoM velocity feedback toward the predicted ċ(t), per axis [1/s].
+    com_kd: tuple = (12.0, 12.0, 25.0)
+    # Torso attitude stiffness about the heading frame's x (roll), y (pitch), z (yaw)
+    # [N·m/rad].
+    attitude_kp: tuple = (200.0, 300.0, 200.0)
+    # Torso attitude damping, same axes [N·m·s/rad]; roll and pitch are damped through
+    # the whole robot's angular momentum instead (momentum_kd).
+    attitude_kd: tuple = (0.0, 0.0, 20.0)
+    # Damping of the whole robot's angular momentum about its CoM, added to the attitude
+    # moment: M -= K_L L_Ccm (the swing legs' momentum is carried into the next stance,
+    # where its part along the new support line can no longer be balanced) [1/s].
+    momentum_kd: float = 60.0
+    # Cartesian stiffness of a swing foot toward its arc [N/m].
+    swing_kp: float = 2000.0
+    # Cartesian damping of a swing foot [N·s/m].
+    swing_kd: float = 60.0
+    # Joint damping of a swing leg [N·m·s/rad].
+    swing_joint_damping: float = 0.5
+    # Foothold feedback: a swing foot lands shifted by K_c (c - c_d) + K_v (ċ - ċ_d) in
+    # x-y (the capture point error for K_v = sqrt(h/g)), against the drift between MPC
+    # solves (or, with a plan played back, against all drift) [-] and [s].
+    foothold_kp: float = 1.5
+    foothold_kv: float = 0.25
+    # Largest foothold shift of that feedback [m].
+    foothold_max_shift: float = 0.15
+    # Clearance a swing foot's sphere keeps from a vertical cylinder obstacle's surface
+    # (r_obs, without the security radius): its landing point is pushed out of the
+    # cylinder grown by this plus the foot radius, and its horizontal path bent around
+    # it (`swing.obstacle_detour`) [m].
+    swing_obstacle_margin: float = 0.03
+    # Largest sideways detour of a swing foot around an obstacle [m].
+    swing_max_detour: float = 0.3
+    # Smallest normal force of a stance foot [N].
+    min_normal_force: float = 5.0
+    # Fraction of μ the tangential force of a stance foot may use [-].
+    friction_margin: float = 0.9
+    # Regularization λ of the least-norm force difference that carries the attitude
+    # moment [m²]; it also bounds the moment asked along a two-foot support line.
+    force_regularization: float = 1e-3
+
+
+# The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
+# where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
+# at the last update, lift-off times and lift-off contact points.
+HoldPoint = namedview("HoldPoint", ["active", "x", "y", "z"])
+
+
+@dataclass
+class _HorizonInfo:
+    """Per-sample data of a horizon that the controller reads at every update (computed
+    once per new horizon)."""
+
+    t0: float
+    dt: float
+    # Sample count [-].
+    n: int
+    # Feet in stance per sample, (n, 4).
+    stance: np.ndarray
+    # Heading per sample [rad].
+    heading: np.ndarray
+    # Per sample and foot: the first sample >= k where the foot stands (-1: none), (n, 4).
+    next_stance: np.ndarray
+    # Contact point of each foot at each stance sample, (n, 4, 3) [m].
+    foot: np.ndarray
+    # Where a foot with no stance left in the horizon goes: under its hip around the
+    # final c, (4, 3) [m], at time t_end [s].
+    final_foot: np.ndarray
+    t_end: float
+    # The horizon's knots: CoM position, velocity (n+1, 3), acceleration (n, 3).
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+
+    def sample(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """c, ċ, c̈ at time t in interval k (`Plan.sample` without its checks)."""
+        tau = t - self.t0 - k * self.dt
+        a = self.com_acceleration[k]
+        v = self.com_velocity[k]
+        return self.com_position[k] + v * tau + (0.5 * tau * tau) * a, v + a * tau, a
+
+
+class QuadrupedController(LeafSystem):
+    """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
+    legs fly their feet to the next footholds.
+
+    Formulation: Jacobian transpose, no QP. An update costs eight Drake kinematics
+    calls and a 3 x 3 solve, ~0.2 ms in Python, so it runs at the plant's 1 kHz; a
+    whole-body QP would cost milliseconds per step. The MPC already chose a force
+    consistent with the point-mass dynamics, the CoP and friction, so the controller
+    only has to map it to torques.
+
+    At every period (the plant's time step) a periodic discrete update reads the plant
+    state and the latest `mpc_solution` and stores the actuation, which the `actuation`
+    output holds until the next update (one step of delay):
+
+    1. Schedule. The feet's phase at t comes from the solution's horizon: sample
+       k = ⌊(t - t_0)/T⌋, step j = horizon.step_of_sample[k] (aerial: -1), the pair of
+       step `first_step + j` (`quadruped.step_layout`, parity (first_step + j) % 2).
+       No solution, or t outside the horizon: all four feet stand.
+    2. Net force. f = m (c̈_d - g + K_p (c_d - c) + K_d (ċ_d - ċ)), (c_d, ċ_d, c̈_d) the
+       horizon sampled at t (the MPC's prediction between its solves), c the point-mass
+       CoM (`com_height_offset`); or the `desired_grf` input when connected. Standing
+       (no solution), c_d holds the CoM where standing began, at the nominal height.
+    3. Support line. On two feet, f loses its component normal to the plane through
+       the feet and the true CoM: Eq. (13) for the robot as it is, so that f has no
+       moment about the support line around the CoM, the one moment two point feet
+       cannot balance (without this the torso spins about the diagonal).
+    4. Split. The stance feet share f so that the resultant acts at the CoP, where f's
+       line of action through the true CoM meets the ground (on the plan, the planned
+       CoP): two feet by the lever arms of its projection onto the segment between
+       them, four by the least-norm weights with Σ w_i p_i = CoP. The attitude moment
+       M = K_R e_R - K_ω ω - K_L L is added as a zero-sum force difference (least norm,
+       `force_distribution.moment_difference`): e_R the rotation vector from the torso
+       to roll = pitch = 0, yaw = heading, in the heading frame; L the whole robot's
+       angular momentum about its CoM (damping L rather than the torso's ω keeps the
+       heavy swing legs' momentum from being carried into the next stance). Each foot's
+       force is then clipped to the friction cone (normal ≥ f_min, tangential ≤ margin μ normal).
+    5. Stance torque. The ground pushes the foot with f_i, so the leg must push the
+       ground with -f_i: in statics u + J_Ciᵀ f_i + τ_g = 0 on the leg's joints, so
+       u = -J_Ciᵀ f_i - τ_g, J_Ci the translational Jacobian (w.r.t. v) of the contact
+       point C_i (the sphere's bottom) and τ_g = `CalcGravityGeneralizedForces`.
+    6. Swing torque. The foot (sphere centre) follows `quadruped.swing_point` from its
+       lift-off point to its next contact point in the horizon (at the next stance
+       sample's time), lifted `swing_height`, the landing point shifted by
+       K_c (c - c_d) + K_v (ċ - ċ_d) (capture-point feedback on the drift between MPC
+       solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇. Around a vertical
+       cylinder obstacle the landing point is pushed out of it and the path bent
+       sideways by D sin(π s) (`swing.obstacle_detour`), so that the foot sphere keeps
+       `swing_obstacle_margin` from its surface.
+    7. Clip each joint's torque to its effort limit.
+
+    Input ports:
+        plant_state (nq + nv): the plant's state output.
+        mpc_solution (abstract MpcSolution or None): from MpcSystem (or `PlanSource`).
+            Optional: unconnected, the robot stands.
+        desired_grf (3): optional; when connected, replaces the net force of step 2 [N].
+    Output ports:
+        actuation (12): joint torques for the plant's actuation input [N·m].
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        robot: Robot,
+        terrain: TerrainModel,
+        *,
+        obstacles: Sequence[Obstacle] = (),
+        swing_height: float = 0.08,
+        gains: ControllerGains | None = None,
+        com_height_offset: float | None = None,
+        period: float | None = None,
+    ):
+        """`plant`: the finalized plant of `multibody_world.add_multibody_quadruped`;
+        `robot`, `terrain` (the run's TerrainModel), `obstacles`: the scenario's;
+        `swing_height`: `simulation.swing_height` [m]; `period` [s]: the update period,
+        by default the plant's time step."""
+        super().__init__()
+        self._plant = plant
+        self._gains = gains or ControllerGains()
+        self._offset = resolve_com_height_offset(plant, com_height_offset)
+        self._context = plant.CreateDefaultContext()
+        self._terrain = terrain
+        self._terrain_height = terrain.height
+        self._flat = terrain.kind == "flat"
+        self._robot = robot
+        self._mu = float(robot.friction_coefficient)
+        self._swing_height = float(swing_height)
+        # Vertical cylinders a swing foot goes around, grown by the foot radius and the
+        # margin.
+        margin = self._gains.swing_obstacle_margin
+        self._pillars = [
+            Pillar(float(ob.center[0]), float(ob.center[1]), ob.radius + FOOT_RADIUS + margin)
+            for ob in obstacles
+            if ob.kind == "vertical"
+        ]
+        model = plant.GetModelInstanceByName(MODEL_NAME)
+        self._mass = float(plant.CalcTotalMass(self._context, [model]))
+        self._nq = plant.num_positions()
+        self._nv = plant.num_velocities()
+        torso = plant.GetBodyByName("torso", model)
+        self._q_torso = torso.floating_positions_start()
+        self._v_torso = torso.floating_velocities_start_in_v()
+        self._world = plant.world_frame()
+        self._foot_frames = [plant.GetFrameByName(f"{leg}_foot", model) for leg in LEG_NAMES]
+        self._foot_bodies = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEG_NAMES]
+        # Velocity index of each leg's joints, (4, 3).
+        self._leg_v = np.array(
+            [
+                [plant.GetJointByName(f"{leg}_{j}", model).velocity_start() for j in LEG_JOINTS]
+                for leg in LEG_NAMES
+            ]
+        )
+        # Actuator k drives velocity index _u_v[k]; effort limits per actuator [N·m].
+        B = plant.MakeActuationMatrix()
+        self._u_v = np.argmax(B, axis=0)
+        self._effort = np.array(
+            [
+                plant.get_joint_actuator(a).effort_limit()
+                for a in plant.GetJointActuatorIndices(model)
+            ]
+        )
+        self._hip_xy = hip_xy(robot)
+        g = self._gains
+        self._com_kp = np.asarray(g.com_kp, dtype=float)
+        self._com_kd = np.asarray(g.com_kd, dtype=float)
+        self._att_kp = np.asarray(g.attitude_kp, dtype=float)
+        self._att_kd = np.asarray(g.attitude_kd, dtype=float)
+        # Per-horizon data, cached outside the Context (derived from an input only).
+        self._info_key: tuple = (None, 0)
+        self._info: _HorizonInfo | None = None
+
+        nx = self._nq + self._nv
+        self.plant_state_input = self.DeclareVectorInputPort(name="plant_state", size=nx)
+        self.mpc_solution_input = self.DeclareAbstractInputPort(
+            name="mpc_solution", model_value=AbstractValue.Make(None)
+        )
+        self.desired_grf_input = self.DeclareVectorInputPort(name="desired_grf", size=3)
+        self._actuation_state = self.DeclareDiscreteState(len(self._u_v))
+        # Memory: which feet were in stance at the last update (1/0), each foot's
+        # lift-off time [s] and lift-off contact point (4 x 3) [m], the HoldPoint.
+        self._stance_state = self.DeclareDiscreteState(np.ones(4))
+        self._liftoff_time_state = self.DeclareDiscreteState(np.zeros(4))
+        self._liftoff_position_state = self.DeclareDiscreteState(np.zeros(12))
+        self._hold_state = self.DeclareDiscreteState(np.zeros(len(HoldPoint._fields)))
+        self.actuation_output = self.DeclareStateOutputPort(
+            name="actuation", state_index=self._actuation_state
+        )
+        self._period = float(period or plant.time_step())
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self._period, offset_sec=0.0, update=self._update
+        )
+        self._torso = torso
+        self._zero3 = np.zeros(3)
+        self._eye3 = np.eye(3)
+        self._all_stance = np.ones(4, dtype=bool)
+        self._up = np.array([[0.0, 0.0, 1.0]] * 4)
+        # Scratch arrays: the feet's translational and angular Jacobians, their centres.
+        self._J = np.zeros((12, self._nv))
+        self._J_w = np.zeros((12, self._nv))
+        self._p_feet = np.zeros((4, 3))
+        # Whether the optional inputs are connected (asked once: wiring is fixed).
+        self._mpc_connected: bool | None = None
+        self._grf_connected: bool | None = None
+        # Last update's figures, for tests and logs (not part of the Context).
+        self.last_grf = np.zeros((4, 3))
+        self.last_net_force = np.zeros(3)
+
+    @property
+    def com_height_offset(self) -> float:
+        """h of c = p_WCcm + h ẑ [m]."""
+        return self._offset
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Effort limit of each actuator, in actuation order [N·m]."""
+        return self._effort.copy()
+
+    @property
+    def mass(self) -> float:
+        return self._mass
+
+    # -- the horizon ------------------------------------------------------------------
+    def _horizon_info(self, solution: MpcSolution) -> _HorizonInfo:
+        # The cache holds the horizon itself, so that identity cannot be reused.
+        key = (solution.horizon, int(solution.first_step))
+        if self._info is not None and key[0] is self._info_key[0] and key[1] == self._info_key[1]:
+            return self._info
+        plan: Plan = solution.horizon
+        first = int(solution.first_step)
+        n = plan.num_samples
+        sos = np.asarray(plan.step_of_sample, dtype=int)
+        stance = np.zeros((n, 4), dtype=bool)
+        foot = np.full((n, 4, 3), np.nan)
+        heading = np.zeros(n)
+        last_step = 0
+        for k in range(n):
+            j = sos[k]
+            if j < 0:
+                heading[k] = plan.headings[last_step]
+                continue
+            last_step = j
+            psi = float(plan.headings[j])
+            heading[k] = psi
+            layout = step_layout(plan.supports[j], (first + j) % 2, self._robot)
+            for leg, xy in zip((layout.front, layout.hind), layout.feet_xy(plan.footholds[j], psi)):
+                foot[k, leg] = (xy[0], xy[1], float(self._terrain_height(xy[0], xy[1])))
+                stance[k, leg] = True
+        next_stance = np.full((n, 4), -1, dtype=int)
+        nxt = np.full(4, -1, dtype=int)
+        for k in range(n - 1, -1, -1):
+            nxt = np.where(stance[k], k, nxt)
+            next_stance[k] = nxt
+        c_end = np.asarray(plan.com_position[-1], dtype=float)
+        psi_end = heading[-1] if n else 0.0
+        final_foot = np.zeros((4, 3))
+        for leg in range(4):
+            xy = c_end[:2] + rotate_xy(psi_end, self._hip_xy[leg])
+            final_foot[leg] = (xy[0], xy[1], float(self._terrain_height(xy[0], xy[1])))
+        self._info = _HorizonInfo(
+            t0=float(plan.times[0]),
+            dt=float(plan.dt),
+            n=n,
+            stance=stance,
+            heading=heading,
+            next_stance=next_stance,
+            foot=foot,
+            final_foot=final_foot,
+            t_end=float(plan.times[-1]),
+            com_position=np.asarray(plan.com_position, dtype=float),
+            com_velocity=np.asarray(plan.com_velocity, dtype=float),
+            com_acceleration=np.asarray(plan.com_acceleration, dtype=float),
+        )
+        self._info_key = key
+        return self._info
+
+    # -- the update -------------------------------------------------------------------
+    def _update(self, context, discrete_state) -> None:
+        t = context.get_time()
+        plant, ctx = self._plant, self._context
+        x = self.plant_state_input.Eval(context)
+        plant.SetPositionsAndVelocities(ctx, x)
+        v = x[self._nq :]
+        was_stance = discrete_state.get_mutable_vector(self._stance_state).get_mutable_value()
+        liftoff_time = discrete_state.get_mutable_vector(
+            self._liftoff_time_state
+        ).get_mutable_value()
+        liftoff_position = (
+            discrete_state.get_mutable_vector(self._liftoff_position_state)
+            .get_mutable_value()
+            .reshape(4, 3)
+        )
+        hold = HoldPoint(discrete_state.get_mutable_vector(self._hold_state).get_mutable_value())
+        gains = self._gains
+
+        solution = self.mpc_solution_input.Eval(context) if self._has_mpc(context) else None
+        info = None
+        k = -1
+        if solution is not None and getattr(solution, "horizon", None) is not None:
+            info = self._horizon_info(solution)
+            k = int((t - info.t0) / info.dt + 1e-9) if t >= info.t0 else -1
+            if not 0 <= k < info.n:
+                info = None
+        stance = self._all_stance if info is None else info.stance[k]
+        legs = [i for i in range(4) if stance[i]]
+        swing = [i for i in range(4) if not stance[i]]
+
+        # Kinematics: CoM, gravity, torso, and the feet's translational Jacobians (12 x nv,
+        # sphere centres) with their angular parts (12 x nv).
+        c = plant.CalcCenterOfMassPositionInWorld(ctx)
+        c_dot = plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)
+        c_pm = c.copy()
+        c_pm[2] += self._offset
+        tau = -plant.CalcGravityGeneralizedForces(ctx)
+        R_WB = plant.EvalBodyPoseInWorld(ctx, self._torso).rotation().matrix()
+        J = self._J
+        p_feet = self._p_feet
+        for i in range(4):
+            Ji = plant.CalcJacobianSpatialVelocity(
+                ctx,
+                JacobianWrtVariable.kV,
+                self._foot_frames[i],
+                self._zero3,
+                self._world,
+                self._world,
+            )
+            J[3 * i : 3 * i + 3] = Ji[3:]
+            self._J_w[3 * i : 3 * i + 3] = Ji[:3]
+            p_feet[i] = plant.EvalBodyPoseInWorld(ctx, self._foot_bodies[i]).translation()
+        F = np.zeros(12)  # force the actuators put on each foot [N]
+
+        # Net force and the attitude target.
+        if info is None:
+            if hold.active == 0.0:
+                hold.x, hold.y = c_pm[0], c_pm[1]
+                hold.z = (
+                    float(self._terrain_height(c_pm[0], c_pm[1])) + self._robot.nominal_com_height
+                )
+                hold.active = 1.0
+            c_d, v_d, a_d = np.array([hold.x, hold.y, hold.z]), self._zero3, self._zero3
+            heading = float(np.arctan2(R_WB[1, 0], R_WB[0, 0]))
+        else:
+            hold.active = 0.0
+            c_d, v_d, a_d = info.sample(k, t)
+            heading = float(info.heading[k])
+        if self._has_desired_grf(context):
+            f = np.array(self.desired_grf_input.Eval(context), dtype=float)
+        elif legs:
+            f = self._mass * (
+                a_d - GRAVITY + self._com_kp * (c_d - c_pm) + self._com_kd * (v_d - c_dot)
+            )
+        else:
+            f = np.zeros(3)
+
+        forces = np.zeros((4, 3))
+        if legs:
+            M = self._attitude_moment(R_WB, heading, v[self._v_torso : self._v_torso + 3], c)
+            if self._flat:
+                normals = self._up[: len(legs)]
+            else:
+                normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
+            p_contact = p_feet[legs] - FOOT_RADIUS * normals
+            f, f_legs = split_net_force(
+                f,
+                M,
+                p_contact,
+                normals,
+                c,
+                self._mu,
+                min_normal_force=gains.min_normal_force,
+                friction_margin=gains.friction_margin,
+                regularization=gains.force_regularization,
+            )
+            forces[legs] = f_legs
+            for idx, leg in enumerate(legs):
+                # The leg pushes the ground with -f at the contact point C = F - r n:
+                # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f).
+                rows = slice(3 * leg, 3 * leg + 3)
+                F[rows] = -f_legs[idx]
+                n = normals[idx]
+                fi = f_legs[idx]
+                n_cross_T_f = np.array(
+                    [
+                        fi[1] * n[2] - fi[2] * n[1],
+                        fi[2] * n[0] - fi[0] * n[2],
+                        fi[0] * n[1] - fi[1] * n[0],
+                    ]
+                )  # [n]×ᵀ f = f × n
+                tau -= FOOT_RADIUS * (self._J_w[rows].T @ n_cross_T_f)
+
+        if swing:
+            shift = self._zero3
+            if info is not None:
+                shift = np.zeros(3)
+                shift[:2] = (
+                    gains.foothold_kp * (c_pm - c_d)[:2] + gains.foothold_kv * (c_dot - v_d)[:2]
+                )
+                norm = float(np.sqrt(shift @ shift))
+                if norm > gains.foothold_max_shift:
+                    shift *= gains.foothold_max_shift / norm
+            v_feet = J @ v
+            for leg in swing:
+                if was_stance[leg] != 0.0:  # lift-off
+                    liftoff_time[leg] = t
+                    liftoff_position[leg] = p_feet[leg]
+                    liftoff_position[leg, 2] -= FOOT_RADIUS
+                p_d, v_d_foot = self._swing_target(
+                    info, k, leg, t, liftoff_time[leg], liftoff_position[leg], shift
+                )
+                rows = slice(3 * leg, 3 * leg + 3)
+                F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (
+                    v_d_foot - v_feet[rows]
+                )
+                idx = self._leg_v[leg]
+                tau[idx] -= gains.swing_joint_damping * v[idx]
+        tau += J.T @ F
+        was_stance[:] = stance
+
+        u = np.clip(tau[self._u_v], -self._effort, self._effort)
+        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
+        self.last_grf = forces
+        self.last_net_force = f
+
+    def _attitude_moment(
+        self, R_WB: np.ndarray, heading: float, w_WB: np.ndarray, c: np.ndarray
+    ) -> np.ndarray:
+        """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
+        toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
+        angular momentum L about its CoM `c` (in the controller's plant context)."""
+        R_d = rotation_z(heading)
+        E = R_d @ R_WB.T
+        e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
+        if self._gains.momentum_kd > 0.0:
+            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
+            M -= self._gains.momentum_kd * L
+        return M
+
+    def _has_mpc(self, context) -> bool:
+        if self._mpc_connected is None:
+            self._mpc_connected = self.mpc_solution_input.HasValue(context)
+        return self._mpc_connected
+
+    def _has_desired_grf(self, context) -> bool:
+        if self._grf_connected is None:
+            self._grf_connected = self.desired_grf_input.HasValue(context)
+        return self._grf_connected
+
+    def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
+        """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
+        swing that left contact point p0 at time t0."""
+        if info is None:
+            return p0 + (0.0, 0.0, FOOT_RADIUS), np.zeros(3)
+        kn = info.next_stance[k, leg]
+        if kn >= 0:
+            p1 = info.foot[kn, leg] + shift
+            t1 = info.t0 + kn * info.dt
+        else:
+            p1 = info.final_foot[leg] + shift
+            t1 = info.t_end
+        for px, py, radius in self._pillars:
+            # A landing point inside a pillar (the foothold feedback's shift, or a
+            # foothold that keeps only the pair's midpoint out) is pushed out radially.
+            dx, dy = p1[0] - px, p1[1] - py
+            r = float(np.hypot(dx, dy))
+            if r < radius:
+                ux, uy = (dx / r, dy / r) if r > 1e-9 else (1.0, 0.0)
+                p1[0], p1[1] = px + radius * ux, py + radius * uy
+        if not self._flat:
+            p1[2] = float(self._terrain_height(p1[0], p1[1]))
+        duration = max(t1 - t0, 1e-3)
+        s = min(max((t - t0) / duration, 0.0), 1.0)
+        p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
+        p[2] += FOOT_RADIUS
+        # Feed-forward velocity of the arc (its terrain clamp ignored).
+        v = np.zeros(3)
+        if s < 1.0:
+            ds_dt = 1.0 / duration
+            v[:2] = (30.0 * s * s * (1.0 - s) ** 2 * ds_dt) * (p1[:2] - p0[:2])
+            z_top = max(p0[2], p1[2]) + self._swing_height
+            z_from = p0[2] if s <= 0.5 else p1[2]
+            v[2] = (z_top - z_from) * np.pi * np.cos(np.pi * s) * ds_dt
+        if self._pillars and 0.0 < s < 1.0:
+            bump, n = obstacle_detour(p0, p1, self._pillars, self._gains.swing_max_detour)
+            if bump > 0.0:
+                p[:2] += bump * np.sin(np.pi * s) * n
+                v[:2] += bump * np.pi * np.cos(np.pi * s) / duration * n
+        return p, v

@@ -1,0 +1,49 @@
+"""Paths and small helpers the tests share (imported as `helpers`; fixtures live in
+conftest.py)."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+WALK_FLAT = SCENARIOS / "walk_flat.yaml"
+WALK_LONG = SCENARIOS / "walk_long.yaml"
+
+
+def copy_plan(plan):
+    """A deep copy of a Plan (arrays included), safe to perturb."""
+    return copy.deepcopy(plan)
+
+
+def _contact_forces(plant, context, bodies: dict) -> np.ndarray:
+    """Sum of the point contact forces the plant applies on each group of bodies,
+    {body index: row}, world frame [N]."""
+    results = plant.get_contact_results_output_port().Eval(context)
+    out = np.zeros((max(bodies.values(), default=0) + 1, 3))
+    for i in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(i)
+        f = info.contact_force()  # on body B, in W
+        if info.bodyB_index() in bodies:
+            out[bodies[info.bodyB_index()]] += f
+        if info.bodyA_index() in bodies:
+            out[bodies[info.bodyA_index()]] -= f
+    return out
+
+
+def foot_contact_forces(plant, context, model) -> np.ndarray:
+    """Contact force the plant applies on each foot, (4, 3) in LEG_NAMES order, world
+    frame [N]."""
+    from drake_locomotion.quadruped import LEG_NAMES
+
+    feet = {plant.GetBodyByName(f"{leg}_foot", model).index(): i for i, leg in enumerate(LEG_NAMES)}
+    return _contact_forces(plant, context, feet)
+
+
+def contact_force_on_robot(plant, context, model) -> np.ndarray:
+    """Sum of the contact forces the plant applies on the robot's bodies, world frame
+    [N]."""
+    return _contact_forces(plant, context, dict.fromkeys(plant.GetBodyIndices(model), 0))[0]
