@@ -204,11 +204,11 @@ def test_draw_environment_terrains(meshcat: Meshcat, terrain: Terrain) -> None:
 def test_slope_box_top_face_is_the_terrain() -> None:
     terrain = Terrain(kind="slope", height=0.1, slope_angle_deg=10.0, slope_direction_deg=30.0)
     extent = (-0.5, 2.5, -1.0, 1.0)
-    box, X_WB = slope_box(terrain, extent)
+    model = TerrainModel(terrain)
+    box, X_WB = slope_box(model, extent)
     half = np.array([box.width(), box.depth(), box.height()]) / 2
     corners = np.array([[sx, sy, 1.0] for sx in (-1, 1) for sy in (-1, 1)]) * half
     p_W = np.array([X_WB.multiply(c) for c in corners])
-    model = TerrainModel(terrain)
     np.testing.assert_allclose(p_W[:, 2], model.height(p_W[:, 0], p_W[:, 1]), atol=1e-12)
     # The top face covers the extent: its x-y footprint contains the extent's corners.
     R = X_WB.rotation().matrix()

@@ -19,7 +19,7 @@ from pydrake.perception import PointCloud
 
 from drake_locomotion.obstacles import clearance_radius
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.scenario import Obstacle, Scenario, Terrain
+from drake_locomotion.scenario import Obstacle, Scenario
 from drake_locomotion.terrain import TerrainModel
 
 # Colours of the paper's figures (Fig. 7): orange translucent ground, red CoM, blue
@@ -70,29 +70,29 @@ def draw_environment(
     orange when not."""
     extent = extent or default_extent(scenario)
     meshcat.Delete(prefix)
-    draw_terrain(meshcat, scenario.terrain, extent, f"{prefix}/terrain")
     terrain = TerrainModel(scenario.terrain)
+    draw_terrain(meshcat, terrain, extent, f"{prefix}/terrain")
     for i, ob in enumerate(scenario.obstacles):
         draw_obstacle(meshcat, ob, terrain, extent, f"{prefix}/obstacles/{i}")
 
 
-def draw_terrain(meshcat: Meshcat, terrain: Terrain, extent: Extent, path: str) -> None:
+def draw_terrain(meshcat: Meshcat, model: TerrainModel, extent: Extent, path: str) -> None:
     """Flat: one box; slope: one tilted box; step: two boxes; height map: a triangle
     mesh sampled from `TerrainModel.height`. The top surface is f_terr."""
     x0, x1, y0, y1 = extent
-    model = TerrainModel(terrain)
+    terrain = model.config
     t = TERRAIN_THICKNESS
     if terrain.kind == "flat":
         _set_box(meshcat, f"{path}/ground", (x0, x1, y0, y1), terrain.height - t, terrain.height)
     elif terrain.kind == "slope":
-        _draw_slope(meshcat, terrain, extent, f"{path}/ground")
+        _draw_slope(meshcat, model, extent, f"{path}/ground")
     elif terrain.kind == "step":
         xs = min(max(terrain.step_x, x0), x1)
         top = terrain.height + terrain.step_height
         _set_box(meshcat, f"{path}/low", (x0, xs, y0, y1), terrain.height - t, terrain.height)
         _set_box(meshcat, f"{path}/high", (xs, x1, y0, y1), terrain.height - t, top)
     else:
-        _draw_height_map(meshcat, terrain, model, extent, f"{path}/ground")
+        _draw_height_map(meshcat, model, extent, f"{path}/ground")
 
 
 def _set_box(meshcat: Meshcat, path: str, xy: Extent, z_bottom: float, z_top: float) -> None:
@@ -103,10 +103,11 @@ def _set_box(meshcat: Meshcat, path: str, xy: Extent, z_bottom: float, z_top: fl
     meshcat.SetTransform(path, RigidTransform(center))
 
 
-def slope_box(terrain: Terrain, extent: Extent) -> tuple[Box, RigidTransform]:
+def slope_box(model: TerrainModel, extent: Extent) -> tuple[Box, RigidTransform]:
     """The tilted box whose top face is the plane z = f_terr over `extent`, and its pose
     X_WB: B's x axis points uphill (slope_direction_deg), its z axis along the normal."""
     x0, x1, y0, y1 = extent
+    terrain = model.config
     theta = math.radians(terrain.slope_angle_deg)
     psi = math.radians(terrain.slope_direction_deg)
     R_WB = RotationMatrix.MakeZRotation(psi).multiply(RotationMatrix.MakeYRotation(-theta))
@@ -115,23 +116,21 @@ def slope_box(terrain: Terrain, extent: Extent) -> tuple[Box, RigidTransform]:
     along = (abs(lx * math.cos(psi)) + abs(ly * math.sin(psi))) / max(math.cos(theta), 1e-3)
     across = abs(lx * math.sin(psi)) + abs(ly * math.cos(psi))
     cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    p_top = np.array([cx, cy, float(TerrainModel(terrain).height(cx, cy))])
+    p_top = np.array([cx, cy, float(model.height(cx, cy))])
     p_WB = p_top - 0.5 * TERRAIN_THICKNESS * R_WB.matrix()[:, 2]
     return Box(along, across, TERRAIN_THICKNESS), RigidTransform(R_WB, p_WB)
 
 
-def _draw_slope(meshcat: Meshcat, terrain: Terrain, extent: Extent, path: str) -> None:
-    box, X_WB = slope_box(terrain, extent)
+def _draw_slope(meshcat: Meshcat, model: TerrainModel, extent: Extent, path: str) -> None:
+    box, X_WB = slope_box(model, extent)
     meshcat.SetObject(path, box, TERRAIN_RGBA)
     meshcat.SetTransform(path, X_WB)
 
 
-def _draw_height_map(
-    meshcat: Meshcat, terrain: Terrain, model: TerrainModel, extent: Extent, path: str
-) -> None:
+def _draw_height_map(meshcat: Meshcat, model: TerrainModel, extent: Extent, path: str) -> None:
     """The height map as a triangle mesh on a grid of half the map spacing (<= 5 cm)."""
     x0, x1, y0, y1 = extent
-    h = min(0.5 * terrain.map_spacing, 0.05)
+    h = min(0.5 * model.config.map_spacing, 0.05)
     xs = np.linspace(x0, x1, max(int(round((x1 - x0) / h)) + 1, 2))
     ys = np.linspace(y0, y1, max(int(round((y1 - y0) / h)) + 1, 2))
     X, Y = np.meshgrid(xs, ys, indexing="ij")
