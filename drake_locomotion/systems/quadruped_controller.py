@@ -15,17 +15,15 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_locomotion.control.force_distribution import split_net_force
+from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.multibody_world import resolve_com_height_offset
-from drake_locomotion.planning.plan import Plan
-from drake_locomotion.point_mass import GRAVITY, rotate_xy, rotation_z
+from drake_locomotion.point_mass import GRAVITY, rotation_z
 from drake_locomotion.quadruped import (
     FOOT_RADIUS,
     LEG_JOINTS,
     LEG_NAMES,
     MODEL_NAME,
-    hip_xy,
-    step_layout,
     swing_point,
 )
 from drake_locomotion.reactive.mpc import MpcSolution
@@ -85,40 +83,6 @@ class ControllerGains:
 # where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
 # at the last update, lift-off times and lift-off contact points.
 HoldPoint = namedview("HoldPoint", ["active", "x", "y", "z"])
-
-
-@dataclass
-class _HorizonInfo:
-    """Per-sample data of a horizon that the controller reads at every update (computed
-    once per new horizon)."""
-
-    t0: float
-    dt: float
-    # Sample count [-].
-    n: int
-    # Feet in stance per sample, (n, 4).
-    stance: np.ndarray
-    # Heading per sample [rad].
-    heading: np.ndarray
-    # Per sample and foot: the first sample >= k where the foot stands (-1: none), (n, 4).
-    next_stance: np.ndarray
-    # Contact point of each foot at each stance sample, (n, 4, 3) [m].
-    foot: np.ndarray
-    # Where a foot with no stance left in the horizon goes: under its hip around the
-    # final c, (4, 3) [m], at time t_end [s].
-    final_foot: np.ndarray
-    t_end: float
-    # The horizon's knots: CoM position, velocity (n+1, 3), acceleration (n, 3).
-    com_position: np.ndarray
-    com_velocity: np.ndarray
-    com_acceleration: np.ndarray
-
-    def sample(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """c, ċ, c̈ at time t in interval k (`Plan.sample` without its checks)."""
-        tau = t - self.t0 - k * self.dt
-        a = self.com_acceleration[k]
-        v = self.com_velocity[k]
-        return self.com_position[k] + v * tau + (0.5 * tau * tau) * a, v + a * tau, a
 
 
 class QuadrupedController(LeafSystem):
@@ -241,7 +205,6 @@ class QuadrupedController(LeafSystem):
                 for a in plant.GetJointActuatorIndices(model)
             ]
         )
-        self._hip_xy = hip_xy(robot)
         g = self._gains
         self._com_kp = np.asarray(g.com_kp, dtype=float)
         self._com_kd = np.asarray(g.com_kd, dtype=float)
@@ -249,7 +212,7 @@ class QuadrupedController(LeafSystem):
         self._att_kd = np.asarray(g.attitude_kd, dtype=float)
         # Per-horizon data, cached outside the Context (derived from an input only).
         self._info_key: tuple = (None, 0)
-        self._info: _HorizonInfo | None = None
+        self._info: HorizonSchedule | None = None
 
         nx = self._nq + self._nv
         self.plant_state_input = self.DeclareVectorInputPort(name="plant_state", size=nx)
@@ -302,55 +265,16 @@ class QuadrupedController(LeafSystem):
         return self._mass
 
     # -- the horizon ------------------------------------------------------------------
-    def _horizon_info(self, solution: MpcSolution) -> _HorizonInfo:
+    def _horizon_info(self, solution: MpcSolution) -> HorizonSchedule:
         # The cache holds the horizon itself, so that identity cannot be reused.
         key = (solution.horizon, int(solution.first_step))
         if self._info is not None and key[0] is self._info_key[0] and key[1] == self._info_key[1]:
             return self._info
-        plan: Plan = solution.horizon
-        first = int(solution.first_step)
-        n = plan.num_samples
-        sos = np.asarray(plan.step_of_sample, dtype=int)
-        stance = np.zeros((n, 4), dtype=bool)
-        foot = np.full((n, 4, 3), np.nan)
-        heading = np.zeros(n)
-        last_step = 0
-        for k in range(n):
-            j = sos[k]
-            if j < 0:
-                heading[k] = plan.headings[last_step]
-                continue
-            last_step = j
-            psi = float(plan.headings[j])
-            heading[k] = psi
-            layout = step_layout(plan.supports[j], (first + j) % 2, self._robot)
-            for leg, xy in zip((layout.front, layout.hind), layout.feet_xy(plan.footholds[j], psi)):
-                foot[k, leg] = (xy[0], xy[1], float(self._terrain_height(xy[0], xy[1])))
-                stance[k, leg] = True
-        next_stance = np.full((n, 4), -1, dtype=int)
-        nxt = np.full(4, -1, dtype=int)
-        for k in range(n - 1, -1, -1):
-            nxt = np.where(stance[k], k, nxt)
-            next_stance[k] = nxt
-        c_end = np.asarray(plan.com_position[-1], dtype=float)
-        psi_end = heading[-1] if n else 0.0
-        final_foot = np.zeros((4, 3))
-        for leg in range(4):
-            xy = c_end[:2] + rotate_xy(psi_end, self._hip_xy[leg])
-            final_foot[leg] = (xy[0], xy[1], float(self._terrain_height(xy[0], xy[1])))
-        self._info = _HorizonInfo(
-            t0=float(plan.times[0]),
-            dt=float(plan.dt),
-            n=n,
-            stance=stance,
-            heading=heading,
-            next_stance=next_stance,
-            foot=foot,
-            final_foot=final_foot,
-            t_end=float(plan.times[-1]),
-            com_position=np.asarray(plan.com_position, dtype=float),
-            com_velocity=np.asarray(plan.com_velocity, dtype=float),
-            com_acceleration=np.asarray(plan.com_acceleration, dtype=float),
+        self._info = horizon_schedule(
+            solution.horizon,
+            int(solution.first_step),
+            self._robot,
+            self._terrain_height,
         )
         self._info_key = key
         return self._info

@@ -1,0 +1,102 @@
+"""The contact schedule of a horizon as the whole-body controller reads it: which feet
+stand at each sample and where, where each swing foot lands next, and the CoM reference
+between the MPC's solves (pure numpy)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.point_mass import rotate_xy
+from drake_locomotion.quadruped import hip_xy, step_layout
+from drake_locomotion.scenario import Robot
+
+
+@dataclass
+class HorizonSchedule:
+    """Per-sample data of a horizon (an MPC solution's, or a plan played back) that the
+    controller reads at every update, computed once per new horizon."""
+
+    t0: float
+    dt: float
+    # Sample count [-].
+    n: int
+    # Feet in stance per sample, (n, 4).
+    stance: np.ndarray
+    # Heading per sample [rad].
+    heading: np.ndarray
+    # Per sample and foot: the first sample >= k where the foot stands (-1: none), (n, 4).
+    next_stance: np.ndarray
+    # Contact point of each foot at each stance sample, (n, 4, 3) [m].
+    foot: np.ndarray
+    # Where a foot with no stance left in the horizon goes: under its hip around the
+    # final c, (4, 3) [m], at time t_end [s].
+    final_foot: np.ndarray
+    t_end: float
+    # The horizon's knots: CoM position, velocity (n+1, 3), acceleration (n, 3).
+    com_position: np.ndarray
+    com_velocity: np.ndarray
+    com_acceleration: np.ndarray
+
+    def sample(self, k: int, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """c, ċ, c̈ at time t in interval k (`Plan.sample` without its checks)."""
+        tau = t - self.t0 - k * self.dt
+        a = self.com_acceleration[k]
+        v = self.com_velocity[k]
+        return self.com_position[k] + v * tau + (0.5 * tau * tau) * a, v + a * tau, a
+
+
+def horizon_schedule(
+    plan: Plan, first: int, robot: Robot, terrain_height: Callable
+) -> HorizonSchedule:
+    """The HorizonSchedule of `plan`, whose step j is step `first + j` of the run (pair
+    parity (first + j) % 2, `quadruped.step_layout`); feet on the terrain
+    `terrain_height(x, y)` [m]. A foot with no stance left goes under its hip around the
+    plan's final CoM."""
+    hips = hip_xy(robot)
+    n = plan.num_samples
+    sos = np.asarray(plan.step_of_sample, dtype=int)
+    stance = np.zeros((n, 4), dtype=bool)
+    foot = np.full((n, 4, 3), np.nan)
+    heading = np.zeros(n)
+    last_step = 0
+    for k in range(n):
+        j = sos[k]
+        if j < 0:
+            heading[k] = plan.headings[last_step]
+            continue
+        last_step = j
+        psi = float(plan.headings[j])
+        heading[k] = psi
+        layout = step_layout(plan.supports[j], (first + j) % 2, robot)
+        for leg, xy in zip((layout.front, layout.hind), layout.feet_xy(plan.footholds[j], psi)):
+            foot[k, leg] = (xy[0], xy[1], float(terrain_height(xy[0], xy[1])))
+            stance[k, leg] = True
+    next_stance = np.full((n, 4), -1, dtype=int)
+    nxt = np.full(4, -1, dtype=int)
+    for k in range(n - 1, -1, -1):
+        nxt = np.where(stance[k], k, nxt)
+        next_stance[k] = nxt
+    c_end = np.asarray(plan.com_position[-1], dtype=float)
+    psi_end = heading[-1] if n else 0.0
+    final_foot = np.zeros((4, 3))
+    for leg in range(4):
+        xy = c_end[:2] + rotate_xy(psi_end, hips[leg])
+        final_foot[leg] = (xy[0], xy[1], float(terrain_height(xy[0], xy[1])))
+    return HorizonSchedule(
+        t0=float(plan.times[0]),
+        dt=float(plan.dt),
+        n=n,
+        stance=stance,
+        heading=heading,
+        next_stance=next_stance,
+        foot=foot,
+        final_foot=final_foot,
+        t_end=float(plan.times[-1]),
+        com_position=np.asarray(plan.com_position, dtype=float),
+        com_velocity=np.asarray(plan.com_velocity, dtype=float),
+        com_acceleration=np.asarray(plan.com_acceleration, dtype=float),
+    )
