@@ -2,6 +2,9 @@
 constraint family, prints the summary table, and writes the plan (.npz), a figure like
 the paper's Fig. 7 (.png) and a self-contained Meshcat replay (.html).
 
+Exits 0 when the plan is feasible, 1 when it is not (stderr says which constraint
+family is violated and by how much; the plan is still written), 2 on bad input.
+
 Example:
   python apps/plan.py --scenario_file scenarios/walk_flat.yaml --solver snopt
 """
@@ -9,11 +12,14 @@ Example:
 from __future__ import annotations
 
 import argparse
+import sys
 
 from drake_locomotion.cli import (
+    ArgumentParser,
     add_scenario_arguments,
     finish,
     output_dir,
+    plan_failure,
     print_table,
     scenario_from_args,
 )
@@ -22,7 +28,7 @@ from drake_locomotion.planning.plan import save_plan
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_scenario_arguments(parser)
     parser.add_argument("--meshcat", action="store_true", help="keep a live Meshcat viewer open after planning")
     parser.add_argument("--no_figures", action="store_true", help="skip the PNG figure and the HTML replay")
@@ -43,9 +49,7 @@ def main(argv=None) -> int:
     rows += [(f"violation {family}", value) for family, value in summary["max_violation"].items()]
     print_table(f"long-term plan: {name}", rows)
     if not res.success:
-        bad = [f for f, v in res.violations.items() if v > summary["tolerance"]]
-        why = f"violated: {', '.join(bad)}" if bad else "the solver reported failure"
-        print(f"PLAN FAILED ({res.result.status}; {why})")
+        print(plan_failure(f"{args.scenario_file}: {name}", res), file=sys.stderr)
 
     written = {"plan": save_plan(res.plan, out / "plan.npz")}
     meshcat = None

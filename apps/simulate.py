@@ -25,19 +25,23 @@ import dataclasses
 import sys
 
 from drake_locomotion.cli import (
+    ArgumentParser,
     add_scenario_arguments,
+    error_line,
     fail,
     finish,
     output_dir,
+    plan_failure,
     print_table,
     scenario_from_args,
 )
 from drake_locomotion.diagram import run_reactive
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.scenario import Simulation, check_field_value
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     add_scenario_arguments(parser)
@@ -52,8 +56,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     scenario, name = scenario_from_args(args)
     if args.time_limit is not None:
-        if not args.time_limit > 0:
-            fail(f"--time_limit: must be positive, got {args.time_limit}")
+        # Ends the run early (or late); the pushes were checked against the scenario's.
+        why = check_field_value(Simulation, "time_limit", args.time_limit)
+        if why:
+            fail(f"--time_limit: {why}")
         scenario = dataclasses.replace(
             scenario,
             simulation=dataclasses.replace(scenario.simulation, time_limit=args.time_limit),
@@ -62,7 +68,7 @@ def main(argv=None) -> int:
 
     long_term = plan_long_term(scenario, name=name)
     if not long_term.success:
-        print(f"error: the long-term plan failed ({long_term.result.status})", file=sys.stderr)
+        print(plan_failure(f"{args.scenario_file}: {name}", long_term), file=sys.stderr)
         return 1
     meshcat = None
     if args.meshcat or not args.no_figures:
@@ -99,6 +105,9 @@ def main(argv=None) -> int:
 
         written["figure"] = plot_run(run, scenario, out / "run.png")
         written["replay"] = write_static_html(meshcat, out / "replay.html")
+    if not run.success:
+        message = f"{args.scenario_file}: {name}: the run did not reach the target ({run.termination})"
+        print(error_line(message), file=sys.stderr)
     return finish(args, written, summary, meshcat, run.success)
 
 

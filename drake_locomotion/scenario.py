@@ -10,6 +10,7 @@ carries its unit. A scenario is not edited after loading: derived scenarios are 
 
 import copy
 import dataclasses
+import difflib
 import math
 import re
 import typing
@@ -18,6 +19,13 @@ from pathlib import Path
 
 import yaml
 from pydrake.common.yaml import yaml_load_typed
+
+from drake_locomotion.planning.solver_options import (
+    Interval,
+    SolverOptionError,
+    check_number,
+    normalize_solver_options,
+)
 
 SOLVER_NAMES = ("sqp", "snopt", "ipopt")
 GAIT_KINDS = ("walking_trot", "flying_trot", "pace", "biped")
@@ -330,68 +338,209 @@ class Scenario:
 # Loading.
 
 
-def _type_name(t) -> str:
-    return getattr(t, "__name__", str(t))
+# The range of every number in the tree, by dataclass and field, with its unit: a
+# value outside it (1e308, inf, nan included) is bad input, caught before anything is
+# computed from it. Lists take the range element-wise.
+_LIMITS_TEXT: dict[type, dict[str, str]] = {
+    Robot: {
+        "mass": "(0, 1000] kg",
+        "nominal_com_height": "(0, 5] m",
+        "leg_length_min": "(0, 5] m",
+        "leg_length_max": "(0, 5] m",
+        "step_forward_min": "[-5, 5] m",
+        "step_forward_max": "[-5, 5] m",
+        "step_lateral_min": "[-5, 5] m",
+        "step_lateral_max": "[-5, 5] m",
+        "cop_forward_min": "[-1, 1] m",
+        "cop_forward_max": "[-1, 1] m",
+        "cop_lateral_min": "[-1, 1] m",
+        "cop_lateral_max": "[-1, 1] m",
+        "hip_half_length": "[0, 5] m",
+        "hip_half_width": "[0, 5] m",
+        "friction_coefficient": "[0, 10]",
+        "com_height_min": "(0, 5] m",
+        "com_height_max": "(0, 5] m",
+        "com_speed_max": "(0, 20] m/s",
+        "com_acceleration_max": "(0, 500] m/s²",
+    },
+    GaitSegment: {
+        "steps": "[1, 1000]",
+        "stance_duration": "(0, 60] s",
+        "aerial_duration": "[0, 10] s",
+    },
+    Terrain: {
+        "height": "[-1000, 1000] m",
+        "slope_angle_deg": "[-60, 60] deg",
+        "slope_direction_deg": "[-360, 360] deg",
+        "step_height": "[-5, 5] m",
+        "step_x": "[-1000, 1000] m",
+        "step_edge_margin": "[0, 1] m",
+        "map_origin": "[-1000, 1000] m",
+        "map_spacing": "[0.001, 100] m",
+        "map_heights": "[-1000, 1000] m",
+    },
+    Obstacle: {
+        "center": "[-1000, 1000] m",
+        "radius": "(0, 100] m",
+        "security_radius": "[0, 10] m",
+    },
+    Task: {
+        "start": "[-1000, 1000] m",
+        "target": "[-1000, 1000] m",
+        "final_position_tolerance": "(0, 10] m",
+        "final_velocity_tolerance": "[0, 10] m/s",
+        "desired_speed": "[0, 20] m/s",
+    },
+    CostWeights: {
+        "forward_velocity": "[0, 1e6] s/m²",
+        "lateral_velocity": "[0, 1e6] s/m²",
+        "vertical_velocity": "[0, 1e6] s/m²",
+        "acceleration": "[0, 1e6] s³/m²",
+        "cop": "[0, 1e6] s³/m⁴",
+        "com_height": "[0, 1e6] 1/(m² s)",
+    },
+    SqpOptions: {
+        "max_iterations": "[1, 10000]",
+        "tolerance": "(0, 1)",
+        "kkt_tolerance": "(0, 1)",
+        "feasibility_tolerance": "(0, 1)",
+        "qp_tolerance": "(0, 1)",
+        "regularization": "[0, 1e12)",
+        "augmentation": "[0, 1e12)",
+        "elastic_weight": "[0, 1e12)",
+        "real_time_tolerance": "(0, 1)",
+    },
+    Planner: {"sample_interval": "[0.001, 1] s"},
+    VectorField: {
+        "convergence_speed": "(0, 10] m/s",
+        "convergence_ratio": "[1, 100]",
+        "convergence_distance": "(0, 100] m",
+    },
+    Mpc: {
+        "horizon_steps": "[1, 20]",
+        "max_consecutive_failures": "[1, 1000]",
+        "accept_violation": "[0, 1]",
+        "terminal_weight": "[0, 1e6] 1/m²",
+    },
+    Push: {
+        "steps": "[0, 10000]",
+        "time_window": "[0, 3600] s",
+        "acceleration": "[-50, 50] m/s²",
+    },
+    Simulation: {
+        "time_limit": "(0, 3600] s",
+        "target_tolerance": "(0, 10] m",
+        "stop_speed": "(0, 10] m/s",
+        "multibody_time_step": "[1e-5, 0.01] s",
+        "swing_height": "[0, 1] m",
+    },
+}
 
 
-def _check_node(value, schema, path: str) -> None:
-    """Raises ScenarioError naming `path` where raw YAML `value` does not fit `schema`."""
+_LIMITS = {cls: {name: Interval.parse(text) for name, text in fields.items()} for cls, fields in _LIMITS_TEXT.items()}
+
+
+def field_limit(schema: type, name: str) -> Interval | None:
+    """The range of numeric field `name` of dataclass `schema`, or None."""
+    return _LIMITS.get(schema, {}).get(name)
+
+
+def check_field_value(schema: type, name: str, value) -> str | None:
+    """Why `value` does not fit field `name` of `schema` (type and range), or None."""
+    hint = typing.get_type_hints(schema)[name]
+    limit = field_limit(schema, name)
+    if limit is None:
+        return None
+    return check_number(value, limit, integer=hint is int)
+
+
+# Largest number of YAML nodes a scenario may hold (a guard against alias bombs).
+_MAX_NODES = 200_000
+
+
+def _shown(value) -> str:
+    text = "null" if value is None else repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _join(path: str, key) -> str:
+    return f"{path}.{key}" if path else str(key)
+
+
+def _check_node(value, schema, path: str, limit: Interval | None = None, budget=None) -> None:
+    """Raises ScenarioError naming `path` where raw YAML `value` does not fit `schema`:
+    its shape, its types and the range of its numbers (`limit`)."""
+    budget = [_MAX_NODES] if budget is None else budget
+    budget[0] -= 1
+    if budget[0] < 0:
+        raise ScenarioError(f"{path or 'scenario'}: more than {_MAX_NODES} values (YAML aliases?)")
+    where = path or "scenario"
     origin = typing.get_origin(schema)
     args = typing.get_args(schema)
     if dataclasses.is_dataclass(schema):
-        if value is None:
-            return
         if not isinstance(value, dict):
-            raise ScenarioError(f"{path}: expected a mapping, got {value!r}")
+            hint = " (write {} for the defaults)" if value is None else ""
+            raise ScenarioError(f"{where}: expected a mapping of {schema.__name__} fields, got {_shown(value)}{hint}")
         hints = typing.get_type_hints(schema)
         for key, item in value.items():
             if key not in hints:
-                known = ", ".join(hints)
-                raise ScenarioError(f"{path}.{key}: unknown field (known: {known})")
-            _check_node(item, hints[key], f"{path}.{key}")
+                close = difflib.get_close_matches(str(key), list(hints), n=1)
+                hint = f"did you mean '{close[0]}'? " if close else ""
+                raise ScenarioError(f"{_join(path, key)}: unknown field ({hint}known: {', '.join(hints)})")
+            _check_node(item, hints[key], _join(path, key), field_limit(schema, key), budget)
         return
     if origin is typing.Union:
         if value is None and type(None) in args:
             return
         errors = []
         for arg in args:
-            if arg is type(None):
+            if arg is type(None) or (arg in (int, float) and isinstance(value, bool)):
+                continue
+            if arg in (bool, int, float, str) and not isinstance(value, arg):
                 continue
             try:
-                _check_node(value, arg, path)
+                _check_node(value, arg, path, limit, budget)
                 return
             except ScenarioError as e:
                 errors.append(str(e))
-        raise ScenarioError(errors[0] if len(errors) == 1 else f"{path}: {value!r} fits none of {args}")
+        kinds = ", ".join(_type_name(a) for a in args if a is not type(None))
+        raise ScenarioError(errors[0] if errors else f"{where}: expected one of {kinds}, got {_shown(value)}")
     if origin in (list, typing.List):
         if not isinstance(value, list):
-            raise ScenarioError(f"{path}: expected a list, got {value!r}")
+            raise ScenarioError(f"{where}: expected a list, got {_shown(value)}")
         for i, item in enumerate(value):
-            _check_node(item, args[0], f"{path}[{i}]")
+            _check_node(item, args[0], f"{path}[{i}]", limit, budget)
         return
     if origin in (dict, typing.Dict):
         if not isinstance(value, dict):
-            raise ScenarioError(f"{path}: expected a mapping, got {value!r}")
+            raise ScenarioError(f"{where}: expected a mapping, got {_shown(value)}")
         for key, item in value.items():
-            _check_node(item, args[1], f"{path}.{key}")
+            _check_node(item, args[1], _join(path, key), None, budget)
         return
-    if schema is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ScenarioError(f"{path}: expected a number, got {value!r}")
-        return
-    if schema is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise ScenarioError(f"{path}: expected an integer, got {value!r}")
+    if schema in (float, int):
+        integer = schema is int
+        why = check_number(value, limit, integer=integer) if limit is not None else None
+        if limit is None:
+            if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
+                why = f"expected {'an integer' if integer else 'a number'}, got {_shown(value)}"
+            elif isinstance(value, float) and not math.isfinite(value):
+                why = f"{value} is not a finite number"
+        if why is not None:
+            raise ScenarioError(f"{where}: {why}")
         return
     if schema is bool:
         if not isinstance(value, bool):
-            raise ScenarioError(f"{path}: expected true or false, got {value!r}")
+            raise ScenarioError(f"{where}: expected true or false, got {_shown(value)}")
         return
     if schema is str:
         if not isinstance(value, str):
-            raise ScenarioError(f"{path}: expected a string, got {value!r}")
+            raise ScenarioError(f"{where}: expected a string, got {_shown(value)}")
         return
-    raise ScenarioError(f"{path}: unsupported schema type {_type_name(schema)}")
+    raise ScenarioError(f"{where}: unsupported schema type {_type_name(schema)}")
+
+
+def _type_name(t) -> str:
+    return getattr(t, "__name__", str(t))
 
 
 def _merge(base: dict, override: dict) -> dict:
@@ -406,7 +555,26 @@ def _merge(base: dict, override: dict) -> dict:
 
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader, reading YAML 1.2 floats too (1e-6 is a number, not the
-    string that YAML 1.1 makes of it)."""
+    string that YAML 1.1 makes of it), and refusing a key given twice in one mapping
+    (PyYAML keeps the last one silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = self.construct_object(key_node, deep=True)
+                try:
+                    duplicate = key in seen
+                    seen.add(key)
+                except TypeError:
+                    continue  # unhashable: PyYAML reports it
+                if duplicate:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {_shown(key)} appears twice in one mapping", key_node.start_mark
+                    )
+        return super().construct_mapping(node, deep=deep)
 
 
 _Loader.add_implicit_resolver(
@@ -444,9 +612,11 @@ def _parse_yaml(text: str, where: str):
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as e:
         mark = getattr(e, "problem_mark", None)
-        line = f" line {mark.line + 1}" if mark is not None else ""
+        line = f": line {mark.line + 1}" if mark is not None else ""
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
-        raise ScenarioError(f"{where}:{line}: malformed YAML: {problem}") from None
+        raise ScenarioError(f"{where}{line}: malformed YAML: {problem}") from None
+    except RecursionError:
+        raise ScenarioError(f"{where}: malformed YAML: nested too deeply") from None
 
 
 def scenario_names(scenario_file: str | Path) -> list[str]:
@@ -456,12 +626,34 @@ def scenario_names(scenario_file: str | Path) -> list[str]:
     return list(raw)
 
 
+# Largest scenario file read [bytes].
+_MAX_FILE_BYTES = 16 * 2**20
+
+
 def _read_file(path: Path) -> dict:
+    if path.is_dir():
+        raise ScenarioError(f"{path}: is a directory, not a scenario file")
     if not path.is_file():
         raise ScenarioError(f"{path}: no such scenario file")
-    raw = _parse_yaml(path.read_text(), str(path))
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot read the scenario file: {e.strerror or e}") from None
+    if len(data) > _MAX_FILE_BYTES:
+        raise ScenarioError(f"{path}: {len(data)} bytes; a scenario file is YAML text of at most {_MAX_FILE_BYTES} bytes")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(
+            f"{path}: not a UTF-8 text file (byte 0x{data[e.start]:02x} at offset {e.start}); "
+            "a scenario file is YAML text"
+        ) from None
+    raw = _parse_yaml(text, str(path))
     if not isinstance(raw, dict) or not raw:
-        raise ScenarioError(f"{path}: expected a mapping from scenario names to scenarios")
+        raise ScenarioError(f"{path}: expected a mapping from scenario names to scenarios, got {_shown(raw)}")
+    for name in raw:
+        if not isinstance(name, str) or not name.strip():
+            raise ScenarioError(f"{path}: scenario name {_shown(name)}: a scenario name must be a non-empty string")
     return raw
 
 
@@ -501,19 +693,23 @@ def load_scenario(
     if scenario_file is not None:
         path = Path(scenario_file)
         scenario_name = resolve_scenario_name(path, scenario_name)
-        node = _read_file(path)[scenario_name] or {}
+        node = _read_file(path)[scenario_name]
         where = f"{path}: {scenario_name}"
-    override = _parse_yaml(scenario_text or "{}", "--scenario_text") or {}
+        if not isinstance(node, dict):
+            hint = " (write {} for the defaults)" if node is None else ""
+            raise ScenarioError(f"{where}: expected a mapping of scenario sections (robot, gait, ...), got {_shown(node)}{hint}")
+    override = _parse_yaml(scenario_text or "{}", "--scenario_text")
+    override = {} if override is None else override
     if not isinstance(override, dict):
-        raise ScenarioError(f"--scenario_text: expected a mapping, got {override!r}")
+        raise ScenarioError(f"--scenario_text: expected a mapping of scenario sections, got {_shown(override)}")
     if solver_name is not None:
         override = _merge(override, {"solver": {"name": solver_name}})
     node = _drop_options_of_replaced_solvers(node, override)
     for source, data in ((where, node), ("--scenario_text", override)):
         try:
-            _check_node(data, Scenario, "scenario")
+            _check_node(data, Scenario, "")
         except ScenarioError as e:
-            raise ScenarioError(f"{source}: {str(e).removeprefix('scenario.')}") from None
+            raise ScenarioError(f"{source}: {e}") from None
     merged = _merge(node, override)
     try:
         scenario = yaml_load_typed(
@@ -524,9 +720,37 @@ def load_scenario(
         raise ScenarioError(f"{where}: {message}") from None
     try:
         validate_scenario(scenario)
+        scenario = dataclasses.replace(
+            scenario,
+            solver=_with_normalized_options(scenario.solver, "solver"),
+            mpc=dataclasses.replace(
+                scenario.mpc, solver=_with_normalized_options(scenario.mpc.solver, "mpc.solver")
+            ),
+        )
     except ScenarioError as e:
         raise ScenarioError(f"{where}: {e}") from None
     return scenario
+
+
+def _option_path(where: str, name: str) -> str:
+    return f"{where}.options.{name}" if re.fullmatch(r"\w+", name) else f"{where}.options.'{name}'"
+
+
+def _with_normalized_options(solver: Solver, where: str) -> Solver:
+    """`solver` with its Drake options as Drake's solver takes them (solver_options.py);
+    raises ScenarioError naming a bad option. The sqp solver takes none."""
+    if solver.name == "sqp":
+        if solver.options:
+            raise ScenarioError(
+                f"{where}.options: the sqp solver takes no Drake options (got "
+                f"{', '.join(map(str, solver.options))}); its options are {where}.sqp"
+            )
+        return solver
+    try:
+        options = normalize_solver_options(solver.name, solver.options)
+    except SolverOptionError as e:
+        raise ScenarioError(f"{_option_path(where, e.option)}: {e.message}") from None
+    return dataclasses.replace(solver, options=options)
 
 
 SQP_QP_SOLVERS = ("piqp", "clarabel")
@@ -551,8 +775,14 @@ def _require(condition: bool, message: str) -> None:
         raise ScenarioError(message)
 
 
+# Largest number of samples in a long-term plan [-] (walk_long has 300).
+MAX_PLAN_SAMPLES = 20_000
+
+
 def validate_scenario(s: Scenario) -> None:
-    """Checks physical consistency; raises ScenarioError naming the field."""
+    """Checks the kinds and ranges of every field, then physical consistency; raises
+    ScenarioError naming the field."""
+    _check_node(dataclasses.asdict(s), Scenario, "")
     r = s.robot
     _require(r.mass > 0, f"robot.mass: must be positive, got {r.mass}")
     _require(
@@ -586,6 +816,12 @@ def validate_scenario(s: Scenario) -> None:
             _require(seg.aerial_duration > 0, f"{p}.aerial_duration: a flying_trot needs an aerial phase")
     T = s.planner.sample_interval
     _require(T > 0, "planner.sample_interval: must be positive")
+    samples = sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
+    _require(
+        samples <= MAX_PLAN_SAMPLES,
+        f"gait.segments: {samples:.0f} samples of planner.sample_interval {T} s; a plan may have at "
+        f"most {MAX_PLAN_SAMPLES} (fewer steps or a longer interval)",
+    )
     for i, seg in enumerate(s.gait.segments):
         for name in ("stance_duration", "aerial_duration"):
             d = getattr(seg, name)
@@ -619,32 +855,57 @@ def validate_scenario(s: Scenario) -> None:
         )
     for where, solver in (("solver", s.solver), ("mpc.solver", s.mpc.solver)):
         _validate_sqp_options(where, solver.sqp)
+        _with_normalized_options(solver, where)
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
         _require(ob.kind in OBSTACLE_KINDS, f"{p}.kind: unknown obstacle '{ob.kind}' (expected vertical or horizontal)")
         _require(len(ob.center) == 2, f"{p}.center: needs two coordinates")
         _require(ob.radius > 0, f"{p}.radius: must be positive")
         _require(ob.security_radius >= 0, f"{p}.security_radius: must be >= 0")
+        R = ob.radius + ob.security_radius
         if ob.kind == "vertical":
-            R = ob.radius + ob.security_radius
             for name in ("start", "target"):
                 q = getattr(s.task, name)
                 _require(
                     math.hypot(q[0] - ob.center[0], q[1] - ob.center[1]) > R,
                     f"task.{name}: {q} lies inside {p} (radius + security radius {R} m)",
                 )
+        elif s.terrain.kind == "flat":
+            # On flat ground the CoM starts exactly at the nominal height (on other
+            # terrain the start height depends on the first foothold; not checked).
+            x0, z0 = s.task.start[0], s.terrain.height + r.nominal_com_height
+            _require(
+                math.hypot(x0 - ob.center[0], z0 - ob.center[1]) > R,
+                f"task.start: the CoM starts at (x, z) = ({x0}, {z0}) m, inside {p} (radius + "
+                f"security radius {R} m)",
+            )
     vf = s.vector_field
     _require(vf.convergence_ratio >= 1, "vector_field.convergence_ratio: must be >= 1")
     _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
     _require(s.simulation.plant in ("point_mass", "multibody"), f"simulation.plant: unknown plant '{s.simulation.plant}' (expected point_mass or multibody)")
+    limit = s.simulation.time_limit
     for i, push in enumerate(s.simulation.pushes):
-        _require(len(push.acceleration) == 3, f"simulation.pushes[{i}].acceleration: needs (x, y, z)")
-        _require(
-            len(push.time_window) in (0, 2) and len(push.steps) in (0, 1, 2)
-            and (push.time_window or push.steps),
-            f"simulation.pushes[{i}]: needs time_window [t0, t1] or steps [first, last]",
-        )
+        p = f"simulation.pushes[{i}]"
+        _require(len(push.acceleration) == 3, f"{p}.acceleration: needs (x, y, z) [m/s²], got {push.acceleration}")
+        _require(bool(push.time_window or push.steps), f"{p}: needs time_window [t0, t1] or steps [first, last]")
+        if push.time_window:
+            _require(len(push.time_window) == 2, f"{p}.time_window: needs [t0, t1] [s], got {push.time_window}")
+            t0, t1 = push.time_window
+            _require(t0 < t1, f"{p}.time_window: t0 = {t0} s must come before t1 = {t1} s")
+            _require(
+                t0 < limit,
+                f"{p}.time_window: starts at {t0} s, not before simulation.time_limit {limit} s (it would never act)",
+            )
+        if push.steps:
+            _require(
+                len(push.steps) in (1, 2),
+                f"{p}.steps: needs [step] or [first, last] (0-based step indices), got {push.steps}",
+            )
+            _require(
+                push.steps[0] <= push.steps[-1],
+                f"{p}.steps: first step {push.steps[0]} comes after last step {push.steps[-1]}",
+            )
     # Reachability: the steps must be able to cover the distance.
     dx = s.task.target[0] - s.task.start[0]
     dy = s.task.target[1] - s.task.start[1]
