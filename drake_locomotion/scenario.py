@@ -31,6 +31,10 @@ SOLVER_NAMES = ("sqp", "snopt", "ipopt")
 GAIT_KINDS = ("walking_trot", "flying_trot", "pace", "biped")
 TERRAIN_KINDS = ("flat", "slope", "step", "height_map")
 OBSTACLE_KINDS = ("vertical", "horizontal")
+PLANT_KINDS = ("point_mass", "multibody")
+# Most obstacles and pushes a scenario may hold [-].
+MAX_OBSTACLES = 100
+MAX_PUSHES = 1000
 
 
 class ScenarioError(Exception):
@@ -633,6 +637,8 @@ _MAX_FILE_BYTES = 16 * 2**20
 def _read_file(path: Path) -> dict:
     if path.is_dir():
         raise ScenarioError(f"{path}: is a directory, not a scenario file")
+    if path.exists() and not path.is_file():
+        raise ScenarioError(f"{path}: is not a regular file (a scenario file is YAML text)")
     if not path.is_file():
         raise ScenarioError(f"{path}: no such scenario file")
     try:
@@ -766,13 +772,21 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
     _require(1 <= o.max_iterations <= 10000, f"{where}.sqp.max_iterations: must lie in [1, 10000], got {o.max_iterations}")
-    _require(o.qp_solver in SQP_QP_SOLVERS, f"{where}.sqp.qp_solver: unknown QP solver '{o.qp_solver}' (expected one of {', '.join(SQP_QP_SOLVERS)})")
-    _require(o.hessian in SQP_HESSIAN_MODES, f"{where}.sqp.hessian: unknown mode '{o.hessian}' (expected one of {', '.join(SQP_HESSIAN_MODES)})")
+    _require_one_of(o.qp_solver, SQP_QP_SOLVERS, f"{where}.sqp.qp_solver", "QP solver")
+    _require_one_of(o.hessian, SQP_HESSIAN_MODES, f"{where}.sqp.hessian", "mode")
 
 
 def _require(condition: bool, message: str) -> None:
     if not condition:
         raise ScenarioError(message)
+
+
+def _require_one_of(value: str, choices, path: str, what: str) -> None:
+    if value in choices:
+        return
+    close = difflib.get_close_matches(value.lower(), list(choices), n=1, cutoff=0.5)
+    hint = f"; did you mean '{close[0]}'?" if close else ""
+    raise ScenarioError(f"{path}: unknown {what} '{value}' (expected one of {', '.join(choices)}{hint})")
 
 
 # Largest number of samples in a long-term plan [-] (walk_long has 300).
@@ -808,7 +822,7 @@ def validate_scenario(s: Scenario) -> None:
     _require(len(s.gait.segments) > 0, "gait.segments: needs at least one segment")
     for i, seg in enumerate(s.gait.segments):
         p = f"gait.segments[{i}]"
-        _require(seg.kind in GAIT_KINDS, f"{p}.kind: unknown gait '{seg.kind}' (expected one of {', '.join(GAIT_KINDS)})")
+        _require_one_of(seg.kind, GAIT_KINDS, f"{p}.kind", "gait")
         _require(seg.steps >= 1, f"{p}.steps: must be >= 1")
         _require(seg.stance_duration > 0, f"{p}.stance_duration: must be positive")
         _require(seg.aerial_duration >= 0, f"{p}.aerial_duration: must be >= 0")
@@ -830,7 +844,7 @@ def validate_scenario(s: Scenario) -> None:
                 f"gait.segments[{i}].{name}: {d} s is not a multiple of planner.sample_interval {T} s",
             )
     t = s.terrain
-    _require(t.kind in TERRAIN_KINDS, f"terrain.kind: unknown terrain '{t.kind}' (expected one of {', '.join(TERRAIN_KINDS)})")
+    _require_one_of(t.kind, TERRAIN_KINDS, "terrain.kind", "terrain")
     if t.kind == "height_map":
         _require(
             len(t.map_heights) >= 2 and all(len(row) == len(t.map_heights[0]) >= 2 for row in t.map_heights),
@@ -844,21 +858,15 @@ def validate_scenario(s: Scenario) -> None:
         _require(len(getattr(s.task, name)) == 2, f"task.{name}: needs (x, y)")
     _require(s.task.final_position_tolerance > 0, "task.final_position_tolerance: must be positive")
     _require(s.task.final_velocity_tolerance >= 0, "task.final_velocity_tolerance: must be >= 0")
-    for name in ("name",):
-        _require(
-            s.solver.name in SOLVER_NAMES,
-            f"solver.{name}: unknown solver '{s.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
-        )
-        _require(
-            s.mpc.solver.name in SOLVER_NAMES,
-            f"mpc.solver.{name}: unknown solver '{s.mpc.solver.name}' (expected one of {', '.join(SOLVER_NAMES)})",
-        )
+    _require_one_of(s.solver.name, SOLVER_NAMES, "solver.name", "solver")
+    _require_one_of(s.mpc.solver.name, SOLVER_NAMES, "mpc.solver.name", "solver")
     for where, solver in (("solver", s.solver), ("mpc.solver", s.mpc.solver)):
         _validate_sqp_options(where, solver.sqp)
         _with_normalized_options(solver, where)
+    _require(len(s.obstacles) <= MAX_OBSTACLES, f"obstacles: {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}")
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
-        _require(ob.kind in OBSTACLE_KINDS, f"{p}.kind: unknown obstacle '{ob.kind}' (expected vertical or horizontal)")
+        _require_one_of(ob.kind, OBSTACLE_KINDS, f"{p}.kind", "obstacle")
         _require(len(ob.center) == 2, f"{p}.center: needs two coordinates")
         _require(ob.radius > 0, f"{p}.radius: must be positive")
         _require(ob.security_radius >= 0, f"{p}.security_radius: must be >= 0")
@@ -883,8 +891,9 @@ def validate_scenario(s: Scenario) -> None:
     _require(vf.convergence_ratio >= 1, "vector_field.convergence_ratio: must be >= 1")
     _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
-    _require(s.simulation.plant in ("point_mass", "multibody"), f"simulation.plant: unknown plant '{s.simulation.plant}' (expected point_mass or multibody)")
+    _require_one_of(s.simulation.plant, PLANT_KINDS, "simulation.plant", "plant")
     limit = s.simulation.time_limit
+    _require(len(s.simulation.pushes) <= MAX_PUSHES, f"simulation.pushes: {len(s.simulation.pushes)} pushes; at most {MAX_PUSHES}")
     for i, push in enumerate(s.simulation.pushes):
         p = f"simulation.pushes[{i}]"
         _require(len(push.acceleration) == 3, f"{p}.acceleration: needs (x, y, z) [m/s²], got {push.acceleration}")

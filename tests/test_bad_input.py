@@ -78,6 +78,7 @@ CASES = {
     "latin1_comment": Case(b"walk:\n  robot: {mass: 40.0}  # caf\xe9\n", words=["bad.yaml", "UTF-8", "offset"]),
     "nul_bytes": Case("walk:\n  robot: {mass: 40.0}\x00\x00\n", words=["bad.yaml", "YAML"]),
     "directory": Case(DIRECTORY, words=["bad.yaml", "directory"]),
+    "device_as_scenario_file": Case(None, ["--scenario_file", os.devnull], [os.devnull, "regular file"]),
     "empty_file": Case("", words=["bad.yaml", "mapping"]),
     "top_level_list": Case("- walk\n- run\n", words=["bad.yaml", "mapping"]),
     "top_level_scalar": Case("just text\n", words=["bad.yaml", "mapping"]),
@@ -165,6 +166,10 @@ CASES = {
     "mpc_ipopt_unknown_option": Case(walk("mpc: {solver: {name: ipopt, options: {bogus_option: 1}}}"), words=["bad.yaml", "mpc.solver.options.bogus_option"]),
     "option_value_is_list": Case(walk(IPOPT % "{tol: [1, 2]}"), words=["bad.yaml", "solver.options.tol"]),
     "solver_flag_then_bad_option": Case(None, ["--solver", "ipopt", "--scenario_text", "{solver: {options: {max_itr: 5}}}"], ["walk_flat.yaml", "solver.options.max_itr", "'max_iter'"]),
+    "solver_name_in_capitals": Case(walk("solver: {name: SNOPT}"), words=["bad.yaml", "solver.name", "did you mean 'snopt'"]),
+    "gait_kind_misspelled": Case(walk("gait: {segments: [{kind: walking_trott}]}"), words=["bad.yaml", "gait.segments[0].kind", "'walking_trot'"]),
+    "plant_misspelled": Case(walk("simulation: {plant: multi_body}"), words=["bad.yaml", "simulation.plant", "'multibody'"]),
+    "too_many_obstacles": Case(walk("obstacles: [" + ", ".join(["{kind: vertical, center: [1.0, 3.0], radius: 0.1}"] * 101) + "]"), words=["bad.yaml", "obstacles", "at most"]),
     "unknown_solver_flag": Case(None, ["--solver", "knitro"], ["walk_flat.yaml", "solver.name", "knitro"]),
     # The task itself is impossible.
     "start_in_horizontal_obstacle": Case(walk("obstacles: [{kind: horizontal, center: [0.0, 0.5], radius: 0.2}]"), words=["bad.yaml", "task.start", "obstacles[0]"]),
