@@ -2,9 +2,10 @@
 
 A scenario file is a YAML mapping from scenario names to `Scenario` nodes. It is read
 only through `load_scenario`, which checks the raw YAML against this tree first (so that
-an unknown field or a wrong type is reported with its path), then builds the dataclasses
-with `pydrake.common.yaml.yaml_load_typed`, then checks physical consistency. Every field
-carries its unit. A scenario is not edited after loading: derived scenarios are made with
+an unknown field, a wrong type or a number outside its field's range, `_LIMITS_TEXT`, is
+reported with its path), then builds the dataclasses with
+`pydrake.common.yaml.yaml_load_typed`, then checks physical consistency and the Drake
+solvers' options (`planning/solver_options.py`). Every field carries its unit. A scenario is not edited after loading: derived scenarios are made with
 `dataclasses.replace` or with `--scenario_text` overrides at load time.
 """
 

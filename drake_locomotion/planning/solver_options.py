@@ -6,7 +6,8 @@ and returns the options as the solver takes them (canonical names, numbers of th
 kind); it raises `SolverOptionError` naming the option, with close matches for an
 unknown name. Drake hands each option to its solver by the Python type of its value
 (float: a real option, int: an integer option, str: a string option), so the type
-matters as much as the name.
+matters as much as the name: IPOPT refuses 10.0 for an integer option when it is called,
+and SNOPT takes "abc" for a tolerance without a word.
 
 - IPOPT: `IPOPT_OPTIONS` is the option list of the IPOPT bundled with pydrake, as it
   documents itself (`print_options_documentation`); regenerate it with
@@ -22,7 +23,8 @@ matters as much as the name.
   the Fortran file units (SNOPT reads or writes fort.N in the working directory, and an
   unreadable one aborts the process; use "Print file").
 
-This module imports no solver (pydrake is imported only by the regenerating `main`).
+This module imports no solver (only the child process that regenerates the IPOPT table
+imports pydrake).
 """
 
 from __future__ import annotations
