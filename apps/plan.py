@@ -28,13 +28,9 @@ from drake_locomotion.planning.plan import save_plan
 
 
 def main(argv=None) -> int:
-<<<<<<< HEAD
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-=======
-    parser = ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
->>>>>>> badinput
     add_scenario_arguments(parser)
     parser.add_argument(
         "--meshcat", action="store_true", help="keep a live Meshcat viewer open after planning"

@@ -16,7 +16,7 @@ import sys
 from dataclasses import dataclass, field
 
 import pytest
-from conftest import ROOT, WALK_FLAT
+from helpers import ROOT, WALK_FLAT
 
 from drake_locomotion.planning.check import TOLERANCE
 from drake_locomotion.planning.solve import DEFAULT_OPTIONS
