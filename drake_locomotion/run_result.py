@@ -15,7 +15,9 @@ SUMMARY_KEYS = (
     "final_position_error",
     "max_deviation",
     "replans",
+    "replan_failures",
     "mpc_failures",
+    "mpc_within_tolerance",
     "mpc_solve_time_median_s",
     "mpc_solve_time_p95_s",
     "mpc_solve_time_max_s",
@@ -23,6 +25,7 @@ SUMMARY_KEYS = (
     "success",
     "smallest_obstacle_clearance",
     "time_shift_s",
+    "termination",
 )
 # Keys a multibody run's summary adds to SUMMARY_KEYS.
 MULTIBODY_SUMMARY_KEYS = ("fell", "max_roll_pitch_deg", "max_torque_ratio")
@@ -62,7 +65,11 @@ class RunResult:
     max_deviation: float
     replans: int
     replan_failures: int
+    # MPC periods that applied a fallback (the last solution shifted, or the schedule-
+    # respecting brake), and periods that applied a solution accepted within
+    # mpc.accept_violation rather than converged [-].
     mpc_failures: int
+    mpc_within_tolerance: int
     mpc_solve_time_median_s: float
     mpc_solve_time_p95_s: float
     mpc_solve_time_max_s: float

@@ -287,6 +287,9 @@ class Mpc:
     # Weight of the terminal pull toward the long-term path one horizon ahead [1/(m²)]
     # (beyond the paper: closes the along-path gap the vector field leaves open).
     terminal_weight: float = 2.0
+    # Long-term re-plans (successful or failed) a run may make; past them the robot
+    # stays halted and the run ends, saying so, instead of re-planning without end [-].
+    max_replans: int = 5
 
 
 @dataclass
@@ -432,6 +435,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_consecutive_failures": "[1, 1000]",
         "accept_violation": "[0, 1]",
         "terminal_weight": "[0, 1e6] 1/m²",
+        "max_replans": "[0, 1000]",
     },
     Push: {
         "steps": "[0, 10000]",

@@ -115,6 +115,12 @@ def run(
     def monitor(root_context):
         t = root_context.get_time()
         ended = watch.step(t)
+        vf = vector_field.get_state(vf_context)
+        if not ended and vf.gave_up:
+            ended = (
+                f"gave up: halted after {vf.replans} re-plans and {vf.replan_failures} failed"
+                f" ones (mpc.max_replans = {scenario.mpc.max_replans})"
+            )
         if watch.distance is not None:
             bar.update(t, watch.distance, vector_field.get_state(vf_context).mode)
         if ended:
@@ -354,6 +360,7 @@ def _collect(
         replans=vf_state.replans,
         replan_failures=vf_state.replan_failures,
         mpc_failures=stats.failures,
+        mpc_within_tolerance=stats.within_tolerance,
         mpc_solve_time_median_s=percentile(50),
         mpc_solve_time_p95_s=percentile(95),
         mpc_solve_time_max_s=float(solve_times.max(initial=0.0)),

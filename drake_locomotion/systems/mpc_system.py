@@ -40,6 +40,9 @@ class MpcStats:
     # Failed solves (reported or raised) and the simulated times they happened at [s].
     failures: int = 0
     failure_times: tuple = ()
+    # Applied solutions that stopped at their iteration limit with every row within
+    # mpc.accept_violation (but not within the solver's own tolerance) [-].
+    within_tolerance: int = 0
     # Footholds used, one (x, y, z) [m] per step taken in stance, in order.
     footholds: tuple = ()
     # (plan_version, step) of the last foothold, to tell a new step from the same one.
@@ -161,6 +164,8 @@ def _record(stats: MpcStats, solution: MpcSolution, t: float) -> MpcStats:
         stats,
         solve_times=(*stats.solve_times, float(solution.solve_time_s)),
         failures=stats.failures + int(not solution.success),
+        within_tolerance=stats.within_tolerance
+        + int(solution.success and solution.status.startswith("within accept_violation")),
         failure_times=stats.failure_times if solution.success else (*stats.failure_times, t),
         footholds=footholds,
         foothold_key=key,

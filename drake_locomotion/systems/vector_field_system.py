@@ -89,6 +89,9 @@ class VectorFieldState:
     replan_times: tuple = ()
     # No re-plan is attempted before this time (after a failed one) [s].
     next_replan_time: float = 0.0
+    # The re-plan budget (mpc.max_replans) is spent: the robot stays halted and the run
+    # ends.
+    gave_up: bool = False
 
     def __deepcopy__(self, memo):
         # Immutable: Drake clones abstract values with deepcopy; sharing is safe.
@@ -232,7 +235,10 @@ class VectorFieldSystem(LeafSystem):
                 new = replace(new, mode=HALT, halt_times=(*old.halt_times, t))
             speed = float(np.linalg.norm(x[3:5]))
             if speed < self._scenario.simulation.stop_speed and t >= old.next_replan_time:
-                new = self._replan(new, x[:2], t)
+                if old.replans + old.replan_failures >= self._scenario.mpc.max_replans:
+                    new = replace(new, gave_up=True)
+                else:
+                    new = self._replan(new, x[:2], t)
         state.get_mutable_abstract_state(self._state_index).set_value(new)
 
     def _replan(self, state: VectorFieldState, start_xy: np.ndarray, t: float) -> VectorFieldState:
