@@ -290,6 +290,9 @@ class Mpc:
     # Long-term re-plans (successful or failed) a run may make; past them the robot
     # stays halted and the run ends, saying so, instead of re-planning without end [-].
     max_replans: int = 5
+    # A halted robot that is still moving faster than simulation.stop_speed this long
+    # after the halt cannot be stopped: the run ends [s].
+    halt_timeout: float = 5.0
 
 
 @dataclass
@@ -436,6 +439,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "accept_violation": "[0, 1]",
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
+        "halt_timeout": "(0, 3600] s",
     },
     Push: {
         "steps": "[0, 10000]",

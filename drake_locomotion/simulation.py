@@ -117,10 +117,7 @@ def run(
         ended = watch.step(t)
         vf = vector_field.get_state(vf_context)
         if not ended and vf.gave_up:
-            ended = (
-                f"gave up: halted after {vf.replans} re-plans and {vf.replan_failures} failed"
-                f" ones (mpc.max_replans = {scenario.mpc.max_replans})"
-            )
+            ended = f"gave up: {vf.gave_up}"
         if watch.distance is not None:
             bar.update(t, watch.distance, vector_field.get_state(vf_context).mode)
         if ended:

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, SCENARIOS, WALK_FLAT
+from helpers import ROOT, SCENARIOS, WALK_FLAT
 from pydrake.solvers import BoundingBoxConstraint, Constraint
 
 from drake_locomotion.planning.check import TOLERANCE, check_plan

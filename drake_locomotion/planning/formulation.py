@@ -196,12 +196,13 @@ def initial_guess(form: Formulation) -> np.ndarray:
     T = spec.schedule.dt
     if spec.guess_accelerations is not None:
         a = np.asarray(spec.guess_accelerations, dtype=float)
-        c = np.zeros((N + 1, 3))
-        v = np.zeros((N + 1, 3))
-        c[0], v[0] = spec.initial_position, spec.initial_velocity
-        for k in range(N):
-            c[k + 1] = c[k] + T * v[k] + 0.5 * T * T * a[k]
-            v[k + 1] = v[k] + T * a[k]
+        # Exact integration of piecewise-constant accelerations, in closed form:
+        # v_k = v_0 + T Σ_{i<k} a_i,  c_k = c_0 + T Σ_{i<k} v_i + ½ T² Σ_{i<k} a_i.
+        zero = np.zeros((1, 3))
+        v = spec.initial_velocity + T * np.concatenate([zero, np.cumsum(a, axis=0)])
+        c = spec.initial_position + np.concatenate(
+            [zero, np.cumsum(T * v[:-1] + 0.5 * T * T * a, axis=0)]
+        )
     else:
         c = np.array(spec.guess_positions, dtype=float)
         v = np.gradient(c, T, axis=0)

@@ -89,9 +89,9 @@ class VectorFieldState:
     replan_times: tuple = ()
     # No re-plan is attempted before this time (after a failed one) [s].
     next_replan_time: float = 0.0
-    # The re-plan budget (mpc.max_replans) is spent: the robot stays halted and the run
-    # ends.
-    gave_up: bool = False
+    # Why the run should end, or "": the re-plan budget (mpc.max_replans) is spent, or
+    # the halted robot did not come to a stop within mpc.halt_timeout.
+    gave_up: str = ""
 
     def __deepcopy__(self, memo):
         # Immutable: Drake clones abstract values with deepcopy; sharing is safe.
@@ -234,11 +234,23 @@ class VectorFieldSystem(LeafSystem):
             if old.mode == TRACK:
                 new = replace(new, mode=HALT, halt_times=(*old.halt_times, t))
             speed = float(np.linalg.norm(x[3:5]))
+            mpc = self._scenario.mpc
+            halted_for = t - (new.halt_times[-1] if new.halt_times else t)
             if speed < self._scenario.simulation.stop_speed and t >= old.next_replan_time:
-                if old.replans + old.replan_failures >= self._scenario.mpc.max_replans:
-                    new = replace(new, gave_up=True)
+                if old.replans + old.replan_failures >= mpc.max_replans:
+                    new = replace(
+                        new,
+                        gave_up=f"halted after {old.replans} re-plans and {old.replan_failures}"
+                        f" failed ones (mpc.max_replans = {mpc.max_replans})",
+                    )
                 else:
                     new = self._replan(new, x[:2], t)
+            elif halted_for > mpc.halt_timeout:
+                new = replace(
+                    new,
+                    gave_up=f"halted {halted_for:.1f} s ago and still moving at {speed:.2f} m/s"
+                    f" (mpc.halt_timeout = {mpc.halt_timeout} s)",
+                )
         state.get_mutable_abstract_state(self._state_index).set_value(new)
 
     def _replan(self, state: VectorFieldState, start_xy: np.ndarray, t: float) -> VectorFieldState:
