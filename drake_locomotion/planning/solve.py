@@ -67,15 +67,21 @@ def _drake_options(config: Solver):
     return options
 
 
-def solve(form: Formulation, config: Solver, initial_guess: np.ndarray | None = None) -> SolveResult:
+def solve(
+    form: Formulation,
+    config: Solver,
+    initial_guess: np.ndarray | None = None,
+    quad_multipliers: np.ndarray | None = None,
+) -> SolveResult:
     """Solves `form.prog` with the solver `config` names, from `initial_guess` (or the
-    program's own initial guess)."""
+    program's own initial guess); sqp also takes a warm start of its quadratic rows'
+    multipliers (see `SqpSolver.solve`)."""
     prog = form.prog
     z0 = prog.GetInitialGuess(form.decision_variables) if initial_guess is None else initial_guess
     if config.name == "sqp":
         sqp = form.sqp_solver()
         t0 = time.perf_counter()
-        out = sqp.solve(z0, config.sqp)
+        out = sqp.solve(z0, config.sqp, quad_multipliers)
         elapsed = time.perf_counter() - t0
         return SolveResult(
             solver="sqp",

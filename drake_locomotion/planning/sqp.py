@@ -745,9 +745,16 @@ class SqpSolver:
         return None, None, None, None, status, None
 
     # -- the iteration ------------------------------------------------------------------
-    def solve(self, z0: np.ndarray, options: SqpOptions | dict | None = None) -> SqpOutput:
+    def solve(
+        self,
+        z0: np.ndarray,
+        options: SqpOptions | dict | None = None,
+        quad_multipliers: np.ndarray | None = None,
+    ) -> SqpOutput:
         """Runs the SQP from z0 with `options` (scenario.SqpOptions or a dict of its
-        fields)."""
+        fields), and optionally a warm start of the quadratic rows' multipliers (in
+        `self.quad.bindings` order, QP convention; they set the first iteration's
+        curvature). The output's info holds the final ones as "quad_multipliers"."""
         opts = _options(options)
         S = self.structure
         if not S.cost_is_convex(float(opts.regularization)):
@@ -772,6 +779,8 @@ class SqpSolver:
         quad_rows = np.arange(S.m_lin, S.m_lin + m_quad)
         gen_rows = np.arange(S.m_lin + m_quad, S.m_lin + m_quad + S.m_gen)
         nu = np.zeros(S.m)  # row multipliers (QP convention)
+        if quad_multipliers is not None:
+            nu[quad_rows] = quad_multipliers
         rho = 10.0
         status, success = "iteration limit", False
         it = 0
@@ -842,7 +851,10 @@ class SqpSolver:
                 step_norm = step_inf
                 break
             if elastic and small_step and maxv0 > opts.feasibility_tolerance:
-                status = f"locally infeasible: the elastic step vanished with rows violated by up to {maxv0:.2e}"
+                status = (
+                    "locally infeasible: the elastic step vanished with rows violated by"
+                    f" up to {maxv0:.2e}"
+                )
                 step_norm = step_inf
                 break
             rho = max(rho, 1.1 * float(np.max(np.abs(nu_new))) if nu_new.size else rho)
@@ -878,7 +890,10 @@ class SqpSolver:
                 if not accepted and elastic:
                     # The linearized rows were inconsistent and the least-violation step
                     # does not lower the merit: no nearby point satisfies the rows.
-                    status = f"locally infeasible: no step reduces the violation of the rows (largest {maxv0:.2e})"
+                    status = (
+                        "locally infeasible: no step reduces the violation of the rows"
+                        f" (largest {maxv0:.2e})"
+                    )
                     break
                 if not accepted:
                     if hessian != "projected":
@@ -887,7 +902,10 @@ class SqpSolver:
                         hessian = "projected"
                         info["projected_hessians"] += 1
                         continue
-                    status = f"line search stalled (merit {S.cost(z) + rho * viol0.sum():.6g}, largest violation {maxv0:.2e})"
+                    merit = S.cost(z) + rho * viol0.sum()
+                    status = (
+                        f"line search stalled (merit {merit:.6g}, largest violation {maxv0:.2e})"
+                    )
                     break
             z = zt
             nu = (1 - alpha) * nu + alpha * nu_new
@@ -895,7 +913,8 @@ class SqpSolver:
             if opts.verbose:
                 viol = S.violation(z)
                 print(
-                    f"sqp {it:3d} f={S.cost(z):.6e} viol={viol.max():.2e} |d|={step_inf:.2e} kkt={kkt:.2e} alpha={alpha:.3g} rho={rho:.3g}"
+                    f"sqp {it:3d} f={S.cost(z):.6e} viol={viol.max():.2e} |d|={step_inf:.2e}"
+                    f" kkt={kkt:.2e} alpha={alpha:.3g} rho={rho:.3g}"
                 )
         viol = S.violation(z)
         maxv = float(viol.max()) if viol.size else 0.0
@@ -914,6 +933,7 @@ class SqpSolver:
             last_step=float(step_norm),
             kkt_residual=float(kkt),
         )
+        info["quad_multipliers"] = nu[quad_rows].copy()
         return SqpOutput(z=z, success=success, status=status, cost=S.cost(z), info=info)
 
     def _line_search(

@@ -60,6 +60,9 @@ class MpcState:
     # The last iterate when it is newer than `last` (a real-time iterate that was not
     # applied), for the warm start only.
     iterate: MpcSolution | None = None
+    # The last solve's quadratic-row multipliers by (family, knot, ordinal), for the
+    # dual warm start.
+    last_duals: dict | None = None
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
@@ -117,7 +120,13 @@ class MpcSolution:
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
 # re-reads only these.
-UPDATED_FAMILIES = ("initial_state", "step_length_eq10", "fixed_foothold_eq11", "velocity_eq4", "terminal")
+UPDATED_FAMILIES = (
+    "initial_state",
+    "step_length_eq10",
+    "fixed_foothold_eq11",
+    "velocity_eq4",
+    "terminal",
+)
 
 
 def _flatten(bindings):
@@ -169,26 +178,86 @@ class Mpc:
         for j in range(S + self.scenario.mpc.horizon_steps + 1):
             n_st, n_ae, *_ = self._step_layout(j)
             for s in range(n_st + n_ae):
-                k = int(np.flatnonzero(self.plan.step_of_sample == j)[0]) if j < S else self.plan.num_samples
+                k = (
+                    int(np.flatnonzero(self.plan.step_of_sample == j)[0])
+                    if j < S
+                    else self.plan.num_samples
+                )
                 tau = min(self.plan.duration, (k + s) * self.dt)
                 c0, v0, _ = self.plan.sample(tau)
-                previous = self.plan.footholds[j - 1] if 0 < j <= S else (state0.previous_foothold if j == 0 else self.plan.footholds[-1])
-                state = replace(state0, step=j, sample_in_step=s, foothold=self.plan.footholds[min(j, S - 1)].copy(), previous_foothold=np.asarray(previous, dtype=float))
+                previous = (
+                    self.plan.footholds[j - 1]
+                    if 0 < j <= S
+                    else (state0.previous_foothold if j == 0 else self.plan.footholds[-1])
+                )
+                state = replace(
+                    state0,
+                    step=j,
+                    sample_in_step=s,
+                    foothold=self.plan.footholds[min(j, S - 1)].copy(),
+                    previous_foothold=np.asarray(previous, dtype=float),
+                )
                 steps = self._horizon_steps(state)
                 fixed = state.foothold if s > 0 else None
-                spec = self._spec(state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed)
+                spec = self._spec(
+                    state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
+                )
                 key = self._key(steps, fixed, spec)
                 if key not in self._cache:
                     form = build_program(spec)
                     if self.solver.name == "sqp":
                         # One iteration sets up the QP solver objects of this structure.
                         prime = replace(self.solver.sqp, max_iterations=1)
-                        form.sqp_solver().solve(form.prog.GetInitialGuess(form.prog.decision_variables()), prime)
+                        form.sqp_solver().solve(
+                            form.prog.GetInitialGuess(form.prog.decision_variables()), prime
+                        )
                     self._cache[key] = form
         return len(self._cache)
 
+    def _quad_row_keys(self, form) -> list:
+        """Per quadratic row of `form` (SqpSolver order): (family, knot, ordinal), the
+        knot being the first CoM knot the row involves (None for rows on footholds
+        alone), cached on the form."""
+        keys = getattr(form, "_quad_row_keys", None)
+        if keys is None:
+            family_of = {}
+            for family, bindings in form.bindings.items():
+                for b in _flatten(bindings):
+                    family_of[id(b.evaluator())] = family
+            c_end = form.x.c.size
+            count: dict = {}
+            keys = []
+            for b in form.sqp_solver().quad.bindings:
+                ids = np.asarray(form.prog.FindDecisionVariableIndices(b.variables()))
+                on_c = ids[ids < c_end]
+                knot = int(on_c.min()) // 3 if on_c.size else None
+                family = family_of.get(id(b.evaluator()), "")
+                ordinal = count.get((family, knot), 0)
+                count[(family, knot)] = ordinal + 1
+                keys.append((family, knot, ordinal))
+            form._quad_row_keys = keys
+        return keys
+
+    def _shifted_multipliers(self, form, state: MpcState):
+        """The quadratic rows' multipliers of the last solve, shifted by one period
+        (the row at knot k now was at knot k + 1 then), zero where there is none."""
+        memory = state.last_duals
+        if self.solver.name != "sqp" or memory is None:
+            return None
+        return np.array(
+            [
+                memory.get((f, None if k is None else k + 1, r), 0.0)
+                for f, k, r in self._quad_row_keys(form)
+            ]
+        )
+
     def _key(self, steps, fixed, spec):
-        return (tuple(steps), fixed is not None, spec.previous_foothold is not None, self._regions(spec))
+        return (
+            tuple(steps),
+            fixed is not None,
+            spec.previous_foothold is not None,
+            self._regions(spec),
+        )
 
     def _set_plan(self, long_term: Plan) -> None:
         self.plan = long_term
@@ -215,7 +284,13 @@ class Mpc:
         i = min(j, S - 1)
         # Beyond the plan the robot keeps stepping like the last step (no flight).
         n_aerial = self._n_aerial[i] if j < S - 1 else 0
-        return (int(self._n_stance[i]), int(n_aerial), self.plan.gait_kinds[i], self.plan.supports[i], j % 2)
+        return (
+            int(self._n_stance[i]),
+            int(n_aerial),
+            self.plan.gait_kinds[i],
+            self.plan.supports[i],
+            j % 2,
+        )
 
     def _horizon_steps(self, state: MpcState):
         steps = []
@@ -278,9 +353,14 @@ class Mpc:
         else:
             update_program(form, spec)
             if self.solver.name == "sqp":
-                form.sqp_solver().refresh(list(_flatten(form.bindings[f] for f in UPDATED_FAMILIES)))
-        result = solve(form, self.solver)
-        self._last_info = result.info
+                form.sqp_solver().refresh(
+                    list(_flatten(form.bindings[f] for f in UPDATED_FAMILIES))
+                )
+        duals = self._shifted_multipliers(form, state)
+        result = solve(form, self.solver, quad_multipliers=duals)
+        if "quad_multipliers" in result.info:
+            keys = self._quad_row_keys(form)
+            state = replace(state, last_duals=dict(zip(keys, result.info["quad_multipliers"])))
         elapsed = time.perf_counter() - t0
         # Only physical solutions are applied: a converged solve, or one stopped at its
         # iteration limit whose every row (equalities and inequalities: contact,
@@ -291,12 +371,30 @@ class Mpc:
         ok = result.success or (
             result.status.startswith("iteration limit") and info.get("max_violation", np.inf) <= tol
         )
-        if not ok and result.status.startswith("iteration limit") and info.get("elastic_steps", 1) == 0:
+        if (
+            not ok
+            and result.status.startswith("iteration limit")
+            and info.get("elastic_steps", 1) == 0
+        ):
             # Not applied, but carried: the next period's warm start continues from this
             # iterate (real-time iteration), not from an older solution.
             carried = solution_vector_to_plan(form, result.z, {"status": result.status})
             carried.times = carried.times + t
-            state = replace(state, iterate=MpcSolution(False, result.status, elapsed, carried.com_acceleration[0].copy(), carried, None, bool(carried.step_of_sample[0] >= 0), state.step, state.step, time=t))
+            state = replace(
+                state,
+                iterate=MpcSolution(
+                    False,
+                    result.status,
+                    elapsed,
+                    carried.com_acceleration[0].copy(),
+                    carried,
+                    None,
+                    bool(carried.step_of_sample[0] >= 0),
+                    state.step,
+                    state.step,
+                    time=t,
+                ),
+            )
         if ok:
             horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
             horizon.times = horizon.times + t
@@ -311,7 +409,9 @@ class Mpc:
                 step=state.step,
                 first_step=state.step,
                 time=t,
-                clock=self._clock(state, horizon.footholds[1] if len(horizon.footholds) > 1 else None),
+                clock=self._clock(
+                    state, horizon.footholds[1] if len(horizon.footholds) > 1 else None
+                ),
             )
             return self._advance(state, solution, True), solution
         return self.failure(state, result.status, elapsed, reference_time, t, com_velocity=v0)
@@ -320,7 +420,9 @@ class Mpc:
         sc = self.scenario
         schedule = schedule_from_steps(steps, self.dt)
         N = schedule.num_samples
-        headings = np.full(len(steps), float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)]))
+        headings = np.full(
+            len(steps), float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)])
+        )
         ref = np.zeros((N, 3))
         dv = np.atleast_2d(np.asarray(desired_velocity, dtype=float))
         m = min(N, len(dv))
@@ -349,7 +451,13 @@ class Mpc:
             mid = (k0 + n_st / 2.0) * self.dt
             if i == 0 and fixed is not None:
                 footholds[i] = fixed
-            elif last is not None and 0 <= g - last.first_step < len(last.horizon.footholds) and not (i == len(steps) - 1 and g - last.first_step == len(last.horizon.footholds) - 1):
+            elif (
+                last is not None
+                and 0 <= g - last.first_step < len(last.horizon.footholds)
+                and not (
+                    i == len(steps) - 1 and g - last.first_step == len(last.horizon.footholds) - 1
+                )
+            ):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
             else:
                 p = self._reference_foothold(tau + mid)
@@ -370,8 +478,12 @@ class Mpc:
             obstacles=self.obstacles,
             initial_position=c0,
             initial_velocity=v0,
-            previous_foothold=None if fixed is not None else (
-                np.asarray(state.previous_foothold, dtype=float) if state.previous_foothold is not None else None
+            previous_foothold=None
+            if fixed is not None
+            else (
+                np.asarray(state.previous_foothold, dtype=float)
+                if state.previous_foothold is not None
+                else None
             ),
             reference_velocity=ref,
             fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
@@ -406,13 +518,17 @@ class Mpc:
         solution.consecutive_failures = state.consecutive_failures + 1
         return self._advance(state, solution, False), solution
 
-    def _fallback(self, state: MpcState, status: str, elapsed: float, tau: float, t: float, com_velocity=None) -> MpcSolution:
+    def _fallback(
+        self, state: MpcState, status: str, elapsed: float, tau: float, t: float, com_velocity=None
+    ) -> MpcSolution:
         """Keep following the last solution, shifted to now; without one, brake."""
         last = state.last
         if last is not None and t < last.horizon.times[-1]:
             acceleration = last.horizon.sample(t)[2]
             horizon = last.horizon
-            k = int(np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1))
+            k = int(
+                np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1)
+            )
             in_stance = bool(horizon.step_of_sample[k] >= 0)
         else:
             # Nothing to follow. The contact schedule still holds: in flight no force
@@ -433,12 +549,16 @@ class Mpc:
             step=state.step,
             first_step=last.first_step if last is not None else state.step,
             time=t,
-            clock=last.clock if last is not None and last.clock is not None and last.clock.step == state.step else self._clock(state, None),
+            clock=last.clock
+            if last is not None and last.clock is not None and last.clock.step == state.step
+            else self._clock(state, None),
         )
 
     def _clock(self, state: MpcState, next_foothold) -> StepClock:
         n_st, n_ae, _kind, support, pair = self._step_layout(state.step)
-        previous = self._step_layout(state.step - 1) if state.step > 0 else (0, 0, "", support, 1 - pair)
+        previous = (
+            self._step_layout(state.step - 1) if state.step > 0 else (0, 0, "", support, 1 - pair)
+        )
         nxt = self._step_layout(state.step + 1)
         return StepClock(
             step=state.step,
@@ -448,8 +568,12 @@ class Mpc:
             support=support,
             parity=pair,
             heading=float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)]),
-            previous_foothold=None if state.previous_foothold is None else np.asarray(state.previous_foothold, dtype=float),
-            next_foothold=None if next_foothold is None else np.asarray(next_foothold, dtype=float).copy(),
+            previous_foothold=None
+            if state.previous_foothold is None
+            else np.asarray(state.previous_foothold, dtype=float),
+            next_foothold=None
+            if next_foothold is None
+            else np.asarray(next_foothold, dtype=float).copy(),
             previous_support=previous[3],
             next_support=nxt[3],
         )
