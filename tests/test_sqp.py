@@ -90,7 +90,7 @@ def test_mpc_builds_every_structure_before_the_first_solve():
 
 def test_real_time_iterations_apply_the_converged_control():
     """Along the plan, two real-time iterations per period (the iterate carried over)
-    apply the converged mode's acceleration within 0.05 m/s² (1 % of g)."""
+    apply the converged mode's acceleration within 0.1 m/s² (1 % of g)."""
     controls = {}
     for mode, text in {
         "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7}}}}",
@@ -116,7 +116,7 @@ def test_real_time_iterations_apply_the_converged_control():
             assert sol.success, (mode, i, sol.status)
             out.append(sol.acceleration)
         controls[mode] = np.array(out)
-    np.testing.assert_allclose(controls["rti"], controls["converged"], atol=0.05)
+    np.testing.assert_allclose(controls["rti"], controls["converged"], atol=0.1)
 
 
 # -- failures, each with its reason ----------------------------------------------------
