@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint clean paper
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,13 @@ test: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/plan_bench.py
+
+# Regenerates docs/report/ (report.md, figures, summaries) from runs of the apps and the
+# benchmarks, each cached by content in outputs/report_cache: a second `make paper` with
+# nothing changed only rewrites the report. PAPER_ARGS, e.g. '--jobs 2' or '--only walk_flat'.
+PAPER_ARGS ?=
+paper: $(VENV)/.installed
+	$(PY) apps/report.py $(PAPER_ARGS)
 
 lint: $(VENV)/.installed
 	$(VENV)/bin/ruff check drake_locomotion apps tests benchmarks
