@@ -7,8 +7,9 @@ summaries/*.json.
 
 Runs are cached by content (scenario file, name and override, the package's and the
 models' sources, the script): a second run with nothing changed reads them all from
-the cache. A failed run is reported as failed with its reason. Exits 0 when every run
-succeeded, 1 when some failed, 2 on bad arguments.
+the cache. A failed run is reported as failed with its reason (and listed on stderr).
+Exits 0 once the report is written (with --strict: 1 when some run failed), 2 on bad
+arguments.
 
 Examples:
   python apps/report.py                      # everything, cached where unchanged
@@ -56,6 +57,7 @@ def main(argv=None) -> int:
         help="the run cache (default: outputs/report_cache)",
     )
     parser.add_argument("--no_progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument("--strict", action="store_true", help="exit 1 when some run failed")
     args = parser.parse_args(argv)
     if args.jobs < 1:
         print(f"error: --jobs: must be at least 1, got {args.jobs}", file=sys.stderr)
@@ -75,9 +77,9 @@ def main(argv=None) -> int:
         return 2
     failed = [r for r in records if r["status"] == "failed"]
     for record in failed:
-        print(f"failed: {record['job']}: {record['reason']}")
-    print(f"wrote report: {path}")
-    return 1 if failed else 0
+        print(f"failed: {record['job']}: {record['reason']}", file=sys.stderr)
+    print(f"wrote report: {path} ({len(records)} runs, {len(failed)} failed)")
+    return 1 if failed and args.strict else 0
 
 
 if __name__ == "__main__":

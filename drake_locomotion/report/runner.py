@@ -52,6 +52,9 @@ def failure_reason(exit_code: int, stdout: str, stderr: str, summary: dict | Non
     parts = [f"exit code {exit_code}"]
     if errors or useful:
         parts.append((errors or useful)[-1])
+    failed = [line.strip() for line in stdout.splitlines() if "FAILED" in line]
+    if failed:
+        parts.append(failed[-1])
     if summary is not None and summary.get("success") is False:
         termination = [
             line.split(None, 1)[1].strip()
@@ -241,7 +244,7 @@ def run_jobs(
         if cached is None:
             record = not_run_record(job, keys[job.id])
         else:
-            record = dict(cached, from_cache=True, stale=not fresh)
+            record = dict(cached, from_cache=True, stale=cached.get("key") != keys[job.id])
         records[job.id] = record
         bar.finish(record, hit=cached is not None)
 
