@@ -90,7 +90,7 @@ def timing_chart(records: list[dict], path: Path) -> Path | None:
     ax.set_xticks(
         np.arange(len(mpc_rows)) + 0.4 - width / 2, labels, rotation=60, ha="right", fontsize=7
     )
-    ax.set_ylabel("MPC solve time per control period [ms]")
+    ax.set_ylabel("MPC solve time [ms]")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path)

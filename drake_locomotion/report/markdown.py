@@ -14,12 +14,14 @@ from pathlib import Path
 from drake_locomotion.report.figures import RUN_TITLES
 
 PAPER_FILE = "paper.json"
+# Column order of the long-term solvers in the timing table (others after them).
+SOLVER_ORDER = ("sqp", "snopt", "ipopt")
 REPORT_FILE = "report.json"
 
 
 def fmt(value) -> str:
     """A summary value as text: yes/no, integers whole, floats to 3 significant digits
-    (scientific below 1e-3)."""
+    (whole from 1e3, scientific below 1e-3 and from 1e6)."""
     if value is None:
         return "n/a"
     if isinstance(value, bool):
@@ -29,8 +31,10 @@ def fmt(value) -> str:
     if isinstance(value, float):
         if value == 0:
             return "0"
-        if abs(value) < 1e-3 or abs(value) >= 1e5:
+        if abs(value) < 1e-3 or abs(value) >= 1e6:
             return f"{value:.1e}"
+        if abs(value) >= 1e3:
+            return f"{value:.0f}"
         return f"{value:.3g}"
     return str(value)
 
@@ -149,8 +153,10 @@ def _measured(record: dict | None, letters: dict[str, str]) -> str:
     if not record or not record.get("machine"):
         return "n/a"
     letter = letters[json.dumps(record["machine"], sort_keys=True)]
+    load = record.get("load_average")
+    load = f", load {fmt(load)}" if load is not None else ""
     cached = ", cached" if record.get("from_cache") else ""
-    return f"{record['measured_at']}, machine {letter}{cached}"
+    return f"{record['measured_at']}, machine {letter}{load}{cached}"
 
 
 def side_by_side(figures: list[dict], records: dict[str, dict], letters) -> list[str]:
@@ -237,6 +243,9 @@ def plan_timing(records: dict[str, dict], letters) -> list[str]:
             entry[row["solver"]] = row
             if row["solver"] not in solvers:
                 solvers.append(row["solver"])
+    solvers.sort(
+        key=lambda name: SOLVER_ORDER.index(name) if name in SOLVER_ORDER else len(SOLVER_ORDER)
+    )
     lines = [
         "",
         "Wall time of one solve [s] from the same initial guess: the median over the "
@@ -353,7 +362,8 @@ def render_report(figures: list[dict], meta: dict, records: dict[str, dict]) -> 
         f"{fmt(statuses.count('failed'))} failed, {fmt(statuses.count('not run'))} not run. "
         "Every number here is read from `summaries/*.json` (the paper's from "
         "`summaries/paper.json`); each run carries the date and the machine it was "
-        "measured on (see Machines).",
+        "measured on (see Machines) and the machine's load average when it started: the "
+        "machine may be shared, and other jobs slow the timings down.",
         "",
         "## Side by side",
         "",

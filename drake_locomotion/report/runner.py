@@ -81,6 +81,7 @@ def run_job(
     env["PYTHONPATH"] = os.pathsep.join([str(root), *filter(None, [env.get("PYTHONPATH")])])
     env["MPLBACKEND"] = "Agg"
     measured_at = utc_now()
+    load_average = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     t0 = time.perf_counter()
     with open(work / "stdout.txt", "w") as out, open(work / "stderr.txt", "w") as err:
         try:
@@ -121,6 +122,9 @@ def run_job(
         "exit_code": exit_code,
         "reason": reason,
         "measured_at": measured_at,
+        # Runnable processes on the machine when the run started (1-minute mean): other
+        # jobs slow the timings down.
+        "load_average": load_average,
         "wall_time_s": wall,
         "machine": machine,
         "cacheable": exit_code is not None and exit_code >= 0,
