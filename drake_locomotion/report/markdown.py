@@ -138,21 +138,25 @@ def run_text(record: dict | None) -> str:
     return text
 
 
+def machine_key(machine: dict) -> str:
+    """What tells machines apart (the hardware and the software, not the commit)."""
+    return json.dumps({k: v for k, v in machine.items() if k != "git_commit"}, sort_keys=True)
+
+
 def machine_letters(records: dict[str, dict]) -> dict[str, str]:
-    """A letter per distinct machine record (A, B, ...), in order of first use."""
+    """A letter per distinct machine (A, B, ...), in order of first use."""
     letters: dict[str, str] = {}
     for record in records.values():
         machine = record.get("machine")
         if machine:
-            key = json.dumps(machine, sort_keys=True)
-            letters.setdefault(key, chr(ord("A") + len(letters)))
+            letters.setdefault(machine_key(machine), chr(ord("A") + len(letters)))
     return letters
 
 
 def _measured(record: dict | None, letters: dict[str, str]) -> str:
     if not record or not record.get("machine"):
         return "n/a"
-    letter = letters[json.dumps(record["machine"], sort_keys=True)]
+    letter = letters[machine_key(record["machine"])]
     load = record.get("load_average")
     load = f", load {fmt(load)}" if load is not None else ""
     cached = ", cached" if record.get("from_cache") else ""
@@ -316,37 +320,34 @@ def mpc_timing(records: dict[str, dict], letters) -> list[str]:
 
 
 def machines_table(records: dict[str, dict], letters) -> list[str]:
+    """One row per machine and commit the runs were made on."""
     lines = [
         "| machine | cpu | cores | drake | python | platform | git commit | runs |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    by_letter: dict[str, list[dict]] = {}
+    groups: dict[tuple[str, str], list[dict]] = {}
     for record in records.values():
         if record.get("machine"):
-            by_letter.setdefault(letters[json.dumps(record["machine"], sort_keys=True)], []).append(
-                record
+            key = (
+                letters[machine_key(record["machine"])],
+                str(record["machine"].get("git_commit")),
             )
-    for letter, group in by_letter.items():
+            groups.setdefault(key, []).append(record)
+    for (letter, commit), group in sorted(groups.items()):
         m = group[0]["machine"]
         dates = sorted(r["measured_at"] for r in group)
         span = dates[0] if dates[0] == dates[-1] else f"{dates[0]} to {dates[-1]}"
-        lines.append(
-            "| "
-            + " | ".join(
-                cell(c)
-                for c in [
-                    letter,
-                    m.get("cpu"),
-                    fmt(m.get("cores")),
-                    m.get("drake"),
-                    m.get("python"),
-                    m.get("platform"),
-                    code(str(m.get("git_commit"))),
-                    f"{fmt(len(group))} ({span})",
-                ]
-            )
-            + " |"
-        )
+        cells = [
+            letter,
+            m.get("cpu"),
+            fmt(m.get("cores")),
+            m.get("drake"),
+            m.get("python"),
+            m.get("platform"),
+            code(commit),
+            f"{fmt(len(group))} ({span})",
+        ]
+        lines.append("| " + " | ".join(cell(c) for c in cells) + " |")
     return lines
 
 
