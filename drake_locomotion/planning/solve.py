@@ -53,6 +53,8 @@ class SolveResult:
     cost: float
     # Solver-specific figures (e.g. SQP iterations).
     info: dict = field(default_factory=dict)
+    # sqp: the final multipliers of the quadratic rows (for a dual warm start).
+    quad_multipliers: np.ndarray | None = None
 
 
 def _drake_options(config: Solver):
@@ -91,6 +93,7 @@ def solve(
             z=out.z,
             cost=out.cost,
             info=out.info,
+            quad_multipliers=out.quad_multipliers,
         )
     solver = SnoptSolver() if config.name == "snopt" else IpoptSolver()
     options = _drake_options(config)

@@ -68,6 +68,8 @@ class SqpOutput:
     status: str
     cost: float
     info: dict = field(default_factory=dict)
+    # Final multipliers of the quadratic rows (QP convention), for a dual warm start.
+    quad_multipliers: np.ndarray | None = None
 
 
 def _options(options) -> SqpOptions:
@@ -754,7 +756,7 @@ class SqpSolver:
         """Runs the SQP from z0 with `options` (scenario.SqpOptions or a dict of its
         fields), and optionally a warm start of the quadratic rows' multipliers (in
         `self.quad.bindings` order, QP convention; they set the first iteration's
-        curvature). The output's info holds the final ones as "quad_multipliers"."""
+        curvature). The output holds the final ones."""
         opts = _options(options)
         S = self.structure
         if not S.cost_is_convex(float(opts.regularization)):
@@ -933,8 +935,14 @@ class SqpSolver:
             last_step=float(step_norm),
             kkt_residual=float(kkt),
         )
-        info["quad_multipliers"] = nu[quad_rows].copy()
-        return SqpOutput(z=z, success=success, status=status, cost=S.cost(z), info=info)
+        return SqpOutput(
+            z=z,
+            success=success,
+            status=status,
+            cost=S.cost(z),
+            info=info,
+            quad_multipliers=nu[quad_rows].copy(),
+        )
 
     def _line_search(
         self, S, z, d, grad, viol0, rho, g, jac, lb, ub, opts, data, c, jE, bE, jI, xl, xu, elastic

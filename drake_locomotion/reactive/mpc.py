@@ -358,9 +358,9 @@ class Mpc:
                 )
         duals = self._shifted_multipliers(form, state)
         result = solve(form, self.solver, quad_multipliers=duals)
-        if "quad_multipliers" in result.info:
+        if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
-            state = replace(state, last_duals=dict(zip(keys, result.info["quad_multipliers"])))
+            state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))
         elapsed = time.perf_counter() - t0
         # Only physical solutions are applied: a converged solve, or one stopped at its
         # iteration limit whose every row (equalities and inequalities: contact,
