@@ -8,7 +8,7 @@ The targets (median < 5 ms, p99 < 20 ms) are printed beside the figures, never a
 
 Examples:
   python benchmarks/mpc_bench.py
-  python benchmarks/mpc_bench.py --configs sqp,sqp_fast,snopt --scenarios walk_flat
+  python benchmarks/mpc_bench.py --configs sqp,rti2,snopt --scenarios walk_flat
 """
 
 from __future__ import annotations

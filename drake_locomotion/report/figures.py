@@ -259,8 +259,8 @@ FIGURES = PAPER_FIGURES + BEYOND_FIGURES
 
 # The timing tables: the long-term solvers (sqp with its default repeats over every
 # scenario and the step sweep; SNOPT and IPOPT once per scenario, as they take minutes on
-# the long ones) and the MPC per control period (every MPC solver on walk_flat, the sqp
-# ones over push_recovery's pushes).
+# the long ones) and the MPC per control period (every MPC solver on walk_flat; the
+# converged and real-time sqp modes on every reactive scenario).
 BENCHMARKS = (
     Job(
         id="bench.plan_sqp",
@@ -285,7 +285,7 @@ BENCHMARKS = (
         figure="bench",
         kind="mpc_bench",
         script="benchmarks/mpc_bench.py",
-        args=("--scenarios", "walk_flat", "--configs", "sqp,sqp_fast,snopt,ipopt"),
+        args=("--scenarios", "walk_flat", "--configs", "sqp,rti1,rti2,snopt,ipopt"),
         is_app=False,
         inputs=("scenarios",),
     ),
@@ -294,7 +294,12 @@ BENCHMARKS = (
         figure="bench",
         kind="mpc_bench",
         script="benchmarks/mpc_bench.py",
-        args=("--scenarios", "push_recovery", "--configs", "sqp,sqp_fast"),
+        args=(
+            "--scenarios",
+            "push_recovery,online_obstacle,big_push",
+            "--configs",
+            "sqp,rti2",
+        ),
         is_app=False,
         inputs=("scenarios",),
     ),
