@@ -22,6 +22,7 @@ import numpy as np
 
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 
@@ -29,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 # MPC solver configurations by name: the mpc.solver section they set.
 CONFIGS = {
-    # The scenario default: up to 5 SQP iterations on Clarabel.
+    # The scenario default: up to 5 SQP iterations (converged mode) on PIQP.
     "sqp": {"name": "sqp", "sqp": {"max_iterations": 5, "tolerance": 1e-4}},
     # Real-time iteration: one or two SQP iterations per period, the iterate applied
     # when every row holds within real_time_tolerance.
@@ -62,7 +63,11 @@ def bench(scenario_file: str, config_name: str) -> dict:
     scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", scenario_text=text)
     plan = plan_long_term(scenario).plan
     t0 = time.perf_counter()
-    result = run(scenario, plan, progress=False)
+    mpc = Mpc(scenario, plan)  # builds every horizon structure of the plan
+    prebuild = time.perf_counter() - t0
+    structures = len(mpc._cache)
+    t0 = time.perf_counter()
+    result = run(scenario, plan, mpc=mpc, progress=False)
     wall = time.perf_counter() - t0
     times = np.asarray(result.solve_times, dtype=float)
     pct = (lambda q: float(np.percentile(times, q))) if times.size else (lambda q: float("nan"))
@@ -70,6 +75,8 @@ def bench(scenario_file: str, config_name: str) -> dict:
         "scenario": scenario_file,
         "config": config_name,
         "solves": int(times.size),
+        "structures": structures,
+        "prebuild_s": prebuild,
         "median_ms": 1e3 * pct(50),
         "p95_ms": 1e3 * pct(95),
         "p99_ms": 1e3 * pct(99),
@@ -120,13 +127,18 @@ def main(argv=None) -> int:
         "success",
         "final_error_m",
         "realtime_factor",
+        "structures",
+        "prebuild_s",
     ]
     widths = [max(len(k), *(len(_fmt(r[k])) for r in rows)) for k in keys]
     print("  ".join(k.ljust(w) for k, w in zip(keys, widths)))
     print("  ".join("-" * w for w in widths))
     for r in rows:
         print("  ".join(_fmt(r[k]).ljust(w) for k, w in zip(keys, widths)))
-    print("targets: median < 5 ms, p99 < 20 ms per solve (50 Hz control)")
+    print(
+        "targets: median <= 5 ms, p99 <= 10 ms per solve; the structures are built before the"
+        " run (prebuild_s) and again at each re-plan, inside the run"
+    )
     if args.json:
         write_json(args.json, {"rows": rows})
     return 0
