@@ -89,8 +89,10 @@ _SUPPORT_OF_KIND = {
 }
 
 
-def build_schedule(gait: Gait, dt: float) -> Schedule:
-    """Samples the gait's segments at interval `dt`."""
+def build_schedule(gait: Gait, dt: float, first_pair: int = 0) -> Schedule:
+    """Samples the gait's segments at interval `dt`; the first step is on pair
+    `first_pair` (0 or 1; a plan of the remaining task keeps the pairs alternating as
+    in the whole plan)."""
     steps = []
     step_of_sample: list[int] = []
     last: list[int] = []
@@ -111,7 +113,7 @@ def build_schedule(gait: Gait, dt: float) -> Schedule:
                     stance_end=k + n_stance,
                     aerial_end=k + n_stance + n_aerial,
                     support=_SUPPORT_OF_KIND[seg.kind],
-                    pair=j % 2,
+                    pair=(j + first_pair) % 2,
                 )
             )
             step_of_sample += [j] * n_stance + [-1] * n_aerial

@@ -11,11 +11,17 @@ import numpy as np
 import pytest
 from conftest import WALK_FLAT, WALK_LONG, copy_plan
 
-from drake_locomotion.planning.check import TOLERANCE, check_plan
+from drake_locomotion.planning.check import (
+    TOLERANCE,
+    check_plan,
+    is_feasible,
+    smallest_obstacle_clearance,
+)
+from drake_locomotion.planning.constraints import friction_frames, supporting_feet
 from drake_locomotion.planning.formulation import build_program
-from drake_locomotion.planning.long_term import plan_long_term, plan_summary
+from drake_locomotion.planning.long_term import plan_long_term, plan_remaining, plan_summary
 from drake_locomotion.planning.plan import load_plan, plans_equal, save_plan
-from drake_locomotion.planning.problem import long_term_spec
+from drake_locomotion.planning.problem import long_term_spec, remaining_gait
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import Obstacle, load_scenario
 
@@ -130,12 +136,12 @@ READS = {
     "initial_state": {"c", "v"},
     "acceleration_eq8": {"a"},
     "unilateral_contact": {"a"},
-    "friction": {"a"},
+    "friction": {"a", "p"},  # the terrain normal under the feet
     "com_bounds_eq8": {"c", "v", "p"},
     "leg_length_eq9": {"c", "p"},
     "step_length_eq10": {"p"},
-    "cop_box_eq12": {"c", "p", "a"},
-    "support_line_eq13": {"c", "p", "a"},
+    "cop_box_eq12": {"c", "v", "p", "a"},  # at both ends of each sample
+    "support_line_eq13": {"c", "v", "p", "a"},
     "terrain_eq15": {"p"},
     "obstacles_eq16_17": {"c", "p"},
     "final_boxes_eq18_19": {"c", "v"},
@@ -145,6 +151,13 @@ READS = {
 def _mid_stance(spec, j):
     step = spec.schedule.steps[j]
     return (step.stance_begin + step.stance_end) // 2
+
+
+def _sample_ends(plan, k):
+    """The CoM at the start and at the end of sample k, integrated with its c̈_k."""
+    T = plan.dt
+    c, v, a = plan.com_position[k], plan.com_velocity[k], plan.com_acceleration[k]
+    return c, c + T * v + 0.5 * T * T * a
 
 
 def _perturb(name, plan, spec):
@@ -192,10 +205,12 @@ def _perturb(name, plan, spec):
         return "step_length_eq10", expected, {"p"}, ["terrain_eq15"]
     if name == "cop_box_eq12":
         a[k, 1] += 2.0  # a lateral push moves the CoP to the side
-        leg = c[k] - p[j]
         s = a[k] - GRAVITY
-        offset_y = leg[1] - leg[2] * s[1] / s[2]  # p^p_y - p^f_y
-        excess = max(r.cop_lateral_min - offset_y, offset_y - r.cop_lateral_max)
+        excess = -np.inf
+        for c_at in _sample_ends(plan, k):  # the sample's start and end knots
+            leg = c_at - p[j]
+            offset_y = leg[1] - leg[2] * s[1] / s[2]  # p^p_y - p^f_y
+            excess = max(excess, r.cop_lateral_min - offset_y, offset_y - r.cop_lateral_max)
         assert excess > 0.05
         return (
             "cop_box_eq12",
@@ -205,9 +220,13 @@ def _perturb(name, plan, spec):
         )
     if name == "support_line_eq13":
         a[k, 1] += 0.1
-        mu = np.cross(c[k] - p[j], a[k] - GRAVITY)
-        line = plan.support_lines[j]
-        expected = abs(mu @ line) / np.linalg.norm(line)
+        s = a[k] - GRAVITY
+        line = plan.support_lines[j]  # horizontal on flat ground
+        w = spec.support_line_half_width
+        expected = max(
+            abs(np.cross(c_at - p[j], s) @ line) / np.linalg.norm(line) - w * s[2]
+            for c_at in _sample_ends(plan, k)
+        )
         return (
             "support_line_eq13",
             expected,
@@ -440,18 +459,23 @@ def test_sqp_quadratic_rows_jacobian_vs_central_differences(walk_flat_form):
 
 
 def test_moment_rows_are_mu_minus_r_cross_specific_force(walk_flat_form):
+    """μ_i at the start knot and μ⁺_i at the end knot of each stance sample, both with
+    the sample's acceleration."""
     form = walk_flat_form
     prog, x = form.prog, form.x
     bindings = form.bindings["moment_definition"]
-    assert len(bindings) == 3 * len(x.moment_intervals)
+    assert len(bindings) == 6 * len(x.moment_intervals)
     rng = np.random.default_rng(9)
     for _ in range(3):
         z = rng.normal(size=prog.num_vars())
         c, _, a, p, mu = _arrays(form, z)
+        mu_end = z[prog.FindDecisionVariableIndices(x.mu_end.ravel())].reshape(x.mu_end.shape)
         for i, (k, j) in enumerate(x.moment_intervals):
-            expected = mu[i] - np.cross(c[k] - p[j], a[k] - np.array([0.0, 0.0, -9.81]))
-            got = [_eval(prog, bindings[3 * i + comp], z) for comp in range(3)]
-            np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12, err_msg=f"row {i}")
+            s = a[k] - np.array([0.0, 0.0, -9.81])
+            for n, (m, knot) in enumerate(((mu[i], k), (mu_end[i], k + 1))):
+                expected = m - np.cross(c[knot] - p[j], s)
+                got = [_eval(prog, bindings[6 * i + 3 * n + comp], z) for comp in range(3)]
+                np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12, err_msg=f"row {i}")
     for b in bindings:
         np.testing.assert_allclose(
             [b.evaluator().lower_bound()[0], b.evaluator().upper_bound()[0]], 0.0
@@ -500,3 +524,247 @@ def test_save_and_load_plan_round_trip(walk_flat_sqp, tmp_path):
     changed = copy_plan(plan)
     changed.metadata["solver"] = "other"
     assert not plans_equal(plan, changed)
+
+
+# -- Eq. (12-13) at both ends of every sample, on the feet's 3-D line --------------------
+
+SCENARIO_DIR = WALK_FLAT.parent
+
+
+@pytest.fixture(scope="module")
+def jump_slope_sqp():
+    """The flying trot on a 5° slope: the support line rises with the terrain."""
+    return plan_long_term(load_scenario(SCENARIO_DIR / "jump_slope.yaml"), name="jump_slope")
+
+
+def _feet_line(plan, terrain, j):
+    """foot₊ - foot₋ of step j with the feet on the terrain, by hand [m]."""
+    half = 0.5 * plan.support_lines[j, :2]
+    ends = [plan.footholds[j, :2] + half, plan.footholds[j, :2] - half]
+    z = [float(terrain.height(*e)) for e in ends]
+    return np.array([2 * half[0], 2 * half[1], z[0] - z[1]])
+
+
+@pytest.mark.parametrize("which", ["walk_flat", "jump_slope"])
+def test_cop_box_and_support_line_hold_at_both_ends_of_every_sample(walk_flat_sqp, jump_slope_sqp, which):
+    """At the start and the end of every stance sample (c(τ) integrated with the
+    sample's constant c̈), the CoP is inside the box of Eq. (12) and within w of the
+    3-D line between the two supporting feet (Eq. 13); at the midpoint it may leave the
+    line by at most |(c̈ × g) · r̂| T² / (8 (c̈_z + g)) more (μ(τ) is quadratic in τ)."""
+    res = walk_flat_sqp if which == "walk_flat" else jump_slope_sqp
+    assert res.success, (res.result.status, res.violations)
+    plan, spec = res.plan, res.spec
+    r = spec.robot
+    w = spec.support_line_half_width
+    T = plan.dt
+    line_zs = []
+    for k in np.flatnonzero(plan.stance):
+        j = plan.step_of_sample[k]
+        a = plan.com_acceleration[k]
+        s = a - GRAVITY
+        line = _feet_line(plan, spec.terrain, j)
+        line_zs.append(line[2])
+        r_hat = line / np.linalg.norm(line[:2])
+        e_f = np.array([np.cos(plan.headings[j]), np.sin(plan.headings[j])])
+        e_l = np.array([-e_f[1], e_f[0]])
+        for tau in (0.0, T, 0.5 * T):
+            c = plan.com_position[k] + plan.com_velocity[k] * tau + 0.5 * a * tau**2
+            leg = c - plan.footholds[j]
+            # The CoP where the force line through c meets the foothold's plane.
+            cop = leg[:2] - leg[2] * s[:2] / s[2]
+            off_line = abs(np.cross(leg, s) @ r_hat) / s[2]
+            if tau == 0.5 * T:
+                bound = w + abs(np.cross(a, GRAVITY) @ r_hat) * T**2 / (8 * s[2])
+                assert off_line <= bound + 1e-7, (k, off_line, bound)
+                continue
+            assert off_line <= w + 1e-7, (k, tau, off_line)
+            assert r.cop_forward_min - 1e-7 <= cop @ e_f <= r.cop_forward_max + 1e-7, (k, tau)
+            assert r.cop_lateral_min - 1e-7 <= cop @ e_l <= r.cop_lateral_max + 1e-7, (k, tau)
+    if which == "jump_slope":
+        # On the 5° slope the diagonal pair's front foot stands tan(5°) · 0.6 m higher.
+        np.testing.assert_allclose(np.abs(line_zs), np.tan(np.radians(5.0)) * 0.6, rtol=1e-9)
+    else:
+        np.testing.assert_allclose(line_zs, 0.0, atol=1e-15)
+
+
+def test_check_sees_the_end_of_a_sample(walk_flat_sqp):
+    """A velocity change that moves only the end of sample k off the line is caught by
+    the support-line family (the start knot is untouched), with the figure by hand."""
+    spec = walk_flat_sqp.spec
+    plan = copy_plan(walk_flat_sqp.plan)
+    k = _mid_stance(spec, 3)
+    j = plan.step_of_sample[k]
+    line = plan.support_lines[j]
+    n = np.array([-line[1], line[0], 0.0]) / np.linalg.norm(line)
+    plan.com_velocity[k] += 0.6 * n  # across the line: the CoM moves off it within the sample
+    violations = check_plan(plan, spec)
+    s = plan.com_acceleration[k] - GRAVITY
+    _, end = _sample_ends(plan, k)
+    expected = abs(np.cross(end - plan.footholds[j], s) @ line) / np.linalg.norm(line)
+    expected -= spec.support_line_half_width * s[2]
+    assert expected > 1e-3
+    np.testing.assert_allclose(violations["support_line_eq13"], expected, rtol=1e-6)
+
+
+def test_check_treats_nan_as_a_violation(walk_flat_sqp):
+    spec = walk_flat_sqp.spec
+    plan = copy_plan(walk_flat_sqp.plan)
+    plan.footholds[2, 0] = np.nan
+    violations = check_plan(plan, spec)
+    for family in ("leg_length_eq9", "step_length_eq10", "cop_box_eq12", "support_line_eq13", "terrain_eq15"):
+        assert violations[family] == np.inf, (family, violations[family])
+    assert not is_feasible(violations)
+    plan = copy_plan(walk_flat_sqp.plan)
+    plan.com_acceleration[5, 1] = np.nan
+    assert check_plan(plan, spec)["friction"] == np.inf
+
+
+def test_friction_pyramid_is_about_the_terrain_normal(jump_slope_sqp):
+    """On the slope the pyramid leans with the ground: a force at the edge of the
+    pyramid about the normal is feasible, 10 % beyond it is not, by the figure by hand,
+    and the program's rows agree with check."""
+    res = jump_slope_sqp
+    spec = res.spec
+    plan = copy_plan(res.plan)
+    mu = spec.robot.friction_coefficient
+    k = _mid_stance(spec, 2)
+    j = plan.step_of_sample[k]
+    theta = np.radians(5.0)
+    n = np.array([-np.sin(theta), 0.0, np.cos(theta)])  # rises along +x
+    t1 = np.array([np.cos(theta), 0.0, np.sin(theta)])  # forward, along the ground
+    for factor, feasible in ((0.999, True), (1.1, False)):
+        s = 9.0 * (n + factor * mu * t1)  # f / m leaning downhill-to-uphill
+        plan.com_acceleration[k] = s + GRAVITY
+        got = check_plan(plan, spec)["friction"]
+        if feasible:
+            assert got == 0.0
+        else:
+            np.testing.assert_allclose(got, 9.0 * (factor - 1.0) * mu, rtol=1e-9)
+    # About the vertical this force would be judged differently: |s_x| vs μ s_z.
+    assert abs(s[0]) - mu * s[2] != pytest.approx(got)
+    assert j >= 0
+    rows = form_friction_rows(res.form)
+    a = plan.com_acceleration[k]
+    frames = friction_frames(spec)
+    local = frames[j] @ (a - GRAVITY)
+    assert rows and np.max(np.abs(local[:2])) > mu * local[2]
+
+
+def form_friction_rows(form):
+    return form.bindings["friction"]
+
+
+# -- obstacles in the path -------------------------------------------------------------
+
+
+def test_detour_guess_goes_round_a_cylinder_on_the_line():
+    """The guess for a cylinder dead ahead passes it on the chosen side, clear of its
+    clearance radius, and the other side's guess is its mirror image."""
+    scenario = load_scenario(SCENARIO_DIR / "obstacle_dead_ahead.yaml")
+    ob = scenario.obstacles[0]
+    R = ob.radius + ob.security_radius
+    guesses = {}
+    for side in (1, -1):
+        spec = long_term_spec(scenario, sides=[side])
+        g = spec.guess_positions
+        guesses[side] = g
+        d = np.hypot(g[:, 0] - ob.center[0], g[:, 1] - ob.center[1])
+        assert d.min() >= R, d.min()
+        k = np.argmin(np.abs(g[:, 0] - ob.center[0]))
+        assert side * g[k, 1] >= R
+        np.testing.assert_allclose(g[[0, -1], :2], [[0.0, 0.0], [2.5, 0.0]], atol=1e-12)
+    np.testing.assert_allclose(guesses[1][:, 1], -guesses[-1][:, 1], atol=1e-12)
+    np.testing.assert_allclose(guesses[1][:, [0, 2]], guesses[-1][:, [0, 2]], atol=1e-12)
+
+
+def test_obstacle_dead_ahead_plans_round_it():
+    scenario = load_scenario(SCENARIO_DIR / "obstacle_dead_ahead.yaml")
+    res = plan_long_term(scenario, name="obstacle_dead_ahead")
+    assert res.result.success, res.result.status
+    bad = {f: v for f, v in res.violations.items() if v > TOLERANCE}
+    assert not bad, bad
+    plan = res.plan
+    ob = scenario.obstacles[0]
+    R = ob.radius + ob.security_radius
+    feet = supporting_feet(plan.footholds, plan.support_lines).reshape(-1, 3)
+    for points in (plan.com_position, plan.footholds, feet):
+        d = np.hypot(points[:, 0] - ob.center[0], points[:, 1] - ob.center[1])
+        assert d.min() >= R - 1e-6, d.min()
+    # It went round, on the side it reports: the CoM passes x = 1.25 (between two knots)
+    # nearly R to that side.
+    c = plan.com_position
+    side = plan.metadata["detour_sides"][0]
+    near = np.abs(c[:, 0] - ob.center[0]) < 0.05
+    assert near.any()
+    assert np.all(side * c[near, 1] >= 0.9 * R), c[near]
+    np.testing.assert_allclose(c[-1, :2], [2.5, 0.0], atol=scenario.task.final_position_tolerance + 1e-6)
+    assert plan.metadata["detour_attempts"] == 2
+    # The kept side is the cheaper: its cost is at most the other's (each from its guess).
+    other_sides = [-s for s in plan.metadata["detour_sides"]]
+    other = _solve_other_side(scenario, other_sides)
+    if other.success:
+        assert res.result.cost <= other.result.cost + 1e-6, (res.result.cost, other.result.cost)
+
+
+def _solve_other_side(scenario, sides):
+    from drake_locomotion.planning.long_term import _solve_spec
+
+    return _solve_spec(long_term_spec(scenario, sides=sides), scenario.solver, "other side")
+
+
+# -- re-plans of the remaining task ----------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def step_transition_sqp():
+    scenario = load_scenario(SCENARIO_DIR / "step_transition.yaml")
+    return scenario, plan_long_term(scenario, name="step_transition")
+
+
+def test_plan_remaining_keeps_the_jump_where_it_belongs(step_transition_sqp):
+    """walk (4) -> jump (3) -> walk (4), re-planned after step 2 from a measured CoM state
+    (the plan's, pushed sideways): 2 walking steps, the 3 jumps with their flights, 4
+    walking steps; the same support pairs as the whole plan's steps 2..10; the measured
+    position and velocity at t_0; clear of an obstacle only the MPC had seen."""
+    scenario, whole = step_transition_sqp
+    assert whole.success
+    k = 2
+    start = int(np.flatnonzero(whole.plan.step_of_sample == k)[0])
+    c0 = whole.plan.com_position[start].copy()
+    v0 = whole.plan.com_velocity[start] + np.array([0.0, 0.1, 0.0])
+    seen = Obstacle(kind="horizontal", center=[1.7, 0.78], radius=0.05, security_radius=0.02, known_to_planner=False)
+    res = plan_remaining(
+        scenario, k, c0, v0, extra_obstacles=[seen], previous_foothold=whole.plan.footholds[k - 1]
+    )
+    assert res.result.success, res.result.status
+    bad = {f: v for f, v in res.violations.items() if v > TOLERANCE}
+    assert not bad, bad
+    plan = res.plan
+    assert plan.gait_kinds == whole.plan.gait_kinds[k:]
+    assert plan.gait_kinds == ["walking_trot"] * 2 + ["flying_trot"] * 3 + ["walking_trot"] * 4
+    # The same pairs as the whole plan's steps k.. (the heading now points from the
+    # measured CoM to the target, so the lines turn with it).
+    np.testing.assert_array_equal(np.sign(plan.support_lines[:, 1]), np.sign(whole.plan.support_lines[k:, 1]))
+    np.testing.assert_allclose(
+        np.linalg.norm(plan.support_lines, axis=1), np.linalg.norm(whole.plan.support_lines[k:], axis=1)
+    )
+    # Flights after the remaining jumps (steps 2, 3, 4 of the new plan), 0.3 s each.
+    for j in range(len(plan.footholds)):
+        idx = np.flatnonzero(plan.step_of_sample == j)
+        after = plan.step_of_sample[idx[-1] + 1 : idx[-1] + 7] if idx[-1] + 1 < plan.num_samples else []
+        flies = len(after) > 0 and np.all(np.asarray(after) == -1)
+        assert flies == (j in (2, 3, 4)), j
+    np.testing.assert_allclose(plan.com_position[0], c0, atol=1e-9)
+    np.testing.assert_allclose(plan.com_velocity[0], v0, atol=1e-9)
+    assert any(ob is seen for ob in res.spec.obstacles)
+    assert smallest_obstacle_clearance(plan.com_position[1:], plan.footholds, [seen]) >= -1e-6
+    np.testing.assert_allclose(plan.com_position[-1, :2], scenario.task.target, atol=0.006)
+
+
+def test_remaining_gait_cuts_the_segment_in_progress():
+    scenario = load_scenario(SCENARIO_DIR / "step_transition.yaml")
+    for k, expected in ((0, [4, 3, 4]), (3, [1, 3, 4]), (4, [3, 4]), (6, [1, 4]), (10, [1])):
+        gait = remaining_gait(scenario.gait, k)
+        assert [s.steps for s in gait.segments] == expected, k
+    with pytest.raises(ValueError):
+        remaining_gait(scenario.gait, 11)

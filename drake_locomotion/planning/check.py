@@ -7,6 +7,11 @@ Units: meters for positions, leg length, step length, CoP offsets, terrain and o
 clearance; m/s for velocities; m/s² for accelerations; m²/s² for the support-line
 moment (r × f)·r̂_trot / m. Eq. (11), a foothold fixed over its step, holds by
 construction (one foothold per step in the program and in the Plan).
+
+Eq. (12-13) are checked at both ends of every stance sample (the CoM at the sample's
+start and end knots, with the sample's constant acceleration), against the line through
+the two supporting feet at their terrain heights; the friction pyramid about the terrain
+normal under the pair. A NaN anywhere in a family is a violation (inf).
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.obstacles import clearance_eq16
-from drake_locomotion.planning.constraints import supporting_feet
+from drake_locomotion.planning.constraints import friction_frames, supporting_feet
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
@@ -28,8 +33,85 @@ def _box(value, lo, hi):
 
 
 def _max(x) -> float:
+    """The largest entry; a NaN anywhere is a violation (inf), not a value to skip."""
     x = np.asarray(x, dtype=float)
-    return float(np.nanmax(x)) if x.size else 0.0
+    if not x.size:
+        return 0.0
+    if np.isnan(x).any():
+        return float("inf")
+    return float(np.max(x))
+
+
+def support_feet_3d(footholds: np.ndarray, support_lines: np.ndarray, terrain) -> np.ndarray:
+    """The two supporting feet of each step on the terrain, shape (S, 2, 3) [m]: x-y at
+    p^f ± r_xy / 2, z the terrain height there (so the line between them is not
+    horizontal on a slope, or across a step's edge)."""
+    feet = supporting_feet(np.asarray(footholds, dtype=float), support_lines).copy()
+    feet[..., 2] = terrain.height(feet[..., 0], feet[..., 1])
+    return feet
+
+
+def normals_under_feet(feet: np.ndarray, terrain) -> np.ndarray:
+    """The terrain normal under each step's supporting pair (the mean of the two feet's
+    unit normals, renormalized), shape (S, 3) [-]."""
+    n = terrain.normal(feet[..., 0], feet[..., 1]).sum(axis=1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def moments_within_samples(plan: Plan, tau: float):
+    """At the fraction `tau` in [0, 1] of every stance sample k on step j: the CoM
+    c(t_k + τT) = c_k + ċ_k τT + ½ c̈_k (τT)², the specific force s = c̈_k - g (constant
+    over the sample) and the moment per unit mass μ(τ) = (c(τ) - p^f_j) × s.
+
+    Returns (stance sample indices, their steps, c(τ), s, μ(τ))."""
+    ks = np.flatnonzero(plan.stance)
+    js = plan.step_of_sample[ks]
+    t = tau * plan.dt
+    a = plan.com_acceleration[ks]
+    c = plan.com_position[ks] + plan.com_velocity[ks] * t + 0.5 * a * t * t
+    s = a - GRAVITY
+    return ks, js, c, s, np.cross(c - plan.footholds[js], s)
+
+
+def _cop_violations(plan: Plan, spec: ProblemSpec, tau: float):
+    """Per stance sample at fraction `tau`: the CoP box violation of Eq. (12) in the
+    program's form (offset × f_z / (m g) against the box) [m], the support-line moment
+    |μ · r_trot| / |r_xy| about the line through the two feet in 3-D beyond the strip
+    w (c̈_z + g) (Eq. 13) [m²/s²], and the CoP's distance from that line,
+    |μ · r_trot| / (|r_xy| (c̈_z + g)) [m] (NaN with no line)."""
+    r = spec.robot
+    G = -GRAVITY[2]
+    w = spec.support_line_half_width
+    _, js, _, s, moment = moments_within_samples(plan, tau)
+    feet = support_feet_3d(plan.footholds, plan.support_lines, spec.terrain)
+    lines = feet[:, 0] - feet[:, 1]
+    offset_fz = np.stack([-moment[:, 1], moment[:, 0]], axis=1)  # (p^p - p^f)_xy f_z / m
+    box = np.zeros(len(js))
+    line = np.zeros(len(js))
+    distance = np.full(len(js), np.nan)
+    for i, j in enumerate(js):
+        e_f, e_l = heading_frame(plan.headings[j])
+        fz = s[i, 2]
+        worst = 0.0
+        for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
+            val = offset_fz[i] @ e
+            worst = np.maximum(worst, np.maximum(lo * fz - val, val - hi * fz))  # NaN stays NaN
+        box[i] = worst / G
+        if np.linalg.norm(plan.support_lines[j]) > 0:
+            # Normalized by the line's horizontal length, as the program's rows.
+            moment_about_line = abs(moment[i] @ lines[j]) / np.linalg.norm(lines[j, :2])
+            line[i] = np.maximum(moment_about_line - w * fz, 0.0)
+            distance[i] = moment_about_line / fz if fz > 0 else np.inf
+    return box, line, distance
+
+
+def cop_line_and_box_at(plan: Plan, spec: ProblemSpec, tau: float) -> tuple[float, float]:
+    """The largest CoP distance from the support line [m] and the largest CoP box
+    violation [m] at the fraction `tau` of every stance sample (0: its start knot, 1: its
+    end knot, 0.5: its midpoint, a diagnostic between the knots)."""
+    box, _, distance = _cop_violations(plan, spec, tau)
+    d = distance[~np.isnan(distance)] if distance.size else distance
+    return (float(np.max(d)) if d.size else 0.0), _max(box)
 
 
 def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
@@ -57,8 +139,13 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["unilateral_contact"] = _max(np.maximum(-(a[stance, 2] + G), 0.0))
     mu = r.friction_coefficient
     if mu > 0:
-        fz = a[stance, 2] + G
-        out["friction"] = _max(np.maximum(np.abs(a[stance, :2]) - mu * fz[:, None], 0.0))
+        # About the terrain normal under the supporting pair, in the frame of the
+        # program's pyramid (constraints.friction_frames), at the plan's own feet.
+        feet = support_feet_3d(p, plan.support_lines, spec.terrain)
+        frames = friction_frames(spec, normals_under_feet(feet, spec.terrain))
+        s = a[stance] - GRAVITY
+        local = np.einsum("kij,kj->ki", frames[plan.step_of_sample[stance]], s)
+        out["friction"] = _max(np.maximum(np.abs(local[:, :2]) - mu * local[:, 2:3], 0.0))
     else:
         out["friction"] = 0.0
 
@@ -85,27 +172,12 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
         step_viol.append(_box(d @ e_l, r.step_lateral_min, r.step_lateral_max))
     out["step_length_eq10"] = _max(step_viol)
 
-    ks = np.flatnonzero(stance)
-    js = plan.step_of_sample[ks]
-    leg = c[ks] - p[js]
-    s_force = a[ks] - GRAVITY  # f / m
-    moment = np.cross(leg, s_force)
-    # CoP box, in the form of the program's rows: offset × f_z / (m g) against the box.
-    offset_fz = np.stack([-moment[:, 1], moment[:, 0]], axis=1)  # (p^p - p^f)_xy f_z / m
-    cop_viol = []
-    line_viol = []
-    for i, j in enumerate(js):
-        e_f, e_l = heading_frame(plan.headings[j])
-        fz = s_force[i, 2]
-        for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
-            val = offset_fz[i] @ e
-            cop_viol.append(max(lo * fz - val, val - hi * fz, 0.0) / G)
-        line = plan.support_lines[j]
-        n = np.linalg.norm(line)
-        if n > 0:
-            line_viol.append(abs(moment[i] @ line) / n)
-    out["cop_box_eq12"] = _max(cop_viol)
-    out["support_line_eq13"] = _max(line_viol)
+    # Eq. (12-13) at both ends of every stance sample (its start knot with its c̈, and
+    # its end knot with the same c̈); the mid-sample is a diagnostic (`cop_diagnostics`).
+    box_start, line_start, _ = _cop_violations(plan, spec, 0.0)
+    box_end, line_end, _ = _cop_violations(plan, spec, 1.0)
+    out["cop_box_eq12"] = max(_max(box_start), _max(box_end))
+    out["support_line_eq13"] = max(_max(line_start), _max(line_end))
 
     terrain = spec.terrain
     feet_xy = supporting_feet(p, plan.support_lines)[..., :2]
@@ -132,6 +204,18 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["final_boxes_eq18_19"] = max(final) if final else 0.0
     if spec.fixed_first_foothold is not None:
         out["fixed_foothold_eq11"] = _max(np.abs(p[0] - spec.fixed_first_foothold))
+    return out
+
+
+def cop_diagnostics(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
+    """How far the CoP leaves the support line and the CoP box at the start, the middle
+    and the end of the stance samples [m] (the program holds the ends; between them the
+    CoP follows a parabola in time, see `cop_line_and_box_at`)."""
+    out = {}
+    for where, tau in (("start", 0.0), ("mid", 0.5), ("end", 1.0)):
+        line, box = cop_line_and_box_at(plan, spec, tau)
+        out[f"cop_off_line_{where}"] = line
+        out[f"cop_box_excess_{where}"] = box
     return out
 
 

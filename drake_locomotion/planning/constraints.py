@@ -96,17 +96,64 @@ def add_acceleration_bounds_eq8(prog: MathematicalProgram, x, spec):
 
 
 def add_friction_pyramid(prog: MathematicalProgram, x, spec):
-    """Linearized friction cone (beyond the paper, which assumes enough friction):
-    |f_x|, |f_y| <= μ f_z, i.e. |c̈_x|, |c̈_y| <= μ (c̈_z + g) in stance."""
+    """Linearized friction cone about the terrain normal n_j under the supporting pair
+    (beyond the paper, which assumes enough friction): with s = c̈ - g = f / m,
+
+        |s · t₁|, |s · t₂| <= μ s · n   in stance,
+
+    t₁ the heading's forward direction projected onto the tangent plane and t₂ = n × t₁.
+    On flat ground, |c̈_x|, |c̈_y| <= μ (c̈_z + g) in the heading frame. Linear in c̈."""
+    return friction_rows(x, spec).add_to(prog, x)
+
+
+def friction_frames(spec, normals: np.ndarray | None = None) -> np.ndarray:
+    """Per step, the rows (t₁, t₂, n) of the pyramid's frame, shape (S, 3, 3) [-];
+    `normals` defaults to those of `support_normals`."""
+    normals = support_normals(spec) if normals is None else normals
+    out = np.zeros((len(normals), 3, 3))
+    for j, n in enumerate(normals):
+        e_f, _ = heading_frame(spec.headings[j])
+        f = np.array([e_f[0], e_f[1], 0.0])
+        t1 = f - (f @ n) * n
+        t1 /= np.linalg.norm(t1)
+        out[j] = [t1, np.cross(n, t1), n]
+    return out
+
+
+def friction_rows(x, spec) -> _Rows:
+    """The rows of the friction pyramid (see add_friction_pyramid)."""
     mu = spec.robot.friction_coefficient
-    if mu <= 0:
-        return []
     rows = _Rows()
+    if mu <= 0:
+        return rows
+    frames = friction_frames(spec)
     for k in np.flatnonzero(spec.schedule.stance):
-        for i in (0, 1):
+        t1, t2, n = frames[spec.schedule.step_of_sample[k]]
+        cols = [x.ia(k, 0), x.ia(k, 1), x.ia(k, 2)]
+        for t in (t1, t2):
             for sign in (1.0, -1.0):
-                rows.add([x.ia(k, i), x.ia(k, 2)], [sign, -mu], -np.inf, mu * G)
-    return rows.add_to(prog, x)
+                # sign (a + G e_z)·t - μ (a + G e_z)·n <= 0
+                rows.add(cols, sign * t - mu * n, -np.inf, G * (mu * n[2] - sign * t[2]))
+    return rows
+
+
+def support_normals(spec) -> np.ndarray:
+    """The unit terrain normal under each step's pair of feet (the mean of the two
+    feet's normals), shape (S, 3) [-]: from the pieces the feet are assigned to (flat,
+    slope, step), or at the guessed feet on a height map."""
+    terrain = spec.terrain
+    out = []
+    if terrain.kind == "height_map":
+        feet = supporting_feet(np.asarray(spec.guess_footholds, dtype=float), spec.support_lines)
+        n = terrain.normal(feet[..., 0], feet[..., 1]).sum(axis=1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+    for plus, minus in pair_pieces(spec):
+        n = np.zeros(3)
+        for piece in (plus, minus):
+            m = np.array([-piece.gx, -piece.gy, 1.0])
+            n += m / np.linalg.norm(m)
+        out.append(n / np.linalg.norm(n))
+    return np.array(out).reshape(-1, 3)
 
 
 def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
@@ -164,64 +211,193 @@ def step_length_rows(x, spec) -> _Rows:
 
 
 def add_moment_definition(prog: MathematicalProgram, x, spec):
-    """The lifted moment per unit mass μ_k = r_k × (c̈_k - g) = (c_k - p^f_j) × (c̈_k - g)
-    at the first knot of every stance interval: three bilinear equalities each.
+    """The lifted moment per unit mass at both ends of every stance interval k on step j,
+    with the interval's constant acceleration:
 
-    Eq. (5), (12) and (13) are linear or quadratic in μ."""
+        μ_i  = (c_k     - p^f_j) × (c̈_k - g)   (start knot),
+        μ⁺_i = (c_{k+1} - p^f_j) × (c̈_k - g)   (end knot),
+
+    three bilinear equalities each. Eq. (5), (12) and (13) are linear or bilinear in μ.
+
+    Within the interval c(τ) is quadratic in τ and c̈_k constant, so μ(τ) is quadratic in
+    τ: holding Eq. (12-13) at both ends bounds, but does not zero, the excursion between
+    them (see `check.cop_line_and_box_at`)."""
     out = []
-    # Variables per row: [μ_i, c_k (3), p_j (3), a_k (3)] -> 10.
-    # (r × s)_i with r = c - p and s = a - g = a + (0, 0, G).
     for i, (k, j) in enumerate(x.moment_intervals):
-        z = np.concatenate([[x.mu[i, 0]], x.c[k], x.p[j], x.a[k]])
-        for comp in range(3):
-            Q = np.zeros((10, 10))
-            b = np.zeros(10)
-            b[0] = 1.0
-            # cross product component comp: r_{c1} s_{c2} - r_{c2} s_{c1}
-            c1, c2 = (comp + 1) % 3, (comp + 2) % 3
-            for (ri, si, sign) in ((c1, c2, -1.0), (c2, c1, 1.0)):
-                # term sign * r_ri * s_si, with r = c - p, s = a + G e_z
-                for (ridx, rs) in ((1 + ri, 1.0), (4 + ri, -1.0)):
-                    aidx = 7 + si
-                    Q[ridx, aidx] += sign * rs
-                    Q[aidx, ridx] += sign * rs
-                    if si == 2:
-                        b[ridx] += sign * rs * G
-            z_i = z.copy()
-            z_i[0] = x.mu[i, comp]
-            out.append(prog.AddQuadraticConstraint(Q, b, 0.0, 0.0, z_i))
+        out += _moment_rows(prog, x.mu[i], x.c[k], x.p[j], x.a[k])
+        out += _moment_rows(prog, x.mu_end[i], x.c[k + 1], x.p[j], x.a[k])
     return out
 
 
+def _moment_rows(prog, mu, c, p, a):
+    """μ - (c - p) × (a - g) = 0, one bilinear row per component over [μ_i, c, p, a]."""
+    out = []
+    # (r × s)_i with r = c - p and s = a - g = a + (0, 0, G).
+    z = np.concatenate([[mu[0]], c, p, a])
+    for comp in range(3):
+        Q = np.zeros((10, 10))
+        b = np.zeros(10)
+        b[0] = 1.0
+        # cross product component comp: r_{c1} s_{c2} - r_{c2} s_{c1}
+        c1, c2 = (comp + 1) % 3, (comp + 2) % 3
+        for (ri, si, sign) in ((c1, c2, -1.0), (c2, c1, 1.0)):
+            # term sign * r_ri * s_si, with r = c - p, s = a + G e_z
+            for (ridx, rs) in ((1 + ri, 1.0), (4 + ri, -1.0)):
+                aidx = 7 + si
+                Q[ridx, aidx] += sign * rs
+                Q[aidx, ridx] += sign * rs
+                if si == 2:
+                    b[ridx] += sign * rs * G
+        z_i = z.copy()
+        z_i[0] = mu[comp]
+        out.append(prog.AddQuadraticConstraint(Q, b, 0.0, 0.0, z_i))
+    return out
+
+
+def _moment_columns(x):
+    """Per stance interval i: (interval k, step j, columns of μ_i, columns of μ⁺_i)."""
+    for i, (k, j) in enumerate(x.moment_intervals):
+        yield k, j, [x.imu(i, n) for n in range(3)], [x.imu_end(i, n) for n in range(3)]
+
+
 def add_cop_box_eq12(prog: MathematicalProgram, x, spec):
-    """Eq. (12): the CoP stays in a box around the foothold, in the heading frame.
+    """Eq. (12): the CoP stays in a box around the foothold, in the heading frame, at both
+    ends of every stance interval.
 
     With d = (p^p - p^f)_xy = (-μ_y, μ_x) / (c̈_z + g), and c̈_z + g >= 0 in stance:
-    l_low (c̈_z + g) <= e · (-μ_y, μ_x) <= l_upp (c̈_z + g) for e = forward, lateral.
-    Linear in (μ, c̈_z)."""
+    l_low (c̈_z + g) <= e · (-μ_y, μ_x) <= l_upp (c̈_z + g) for e = forward, lateral and
+    μ = μ_i, μ⁺_i. Linear in (μ, c̈_z)."""
     r = spec.robot
     rows = _Rows()
-    for i, (k, j) in enumerate(x.moment_intervals):
+    for k, j, start, end in _moment_columns(x):
         e_f, e_l = heading_frame(spec.headings[j])
-        cols = [x.imu(i, 0), x.imu(i, 1), x.ia(k, 2)]
-        for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
-            # e · (-μ_y, μ_x) = e_x (-μ_y) + e_y μ_x over [μ_x, μ_y, c̈_z]
-            rows.add(cols, [e[1], -e[0], -hi], -np.inf, hi * G)
-            rows.add(cols, [e[1], -e[0], -lo], lo * G, np.inf)
+        for mu_cols in (start, end):
+            cols = [mu_cols[0], mu_cols[1], x.ia(k, 2)]
+            for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
+                # e · (-μ_y, μ_x) = e_x (-μ_y) + e_y μ_x over [μ_x, μ_y, c̈_z]
+                rows.add(cols, [e[1], -e[0], -hi], -np.inf, hi * G)
+                rows.add(cols, [e[1], -e[0], -lo], lo * G, np.inf)
     return rows.add_to(prog, x)
 
 
 def add_support_line_eq13(prog: MathematicalProgram, x, spec):
-    """Eq. (13-14): (r × f) · r_trot = 0 with r_trot the line of the supporting pair of
-    feet, fixed per step; μ · r_trot = 0 in the lifted variables. Dropped for a point
-    (biped) support."""
+    """Eq. (13-14): (r × f) · r̂_trot = 0, the CoP on the line of the supporting pair,
+    held at both ends of every stance interval within the half-width w of the feet's
+    contact strip (`spec.support_line_half_width`):
+
+        -w (c̈_z + g) <= μ · r̂_trot <= w (c̈_z + g)   for μ = μ_i, μ⁺_i,
+
+    i.e. the CoP within w of the line at the interval's start and end knots. r_trot is
+    the 3-D line from foot₋ to foot₊, (r_xy, Δz_j): r_xy fixed per step by the heading,
+    Δz_j the rise between the feet's terrain heights (`add_support_line_rise`; not zero
+    on a slope or across a step's edge), so μ · r_trot = μ_xy · r_xy + μ_z Δz_j is
+    bilinear in (μ_z, Δz_j). Normalized by |r_xy|. Dropped for a point (biped) support.
+
+    Why a strip and not w = 0: with c̈ constant over an interval, the line at both ends
+    exactly puts c_k, c_{k+1} and the line in one plane (the force lines through both
+    knots are parallel and meet the line), so every knot of a step would lie in one plane
+    through its support line; the walking scenarios are then infeasible."""
     lines = spec.support_lines
-    rows = _Rows()
-    for i, (_, j) in enumerate(x.moment_intervals):
+    w = float(spec.support_line_half_width)
+    rises = constant_rises(spec)
+    out = []
+    linear = _Rows()
+    # Over [μ_x, μ_y, μ_z, Δz_j, c̈_z]: ½ zᵀQz + bᵀz with the bilinear μ_z Δz_j; linear
+    # rows where Δz_j is a constant of the terrain pieces (flat, slope, step).
+    for i, (k, j) in enumerate(x.moment_intervals):
         n = np.linalg.norm(lines[j])
-        if n > 0:
-            rows.add([x.imu(i, 0), x.imu(i, 1), x.imu(i, 2)], lines[j] / n, 0.0, 0.0)
-    return rows.add_to(prog, x, equality=True)
+        if n == 0:
+            continue
+        if rises[j] is not None:
+            coeffs = np.array([lines[j][0], lines[j][1], rises[j]]) / n
+            for start in (x.imu(i, 0), x.imu_end(i, 0)):
+                cols = [start, start + 1, start + 2, x.ia(k, 2)]
+                if w == 0:
+                    linear.add(cols[:3], coeffs, 0.0, 0.0)
+                    continue
+                for sign in (1.0, -1.0):
+                    linear.add(cols, [*(sign * coeffs), -w], -np.inf, w * G)
+            continue
+        Q = np.zeros((5, 5))
+        Q[2, 3] = Q[3, 2] = 1.0 / n
+        base = np.array([lines[j][0], lines[j][1], 0.0, 0.0, 0.0]) / n
+        for mu in (x.mu[i], x.mu_end[i]):
+            z = np.concatenate([mu, [x.dz[j], x.a[k, 2]]])
+            if w == 0:
+                out.append(prog.AddQuadraticConstraint(Q, base, 0.0, 0.0, z))
+                continue
+            for sign in (1.0, -1.0):
+                # sign μ · r̂ - w c̈_z <= w g
+                b = sign * base
+                b[4] = -w
+                out.append(prog.AddQuadraticConstraint(sign * Q, b, -np.inf, w * G, z))
+    return linear.add_to(prog, x) + out
+
+
+def constant_rises(spec) -> list:
+    """Per step, the rise Δz_j of its support line when the terrain pieces its feet are
+    assigned to make it a constant (equal gradients: flat, slope, step), else None."""
+    if spec.terrain.kind == "height_map":
+        return [None] * len(spec.schedule.steps)
+    halves = 0.5 * spec.support_lines
+    out = []
+    for j, (plus, minus) in enumerate(pair_pieces(spec)):
+        if plus.gx == minus.gx and plus.gy == minus.gy:
+            out.append(plus.z0 - minus.z0 + 2 * (plus.gx * halves[j][0] + plus.gy * halves[j][1]))
+        else:
+            out.append(None)
+    return out
+
+
+def add_support_line_rise(prog: MathematicalProgram, x, spec):
+    """The rise of each step's support line, Δz_j = f_terr(foot₊) - f_terr(foot₋), the
+    feet at p^f_j ± r_xy / 2 (Eq. 15 for each foot). On the affine pieces the feet are
+    assigned to (flat, slope, step), Δz_j = z0₊ - z0₋ + g₊ · (p + h) - g₋ · (p - h):
+    linear. On a height map, a smooth nonlinear row with its gradient."""
+    terrain = spec.terrain
+    halves = 0.5 * spec.support_lines
+    out = []
+    if terrain.kind == "height_map":
+        for j in range(x.num_steps):
+            out.append(_add_height_map_rise_row(prog, terrain, x.dz[j], x.p[j], halves[j]))
+        return out
+    for j, (plus, minus) in enumerate(pair_pieces(spec)):
+        h = halves[j]
+        gp, gm = np.array([plus.gx, plus.gy]), np.array([minus.gx, minus.gy])
+        const = plus.z0 - minus.z0 + (gp + gm) @ h[:2]
+        coeffs = np.concatenate([[1.0], -(gp - gm)])
+        out.append(prog.AddLinearEqualityConstraint(coeffs.reshape(1, -1), [const], np.concatenate([[x.dz[j]], x.p[j, :2]])))
+    return out
+
+
+def support_line_rises(spec, footholds: np.ndarray) -> np.ndarray:
+    """Δz_j of `add_support_line_rise` at the given footholds (S, 3) [m]."""
+    feet = supporting_feet(np.asarray(footholds, dtype=float), spec.support_lines)
+    z = spec.terrain.height(feet[..., 0], feet[..., 1])
+    return np.asarray(z[:, 0] - z[:, 1], dtype=float).reshape(-1)
+
+
+def _add_height_map_rise_row(prog, terrain, dz, p, half):
+    """Δz - (h(p + half) - h(p - half)) = 0 with its gradient, as a generic row."""
+    from pydrake.autodiffutils import AutoDiffXd, ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    half = np.asarray(half, dtype=float)[:2]
+
+    def rise(xy):
+        a, b = xy + half, xy - half
+        return float(terrain.height(*a)) - float(terrain.height(*b)), terrain.gradient(*a) - terrain.gradient(*b)
+
+    def f(z):
+        if z.dtype == float:
+            return np.array([z[0] - rise(z[1:3])[0]])
+        val = ExtractValue(z).ravel()
+        grad = ExtractGradient(z)
+        r, g = rise(val[1:3])
+        dval = np.array([1.0, -g[0], -g[1]]) @ grad
+        out = InitializeAutoDiff(np.array([val[0] - r]), dval.reshape(1, -1))
+        return np.array([AutoDiffXd(out[0, 0].value(), out[0, 0].derivatives())])
+
+    return prog.AddConstraint(f, [0.0], [0.0], np.concatenate([[dz], p[:2]]), description="support_line_rise")
 
 
 def add_terrain_eq15(prog: MathematicalProgram, x, spec):

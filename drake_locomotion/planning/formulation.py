@@ -3,9 +3,13 @@ MathematicalProgram over the lifted variables, with every cost and constraint fa
 the paper, and reads a solution back into a Plan.
 
 Decision variables (Eq. 2, 20, lifted so that every row is sparse and at most bilinear):
-c_k, ċ_k per knot k = 0..N; c̈_k per interval k = 0..N-1; p^f_j per step j; and the
-moment per unit mass μ_i = r × (c̈ - g) per stance interval. The states are variables
-with exact integration rows (not condensed), so the program grows linearly with N.
+c_k, ċ_k per knot k = 0..N; c̈_k per interval k = 0..N-1; p^f_j per step j; the
+moment per unit mass μ = r × (c̈ - g) at both ends of every stance interval k (μ_i at
+knot k and μ⁺_i at knot k + 1, both with the interval's c̈_k), so that the CoP box
+(Eq. 12) and the support line (Eq. 13) hold at both ends of every sample; and the rise
+Δz_j of each step's support line (the height of its front foot over its hind foot).
+The states are variables with exact integration rows (not condensed), so the program
+grows linearly with N.
 """
 
 from __future__ import annotations
@@ -25,14 +29,19 @@ from drake_locomotion.point_mass import moment_per_mass
 @dataclass
 class Variables:
     """The decision variables, in the order they were created (so index arithmetic is
-    exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3)."""
+    exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3), μ⁺ (M, 3), Δz (S,)."""
 
     c: np.ndarray
     v: np.ndarray
     a: np.ndarray
     p: np.ndarray
+    # Moment per unit mass at the first knot (μ) and at the last knot (μ⁺) of each
+    # stance interval, with that interval's acceleration [m²/s²].
     mu: np.ndarray
-    # (interval k, step j) of each moment row μ_i.
+    mu_end: np.ndarray
+    # Rise of each step's support line: z of foot₊ minus z of foot₋ [m].
+    dz: np.ndarray
+    # (interval k, step j) of each moment row μ_i (and μ⁺_i).
     moment_intervals: list
     # (knot k, step j) pairs in stance: knots stance_begin..stance_end of each step.
     knots_in_stance: list
@@ -47,11 +56,13 @@ class Variables:
 
     @property
     def all(self) -> np.ndarray:
-        return np.concatenate([self.c.ravel(), self.v.ravel(), self.a.ravel(), self.p.ravel(), self.mu.ravel()])
+        return np.concatenate(
+            [self.c.ravel(), self.v.ravel(), self.a.ravel(), self.p.ravel(), self.mu.ravel(), self.mu_end.ravel(), self.dz]
+        )
 
     @property
     def num_vars(self) -> int:
-        return self.c.size + self.v.size + self.a.size + self.p.size + self.mu.size
+        return self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + self.dz.size
 
     def ic(self, k: int, i: int) -> int:
         return 3 * k + i
@@ -67,6 +78,12 @@ class Variables:
 
     def imu(self, m: int, i: int) -> int:
         return self.c.size + self.v.size + self.a.size + self.p.size + 3 * m + i
+
+    def imu_end(self, m: int, i: int) -> int:
+        return self.imu(m, i) + self.mu.size
+
+    def idz(self, j: int) -> int:
+        return self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + j
 
     def stance_knots(self):
         return self.knots_in_stance
@@ -109,7 +126,11 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
     p = prog.NewContinuousVariables(3 * S, "p").reshape(S, 3)
     moment_intervals = [(int(k), int(sched.step_of_sample[k])) for k in np.flatnonzero(sched.stance)]
     mu = prog.NewContinuousVariables(3 * len(moment_intervals), "mu")
-    return Variables(c, v, a, p, mu.reshape(-1, 3), moment_intervals, sched.stance_knots())
+    mu_end = prog.NewContinuousVariables(3 * len(moment_intervals), "mu_end")
+    dz = prog.NewContinuousVariables(S, "dz")
+    return Variables(
+        c, v, a, p, mu.reshape(-1, 3), mu_end.reshape(-1, 3), dz, moment_intervals, sched.stance_knots()
+    )
 
 
 # Constraint families, in the order they are added; `check` evaluates the same families.
@@ -124,6 +145,7 @@ CONSTRAINT_FAMILIES = {
     "leg_length_eq9": C.add_leg_length_eq9,
     "step_length_eq10": C.add_step_length_eq10,
     "moment_definition": C.add_moment_definition,
+    "support_line_rise": C.add_support_line_rise,
     "cop_box_eq12": C.add_cop_box_eq12,
     "support_line_eq13": C.add_support_line_eq13,
     "terrain_eq15": C.add_terrain_eq15,
@@ -168,6 +190,8 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     b["initial_state"][0].evaluator().set_bounds(spec.initial_position, spec.initial_position)
     b["initial_state"][1].evaluator().set_bounds(spec.initial_velocity, spec.initial_velocity)
     C.step_length_rows(x, spec).update(b["step_length_eq10"])
+    # The terrain normal under a step comes from the guessed foothold on a height map.
+    C.friction_rows(x, spec).update(b["friction"])
     if spec.fixed_first_foothold is not None:
         p = np.asarray(spec.fixed_first_foothold, dtype=float)
         b["fixed_foothold_eq11"][0].evaluator().set_bounds(p, p)
@@ -201,10 +225,13 @@ def initial_guess(form: Formulation) -> np.ndarray:
         a = guess_accelerations(spec)
     p = np.asarray(spec.guess_footholds, dtype=float)
     mu = np.zeros((len(x.moment_intervals), 3))
+    mu_end = np.zeros((len(x.moment_intervals), 3))
     for i, (k, j) in enumerate(x.moment_intervals):
         mu[i] = moment_per_mass(c[k] - p[j], a[k])
+        mu_end[i] = moment_per_mass(c[k + 1] - p[j], a[k])
+    dz = C.support_line_rises(spec, p)
     assert a.shape == (N, 3)
-    return np.concatenate([c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel()])
+    return np.concatenate([c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz])
 
 
 def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | None = None) -> Plan:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,6 +10,7 @@ import numpy as np
 from drake_locomotion.planning.check import (
     TOLERANCE,
     check_plan,
+    cop_diagnostics,
     is_feasible,
     smallest_obstacle_clearance,
 )
@@ -44,13 +46,115 @@ def plan_long_term(
     start=None,
     start_velocity=None,
     name: str = "",
+    *,
+    from_step: int = 0,
+    extra_obstacles=(),
+    previous_foothold=None,
 ) -> LongTermResult:
-    """Plans the whole task of `scenario` (optionally from another start), with the
-    scenario's solver unless `solver` is given."""
-    spec = long_term_spec(scenario, start=start, start_velocity=start_velocity)
-    form = build_program(spec)
+    """Plans the task of `scenario` with the scenario's solver unless `solver` is given:
+    the whole task by default, or the remaining one (see `long_term_spec`).
+
+    With vertical cylinders near the start-target line, the initial guess detours around
+    each on the side away from its center (`problem.detour_sides`), and
+    the guess that passes every such cylinder on the other side is planned too and the
+    better plan is kept (`_solve_both_sides`). Both, because the two ways round are not
+    mirror images even for a cylinder on the line: the diagonal pair in support while
+    passing is fixed by the schedule, and on obstacle_dead_ahead one side costs 40 %
+    more than the other and takes the SQP several times the iterations."""
     config = solver or scenario.solver
-    result = solve(form, config)
+    kwargs = dict(from_step=from_step, extra_obstacles=extra_obstacles, previous_foothold=previous_foothold)
+    spec = long_term_spec(scenario, start=start, start_velocity=start_velocity, **kwargs)
+    sides = spec.extras["detour_sides"]
+    if not any(sides):
+        return _solve_spec(spec, config, name)
+    mirrored = long_term_spec(
+        scenario, start=start, start_velocity=start_velocity, sides=[-side for side in sides], **kwargs
+    )
+    return _solve_both_sides([spec, mirrored], config, name)
+
+
+# SQP iterations each detour guess gets before the better one is chosen [-]: by then
+# the two ways round a cylinder have settled into their local optima (their costs
+# differ by tens of percent where they differ at all; see plan_long_term).
+SCREEN_ITERATIONS = 4
+
+
+def _solve_both_sides(specs: list[ProblemSpec], config: Solver, name: str) -> LongTermResult:
+    """Plans each detour guess of `specs` (two sides round the blocking cylinders) and
+    keeps the better: with the sqp solver, each for SCREEN_ITERATIONS iterations, then
+    the one with the lower cost among the feasible iterates (the lower violation if
+    neither is) is solved on from its iterate (if that fails, a guess that converged in
+    the screen is kept); snopt and ipopt solve each in full."""
+    if config.name != "sqp":
+        results = [_solve_spec(spec, config, name) for spec in specs]
+        best = min(results, key=_rank)
+        best.plan.metadata["solve_time_s"] = sum(r.result.solve_time_s for r in results)
+        best.plan.metadata["detour_attempts"] = len(results)
+        return best
+    screen = dataclasses.replace(config, sqp=dataclasses.replace(config.sqp, max_iterations=SCREEN_ITERATIONS))
+    screened = [_solve_spec(spec, screen, name) for spec in specs]
+    elapsed = sum(r.result.solve_time_s for r in screened)
+    iterations = sum(int(r.result.info.get("iterations", 0)) for r in screened)
+    best = min(screened, key=_rank)
+    if not best.success:
+        lead = best
+        best = _solve_spec(lead.spec, config, name, form=lead.form, initial_guess=lead.result.z)
+        elapsed += best.result.solve_time_s
+        iterations += int(best.result.info.get("iterations", 0))
+        done = [r for r in screened if r.success]
+        if not best.success and done:
+            best = min(done, key=_rank)
+    best.plan.metadata.update(
+        {"solve_time_s": elapsed, "iterations_total": iterations, "detour_attempts": len(specs)}
+    )
+    return best
+
+
+# An iterate this close to feasible is ranked by its cost [family units].
+NEARLY_FEASIBLE = 1e-3
+
+
+def _rank(res: LongTermResult):
+    """Nearly feasible (every family within NEARLY_FEASIBLE) before the rest, then the
+    lower cost; the rest by their largest violation."""
+    worst = max(res.violations.values())
+    if np.isfinite(worst) and worst <= NEARLY_FEASIBLE:
+        return (0, res.result.cost)
+    return (1, worst if np.isfinite(worst) else np.inf)
+
+
+def plan_remaining(
+    scenario: Scenario,
+    from_step: int,
+    com_position,
+    com_velocity,
+    extra_obstacles=(),
+    previous_foothold=None,
+    solver: Solver | None = None,
+    name: str = "",
+) -> LongTermResult:
+    """A re-plan of the remaining task: from the measured CoM position (x, y, z) and
+    velocity, over the gait's steps from `from_step` on (a walk -> jump -> walk schedule
+    re-planned after step k keeps the jump where it falls in the remaining steps; the
+    support pairs keep alternating as in the whole plan), clear of the obstacles the
+    planner knows and of `extra_obstacles` (e.g. the ones the MPC has seen). The first
+    step's length is measured from `previous_foothold` (by default the ground under the
+    CoM). Step indices of the result count from 0 at `from_step`."""
+    return plan_long_term(
+        scenario,
+        solver=solver,
+        start=np.asarray(com_position, dtype=float)[:3],
+        start_velocity=np.asarray(com_velocity, dtype=float)[:3],
+        name=name,
+        from_step=from_step,
+        extra_obstacles=extra_obstacles,
+        previous_foothold=previous_foothold,
+    )
+
+
+def _solve_spec(spec: ProblemSpec, config: Solver, name: str, form=None, initial_guess=None) -> LongTermResult:
+    form = build_program(spec) if form is None else form
+    result = solve(form, config, initial_guess=initial_guess)
     prog = form.prog
     plan = solution_vector_to_plan(
         form,
@@ -64,6 +168,8 @@ def plan_long_term(
             "num_variables": prog.num_vars(),
             "num_constraints": form.num_constraint_rows,
             "cost": result.cost,
+            "detour_sides": list(spec.extras.get("detour_sides", [])),
+            "from_step": int(spec.extras.get("from_step", 0)),
             **{f"solver_{k}": v for k, v in result.info.items()},
         },
     )
@@ -113,5 +219,6 @@ def plan_summary(res: LongTermResult) -> dict:
             ) if spec.obstacles else None
         ),
         "max_violation": dict(res.violations),
+        **cop_diagnostics(plan, spec),
         "tolerance": TOLERANCE,
     }

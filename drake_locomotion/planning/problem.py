@@ -7,15 +7,20 @@ velocity sequence from the vector field).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from drake_locomotion.gait import Schedule, build_schedule, support_line
-from drake_locomotion.obstacles import push_out_of_obstacles
+from drake_locomotion.obstacles import clearance_radius, push_out_of_obstacles
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.scenario import CostWeights, Obstacle, Robot, Scenario
+from drake_locomotion.scenario import CostWeights, Gait, Obstacle, Robot, Scenario
 from drake_locomotion.terrain import TerrainModel
+
+# The CoP may sit this far from the line between the two supporting feet [m]: about a
+# fifth of the model's foot-sphere radius (0.025 m), the scale of a rubber foot's
+# contact patch. The end-of-sample CoP of the knot-only formulation sat up to 1.8 cm off.
+SUPPORT_LINE_HALF_WIDTH = 0.01
 
 
 @dataclass
@@ -55,6 +60,9 @@ class ProblemSpec:
     # Optional guessed accelerations (N, 3): when given, the guessed CoM trajectory is
     # their exact integration from the initial state (dynamics rows hold exactly).
     guess_accelerations: np.ndarray | None = None
+    # Half-width w of the strip around the support line that the CoP must stay in at
+    # both ends of every stance sample (Eq. 13, constraints.add_support_line_eq13) [m].
+    support_line_half_width: float = SUPPORT_LINE_HALF_WIDTH
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
@@ -74,17 +82,130 @@ def _min_jerk(s: np.ndarray) -> np.ndarray:
     return 10 * s**3 - 15 * s**4 + 6 * s**5
 
 
-def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> ProblemSpec:
-    """The whole task of `scenario` as a ProblemSpec, from `start` (x, y) at rest.
+def _smoothstep(u: np.ndarray) -> np.ndarray:
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (3 - 2 * u)
 
-    The initial guess follows a minimum-jerk time profile along the straight line from
-    start to target, pushed radially out of the obstacles the planner knows, at the
-    nominal height over the terrain; footholds at the guess's CoM at mid-stance.
+
+def detour_sides(start_xy, target_xy, obstacles, robot: Robot) -> list[int]:
+    """Per obstacle, the side (+1 left, -1 right of the start-target line, 0 none) the
+    first detour guess passes it on: the side away from its center, which is the
+    shorter way round a single cylinder; left when the center is on the line."""
+    out = []
+    for ob, blocking in _blocking(start_xy, target_xy, obstacles, robot):
+        if not blocking:
+            out.append(0)
+            continue
+        _, lateral = _line_coordinates(start_xy, target_xy, ob.center)
+        out.append(-1 if lateral > 0 else 1)
+    return out
+
+
+def _line_coordinates(start_xy, target_xy, point):
+    """(along, lateral) coordinates of `point` on the start-target line [m]."""
+    d = np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float)
+    e = d / max(np.linalg.norm(d), 1e-12)
+    n = np.array([-e[1], e[0]])
+    q = np.asarray(point, dtype=float)[:2] - np.asarray(start_xy, dtype=float)
+    return float(q @ e), float(q @ n)
+
+
+def _body_clearance(ob: Obstacle, robot: Robot, margin: float) -> float:
+    """Lateral distance from a vertical cylinder's axis at which the detour guess passes
+    it: the CoM's clearance r_obs + r_sec plus `margin` [m]. (Wider, to keep the feet
+    clear too, made the SQP slower: the solver finds the pair's way past the cylinder.)"""
+    del robot
+    return clearance_radius(ob) + margin
+
+
+def _blocking(start_xy, target_xy, obstacles, robot: Robot, margin: float = 0.05):
+    """(obstacle, whether the straight start-target line passes too close to it)."""
+    length = float(np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float)))
+    out = []
+    for ob in obstacles:
+        if ob.kind != "vertical":
+            out.append((ob, False))
+            continue
+        along, lateral = _line_coordinates(start_xy, target_xy, ob.center)
+        D = _body_clearance(ob, robot, margin)
+        out.append((ob, abs(lateral) < D and -D < along < length + D))
+    return out
+
+
+def detour_offsets(along: np.ndarray, start_xy, target_xy, obstacles, robot: Robot, sides, margin: float = 0.05) -> np.ndarray:
+    """The lateral offset [m] of the detour guess at each `along` coordinate [m]: for
+    each blocking vertical cylinder, a plateau at the side's passing distance (the axis'
+    lateral coordinate ± `_body_clearance`) over the cylinder's extent plus a body
+    half-length on each side, joined to the straight line by smoothstep ramps as long as
+    the lateral step bound allows (at most robot.step_lateral_max per forward step).
+    Offsets of several cylinders are combined by the largest magnitude."""
+    along = np.asarray(along, dtype=float)
+    length = float(np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float)))
+    out = np.zeros_like(along)
+    for (ob, blocking), side in zip(_blocking(start_xy, target_xy, obstacles, robot, margin), sides):
+        if not blocking or side == 0:
+            continue
+        u_c, y_c = _line_coordinates(start_xy, target_xy, ob.center)
+        D = _body_clearance(ob, robot, margin)
+        amplitude = y_c + side * D
+        plateau = clearance_radius(ob) + robot.hip_half_length
+        # The ramp's steepest slope is 1.5 A / H: keep it under the lateral step bound
+        # per (about) a quarter of the forward step bound.
+        slope = robot.step_lateral_max / max(0.5 * robot.step_forward_max, 1e-3)
+        ramp = 1.5 * abs(amplitude) / max(slope, 1e-3)
+        up = min(ramp, max(u_c - plateau, 1e-3))
+        down = min(ramp, max(length - (u_c + plateau), 1e-3))
+        rise = _smoothstep((along - (u_c - plateau - up)) / up)
+        fall = 1.0 - _smoothstep((along - (u_c + plateau)) / down)
+        y = amplitude * np.minimum(rise, fall)
+        out = np.where(np.abs(y) > np.abs(out), y, out)
+    return out
+
+
+def remaining_gait(gait: Gait, from_step: int) -> Gait:
+    """The segments of `gait` from step `from_step` on (0-based): the segment in progress
+    keeps its remaining steps, later segments are kept whole."""
+    total = sum(seg.steps for seg in gait.segments)
+    if not 0 <= from_step < total:
+        raise ValueError(f"from_step {from_step} is outside the gait's {total} steps")
+    segments = []
+    first = 0
+    for seg in gait.segments:
+        last = first + seg.steps
+        if last > from_step:
+            segments.append(replace(seg, steps=last - max(first, from_step)))
+        first = last
+    return Gait(segments=segments)
+
+
+def long_term_spec(
+    scenario: Scenario,
+    start=None,
+    start_velocity=None,
+    *,
+    from_step: int = 0,
+    extra_obstacles=(),
+    sides=None,
+    previous_foothold=None,
+) -> ProblemSpec:
+    """The task of `scenario` as a ProblemSpec: the whole task from `task.start` at rest
+    by default; or the remaining task, from `start` (x, y, or a measured CoM position
+    x, y, z) with `start_velocity`, over the gait's steps from `from_step` on (the
+    support pairs keep alternating as in the whole plan), keeping clear of the
+    obstacles the planner knows and of `extra_obstacles` (e.g. those the MPC saw).
+
+    The initial guess follows a minimum-jerk time profile along the line from start to
+    target, detouring around each vertical cylinder near that line on the side `sides`
+    gives (per known obstacle, +1 left, -1 right; `detour_sides` by default), then
+    pushed radially out of every obstacle, at the nominal height over the terrain;
+    footholds at the guess's CoM at mid-stance.
     """
     robot = scenario.robot
     terrain = TerrainModel(scenario.terrain)
-    schedule = build_schedule(scenario.gait, scenario.planner.sample_interval)
-    start_xy = np.asarray(scenario.task.start if start is None else start, dtype=float)[:2]
+    gait = remaining_gait(scenario.gait, from_step) if from_step else scenario.gait
+    schedule = build_schedule(gait, scenario.planner.sample_interval, first_pair=from_step % 2)
+    raw_start = np.asarray(scenario.task.start if start is None else start, dtype=float)
+    start_xy = raw_start[:2]
     target_xy = np.asarray(scenario.task.target, dtype=float)
     d = target_xy - start_xy
     # The heading of a long-term plan: the direction from start to target (the robot
@@ -92,11 +213,20 @@ def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> Probl
     heading = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
     headings = np.full(len(schedule.steps), heading)
     obstacles = [ob for ob in scenario.obstacles if ob.known_to_planner]
+    for ob in extra_obstacles:
+        if not any(_same_obstacle(ob, known) for known in obstacles):
+            obstacles.append(ob)
 
     N = schedule.num_samples
     times = schedule.times
     s = _min_jerk(times / times[-1])
     xy = start_xy + s[:, None] * d
+    if sides is None:
+        sides = detour_sides(start_xy, target_xy, obstacles, robot)
+    length = float(np.linalg.norm(d))
+    if length > 1e-9 and any(sides):
+        normal = np.array([-d[1], d[0]]) / length
+        xy = xy + detour_offsets(s * length, start_xy, target_xy, obstacles, robot, sides)[:, None] * normal
     ground = terrain.height(xy[:, 0], xy[:, 1])
     guess = np.column_stack([xy, ground + robot.nominal_com_height])
     guess = push_out_of_obstacles(guess, obstacles)
@@ -120,8 +250,15 @@ def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> Probl
     reference = np.tile(speed * forward, (N, 1))
     if start_velocity is None:
         start_velocity = np.zeros(3)
-    start_position = np.array([start_xy[0], start_xy[1], guess[0, 2]])
-    previous = np.array([start_xy[0], start_xy[1], float(terrain.height(*start_xy))])
+    if raw_start.size >= 3:
+        start_position = raw_start[:3].copy()
+        guess[0] = start_position
+    else:
+        start_position = np.array([start_xy[0], start_xy[1], guess[0, 2]])
+    if previous_foothold is None:
+        previous = np.array([start_xy[0], start_xy[1], float(terrain.height(*start_xy))])
+    else:
+        previous = np.asarray(previous_foothold, dtype=float).copy()
     return ProblemSpec(
         robot=robot,
         weights=scenario.costs,
@@ -139,7 +276,12 @@ def long_term_spec(scenario: Scenario, start=None, start_velocity=None) -> Probl
         guess_positions=guess,
         guess_footholds=footholds,
         name="long-term",
+        extras={"detour_sides": list(sides), "from_step": from_step},
     )
+
+
+def _same_obstacle(a: Obstacle, b: Obstacle) -> bool:
+    return a.kind == b.kind and list(a.center) == list(b.center) and a.radius == b.radius and a.security_radius == b.security_radius
 
 
 def guess_accelerations(spec: ProblemSpec) -> np.ndarray:
