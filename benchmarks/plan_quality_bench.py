@@ -35,9 +35,10 @@ def measure(name, scenario) -> dict:
         "scenario": name,
         "success": res.success,
         "cost": res.result.cost,
-        "solve_time_s": res.result.solve_time_s,
+        # Every solve of the plan (both detour guesses round a cylinder).
+        "solve_time_s": res.plan.metadata["solve_time_s"],
         "wall_time_s": wall,
-        "iterations": res.result.info.get("iterations"),
+        "iterations": res.plan.metadata.get("iterations_total", res.result.info.get("iterations")),
     }
     for where, tau in (("start", 0.0), ("mid", 0.5), ("end", 1.0)):
         line, box = cop_line_and_box_at(res.plan, res.spec, tau)

@@ -17,7 +17,7 @@ from drake_locomotion.planning.check import (
     is_feasible,
     smallest_obstacle_clearance,
 )
-from drake_locomotion.planning.constraints import friction_frames, supporting_feet
+from drake_locomotion.planning.constraints import supporting_feet
 from drake_locomotion.planning.formulation import build_program
 from drake_locomotion.planning.long_term import plan_long_term, plan_remaining, plan_summary
 from drake_locomotion.planning.plan import load_plan, plans_equal, save_plan
@@ -620,38 +620,34 @@ def test_check_treats_nan_as_a_violation(walk_flat_sqp):
 
 
 def test_friction_pyramid_is_about_the_terrain_normal(jump_slope_sqp):
-    """On the slope the pyramid leans with the ground: a force at the edge of the
-    pyramid about the normal is feasible, 10 % beyond it is not, by the figure by hand,
-    and the program's rows agree with check."""
+    """On the 5° slope the pyramid leans with the ground: a force leaning downhill at the
+    edge of the pyramid about the normal is feasible (about the vertical it would not
+    be), 10 % beyond it is not, by the figure by hand; the program's rows agree."""
     res = jump_slope_sqp
-    spec = res.spec
+    spec, form = res.spec, res.form
     plan = copy_plan(res.plan)
     mu = spec.robot.friction_coefficient
     k = _mid_stance(spec, 2)
-    j = plan.step_of_sample[k]
     theta = np.radians(5.0)
-    n = np.array([-np.sin(theta), 0.0, np.cos(theta)])  # rises along +x
+    n = np.array([-np.sin(theta), 0.0, np.cos(theta)])  # the slope rises along +x
     t1 = np.array([np.cos(theta), 0.0, np.sin(theta)])  # forward, along the ground
+    binding = form.bindings["friction"][0]
+    A = binding.evaluator().GetDenseA()
+    ub = binding.evaluator().upper_bound()
+    idx = form.prog.FindDecisionVariableIndices(form.x.a[k])
     for factor, feasible in ((0.999, True), (1.1, False)):
-        s = 9.0 * (n + factor * mu * t1)  # f / m leaning downhill-to-uphill
+        s = 9.0 * (n - factor * mu * t1)  # f / m, leaning downhill
         plan.com_acceleration[k] = s + GRAVITY
         got = check_plan(plan, spec)["friction"]
         if feasible:
             assert got == 0.0
+            assert abs(s[0]) > mu * s[2]  # outside the pyramid about the vertical
         else:
             np.testing.assert_allclose(got, 9.0 * (factor - 1.0) * mu, rtol=1e-9)
-    # About the vertical this force would be judged differently: |s_x| vs μ s_z.
-    assert abs(s[0]) - mu * s[2] != pytest.approx(got)
-    assert j >= 0
-    rows = form_friction_rows(res.form)
-    a = plan.com_acceleration[k]
-    frames = friction_frames(spec)
-    local = frames[j] @ (a - GRAVITY)
-    assert rows and np.max(np.abs(local[:2])) > mu * local[2]
-
-
-def form_friction_rows(form):
-    return form.bindings["friction"]
+        z = res.result.z.copy()
+        z[idx] = plan.com_acceleration[k]
+        rows = A @ z - ub
+        np.testing.assert_allclose(max(rows.max(), 0.0), got, atol=1e-9)
 
 
 # -- obstacles in the path -------------------------------------------------------------

@@ -17,10 +17,13 @@ from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import CostWeights, Gait, Obstacle, Robot, Scenario
 from drake_locomotion.terrain import TerrainModel
 
-# The CoP may sit this far from the line between the two supporting feet [m]: about a
-# fifth of the model's foot-sphere radius (0.025 m), the scale of a rubber foot's
-# contact patch. The end-of-sample CoP of the knot-only formulation sat up to 1.8 cm off.
-SUPPORT_LINE_HALF_WIDTH = 0.01
+# The CoP may sit this far from the line between the two supporting feet, at both ends
+# of every stance sample [m]: half the model's foot-sphere radius (0.025 m). Exactly on
+# the line (0) is infeasible for walking with piecewise-constant c̈ (see
+# constraints.add_support_line_eq13); 5 mm stalls the SQP on walk_flat; at 1 cm the
+# MPC overshoots the path by 1.5 cm after tests/test_systems.py's lateral push. The
+# knot-only formulation left the end-of-sample CoP up to 1.8 cm off the line.
+SUPPORT_LINE_HALF_WIDTH = 0.0125
 
 
 @dataclass
