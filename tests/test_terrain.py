@@ -198,3 +198,38 @@ def test_height_map_is_clamped_outside_the_grid():
     np.testing.assert_allclose(model.gradient(MAP_ORIGIN[0] - 1.0, y)[0], 0.0, atol=1e-15)
     with pytest.raises(ValueError):
         model.foothold_region(0.0, 0.0)
+
+
+def test_support_line_rises_and_normals_from_the_pieces():
+    """The 3-D support line of each step (Eq. 13) rises with the terrain under its two
+    feet: tan(angle) times the line's run along the slope, the step height for a pair
+    straddling a step's edge; the normal under a pair on the slope tilts by the angle."""
+    from pathlib import Path
+
+    from drake_locomotion.planning.constraints import (
+        constant_rises,
+        pair_pieces,
+        support_line_rises,
+        support_normals,
+    )
+    from drake_locomotion.planning.problem import long_term_spec
+    from drake_locomotion.scenario import load_scenario
+
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    spec = long_term_spec(load_scenario(scenarios / "jump_slope.yaml"))
+    lines = spec.support_lines
+    tan = np.tan(np.radians(5.0))
+    np.testing.assert_allclose(constant_rises(spec), tan * lines[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(support_line_rises(spec, spec.guess_footholds), tan * lines[:, 0], rtol=1e-9)
+    tilt = np.degrees(np.arccos(support_normals(spec)[:, 2]))
+    np.testing.assert_allclose(tilt, 5.0, rtol=1e-9)
+
+    spec = long_term_spec(load_scenario(scenarios / "step_transition.yaml"))
+    rises = np.array(constant_rises(spec))
+    heights = np.array([[a.z0, b.z0] for a, b in pair_pieces(spec)])
+    np.testing.assert_allclose(rises, heights[:, 0] - heights[:, 1], atol=1e-12)
+    straddling = heights[:, 0] != heights[:, 1]
+    assert straddling.any() and not straddling.all()
+    np.testing.assert_allclose(np.abs(rises[straddling]), 0.23, rtol=1e-12)
+    np.testing.assert_allclose(rises[~straddling], 0.0, atol=1e-12)
+    np.testing.assert_allclose(support_normals(spec), np.tile([0.0, 0.0, 1.0], (len(rises), 1)), atol=1e-12)
