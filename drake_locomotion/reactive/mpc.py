@@ -123,6 +123,7 @@ class MpcSolution:
 UPDATED_FAMILIES = (
     "initial_state",
     "step_length_eq10",
+    "friction",
     "fixed_foothold_eq11",
     "velocity_eq4",
     "terminal",
