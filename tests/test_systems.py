@@ -14,7 +14,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import WALK_FLAT
+from helpers import WALK_FLAT, copy_plan
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import InputPortIndex
 
@@ -27,7 +27,12 @@ from drake_locomotion.scenario import Push, load_scenario
 from drake_locomotion.simulation import run as simulate
 from drake_locomotion.systems.perturbation import PerturbationSource
 from drake_locomotion.systems.point_mass_plant import PointMassPlant
-from drake_locomotion.systems.vector_field_system import HALT, TRACK, VectorFieldSystem
+from drake_locomotion.systems.vector_field_system import (
+    HALT,
+    TRACK,
+    VectorFieldSystem,
+    remaining_from_step,
+)
 from drake_locomotion.terrain import TerrainModel
 
 # Control period and horizon of the synthetic vector field tests [s], [-].
@@ -186,9 +191,11 @@ def test_guidance_outside_the_convergence_space_halts(scenario):
 def test_halt_then_replan_from_the_current_position(scenario):
     calls = []
 
-    def planner(scenario_, start):
-        calls.append(np.array(start))
-        return SimpleNamespace(plan=straight_plan(start=tuple(start)), success=True)
+    def planner(scenario_, *, start, start_velocity, from_step, extra_obstacles):
+        calls.append(
+            dict(start=np.array(start), velocity=np.array(start_velocity), from_step=from_step)
+        )
+        return SimpleNamespace(plan=straight_plan(start=tuple(start[:2])), success=True)
 
     system, context = _vector_field(scenario, planner)
     simulator = Simulator(system, context)
@@ -202,7 +209,10 @@ def test_halt_then_replan_from_the_current_position(scenario):
     simulator.AdvanceTo(0.06)  # the update at t = 0.05: stopped, re-plans
     state = system.get_state(simulator.get_context())
     assert len(calls) == 1
-    np.testing.assert_allclose(calls[0], [0.4, 0.5])
+    # The remaining task from the measured CoM state, not from rest at the nominal height.
+    np.testing.assert_allclose(calls[0]["start"], [0.4, 0.5, 0.54])
+    np.testing.assert_allclose(calls[0]["velocity"], [0.01, 0.0, 0.0])
+    assert calls[0]["from_step"] >= 0
     assert state.mode == TRACK and state.plan_version == 1 and state.replans == 1
     np.testing.assert_allclose(state.replan_times, [0.05])
     g = system.GetOutputPort("guidance").Eval(simulator.get_context())
@@ -211,7 +221,7 @@ def test_halt_then_replan_from_the_current_position(scenario):
 
 
 def test_failed_replan_stays_halted_and_counts(scenario):
-    def planner(scenario_, start):
+    def planner(scenario_, **kwargs):
         return SimpleNamespace(plan=None, success=False)
 
     system, context = _vector_field(scenario, planner)
@@ -362,3 +372,15 @@ def test_repeated_mpc_failures_halt_and_replan(scenario, walk_flat_sqp, monkeypa
     assert len(run.halt_times) == 1 and run.halt_times[0] < 0.8
     assert run.replans == 1
     assert run.success, run.termination
+
+
+def test_replans_start_from_the_step_in_progress(walk_flat_sqp):
+    """The re-plan's first step is the gait's step in progress where the robot is on the
+    plan (flight samples count for the step before), offset by where a re-planned plan
+    itself started."""
+    plan = copy_plan(walk_flat_sqp.plan)
+    starts = plan.step_start_times()
+    for j in (0, 3, len(starts) - 1):
+        assert remaining_from_step(plan, starts[j] + 0.5 * plan.dt) == j
+    plan.metadata["from_step"] = 5
+    assert remaining_from_step(plan, starts[2] + 0.5 * plan.dt) == 7

@@ -290,7 +290,9 @@ class Mpc:
             int(n_aerial),
             self.plan.gait_kinds[i],
             self.plan.supports[i],
-            j % 2,
+            # Pairs alternate as in the whole gait: a plan of the remaining task starts
+            # at the gait's step plan.metadata["from_step"].
+            (j + int(self.plan.metadata.get("from_step", 0))) % 2,
         )
 
     def _horizon_steps(self, state: MpcState):

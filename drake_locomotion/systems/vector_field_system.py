@@ -13,10 +13,13 @@ at time t sees the CoM at t:
 
 A periodic unrestricted update at the control period dt makes the mode persistent:
 |ε| > d switches to "halt"; halted, once the horizontal CoM speed is below
-`simulation.stop_speed`, the long-term plan is re-planned from the current CoM x-y
-(`planner(scenario, start=c[:2])`, starting at rest); on success the plan version is
+`simulation.stop_speed`, the remaining task is re-planned (`_replan`): from the
+measured CoM position and velocity, over the gait's steps from the one in progress, clear
+of every obstacle including those only the MPC knew; on success the plan version is
 bumped and the mode is back to "track", on failure the robot stays halted, the failure
-is counted and the next attempt waits `REPLAN_RETRY_INTERVAL`.
+is counted and the next attempt waits `REPLAN_RETRY_INTERVAL`. After `mpc.max_replans`
+re-plans, or when the halted robot is still moving `mpc.halt_timeout` after the halt,
+`gave_up` says why and the run ends.
 """
 
 from __future__ import annotations
@@ -103,6 +106,17 @@ def reference_path_of(plan: Plan) -> ReferencePath:
     return ReferencePath(plan.times, plan.com_position, plan.com_velocity)
 
 
+def remaining_from_step(plan: Plan, tau: float) -> int:
+    """The step of the scenario's gait (counted from its first) in progress at time
+    `tau` of `plan` [s]: the plan's own step there (the last one in flight), offset by
+    the step the plan itself started from (`plan.metadata["from_step"]`)."""
+    sos = plan.step_of_sample
+    k = int(np.clip(np.floor(tau / plan.dt), 0, len(sos) - 1))
+    while k > 0 and sos[k] < 0:
+        k -= 1
+    return int(plan.metadata.get("from_step", 0)) + max(int(sos[k]), 0)
+
+
 class VectorFieldSystem(LeafSystem):
     """Eq. (22-25) guidance with halt and long-term re-plan (see the module docstring).
 
@@ -122,7 +136,8 @@ class VectorFieldSystem(LeafSystem):
         planner: Callable = plan_long_term,
     ) -> None:
         """`horizon_samples` n and `dt` T [s]: the MPC's horizon and control period;
-        `planner(scenario, start=xy)` returns an object with `.plan` and `.success`."""
+        `planner(scenario, *, start, start_velocity, from_step, extra_obstacles)` (as
+        `plan_long_term`) returns an object with `.plan` and `.success`."""
         super().__init__()
         self._scenario = scenario
         self._params = VectorFieldParams.from_config(scenario.vector_field)
@@ -244,7 +259,7 @@ class VectorFieldSystem(LeafSystem):
                         f" failed ones (mpc.max_replans = {mpc.max_replans})",
                     )
                 else:
-                    new = self._replan(new, x[:2], t)
+                    new = self._replan(new, x, guidance.reference_time, t)
             elif halted_for > mpc.halt_timeout:
                 new = replace(
                     new,
@@ -253,9 +268,24 @@ class VectorFieldSystem(LeafSystem):
                 )
         state.get_mutable_abstract_state(self._state_index).set_value(new)
 
-    def _replan(self, state: VectorFieldState, start_xy: np.ndarray, t: float) -> VectorFieldState:
-        """Re-plans long-term from `start_xy` [m]; back to tracking on success."""
-        result = self._planner(self._scenario, start=np.asarray(start_xy, dtype=float).copy())
+    def _replan(
+        self, state: VectorFieldState, x: np.ndarray, tau: float, t: float
+    ) -> VectorFieldState:
+        """Re-plans the remaining task from the measured CoM state `x` (position,
+        velocity) [m, m/s]: the gait's steps from the one in progress at long-term time
+        `tau` [s] on, clear of every obstacle (those only the MPC knew included); back to
+        tracking on success. When the remaining steps cannot reach the target, the whole
+        gait schedule is tried from the same state."""
+        from_step = remaining_from_step(state.plan, tau)
+        unknown = [ob for ob in self._scenario.obstacles if not ob.known_to_planner]
+        kwargs = dict(
+            start=np.asarray(x[:3], dtype=float).copy(),
+            start_velocity=np.asarray(x[3:6], dtype=float).copy(),
+            extra_obstacles=unknown,
+        )
+        result = self._planner(self._scenario, from_step=from_step, **kwargs)
+        if not result.success and from_step > 0:
+            result = self._planner(self._scenario, from_step=0, **kwargs)
         if not result.success:
             return replace(
                 state,
