@@ -581,6 +581,12 @@ class Mpc:
             next_support=nxt[3],
         )
 
+    def _planned_foothold(self, state: MpcState):
+        last = state.last
+        if last is not None and 0 <= state.step - last.first_step < len(last.horizon.footholds):
+            return last.horizon.footholds[state.step - last.first_step].copy()
+        return state.previous_foothold
+
     def _braking_acceleration(self, com_velocity) -> np.ndarray:
         """Decelerates the horizontal CoM velocity within half the friction pyramid,
         holding the height (zero without a measured velocity) [m/s²]."""
@@ -604,7 +610,9 @@ class Mpc:
         if s >= n_st + n_ae:
             step += 1
             s = 0
-            previous = foothold
+            # The step's foothold; when no solve of the step chose one, the one the last
+            # applied solution planned for it, or else the one before.
+            previous = foothold if foothold is not None else self._planned_foothold(state)
             foothold = None
         return replace(
             state,

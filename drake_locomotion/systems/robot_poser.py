@@ -105,6 +105,10 @@ class RobotPoser(LeafSystem):
         clock = solution.clock
         t_in_step = context.get_time() - solution.time + clock.sample_in_step * self._dt
         foothold = solution.current_foothold
+        if foothold is None and clock.previous_foothold is None:
+            # In flight with no foothold known yet (a failed first solve of the step):
+            # the feet stand under the CoM until the MPC has chosen one.
+            foothold = np.array([c[0], c[1], float(self._terrain.height(c[0], c[1]))])
         feet = feet_of_clock(
             clock, foothold, t_in_step, self._dt, self._robot, self._swing_height, self._terrain
         )
