@@ -4,9 +4,12 @@ solver), against this project's default planner, `plan_long_term(scenario)` with
 `sqp` solver, in the same run.
 
 Both sides solve THE SAME program (formulation.py, constraints.py, costs.py): the lifted
-variables c, ċ per knot, c̈ per interval, p^f per step and μ = r × (c̈ - g) per stance
-interval, in the project's order; the same cost terms (Eq. 4-6) and constraint families
-(Eq. 7-19, friction pyramid, initial state) with the numbers of the ProblemSpec that
+variables c, ċ per knot, c̈ per interval, p^f per step, μ = r × (c̈ - g) at the start
+and μ⁺ at the end knot of every stance interval, and the rise Δz of each step's support
+line, in the project's order; the same cost terms (Eq. 4-6) and constraint families
+(Eq. 7-19 with the CoP box and the support-line strip at both ends of every stance
+interval, the support-line rise, the friction pyramid about the terrain normal, the
+initial state) with the numbers of the ProblemSpec that
 `long_term_spec(scenario)` returns; the same initial guess,
 `formulation.initial_guess(build_program(spec))`. The run checks this: it prints both
 optimal costs, the largest CoM-path and foothold differences, the CasADi objective and
@@ -114,14 +117,18 @@ class _Program:
         self.M = len(x.moment_intervals)
         self.z = ca.SX.sym("z", x.num_vars)
         n_c, n_v, n_a, n_p = x.c.size, x.v.size, x.a.size, x.p.size
-        o = np.cumsum([0, n_c, n_v, n_a, n_p, x.mu.size])
+        o = np.cumsum([0, n_c, n_v, n_a, n_p, x.mu.size, x.mu_end.size, x.dz.size])
         # Columns are knots / intervals / steps / moments: column k of C is c_k (x, y, z),
         # the row-major (·, 3) layout of the project's variables.
         self.C = ca.reshape(self.z[o[0] : o[1]], 3, self.N + 1)
         self.V = ca.reshape(self.z[o[1] : o[2]], 3, self.N + 1)
         self.A = ca.reshape(self.z[o[2] : o[3]], 3, self.N)
         self.P = ca.reshape(self.z[o[3] : o[4]], 3, self.S)
-        self.MU = ca.reshape(self.z[o[4] : o[5]], 3, max(self.M, 0))
+        # μ_i at the start knot k and μ⁺_i at the end knot k + 1 of stance interval i.
+        self.MU = ca.reshape(self.z[o[4] : o[5]], 3, self.M)
+        self.MU_END = ca.reshape(self.z[o[5] : o[6]], 3, self.M)
+        # Δz_j, the rise of step j's support line (foot₊ over foot₋).
+        self.DZ = self.z[o[6] : o[7]]
         self.offsets = o
         self.lbx = np.full(x.num_vars, -np.inf)
         self.ubx = np.full(x.num_vars, np.inf)
@@ -141,8 +148,8 @@ class _Program:
         self.num_rows += n
 
     def bound(self, block: int, index, lo, hi):
-        """Intersects the bounds of variables `index` (flat, within block 0..4 =
-        c, v, a, p, mu) with [lo, hi]."""
+        """Intersects the bounds of variables `index` (flat, within block 0..6 =
+        c, v, a, p, mu, mu_end, dz) with [lo, hi]."""
         ids = self.offsets[block] + np.asarray(index, dtype=int).ravel()
         lo = np.broadcast_to(np.asarray(lo, dtype=float), ids.shape)
         hi = np.broadcast_to(np.asarray(hi, dtype=float), ids.shape)
@@ -179,16 +186,48 @@ def acceleration_bounds_eq8(pr: _Program, spec: ProblemSpec):
     pr.bound(2, range(3 * pr.N), lb.ravel(), ub.ravel())
 
 
+def _pair_pieces(spec: ProblemSpec) -> list:
+    """Per step, the affine terrain pieces (foot₊, foot₋) its two feet stand on, assigned
+    from the guessed foothold with the feet at p^f ± r_trot / 2 (flat, slope, step)."""
+    terrain = spec.terrain
+    if terrain.kind == "height_map":
+        raise NotImplementedError("height-map terrain is not transcribed to CasADi")
+    halves = 0.5 * spec.support_lines
+    guess = spec.guess_footholds
+    out = []
+    for j in range(len(spec.schedule.steps)):
+        g = guess[j, :2] if guess is not None else np.zeros(2)
+        h = halves[j, :2]
+        out.append((terrain.foothold_region(*(g + h)), terrain.foothold_region(*(g - h))))
+    return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
 def friction_pyramid(pr: _Program, spec: ProblemSpec):
-    """±c̈_x, ±c̈_y - μ c̈_z <= μ g in stance."""
+    """With s = c̈ - g: ±s · t₁, ±s · t₂ <= μ s · n in stance, n the mean of the unit
+    normals of the pieces under the pair, t₁ the heading's forward direction projected
+    onto the tangent plane, t₂ = n × t₁."""
     mu = spec.robot.friction_coefficient
     if mu <= 0:
         return
-    ks = np.flatnonzero(spec.schedule.stance).tolist()
-    A = pr.A[:, ks]
-    for i in (0, 1):
+    frames = []
+    for j, (plus, minus) in enumerate(_pair_pieces(spec)):
+        n = _unit(sum(_unit(np.array([-q.gx, -q.gy, 1.0])) for q in (plus, minus)))
+        e_f, _ = heading_frame(spec.headings[j])
+        forward = np.array([e_f[0], e_f[1], 0.0])
+        t1 = _unit(forward - (forward @ n) * n)
+        frames.append((t1, np.cross(n, t1), n))
+    ks = np.flatnonzero(spec.schedule.stance)
+    js = spec.schedule.step_of_sample[ks]
+    s = pr.A[:, ks.tolist()] + ca.DM([0.0, 0.0, G]) @ ca.DM.ones(1, len(ks))
+    n = ca.DM(np.array([frames[j][2] for j in js]).T)
+    for which in (0, 1):
+        t = ca.DM(np.array([frames[j][which] for j in js]).T)
         for sign in (1.0, -1.0):
-            pr.rows("friction", sign * A[i, :] - mu * A[2, :], -np.inf, mu * G)
+            pr.rows("friction", ca.sum1((sign * t - mu * n) * s), -np.inf, 0.0)
 
 
 def com_bounds_eq8(pr: _Program, spec: ProblemSpec):
@@ -234,63 +273,94 @@ def _moment_columns(pr: _Program, form: Formulation):
     return kj[:, 0].tolist(), kj[:, 1].tolist()
 
 
-def moment_definition(pr: _Program, spec: ProblemSpec, form: Formulation):
-    """μ_i = (c_k - p^f_j) × (c̈_k - g) at every stance interval (bilinear equalities)."""
-    if pr.M == 0:
-        return
-    ks, js = _moment_columns(pr, form)
-    r = pr.C[:, ks] - pr.P[:, js]
-    s = pr.A[:, ks] + ca.DM([0.0, 0.0, G]) @ ca.DM.ones(1, pr.M)
-    cross = ca.vertcat(
+def _cross(r, s):
+    """Column-wise r × s of two 3 x M matrices."""
+    return ca.vertcat(
         r[1, :] * s[2, :] - r[2, :] * s[1, :],
         r[2, :] * s[0, :] - r[0, :] * s[2, :],
         r[0, :] * s[1, :] - r[1, :] * s[0, :],
     )
-    pr.rows("moment_definition", pr.MU - cross, 0.0, 0.0)
+
+
+def moment_definition(pr: _Program, spec: ProblemSpec, form: Formulation):
+    """μ_i = (c_k - p^f_j) × (c̈_k - g) and μ⁺_i = (c_{k+1} - p^f_j) × (c̈_k - g) at every
+    stance interval k on step j (bilinear equalities, 6 per interval)."""
+    if pr.M == 0:
+        return
+    ks, js = _moment_columns(pr, form)
+    s = pr.A[:, ks] + ca.DM([0.0, 0.0, G]) @ ca.DM.ones(1, pr.M)
+    start = _cross(pr.C[:, ks] - pr.P[:, js], s)
+    end = _cross(pr.C[:, [k + 1 for k in ks]] - pr.P[:, js], s)
+    pr.rows("moment_definition", pr.MU - start, 0.0, 0.0)
+    pr.rows("moment_definition", pr.MU_END - end, 0.0, 0.0)
+
+
+def support_line_rise(pr: _Program, spec: ProblemSpec):
+    """Δz_j = f_terr(foot₊) - f_terr(foot₋), the feet at p^f_j ± h_j (h_j = r_trot / 2) on
+    their assigned pieces: Δz_j = z0₊ + g₊ · (p + h) - z0₋ - g₋ · (p - h) (linear)."""
+    halves = 0.5 * spec.support_lines
+    for j, (plus, minus) in enumerate(_pair_pieces(spec)):
+        h = halves[j, :2]
+        gp, gm = np.array([plus.gx, plus.gy]), np.array([minus.gx, minus.gy])
+        p = pr.P[:2, j]
+        rise = plus.z0 - minus.z0 + (gp + gm) @ h + (gp[0] - gm[0]) * p[0] + (gp[1] - gm[1]) * p[1]
+        pr.rows("support_line_rise", pr.DZ[j] - rise, 0.0, 0.0)
 
 
 def cop_box_eq12(pr: _Program, spec: ProblemSpec, form: Formulation):
-    """l_low (c̈_z + g) <= e · (-μ_y, μ_x) <= l_upp (c̈_z + g), e = forward, lateral."""
+    """l_low (c̈_z + g) <= e · (-μ_y, μ_x) <= l_upp (c̈_z + g), e = forward, lateral, for
+    μ = μ_i and μ⁺_i (both ends of every stance interval)."""
     if pr.M == 0:
         return
     r = spec.robot
     ks, js = _moment_columns(pr, form)
     frames = [heading_frame(spec.headings[j]) for j in js]
     az = pr.A[2, ks]
-    for which, lo, hi in (
-        (0, r.cop_forward_min, r.cop_forward_max),
-        (1, r.cop_lateral_min, r.cop_lateral_max),
-    ):
-        e = np.array([f[which] for f in frames]).T  # (2, M)
-        s = ca.DM(e[1]).T * pr.MU[0, :] - ca.DM(e[0]).T * pr.MU[1, :]
-        pr.rows("cop_box_eq12", s - hi * az, -np.inf, hi * G)
-        pr.rows("cop_box_eq12", s - lo * az, lo * G, np.inf)
+    for MU in (pr.MU, pr.MU_END):
+        for which, lo, hi in (
+            (0, r.cop_forward_min, r.cop_forward_max),
+            (1, r.cop_lateral_min, r.cop_lateral_max),
+        ):
+            e = np.array([f[which] for f in frames]).T  # (2, M)
+            s = ca.DM(e[1]).T * MU[0, :] - ca.DM(e[0]).T * MU[1, :]
+            pr.rows("cop_box_eq12", s - hi * az, -np.inf, hi * G)
+            pr.rows("cop_box_eq12", s - lo * az, lo * G, np.inf)
 
 
 def support_line_eq13(pr: _Program, spec: ProblemSpec, form: Formulation):
-    """μ_i · r_trot,j / ||r_trot,j|| = 0 (dropped for a point support)."""
+    """-w (c̈_z + g) <= μ · (r_xy, Δz_j) / |r_xy| <= w (c̈_z + g) for μ = μ_i, μ⁺_i, with
+    w = spec.support_line_half_width (μ · r̂ = 0 when w = 0); Δz_j is the constant rise
+    of the assigned pieces where their gradients are equal (flat, slope, step: linear
+    rows), else the variable (bilinear μ_z Δz_j). Dropped for a point support."""
     lines = spec.support_lines
-    ids = [i for i, (_, j) in enumerate(form.x.moment_intervals) if np.linalg.norm(lines[j]) > 0]
-    if not ids:
-        return
-    js = [form.x.moment_intervals[i][1] for i in ids]
-    unit = lines[js] / np.linalg.norm(lines[js], axis=1, keepdims=True)
-    pr.rows("support_line_eq13", ca.sum1(ca.DM(unit.T) * pr.MU[:, ids]), 0.0, 0.0)
+    w = float(spec.support_line_half_width)
+    halves = 0.5 * lines
+    rises = []
+    for j, (plus, minus) in enumerate(_pair_pieces(spec)):
+        if plus.gx == minus.gx and plus.gy == minus.gy:
+            rises.append(plus.z0 - minus.z0 + 2 * (plus.gx * halves[j, 0] + plus.gy * halves[j, 1]))
+        else:
+            rises.append(pr.DZ[j])
+    for i, (k, j) in enumerate(form.x.moment_intervals):
+        n = np.linalg.norm(lines[j])
+        if n == 0:
+            continue
+        for MU in (pr.MU, pr.MU_END):
+            mu = MU[:, i]
+            along = (lines[j, 0] * mu[0] + lines[j, 1] * mu[1] + rises[j] * mu[2]) / n
+            if w == 0:
+                pr.rows("support_line_eq13", along, 0.0, 0.0)
+                continue
+            for sign in (1.0, -1.0):
+                pr.rows("support_line_eq13", sign * along - w * pr.A[2, k], -np.inf, w * G)
 
 
 def terrain_eq15(pr: _Program, spec: ProblemSpec):
     """p^f_z = ½ (f_terr(foot₊) + f_terr(foot₋)) on the affine pieces the guess assigns
     (flat, slope, step), and the pieces' x limits as bounds on p^f_x."""
-    terrain = spec.terrain
-    if terrain.kind == "height_map":
-        raise NotImplementedError("height-map terrain is not transcribed to CasADi")
     halves = 0.5 * spec.support_lines
-    guess = spec.guess_footholds
-    for j in range(pr.S):
+    for j, (plus, minus) in enumerate(_pair_pieces(spec)):
         h = halves[j]
-        g = guess[j, :2] if guess is not None else np.zeros(2)
-        plus = terrain.foothold_region(*(g + h[:2]))
-        minus = terrain.foothold_region(*(g - h[:2]))
         gx = 0.5 * (plus.gx + minus.gx)
         gy = 0.5 * (plus.gy + minus.gy)
         z0 = 0.5 * (plus.z0 + minus.z0) + 0.5 * (
@@ -369,7 +439,7 @@ def acceleration_cost_eq4(pr: _Program, spec: ProblemSpec):
 
 
 def cop_cost_eq5(pr: _Program, spec: ProblemSpec):
-    """Σ_i ω_p T ||μ_i||²."""
+    """Σ_i ω_p T ||μ_i||² (μ at the start knot of each stance interval only)."""
     return spec.weights.cop * spec.schedule.dt * ca.sumsqr(pr.MU)
 
 
@@ -415,6 +485,7 @@ def casadi_program(spec: ProblemSpec, form: Formulation) -> CasadiProgram:
     leg_length_eq9(pr, spec)
     step_length_eq10(pr, spec)
     moment_definition(pr, spec, form)
+    support_line_rise(pr, spec)
     cop_box_eq12(pr, spec, form)
     support_line_eq13(pr, spec, form)
     terrain_eq15(pr, spec)
@@ -673,7 +744,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if ca is None:
         print(
-            "error: casadi is not installed; pip install 'drake_locomotion[bench]' (or casadi>=3.6)",
+            "error: casadi is not installed; "
+            "pip install 'drake_locomotion[bench]' (or casadi>=3.6)",
             file=sys.stderr,
         )
         return 2

@@ -1,5 +1,7 @@
 """The CasADi transcription of benchmarks/casadi_bench.py is the project's program: the
-same objective and rows at any point, and the same optimum on walk_flat. Skipped
+same variable bounds, objective and rows (per family, at points where rows of every
+family are violated) on several scenario variants, the row counts the formulation
+documents, and the same optimum on walk_flat. Skipped
 without casadi (an optional extra, `pip install 'drake_locomotion[bench]'`). Nothing is
 timed here."""
 
@@ -7,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -35,11 +38,14 @@ def _bench_module():
     return sys.modules["casadi_bench"]
 
 
-def _casadi_case(path, scenario_text="{}"):
-    """(bench module, formulation, CasADi program) of a scenario's long-term program."""
+def _casadi_case(path, scenario_text="{}", half_width=None):
+    """(bench module, formulation, CasADi program) of a scenario's long-term program,
+    with the support line's strip half-width `half_width` [m] if given."""
     pytest.importorskip("casadi")
     cb = _bench_module()
     spec = long_term_spec(load_scenario(path, scenario_text=scenario_text))
+    if half_width is not None:
+        spec = replace(spec, support_line_half_width=half_width)
     form = build_program(spec)
     return cb, form, cb.casadi_program(spec, form)
 
@@ -52,15 +58,17 @@ def walk_flat_casadi():
 # Scenarios that between them use every family and branch of the transcription: a
 # heading off the x axis and a start off the origin (step-length base, rotated boxes),
 # vertical and horizontal obstacles, slope and step terrain, aerial phases, a point
-# (biped) support without the support line.
+# (biped) support without the support line, and the support line exactly (half-width 0,
+# equalities) on a step whose pairs straddle the edge (a constant nonzero rise).
 PROGRAM_CASES = [
-    ("walk_flat.yaml", "{}"),
-    ("walk_flat.yaml", "{task: {start: [0.3, -0.2], target: [1.8, 1.1]}}"),
-    ("obstacle_target.yaml", "{}"),
-    ("duck_under.yaml", "{}"),
-    ("jump_slope.yaml", "{}"),
-    ("step_transition.yaml", "{}"),
-    ("biped_walk.yaml", "{}"),
+    ("walk_flat.yaml", "{}", None),
+    ("walk_flat.yaml", "{task: {start: [0.3, -0.2], target: [1.8, 1.1]}}", None),
+    ("obstacle_target.yaml", "{}", None),
+    ("duck_under.yaml", "{}", None),
+    ("jump_slope.yaml", "{}", None),
+    ("step_transition.yaml", "{}", None),
+    ("step_transition.yaml", "{}", 0.0),
+    ("biped_walk.yaml", "{}", None),
 ]
 
 
@@ -95,19 +103,20 @@ def _drake_variable_bounds(form):
     return lb, ub
 
 
-@pytest.mark.parametrize("file, scenario_text", PROGRAM_CASES)
-def test_casadi_program_is_the_project_program(file, scenario_text):
+@pytest.mark.parametrize("file, scenario_text, half_width", PROGRAM_CASES)
+def test_casadi_program_is_the_project_program(file, scenario_text, half_width):
     """The same variable bounds; the same objective and, per constraint family, the same
     rows (their signed slacks, as multisets) at points around the initial guess where
     rows of every family are violated."""
-    cb, form, program = _casadi_case(SCENARIOS / file, scenario_text)
+    cb, form, program = _casadi_case(SCENARIOS / file, scenario_text, half_width)
     lb, ub = _drake_variable_bounds(form)
     np.testing.assert_array_equal(program.lbx, lb)
     np.testing.assert_array_equal(program.ubx, ub)
     z0 = initial_guess(form)
     x = form.x
     # Noise per variable: ~scale [m], [m/s] on c, ċ, p^f; 300 scale [m/s²] on c̈ and
-    # 30 scale on μ, so that at the largest scale the friction rows are violated too.
+    # 30 scale on μ, μ⁺ and Δz, so that at the largest scale the friction rows are
+    # violated too.
     spread = np.ones(z0.size)
     spread[x.ia(0, 0) : x.ia(0, 0) + x.a.size] = 300.0
     spread[x.imu(0, 0) :] = 30.0
@@ -124,6 +133,29 @@ def test_casadi_program_is_the_project_program(file, scenario_text):
             )
             if scale == 3e-2:
                 assert drake[name].max() > 1e-6, name  # the comparison saw violated rows
+
+
+@pytest.mark.parametrize(
+    "file, half_width",
+    [("walk_flat.yaml", None), ("step_transition.yaml", 0.0), ("biped_walk.yaml", None)],
+)
+def test_casadi_rows_per_family_follow_the_formulation(file, half_width):
+    """Per stance interval: 6 moment rows (μ and μ⁺), 8 CoP-box rows (4 at each end) and,
+    for a pair support, 4 support-line rows (2 equalities when the half-width is 0); one
+    support-line rise row per step."""
+    _cb, form, program = _casadi_case(SCENARIOS / file, "{}", half_width)
+    x, spec = form.x, form.spec
+    M = len(x.moment_intervals)
+    assert M > 0 and x.mu_end.shape == x.mu.shape == (M, 3) and x.dz.shape == (x.num_steps,)
+    lines = np.linalg.norm(spec.support_lines, axis=1)
+    paired = sum(lines[j] > 0 for _, j in x.moment_intervals)
+    per_end = 1 if spec.support_line_half_width == 0 else 2
+    rows = program.rows_per_family
+    assert rows["moment_definition"] == 6 * M
+    assert rows["cop_box_eq12"] == 8 * M
+    assert rows.get("support_line_eq13", 0) == 2 * per_end * paired
+    assert rows["support_line_rise"] == x.num_steps
+    assert program.z.shape[0] == x.num_vars == form.prog.num_vars()
 
 
 def test_casadi_optimum_equals_the_project_optimum_on_walk_flat(walk_flat_casadi, walk_flat_solves):
