@@ -12,6 +12,7 @@ from drake_locomotion.planning.check import is_feasible
 from drake_locomotion.planning.formulation import build_program, update_program
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import QpStructure, SqpSolver, _positive_definite
+from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc import UPDATED_FAMILIES, Mpc, _flatten
 from drake_locomotion.scenario import SqpOptions, load_scenario
 
@@ -227,3 +228,57 @@ def test_qp_path_rows_and_jacobian_vs_drake_and_central_differences():
         [b.evaluator().Eval(z[prog.FindDecisionVariableIndices(b.variables())]) for b in S.linear]
     )
     np.testing.assert_allclose(g[: S.m_lin], drake_lin, rtol=1e-12, atol=1e-12)
+
+
+def test_mpc_applies_no_solution_that_breaks_an_inequality_row(monkeypatch):
+    """A solve stopped at its iteration limit with its equality rows holding but an
+    inequality row (contact, friction, CoP box, leg, obstacle) violated beyond
+    mpc.accept_violation is not applied: the period falls back and is counted; within
+    accept_violation it is applied and marked as such."""
+    from drake_locomotion.reactive import mpc as mpc_module
+
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    real_solve = mpc_module.solve
+
+    def stopped(violation):
+        def fake(form, config, initial_guess=None, quad_multipliers=None):
+            result = real_solve(form, config)
+            result.success = False
+            result.status = "iteration limit"
+            result.info = {**result.info, "max_violation": violation, "max_equality_violation": 0.0}
+            return result
+
+        return fake
+
+    c, v, _ = plan.sample(0.0)
+    ref = np.tile(v, (mpc.horizon_samples, 1))
+    tol = scenario.mpc.accept_violation
+    monkeypatch.setattr(mpc_module, "solve", stopped(10 * tol))
+    state, sol = mpc.solve(mpc.initial_state(), c, v, ref, 0.0)
+    assert not sol.success and state.total_failures == 1
+    monkeypatch.setattr(mpc_module, "solve", stopped(0.5 * tol))
+    state, sol = mpc.solve(mpc.initial_state(), c, v, ref, 0.0)
+    assert sol.success and sol.status.startswith("within accept_violation")
+
+
+def test_fallback_without_a_solution_respects_the_contact_schedule():
+    """With nothing to follow, a period in flight applies no force (c̈ = g) and one in
+    stance brakes within the friction pyramid."""
+    scenario = load_scenario(SCENARIOS / "jump_slope.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    n_st, n_ae, *_ = mpc._step_layout(0)
+    assert n_ae > 0
+    flying = mpc.initial_state().__class__(step=0, sample_in_step=n_st)
+    _state, sol = mpc.failure(flying, "test", 0.0, 0.0, 0.0, com_velocity=np.array([0.5, 0.2, 0.0]))
+    np.testing.assert_allclose(sol.acceleration, GRAVITY)
+    standing = mpc.initial_state()
+    _state, sol = mpc.failure(
+        standing, "test", 0.0, 0.0, 0.0, com_velocity=np.array([0.5, 0.2, 0.0])
+    )
+    mu = scenario.robot.friction_coefficient
+    assert sol.acceleration[2] == 0.0  # height held: f_z = m g
+    assert np.linalg.norm(sol.acceleration[:2]) <= mu * -GRAVITY[2]
+    assert sol.acceleration[0] < 0 and sol.acceleration[1] < 0  # against the velocity

@@ -234,6 +234,13 @@ BEYOND_FIGURES = (
         scenario_file="scenarios/duck_under.yaml",
     ),
     FigureSpec(
+        name="obstacle_dead_ahead",
+        label="beyond the paper",
+        case="a vertical cylinder centred on the start-target line; the guess detours both ways",
+        paper="not reported",
+        scenario_file="scenarios/obstacle_dead_ahead.yaml",
+    ),
+    FigureSpec(
         name="big_push",
         label="beyond the paper",
         case="a push out of the convergence space: halt and long-term re-plan (end of Sec. 4)",
@@ -276,7 +283,18 @@ BENCHMARKS = (
         figure="bench",
         kind="plan_bench",
         script="benchmarks/plan_bench.py",
-        args=("--solvers", "snopt,ipopt", "--repeats", "1", "--steps", "none"),
+        # The scenarios where SNOPT and IPOPT take seconds, not minutes (walk_long,
+        # push_recovery and the obstacle cases take them minutes each).
+        args=(
+            "--solvers",
+            "snopt,ipopt",
+            "--repeats",
+            "1",
+            "--steps",
+            "none",
+            "--scenarios",
+            "walk_flat,jump_slope,step_transition,biped_walk,pace_walk",
+        ),
         is_app=False,
         inputs=("scenarios",),
     ),
