@@ -38,7 +38,8 @@ def main(argv=None) -> int:
         action="append",
         default=None,
         metavar="NAME",
-        help="run only this figure (e.g. walk_flat), run (walk_flat.loop) or 'bench'; repeatable; the others are read from the cache",
+        help="run only this figure (e.g. walk_flat), run (walk_flat.loop) or 'bench';"
+        " repeatable; the others are read from the cache",
     )
     parser.add_argument(
         "--force", action="store_true", help="rerun the selected runs even when cached"

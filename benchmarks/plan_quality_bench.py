@@ -67,7 +67,9 @@ def measure(name, scenario, repeats: int = 1) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--scenarios", default=None, help="comma-separated stems (default: all)")
     parser.add_argument("--cylinders", action="store_true", help="add the single-cylinder cases")
     parser.add_argument("--repeats", type=int, default=1, help="plans per case (median time)")
@@ -81,21 +83,34 @@ def main(argv=None) -> int:
     for path in files:
         names = scenario_names(path)
         for n in names:
-            cases.append((n if len(names) == 1 else f"{path.stem}:{n}", lambda path=path, n=n: load_scenario(path, n)))
+            cases.append(
+                (
+                    n if len(names) == 1 else f"{path.stem}:{n}",
+                    lambda path=path, n=n: load_scenario(path, n),
+                )
+            )
     if args.cylinders:
         for x, y in CYLINDERS:
             text = CYLINDER_CASE % (x, y)
-            cases.append((f"cylinder ({x}, {y})", lambda text=text: load_scenario(scenario_text=text)))
+            cases.append(
+                (f"cylinder ({x}, {y})", lambda text=text: load_scenario(scenario_text=text))
+            )
     rows = []
-    head = f"{'scenario':34s} ok  {'cost':>9s} {'solve s':>8s} {'it':>4s} {'off@start':>10s} {'off@mid':>10s} {'off@end':>10s} {'box@mid':>9s} {'box@end':>9s}"
+    head = (
+        f"{'scenario':34s} ok  {'cost':>9s} {'solve s':>8s} {'it':>4s} {'off@start':>10s}"
+        f" {'off@mid':>10s} {'off@end':>10s} {'box@mid':>9s} {'box@end':>9s}"
+    )
     print(head)
     for label, load in cases:
         row = measure(label, load(), args.repeats)
         rows.append(row)
         print(
-            f"{label:34s} {'y' if row['success'] else 'n':2s} {row['cost']:9.5f} {row['solve_time_s']:8.3f}"
-            f" {str(row['iterations']):>4s} {row['offline_start_m']:10.2e} {row['offline_mid_m']:10.2e}"
-            f" {row['offline_end_m']:10.2e} {row['cop_box_mid_m']:9.2e} {row['cop_box_end_m']:9.2e}",
+            f"{label:34s} {'y' if row['success'] else 'n':2s} {row['cost']:9.5f}"
+            f" {row['solve_time_s']:8.3f}"
+            f" {str(row['iterations']):>4s} {row['offline_start_m']:10.2e}"
+            f" {row['offline_mid_m']:10.2e}"
+            f" {row['offline_end_m']:10.2e} {row['cop_box_mid_m']:9.2e}"
+            f" {row['cop_box_end_m']:9.2e}",
             flush=True,
         )
     if args.json:

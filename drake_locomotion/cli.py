@@ -127,8 +127,13 @@ def check_output_paths(args, name: str) -> None:
             fail(f"{summary}: --summary_json: {why}")
         if Path(summary).resolve() == Path(args.scenario_file).resolve():
             fail(f"{summary}: --summary_json: is the scenario file; it would be overwritten")
-    if args.output_dir is None and (name in (".", "..") or "/" in name or os.sep in name or name != name.strip()):
-        fail(f"{args.scenario_file}: --output_dir: the scenario name {name!r} is not a directory name; give --output_dir")
+    if args.output_dir is None and (
+        name in (".", "..") or "/" in name or os.sep in name or name != name.strip()
+    ):
+        fail(
+            f"{args.scenario_file}: --output_dir: the scenario name {name!r} is not a directory"
+            " name; give --output_dir"
+        )
     if args.output_dir is not None and not args.output_dir.strip():
         fail("'': --output_dir: expected a directory name")
     out = _output_dir_path(args, name)

@@ -5,7 +5,8 @@ only through `load_scenario`, which checks the raw YAML against this tree first 
 an unknown field, a wrong type or a number outside its field's range, `_LIMITS_TEXT`, is
 reported with its path), then builds the dataclasses with
 `pydrake.common.yaml.yaml_load_typed`, then checks physical consistency and the Drake
-solvers' options (`planning/solver_options.py`). Every field carries its unit. A scenario is not edited after loading: derived scenarios are made with
+solvers' options (`planning/solver_options.py`). Every field carries its unit. A
+scenario is not edited after loading: derived scenarios are made with
 `dataclasses.replace` or with `--scenario_text` overrides at load time.
 """
 
@@ -243,9 +244,7 @@ class Solver:
     sqp: SqpOptions = field(default_factory=SqpOptions)
     # Options handed to snopt or ipopt as Drake SolverOptions, over the defaults in
     # planning/solve.py (used when name is snopt or ipopt).
-    options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(
-        default_factory=dict
-    )
+    options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(default_factory=dict)
 
 
 @dataclass
@@ -458,7 +457,10 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
 }
 
 
-_LIMITS = {cls: {name: Interval.parse(text) for name, text in fields.items()} for cls, fields in _LIMITS_TEXT.items()}
+_LIMITS = {
+    cls: {name: Interval.parse(text) for name, text in fields.items()}
+    for cls, fields in _LIMITS_TEXT.items()
+}
 
 
 def field_limit(schema: type, name: str) -> Interval | None:
@@ -501,13 +503,18 @@ def _check_node(value, schema, path: str, limit: Interval | None = None, budget=
     if dataclasses.is_dataclass(schema):
         if not isinstance(value, dict):
             hint = " (write {} for the defaults)" if value is None else ""
-            raise ScenarioError(f"{where}: expected a mapping of {schema.__name__} fields, got {_shown(value)}{hint}")
+            raise ScenarioError(
+                f"{where}: expected a mapping of {schema.__name__} fields, got"
+                f" {_shown(value)}{hint}"
+            )
         hints = typing.get_type_hints(schema)
         for key, item in value.items():
             if key not in hints:
                 close = difflib.get_close_matches(str(key), list(hints), n=1)
                 hint = f"did you mean '{close[0]}'? " if close else ""
-                raise ScenarioError(f"{_join(path, key)}: unknown field ({hint}known: {', '.join(hints)})")
+                raise ScenarioError(
+                    f"{_join(path, key)}: unknown field ({hint}known: {', '.join(hints)})"
+                )
             _check_node(item, hints[key], _join(path, key), field_limit(schema, key), budget)
         return
     if origin is typing.Union:
@@ -525,7 +532,9 @@ def _check_node(value, schema, path: str, limit: Interval | None = None, budget=
             except ScenarioError as e:
                 errors.append(str(e))
         kinds = ", ".join(_type_name(a) for a in args if a is not type(None))
-        raise ScenarioError(errors[0] if errors else f"{where}: expected one of {kinds}, got {_shown(value)}")
+        raise ScenarioError(
+            errors[0] if errors else f"{where}: expected one of {kinds}, got {_shown(value)}"
+        )
     if origin in (list, typing.List):
         if not isinstance(value, list):
             raise ScenarioError(f"{where}: expected a list, got {_shown(value)}")
@@ -593,7 +602,10 @@ class _Loader(yaml.SafeLoader):
                     continue  # unhashable: PyYAML reports it
                 if duplicate:
                     raise yaml.constructor.ConstructorError(
-                        None, None, f"key {_shown(key)} appears twice in one mapping", key_node.start_mark
+                        None,
+                        None,
+                        f"key {_shown(key)} appears twice in one mapping",
+                        key_node.start_mark,
                     )
         return super().construct_mapping(node, deep=deep)
 
@@ -663,7 +675,10 @@ def _read_file(path: Path) -> dict:
     except OSError as e:
         raise ScenarioError(f"{path}: cannot read the scenario file: {e.strerror or e}") from None
     if len(data) > _MAX_FILE_BYTES:
-        raise ScenarioError(f"{path}: {len(data)} bytes; a scenario file is YAML text of at most {_MAX_FILE_BYTES} bytes")
+        raise ScenarioError(
+            f"{path}: {len(data)} bytes; a scenario file is YAML text of at most"
+            f" {_MAX_FILE_BYTES} bytes"
+        )
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError as e:
@@ -673,10 +688,14 @@ def _read_file(path: Path) -> dict:
         ) from None
     raw = _parse_yaml(text, str(path))
     if not isinstance(raw, dict) or not raw:
-        raise ScenarioError(f"{path}: expected a mapping from scenario names to scenarios, got {_shown(raw)}")
+        raise ScenarioError(
+            f"{path}: expected a mapping from scenario names to scenarios, got {_shown(raw)}"
+        )
     for name in raw:
         if not isinstance(name, str) or not name.strip():
-            raise ScenarioError(f"{path}: scenario name {_shown(name)}: a scenario name must be a non-empty string")
+            raise ScenarioError(
+                f"{path}: scenario name {_shown(name)}: a scenario name must be a non-empty string"
+            )
     return raw
 
 
@@ -720,11 +739,16 @@ def load_scenario(
         where = f"{path}: {scenario_name}"
         if not isinstance(node, dict):
             hint = " (write {} for the defaults)" if node is None else ""
-            raise ScenarioError(f"{where}: expected a mapping of scenario sections (robot, gait, ...), got {_shown(node)}{hint}")
+            raise ScenarioError(
+                f"{where}: expected a mapping of scenario sections (robot, gait, ...), got"
+                f" {_shown(node)}{hint}"
+            )
     override = _parse_yaml(scenario_text or "{}", "--scenario_text")
     override = {} if override is None else override
     if not isinstance(override, dict):
-        raise ScenarioError(f"--scenario_text: expected a mapping of scenario sections, got {_shown(override)}")
+        raise ScenarioError(
+            f"--scenario_text: expected a mapping of scenario sections, got {_shown(override)}"
+        )
     if solver_name is not None:
         override = _merge(override, {"solver": {"name": solver_name}})
     node = _drop_options_of_replaced_solvers(node, override)
@@ -782,13 +806,22 @@ SQP_HESSIAN_MODES = ("augmented", "projected", "gauss_newton")
 
 def _validate_sqp_options(where: str, o: SqpOptions) -> None:
     """The sqp options' kinds are checked by the schema; their ranges and names here."""
-    for name in ("tolerance", "kkt_tolerance", "feasibility_tolerance", "qp_tolerance", "real_time_tolerance"):
+    for name in (
+        "tolerance",
+        "kkt_tolerance",
+        "feasibility_tolerance",
+        "qp_tolerance",
+        "real_time_tolerance",
+    ):
         value = getattr(o, name)
         _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")
     for name in ("regularization", "augmentation", "elastic_weight"):
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
-    _require(1 <= o.max_iterations <= 10000, f"{where}.sqp.max_iterations: must lie in [1, 10000], got {o.max_iterations}")
+    _require(
+        1 <= o.max_iterations <= 10000,
+        f"{where}.sqp.max_iterations: must lie in [1, 10000], got {o.max_iterations}",
+    )
     _require_one_of(o.qp_solver, SQP_QP_SOLVERS, f"{where}.sqp.qp_solver", "QP solver")
     _require_one_of(o.hessian, SQP_HESSIAN_MODES, f"{where}.sqp.hessian", "mode")
 
@@ -803,7 +836,9 @@ def _require_one_of(value: str, choices, path: str, what: str) -> None:
         return
     close = difflib.get_close_matches(value.lower(), list(choices), n=1, cutoff=0.5)
     hint = f"; did you mean '{close[0]}'?" if close else ""
-    raise ScenarioError(f"{path}: unknown {what} '{value}' (expected one of {', '.join(choices)}{hint})")
+    raise ScenarioError(
+        f"{path}: unknown {what} '{value}' (expected one of {', '.join(choices)}{hint})"
+    )
 
 
 # Largest number of samples in a long-term plan [-] (walk_long has 300).
@@ -844,13 +879,18 @@ def validate_scenario(s: Scenario) -> None:
         _require(seg.stance_duration > 0, f"{p}.stance_duration: must be positive")
         _require(seg.aerial_duration >= 0, f"{p}.aerial_duration: must be >= 0")
         if seg.kind == "flying_trot":
-            _require(seg.aerial_duration > 0, f"{p}.aerial_duration: a flying_trot needs an aerial phase")
+            _require(
+                seg.aerial_duration > 0, f"{p}.aerial_duration: a flying_trot needs an aerial phase"
+            )
     T = s.planner.sample_interval
     _require(T > 0, "planner.sample_interval: must be positive")
-    samples = sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
+    samples = (
+        sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
+    )
     _require(
         samples <= MAX_PLAN_SAMPLES,
-        f"gait.segments: {samples:.0f} samples of planner.sample_interval {T} s; a plan may have at "
+        f"gait.segments: {samples:.0f} samples of planner.sample_interval {T} s; a plan may"
+        " have at "
         f"most {MAX_PLAN_SAMPLES} (fewer steps or a longer interval)",
     )
     for i, seg in enumerate(s.gait.segments):
@@ -858,13 +898,15 @@ def validate_scenario(s: Scenario) -> None:
             d = getattr(seg, name)
             _require(
                 abs(d / T - round(d / T)) < 1e-6,
-                f"gait.segments[{i}].{name}: {d} s is not a multiple of planner.sample_interval {T} s",
+                f"gait.segments[{i}].{name}: {d} s is not a multiple of planner.sample_interval"
+                f" {T} s",
             )
     t = s.terrain
     _require_one_of(t.kind, TERRAIN_KINDS, "terrain.kind", "terrain")
     if t.kind == "height_map":
         _require(
-            len(t.map_heights) >= 2 and all(len(row) == len(t.map_heights[0]) >= 2 for row in t.map_heights),
+            len(t.map_heights) >= 2
+            and all(len(row) == len(t.map_heights[0]) >= 2 for row in t.map_heights),
             "terrain.map_heights: needs a rectangular grid of at least 2 x 2",
         )
         _require(len(t.map_origin) == 2, "terrain.map_origin: needs (x, y)")
@@ -880,7 +922,10 @@ def validate_scenario(s: Scenario) -> None:
     for where, solver in (("solver", s.solver), ("mpc.solver", s.mpc.solver)):
         _validate_sqp_options(where, solver.sqp)
         _with_normalized_options(solver, where)
-    _require(len(s.obstacles) <= MAX_OBSTACLES, f"obstacles: {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}")
+    _require(
+        len(s.obstacles) <= MAX_OBSTACLES,
+        f"obstacles: {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}",
+    )
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
         _require_one_of(ob.kind, OBSTACLE_KINDS, f"{p}.kind", "obstacle")
@@ -910,23 +955,37 @@ def validate_scenario(s: Scenario) -> None:
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
     _require_one_of(s.simulation.plant, PLANT_KINDS, "simulation.plant", "plant")
     limit = s.simulation.time_limit
-    _require(len(s.simulation.pushes) <= MAX_PUSHES, f"simulation.pushes: {len(s.simulation.pushes)} pushes; at most {MAX_PUSHES}")
+    _require(
+        len(s.simulation.pushes) <= MAX_PUSHES,
+        f"simulation.pushes: {len(s.simulation.pushes)} pushes; at most {MAX_PUSHES}",
+    )
     for i, push in enumerate(s.simulation.pushes):
         p = f"simulation.pushes[{i}]"
-        _require(len(push.acceleration) == 3, f"{p}.acceleration: needs (x, y, z) [m/s²], got {push.acceleration}")
-        _require(bool(push.time_window or push.steps), f"{p}: needs time_window [t0, t1] or steps [first, last]")
+        _require(
+            len(push.acceleration) == 3,
+            f"{p}.acceleration: needs (x, y, z) [m/s²], got {push.acceleration}",
+        )
+        _require(
+            bool(push.time_window or push.steps),
+            f"{p}: needs time_window [t0, t1] or steps [first, last]",
+        )
         if push.time_window:
-            _require(len(push.time_window) == 2, f"{p}.time_window: needs [t0, t1] [s], got {push.time_window}")
+            _require(
+                len(push.time_window) == 2,
+                f"{p}.time_window: needs [t0, t1] [s], got {push.time_window}",
+            )
             t0, t1 = push.time_window
             _require(t0 < t1, f"{p}.time_window: t0 = {t0} s must come before t1 = {t1} s")
             _require(
                 t0 < limit,
-                f"{p}.time_window: starts at {t0} s, not before simulation.time_limit {limit} s (it would never act)",
+                f"{p}.time_window: starts at {t0} s, not before simulation.time_limit {limit} s"
+                " (it would never act)",
             )
         if push.steps:
             _require(
                 len(push.steps) in (1, 2),
-                f"{p}.steps: needs [step] or [first, last] (0-based step indices), got {push.steps}",
+                f"{p}.steps: needs [step] or [first, last] (0-based step indices), got"
+                f" {push.steps}",
             )
             _require(
                 push.steps[0] <= push.steps[-1],

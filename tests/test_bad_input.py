@@ -75,20 +75,41 @@ CASES = {
     # The file itself.
     "binary_png": Case(b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR\xff\xfe", words=["bad.yaml", "UTF-8"]),
     "binary_random": Case(bytes(range(256)) * 4, words=["bad.yaml", "UTF-8"]),
-    "latin1_comment": Case(b"walk:\n  robot: {mass: 40.0}  # caf\xe9\n", words=["bad.yaml", "UTF-8", "offset"]),
+    "latin1_comment": Case(
+        b"walk:\n  robot: {mass: 40.0}  # caf\xe9\n", words=["bad.yaml", "UTF-8", "offset"]
+    ),
     "nul_bytes": Case("walk:\n  robot: {mass: 40.0}\x00\x00\n", words=["bad.yaml", "YAML"]),
     "directory": Case(DIRECTORY, words=["bad.yaml", "directory"]),
-    "device_as_scenario_file": Case(None, ["--scenario_file", os.devnull], [os.devnull, "regular file"]),
+    "device_as_scenario_file": Case(
+        None, ["--scenario_file", os.devnull], [os.devnull, "regular file"]
+    ),
     "empty_file": Case("", words=["bad.yaml", "mapping"]),
     "top_level_list": Case("- walk\n- run\n", words=["bad.yaml", "mapping"]),
     "top_level_scalar": Case("just text\n", words=["bad.yaml", "mapping"]),
-    "integer_scenario_name": Case("1: {robot: {mass: 40.0}}\n", words=["bad.yaml", "scenario name"]),
-    "duplicate_section": Case(walk("robot: {mass: 40.0}", "robot: {mass: 50.0}"), words=["bad.yaml", "line 3", "robot", "twice"]),
-    "duplicate_field": Case(walk("robot: {mass: 40.0, mass: 50.0}"), words=["bad.yaml", "mass", "twice"]),
-    "deep_nesting": Case("walk: " + "[" * 2000 + "]" * 2000 + "\n", words=["bad.yaml", "nested too deeply"]),
-    "python_tag": Case(walk("robot: !!python/object:os.system {}"), words=["bad.yaml", "line 2", "YAML"]),
+    "integer_scenario_name": Case(
+        "1: {robot: {mass: 40.0}}\n", words=["bad.yaml", "scenario name"]
+    ),
+    "duplicate_section": Case(
+        walk("robot: {mass: 40.0}", "robot: {mass: 50.0}"),
+        words=["bad.yaml", "line 3", "robot", "twice"],
+    ),
+    "duplicate_field": Case(
+        walk("robot: {mass: 40.0, mass: 50.0}"), words=["bad.yaml", "mass", "twice"]
+    ),
+    "deep_nesting": Case(
+        "walk: " + "[" * 2000 + "]" * 2000 + "\n", words=["bad.yaml", "nested too deeply"]
+    ),
+    "python_tag": Case(
+        walk("robot: !!python/object:os.system {}"), words=["bad.yaml", "line 2", "YAML"]
+    ),
     "alias_bomb": Case(
-        walk("terrain: {kind: height_map, map_heights: [&r [" + ", ".join(["0.0"] * 1000) + "]" + ", *r" * 2000 + "]}"),
+        walk(
+            "terrain: {kind: height_map, map_heights: [&r ["
+            + ", ".join(["0.0"] * 1000)
+            + "]"
+            + ", *r" * 2000
+            + "]}"
+        ),
         words=["bad.yaml", "terrain.map_heights", "values"],
     ),
     # A key whose value is not a mapping.
@@ -101,9 +122,15 @@ CASES = {
     "walk_is_list": Case(walk("gait: [1, 2]"), words=["bad.yaml", "gait", "mapping"]),
     "task_is_string": Case(walk("task: far"), words=["bad.yaml", "task", "mapping"]),
     "robot_is_null": Case(walk("robot:"), words=["bad.yaml", "robot", "{}"]),
-    "segment_is_number": Case(walk("gait: {segments: [4]}"), words=["bad.yaml", "gait.segments[0]", "mapping"]),
-    "unknown_field_suggests": Case(walk("robot: {mas: 40.0}"), words=["bad.yaml", "robot.mas", "did you mean 'mass'"]),
-    "scenario_text_not_mapping": Case(None, ["--scenario_text", "{robot: 3}"], ["--scenario_text", "robot", "mapping"]),
+    "segment_is_number": Case(
+        walk("gait: {segments: [4]}"), words=["bad.yaml", "gait.segments[0]", "mapping"]
+    ),
+    "unknown_field_suggests": Case(
+        walk("robot: {mas: 40.0}"), words=["bad.yaml", "robot.mas", "did you mean 'mass'"]
+    ),
+    "scenario_text_not_mapping": Case(
+        None, ["--scenario_text", "{robot: 3}"], ["--scenario_text", "robot", "mapping"]
+    ),
     # Huge, infinite and NaN numbers, anywhere numbers go.
     "mass_1e308": Case(walk("robot: {mass: 1e308}"), words=["bad.yaml", "robot.mass", "kg"]),
     "mass_inf": Case(walk("robot: {mass: .inf}"), words=["bad.yaml", "robot.mass", "finite"]),
@@ -111,84 +138,281 @@ CASES = {
     "mass_negative": Case(walk("robot: {mass: -40.0}"), words=["bad.yaml", "robot.mass"]),
     "mass_boolean": Case(walk("robot: {mass: true}"), words=["bad.yaml", "robot.mass", "number"]),
     "mass_quoted": Case(walk("robot: {mass: '40'}"), words=["bad.yaml", "robot.mass", "number"]),
-    "mass_overflowing_exponent": Case(walk("robot: {mass: 1e400}"), words=["bad.yaml", "robot.mass"]),
-    "target_1e308": Case(walk("task: {target: [1e308, 0.0]}"), words=["bad.yaml", "task.target[0]", "m"]),
-    "start_nan": Case(walk("task: {start: [.nan, 0.0]}"), words=["bad.yaml", "task.start[0]", "nan"]),
-    "stance_1e308": Case(walk("gait: {segments: [{kind: walking_trot, steps: 8, stance_duration: 1e308}]}"), words=["bad.yaml", "gait.segments[0].stance_duration", "s"]),
-    "steps_huge_integer": Case(walk("gait: {segments: [{kind: walking_trot, steps: 100000000000000000000}]}"), words=["bad.yaml", "gait.segments[0].steps", "digits"]),
-    "sample_interval_tiny": Case(walk("planner: {sample_interval: 1e-300}"), words=["bad.yaml", "planner.sample_interval"]),
-    "radius_inf": Case(walk("obstacles: [{kind: vertical, center: [1.0, 0.5], radius: .inf}]"), words=["bad.yaml", "obstacles[0].radius"]),
-    "map_height_nan": Case(walk("terrain: {kind: height_map, map_heights: [[0.0, 0.0], [0.0, .nan]]}"), words=["bad.yaml", "terrain.map_heights[1][1]", "nan"]),
+    "mass_overflowing_exponent": Case(
+        walk("robot: {mass: 1e400}"), words=["bad.yaml", "robot.mass"]
+    ),
+    "target_1e308": Case(
+        walk("task: {target: [1e308, 0.0]}"), words=["bad.yaml", "task.target[0]", "m"]
+    ),
+    "start_nan": Case(
+        walk("task: {start: [.nan, 0.0]}"), words=["bad.yaml", "task.start[0]", "nan"]
+    ),
+    "stance_1e308": Case(
+        walk("gait: {segments: [{kind: walking_trot, steps: 8, stance_duration: 1e308}]}"),
+        words=["bad.yaml", "gait.segments[0].stance_duration", "s"],
+    ),
+    "steps_huge_integer": Case(
+        walk("gait: {segments: [{kind: walking_trot, steps: 100000000000000000000}]}"),
+        words=["bad.yaml", "gait.segments[0].steps", "digits"],
+    ),
+    "sample_interval_tiny": Case(
+        walk("planner: {sample_interval: 1e-300}"), words=["bad.yaml", "planner.sample_interval"]
+    ),
+    "radius_inf": Case(
+        walk("obstacles: [{kind: vertical, center: [1.0, 0.5], radius: .inf}]"),
+        words=["bad.yaml", "obstacles[0].radius"],
+    ),
+    "map_height_nan": Case(
+        walk("terrain: {kind: height_map, map_heights: [[0.0, 0.0], [0.0, .nan]]}"),
+        words=["bad.yaml", "terrain.map_heights[1][1]", "nan"],
+    ),
     "cost_negative": Case(walk("costs: {cop: -1.0}"), words=["bad.yaml", "costs.cop"]),
-    "speed_1e308": Case(walk("vector_field: {convergence_speed: 1e308}"), words=["bad.yaml", "vector_field.convergence_speed", "m/s"]),
-    "horizon_huge": Case(walk("mpc: {horizon_steps: 1000000}"), words=["bad.yaml", "mpc.horizon_steps"]),
-    "simulation_time_limit_inf": Case(walk("simulation: {time_limit: .inf}"), words=["bad.yaml", "simulation.time_limit"]),
-    "time_step_zero": Case(walk("simulation: {multibody_time_step: 0.0}"), words=["bad.yaml", "simulation.multibody_time_step"]),
-    "slope_1e308": Case(walk("terrain: {kind: slope, slope_angle_deg: 1e308}"), words=["bad.yaml", "terrain.slope_angle_deg", "deg"]),
-    "sqp_tolerance_nan": Case(walk("solver: {name: sqp, sqp: {tolerance: .nan}}"), words=["bad.yaml", "solver.sqp.tolerance"]),
-    "mpc_sqp_iterations_huge": Case(walk("mpc: {solver: {name: sqp, sqp: {max_iterations: 1000000000000}}}"), words=["bad.yaml", "mpc.solver.sqp.max_iterations"]),
-    "friction_negative": Case(walk("robot: {friction_coefficient: -0.5}"), words=["bad.yaml", "robot.friction_coefficient"]),
-    "too_many_samples": Case(walk("gait: {segments: [{kind: walking_trot, steps: 1000, stance_duration: 60.0}]}", "task: {target: [1.0, 0.0]}"), words=["bad.yaml", "gait.segments", "samples"]),
-    "scenario_text_inf": Case(None, ["--scenario_text", "{task: {target: [.inf, 0]}}"], ["--scenario_text", "task.target[0]"]),
+    "speed_1e308": Case(
+        walk("vector_field: {convergence_speed: 1e308}"),
+        words=["bad.yaml", "vector_field.convergence_speed", "m/s"],
+    ),
+    "horizon_huge": Case(
+        walk("mpc: {horizon_steps: 1000000}"), words=["bad.yaml", "mpc.horizon_steps"]
+    ),
+    "simulation_time_limit_inf": Case(
+        walk("simulation: {time_limit: .inf}"), words=["bad.yaml", "simulation.time_limit"]
+    ),
+    "time_step_zero": Case(
+        walk("simulation: {multibody_time_step: 0.0}"),
+        words=["bad.yaml", "simulation.multibody_time_step"],
+    ),
+    "slope_1e308": Case(
+        walk("terrain: {kind: slope, slope_angle_deg: 1e308}"),
+        words=["bad.yaml", "terrain.slope_angle_deg", "deg"],
+    ),
+    "sqp_tolerance_nan": Case(
+        walk("solver: {name: sqp, sqp: {tolerance: .nan}}"),
+        words=["bad.yaml", "solver.sqp.tolerance"],
+    ),
+    "mpc_sqp_iterations_huge": Case(
+        walk("mpc: {solver: {name: sqp, sqp: {max_iterations: 1000000000000}}}"),
+        words=["bad.yaml", "mpc.solver.sqp.max_iterations"],
+    ),
+    "friction_negative": Case(
+        walk("robot: {friction_coefficient: -0.5}"),
+        words=["bad.yaml", "robot.friction_coefficient"],
+    ),
+    "too_many_samples": Case(
+        walk(
+            "gait: {segments: [{kind: walking_trot, steps: 1000, stance_duration: 60.0}]}",
+            "task: {target: [1.0, 0.0]}",
+        ),
+        words=["bad.yaml", "gait.segments", "samples"],
+    ),
+    "scenario_text_inf": Case(
+        None,
+        ["--scenario_text", "{task: {target: [.inf, 0]}}"],
+        ["--scenario_text", "task.target[0]"],
+    ),
     # Pushes, at load time.
-    "push_nan": Case(walk(PUSH % "{steps: [1], acceleration: [.nan, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].acceleration[0]", "nan"]),
-    "push_1e308": Case(walk(PUSH % "{steps: [1], acceleration: [0.0, 1e308, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].acceleration[1]", "m/s²"]),
-    "push_inf": Case(walk(PUSH % "{steps: [1], acceleration: [0.0, 0.0, -.inf]}"), words=["bad.yaml", "simulation.pushes[0].acceleration[2]"]),
-    "push_two_components": Case(walk(PUSH % "{steps: [1], acceleration: [0.3, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].acceleration", "(x, y, z)"]),
-    "push_step_negative": Case(walk(PUSH % "{steps: [-1], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].steps[0]"]),
-    "push_steps_reversed": Case(walk(PUSH % "{steps: [3, 1], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].steps", "after"]),
-    "push_three_steps": Case(walk(PUSH % "{steps: [1, 2, 3], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].steps"]),
-    "push_step_float": Case(walk(PUSH % "{steps: [1.5], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].steps[0]", "integer"]),
-    "push_window_reversed": Case(walk(PUSH % "{time_window: [2.0, 1.0], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].time_window", "before"]),
-    "push_window_after_time_limit": Case(walk(PUSH % "{time_window: [50.0, 51.0], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].time_window", "time_limit"]),
-    "push_window_negative": Case(walk(PUSH % "{time_window: [-1.0, 1.0], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].time_window[0]"]),
-    "push_window_nan": Case(walk(PUSH % "{time_window: [1.0, .nan], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].time_window[1]", "nan"]),
-    "push_window_one_time": Case(walk(PUSH % "{time_window: [1.0], acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0].time_window"]),
-    "push_without_window": Case(walk(PUSH % "{acceleration: [0.3, 0.0, 0.0]}"), words=["bad.yaml", "simulation.pushes[0]", "steps"]),
+    "push_nan": Case(
+        walk(PUSH % "{steps: [1], acceleration: [.nan, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].acceleration[0]", "nan"],
+    ),
+    "push_1e308": Case(
+        walk(PUSH % "{steps: [1], acceleration: [0.0, 1e308, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].acceleration[1]", "m/s²"],
+    ),
+    "push_inf": Case(
+        walk(PUSH % "{steps: [1], acceleration: [0.0, 0.0, -.inf]}"),
+        words=["bad.yaml", "simulation.pushes[0].acceleration[2]"],
+    ),
+    "push_two_components": Case(
+        walk(PUSH % "{steps: [1], acceleration: [0.3, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].acceleration", "(x, y, z)"],
+    ),
+    "push_step_negative": Case(
+        walk(PUSH % "{steps: [-1], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].steps[0]"],
+    ),
+    "push_steps_reversed": Case(
+        walk(PUSH % "{steps: [3, 1], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].steps", "after"],
+    ),
+    "push_three_steps": Case(
+        walk(PUSH % "{steps: [1, 2, 3], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].steps"],
+    ),
+    "push_step_float": Case(
+        walk(PUSH % "{steps: [1.5], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].steps[0]", "integer"],
+    ),
+    "push_window_reversed": Case(
+        walk(PUSH % "{time_window: [2.0, 1.0], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].time_window", "before"],
+    ),
+    "push_window_after_time_limit": Case(
+        walk(PUSH % "{time_window: [50.0, 51.0], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].time_window", "time_limit"],
+    ),
+    "push_window_negative": Case(
+        walk(PUSH % "{time_window: [-1.0, 1.0], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].time_window[0]"],
+    ),
+    "push_window_nan": Case(
+        walk(PUSH % "{time_window: [1.0, .nan], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].time_window[1]", "nan"],
+    ),
+    "push_window_one_time": Case(
+        walk(PUSH % "{time_window: [1.0], acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0].time_window"],
+    ),
+    "push_without_window": Case(
+        walk(PUSH % "{acceleration: [0.3, 0.0, 0.0]}"),
+        words=["bad.yaml", "simulation.pushes[0]", "steps"],
+    ),
     # Solver options, against what each solver accepts.
-    "ipopt_unknown_option": Case(walk(IPOPT % "{tol_x: 1.0e-6}"), words=["bad.yaml", "solver.options.tol_x", "unknown IPOPT option", "'tol'"]),
-    "ipopt_misspelled_option": Case(walk(IPOPT % "{max_iters: 50}"), words=["bad.yaml", "solver.options.max_iters", "'max_iter'"]),
-    "ipopt_integer_given_real": Case(walk(IPOPT % "{max_iter: 10.5}"), words=["bad.yaml", "solver.options.max_iter", "integer"]),
-    "ipopt_bad_setting": Case(walk(IPOPT % "{mu_strategy: adaptve}"), words=["bad.yaml", "solver.options.mu_strategy", "'adaptive'"]),
-    "ipopt_out_of_range": Case(walk(IPOPT % "{tol: -1.0}"), words=["bad.yaml", "solver.options.tol", "(0, inf)"]),
-    "ipopt_string_for_real": Case(walk(IPOPT % "{tol: small}"), words=["bad.yaml", "solver.options.tol", "number"]),
+    "ipopt_unknown_option": Case(
+        walk(IPOPT % "{tol_x: 1.0e-6}"),
+        words=["bad.yaml", "solver.options.tol_x", "unknown IPOPT option", "'tol'"],
+    ),
+    "ipopt_misspelled_option": Case(
+        walk(IPOPT % "{max_iters: 50}"),
+        words=["bad.yaml", "solver.options.max_iters", "'max_iter'"],
+    ),
+    "ipopt_integer_given_real": Case(
+        walk(IPOPT % "{max_iter: 10.5}"), words=["bad.yaml", "solver.options.max_iter", "integer"]
+    ),
+    "ipopt_bad_setting": Case(
+        walk(IPOPT % "{mu_strategy: adaptve}"),
+        words=["bad.yaml", "solver.options.mu_strategy", "'adaptive'"],
+    ),
+    "ipopt_out_of_range": Case(
+        walk(IPOPT % "{tol: -1.0}"), words=["bad.yaml", "solver.options.tol", "(0, inf)"]
+    ),
+    "ipopt_string_for_real": Case(
+        walk(IPOPT % "{tol: small}"), words=["bad.yaml", "solver.options.tol", "number"]
+    ),
     "ipopt_nan": Case(walk(IPOPT % "{tol: .nan}"), words=["bad.yaml", "solver.options.tol"]),
-    "ipopt_unavailable_linear_solver": Case(walk(IPOPT % "{linear_solver: ma27}"), words=["bad.yaml", "solver.options.linear_solver", "spral"]),
-    "ipopt_snopt_option": Case(walk(IPOPT % "{Major iterations limit: 10}"), words=["bad.yaml", "solver.options.'Major iterations limit'", "SNOPT"]),
-    "snopt_unknown_option": Case(walk(SNOPT % "{Major iteration limit: 10}"), words=["bad.yaml", "solver.options.'Major iteration limit'", "'Major iterations limit'"]),
-    "snopt_ipopt_option": Case(walk(SNOPT % "{tol: 1.0e-6}"), words=["bad.yaml", "solver.options.tol", "IPOPT"]),
-    "snopt_string_for_integer": Case(walk(SNOPT % "{Major iterations limit: many}"), words=["bad.yaml", "solver.options.'Major iterations limit'", "integer"]),
-    "snopt_out_of_range": Case(walk(SNOPT % "{Major optimality tolerance: -1.0}"), words=["bad.yaml", "solver.options.'Major optimality tolerance'"]),
-    "snopt_file_unit": Case(walk(SNOPT % "{Insert file: 1}"), words=["bad.yaml", "solver.options.'Insert file'", "Print file"]),
-    "snopt_bad_setting": Case(walk(SNOPT % "{Hessian: bogus}"), words=["bad.yaml", "solver.options.Hessian", "full memory"]),
-    "snopt_huge_integer": Case(walk(SNOPT % "{Iterations limit: 1e30}"), words=["bad.yaml", "solver.options.'Iterations limit'", "32-bit"]),
-    "sqp_with_drake_options": Case(walk("solver: {name: sqp, options: {tol: 1.0e-6}}"), words=["bad.yaml", "solver.options", "solver.sqp"]),
-    "mpc_ipopt_unknown_option": Case(walk("mpc: {solver: {name: ipopt, options: {bogus_option: 1}}}"), words=["bad.yaml", "mpc.solver.options.bogus_option"]),
-    "option_value_is_list": Case(walk(IPOPT % "{tol: [1, 2]}"), words=["bad.yaml", "solver.options.tol"]),
-    "solver_flag_then_bad_option": Case(None, ["--solver", "ipopt", "--scenario_text", "{solver: {options: {max_itr: 5}}}"], ["walk_flat.yaml", "solver.options.max_itr", "'max_iter'"]),
-    "solver_name_in_capitals": Case(walk("solver: {name: SNOPT}"), words=["bad.yaml", "solver.name", "did you mean 'snopt'"]),
-    "gait_kind_misspelled": Case(walk("gait: {segments: [{kind: walking_trott}]}"), words=["bad.yaml", "gait.segments[0].kind", "'walking_trot'"]),
-    "plant_misspelled": Case(walk("simulation: {plant: multi_body}"), words=["bad.yaml", "simulation.plant", "'multibody'"]),
-    "too_many_obstacles": Case(walk("obstacles: [" + ", ".join(["{kind: vertical, center: [1.0, 3.0], radius: 0.1}"] * 101) + "]"), words=["bad.yaml", "obstacles", "at most"]),
-    "unknown_solver_flag": Case(None, ["--solver", "knitro"], ["walk_flat.yaml", "solver.name", "knitro"]),
+    "ipopt_unavailable_linear_solver": Case(
+        walk(IPOPT % "{linear_solver: ma27}"),
+        words=["bad.yaml", "solver.options.linear_solver", "spral"],
+    ),
+    "ipopt_snopt_option": Case(
+        walk(IPOPT % "{Major iterations limit: 10}"),
+        words=["bad.yaml", "solver.options.'Major iterations limit'", "SNOPT"],
+    ),
+    "snopt_unknown_option": Case(
+        walk(SNOPT % "{Major iteration limit: 10}"),
+        words=["bad.yaml", "solver.options.'Major iteration limit'", "'Major iterations limit'"],
+    ),
+    "snopt_ipopt_option": Case(
+        walk(SNOPT % "{tol: 1.0e-6}"), words=["bad.yaml", "solver.options.tol", "IPOPT"]
+    ),
+    "snopt_string_for_integer": Case(
+        walk(SNOPT % "{Major iterations limit: many}"),
+        words=["bad.yaml", "solver.options.'Major iterations limit'", "integer"],
+    ),
+    "snopt_out_of_range": Case(
+        walk(SNOPT % "{Major optimality tolerance: -1.0}"),
+        words=["bad.yaml", "solver.options.'Major optimality tolerance'"],
+    ),
+    "snopt_file_unit": Case(
+        walk(SNOPT % "{Insert file: 1}"),
+        words=["bad.yaml", "solver.options.'Insert file'", "Print file"],
+    ),
+    "snopt_bad_setting": Case(
+        walk(SNOPT % "{Hessian: bogus}"),
+        words=["bad.yaml", "solver.options.Hessian", "full memory"],
+    ),
+    "snopt_huge_integer": Case(
+        walk(SNOPT % "{Iterations limit: 1e30}"),
+        words=["bad.yaml", "solver.options.'Iterations limit'", "32-bit"],
+    ),
+    "sqp_with_drake_options": Case(
+        walk("solver: {name: sqp, options: {tol: 1.0e-6}}"),
+        words=["bad.yaml", "solver.options", "solver.sqp"],
+    ),
+    "mpc_ipopt_unknown_option": Case(
+        walk("mpc: {solver: {name: ipopt, options: {bogus_option: 1}}}"),
+        words=["bad.yaml", "mpc.solver.options.bogus_option"],
+    ),
+    "option_value_is_list": Case(
+        walk(IPOPT % "{tol: [1, 2]}"), words=["bad.yaml", "solver.options.tol"]
+    ),
+    "solver_flag_then_bad_option": Case(
+        None,
+        ["--solver", "ipopt", "--scenario_text", "{solver: {options: {max_itr: 5}}}"],
+        ["walk_flat.yaml", "solver.options.max_itr", "'max_iter'"],
+    ),
+    "solver_name_in_capitals": Case(
+        walk("solver: {name: SNOPT}"), words=["bad.yaml", "solver.name", "did you mean 'snopt'"]
+    ),
+    "gait_kind_misspelled": Case(
+        walk("gait: {segments: [{kind: walking_trott}]}"),
+        words=["bad.yaml", "gait.segments[0].kind", "'walking_trot'"],
+    ),
+    "plant_misspelled": Case(
+        walk("simulation: {plant: multi_body}"),
+        words=["bad.yaml", "simulation.plant", "'multibody'"],
+    ),
+    "too_many_obstacles": Case(
+        walk(
+            "obstacles: ["
+            + ", ".join(["{kind: vertical, center: [1.0, 3.0], radius: 0.1}"] * 101)
+            + "]"
+        ),
+        words=["bad.yaml", "obstacles", "at most"],
+    ),
+    "unknown_solver_flag": Case(
+        None, ["--solver", "knitro"], ["walk_flat.yaml", "solver.name", "knitro"]
+    ),
     # The task itself is impossible.
-    "start_in_horizontal_obstacle": Case(walk("obstacles: [{kind: horizontal, center: [0.0, 0.5], radius: 0.2}]"), words=["bad.yaml", "task.start", "obstacles[0]"]),
+    "start_in_horizontal_obstacle": Case(
+        walk("obstacles: [{kind: horizontal, center: [0.0, 0.5], radius: 0.2}]"),
+        words=["bad.yaml", "task.start", "obstacles[0]"],
+    ),
     # Output paths, found before solving.
-    "summary_is_directory": Case(None, ["--summary_json", "{tmp}"], ["--summary_json", "directory"]),
-    "summary_under_a_file": Case(None, ["--summary_json", "{tmp}/bad.yaml/summary.json"], ["--summary_json", "not a directory"]),
-    "summary_unwritable": Case(None, ["--summary_json", "/proc/no_such_dir/summary.json"], ["/proc/no_such_dir/summary.json", "--summary_json", "cannot write"]),
+    "summary_is_directory": Case(
+        None, ["--summary_json", "{tmp}"], ["--summary_json", "directory"]
+    ),
+    "summary_under_a_file": Case(
+        None,
+        ["--summary_json", "{tmp}/bad.yaml/summary.json"],
+        ["--summary_json", "not a directory"],
+    ),
+    "summary_unwritable": Case(
+        None,
+        ["--summary_json", "/proc/no_such_dir/summary.json"],
+        ["/proc/no_such_dir/summary.json", "--summary_json", "cannot write"],
+    ),
     "summary_empty": Case(None, ["--summary_json", ""], ["--summary_json", "file name"]),
-    "summary_trailing_slash": Case(None, ["--summary_json", "{tmp}/new/"], ["--summary_json", "file name"]),
-    "output_dir_is_a_file": Case(None, ["--output_dir", "{tmp}/bad.yaml"], ["bad.yaml", "--output_dir", "not a directory"]),
-    "output_dir_unwritable": Case(None, ["--output_dir", "/proc/no_such_dir/out"], ["--output_dir", "cannot write"]),
-    "summary_is_the_scenario_file": Case(walk("robot: {mass: 40.0}"), ["--summary_json", "{tmp}/bad.yaml"], ["bad.yaml", "--summary_json", "overwritten"]),
+    "summary_trailing_slash": Case(
+        None, ["--summary_json", "{tmp}/new/"], ["--summary_json", "file name"]
+    ),
+    "output_dir_is_a_file": Case(
+        None, ["--output_dir", "{tmp}/bad.yaml"], ["bad.yaml", "--output_dir", "not a directory"]
+    ),
+    "output_dir_unwritable": Case(
+        None, ["--output_dir", "/proc/no_such_dir/out"], ["--output_dir", "cannot write"]
+    ),
+    "summary_is_the_scenario_file": Case(
+        walk("robot: {mass: 40.0}"),
+        ["--summary_json", "{tmp}/bad.yaml"],
+        ["bad.yaml", "--summary_json", "overwritten"],
+    ),
     # App arguments.
-    "missing_scenario_file": Case(None, ["--scenario_file"], ["--scenario_file", "expected one argument"]),
+    "missing_scenario_file": Case(
+        None, ["--scenario_file"], ["--scenario_file", "expected one argument"]
+    ),
     "unknown_flag": Case(None, ["--solver_name", "ipopt"], ["--solver_name", "unrecognized"]),
-    "time_limit_not_a_number": Case(None, ["--time_limit", "soon"], ["--time_limit", "soon"], apps=("simulate",)),
-    "time_limit_nan": Case(None, ["--time_limit", "nan"], ["--time_limit", "nan"], apps=("simulate",)),
-    "time_limit_inf": Case(None, ["--time_limit", "inf"], ["--time_limit", "finite"], apps=("simulate",)),
-    "time_limit_negative": Case(None, ["--time_limit", "-1"], ["--time_limit", "outside"], apps=("simulate",)),
+    "time_limit_not_a_number": Case(
+        None, ["--time_limit", "soon"], ["--time_limit", "soon"], apps=("simulate",)
+    ),
+    "time_limit_nan": Case(
+        None, ["--time_limit", "nan"], ["--time_limit", "nan"], apps=("simulate",)
+    ),
+    "time_limit_inf": Case(
+        None, ["--time_limit", "inf"], ["--time_limit", "finite"], apps=("simulate",)
+    ),
+    "time_limit_negative": Case(
+        None, ["--time_limit", "-1"], ["--time_limit", "outside"], apps=("simulate",)
+    ),
 }
 
 PARAMS = [(app, case) for case, c in CASES.items() for app in c.apps]
@@ -233,7 +457,9 @@ def test_there_are_enough_cases_of_each_class():
 
 
 @pytest.mark.parametrize(("app", "case"), PARAMS, ids=[f"{a}:{c}" for a, c in PARAMS])
-def test_bad_input_is_one_error_line_and_exit_code_2(app, case, apps, tmp_path, capsys, monkeypatch):
+def test_bad_input_is_one_error_line_and_exit_code_2(
+    app, case, apps, tmp_path, capsys, monkeypatch
+):
     c = CASES[case]
     module = apps[app]
     monkeypatch.setattr(module, "plan_long_term", _no_solving)
@@ -271,8 +497,13 @@ def test_bad_input_from_the_command_line(app, case, tmp_path):
 def _failing_plan_args(tmp_path) -> list[str]:
     # Two SQP iterations stop walk_flat short of feasibility (the support line, Eq. 13).
     return [
-        "--scenario_file", str(WALK_FLAT), "--no_figures", "--output_dir", str(tmp_path / "out"),
-        "--scenario_text", "{solver: {name: sqp, sqp: {max_iterations: 2}}}",
+        "--scenario_file",
+        str(WALK_FLAT),
+        "--no_figures",
+        "--output_dir",
+        str(tmp_path / "out"),
+        "--scenario_text",
+        "{solver: {name: sqp, sqp: {max_iterations: 2}}}",
     ]
 
 
@@ -281,7 +512,9 @@ def test_a_failed_plan_names_the_violated_family_and_exits_1(app, apps, tmp_path
     module = apps[app]
     code = module.main(_failing_plan_args(tmp_path))
     assert code == 1
-    line = _check_error_line(capsys.readouterr().err, ["walk_flat.yaml", "long-term plan failed", "sqp"])
+    line = _check_error_line(
+        capsys.readouterr().err, ["walk_flat.yaml", "long-term plan failed", "sqp"]
+    )
     # Each family named is one the check reports beyond its tolerance, with its amount.
     scenario = load_scenario(WALK_FLAT, scenario_text="{solver: {sqp: {max_iterations: 2}}}")
     from drake_locomotion.planning.long_term import plan_long_term
@@ -336,12 +569,18 @@ def test_options_are_converted_to_what_the_solver_takes():
     out = normalize_solver_options("ipopt", {"tol": 1, "max_iter": 1e4, "mehrotra_algorithm": True})
     assert out == {"tol": 1.0, "max_iter": 10000, "mehrotra_algorithm": "yes"}
     assert isinstance(out["tol"], float) and isinstance(out["max_iter"], int)
-    out = normalize_solver_options("snopt", {"major  ITERATIONS limit": 50, "Hessian": "Limited Memory"})
+    out = normalize_solver_options(
+        "snopt", {"major  ITERATIONS limit": 50, "Hessian": "Limited Memory"}
+    )
     assert out == {"Major iterations limit": 50, "Hessian": "limited memory"}
     with pytest.raises(SolverOptionError, match="given twice"):
-        normalize_solver_options("snopt", {"Major iterations limit": 5, "major iterations limit": 6})
+        normalize_solver_options(
+            "snopt", {"Major iterations limit": 5, "major iterations limit": 6}
+        )
     # Through the scenario: the loaded options are the converted ones.
-    s = load_scenario(WALK_FLAT, scenario_text="{solver: {name: snopt, options: {major iterations limit: 7}}}")
+    s = load_scenario(
+        WALK_FLAT, scenario_text="{solver: {name: snopt, options: {major iterations limit: 7}}}"
+    )
     assert s.solver.options == {"Major iterations limit": 7}
     with pytest.raises(ScenarioError, match="solver.options.tol"):
         load_scenario(WALK_FLAT, scenario_text="{solver: {name: ipopt, options: {tol: .inf}}}")
@@ -408,7 +647,11 @@ def test_every_snopt_option_in_the_table_is_accepted_by_the_bundled_snopt(tmp_pa
     result = tmp_path / "rejected.json"
     subprocess.run(
         [sys.executable, "-c", _SNOPT_PROBE, json.dumps(probes), str(result)],
-        cwd=tmp_path, capture_output=True, text=True, timeout=300, check=True,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=True,
     )
     assert json.loads(result.read_text()) == ["Major bogus limit"]
     # Nothing was left in the working directory but the print file and the result.

@@ -451,7 +451,9 @@ def test_moment_rows_are_mu_minus_r_cross_specific_force(walk_flat_form):
             for n, (m, knot) in enumerate(((mu[i], k), (mu_end[i], k + 1))):
                 expected = m - np.cross(c[knot] - p[j], s)
                 got = [_eval(prog, bindings[6 * i + 3 * n + comp], z) for comp in range(3)]
-                np.testing.assert_allclose(got, expected, rtol=1e-10, atol=1e-12, err_msg=f"row {i}")
+                np.testing.assert_allclose(
+                    got, expected, rtol=1e-10, atol=1e-12, err_msg=f"row {i}"
+                )
     for b in bindings:
         np.testing.assert_allclose(
             [b.evaluator().lower_bound()[0], b.evaluator().upper_bound()[0]], 0.0
@@ -522,7 +524,9 @@ def _feet_line(plan, terrain, j):
 
 
 @pytest.mark.parametrize("which", ["walk_flat", "jump_slope"])
-def test_cop_box_and_support_line_hold_at_both_ends_of_every_sample(walk_flat_sqp, jump_slope_sqp, which):
+def test_cop_box_and_support_line_hold_at_both_ends_of_every_sample(
+    walk_flat_sqp, jump_slope_sqp, which
+):
     """At the start and the end of every stance sample (c(τ) integrated with the
     sample's constant c̈), the CoP is inside the box of Eq. (12) and within w of the
     3-D line between the two supporting feet (Eq. 13); at the midpoint it may leave the
@@ -587,7 +591,13 @@ def test_check_treats_nan_as_a_violation(walk_flat_sqp):
     plan = copy_plan(walk_flat_sqp.plan)
     plan.footholds[2, 0] = np.nan
     violations = check_plan(plan, spec)
-    for family in ("leg_length_eq9", "step_length_eq10", "cop_box_eq12", "support_line_eq13", "terrain_eq15"):
+    for family in (
+        "leg_length_eq9",
+        "step_length_eq10",
+        "cop_box_eq12",
+        "support_line_eq13",
+        "terrain_eq15",
+    ):
         assert violations[family] == np.inf, (family, violations[family])
     assert not is_feasible(violations)
     plan = copy_plan(walk_flat_sqp.plan)
@@ -669,7 +679,9 @@ def test_obstacle_dead_ahead_plans_round_it():
     near = np.abs(c[:, 0] - ob.center[0]) < 0.05
     assert near.any()
     assert np.all(side * c[near, 1] >= 0.9 * R), c[near]
-    np.testing.assert_allclose(c[-1, :2], [2.5, 0.0], atol=scenario.task.final_position_tolerance + 1e-6)
+    np.testing.assert_allclose(
+        c[-1, :2], [2.5, 0.0], atol=scenario.task.final_position_tolerance + 1e-6
+    )
     assert plan.metadata["detour_attempts"] == 2
     # The kept side is the cheaper: its cost is at most the other's (each from its guess).
     other_sides = [-s for s in plan.metadata["detour_sides"]]
@@ -704,7 +716,13 @@ def test_plan_remaining_keeps_the_jump_where_it_belongs(step_transition_sqp):
     start = int(np.flatnonzero(whole.plan.step_of_sample == k)[0])
     c0 = whole.plan.com_position[start].copy()
     v0 = whole.plan.com_velocity[start] + np.array([0.0, 0.1, 0.0])
-    seen = Obstacle(kind="horizontal", center=[1.7, 0.78], radius=0.05, security_radius=0.02, known_to_planner=False)
+    seen = Obstacle(
+        kind="horizontal",
+        center=[1.7, 0.78],
+        radius=0.05,
+        security_radius=0.02,
+        known_to_planner=False,
+    )
     res = plan_remaining(
         scenario, k, c0, v0, extra_obstacles=[seen], previous_foothold=whole.plan.footholds[k - 1]
     )
@@ -716,14 +734,19 @@ def test_plan_remaining_keeps_the_jump_where_it_belongs(step_transition_sqp):
     assert plan.gait_kinds == ["walking_trot"] * 2 + ["flying_trot"] * 3 + ["walking_trot"] * 4
     # The same pairs as the whole plan's steps k.. (the heading now points from the
     # measured CoM to the target, so the lines turn with it).
-    np.testing.assert_array_equal(np.sign(plan.support_lines[:, 1]), np.sign(whole.plan.support_lines[k:, 1]))
+    np.testing.assert_array_equal(
+        np.sign(plan.support_lines[:, 1]), np.sign(whole.plan.support_lines[k:, 1])
+    )
     np.testing.assert_allclose(
-        np.linalg.norm(plan.support_lines, axis=1), np.linalg.norm(whole.plan.support_lines[k:], axis=1)
+        np.linalg.norm(plan.support_lines, axis=1),
+        np.linalg.norm(whole.plan.support_lines[k:], axis=1),
     )
     # Flights after the remaining jumps (steps 2, 3, 4 of the new plan), 0.3 s each.
     for j in range(len(plan.footholds)):
         idx = np.flatnonzero(plan.step_of_sample == j)
-        after = plan.step_of_sample[idx[-1] + 1 : idx[-1] + 7] if idx[-1] + 1 < plan.num_samples else []
+        after = (
+            plan.step_of_sample[idx[-1] + 1 : idx[-1] + 7] if idx[-1] + 1 < plan.num_samples else []
+        )
         flies = len(after) > 0 and np.all(np.asarray(after) == -1)
         assert flies == (j in (2, 3, 4)), j
     np.testing.assert_allclose(plan.com_position[0], c0, atol=1e-9)

@@ -20,7 +20,10 @@ from drake_locomotion.report.runner import failure_reason
 
 ROOT = Path(__file__).resolve().parents[1]
 # walk_flat cut to three steps, so that its plan takes a fraction of a second.
-TINY = "{gait: {segments: [{kind: walking_trot, steps: 3, stance_duration: 0.5}]}, task: {target: [0.6, 0.0]}}"
+TINY = (
+    "{gait: {segments: [{kind: walking_trot, steps: 3, stance_duration: 0.5}]}, task:"
+    " {target: [0.6, 0.0]}}"
+)
 # A scenario field that does not exist: apps/plan.py stops with "error: ...", exit 2.
 BROKEN = "{task: {no_such_field: 1.0}}"
 FIGURES = (
@@ -252,7 +255,10 @@ def test_the_key_changes_with_what_a_run_reads_and_only_that(tmp_path):
 
 
 def test_failure_reason_prefers_the_error_line():
-    stderr = "INFO:drake:Meshcat listening at http://localhost:7000\nerror: a.yaml: task.x: unknown field\n"
+    stderr = (
+        "INFO:drake:Meshcat listening at http://localhost:7000\nerror: a.yaml: task.x:"
+        " unknown field\n"
+    )
     assert (
         failure_reason(2, "", stderr, None) == "exit code 2: error: a.yaml: task.x: unknown field"
     )

@@ -185,7 +185,9 @@ def test_good_run_writes_the_summary_json(tmp_path):
 def test_exponent_floats_without_a_dot_are_numbers(tmp_path):
     # YAML 1.1 (PyYAML's default) reads 1e-6 as a string; the loader reads it as 1e-6.
     path = tmp_path / "s.yaml"
-    path.write_text("s:\n  solver: {name: sqp, sqp: {qp_tolerance: 1e-6}}\n  planner: {sample_interval: 5e-2}\n")
+    path.write_text(
+        "s:\n  solver: {name: sqp, sqp: {qp_tolerance: 1e-6}}\n  planner: {sample_interval: 5e-2}\n"
+    )
     scenario = load_scenario(path)
     assert scenario.solver.sqp.qp_tolerance == 1e-6
     assert scenario.planner.sample_interval == 0.05

@@ -220,7 +220,9 @@ def test_support_line_rises_and_normals_from_the_pieces():
     lines = spec.support_lines
     tan = np.tan(np.radians(5.0))
     np.testing.assert_allclose(constant_rises(spec), tan * lines[:, 0], rtol=1e-12)
-    np.testing.assert_allclose(support_line_rises(spec, spec.guess_footholds), tan * lines[:, 0], rtol=1e-9)
+    np.testing.assert_allclose(
+        support_line_rises(spec, spec.guess_footholds), tan * lines[:, 0], rtol=1e-9
+    )
     tilt = np.degrees(np.arccos(support_normals(spec)[:, 2]))
     np.testing.assert_allclose(tilt, 5.0, rtol=1e-9)
 
@@ -232,4 +234,6 @@ def test_support_line_rises_and_normals_from_the_pieces():
     assert straddling.any() and not straddling.all()
     np.testing.assert_allclose(np.abs(rises[straddling]), 0.23, rtol=1e-12)
     np.testing.assert_allclose(rises[~straddling], 0.0, atol=1e-12)
-    np.testing.assert_allclose(support_normals(spec), np.tile([0.0, 0.0, 1.0], (len(rises), 1)), atol=1e-12)
+    np.testing.assert_allclose(
+        support_normals(spec), np.tile([0.0, 0.0, 1.0], (len(rises), 1)), atol=1e-12
+    )

@@ -93,7 +93,10 @@ def _cop_violations(plan: Plan, spec: ProblemSpec, tau: float):
         e_f, e_l = heading_frame(plan.headings[j])
         fz = s[i, 2]
         worst = 0.0
-        for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
+        for e, lo, hi in (
+            (e_f, r.cop_forward_min, r.cop_forward_max),
+            (e_l, r.cop_lateral_min, r.cop_lateral_max),
+        ):
             val = offset_fz[i] @ e
             worst = np.maximum(worst, np.maximum(lo * fz - val, val - hi * fz))  # NaN stays NaN
         box[i] = worst / G
@@ -182,7 +185,8 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     terrain = spec.terrain
     feet_xy = supporting_feet(p, plan.support_lines)[..., :2]
     mean_height = 0.5 * (
-        terrain.height(feet_xy[:, 0, 0], feet_xy[:, 0, 1]) + terrain.height(feet_xy[:, 1, 0], feet_xy[:, 1, 1])
+        terrain.height(feet_xy[:, 0, 0], feet_xy[:, 0, 1])
+        + terrain.height(feet_xy[:, 1, 0], feet_xy[:, 1, 1])
     )
     out["terrain_eq15"] = _max(np.abs(p[:, 2] - mean_height))
 
@@ -197,7 +201,9 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
 
     final = []
     if spec.final_velocity_tolerance is not None:
-        final.append(_max(_box(v[-1], -spec.final_velocity_tolerance, spec.final_velocity_tolerance)))
+        final.append(
+            _max(_box(v[-1], -spec.final_velocity_tolerance, spec.final_velocity_tolerance))
+        )
     if spec.final_position is not None:
         tol = spec.final_position_tolerance
         final.append(_max(_box(c[-1, :2] - spec.final_position, -tol, tol)))

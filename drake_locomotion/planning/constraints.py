@@ -40,7 +40,10 @@ class _Rows:
     def update(self, bindings):
         """Writes new coefficients and bounds into the binding `add_to` made."""
         if bindings:
-            A = sp.csc_matrix((self.vals, (self.rows, self.cols)), shape=(len(self.lb), bindings[0].evaluator().num_vars()))
+            A = sp.csc_matrix(
+                (self.vals, (self.rows, self.cols)),
+                shape=(len(self.lb), bindings[0].evaluator().num_vars()),
+            )
             bindings[0].evaluator().UpdateCoefficients(A, np.array(self.lb), np.array(self.ub))
 
     def add_to(self, prog, x, equality=False):
@@ -163,7 +166,12 @@ def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
     out = [prog.AddBoundingBoxConstraint(-vmax, vmax, x.v[1:, :2].ravel())]
     rows = _Rows()
     for k, j in x.stance_knots():
-        rows.add([x.ic(k, 2), x.ip(j, 2)], [1.0, -1.0], spec.robot.com_height_min, spec.robot.com_height_max)
+        rows.add(
+            [x.ic(k, 2), x.ip(j, 2)],
+            [1.0, -1.0],
+            spec.robot.com_height_min,
+            spec.robot.com_height_max,
+        )
     return out + rows.add_to(prog, x)
 
 
@@ -240,9 +248,9 @@ def _moment_rows(prog, mu, c, p, a):
         b[0] = 1.0
         # cross product component comp: r_{c1} s_{c2} - r_{c2} s_{c1}
         c1, c2 = (comp + 1) % 3, (comp + 2) % 3
-        for (ri, si, sign) in ((c1, c2, -1.0), (c2, c1, 1.0)):
+        for ri, si, sign in ((c1, c2, -1.0), (c2, c1, 1.0)):
             # term sign * r_ri * s_si, with r = c - p, s = a + G e_z
-            for (ridx, rs) in ((1 + ri, 1.0), (4 + ri, -1.0)):
+            for ridx, rs in ((1 + ri, 1.0), (4 + ri, -1.0)):
                 aidx = 7 + si
                 Q[ridx, aidx] += sign * rs
                 Q[aidx, ridx] += sign * rs
@@ -273,7 +281,10 @@ def add_cop_box_eq12(prog: MathematicalProgram, x, spec):
         e_f, e_l = heading_frame(spec.headings[j])
         for mu_cols in (start, end):
             cols = [mu_cols[0], mu_cols[1], x.ia(k, 2)]
-            for e, lo, hi in ((e_f, r.cop_forward_min, r.cop_forward_max), (e_l, r.cop_lateral_min, r.cop_lateral_max)):
+            for e, lo, hi in (
+                (e_f, r.cop_forward_min, r.cop_forward_max),
+                (e_l, r.cop_lateral_min, r.cop_lateral_max),
+            ):
                 # e · (-μ_y, μ_x) = e_x (-μ_y) + e_y μ_x over [μ_x, μ_y, c̈_z]
                 rows.add(cols, [e[1], -e[0], -hi], -np.inf, hi * G)
                 rows.add(cols, [e[1], -e[0], -lo], lo * G, np.inf)
@@ -366,7 +377,11 @@ def add_support_line_rise(prog: MathematicalProgram, x, spec):
         gp, gm = np.array([plus.gx, plus.gy]), np.array([minus.gx, minus.gy])
         const = plus.z0 - minus.z0 + (gp + gm) @ h[:2]
         coeffs = np.concatenate([[1.0], -(gp - gm)])
-        out.append(prog.AddLinearEqualityConstraint(coeffs.reshape(1, -1), [const], np.concatenate([[x.dz[j]], x.p[j, :2]])))
+        out.append(
+            prog.AddLinearEqualityConstraint(
+                coeffs.reshape(1, -1), [const], np.concatenate([[x.dz[j]], x.p[j, :2]])
+            )
+        )
     return out
 
 
@@ -385,7 +400,9 @@ def _add_height_map_rise_row(prog, terrain, dz, p, half):
 
     def rise(xy):
         a, b = xy + half, xy - half
-        return float(terrain.height(*a)) - float(terrain.height(*b)), terrain.gradient(*a) - terrain.gradient(*b)
+        return float(terrain.height(*a)) - float(terrain.height(*b)), terrain.gradient(
+            *a
+        ) - terrain.gradient(*b)
 
     def f(z):
         if z.dtype == float:
@@ -397,7 +414,9 @@ def _add_height_map_rise_row(prog, terrain, dz, p, half):
         out = InitializeAutoDiff(np.array([val[0] - r]), dval.reshape(1, -1))
         return np.array([AutoDiffXd(out[0, 0].value(), out[0, 0].derivatives())])
 
-    return prog.AddConstraint(f, [0.0], [0.0], np.concatenate([[dz], p[:2]]), description="support_line_rise")
+    return prog.AddConstraint(
+        f, [0.0], [0.0], np.concatenate([[dz], p[:2]]), description="support_line_rise"
+    )
 
 
 def add_terrain_eq15(prog: MathematicalProgram, x, spec):
@@ -425,7 +444,9 @@ def add_terrain_eq15(prog: MathematicalProgram, x, spec):
         # z = ½ Σ (z0 + g · foot) over the two feet = z0_mean + g_mean · p + ½ (g₊ - g₋) · h
         gx = 0.5 * (p_plus.gx + p_minus.gx)
         gy = 0.5 * (p_plus.gy + p_minus.gy)
-        z0 = 0.5 * (p_plus.z0 + p_minus.z0) + 0.5 * ((p_plus.gx - p_minus.gx) * h[0] + (p_plus.gy - p_minus.gy) * h[1])
+        z0 = 0.5 * (p_plus.z0 + p_minus.z0) + 0.5 * (
+            (p_plus.gx - p_minus.gx) * h[0] + (p_plus.gy - p_minus.gy) * h[1]
+        )
         out.append(prog.AddLinearEqualityConstraint(np.array([[-gx, -gy, 1.0]]), [z0], x.p[j]))
         lo = max(p_plus.x_min - h[0], p_minus.x_min + h[0])
         hi = min(p_plus.x_max - h[0], p_minus.x_max + h[0])
@@ -443,9 +464,7 @@ def pair_pieces(spec):
     for j in range(len(spec.schedule.steps)):
         g = guess[j, :2] if guess is not None else np.zeros(2)
         h = halves[j, :2]
-        out.append(
-            (spec.terrain.foothold_region(*(g + h)), spec.terrain.foothold_region(*(g - h)))
-        )
+        out.append((spec.terrain.foothold_region(*(g + h)), spec.terrain.foothold_region(*(g - h))))
     return out
 
 

@@ -57,12 +57,22 @@ class Variables:
     @property
     def all(self) -> np.ndarray:
         return np.concatenate(
-            [self.c.ravel(), self.v.ravel(), self.a.ravel(), self.p.ravel(), self.mu.ravel(), self.mu_end.ravel(), self.dz]
+            [
+                self.c.ravel(),
+                self.v.ravel(),
+                self.a.ravel(),
+                self.p.ravel(),
+                self.mu.ravel(),
+                self.mu_end.ravel(),
+                self.dz,
+            ]
         )
 
     @property
     def num_vars(self) -> int:
-        return self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + self.dz.size
+        return (
+            self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + self.dz.size
+        )
 
     def ic(self, k: int, i: int) -> int:
         return 3 * k + i
@@ -132,12 +142,22 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
     v = prog.NewContinuousVariables(3 * (N + 1), "v").reshape(N + 1, 3)
     a = prog.NewContinuousVariables(3 * N, "a").reshape(N, 3)
     p = prog.NewContinuousVariables(3 * S, "p").reshape(S, 3)
-    moment_intervals = [(int(k), int(sched.step_of_sample[k])) for k in np.flatnonzero(sched.stance)]
+    moment_intervals = [
+        (int(k), int(sched.step_of_sample[k])) for k in np.flatnonzero(sched.stance)
+    ]
     mu = prog.NewContinuousVariables(3 * len(moment_intervals), "mu")
     mu_end = prog.NewContinuousVariables(3 * len(moment_intervals), "mu_end")
     dz = prog.NewContinuousVariables(S, "dz")
     return Variables(
-        c, v, a, p, mu.reshape(-1, 3), mu_end.reshape(-1, 3), dz, moment_intervals, sched.stance_knots()
+        c,
+        v,
+        a,
+        p,
+        mu.reshape(-1, 3),
+        mu_end.reshape(-1, 3),
+        dz,
+        moment_intervals,
+        sched.stance_knots(),
     )
 
 
@@ -207,7 +227,9 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     for k, binding in enumerate(b["velocity_eq4"]):
         binding.evaluator().UpdateCoefficients(Q[k], lin[k], const[k], is_convex=True)
     if b["terminal"]:
-        b["terminal"][0].evaluator().UpdateCoefficients(*J.terminal_cost_coefficients(spec), is_convex=True)
+        b["terminal"][0].evaluator().UpdateCoefficients(
+            *J.terminal_cost_coefficients(spec), is_convex=True
+        )
     form.spec = spec
     form.prog.SetInitialGuessForAllVariables(initial_guess(form))
 
@@ -242,7 +264,9 @@ def initial_guess(form: Formulation) -> np.ndarray:
         mu_end = moment_per_mass(c[ks + 1] - p[js], a[ks])
     dz = C.support_line_rises(spec, p)
     assert a.shape == (N, 3)
-    return np.concatenate([c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz])
+    return np.concatenate(
+        [c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz]
+    )
 
 
 def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | None = None) -> Plan:

@@ -62,13 +62,19 @@ def plan_long_term(
     passing is fixed by the schedule, and on obstacle_dead_ahead one side costs 40 %
     more than the other and takes the SQP several times the iterations."""
     config = solver or scenario.solver
-    kwargs = dict(from_step=from_step, extra_obstacles=extra_obstacles, previous_foothold=previous_foothold)
+    kwargs = dict(
+        from_step=from_step, extra_obstacles=extra_obstacles, previous_foothold=previous_foothold
+    )
     spec = long_term_spec(scenario, start=start, start_velocity=start_velocity, **kwargs)
     sides = spec.extras["detour_sides"]
     if not any(sides):
         return _solve_spec(spec, config, name)
     mirrored = long_term_spec(
-        scenario, start=start, start_velocity=start_velocity, sides=[-side for side in sides], **kwargs
+        scenario,
+        start=start,
+        start_velocity=start_velocity,
+        sides=[-side for side in sides],
+        **kwargs,
     )
     return _solve_both_sides([spec, mirrored], config, name)
 
@@ -91,7 +97,9 @@ def _solve_both_sides(specs: list[ProblemSpec], config: Solver, name: str) -> Lo
         best.plan.metadata["solve_time_s"] = sum(r.result.solve_time_s for r in results)
         best.plan.metadata["detour_attempts"] = len(results)
         return best
-    screen = dataclasses.replace(config, sqp=dataclasses.replace(config.sqp, max_iterations=SCREEN_ITERATIONS))
+    screen = dataclasses.replace(
+        config, sqp=dataclasses.replace(config.sqp, max_iterations=SCREEN_ITERATIONS)
+    )
     screened = [_solve_spec(spec, screen, name) for spec in specs]
     elapsed = sum(r.result.solve_time_s for r in screened)
     iterations = sum(int(r.result.info.get("iterations", 0)) for r in screened)
@@ -152,7 +160,9 @@ def plan_remaining(
     )
 
 
-def _solve_spec(spec: ProblemSpec, config: Solver, name: str, form=None, initial_guess=None) -> LongTermResult:
+def _solve_spec(
+    spec: ProblemSpec, config: Solver, name: str, form=None, initial_guess=None
+) -> LongTermResult:
     form = build_program(spec) if form is None else form
     result = solve(form, config, initial_guess=initial_guess)
     prog = form.prog
@@ -214,9 +224,16 @@ def plan_summary(res: LongTermResult) -> dict:
         "smallest_obstacle_clearance": (
             smallest_obstacle_clearance(
                 plan.com_position,
-                np.concatenate([plan.footholds, supporting_feet(plan.footholds, plan.support_lines).reshape(-1, 3)]),
+                np.concatenate(
+                    [
+                        plan.footholds,
+                        supporting_feet(plan.footholds, plan.support_lines).reshape(-1, 3),
+                    ]
+                ),
                 spec.obstacles,
-            ) if spec.obstacles else None
+            )
+            if spec.obstacles
+            else None
         ),
         "max_violation": dict(res.violations),
         **cop_diagnostics(plan, spec),

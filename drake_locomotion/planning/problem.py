@@ -123,7 +123,9 @@ def _body_clearance(ob: Obstacle, robot: Robot, margin: float) -> float:
 
 def _blocking(start_xy, target_xy, obstacles, robot: Robot, margin: float = 0.05):
     """(obstacle, whether the straight start-target line passes too close to it)."""
-    length = float(np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float)))
+    length = float(
+        np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float))
+    )
     out = []
     for ob in obstacles:
         if ob.kind != "vertical":
@@ -135,7 +137,9 @@ def _blocking(start_xy, target_xy, obstacles, robot: Robot, margin: float = 0.05
     return out
 
 
-def detour_offsets(along: np.ndarray, start_xy, target_xy, obstacles, robot: Robot, sides, margin: float = 0.05) -> np.ndarray:
+def detour_offsets(
+    along: np.ndarray, start_xy, target_xy, obstacles, robot: Robot, sides, margin: float = 0.05
+) -> np.ndarray:
     """The lateral offset [m] of the detour guess at each `along` coordinate [m]: for
     each blocking vertical cylinder, a plateau at the side's passing distance (the axis'
     lateral coordinate ± `_body_clearance`) over the cylinder's extent plus a body
@@ -143,9 +147,13 @@ def detour_offsets(along: np.ndarray, start_xy, target_xy, obstacles, robot: Rob
     the lateral step bound allows (at most robot.step_lateral_max per forward step).
     Offsets of several cylinders are combined by the largest magnitude."""
     along = np.asarray(along, dtype=float)
-    length = float(np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float)))
+    length = float(
+        np.linalg.norm(np.asarray(target_xy, dtype=float) - np.asarray(start_xy, dtype=float))
+    )
     out = np.zeros_like(along)
-    for (ob, blocking), side in zip(_blocking(start_xy, target_xy, obstacles, robot, margin), sides):
+    for (ob, blocking), side in zip(
+        _blocking(start_xy, target_xy, obstacles, robot, margin), sides
+    ):
         if not blocking or side == 0:
             continue
         u_c, y_c = _line_coordinates(start_xy, target_xy, ob.center)
@@ -229,7 +237,11 @@ def long_term_spec(
     length = float(np.linalg.norm(d))
     if length > 1e-9 and any(sides):
         normal = np.array([-d[1], d[0]]) / length
-        xy = xy + detour_offsets(s * length, start_xy, target_xy, obstacles, robot, sides)[:, None] * normal
+        xy = (
+            xy
+            + detour_offsets(s * length, start_xy, target_xy, obstacles, robot, sides)[:, None]
+            * normal
+        )
     ground = terrain.height(xy[:, 0], xy[:, 1])
     guess = np.column_stack([xy, ground + robot.nominal_com_height])
     guess = push_out_of_obstacles(guess, obstacles)
@@ -284,7 +296,12 @@ def long_term_spec(
 
 
 def _same_obstacle(a: Obstacle, b: Obstacle) -> bool:
-    return a.kind == b.kind and list(a.center) == list(b.center) and a.radius == b.radius and a.security_radius == b.security_radius
+    return (
+        a.kind == b.kind
+        and list(a.center) == list(b.center)
+        and a.radius == b.radius
+        and a.security_radius == b.security_radius
+    )
 
 
 def guess_accelerations(spec: ProblemSpec) -> np.ndarray:

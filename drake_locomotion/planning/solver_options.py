@@ -73,7 +73,10 @@ class Interval:
         def end(x: float) -> str:
             return "inf" if x == math.inf else "-inf" if x == -math.inf else f"{x:g}"
 
-        text = f"{'(' if self.lo_open else '['}{end(self.lo)}, {end(self.hi)}{')' if self.hi_open else ']'}"
+        text = (
+            f"{'(' if self.lo_open else '['}{end(self.lo)},"
+            f" {end(self.hi)}{')' if self.hi_open else ']'}"
+        )
         return f"{text} {self.unit}" if self.unit else text
 
 
@@ -100,7 +103,6 @@ def shown_number(value) -> str:
         return f"{value:g}"
     text = str(value)
     return text if len(text) <= 16 else f"{text[:4]}...({len(text.lstrip('-'))} digits)"
-
 
 
 # name -> ("real" | "integer", interval) or ("string", choices, None for any text).
@@ -138,7 +140,10 @@ IPOPT_OPTIONS: dict[str, tuple] = {
     "print_frequency_time": ("real", "[0, +inf)"),
     "nlp_lower_bound_inf": ("real", "(-inf, +inf)"),
     "nlp_upper_bound_inf": ("real", "(-inf, +inf)"),
-    "fixed_variable_treatment": ("string", ("make_parameter", "make_parameter_nodual", "make_constraint", "relax_bounds")),
+    "fixed_variable_treatment": (
+        "string",
+        ("make_parameter", "make_parameter_nodual", "make_constraint", "relax_bounds"),
+    ),
     "dependency_detector": ("string", ("none",)),
     "dependency_detection_with_rhs": ("string", ("yes", "no")),
     "num_linear_variables": ("integer", "[0, +inf)"),
@@ -185,7 +190,10 @@ IPOPT_OPTIONS: dict[str, tuple] = {
     "mu_max_fact": ("real", "(0, +inf)"),
     "mu_max": ("real", "(0, +inf)"),
     "mu_min": ("real", "(0, +inf)"),
-    "adaptive_mu_globalization": ("string", ("kkt-error", "obj-constr-filter", "never-monotone-mode")),
+    "adaptive_mu_globalization": (
+        "string",
+        ("kkt-error", "obj-constr-filter", "never-monotone-mode"),
+    ),
     "adaptive_mu_kkterror_red_iters": ("integer", "[0, +inf)"),
     "adaptive_mu_kkterror_red_fact": ("real", "(0, 1)"),
     "filter_margin_fact": ("real", "(0, 1)"),
@@ -214,7 +222,21 @@ IPOPT_OPTIONS: dict[str, tuple] = {
     "alpha_red_factor": ("real", "(0, 1)"),
     "accept_every_trial_step": ("string", ("yes", "no")),
     "accept_after_max_steps": ("integer", "[-1, +inf)"),
-    "alpha_for_y": ("string", ("primal", "bound-mult", "min", "max", "full", "min-dual-infeas", "safer-min-dual-infeas", "primal-and-full", "dual-and-full", "acceptor")),
+    "alpha_for_y": (
+        "string",
+        (
+            "primal",
+            "bound-mult",
+            "min",
+            "max",
+            "full",
+            "min-dual-infeas",
+            "safer-min-dual-infeas",
+            "primal-and-full",
+            "dual-and-full",
+            "acceptor",
+        ),
+    ),
     "alpha_for_y_tol": ("real", "[0, +inf)"),
     "tiny_step_tol": ("real", "[0, +inf)"),
     "tiny_step_y_tol": ("real", "[0, +inf)"),
@@ -286,7 +308,10 @@ IPOPT_OPTIONS: dict[str, tuple] = {
     "limited_memory_aug_solver": ("string", ("sherman-morrison", "extended")),
     "limited_memory_max_history": ("integer", "[0, +inf)"),
     "limited_memory_update_type": ("string", ("bfgs", "sr1")),
-    "limited_memory_initialization": ("string", ("scalar1", "scalar2", "scalar3", "scalar4", "constant")),
+    "limited_memory_initialization": (
+        "string",
+        ("scalar1", "scalar2", "scalar3", "scalar4", "constant"),
+    ),
     "limited_memory_init_val": ("real", "(0, +inf)"),
     "limited_memory_init_val_max": ("real", "(0, +inf)"),
     "limited_memory_init_val_min": ("real", "(0, +inf)"),
@@ -313,9 +338,48 @@ IPOPT_OPTIONS: dict[str, tuple] = {
     "spral_scaling_1": ("string", ("none", "mc64", "auction", "matching", "ruiz")),
     "spral_scaling_2": ("string", ("none", "mc64", "auction", "matching", "ruiz")),
     "spral_scaling_3": ("string", ("none", "mc64", "auction", "matching", "ruiz")),
-    "spral_switch_1": ("string", ("never", "at_start", "at_start_reuse", "on_demand", "on_demand_reuse", "high_delay", "high_delay_reuse", "od_hd", "od_hd_reuse")),
-    "spral_switch_2": ("string", ("never", "at_start", "at_start_reuse", "on_demand", "on_demand_reuse", "high_delay", "high_delay_reuse", "od_hd", "od_hd_reuse")),
-    "spral_switch_3": ("string", ("never", "at_start", "at_start_reuse", "on_demand", "on_demand_reuse", "high_delay", "high_delay_reuse", "od_hd", "od_hd_reuse")),
+    "spral_switch_1": (
+        "string",
+        (
+            "never",
+            "at_start",
+            "at_start_reuse",
+            "on_demand",
+            "on_demand_reuse",
+            "high_delay",
+            "high_delay_reuse",
+            "od_hd",
+            "od_hd_reuse",
+        ),
+    ),
+    "spral_switch_2": (
+        "string",
+        (
+            "never",
+            "at_start",
+            "at_start_reuse",
+            "on_demand",
+            "on_demand_reuse",
+            "high_delay",
+            "high_delay_reuse",
+            "od_hd",
+            "od_hd_reuse",
+        ),
+    ),
+    "spral_switch_3": (
+        "string",
+        (
+            "never",
+            "at_start",
+            "at_start_reuse",
+            "on_demand",
+            "on_demand_reuse",
+            "high_delay",
+            "high_delay_reuse",
+            "od_hd",
+            "od_hd_reuse",
+        ),
+    ),
     "spral_small": ("real", "(0, +inf)"),
     "spral_small_subtree_threshold": ("real", "(0, +inf)"),
     "spral_u": ("real", "(0, 0.5]"),
@@ -405,7 +469,10 @@ SNOPT_OPTIONS: dict[str, tuple] = {
     "Print file": ("path", None),
 }
 
-_UNITS = "a Fortran file unit: SNOPT would read or write fort.N in the working directory (an unreadable one aborts the process); use 'Print file'"
+_UNITS = (
+    "a Fortran file unit: SNOPT would read or write fort.N in the working directory (an"
+    " unreadable one aborts the process); use 'Print file'"
+)
 _WORKSPACE = "Drake sizes SNOPT's workspace itself"
 SNOPT_REFUSED: dict[str, str] = {
     "Minimize": "the planner's objective is always minimized",
@@ -415,14 +482,32 @@ SNOPT_REFUSED: dict[str, str] = {
     "Cold start": "Drake starts SNOPT cold from the program's initial guess",
     "Warm start": "Drake starts SNOPT cold from the program's initial guess",
     "Start": "Drake starts SNOPT cold from the program's initial guess",
-    **{name: _WORKSPACE for name in (
-        "Total integer workspace", "Total real workspace", "Total character workspace",
-        "User integer workspace", "User real workspace", "User character workspace",
-    )},
-    **{name: _UNITS for name in (
-        "New basis file", "Old basis file", "Backup basis file", "Insert file", "Punch file",
-        "Load file", "Dump file", "Solution file", "Summary file", "Specs file",
-    )},
+    **{
+        name: _WORKSPACE
+        for name in (
+            "Total integer workspace",
+            "Total real workspace",
+            "Total character workspace",
+            "User integer workspace",
+            "User real workspace",
+            "User character workspace",
+        )
+    },
+    **{
+        name: _UNITS
+        for name in (
+            "New basis file",
+            "Old basis file",
+            "Backup basis file",
+            "Insert file",
+            "Punch file",
+            "Load file",
+            "Dump file",
+            "Solution file",
+            "Summary file",
+            "Specs file",
+        )
+    },
 }
 
 
@@ -466,7 +551,11 @@ def _value(solver: str, name: str, spec: tuple, value):
         why = check_number(value, _INTERVALS[(solver, name)], integer=integer)
         limit = INT_MAX if integer else REAL_MAX
         if why is None and abs(value) > limit:
-            what = "the largest 32-bit integer" if integer else "the largest magnitude a real option may take"
+            what = (
+                "the largest 32-bit integer"
+                if integer
+                else "the largest magnitude a real option may take"
+            )
             why = f"{shown_number(value)} is beyond {what}, {shown_number(limit)}"
         if why is not None:
             raise SolverOptionError(name, f"{solver.upper()} {kind} option: {why}")
@@ -479,22 +568,30 @@ def _value(solver: str, name: str, spec: tuple, value):
                 if choice.lower() == ("yes" if value else "no"):
                     return choice
         if not isinstance(value, str):
-            raise SolverOptionError(name, f"{solver.upper()} string option: expected a string, got {value!r}")
+            raise SolverOptionError(
+                name, f"{solver.upper()} string option: expected a string, got {value!r}"
+            )
         if choices is None:
             return value
         for choice in choices:
             if choice.lower() == value.strip().lower():
                 return choice
         raise SolverOptionError(
-            name, f"{solver.upper()} option: '{value}' is not one of {', '.join(choices)}{_suggest(value, choices)}"
+            name,
+            f"{solver.upper()} option: '{value}' is not one of"
+            f" {', '.join(choices)}{_suggest(value, choices)}",
         )
     if kind == "keyword":
         if value is True or value == "":
             return ""
-        raise SolverOptionError(name, f"{solver.upper()} keyword without a value: write true, got {value!r}")
+        raise SolverOptionError(
+            name, f"{solver.upper()} keyword without a value: write true, got {value!r}"
+        )
     # path
     if not isinstance(value, str) or not value.strip():
-        raise SolverOptionError(name, f"{solver.upper()} option: expected a file name, got {value!r}")
+        raise SolverOptionError(
+            name, f"{solver.upper()} option: expected a file name, got {value!r}"
+        )
     return value
 
 
@@ -521,7 +618,9 @@ def normalize_solver_options(solver: str, options: dict) -> dict:
             key = _snopt_key(name)
             if key in _SNOPT_REFUSED_BY_KEY:
                 canonical = _SNOPT_REFUSED_BY_KEY[key]
-                raise SolverOptionError(name, f"SNOPT option not accepted here: {SNOPT_REFUSED[canonical]}")
+                raise SolverOptionError(
+                    name, f"SNOPT option not accepted here: {SNOPT_REFUSED[canonical]}"
+                )
             canonical = _SNOPT_BY_KEY.get(key)
             if canonical is None:
                 hint = _suggest(" ".join(name.split()), SNOPT_OPTIONS)
@@ -544,11 +643,14 @@ def _ipopt_documentation(mode: str) -> str:
         "from pydrake.solvers import MathematicalProgram, IpoptSolver, SolverOptions\n"
         "p = MathematicalProgram(); x = p.NewContinuousVariables(1); p.AddCost(x[0] ** 2)\n"
         "o = SolverOptions()\n"
-        f"for k, v in (('print_options_documentation', 'yes'), ('print_advanced_options', 'yes'), ('print_options_mode', '{mode}'), ('print_level', 5), ('max_iter', 0)):\n"
+        f"for k, v in (('print_options_documentation', 'yes'), ('print_advanced_options',"
+        f" 'yes'), ('print_options_mode', '{mode}'), ('print_level', 5), ('max_iter', 0)):\n"
         "    o.SetOption(IpoptSolver.id(), k, v)\n"
         "IpoptSolver().Solve(p, [1.0], o)\n"
     )
-    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
 
 
 def ipopt_options_from_the_bundled_ipopt() -> dict[str, tuple]:
@@ -568,7 +670,11 @@ def ipopt_options_from_the_bundled_ipopt() -> dict[str, tuple]:
             continue
         listed = body.split("Possible values:")[1]
         first = listed.splitlines()[0].strip()
-        choices = [c.strip() for c in first.split(",")] if first else re.findall(r"^ - (\S+?):", listed, re.M)
+        choices = (
+            [c.strip() for c in first.split(",")]
+            if first
+            else re.findall(r"^ - (\S+?):", listed, re.M)
+        )
         table[name] = ("string", None if choices == ["*"] else tuple(choices))
     return table
 

@@ -133,7 +133,8 @@ def jobs_of(figure: FigureSpec) -> list[Job]:
     for kind in figure.runs:
         if kind not in RUN_KINDS:
             raise ValueError(
-                f"figure {figure.name}: unknown run kind {kind!r} (expected one of {', '.join(RUN_KINDS)})"
+                f"figure {figure.name}: unknown run kind {kind!r} (expected one of"
+                f" {', '.join(RUN_KINDS)})"
             )
         common = dict(
             id=f"{figure.name}.{kind}",
@@ -174,7 +175,8 @@ PAPER_FIGURES = (
         name="walk_flat",
         label="Fig. 7",
         case="walking trot (0, 0) -> (2, 0), T_step 0.5 s, nominal CoM height 0.54 m",
-        paper="CoM height 0.520-0.564 m (±3.7 %), lateral sway < 2.8 cm, CoP close to the footholds",
+        paper="CoM height 0.520-0.564 m (±3.7 %), lateral sway < 2.8 cm, CoP close to the"
+        " footholds",
         scenario_file="scenarios/walk_flat.yaml",
         runs=("plan", "loop", "multibody"),
     ),
