@@ -218,8 +218,10 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     b["initial_state"][0].evaluator().set_bounds(spec.initial_position, spec.initial_position)
     b["initial_state"][1].evaluator().set_bounds(spec.initial_velocity, spec.initial_velocity)
     C.step_length_rows(x, spec).update(b["step_length_eq10"])
-    # The terrain normal under a step comes from the guessed foothold on a height map.
-    C.friction_rows(x, spec).update(b["friction"])
+    # The terrain normal under a step comes from the guessed foothold on a height map
+    # (elsewhere from the terrain pieces, which are part of the program's structure).
+    if spec.terrain.kind == "height_map":
+        C.friction_rows(x, spec).update(b["friction"])
     if spec.fixed_first_foothold is not None:
         p = np.asarray(spec.fixed_first_foothold, dtype=float)
         b["fixed_foothold_eq11"][0].evaluator().set_bounds(p, p)

@@ -119,11 +119,11 @@ class MpcSolution:
 
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
-# re-reads only these.
+# re-reads only these (and the friction rows on a height map, whose normals follow the
+# guessed footholds).
 UPDATED_FAMILIES = (
     "initial_state",
     "step_length_eq10",
-    "friction",
     "fixed_foothold_eq11",
     "velocity_eq4",
     "terminal",
@@ -209,11 +209,23 @@ class Mpc:
                     if self.solver.name == "sqp":
                         # One iteration sets up the QP solver objects of this structure.
                         prime = replace(self.solver.sqp, max_iterations=1)
+                        self._quad_row_keys(form)
+                        self._updated_bindings(form)
                         form.sqp_solver().solve(
                             form.prog.GetInitialGuess(form.prog.decision_variables()), prime
                         )
                     self._cache[key] = form
         return len(self._cache)
+
+    def _updated_bindings(self, form) -> list:
+        """The bindings `update_program` writes, cached on the form."""
+        bindings = getattr(form, "_updated_bindings", None)
+        if bindings is None:
+            height_map = self.terrain.kind == "height_map"
+            families = UPDATED_FAMILIES + (("friction",) if height_map else ())
+            bindings = list(_flatten(form.bindings[f] for f in families))
+            form._updated_bindings = bindings
+        return bindings
 
     def _quad_row_keys(self, form) -> list:
         """Per quadratic row of `form` (SqpSolver order): (family, knot, ordinal), the
@@ -356,9 +368,7 @@ class Mpc:
         else:
             update_program(form, spec)
             if self.solver.name == "sqp":
-                form.sqp_solver().refresh(
-                    list(_flatten(form.bindings[f] for f in UPDATED_FAMILIES))
-                )
+                form.sqp_solver().refresh(self._updated_bindings(form))
         duals = self._shifted_multipliers(form, state)
         result = solve(form, self.solver, quad_multipliers=duals)
         if result.quad_multipliers is not None:
