@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
-.PHONY: demo test bench lint clean
+.PHONY: demo test bench lint clean sweep
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ test: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/plan_bench.py
+
+# The point-mass push sweep (200 cases on a LocalCluster, one worker per core; a rerun
+# resumes): results, success maps and summary in outputs/sweeps/push_point_mass/.
+sweep: $(VENV)/.installed
+	$(PY) apps/sweep.py --sweep_file scenarios/sweeps/push_point_mass.yaml
 
 lint: $(VENV)/.installed
 	$(VENV)/bin/ruff check drake_locomotion apps tests benchmarks

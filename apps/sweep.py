@@ -9,6 +9,8 @@ directory (default outputs/sweeps/<sweep>):
   success_map.png           success rate over two parameters (push direction x magnitude)
   success_vs_magnitude.png  success rate against push magnitude, per plant
   distributions.png         final position error and lateness
+  timing.json               workers, cases per minute and Dask overhead of the last
+                            invocation that ran cases
   summary.json              counts, rates, the magnitude at which success falls below
                             95 % per direction, timing, the worst cases with the command
                             that reruns each alone
@@ -29,15 +31,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import sys
 import time
 from pathlib import Path
 
 from drake_locomotion.cli import fail, print_table, write_json
-from drake_locomotion.scenario import _merge, _parse_yaml
+from drake_locomotion.scenario import ScenarioError, _merge, _parse_yaml
 from drake_locomotion.sweep.cases import dump_text, expand_cases, parameter_columns
 from drake_locomotion.sweep.maps import sweep_summary, write_figures
-from drake_locomotion.sweep.results import ResultsFile, latest_rows, results_columns
+from drake_locomotion.sweep.results import ResultsFile, latest_rows, read_results, results_columns
 from drake_locomotion.sweep.spec import SweepError, load_sweep
 
 
@@ -77,6 +80,7 @@ def main(argv=None) -> int:
     parser.add_argument("--restart", action="store_true", help="discard the results file and run every case")
     parser.add_argument("--retry_errors", action="store_true", help="also rerun the cases that raised, timed out or lost their worker")
     parser.add_argument("--report_only", action="store_true", help="run nothing: figures and summary from the results file")
+    parser.add_argument("--compare", action="append", default=[], metavar="RESULTS_CSV", help="another sweep's results.csv to draw in success_vs_magnitude.png (per plant); repeatable")
     parser.add_argument("--worst", type=int, default=5, help="worst cases to print with their rerun commands")
     parser.add_argument("--no_progress", action="store_true", help="no progress bar on stderr")
     args = parser.parse_args(argv)
@@ -90,14 +94,16 @@ def main(argv=None) -> int:
         sweep, name = load_sweep(args.sweep_file, args.sweep_name)
         sweep = _with_base(sweep, args)
         cases = expand_cases(sweep, f"{args.sweep_file}: {name}")
-    except SweepError as e:
+    except (SweepError, ScenarioError) as e:
         fail(str(e))
     if args.max_cases:
         cases = cases[: args.max_cases]
     out = Path(args.output_dir) if args.output_dir else Path("outputs") / "sweeps" / name
     columns = results_columns(parameter_columns(sweep))
     try:
-        results = ResultsFile(out / "results.csv", columns, restart=args.restart and not args.report_only)
+        results = ResultsFile(
+            out / "results.csv", columns, restart=args.restart, writable=not args.report_only
+        )
     except SweepError as e:
         fail(str(e))
     done = results.finished_keys(retry_unfinished=args.retry_errors)
@@ -137,11 +143,23 @@ def main(argv=None) -> int:
                 "plans_from_cache": sum(1 for r in run.rows if r["plan_cached"] is True),
             }
 
+    timing_path = out / "timing.json"
+    if timing:
+        write_json(timing_path, timing)
+    elif timing_path.is_file():
+        # The last invocation that ran cases.
+        timing = json.loads(timing_path.read_text())
     rows = latest_rows(results.rows(), cases)
     written = {"results": results.path}
     summary = sweep_summary(rows, cases, timing)
     summary = {"sweep": name, "sweep_file": args.sweep_file, **summary}
-    written.update(write_figures(rows, parameter_columns(sweep), out, name))
+    other_rows = []
+    for path in args.compare:
+        try:
+            other_rows += read_results(path)
+        except SweepError as e:
+            fail(str(e))
+    written.update(write_figures(rows, parameter_columns(sweep), out, name, other_rows))
     written["summary"] = write_json(out / "summary.json", summary)
     if args.summary_json:
         write_json(args.summary_json, summary)

@@ -16,7 +16,6 @@ from conftest import ROOT
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.sweep.cases import expand_cases, push_entry
-from drake_locomotion.sweep.results import ResultsFile
 from drake_locomotion.sweep.runner import (
     deterministic_summary,
     evaluate_case,
@@ -73,11 +72,10 @@ def tiny_sweep(tmp_path_factory, client):
 
 
 def _rows(out):
-    import csv
+    """Every row of the sweep's results.csv, in the order written."""
+    from drake_locomotion.sweep.results import _decode, _read_records
 
-    with open(out / "results.csv", newline="") as f:
-        header = next(csv.reader(f))
-    return ResultsFile(out / "results.csv", header).rows()
+    return _decode(_read_records(out / "results.csv"))
 
 
 @pytest.mark.slow
@@ -239,3 +237,25 @@ def test_load_sweep_names_the_sweep(tmp_path):
     with pytest.raises(SweepError, match="pick one with --sweep_name"):
         load_sweep(path)
     assert load_sweep(path, "b")[1] == "b"
+
+
+SWEEP_FILES = sorted((ROOT / "scenarios" / "sweeps").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", SWEEP_FILES, ids=[p.stem for p in SWEEP_FILES])
+def test_the_push_sweeps_expand_into_valid_scenarios(path):
+    """Every case of the shipped push sweeps is a valid scenario with the one push the
+    sweep asks for: 1x-5x the paper's 0.3 m/s², within step 2 on the nominal clock."""
+    sweep, _ = load_sweep(path)
+    cases = expand_cases(sweep)
+    assert len({c.key for c in cases}) == len(cases)
+    directions = {c.parameters["push.direction_deg"] for c in cases}
+    assert directions == {0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0}
+    for case in cases:
+        scenario = case.load()
+        assert scenario.simulation.plant == case.plant
+        (push,) = scenario.simulation.pushes
+        magnitude = float(np.linalg.norm(push.acceleration))
+        assert 0.3 - 1e-9 <= magnitude <= 1.5 + 1e-9
+        t0, t1 = push.time_window
+        assert 1.0 - 1e-9 <= t0 < 1.5 and t1 - t0 == pytest.approx(0.5)

@@ -144,7 +144,7 @@ def plot_success_map(rows: list[dict], x: str, y: str, path: str | Path, title: 
     xs = sorted({k[0] for k in rates})
     ys = sorted({k[1] for k in rates})
     grid = np.full((len(ys), len(xs)), np.nan)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.75 * len(xs), 1.2 + 0.55 * len(ys)))
+    fig, ax = plt.subplots(figsize=(2.2 + 0.75 * len(xs), 1.2 + 0.55 * len(ys)))
     for (vx, vy), (ok, n) in rates.items():
         i, j = ys.index(vy), xs.index(vx)
         grid[i, j] = ok / n
@@ -217,8 +217,15 @@ def plot_distributions(rows: list[dict], path: str | Path, title: str = "") -> P
     return _save(fig, path)
 
 
-def write_figures(rows: list[dict], parameter_columns: list[str], out_dir: Path, title: str) -> dict:
-    """The figures a sweep's rows support, into `out_dir`: {what: path}."""
+def write_figures(
+    rows: list[dict],
+    parameter_columns: list[str],
+    out_dir: Path,
+    title: str,
+    other_rows: list[dict] = (),
+) -> dict:
+    """The figures a sweep's rows support, into `out_dir`: {what: path}. `other_rows`
+    (other sweeps' rows) join the success-against-magnitude figure, grouped by plant."""
     written = {}
     if not rows:
         return written
@@ -233,8 +240,9 @@ def write_figures(rows: list[dict], parameter_columns: list[str], out_dir: Path,
         written["success map"] = plot_success_map(rows, *pair, out_dir / "success_map.png", f"{title}: success rate")
     if MAGNITUDE in numeric:
         groups = collections.defaultdict(list)
-        for r in rows:
-            groups[r["plant"]].append(r)
+        for r in [*rows, *other_rows]:
+            if isinstance(r.get(MAGNITUDE), (int, float)):
+                groups[r["plant"]].append(r)
         written["success against magnitude"] = plot_success_vs_magnitude(
             dict(groups), out_dir / "success_vs_magnitude.png", f"{title}: success against push"
         )

@@ -121,13 +121,21 @@ def make_row(case: Case, outcome: dict) -> dict:
 class ResultsFile:
     """A sweep's results CSV (see the module docstring)."""
 
-    def __init__(self, path: str | Path, columns: list[str], restart: bool = False) -> None:
+    def __init__(
+        self, path: str | Path, columns: list[str], restart: bool = False, writable: bool = True
+    ) -> None:
         """Opens `path` for the sweep whose rows have `columns`: creates it with its
-        header, or (unless `restart`) keeps its rows. Raises SweepError when the file
-        holds another sweep's columns."""
+        header, or (unless `restart`) keeps its rows. Not `writable`: only reads it (a
+        missing file has no rows). Raises SweepError when the file holds another
+        sweep's columns."""
         self.path = Path(path)
         self.columns = list(columns)
-        if restart or not self.path.is_file() or self.path.stat().st_size == 0:
+        exists = self.path.is_file() and self.path.stat().st_size > 0
+        if not writable:
+            if exists:
+                self._check_header()
+            return
+        if restart or not exists:
             self._write_header()
             return
         data = self.path.read_bytes()
@@ -135,7 +143,10 @@ class ResultsFile:
             # A row cut by a crash mid-write: the case runs again.
             with open(self.path, "r+b") as f:
                 f.truncate(data.rfind(b"\n") + 1)
-        header = next(csv.reader(io.StringIO(self.path.read_text())), [])
+        self._check_header()
+
+    def _check_header(self) -> None:
+        header = next(iter(_read_records(self.path)), [])
         if header != self.columns:
             raise SweepError(
                 f"{self.path}: holds the results of another sweep (other columns); "
@@ -155,15 +166,8 @@ class ResultsFile:
         return out.getvalue()
 
     def rows(self) -> list[dict]:
-        """Every row, in the order written, with its values decoded."""
-        with open(self.path, newline="") as f:
-            reader = csv.reader(f)
-            header = next(reader, [])
-            return [
-                {c: _value(c, v) for c, v in zip(header, record)}
-                for record in reader
-                if len(record) == len(header)
-            ]
+        """Every whole row, in the order written, with its values decoded."""
+        return _decode(_read_records(self.path))
 
     def finished_keys(self, retry_unfinished: bool = False) -> set[str]:
         """Keys of the cases that have a row (with `retry_unfinished`, leaving out the
@@ -192,3 +196,34 @@ def latest_rows(rows: list[dict], cases: list[Case]) -> list[dict]:
     """The last row of each of `cases` that has one, in the cases' order."""
     latest = {row["key"]: row for row in rows}
     return [latest[c.key] for c in cases if c.key in latest]
+
+
+def _read_records(path: Path) -> list[list[str]]:
+    """The CSV records of the file's whole lines (a last line without its newline is a
+    row being written, or cut by a crash)."""
+    if not path.is_file():
+        return []
+    text = path.read_text()
+    if not text.endswith("\n"):
+        text = text[: text.rfind("\n") + 1]
+    return list(csv.reader(io.StringIO(text, newline="")))
+
+
+def _decode(records: list[list[str]]) -> list[dict]:
+    if not records:
+        return []
+    header = records[0]
+    return [
+        {c: _value(c, v) for c, v in zip(header, record)}
+        for record in records[1:]
+        if len(record) == len(header)
+    ]
+
+
+def read_results(path: str | Path) -> list[dict]:
+    """The rows of any sweep's results file (never written to), the last one of each
+    case."""
+    path = Path(path)
+    if not path.is_file():
+        raise SweepError(f"{path}: no such results file")
+    return list({row["key"]: row for row in _decode(_read_records(path))}.values())

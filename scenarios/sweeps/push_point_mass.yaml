@@ -6,7 +6,8 @@
 # The base is push_recovery shortened to a 10-step walk to (2.5, 0): the full 30-step
 # run takes about 30 s of simulated time per case, and one push in step 2 tests the
 # same recovery (the robot has 7 planned steps left to get back onto the path and stop).
-# Its own pushes are replaced by the sweep's.
+# Its own pushes are replaced by the sweep's. case_timeout only guards against a hung
+# case: a failing case can take minutes on a loaded machine (120 s timed out some).
 push_point_mass:
   base:
     scenario_file: scenarios/push_recovery.yaml
@@ -17,4 +18,4 @@ push_point_mass:
     - {path: push.magnitude, values: [0.3, 0.6, 0.9, 1.2, 1.5]}
     - {path: push.direction_deg, values: [0, 45, 90, 135, 180, 225, 270, 315]}
     - {path: push.phase, values: [0.0, 0.2, 0.4, 0.6, 0.8]}
-  case_timeout: 120.0
+  case_timeout: 900.0
