@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 
-.PHONY: demo test bench lint clean paper
+.PHONY: demo test bench lint clean paper sweep
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -28,6 +28,11 @@ bench: $(VENV)/.installed
 PAPER_ARGS ?=
 paper: $(VENV)/.installed
 	$(PY) apps/report.py $(PAPER_ARGS)
+
+# The point-mass push sweep (200 cases on a LocalCluster, one worker per core; a rerun
+# resumes): results, success maps and summary in outputs/sweeps/push_point_mass/.
+sweep: $(VENV)/.installed
+	$(PY) apps/sweep.py --sweep_file scenarios/sweeps/push_point_mass.yaml
 
 # ruff's lint and format checks on the whole tree (configured in pyproject.toml).
 lint: $(VENV)/.installed
