@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import ROOT
+from helpers import ROOT
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.sweep.cases import expand_cases, push_entry
@@ -37,7 +37,7 @@ tiny:
   axes:
     - path: simulation.pushes[0].time_window
       name: window
-      vectors: [[0.5, 0.8], [0.6, 0.9], [0.8, 0.5]]
+      vectors: [[0.5, 0.8], [0.6, 0.9], [0.8, 1.1]]
   case_timeout: 120
 """
 
@@ -89,27 +89,78 @@ def _rows(out):
 
 
 @pytest.mark.slow
-def test_tiny_sweep_records_every_case_and_the_crash(tiny_sweep, client):
+def test_tiny_sweep_records_every_case(tiny_sweep, client):
     path, out, code, rows = tiny_sweep
     assert code == 0
     assert len(client.nthreads()) == 2
     by_case = {r["case"]: r for r in rows}
     assert sorted(by_case) == ["c0000", "c0001", "c0002"]
-    assert [by_case[c]["status"] for c in ("c0000", "c0001")] == ["ok", "ok"]
-    # A small push: both runs reach the target.
+    assert [by_case[c]["status"] for c in sorted(by_case)] == ["ok", "ok", "ok"]
+    # A small push: the runs reach the target.
     assert by_case["c0000"]["success"] and by_case["c0001"]["success"]
     assert by_case["c0000"]["final_position_error"] < 0.05
-    crash = by_case["c0002"]
-    assert crash["status"] == "error" and not crash["success"]
-    assert "t1 >= t0" in crash["error"]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["cases"] == 3 and summary["statuses"] == {"ok": 2, "error": 1}
-    assert summary["worst_cases"][0]["case"] == "c0002"
+    assert summary["cases"] == 3 and summary["statuses"] == {"ok": 3}
     assert "apps/simulate.py" in summary["worst_cases"][0]["rerun"]
     for name in ("distributions.png",):
         assert (out / name).stat().st_size > 0
     # Three cases share one planning input: some worker planned once and reused it.
     assert any(r["plan_cached"] for r in rows)
+
+
+def _inject_crash():
+    """In a worker process: the run of the case whose push starts at 0.8 s raises."""
+    from drake_locomotion.sweep import runner
+
+    real = getattr(runner, "_real_run_case", runner.run_case)
+    runner._real_run_case = real
+
+    def crashing(scenario, plan):
+        if scenario.simulation.pushes[0].time_window[0] == 0.8:
+            raise RuntimeError("injected crash in the run")
+        return real(scenario, plan)
+
+    runner.run_case = crashing
+
+
+def _remove_crash():
+    from drake_locomotion.sweep import runner
+
+    runner.run_case = getattr(runner, "_real_run_case", runner.run_case)
+
+
+@pytest.mark.slow
+def test_a_crashing_case_is_recorded_and_the_sweep_completes(tmp_path, client):
+    """A case whose run raises (injected into the workers: a valid scenario does not
+    crash) gets a row with its error; the others still run."""
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY)
+    out = tmp_path / "out"
+    client.run(_inject_crash)
+    try:
+        code = load_app("sweep").main(
+            [
+                "--sweep_file",
+                str(path),
+                "--output_dir",
+                str(out),
+                "--scheduler",
+                client.scheduler.address,
+                "--no_progress",
+            ]
+        )
+    finally:
+        client.run(_remove_crash)
+    assert code == 0
+    by_case = {r["case"]: r for r in _rows(out)}
+    assert sorted(by_case) == ["c0000", "c0001", "c0002"]
+    crash = by_case["c0002"]
+    assert crash["status"] == "error" and not crash["success"]
+    assert "injected crash" in crash["error"]
+    assert [by_case[c]["status"] for c in ("c0000", "c0001")] == ["ok", "ok"]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["statuses"] == {"ok": 2, "error": 1}
+    assert summary["worst_cases"][0]["case"] == "c0002"
 
 
 @pytest.mark.slow
