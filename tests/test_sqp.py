@@ -282,3 +282,25 @@ def test_fallback_without_a_solution_respects_the_contact_schedule():
     assert sol.acceleration[2] == 0.0  # height held: f_z = m g
     assert np.linalg.norm(sol.acceleration[:2]) <= mu * -GRAVITY[2]
     assert sol.acceleration[0] < 0 and sol.acceleration[1] < 0  # against the velocity
+
+
+def test_dual_warm_start_keys_name_each_rows_family():
+    """The keys that carry multipliers from one period to the next: each quadratic row
+    is labelled with its own family, as many rows per family as the family has."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    for form in list(mpc._cache.values())[:3]:
+        keys = mpc._quad_row_keys(form)
+        quad = form.sqp_solver().quad
+        assert len(keys) == quad.m
+        got: dict = {}
+        for family, _knot, _ordinal in keys:
+            got[family] = got.get(family, 0) + 1
+        expected = {}
+        quadratic = {id(b.evaluator()) for b in quad.bindings}
+        for family, bindings in form.bindings.items():
+            n = sum(id(b.evaluator()) in quadratic for b in _flatten(bindings))
+            if n:
+                expected[family] = n
+        assert got == expected
+        assert len(set(keys)) == len(keys)

@@ -233,10 +233,15 @@ class Mpc:
         alone), cached on the form."""
         keys = getattr(form, "_quad_row_keys", None)
         if keys is None:
-            family_of = {}
+            # Evaluators are matched by identity: the wrappers are kept alive in
+            # `alive` while the map is in use, so that pybind11 hands out the same
+            # Python object (and id) for each (a temporary's id may be reused).
+            alive, family_of = [], {}
             for family, bindings in form.bindings.items():
                 for b in _flatten(bindings):
-                    family_of[id(b.evaluator())] = family
+                    e = b.evaluator()
+                    alive.append(e)
+                    family_of[id(e)] = family
             c_end = form.x.c.size
             count: dict = {}
             keys = []
