@@ -180,7 +180,7 @@ def evaluate_case(case: Case, timeout: float) -> dict:
 
 def open_client(scheduler: str | None = None, workers: int | None = None):
     """A dask.distributed Client: on the scheduler at `scheduler` (an address such as
-    tcp://10.0.0.5:8786), or on a new LocalCluster of `workers` (default: the number of
+    tcp://scheduler-host:8786), or on a new LocalCluster of `workers` (default: the number of
     cores) single-threaded worker processes, listening on 127.0.0.1 only, without a
     dashboard. A worker that dies running a case is not given another case in its
     place: the case is recorded as lost."""
