@@ -432,7 +432,9 @@ class Mpc:
                 ),
             )
             return self._advance(state, solution, True), solution
-        return self.failure(state, result.status, elapsed, reference_time, t, com_velocity=v0)
+        return self.failure(
+            state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
+        )
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
@@ -528,16 +530,26 @@ class Mpc:
         reference_time: float,
         t: float,
         com_velocity=None,
+        com_position=None,
     ) -> tuple[MpcState, MpcSolution]:
         """A failed solve (or one that raised, reported by the caller): the clock
         advances, the failure is counted, and the robot keeps following the last
         solution shifted to now (see `_fallback`)."""
-        solution = self._fallback(state, status, elapsed, reference_time, t, com_velocity)
+        solution = self._fallback(
+            state, status, elapsed, reference_time, t, com_velocity, com_position
+        )
         solution.consecutive_failures = state.consecutive_failures + 1
         return self._advance(state, solution, False), solution
 
     def _fallback(
-        self, state: MpcState, status: str, elapsed: float, tau: float, t: float, com_velocity=None
+        self,
+        state: MpcState,
+        status: str,
+        elapsed: float,
+        tau: float,
+        t: float,
+        com_velocity=None,
+        com_position=None,
     ) -> MpcSolution:
         """Keep following the last solution, shifted to now; without one, brake."""
         last = state.last
@@ -550,11 +562,15 @@ class Mpc:
             in_stance = bool(horizon.step_of_sample[k] >= 0)
         else:
             # Nothing to follow. The contact schedule still holds: in flight no force
-            # (c̈ = g); in stance brake the CoM within the friction pyramid, holding the
-            # height.
+            # (c̈ = g); in stance brake the CoM within the friction pyramid and bring it
+            # back to the nominal height.
             n_st, _n_ae, *_ = self._step_layout(state.step)
             in_stance = state.sample_in_step < n_st
-            acceleration = self._braking_acceleration(com_velocity) if in_stance else GRAVITY.copy()
+            acceleration = (
+                self._braking_acceleration(com_velocity, com_position)
+                if in_stance
+                else GRAVITY.copy()
+            )
             horizon = last.horizon if last is not None else self.plan
         return MpcSolution(
             success=False,
@@ -602,14 +618,23 @@ class Mpc:
             return last.horizon.footholds[state.step - last.first_step].copy()
         return state.previous_foothold
 
-    def _braking_acceleration(self, com_velocity) -> np.ndarray:
-        """Decelerates the horizontal CoM velocity within half the friction pyramid,
-        holding the height (zero without a measured velocity) [m/s²]."""
+    def _braking_acceleration(self, com_velocity, com_position=None) -> np.ndarray:
+        """The brake [m/s²]: vertically a critically damped pull (2 rad/s) to the nominal
+        height over the ground, within ±g/2, when the position is known (else no vertical
+        acceleration); horizontally -2 ċ_xy within half the friction pyramid of that
+        normal force. Zero without a measured velocity."""
         if com_velocity is None:
             return np.zeros(3)
-        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * float(-GRAVITY[2])
+        g = float(-GRAVITY[2])
+        v = np.asarray(com_velocity, dtype=float)
         a = np.zeros(3)
-        a[:2] = np.clip(-2.0 * np.asarray(com_velocity, dtype=float)[:2], -limit, limit)
+        if com_position is not None:
+            c = np.asarray(com_position, dtype=float)
+            ground = float(self.terrain.height(c[0], c[1]))
+            height_error = c[2] - ground - self.scenario.robot.nominal_com_height
+            a[2] = np.clip(-4.0 * height_error - 4.0 * v[2], -0.5 * g, 0.5 * g)
+        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * (a[2] + g)
+        a[:2] = np.clip(-2.0 * v[:2], -limit, limit)
         return a
 
     def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:

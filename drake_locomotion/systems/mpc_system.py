@@ -142,6 +142,7 @@ class MpcSystem(LeafSystem):
                 guidance.reference_time,
                 t,
                 com_velocity=x[3:].copy(),
+                com_position=x[:3].copy(),
             )
         stats = _record(stats, solution, t)
         state.get_mutable_abstract_state(self._mpc_state).set_value(new_state)

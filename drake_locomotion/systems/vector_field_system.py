@@ -251,15 +251,17 @@ class VectorFieldSystem(LeafSystem):
             speed = float(np.linalg.norm(x[3:5]))
             mpc = self._scenario.mpc
             halted_for = t - (new.halt_times[-1] if new.halt_times else t)
-            if speed < self._scenario.simulation.stop_speed and t >= old.next_replan_time:
-                if old.replans + old.replan_failures >= mpc.max_replans:
-                    new = replace(
-                        new,
-                        gave_up=f"halted after {old.replans} re-plans and {old.replan_failures}"
-                        f" failed ones (mpc.max_replans = {mpc.max_replans})",
-                    )
-                else:
-                    new = self._replan(new, x, guidance.reference_time, t)
+            if speed < self._scenario.simulation.stop_speed:
+                if t >= old.next_replan_time:
+                    if old.replans + old.replan_failures >= mpc.max_replans:
+                        new = replace(
+                            new,
+                            gave_up=f"halted after {old.replans} re-plans and"
+                            f" {old.replan_failures} failed ones (mpc.max_replans ="
+                            f" {mpc.max_replans})",
+                        )
+                    else:
+                        new = self._replan(new, x, guidance.reference_time, t)
             elif halted_for > mpc.halt_timeout:
                 new = replace(
                     new,
