@@ -11,7 +11,8 @@ from pydrake.solvers import MathematicalProgram
 from drake_locomotion.planning.check import is_feasible
 from drake_locomotion.planning.formulation import build_program, update_program
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.planning.sqp import QpStructure, SqpSolver, _positive_definite
+from drake_locomotion.planning.qp_structure import QpStructure, _positive_definite
+from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc import UPDATED_FAMILIES, Mpc, _flatten
 from drake_locomotion.scenario import SqpOptions, load_scenario

@@ -1,0 +1,539 @@
+"""The QP path of the SQP (`sqp.py`): a MathematicalProgram read once into fixed arrays.
+
+`QpStructure` holds the program's costs, rows and bounds, and the patterns of the QP's
+Hessian (upper triangle) and constraint Jacobian, each contribution mapped to its slot
+in the CSC data once (`_Pattern`). Per iteration only numbers move (`evaluate`,
+`hessian_data`); `refresh` re-reads the bindings a caller changed between solves, and
+says when their structure changed. `is_positive_definite` is the convexity check of the
+augmented Hessian: a sparse LDLᵀ with diagonal pivoting (Sylvester's law of inertia).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.solvers import (
+    BoundingBoxConstraint,
+    LinearConstraint,
+    LinearCost,
+    LinearEqualityConstraint,
+    MathematicalProgram,
+    QuadraticConstraint,
+    QuadraticCost,
+)
+
+
+def _cat(arrays, dtype=float) -> np.ndarray:
+    return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
+
+
+def _symmetric(Q: np.ndarray) -> np.ndarray:
+    return 0.5 * (Q + Q.T)
+
+
+class _QuadraticRows:
+    """All QuadraticConstraint rows, vectorized: g_i(z) = ½ z_Sᵀ Q_i z_S + b_iᵀ z_S."""
+
+    def __init__(self, prog: MathematicalProgram, bindings):
+        self.bindings = bindings
+        self.m = len(bindings)
+        sizes = [len(b.variables()) for b in bindings]
+        self.width = max(sizes) if sizes else 0
+        w = self.width
+        self.idx = np.zeros((self.m, w), dtype=int)
+        self.mask = np.zeros((self.m, w), dtype=bool)
+        self.Q = np.zeros((self.m, w, w))
+        self.b = np.zeros((self.m, w))
+        self.lb = np.zeros(self.m)
+        self.ub = np.zeros(self.m)
+        for i, binding in enumerate(bindings):
+            ids = prog.FindDecisionVariableIndices(binding.variables())
+            n = len(ids)
+            self.idx[i, :n] = ids
+            self.mask[i, :n] = True
+        for i in range(self.m):
+            self.refresh_row(i)
+
+    def refresh_row(self, i: int) -> None:
+        e = self.bindings[i].evaluator()
+        n = e.num_vars()
+        self.Q[i, :n, :n] = _symmetric(e.Q())
+        self.b[i, :n] = e.b()
+        self.lb[i] = e.lower_bound()[0]
+        self.ub[i] = e.upper_bound()[0]
+
+    def values(self, z):
+        zs = z[self.idx] * self.mask
+        return 0.5 * np.einsum("mi,mij,mj->m", zs, self.Q, zs) + np.einsum("mi,mi->m", self.b, zs)
+
+    def gradients(self, z):
+        """(m, w): row i's gradient over its variables (zero past its width)."""
+        zs = z[self.idx] * self.mask
+        return (np.einsum("mij,mj->mi", self.Q, zs) + self.b) * self.mask
+
+
+class _Pattern:
+    """A fixed sparsity pattern assembled from contributions (row, col): `positions`
+    maps every contribution to its slot in the CSC data array (duplicates summed), one
+    extra slot at the end collects what is dropped."""
+
+    def __init__(self, rows, cols, shape, upper: bool = False):
+        rows = np.asarray(rows, dtype=np.int64)
+        cols = np.asarray(cols, dtype=np.int64)
+        keep = rows <= cols if upper else np.ones(len(rows), dtype=bool)
+        keys = cols[keep] * shape[0] + rows[keep]
+        unique, inverse = np.unique(keys, return_inverse=True)
+        self.nnz = len(unique)
+        self.positions = np.full(len(rows), self.nnz, dtype=np.int64)
+        self.positions[keep] = inverse
+        ucols, urows = np.divmod(unique, shape[0])
+        indptr = np.zeros(shape[1] + 1, dtype=np.int64)
+        np.add.at(indptr, ucols + 1, 1)
+        self.indptr = np.cumsum(indptr).astype(np.int32)
+        self.indices = urows.astype(np.int32)
+        self.shape = shape
+        # One matrix whose data is overwritten (scipy's constructor checks cost more
+        # than the numbers).
+        self._matrix = sp.csc_matrix((np.zeros(self.nnz), self.indices, self.indptr), shape=shape)
+
+    def assemble(self, values) -> np.ndarray:
+        return np.bincount(self.positions, weights=values, minlength=self.nnz + 1)[: self.nnz]
+
+    def matrix(self, data) -> sp.csc_matrix:
+        """The pattern's matrix with `data`; the same object each call."""
+        self._matrix.data = np.asarray(data, dtype=float)
+        return self._matrix
+
+
+def _row_pairs(A: sp.csr_matrix, rows: np.ndarray):
+    """For the given rows of a CSR matrix, every ordered pair (p, q) of positions in
+    A.data within one row (the entries of each row's outer product a aᵀ)."""
+    start = A.indptr[rows]
+    k = A.indptr[rows + 1] - start
+    sizes = k * k
+    owner = np.repeat(np.arange(len(rows)), sizes)
+    t = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    kk = k[owner]
+    return start[owner] + t // kk, start[owner] + t % kk
+
+
+class QpStructure:
+    """The program read once into fixed arrays: costs, rows, bounds and the patterns of
+    the QP's Hessian and Jacobian (see the module docstring)."""
+
+    def __init__(self, prog: MathematicalProgram):
+        self.prog = prog
+        self.n = prog.num_vars()
+        linear, boxes, quadratic, generic = [], [], [], []
+        for binding in prog.GetAllConstraints():
+            e = binding.evaluator()
+            if isinstance(e, BoundingBoxConstraint):
+                boxes.append(binding)
+            elif isinstance(e, (LinearConstraint, LinearEqualityConstraint)):
+                linear.append(binding)
+            elif isinstance(e, QuadraticConstraint):
+                quadratic.append(binding)
+            else:
+                generic.append(binding)
+        self.linear, self.boxes, self.generic = linear, boxes, generic
+        self.quad = _QuadraticRows(prog, quadratic)
+        ids = prog.FindDecisionVariableIndices
+        self._lin_ids = [np.asarray(ids(b.variables())) for b in linear]
+        self._box_ids = [np.asarray(ids(b.variables())) for b in boxes]
+        self._gen_ids = [np.asarray(ids(b.variables())) for b in generic]
+        self._costs = []
+        for binding in prog.GetAllCosts():
+            e = binding.evaluator()
+            if not isinstance(e, (QuadraticCost, LinearCost)):
+                raise ValueError(
+                    f"sqp supports quadratic and linear costs only, not {type(e).__name__}"
+                )
+            self._costs.append((binding, np.asarray(ids(binding.variables()))))
+        # Bindings are found again by their evaluator; the wrappers are kept alive so
+        # that pybind11 hands out the same Python object (and id) for each evaluator.
+        self._evaluators = [b.evaluator() for b in (*linear, *boxes, *quadratic, *generic)] + [
+            b.evaluator() for b, _ in self._costs
+        ]
+        self._index = {id(b.evaluator()): ("lin", i) for i, b in enumerate(linear)}
+        self._index.update({id(b.evaluator()): ("box", i) for i, b in enumerate(boxes)})
+        self._index.update({id(b.evaluator()): ("cost", i) for i, (b, _) in enumerate(self._costs)})
+        self._index.update({id(b.evaluator()): ("quad", i) for i, b in enumerate(quadratic)})
+        # Generic rows are evaluated afresh at every iteration: nothing to re-read.
+        self._index.update({id(b.evaluator()): ("generic", i) for i, b in enumerate(generic)})
+        self._read_costs()
+        self._read_linear()
+        self._read_boxes()
+        self._build_rows()
+        self._build_hessian()
+
+    # -- reading the program, once (and again for the bindings a caller changed) -------
+    def _read_costs(self):
+        self._cost_Q = []
+        self._cost_rc = []
+        self.q = np.zeros(self.n)
+        self.const = 0.0
+        self._cost_linear = []
+        for binding, ids in self._costs:
+            e = binding.evaluator()
+            if isinstance(e, QuadraticCost):
+                Q = _symmetric(e.Q())
+                k = len(ids)
+                self._cost_Q.append(Q.ravel())
+                self._cost_rc.append((np.repeat(ids, k), np.tile(ids, k)))
+                self._cost_linear.append((ids, e.b(), e.c()))
+            else:
+                self._cost_Q.append(np.zeros(0))
+                self._cost_rc.append((np.zeros(0, int), np.zeros(0, int)))
+                self._cost_linear.append((ids, e.a(), e.b()))
+        self._sum_linear_costs()
+        rows = (
+            np.concatenate([rc[0] for rc in self._cost_rc]) if self._cost_rc else np.zeros(0, int)
+        )
+        cols = (
+            np.concatenate([rc[1] for rc in self._cost_rc]) if self._cost_rc else np.zeros(0, int)
+        )
+        self._cost_pattern = _Pattern(rows, cols, (self.n, self.n))
+        self._assemble_cost_hessian()
+
+    def _sum_linear_costs(self):
+        self.q = np.zeros(self.n)
+        self.const = 0.0
+        for ids, b, c in self._cost_linear:
+            np.add.at(self.q, ids, b)
+            self.const += float(c)
+
+    def _assemble_cost_hessian(self):
+        values = np.concatenate(self._cost_Q) if self._cost_Q else np.zeros(0)
+        if getattr(self, "_cost_values", None) is not None and np.array_equal(
+            values, self._cost_values
+        ):
+            return
+        self._cost_values = values
+        self.P = self._cost_pattern.matrix(self._cost_pattern.assemble(values)).copy()
+        self._cost_convex_key = None
+
+    def _read_linear(self):
+        rows, cols, vals, lbs, ubs = [], [], [], [], []
+        self._lin_slices = []
+        self._lin_nnz = []
+        r = 0
+        for binding, ids in zip(self.linear, self._lin_ids):
+            e = binding.evaluator()
+            A = e.get_sparse_A().tocoo()
+            rows.append(A.row + r)
+            cols.append(ids[A.col])
+            vals.append(A.data)
+            lbs.append(e.lower_bound())
+            ubs.append(e.upper_bound())
+            self._lin_slices.append(slice(r, r + A.shape[0]))
+            self._lin_nnz.append((A.row.copy(), A.col.copy()))
+            r += A.shape[0]
+        self.m_lin = r
+        self._lin_rows, self._lin_cols = _cat(rows, int), _cat(cols, int)
+        self._lin_vals = _cat(vals)
+        self._lin_offsets = np.cumsum([0] + [len(v) for v in vals])
+        self.lin_lb, self.lin_ub = _cat(lbs), _cat(ubs)
+        self.A_lin = sp.csr_matrix(
+            (self._lin_vals, (self._lin_rows, self._lin_cols)), shape=(r, self.n)
+        )
+
+    def _read_boxes(self):
+        """Bounding boxes: entries with equal bounds become equality rows (d_i = x_i -
+        z_i), the others the QP's variable bounds (intersected where boxes overlap)."""
+        self.box_eq_ids = []
+        self.box_eq_vals = []
+        self.xl = np.full(self.n, -np.inf)
+        self.xu = np.full(self.n, np.inf)
+        for binding, ids in zip(self.boxes, self._box_ids):
+            e = binding.evaluator()
+            lb, ub = e.lower_bound(), e.upper_bound()
+            eq = lb == ub
+            self.box_eq_ids.append(ids[eq])
+            self.box_eq_vals.append(lb[eq])
+            np.maximum.at(self.xl, ids[~eq], lb[~eq])
+            np.minimum.at(self.xu, ids[~eq], ub[~eq])
+        self._box_eq_pattern = tuple(len(v) for v in self.box_eq_ids)
+        self.box_eq_ids = np.concatenate(self.box_eq_ids) if self.box_eq_ids else np.zeros(0, int)
+        self.box_eq_vals = np.concatenate(self.box_eq_vals) if self.box_eq_vals else np.zeros(0)
+
+    def refresh(self, bindings=None) -> bool:
+        """Re-reads the numbers of `bindings` (all of them when None). Returns False when
+        a binding's structure changed (a row turned from equality to inequality, a new
+        sparsity pattern), in which case the caller must build a new QpStructure."""
+        if bindings is None:
+            self._read_costs()
+            self._read_linear()
+            self._read_boxes()
+            for i in range(self.quad.m):
+                self.quad.refresh_row(i)
+            return self._same_row_kinds()
+        costs = linear = boxes = False
+        for binding in bindings:
+            kind, i = self._index.get(id(binding.evaluator()), (None, None))
+            if kind is None:
+                raise ValueError(f"refresh: {binding} is not a binding of this program")
+            if kind == "cost":
+                e = binding.evaluator()
+                ids = self._costs[i][1]
+                if isinstance(e, QuadraticCost):
+                    self._cost_Q[i] = _symmetric(e.Q()).ravel()
+                    self._cost_linear[i] = (ids, e.b(), e.c())
+                else:
+                    self._cost_linear[i] = (ids, e.a(), e.b())
+                costs = True
+            elif kind == "lin":
+                e = binding.evaluator()
+                A = e.get_sparse_A().tocoo()
+                old_r, old_c = self._lin_nnz[i]
+                if not (np.array_equal(A.row, old_r) and np.array_equal(A.col, old_c)):
+                    return False
+                o = self._lin_offsets
+                self._lin_vals[o[i] : o[i + 1]] = A.data
+                s = self._lin_slices[i]
+                self.lin_lb[s], self.lin_ub[s] = e.lower_bound(), e.upper_bound()
+                linear = True
+            elif kind == "box":
+                boxes = True
+            elif kind == "quad":
+                self.quad.refresh_row(i)
+            # Generic rows are evaluated afresh at every iteration.
+        if costs:
+            self._sum_linear_costs()
+            self._assemble_cost_hessian()
+        if linear:
+            self.A_lin = sp.csr_matrix(
+                (self._lin_vals, (self._lin_rows, self._lin_cols)), shape=(self.m_lin, self.n)
+            )
+            self._aug_values = None
+        if boxes:
+            old = self._box_eq_pattern
+            self._read_boxes()
+            if self._box_eq_pattern != old:
+                return False
+        return self._same_row_kinds()
+
+    # -- the fixed patterns ---------------------------------------------------------
+    def _row_bounds(self):
+        gl, gu = self._generic_bounds()
+        lb = np.concatenate([self.lin_lb, self.quad.lb, gl, self.box_eq_vals])
+        ub = np.concatenate([self.lin_ub, self.quad.ub, gu, self.box_eq_vals])
+        return lb, ub
+
+    def _generic_bounds(self):
+        lbs = [b.evaluator().lower_bound() for b in self.generic]
+        ubs = [b.evaluator().upper_bound() for b in self.generic]
+        return (np.concatenate(lbs) if lbs else np.zeros(0)), (
+            np.concatenate(ubs) if ubs else np.zeros(0)
+        )
+
+    def _same_row_kinds(self) -> bool:
+        lb, ub = self._row_bounds()
+        eq = lb == ub
+        return bool(
+            np.array_equal(eq, self.eq_mask)
+            and np.array_equal(np.isfinite(lb), self._finite_lb)
+            and np.array_equal(np.isfinite(ub), self._finite_ub)
+            and np.array_equal(np.isfinite(self.xl), self._finite_xl)
+            and np.array_equal(np.isfinite(self.xu), self._finite_xu)
+        )
+
+    def _build_rows(self):
+        """All rows g(z) = [linear; quadratic; generic; box equalities], their
+        Jacobian's pattern and its split into equality (J_E) and inequality (J_I) rows."""
+        n = self.n
+        q = self.quad
+        self._gen_sizes = [b.evaluator().num_constraints() for b in self.generic]
+        m_gen = int(sum(self._gen_sizes))
+        self.m_quad, self.m_gen = q.m, m_gen
+        self.m = self.m_lin + q.m + m_gen + len(self.box_eq_ids)
+        # Jacobian entries, in data order: linear (constant), quadratic (per iteration,
+        # one per masked slot), generic (dense per binding), box equalities (ones).
+        qr = np.repeat(np.arange(q.m), q.width).reshape(q.m, q.width)[q.mask] + self.m_lin
+        qc = q.idx[q.mask]
+        gr, gc = [], []
+        r0 = self.m_lin + q.m
+        for size, ids in zip(self._gen_sizes, self._gen_ids):
+            gr.append(np.repeat(np.arange(size), len(ids)) + r0)
+            gc.append(np.tile(ids, size))
+            r0 += size
+        gr = np.concatenate(gr) if gr else np.zeros(0, int)
+        gc = np.concatenate(gc) if gc else np.zeros(0, int)
+        br = np.arange(len(self.box_eq_ids)) + r0
+        rows = np.concatenate([self._lin_rows, qr, gr, br])
+        cols = np.concatenate([self._lin_cols, qc, gc, self.box_eq_ids])
+        lb, ub = self._row_bounds()
+        self.eq_mask = lb == ub
+        self._finite_lb, self._finite_ub = np.isfinite(lb), np.isfinite(ub)
+        self._finite_xl, self._finite_xu = np.isfinite(self.xl), np.isfinite(self.xu)
+        self.eq_rows = np.flatnonzero(self.eq_mask)
+        self.ineq_rows = np.flatnonzero(~self.eq_mask)
+        # Row numbers within J_E and J_I.
+        new_row = np.empty(self.m, dtype=np.int64)
+        new_row[self.eq_rows] = np.arange(len(self.eq_rows))
+        new_row[self.ineq_rows] = np.arange(len(self.ineq_rows))
+        is_eq = self.eq_mask[rows]
+        self._jac_is_eq = is_eq
+        self.JE = _Pattern(new_row[rows[is_eq]], cols[is_eq], (len(self.eq_rows), n))
+        self.JI = _Pattern(new_row[rows[~is_eq]], cols[~is_eq], (len(self.ineq_rows), n))
+        self._jac_rows, self._jac_cols = rows, cols
+        self._n_quad_jac = len(qr)
+        self._n_gen_jac = len(gr)
+
+    def _build_hessian(self):
+        """The pattern of H's upper triangle: the cost's blocks, each quadratic row's
+        block, each equality row's a aᵀ (the augmentation), each generic binding's
+        block and the diagonal."""
+        n, q = self.n, self.quad
+        parts_r, parts_c = [self._cost_pattern_rows()], [self._cost_pattern_cols()]
+        w = q.width
+        qi = np.broadcast_to(q.idx[:, :, None], (q.m, w, w))
+        qj = np.broadcast_to(q.idx[:, None, :], (q.m, w, w))
+        qmask = q.mask[:, :, None] & q.mask[:, None, :]
+        # Invalid slots point at (0, 0) and are dropped by a zero weight... they must not
+        # create entries: map them to the diagonal of variable 0, which always exists.
+        parts_r.append(np.where(qmask, qi, 0).ravel())
+        parts_c.append(np.where(qmask, qj, 0).ravel())
+        self._quad_block_mask = qmask.ravel()
+        # Equality rows of the linear part: a aᵀ over the row's entries, as pairs of
+        # positions in A_lin's CSR data.
+        p1, p2 = _row_pairs(self.A_lin, np.flatnonzero(self.eq_mask[: self.m_lin]))
+        parts_r.append(self.A_lin.indices[p1])
+        parts_c.append(self.A_lin.indices[p2])
+        self._aug_pairs = (p1, p2)
+        self._aug_values = None
+        for ids in self._gen_ids:
+            k = len(ids)
+            parts_r.append(np.repeat(ids, k))
+            parts_c.append(np.tile(ids, k))
+        parts_r.append(np.arange(n))
+        parts_c.append(np.arange(n))
+        sizes = [len(p) for p in parts_r]
+        self._h_offsets = np.cumsum([0, *sizes])
+        self.H = _Pattern(np.concatenate(parts_r), np.concatenate(parts_c), (n, n), upper=True)
+        self._box_eq_diag = np.zeros(n)
+        self._box_eq_diag[self.box_eq_ids] = 1.0
+
+    def _cost_pattern_rows(self):
+        return (
+            np.concatenate([rc[0] for rc in self._cost_rc]) if self._cost_rc else np.zeros(0, int)
+        )
+
+    def _cost_pattern_cols(self):
+        return (
+            np.concatenate([rc[1] for rc in self._cost_rc]) if self._cost_rc else np.zeros(0, int)
+        )
+
+    # -- per iteration: numbers only ------------------------------------------------
+    def evaluate(self, z):
+        """Row values g(z) and Jacobian data (linear, quadratic, generic, box) at z, and
+        the generic bindings' dense Jacobians."""
+        q = self.quad
+        g_lin = self.A_lin @ z
+        g_quad = q.values(z)
+        grads = q.gradients(z)
+        g_gen, d_gen, G_gen = [], [], []
+        for binding, ids in zip(self.generic, self._gen_ids):
+            ad = binding.evaluator().Eval(InitializeAutoDiff(z[ids]))
+            v = ExtractValue(ad).ravel()
+            G = ExtractGradient(ad).reshape(len(v), len(ids))
+            g_gen.append(v)
+            d_gen.append(G.ravel())
+            G_gen.append(G)
+        g = np.concatenate([g_lin, g_quad, _cat(g_gen), z[self.box_eq_ids]])
+        jac = np.concatenate(
+            [self._lin_vals, grads[q.mask], _cat(d_gen), np.ones(len(self.box_eq_ids))]
+        )
+        return g, jac, grads, G_gen
+
+    def violation(self, z) -> np.ndarray:
+        """Per row and per bounded variable: how far z is outside its bounds."""
+        g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
+        lb, ub = self._row_bounds()
+        rows = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
+        box = np.maximum(self.xl - z, 0.0) + np.maximum(z - self.xu, 0.0)
+        return np.concatenate([rows, box])
+
+    def _values_fast(self, z):
+        return np.concatenate([self.A_lin @ z, self.quad.values(z), z[self.box_eq_ids]])
+
+    def cost(self, z) -> float:
+        return float(0.5 * z @ (self.P @ z) + self.q @ z + self.const)
+
+    def hessian_data(self, mode: str, nu_quad, nu_gen, grads, G_gen, sigma: float, delta: float):
+        """H's upper-triangle data for `mode` (see the module docstring)."""
+        q = self.quad
+        o = self._h_offsets
+        values = np.zeros(o[-1])
+        values[o[0] : o[1]] = self._cost_values
+        w = q.width
+        if q.m and mode != "gauss_newton":
+            M = nu_quad[:, None, None] * q.Q
+            quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m]
+            psd = np.ones(q.m, dtype=bool) if mode == "projected" else ~quad_eq
+            if np.any(psd):
+                vals, V = np.linalg.eigh(M[psd])
+                M[psd] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+            if mode == "augmented":
+                eqi = np.flatnonzero(quad_eq)
+                M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", grads[eqi], grads[eqi])
+            values[o[1] : o[2]] = (M.reshape(q.m, w * w)).ravel() * self._quad_block_mask
+        if mode == "augmented":
+            if self._aug_values is None:
+                a = self.A_lin.data
+                self._aug_values = a[self._aug_pairs[0]] * a[self._aug_pairs[1]]
+            values[o[2] : o[3]] = 2 * sigma * self._aug_values
+        k = 3
+        r0 = 0
+        for size, G in zip(self._gen_sizes, G_gen):
+            rows = np.arange(r0, r0 + size) + self.m_lin + q.m
+            eq = self.eq_mask[rows]
+            if mode == "augmented" and np.any(eq):
+                values[o[k] : o[k + 1]] = (2 * sigma * G[eq].T @ G[eq]).ravel()
+            r0 += size
+            k += 1
+        values[o[k] : o[k + 1]] = delta + (
+            2 * sigma * self._box_eq_diag if mode == "augmented" else 0.0
+        )
+        return self.H.assemble(values)
+
+    def cost_is_convex(self, delta: float) -> bool:
+        """P + δI ≻ 0 (checked once per cost Hessian): then the projected Hessian, P plus
+        PSD blocks plus δI, is convex by construction."""
+        key = delta
+        if getattr(self, "_cost_convex_key", None) != key:
+            P = (self.P + delta * sp.identity(self.n)).tocsc()
+            self._cost_convex = _positive_definite(P)
+            self._cost_convex_key = key
+        return self._cost_convex
+
+    def is_positive_definite(self, data) -> bool:
+        """H ≻ 0, by Sylvester's law of inertia on a sparse LDLᵀ with diagonal pivoting
+        (SuperLU in symmetric mode); a pivot off the diagonal counts as not definite."""
+        if getattr(self, "_h_sym", None) is None:
+            # The full symmetric pattern of H and, per entry, its slot in H's upper data.
+            U = self.H.matrix(np.arange(self.H.nnz, dtype=float)).tocoo()
+            r, c, k = U.row, U.col, U.data.astype(np.int64)
+            off = r != c
+            rows, cols = np.concatenate([r, c[off]]), np.concatenate([c, r[off]])
+            slots = np.concatenate([k, k[off]])
+            self._h_sym = _Pattern(rows, cols, (self.n, self.n))
+            self._h_sym_slots = np.empty(self._h_sym.nnz, dtype=np.int64)
+            self._h_sym_slots[self._h_sym.positions] = slots
+        return _positive_definite(self._h_sym.matrix(data[self._h_sym_slots]))
+
+
+def _positive_definite(M: sp.csc_matrix) -> bool:
+    """M ≻ 0 for a symmetric sparse M: a sparse LU with diagonal pivoting in symmetric
+    mode is an LDLᵀ, and by Sylvester's law of inertia M ≻ 0 iff every pivot is
+    positive; a pivot taken off the diagonal counts as not definite."""
+    try:
+        lu = spla.splu(
+            M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0, options={"SymmetricMode": True}
+        )
+    except RuntimeError:  # exactly singular
+        return False
+    if not np.array_equal(lu.perm_r, lu.perm_c):
+        return False
+    return bool(np.all(lu.U.diagonal() > 0))
