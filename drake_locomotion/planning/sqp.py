@@ -13,9 +13,9 @@ SNOPT only run quasi-Newton approximations. Each iteration solves one sparse con
 and a backtracking line search on the ℓ1 merit φ(z) = f(z) + ρ ||viol(z)||₁ globalizes
 it (`SqpSolver.solve`).
 
-The QP path (`qp_structure.QpStructure`, `qp_solvers`): the sparsity of H (upper triangle) and of the constraint
-Jacobian, linear rows included, is fixed once per program; bounding boxes are the QP's
-variable bounds. Per iteration only numbers move: each contribution to H and J is
+The QP path (`qp_structure.QpStructure`, `qp_solvers`): the sparsity of H (upper
+triangle) and of the constraint Jacobian, linear rows included, is fixed once per
+program; bounding boxes are the QP's variable bounds. Per iteration only numbers move: each contribution to H and J is
 scattered into fixed arrays with `np.bincount` and index maps computed once, and one QP
 solver object per structure (PIQP, or Clarabel) is set up once and then `update()`d.
 No Drake binding is read or written in the iteration; `SqpSolver.refresh(bindings)`
