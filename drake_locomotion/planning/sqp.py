@@ -15,9 +15,10 @@ it (`SqpSolver.solve`).
 
 The QP path (`qp_structure.QpStructure`, `qp_solvers`): the sparsity of H (upper
 triangle) and of the constraint Jacobian, linear rows included, is fixed once per
-program; bounding boxes are the QP's variable bounds. Per iteration only numbers move: each contribution to H and J is
-scattered into fixed arrays with `np.bincount` and index maps computed once, and one QP
-solver object per structure (PIQP, or Clarabel) is set up once and then `update()`d.
+program; bounding boxes are the QP's variable bounds. Per iteration only numbers move:
+each contribution to H and J is scattered into fixed arrays with `np.bincount` and index
+maps computed once, and one QP solver object per structure (PIQP, or Clarabel) is set up
+once and then `update()`d.
 No Drake binding is read or written in the iteration; `SqpSolver.refresh(bindings)`
 re-reads the numbers of the bindings a caller changed between solves (the MPC does).
 
