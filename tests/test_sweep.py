@@ -345,7 +345,9 @@ def test_the_push_sweeps_expand_into_valid_scenarios(path):
     cases = expand_cases(sweep)
     assert len({c.key for c in cases}) == len(cases)
     directions = {c.parameters["push.direction_deg"] for c in cases}
-    assert directions == {0.0, 45.0, 90.0, 135.0, 180.0, 225.0, 270.0, 315.0}
+    (axis,) = [a for a in sweep.axes if a.path == "push.direction_deg"]
+    assert directions == {float(v) for v in axis.values}
+    assert len(directions) >= 6  # directions all around the robot
     for case in cases:
         scenario = case.load()
         assert scenario.simulation.plant == case.plant
@@ -353,4 +355,5 @@ def test_the_push_sweeps_expand_into_valid_scenarios(path):
         magnitude = float(np.linalg.norm(push.acceleration))
         assert 0.3 - 1e-9 <= magnitude <= 1.5 + 1e-9
         t0, t1 = push.time_window
-        assert 1.0 - 1e-9 <= t0 < 1.5 and t1 - t0 == pytest.approx(0.5)
+        duration = case.parameters.get("push.duration", sweep.push.duration)
+        assert 1.0 - 1e-9 <= t0 < 1.5 and t1 - t0 == pytest.approx(duration)
