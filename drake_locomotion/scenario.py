@@ -280,8 +280,10 @@ class Mpc:
     )
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
-    # A solve stopped at its iteration limit is used if no row is violated by more than
-    # this [-] (real-time iterations); otherwise it counts as failed.
+    # A solve stopped at its iteration limit is applied only if no row, equality or
+    # inequality (contact, friction, CoP box, leg, obstacles), is violated by more than
+    # this [-] (in each row's own units); otherwise the period falls back and counts as
+    # failed.
     accept_violation: float = 1e-3
     # Weight of the terminal pull toward the long-term path one horizon ahead [1/(m²)]
     # (beyond the paper: closes the along-path gap the vector field leaves open).

@@ -385,7 +385,7 @@ class Mpc:
         # friction, leg, CoP box, obstacles) holds within accept_violation.
         tol = self.scenario.mpc.accept_violation
         info = result.info
-        relaxed = not result.success
+        within_tolerance = not result.success
         ok = result.success or (
             result.status.startswith("iteration limit") and info.get("max_violation", np.inf) <= tol
         )
@@ -418,7 +418,7 @@ class Mpc:
             horizon.times = horizon.times + t
             solution = MpcSolution(
                 success=True,
-                status=("within accept_violation: " if relaxed else "") + result.status,
+                status=("within accept_violation: " if within_tolerance else "") + result.status,
                 solve_time_s=elapsed,
                 acceleration=horizon.com_acceleration[0].copy(),
                 horizon=horizon,
