@@ -62,7 +62,14 @@ def client():
 def tiny_sweep(tmp_path_factory, client):
     """The tiny sweep run once through apps/sweep.py on the 2-worker LocalCluster:
     (sweep file, output dir, exit code, rows)."""
-    root = tmp_path_factory.mktemp("sweep")
+    path, out, code = _run_tiny(tmp_path_factory.mktemp("sweep"), client)
+    rows = _rows(out)
+    return path, out, code, rows
+
+
+def _run_tiny(root, client):
+    """Writes the tiny sweep under `root` and runs it through apps/sweep.py on `client`'s
+    cluster: (sweep file, output dir, exit code)."""
     path = root / "tiny.yaml"
     path.write_text(TINY)
     out = root / "out"
@@ -77,8 +84,7 @@ def tiny_sweep(tmp_path_factory, client):
             "--no_progress",
         ]
     )
-    rows = _rows(out)
-    return path, out, code, rows
+    return path, out, code
 
 
 def _rows(out):
@@ -133,22 +139,9 @@ def _remove_crash():
 def test_a_crashing_case_is_recorded_and_the_sweep_completes(tmp_path, client):
     """A case whose run raises (injected into the workers: a valid scenario does not
     crash) gets a row with its error; the others still run."""
-    path = tmp_path / "tiny.yaml"
-    path.write_text(TINY)
-    out = tmp_path / "out"
     client.run(_inject_crash)
     try:
-        code = load_app("sweep").main(
-            [
-                "--sweep_file",
-                str(path),
-                "--output_dir",
-                str(out),
-                "--scheduler",
-                client.scheduler.address,
-                "--no_progress",
-            ]
-        )
+        _path, out, code = _run_tiny(tmp_path, client)
     finally:
         client.run(_remove_crash)
     assert code == 0
