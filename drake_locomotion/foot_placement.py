@@ -12,8 +12,6 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import rotate_xy
 from drake_locomotion.quadruped import (
     LEG_NAMES,
-    LOWER_LEG_LENGTH,
-    UPPER_LEG_LENGTH,
     FootTrajectories,
     hip_xy,
     step_layout,
@@ -21,20 +19,23 @@ from drake_locomotion.quadruped import (
 )
 from drake_locomotion.scenario import Robot
 
-# A swinging foot stays within this distance of its hip (the legs tuck in flight, when
-# the CoM rises above the reach of a foot on its way between footholds) [m].
-SWING_REACH = 0.9 * (UPPER_LEG_LENGTH + LOWER_LEG_LENGTH)
+# A swinging foot stays within this fraction of `Robot.leg_length_max` of its hip (the
+# legs tuck in flight, when the CoM rises above the reach of a foot on its way between
+# footholds) [-]; 0.9 x 0.60 m on the built-in model, 0.9 of its 0.30 + 0.30 m legs.
+SWING_REACH_RATIO = 0.9
 
 
-def _tuck(foot: np.ndarray, torso_position: np.ndarray, yaw: float, hip: np.ndarray) -> np.ndarray:
-    """Pulls a swing-foot target toward its hip until it is within SWING_REACH."""
+def _tuck(
+    foot: np.ndarray, torso_position: np.ndarray, yaw: float, hip: np.ndarray, reach: float
+) -> np.ndarray:
+    """Pulls a swing-foot target toward its hip until it is within `reach` [m]."""
     p_hip = np.asarray(torso_position, dtype=float).copy()
     p_hip[:2] += rotate_xy(yaw, hip)
     d = foot - p_hip
     dist = float(np.linalg.norm(d))
-    if dist <= SWING_REACH:
+    if dist <= reach:
         return foot
-    return p_hip + d * (SWING_REACH / dist)
+    return p_hip + d * (reach / dist)
 
 
 def feet_from_plan(
@@ -90,6 +91,7 @@ def feet_from_plan(
         windows[layout.hind].append((first, last, on_ground(hind_xy)))
 
     hips = hip_xy(robot)
+    reach = SWING_REACH_RATIO * robot.leg_length_max
     psi_0 = float(plan.headings[0])
     psi_end = float(plan.headings[current[-1]])
     p_init = np.asarray(plan.initial_foothold, dtype=float)[:2]
@@ -111,7 +113,7 @@ def feet_from_plan(
             for k in range(a + 1, b):
                 s = (times[k] - times[a]) / (times[b] - times[a])
                 foot = swing_point(p_a, p_b, s, swing_height, terrain_height_fn)
-                feet[k, i] = _tuck(foot, plan.com_position[k], yaw[k], hips[i])
+                feet[k, i] = _tuck(foot, plan.com_position[k], yaw[k], hips[i], reach)
     in_stance[n] = True
 
     return FootTrajectories(

@@ -32,14 +32,14 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import rotation_z
 from drake_locomotion.quadruped import (
     FOOT_RADIUS,
-    LEG_JOINTS,
-    LEG_NAMES,
     LOWER_LEG_LENGTH,
-    MODEL_NAME,
     UPPER_LEG_LENGTH,
     LegIk,
     add_quadruped,
+    robot_in_plant,
 )
+from drake_locomotion.robots.catalog import BUILTIN
+from drake_locomotion.robots.description import load_description
 from drake_locomotion.scenario import Obstacle, Scenario, Terrain
 from drake_locomotion.terrain import TerrainModel
 
@@ -66,20 +66,22 @@ def add_multibody_quadruped(
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """Adds a finalized discrete MultibodyPlant (`multibody_plant_config(scenario)`: time
     step `scenario.simulation.multibody_time_step`, point contact, lagged discrete
-    contact) holding the quadruped in its standing posture and the scenario's ground
-    and obstacles (collision and visual geometry; obstacles visual only when
+    contact) holding the robot of `scenario.robot.model` in its standing posture and
+    the scenario's ground and obstacles (collision and visual geometry; obstacles visual only when
     `obstacles_collide` is False), every contact with friction
-    `scenario.robot.friction_coefficient`. Only the feet collide (the URDF gives the
-    torso and legs no collision geometry). The long-term planner keeps the CoM and the
+    `scenario.robot.friction_coefficient`. Only the feet collide (the built-in URDF gives
+    the torso and legs no collision geometry; a real robot's is replaced by foot
+    spheres, `robots.description`). The long-term planner keeps the CoM and the
     supporting feet out of a vertical cylinder, but the straight swing path between
     two footholds can cross it: `QuadrupedController` bends the swing around it.
     `terrain`: the run's TerrainModel of `scenario.terrain` (built here if None).
     Returns (plant, scene_graph, model instance)."""
     plant, scene_graph = AddMultibodyPlant(multibody_plant_config(scenario), builder)
-    model = add_quadruped(plant, Parser(plant))
+    description = load_description(scenario.robot.model)
+    model = add_quadruped(plant, Parser(plant), description)
     mu = float(scenario.robot.friction_coefficient)
     friction = CoulombFriction(mu, mu)
-    _set_foot_friction(plant, scene_graph, model, friction)
+    _set_foot_friction(plant, scene_graph, model, description.foot_bodies, friction)
     add_terrain_geometry(plant, scenario.terrain, friction)
     terrain = terrain or TerrainModel(scenario.terrain)
     for i, obstacle in enumerate(scenario.obstacles):
@@ -100,12 +102,12 @@ def multibody_plant_config(scenario: Scenario) -> MultibodyPlantConfig:
     )
 
 
-def _set_foot_friction(plant, scene_graph, model, friction: CoulombFriction) -> None:
+def _set_foot_friction(plant, scene_graph, model, foot_bodies, friction: CoulombFriction) -> None:
     """Gives the feet the scenario's friction (the URDF has none), so that the combined
     friction of a foot on the ground is exactly μ."""
     inspector = scene_graph.model_inspector()
-    for leg in LEG_NAMES:
-        body = plant.GetBodyByName(f"{leg}_foot", model)
+    for name in foot_bodies:
+        body = plant.GetBodyByName(name, model)
         for geometry_id in plant.GetCollisionGeometriesForBody(body):
             props = ProximityProperties(inspector.GetProximityProperties(geometry_id))
             if props.HasProperty("material", "coulomb_friction"):
@@ -193,10 +195,10 @@ def add_obstacle_geometry(
 
 def standing_com_offset(plant: MultibodyPlant) -> float:
     """Height of the torso origin above the whole robot's CoM in the plant's default
-    (standing) posture [m] (~0.08 m): the default `com_height_offset`."""
+    (standing) posture [m] (~0.08 m on the built-in model): the default
+    `com_height_offset`."""
     context = plant.CreateDefaultContext()
-    model = plant.GetModelInstanceByName(MODEL_NAME)
-    torso = plant.GetBodyByName("torso", model)
+    torso = robot_in_plant(plant).base
     p_torso = plant.EvalBodyPoseInWorld(context, torso).translation()
     return float(p_torso[2] - plant.CalcCenterOfMassPositionInWorld(context)[2])
 
@@ -223,18 +225,17 @@ def standing_positions(
     `yaw` [rad], hips `hip_height` [m] above the ground (default: the URDF's standing
     0.54 m), the four feet at (±L, ±W) around the robot's true CoM, which is at `com_xy`
     [m] (the legs lean back so that the CoM, behind the hips, is centred over the
-    feet)."""
-    model = plant.GetModelInstanceByName(MODEL_NAME)
+    feet). The built-in model only (a real robot stands by `standing_positions_for_plan`)."""
+    parts = robot_in_plant(plant)
+    if parts.description.model != BUILTIN:
+        raise ValueError("standing_positions poses the built-in model only")
     context = plant.CreateDefaultContext()
     q = plant.GetPositions(context)
-    torso = plant.GetBodyByName("torso", model)
+    torso = parts.base
     i0 = torso.floating_positions_start()
     if hip_height is None:
         hip_height = float(q[i0 + 6])
-    joint_q = [
-        [plant.GetJointByName(f"{leg}_{j}", model).position_start() for j in LEG_JOINTS]
-        for leg in LEG_NAMES
-    ]
+    joint_q = list(parts.q_index)
     com = np.asarray(com_xy, dtype=float)
     R = rotation_z(yaw)
     shift = np.zeros(2)  # torso origin minus CoM, in the heading frame [m]

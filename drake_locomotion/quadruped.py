@@ -26,14 +26,12 @@ foot placed on flat ground touches it without penetrating.
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
-from pydrake.math import RigidTransform
 from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -42,17 +40,27 @@ from pydrake.solvers import ChooseBestSolver, MakeSolver, MathematicalProgramRes
 
 from drake_locomotion.gait import DIAGONAL, POINT, SAME_SIDE
 from drake_locomotion.point_mass import rotate_xy
+from drake_locomotion.robots.catalog import BUILTIN
+from drake_locomotion.robots.description import (
+    BUILTIN_PACKAGE,
+    BUILTIN_URL,
+    LEG_NAMES,
+    RobotDescription,
+    builtin_leg_geometry,
+    builtin_models_dir,
+    load_description,
+    planar_leg_angles,
+    plant_description,
+)
 from drake_locomotion.scenario import Robot
 
-# Name of the ROS package that holds the robot models.
-PACKAGE_NAME = "drake_locomotion_models"
-# URL of the quadruped model.
-MODEL_URL = f"package://{PACKAGE_NAME}/quadruped.urdf"
-# Name of the model instance (the URDF's robot name).
+# Name of the ROS package that holds the built-in robot model.
+PACKAGE_NAME = BUILTIN_PACKAGE
+# URL of the built-in quadruped model.
+MODEL_URL = BUILTIN_URL
+# Name of the built-in model's instance (the URDF's robot name).
 MODEL_NAME = "quadruped"
-# Legs, in the order of every (…, 4, …) array of this module.
-LEG_NAMES = ("front_left", "front_right", "hind_left", "hind_right")
-# Joints of a leg, in their order along the leg; joint names are f"{leg}_{joint}".
+# Joints of a built-in leg, in their order along the leg; joint names are f"{leg}_{joint}".
 LEG_JOINTS = ("hip_aa", "hip_fe", "knee")
 FRONT_LEFT, FRONT_RIGHT, HIND_LEFT, HIND_RIGHT = range(4)
 
@@ -60,65 +68,64 @@ FRONT_LEFT, FRONT_RIGHT, HIND_LEFT, HIND_RIGHT = range(4)
 def models_dir() -> Path:
     """The folder holding package.xml and quadruped.urdf: the package data folder
     `drake_locomotion/models`, in a checkout and in an installed package alike."""
-    return Path(__file__).resolve().parent / "models"
+    return builtin_models_dir()
 
 
-def _read_model_constants() -> tuple[np.ndarray, float, float, float]:
-    """Hip offsets p_BH (4, 3) [m], upper and lower leg lengths [m], foot radius [m], as
-    written in the URDF."""
-    root = ET.parse(models_dir() / "quadruped.urdf").getroot()
-    joints = {j.get("name"): j for j in root.findall("joint")}
-
-    def xyz(joint_name: str) -> np.ndarray:
-        return np.array([float(v) for v in joints[joint_name].find("origin").get("xyz").split()])
-
-    hips = np.array([xyz(f"{leg}_hip_aa") for leg in LEG_NAMES])
-    upper = float(-xyz(f"{LEG_NAMES[0]}_knee")[2])
-    lower = float(-xyz(f"{LEG_NAMES[0]}_foot_fixed")[2])
-    links = {link.get("name"): link for link in root.findall("link")}
-    sphere = links[f"{LEG_NAMES[0]}_foot"].find("collision/geometry/sphere")
-    return hips, upper, lower, float(sphere.get("radius"))
-
-
-# Hip positions p_BH in the torso frame B, shape (4, 3), rows in LEG_NAMES order [m].
-HIP_OFFSETS, UPPER_LEG_LENGTH, LOWER_LEG_LENGTH, FOOT_RADIUS = _read_model_constants()
+# Hip positions p_BH in the torso frame B, shape (4, 3), rows in LEG_NAMES order [m];
+# upper and lower leg lengths, foot radius of the built-in model [m].
+HIP_OFFSETS, UPPER_LEG_LENGTH, LOWER_LEG_LENGTH, FOOT_RADIUS = builtin_leg_geometry()
 HIP_OFFSETS.setflags(write=False)
 
 
 def standing_joint_angles(hip_height: float) -> tuple[float, float]:
-    """(hip_fe, knee) [rad] that put a foot's contact point straight below its hip at
-    `hip_height` [m] (hip_aa = 0), on the knee-backward branch (knee < 0)."""
-    d = hip_height - FOOT_RADIUS  # hip to foot-sphere centre [m]
-    l1, l2 = UPPER_LEG_LENGTH, LOWER_LEG_LENGTH
-    cos_knee = (d**2 - l1**2 - l2**2) / (2 * l1 * l2)
-    if not -1.0 <= cos_knee <= 1.0:
-        raise ValueError(f"hip height {hip_height} m is out of the leg's reach")
-    knee = -float(np.arccos(cos_knee))
-    # Foot at angle (hip_fe + knee) below the thigh's line; straight down needs
-    # l1 sin(hip_fe) + l2 sin(hip_fe + knee) = 0.
-    hip_fe = float(np.arctan2(-l2 * np.sin(knee), l1 + l2 * np.cos(knee)))
-    return hip_fe, knee
+    """(hip_fe, knee) [rad] that put a built-in foot's contact point straight below its
+    hip at `hip_height` [m] (hip_aa = 0), on the knee-backward branch (knee < 0)."""
+    return planar_leg_angles(hip_height - FOOT_RADIUS, UPPER_LEG_LENGTH, LOWER_LEG_LENGTH)
 
 
-def add_quadruped(plant: MultibodyPlant, parser: Parser | None = None) -> ModelInstanceIndex:
-    """Registers the models package with `parser` (made on `plant` if None), loads the
-    quadruped (floating base), and sets its default posture: standing with the hips
-    0.54 m above flat ground at z = 0."""
-    if parser is None:
-        parser = Parser(plant)
-    package_map = parser.package_map()
-    if not package_map.Contains(PACKAGE_NAME):
-        package_map.AddPackageXml(str(models_dir() / "package.xml"))
-    (model,) = parser.AddModelsFromUrl(MODEL_URL)
-    hip_fe, knee = standing_joint_angles(0.54)
-    for leg in LEG_NAMES:
-        plant.GetJointByName(f"{leg}_hip_aa", model).set_default_angle(0.0)
-        plant.GetJointByName(f"{leg}_hip_fe", model).set_default_angle(hip_fe)
-        plant.GetJointByName(f"{leg}_knee", model).set_default_angle(knee)
-    plant.SetDefaultFloatingBaseBodyPose(
-        plant.GetBodyByName("torso", model), RigidTransform([0.0, 0.0, 0.54])
+def add_quadruped(
+    plant: MultibodyPlant,
+    parser: Parser | None = None,
+    description: RobotDescription | None = None,
+) -> ModelInstanceIndex:
+    """Loads the robot of `description` (default: the built-in model) with its packages
+    registered with `parser` (made on `plant` if None), floating base, default posture
+    standing on flat ground at z = 0 (the built-in model: hips 0.54 m high)."""
+    description = description or load_description(BUILTIN)
+    return description.add_to_plant(plant, parser)
+
+
+class RobotInPlant(NamedTuple):
+    """Where a RobotDescription's parts are in a finalized plant."""
+
+    description: RobotDescription
+    model: ModelInstanceIndex
+    # The floating base body (torso frame B).
+    base: object
+    # Bodies whose origins are the foot sphere centres, LEG_NAMES order.
+    feet: list
+    # Index in q of each leg's (hip_aa, hip_fe, knee), shape (4, 3).
+    q_index: np.ndarray
+    # Index in v of each leg's joints, shape (4, 3).
+    v_index: np.ndarray
+
+
+def robot_in_plant(
+    plant: MultibodyPlant, description: RobotDescription | None = None
+) -> RobotInPlant:
+    """The bodies and joint indices of `description` in `plant` (by default the robot the
+    plant holds, `plant_description`)."""
+    description = description or plant_description(plant)
+    model = plant.GetModelInstanceByName(description.model_name)
+    joints = [[plant.GetJointByName(n, model) for n in leg] for leg in description.leg_joints]
+    return RobotInPlant(
+        description=description,
+        model=model,
+        base=plant.GetBodyByName(description.base_body, model),
+        feet=[plant.GetBodyByName(name, model) for name in description.foot_bodies],
+        q_index=np.array([[j.position_start() for j in leg] for leg in joints]),
+        v_index=np.array([[j.velocity_start() for j in leg] for leg in joints]),
     )
-    return model
 
 
 @dataclass
@@ -229,42 +236,45 @@ class LegIk:
         plant: MultibodyPlant | None = None,
         *,
         tolerance: float = 0.01,
-        contact_offset: float = FOOT_RADIUS,
+        contact_offset: float | None = None,
         posture_weight: float = 1e-3,
+        description: RobotDescription | None = None,
     ):
-        """`plant`: a finalized plant holding only the quadruped with a floating torso
-        (one is built if None). `tolerance` [m]: a foot farther than this from its target
-        is reported unreachable. `contact_offset` [m]: height of the foot frame's origin
-        above the contact point. `posture_weight` [1/rad²]: weight of the posture cost."""
+        """`plant`: a finalized plant holding only the robot of `description` (default
+        the built-in model) with a floating base (one is built if None). `tolerance`
+        [m]: a foot farther than this from its target is reported unreachable.
+        `contact_offset` [m]: height of the foot frame's origin above the contact point
+        (default the foot radius). `posture_weight` [1/rad²]: weight of the posture
+        cost, which pulls toward the description's standing posture."""
+        if description is None:
+            description = load_description(BUILTIN) if plant is None else plant_description(plant)
         if plant is None:
             plant = MultibodyPlant(time_step=0.0)
-            add_quadruped(plant)
+            add_quadruped(plant, description=description)
             plant.Finalize()
         self._plant = plant
+        self._description = description
         self._tolerance = float(tolerance)
-        self._contact_offset = float(contact_offset)
-        model = plant.GetModelInstanceByName(MODEL_NAME)
-        torso = plant.GetBodyByName("torso", model)
-        if not torso.is_floating_base_body():
-            raise ValueError("the quadruped's torso must be a floating base")
-        self._torso_start = torso.floating_positions_start()
-        self._foot_frames = [plant.GetFrameByName(f"{leg}_foot", model) for leg in LEG_NAMES]
-        # Position index of each leg's joints, shape (4, 3), in LEG_JOINTS order.
-        self._joint_index = np.array(
-            [
-                [plant.GetJointByName(f"{leg}_{j}", model).position_start() for j in LEG_JOINTS]
-                for leg in LEG_NAMES
-            ]
+        self._contact_offset = float(
+            description.foot_radius if contact_offset is None else contact_offset
         )
+        parts = robot_in_plant(plant, description)
+        torso = parts.base
+        if not torso.is_floating_base_body():
+            raise ValueError("the robot's base must be a floating base")
+        self._torso_start = torso.floating_positions_start()
+        self._foot_frames = [body.body_frame() for body in parts.feet]
+        # Position index of each leg's joints, shape (4, 3), (hip_aa, hip_fe, knee).
+        self._joint_index = parts.q_index
         self._fk_context = plant.CreateDefaultContext()
 
         self._ik = InverseKinematics(plant, with_joint_limits=True)
         prog = self._ik.get_mutable_prog()
         q = self._ik.q()
         self._q_nominal = plant.GetDefaultPositions()
-        hip_fe, knee = standing_joint_angles(0.54)
-        self._q_nominal[self._joint_index] = [0.0, hip_fe, knee]
-        torso_q = self._torso_q(np.array([0.0, 0.0, 0.54]), 0.0)
+        self._q_nominal[self._joint_index] = np.asarray(description.standing_joints)
+        height = description.standing_base_height
+        torso_q = self._torso_q(np.array([0.0, 0.0, height]), 0.0)
         # The torso's position is pinned; its orientation is pulled to level at the
         # step's yaw by a cost, so it stays level unless a foot is out of reach
         # otherwise (a pair of feet straddling a step edge pitches the torso).
@@ -295,6 +305,10 @@ class LegIk:
         return self._plant
 
     @property
+    def description(self) -> RobotDescription:
+        return self._description
+
+    @property
     def tolerance(self) -> float:
         """Foot error above which a target counts as unreachable [m]."""
         return self._tolerance
@@ -306,7 +320,7 @@ class LegIk:
 
     @property
     def nominal_positions(self) -> np.ndarray:
-        """Standing posture q (hips 0.54 m above the feet), shape (nq,)."""
+        """Standing posture q (the description's), shape (nq,)."""
         return self._q_nominal.copy()
 
     def reset(self) -> None:
@@ -395,6 +409,8 @@ __all__ = [
     "UPPER_LEG_LENGTH",
     "FootTrajectories",
     "LegIk",
+    "RobotInPlant",
+    "robot_in_plant",
     "add_quadruped",
     "models_dir",
     "StepLayout",

@@ -28,6 +28,7 @@ from drake_locomotion.planning.solver_options import (
     check_number,
     normalize_solver_options,
 )
+from drake_locomotion.robots.catalog import BUILTIN, ROBOT_MODELS
 
 SOLVER_NAMES = ("sqp", "snopt", "ipopt")
 GAIT_KINDS = ("walking_trot", "flying_trot", "pace", "biped")
@@ -45,7 +46,16 @@ class ScenarioError(Exception):
 
 @dataclass
 class Robot:
-    """The point-mass robot: mass, leg and step reach, CoP box (paper Sec. 2-3)."""
+    """The point-mass robot: mass, leg and step reach, CoP box (paper Sec. 2-3).
+
+    With `model` a real robot, every field below it that the scenario leaves unset is
+    derived from the model's kinematics when the scenario is loaded (robots/derive.py);
+    the defaults written here are the built-in model's."""
+
+    # The robot: builtin (the light hand-made model, models/quadruped.urdf) or one of
+    # go1, a1, anymal_c, hyq, solo12 from the example-robot-data package (the extra
+    # drake_locomotion[robots]).
+    model: str = "builtin"
 
     # Total mass m of the robot [kg].
     mass: float = 40.0
@@ -759,7 +769,7 @@ def load_scenario(
             _check_node(data, Scenario, "")
         except ScenarioError as e:
             raise ScenarioError(f"{source}: {e}") from None
-    merged = _merge(node, override)
+    merged = _with_derived_robot(_merge(node, override), where)
     try:
         scenario = yaml_load_typed(
             schema=Scenario, data=yaml.safe_dump(merged), allow_schema_with_no_yaml=True
@@ -779,6 +789,36 @@ def load_scenario(
     except ScenarioError as e:
         raise ScenarioError(f"{where}: {e}") from None
     return scenario
+
+
+def _with_derived_robot(merged: dict, where: str) -> dict:
+    """`merged` with the robot fields it leaves unset derived from a real `robot.model`
+    (`robots.derive.derive_robot`); unchanged for the built-in model."""
+    robot = merged.get("robot") or {}
+    model = robot.get("model", BUILTIN)
+    if model == BUILTIN or not isinstance(model, str):
+        return merged
+    try:
+        _require_one_of(model, ROBOT_MODELS, "robot.model", "robot model")
+    except ScenarioError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+    # Imported here: the derivation parses the model and runs the IK (pydrake multibody),
+    # needed only for a real robot.
+    from drake_locomotion.robots.derive import derive_robot  # noqa: PLC0415
+    from drake_locomotion.robots.description import (  # noqa: PLC0415
+        INSTALL_HINT,
+        RobotUnavailable,
+        example_robot_data_share,
+    )
+
+    try:
+        example_robot_data_share()
+        derived = derive_robot(model)
+    except RobotUnavailable:
+        raise ScenarioError(
+            f"{where}: robot.model: '{model}' needs the example-robot-data models: {INSTALL_HINT}"
+        ) from None
+    return {**merged, "robot": {**derived.fields, **robot}}
 
 
 def _option_path(where: str, name: str) -> str:
@@ -852,6 +892,7 @@ def validate_scenario(s: Scenario) -> None:
     ScenarioError naming the field."""
     _check_node(dataclasses.asdict(s), Scenario, "")
     r = s.robot
+    _require_one_of(r.model, ROBOT_MODELS, "robot.model", "robot model")
     _require(r.mass > 0, f"robot.mass: must be positive, got {r.mass}")
     _require(
         0 < r.leg_length_min < r.leg_length_max,

@@ -38,7 +38,7 @@ from drake_locomotion.diagrams.reactive_planner import ClosedLoop
 from drake_locomotion.planning.check import smallest_obstacle_clearance
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.quadruped import FOOT_RADIUS, LEG_NAMES
+from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.run_result import RunResult, push_sign
 from drake_locomotion.scenario import Scenario
@@ -198,8 +198,10 @@ class _MultibodyWatch:
         self.plant_context = loop.plant.GetMyContextFromRoot(context)
         self.controller = loop.controller
         self.controller_context = loop.controller.GetMyContextFromRoot(context)
-        self.torso = self.plant.GetBodyByName("torso", loop.model)
-        self.feet = [self.plant.GetBodyByName(f"{leg}_foot", loop.model) for leg in LEG_NAMES]
+        parts = robot_in_plant(self.plant)
+        self.torso = parts.base
+        self.feet = parts.feet
+        foot_radius = parts.description.foot_radius
         self.offset = loop.estimator.com_height_offset
         self.limits = loop.controller.effort_limits
         self.joint_names = [
@@ -212,7 +214,7 @@ class _MultibodyWatch:
         self.max_tilt = np.radians(FALL_TILT_DEG)
         self.has_obstacles = bool(scenario.obstacles)
         self.obstacles = [
-            (ob.kind, float(ob.center[0]), float(ob.center[1]), float(ob.radius) + FOOT_RADIUS)
+            (ob.kind, float(ob.center[0]), float(ob.center[1]), float(ob.radius) + foot_radius)
             for ob in scenario.obstacles
         ]
         self.target = np.asarray(scenario.task.target, dtype=float)

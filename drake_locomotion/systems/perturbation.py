@@ -22,7 +22,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce, MultibodyPlant
 from pydrake.systems.framework import LeafSystem
 
-from drake_locomotion.quadruped import MODEL_NAME
+from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.scenario import Push
 
 
@@ -119,8 +119,8 @@ class MultibodyPerturbation(LeafSystem):
 
     def __init__(self, plant: MultibodyPlant):
         super().__init__()
-        model = plant.GetModelInstanceByName(MODEL_NAME)
-        torso = plant.GetBodyByName("torso", model)
+        parts = robot_in_plant(plant)
+        model, torso = parts.model, parts.base
         context = plant.CreateDefaultContext()
         self._mass = float(plant.CalcTotalMass(context, [model]))
         X_WB = plant.EvalBodyPoseInWorld(context, torso)

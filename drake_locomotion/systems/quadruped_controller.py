@@ -19,13 +19,7 @@ from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY, rotation_z
-from drake_locomotion.quadruped import (
-    FOOT_RADIUS,
-    LEG_JOINTS,
-    LEG_NAMES,
-    MODEL_NAME,
-    swing_point,
-)
+from drake_locomotion.quadruped import robot_in_plant, swing_point
 from drake_locomotion.reactive.mpc import MpcSolution
 from drake_locomotion.scenario import Obstacle, Robot
 from drake_locomotion.terrain import TerrainModel
@@ -171,31 +165,29 @@ class QuadrupedController(LeafSystem):
         self._robot = robot
         self._mu = float(robot.friction_coefficient)
         self._swing_height = float(swing_height)
+        # The robot: its base, feet and leg joints, and its foot sphere radius [m].
+        parts = robot_in_plant(plant)
+        self._foot_radius = foot_radius = parts.description.foot_radius
         # Vertical cylinders a swing foot goes around, grown by the foot radius and the
         # margin.
         margin = self._gains.swing_obstacle_margin
         self._pillars = [
-            Pillar(float(ob.center[0]), float(ob.center[1]), ob.radius + FOOT_RADIUS + margin)
+            Pillar(float(ob.center[0]), float(ob.center[1]), ob.radius + foot_radius + margin)
             for ob in obstacles
             if ob.kind == "vertical"
         ]
-        model = plant.GetModelInstanceByName(MODEL_NAME)
+        model = parts.model
         self._mass = float(plant.CalcTotalMass(self._context, [model]))
         self._nq = plant.num_positions()
         self._nv = plant.num_velocities()
-        torso = plant.GetBodyByName("torso", model)
+        torso = parts.base
         self._q_torso = torso.floating_positions_start()
         self._v_torso = torso.floating_velocities_start_in_v()
         self._world = plant.world_frame()
-        self._foot_frames = [plant.GetFrameByName(f"{leg}_foot", model) for leg in LEG_NAMES]
-        self._foot_bodies = [plant.GetBodyByName(f"{leg}_foot", model) for leg in LEG_NAMES]
+        self._foot_frames = [body.body_frame() for body in parts.feet]
+        self._foot_bodies = list(parts.feet)
         # Velocity index of each leg's joints, (4, 3).
-        self._leg_v = np.array(
-            [
-                [plant.GetJointByName(f"{leg}_{j}", model).velocity_start() for j in LEG_JOINTS]
-                for leg in LEG_NAMES
-            ]
-        )
+        self._leg_v = parts.v_index
         # Actuator k drives velocity index _u_v[k]; effort limits per actuator [N·m].
         B = plant.MakeActuationMatrix()
         self._u_v = np.argmax(B, axis=0)
@@ -364,7 +356,7 @@ class QuadrupedController(LeafSystem):
                 normals = self._up[: len(legs)]
             else:
                 normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
-            p_contact = p_feet[legs] - FOOT_RADIUS * normals
+            p_contact = p_feet[legs] - self._foot_radius * normals
             f, f_legs = split_net_force(
                 f,
                 M,
@@ -391,7 +383,7 @@ class QuadrupedController(LeafSystem):
                         fi[0] * n[1] - fi[1] * n[0],
                     ]
                 )  # [n]×ᵀ f = f × n
-                tau -= FOOT_RADIUS * (self._J_w[rows].T @ n_cross_T_f)
+                tau -= self._foot_radius * (self._J_w[rows].T @ n_cross_T_f)
 
         if swing:
             shift = self._zero3
@@ -408,7 +400,7 @@ class QuadrupedController(LeafSystem):
                 if was_stance[leg] != 0.0:  # lift-off
                     liftoff_time[leg] = t
                     liftoff_position[leg] = p_feet[leg]
-                    liftoff_position[leg, 2] -= FOOT_RADIUS
+                    liftoff_position[leg, 2] -= self._foot_radius
                 p_d, v_d_foot = self._swing_target(
                     info, k, leg, t, liftoff_time[leg], liftoff_position[leg], shift
                 )
@@ -455,7 +447,7 @@ class QuadrupedController(LeafSystem):
         """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
         swing that left contact point p0 at time t0."""
         if info is None:
-            return p0 + (0.0, 0.0, FOOT_RADIUS), np.zeros(3)
+            return p0 + (0.0, 0.0, self._foot_radius), np.zeros(3)
         kn = info.next_stance[k, leg]
         if kn >= 0:
             p1 = info.foot[kn, leg] + shift
@@ -476,7 +468,7 @@ class QuadrupedController(LeafSystem):
         duration = max(t1 - t0, 1e-3)
         s = min(max((t - t0) / duration, 0.0), 1.0)
         p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
-        p[2] += FOOT_RADIUS
+        p[2] += self._foot_radius
         # Feed-forward velocity of the arc (its terrain clamp ignored).
         v = np.zeros(3)
         if s < 1.0:

@@ -19,6 +19,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_locomotion.quadruped import LegIk, step_layout, swing_point
 from drake_locomotion.reactive.mpc import StepClock
+from drake_locomotion.robots.description import load_description
 from drake_locomotion.scenario import Robot
 from drake_locomotion.terrain import TerrainModel
 
@@ -81,7 +82,7 @@ class RobotPoser(LeafSystem):
         super().__init__()
         self._robot, self._terrain = robot, terrain
         self._swing_height, self._dt = float(swing_height), float(dt)
-        self._ik = ik or LegIk()
+        self._ik = ik or LegIk(description=load_description(robot.model))
         self.com_state_input = self.DeclareVectorInputPort(name="com_state", size=6)
         self.mpc_solution_input = self.DeclareAbstractInputPort(
             name="mpc_solution", model_value=AbstractValue.Make(None)

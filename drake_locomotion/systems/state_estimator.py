@@ -8,7 +8,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_locomotion.multibody_world import resolve_com_height_offset
-from drake_locomotion.quadruped import MODEL_NAME
+from drake_locomotion.quadruped import robot_in_plant
 
 
 class StateEstimator(LeafSystem):
@@ -27,7 +27,7 @@ class StateEstimator(LeafSystem):
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self._offset = resolve_com_height_offset(plant, com_height_offset)
-        self._torso = plant.GetBodyByName("torso", plant.GetModelInstanceByName(MODEL_NAME))
+        self._torso = robot_in_plant(plant).base
         n = plant.num_positions() + plant.num_velocities()
         self.plant_state_input = self.DeclareVectorInputPort(name="plant_state", size=n)
         self.com_state_output = self.DeclareVectorOutputPort(

@@ -29,6 +29,7 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.quadruped import LegIk, add_quadruped
+from drake_locomotion.robots.description import load_description
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.systems.robot_poser import RobotPoser
 from drake_locomotion.terrain import TerrainModel
@@ -180,7 +181,7 @@ def add_robot_view(
     scene_graph = builder.AddNamedSystem("robot_view_scene_graph", SceneGraph())
     plant = MultibodyPlant(0.0)
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_quadruped(plant)
+    add_quadruped(plant, description=load_description(scenario.robot.model))
     plant.Finalize()
     poser = builder.AddNamedSystem(
         "robot_poser",

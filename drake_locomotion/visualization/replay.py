@@ -13,6 +13,7 @@ from pathlib import Path
 from pydrake.geometry import Meshcat
 
 from drake_locomotion.planning.plan import Plan
+from drake_locomotion.robots.description import load_description
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.visualization.figures import plot_plan
 from drake_locomotion.visualization.live import ROBOT_MODEL_PREFIX
@@ -47,7 +48,11 @@ def show_plan(meshcat: Meshcat, plan: Plan, scenario: Scenario, with_robot: bool
         animate_point_mass(meshcat, plan, prefix=POINT_MASS_PREFIX, com_radius=0.05)
         return {}
     motion = robot_motion_from_plan(plan, scenario)
-    replay = RobotReplay(meshcat, frames_per_second=1.0 / plan.dt)
+    replay = RobotReplay(
+        meshcat,
+        frames_per_second=1.0 / plan.dt,
+        description=load_description(scenario.robot.model),
+    )
     # Meshcat holds one animation: the point mass's frames join the robot's recording.
     anim = replay.record(motion.times, motion.q, publish=False)
     animate_point_mass(

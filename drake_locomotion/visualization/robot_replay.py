@@ -25,6 +25,7 @@ from pydrake.systems.framework import DiagramBuilder
 from drake_locomotion.foot_placement import feet_from_plan
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.quadruped import LegIk, add_quadruped, step_layout
+from drake_locomotion.robots.description import RobotDescription, load_description
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 from drake_locomotion.visualization.live import ROBOT_MODEL_PREFIX
@@ -92,13 +93,14 @@ def robot_motion_from_plan(plan: Plan, scenario: Scenario, ik: LegIk | None = No
     """The quadruped following `plan`: feet from `feet_from_plan` (swing height
     `scenario.simulation.swing_height`, terrain of `scenario.terrain`), joints from
     `LegIk.solve_trajectory` (a new `LegIk` when `ik` is None; a given one is reset to the
-    standing posture first), and the figures of `RobotMotion`."""
+    standing posture first; `scenario.robot.model`'s robot), and the figures of
+    `RobotMotion`."""
     terrain = TerrainModel(scenario.terrain)
     trajectories = feet_from_plan(
         plan, scenario.robot, scenario.simulation.swing_height, terrain.height
     )
     if ik is None:
-        ik = LegIk()
+        ik = LegIk(description=load_description(scenario.robot.model))
     ik.reset()
     start = time.perf_counter()
     q, errors, unreachable = ik.solve_trajectory(trajectories)
@@ -155,10 +157,16 @@ class RobotReplay:
     The Diagram (MultibodyPlant with time_step 0, used only for kinematics; SceneGraph;
     MeshcatVisualizer) is built once, in the constructor. The visualizer's publish period
     is 1 / `frames_per_second`, which is also the frame rate of its recordings [1/s].
+    `description`: the robot (default the built-in model), drawn with its visual meshes.
     """
 
     def __init__(
-        self, meshcat: Meshcat, *, frames_per_second: float = 20.0, prefix: str = ROBOT_MODEL_PREFIX
+        self,
+        meshcat: Meshcat,
+        *,
+        frames_per_second: float = 20.0,
+        prefix: str = ROBOT_MODEL_PREFIX,
+        description: RobotDescription | None = None,
     ):
         if frames_per_second <= 0:
             raise ValueError(f"frames_per_second must be positive, got {frames_per_second}")
@@ -166,7 +174,7 @@ class RobotReplay:
         self._fps = float(frames_per_second)
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-        add_quadruped(plant)
+        add_quadruped(plant, description=description)
         plant.Finalize()
         params = MeshcatVisualizerParams()
         params.prefix = prefix
