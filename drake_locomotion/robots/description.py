@@ -4,8 +4,8 @@ base, its legs (three joints each) and its feet in the parsed plant.
 `load_description(model)` gives the `RobotDescription` of `robot.model`: the built-in
 URDF (drake_locomotion/models/quadruped.urdf) or a quadruped of `example-robot-data`.
 
-Loading a real robot, its URDF is parsed by Drake as it is, with four changes made to
-the text first (each named in `RobotDescription.notes`):
+Loading a real robot, its URDF is parsed by Drake as it is, with these changes made to
+the text first (the first three named in `RobotDescription.notes`):
 
 1. Collision geometry: every `<collision>` of the model is dropped and each foot gets one
    sphere, on a massless link `<foot link>_contact` welded to the foot link at the
@@ -14,11 +14,14 @@ the text first (each named in `RobotDescription.notes`):
    collision meshes are `.stl`, which Drake's convex hull refuses (it takes .obj, .vtk,
    .gltf), so its foot sphere is fitted to the foot's STL: centred on the mesh's bounding
    box, radius half the box's extent along the leg's swing direction (x).
-2. Visual geometry is kept (Meshcat draws .dae and .stl meshes: the live viewer and the
-   HTML replay show the robot's own meshes).
+2. Visual geometry is kept: the live viewer and the HTML replay show the robot's own
+   meshes. Drake's Meshcat draws .obj, .gltf and .dae meshes but not .stl, so solo12's
+   .stl visuals are converted once to .obj (same vertices and triangles) in a cache
+   folder (`mesh_cache_dir()`) and the URDF points at the copies.
 3. Actuators: a model with no `<transmission>` (a1, anymal_c, solo12) gets one actuator
    per leg joint after parsing, its effort limit the joint's `<limit effort>` [N·m].
-4. The package URIs `package://example-robot-data/...` resolve through the package map:
+4. A material name defined twice with different colours is renamed (Drake refuses it).
+5. The package URIs `package://example-robot-data/...` resolve through the package map:
    the name `example-robot-data` is mapped to the wheel's share/example-robot-data.
 
 The standing posture of a real robot is its SRDF's group_state "standing" (the joints;
@@ -29,7 +32,9 @@ lowest foot on z = 0.
 from __future__ import annotations
 
 import functools
+import os
 import struct
+import tempfile
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -273,6 +278,29 @@ def _foot_sphere(link, share: Path) -> tuple[np.ndarray, float, str]:
     raise ValueError(f"foot link '{link.get('name')}' has no collision sphere or mesh")
 
 
+def mesh_cache_dir() -> Path:
+    """Where the .obj copies of .stl visual meshes are written:
+    $XDG_CACHE_HOME/drake_locomotion/meshes (default ~/.cache/...)."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "drake_locomotion" / "meshes"
+
+
+def _obj_copy_of_stl(stl: Path, relative: str) -> Path:
+    """An .obj file holding the triangles of `stl`, written once (atomically) under
+    `mesh_cache_dir()`; returns its path."""
+    target = mesh_cache_dir() / Path(relative).with_suffix(".obj")
+    if target.is_file() and target.stat().st_mtime >= stl.stat().st_mtime:
+        return target
+    vertices = _read_stl_vertices(stl)
+    lines = [f"v {x:.7g} {y:.7g} {z:.7g}" for x, y, z in vertices]
+    lines += [f"f {3 * k + 1} {3 * k + 2} {3 * k + 3}" for k in range(len(vertices) // 3)]
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=target.parent, suffix=".tmp", delete=False) as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(f.name, target)
+    return target
+
+
 def _srdf_standing(path: Path) -> dict[str, float]:
     root = ET.parse(path).getroot()
     for state in root.findall("group_state"):
@@ -315,6 +343,30 @@ def _real_description(model: str, share: Path) -> RobotDescription:
         ET.SubElement(joint, "parent", link=name)
         ET.SubElement(joint, "child", link=contact)
         ET.SubElement(joint, "origin", xyz=" ".join(f"{v:.6g}" for v in centre), rpy="0 0 0")
+    # 2. Visual .stl meshes (which Drake's Meshcat does not draw) as .obj copies.
+    prefix = f"package://{EXAMPLE_ROBOT_DATA}/"
+    converted = 0
+    for mesh in root.iter("mesh"):
+        uri = mesh.get("filename", "")
+        if uri.lower().endswith(".stl") and uri.startswith(prefix):
+            relative = uri[len(prefix) :]
+            mesh.set("filename", _obj_copy_of_stl(share / relative, relative).as_uri())
+            converted += 1
+    if converted:
+        notes.append(
+            f"visual: {converted} .stl meshes drawn from .obj copies (Meshcat draws no .stl)"
+        )
+    # A material name defined twice with two colours (hyq's "black") is refused by
+    # Drake's parser once the plant has a SceneGraph: the second one gets its own name.
+    defined: dict[str, str] = {}
+    for material in root.iter("material"):
+        name = material.get("name")
+        if name is None or len(material) == 0:
+            continue
+        content = ET.tostring(material, encoding="unicode").strip()
+        if defined.setdefault(name, content) != content:
+            material.set("name", f"{name}_{len(defined)}")
+            defined[material.get("name")] = content
     how = sorted({s[2] for s in spheres})
     radius = min(s[1] for s in spheres)
     notes.append(
