@@ -4,6 +4,7 @@ is `control.force_distribution`, the swing's way around pillars `control.swing`)
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -19,8 +20,9 @@ from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY, rotation_z
-from drake_locomotion.quadruped import robot_in_plant, swing_point
+from drake_locomotion.quadruped import add_quadruped, robot_in_plant, swing_point
 from drake_locomotion.reactive.mpc import MpcSolution
+from drake_locomotion.robots.catalog import BUILTIN
 from drake_locomotion.scenario import Obstacle, Robot
 from drake_locomotion.terrain import TerrainModel
 
@@ -153,10 +155,11 @@ class QuadrupedController(LeafSystem):
         """`plant`: the finalized plant of `multibody_world.add_multibody_quadruped`;
         `robot`, `terrain` (the run's TerrainModel), `obstacles`: the scenario's;
         `swing_height`: `simulation.swing_height` [m]; `period` [s]: the update period,
-        by default the plant's time step."""
+        by default the plant's time step; `gains`: by default `gains_for_plant(plant)`
+        (the built-in model's ControllerGains scaled to the plant's robot)."""
         super().__init__()
         self._plant = plant
-        self._gains = gains or ControllerGains()
+        self._gains = gains or gains_for_plant(plant)
         self._offset = resolve_com_height_offset(plant, com_height_offset)
         self._context = plant.CreateDefaultContext()
         self._terrain = terrain
@@ -483,3 +486,116 @@ class QuadrupedController(LeafSystem):
                 p[:2] += bump * np.sin(np.pi * s) * n
                 v[:2] += bump * np.pi * np.cos(np.pi * s) / duration * n
         return p, v
+
+
+# ----------------------------------------------------------------------------------
+# Gains for a robot of another size.
+
+
+@dataclass(frozen=True)
+class RobotScale:
+    """What the gains are scaled by: a robot's total mass m [kg], the composite
+    rotational inertia of the whole robot about its CoM in the standing posture,
+    diagonal in the base frame (I_xx, I_yy, I_zz) [kg·m²], the mass of one leg [kg] and
+    the leg reach R (the standing base height, `RobotDescription.standing_base_height`,
+    the built-in model's 0.54 m) [m]."""
+
+    mass: float
+    inertia: tuple
+    leg_mass: float
+    reach: float
+
+
+def robot_scale(plant: MultibodyPlant) -> RobotScale:
+    """The RobotScale of the robot in `plant`, in its default (standing) posture."""
+    parts = robot_in_plant(plant)
+    context = plant.CreateDefaultContext()
+    mass = float(plant.CalcTotalMass(context, [parts.model]))
+    c = plant.CalcCenterOfMassPositionInWorld(context, [parts.model])
+    R_WB = plant.EvalBodyPoseInWorld(context, parts.base).rotation().matrix()
+    inertia = np.zeros((3, 3))
+    for index in plant.GetBodyIndices(parts.model):
+        body = plant.get_body(index)
+        M_BBo_B = body.CalcSpatialInertiaInBodyFrame(context)
+        X_WB = plant.EvalBodyPoseInWorld(context, body)
+        M_W = M_BBo_B.ReExpress(X_WB.rotation()).Shift(c - X_WB.translation())
+        inertia += M_W.CalcRotationalInertia().CopyToFullMatrix3()
+    inertia = R_WB.T @ inertia @ R_WB
+    base_mass = float(parts.base.default_mass())
+    # Bodies welded to the base (rotors, sensors) count with it, not with the legs.
+    legs = [plant.GetBodyByName(n, parts.model) for n in parts.description.foot_bodies]
+    leg_bodies = set()
+    for foot in legs:
+        body = foot
+        while body.index() != parts.base.index():
+            leg_bodies.add(body.index())
+            body = plant.GetJointByName(_inboard_joint_name(plant, body), parts.model).parent_body()
+    leg_mass = sum(plant.get_body(i).default_mass() for i in leg_bodies) / 4.0
+    del base_mass
+    return RobotScale(
+        mass=mass,
+        inertia=tuple(float(v) for v in np.diag(inertia)),
+        leg_mass=float(leg_mass),
+        reach=float(parts.description.standing_base_height),
+    )
+
+
+def _inboard_joint_name(plant: MultibodyPlant, body) -> str:
+    for index in plant.GetJointIndices(body.model_instance()):
+        joint = plant.get_joint(index)
+        if joint.child_body().index() == body.index():
+            return joint.name()
+    raise ValueError(f"body '{body.name()}' has no inboard joint")
+
+
+def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> ControllerGains:
+    """`gains` (tuned for the robot `ref`) carried over to `robot` by dynamic similarity:
+    time scales with sqrt(R/g), so a frequency ω with f = sqrt(R_ref / R); stiffnesses
+    and dampings carry the mass or inertia they act on:
+
+        com_kp ∝ f², com_kd ∝ f, momentum_kd ∝ f            (per unit mass)
+        attitude_kp_i ∝ I_ii f², attitude_kd_i ∝ I_ii f     (whole-robot inertia)
+        swing_kp ∝ m_leg f², swing_kd ∝ m_leg f, swing_joint_damping ∝ m_leg R² f
+        foothold_kv ∝ 1/f; foothold_max_shift, swing margins ∝ R; regularization ∝ R²
+        min_normal_force ∝ m
+
+    (foothold_kp and friction_margin are dimensionless and stay)."""
+    f = float(np.sqrt(ref.reach / robot.reach))
+    length = robot.reach / ref.reach
+    leg = robot.leg_mass / ref.leg_mass
+    inertia = np.asarray(robot.inertia) / np.asarray(ref.inertia)
+    return ControllerGains(
+        com_kp=tuple(float(v) * f * f for v in gains.com_kp),
+        com_kd=tuple(float(v) * f for v in gains.com_kd),
+        attitude_kp=tuple(float(v * r) * f * f for v, r in zip(gains.attitude_kp, inertia)),
+        attitude_kd=tuple(float(v * r) * f for v, r in zip(gains.attitude_kd, inertia)),
+        momentum_kd=gains.momentum_kd * f,
+        swing_kp=gains.swing_kp * leg * f * f,
+        swing_kd=gains.swing_kd * leg * f,
+        swing_joint_damping=gains.swing_joint_damping * leg * length**2 * f,
+        foothold_kp=gains.foothold_kp,
+        foothold_kv=gains.foothold_kv / f,
+        foothold_max_shift=gains.foothold_max_shift * length,
+        swing_obstacle_margin=gains.swing_obstacle_margin * length,
+        swing_max_detour=gains.swing_max_detour * length,
+        min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
+        friction_margin=gains.friction_margin,
+        force_regularization=gains.force_regularization * length**2,
+    )
+
+
+def gains_for_plant(plant: MultibodyPlant) -> ControllerGains:
+    """ControllerGains for the robot in `plant`: the defaults (tuned on the built-in
+    model) as they are for the built-in model, `scaled_gains` from it for another."""
+    description = robot_in_plant(plant).description
+    if description.model == BUILTIN:
+        return ControllerGains()
+    return scaled_gains(ControllerGains(), _builtin_scale(), robot_scale(plant))
+
+
+@functools.lru_cache(maxsize=1)
+def _builtin_scale() -> RobotScale:
+    plant = MultibodyPlant(time_step=0.0)
+    add_quadruped(plant)
+    plant.Finalize()
+    return robot_scale(plant)
