@@ -13,15 +13,16 @@ vector r = c - p^f is the base-to-ground distance under a hip. From the model:
   whole-body IK (`quadruped.LegIk`, joint limits included, pulled toward the SRDF's
   standing posture) still puts all four contact points at (±L, ±W) within 1 mm; found
   by bisection [m]. For the built-in model R = 0.6225 m (legs straight).
-- heights, as fractions of R, the built-in model's hand-set values divided by its R:
-  nominal_com_height 0.87 R (0.54 m built in), leg_length_max and com_height_max 0.96 R
-  (0.60 m), leg_length_min 0.72 R (0.45 m), com_height_min 0.64 R (0.40 m); the IK
-  reaching the lower bound is checked (it raises otherwise).
-- the horizontal reach at the nominal height, x_r = sqrt(leg_length_max² -
-  nominal_com_height²) (0.26 m built in), sets the boxes: step_forward [-0.58, 1.35] x_r,
-  step_lateral ±0.38 x_r, cop_forward ±0.19 x_r, cop_lateral ±0.115 x_r (the built-in
-  model's [-0.15, 0.35], ±0.10, ±0.05, ±0.03 m).
+- nominal_com_height h: the base height of the robot's own standing posture (its SRDF
+  group_state "standing", `RobotDescription.standing_base_height`; 0.54 m built in).
+- leg_length_max and com_height_max: 0.964 R (0.60 m built in); leg_length_min
+  0.833 h (0.45 m) and com_height_min 0.741 h (0.40 m); the IK reaching the lower leg
+  bound is checked (it raises otherwise).
+- the boxes as fractions of R, the built-in model's hand-set values over its R:
+  step_forward [-0.241, 0.562] R ([-0.15, 0.35] m built in), step_lateral ±0.161 R
+  (±0.10 m), cop_forward ±0.080 R (±0.05 m), cop_lateral ±0.048 R (±0.03 m).
 
+So the built-in model's derived parameters are its hand-set defaults.
 The other Robot fields (friction, speed and acceleration bounds) keep their defaults.
 A field the scenario sets is never replaced (scenario.load_scenario).
 """
@@ -37,16 +38,18 @@ from pydrake.multibody.plant import MultibodyPlant
 from drake_locomotion.quadruped import LegIk, add_quadruped, robot_in_plant
 from drake_locomotion.robots.description import load_description
 
-# Heights as fractions of the reach R (the built-in model's values over its R, 0.6225 m).
-NOMINAL_HEIGHT_RATIO = 0.87
-LEG_MAX_RATIO = 0.96
-LEG_MIN_RATIO = 0.72
-COM_MIN_RATIO = 0.64
-# Boxes as multiples of the horizontal reach x_r at the nominal height.
-STEP_FORWARD_RATIOS = (-0.58, 1.35)
-STEP_LATERAL_RATIO = 0.38
-COP_FORWARD_RATIO = 0.19
-COP_LATERAL_RATIO = 0.115
+# The built-in model's leg reach R [m] (legs straight: 0.30 + 0.30 m and the foot
+# sphere's 0.025 m); its hand-set parameters over R or over its nominal height 0.54 m
+# give the ratios below.
+BUILTIN_REACH = 0.6225
+BUILTIN_NOMINAL = 0.54
+LEG_MAX_RATIO = 0.60 / BUILTIN_REACH
+LEG_MIN_RATIO = 0.45 / BUILTIN_NOMINAL
+COM_MIN_RATIO = 0.40 / BUILTIN_NOMINAL
+STEP_FORWARD_RATIOS = (-0.15 / BUILTIN_REACH, 0.35 / BUILTIN_REACH)
+STEP_LATERAL_RATIO = 0.10 / BUILTIN_REACH
+COP_FORWARD_RATIO = 0.05 / BUILTIN_REACH
+COP_LATERAL_RATIO = 0.03 / BUILTIN_REACH
 # Foot error below which a height counts as reached in the bisection [m].
 REACH_TOLERANCE = 1e-3
 
@@ -58,7 +61,8 @@ class DerivedRobot:
     model: str
     # The Robot fields derived, name -> value (units of scenario.Robot).
     fields: dict
-    # The reach R [m] and horizontal reach x_r at the nominal height [m].
+    # The reach R [m] and the horizontal reach x_r = sqrt(leg_length_max² - h²) at the
+    # nominal height h [m].
     reach: float
     horizontal_reach: float
 
@@ -107,9 +111,11 @@ def derive_robot(model: str) -> DerivedRobot:
         else:
             hi = mid
     reach = lo
-    nominal = NOMINAL_HEIGHT_RATIO * reach
+    nominal = float(description.standing_base_height)
     leg_max = LEG_MAX_RATIO * reach
-    leg_min = LEG_MIN_RATIO * reach
+    leg_min = LEG_MIN_RATIO * nominal
+    if not leg_min < nominal < leg_max:
+        raise ValueError(f"{model}: standing height {nominal:.3f} m outside the leg's reach")
     if _feet_at(ik, leg_min, L, W)[1] > REACH_TOLERANCE:
         raise ValueError(f"{model}: the IK cannot reach the lower leg bound {leg_min:.3f} m")
     x_r = float(np.sqrt(leg_max**2 - nominal**2))
@@ -118,18 +124,18 @@ def derive_robot(model: str) -> DerivedRobot:
         "nominal_com_height": nominal,
         "leg_length_min": leg_min,
         "leg_length_max": leg_max,
-        "com_height_min": COM_MIN_RATIO * reach,
+        "com_height_min": COM_MIN_RATIO * nominal,
         "com_height_max": leg_max,
         "hip_half_length": L,
         "hip_half_width": W,
-        "step_forward_min": STEP_FORWARD_RATIOS[0] * x_r,
-        "step_forward_max": STEP_FORWARD_RATIOS[1] * x_r,
-        "step_lateral_min": -STEP_LATERAL_RATIO * x_r,
-        "step_lateral_max": STEP_LATERAL_RATIO * x_r,
-        "cop_forward_min": -COP_FORWARD_RATIO * x_r,
-        "cop_forward_max": COP_FORWARD_RATIO * x_r,
-        "cop_lateral_min": -COP_LATERAL_RATIO * x_r,
-        "cop_lateral_max": COP_LATERAL_RATIO * x_r,
+        "step_forward_min": STEP_FORWARD_RATIOS[0] * reach,
+        "step_forward_max": STEP_FORWARD_RATIOS[1] * reach,
+        "step_lateral_min": -STEP_LATERAL_RATIO * reach,
+        "step_lateral_max": STEP_LATERAL_RATIO * reach,
+        "cop_forward_min": -COP_FORWARD_RATIO * reach,
+        "cop_forward_max": COP_FORWARD_RATIO * reach,
+        "cop_lateral_min": -COP_LATERAL_RATIO * reach,
+        "cop_lateral_max": COP_LATERAL_RATIO * reach,
     }
     # Rounded to 0.1 mm (0.01 kg), so that a scenario dump reads cleanly.
     fields = {k: round(float(v), 4) for k, v in fields.items()}
