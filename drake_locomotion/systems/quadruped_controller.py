@@ -521,31 +521,18 @@ def robot_scale(plant: MultibodyPlant) -> RobotScale:
         M_W = M_BBo_B.ReExpress(X_WB.rotation()).Shift(c - X_WB.translation())
         inertia += M_W.CalcRotationalInertia().CopyToFullMatrix3()
     inertia = R_WB.T @ inertia @ R_WB
-    base_mass = float(parts.base.default_mass())
-    # Bodies welded to the base (rotors, sensors) count with it, not with the legs.
-    legs = [plant.GetBodyByName(n, parts.model) for n in parts.description.foot_bodies]
-    leg_bodies = set()
-    for foot in legs:
-        body = foot
-        while body.index() != parts.base.index():
-            leg_bodies.add(body.index())
-            body = plant.GetJointByName(_inboard_joint_name(plant, body), parts.model).parent_body()
+    # A leg: every body outboard of its hip ab/adduction joint.
+    hips = [
+        plant.GetJointByName(leg[0], parts.model).index() for leg in parts.description.leg_joints
+    ]
+    leg_bodies = plant.GetBodiesKinematicallyAffectedBy(hips)
     leg_mass = sum(plant.get_body(i).default_mass() for i in leg_bodies) / 4.0
-    del base_mass
     return RobotScale(
         mass=mass,
         inertia=tuple(float(v) for v in np.diag(inertia)),
         leg_mass=float(leg_mass),
         reach=float(parts.description.standing_base_height),
     )
-
-
-def _inboard_joint_name(plant: MultibodyPlant, body) -> str:
-    for index in plant.GetJointIndices(body.model_instance()):
-        joint = plant.get_joint(index)
-        if joint.child_body().index() == body.index():
-            return joint.name()
-    raise ValueError(f"body '{body.name()}' has no inboard joint")
 
 
 def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> ControllerGains:
