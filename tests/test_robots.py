@@ -26,6 +26,7 @@ from drake_locomotion.quadruped import add_quadruped, robot_in_plant
 from drake_locomotion.robots.catalog import CATALOG
 from drake_locomotion.robots.description import load_description, robots_available
 from drake_locomotion.scenario import ScenarioError, load_scenario
+from drake_locomotion.simulation import run
 from drake_locomotion.visualization.replay import write_plan_outputs
 from drake_locomotion.visualization.robot_replay import robot_motion_from_plan
 
@@ -155,3 +156,36 @@ def test_replay_with_meshes_renders_in_chromium(model, tmp_path):
     rgb = matplotlib.image.imread(png)[..., :3]
     assert rgb.shape[:2] == (800, 1280)
     assert rgb.var() > 1e-3
+
+
+# ANYmal C falls in its second step under full physics (README, "Real robots"): the
+# torso rocks about each diagonal support line, growing step by step.
+PHYSICS_FAILS = {"anymal_c": "the torso rocks about the diagonal support line and tips over"}
+
+
+@needs_robots
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "model",
+    [
+        pytest.param(m, marks=pytest.mark.xfail(strict=True, reason=PHYSICS_FAILS[m]))
+        if m in PHYSICS_FAILS
+        else m
+        for m in ROBOTS
+    ],
+)
+def test_robot_walks_a_few_steps_under_full_physics(model):
+    base = load_scenario(ROBOT_SCENARIOS, model)
+    stance = base.gait.segments[0].stance_duration
+    # Four steps of the scaled walk, half its distance.
+    target = [0.5 * base.task.target[0], 0.0]
+    text = (
+        f"{{gait: {{segments: [{{kind: walking_trot, steps: 4, stance_duration: {stance}}}]}},"
+        f" task: {{target: {target}}}, simulation: {{plant: multibody, time_limit: 8.0}}}}"
+    )
+    scenario = load_scenario(ROBOT_SCENARIOS, model, text)
+    plan = plan_long_term(scenario).plan
+    result = run(scenario, plan, progress=False)
+    assert not result.fell, result.termination
+    assert result.final_position_error < 0.05, (result.termination, result.final_position_error)
+    assert result.max_torque_ratio <= 1.0 + 1e-9

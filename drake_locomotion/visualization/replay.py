@@ -30,6 +30,9 @@ from drake_locomotion.visualization.robot_replay import RobotReplay, robot_motio
 POINT_MASS_PREFIX = "robot"
 # Radius of the CoM sphere [m]: with the robot it pokes out of the 0.15 m thick torso.
 COM_RADIUS_WITH_ROBOT = 0.09
+# The same radius as a fraction of the nominal CoM height (0.09 m of the built-in
+# model's 0.54 m), for robots of other sizes [-].
+COM_RADIUS_RATIO = COM_RADIUS_WITH_ROBOT / 0.54
 
 
 def show_plan(meshcat: Meshcat, plan: Plan, scenario: Scenario, with_robot: bool = True) -> dict:
@@ -56,7 +59,11 @@ def show_plan(meshcat: Meshcat, plan: Plan, scenario: Scenario, with_robot: bool
     # Meshcat holds one animation: the point mass's frames join the robot's recording.
     anim = replay.record(motion.times, motion.q, publish=False)
     animate_point_mass(
-        meshcat, plan, prefix=POINT_MASS_PREFIX, com_radius=COM_RADIUS_WITH_ROBOT, animation=anim
+        meshcat,
+        plan,
+        prefix=POINT_MASS_PREFIX,
+        com_radius=COM_RADIUS_RATIO * scenario.robot.nominal_com_height,
+        animation=anim,
     )
     replay.visualizer.PublishRecording()
     return motion.figures()
