@@ -1,7 +1,10 @@
 """The quadruped: its model, the layout of a step's supporting pair, swing arcs, and
 whole-body inverse kinematics (the feet along a plan are `foot_placement`'s).
 
-The model (drake_locomotion/models/quadruped.urdf, package `drake_locomotion_models`) is a
+The robot is any `robots.description.RobotDescription` (`robot.model`: the built-in
+model or a real one of example-robot-data); `add_quadruped`, `robot_in_plant` and `LegIk`
+take one, by default the built-in model or the robot the plant holds. The built-in model
+(drake_locomotion/models/quadruped.urdf, package `drake_locomotion_models`) is a
 40 kg robot of the paper's size: hips at (±0.30, ±0.15, 0) in the torso frame B, three
 revolute joints per leg (hip ab/adduction about x, hip flexion about y, knee about y, knee
 bent backward), 0.30 m upper and lower legs, a foot sphere of radius 0.025 m centred on
