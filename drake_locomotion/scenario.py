@@ -159,6 +159,20 @@ class Obstacle:
 
 
 @dataclass
+class ObstacleAvoidance:
+    """What the obstacle rows keep clear (beyond the paper's CoM point and footholds)."""
+
+    # True: every cylinder is also kept clear of the torso box of the robot model
+    # (drake_locomotion/torso.py), yawed to the heading, at every knot, in the long-term
+    # plan and in the MPC. Off by default: the paper's Eq. (16) keeps the CoM point
+    # clear, and the scenarios written for it (duck_under) are infeasible with the box.
+    torso: bool = False
+    # Largest spacing between the sample points of the torso's cross-section that the
+    # rows hold clear; the rows' radius grows by the sagitta this leaves [m].
+    torso_sample_spacing: float = 0.1
+
+
+@dataclass
 class Task:
     """Where the robot starts and where it must stop (Eq. 18-19)."""
 
@@ -343,6 +357,7 @@ class Scenario:
     gait: Gait = field(default_factory=Gait)
     terrain: Terrain = field(default_factory=Terrain)
     obstacles: typing.List[Obstacle] = field(default_factory=list)
+    obstacle_avoidance: ObstacleAvoidance = field(default_factory=ObstacleAvoidance)
     task: Task = field(default_factory=Task)
     costs: CostWeights = field(default_factory=CostWeights)
     solver: Solver = field(default_factory=Solver)
@@ -402,6 +417,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "radius": "(0, 100] m",
         "security_radius": "[0, 10] m",
     },
+    ObstacleAvoidance: {"torso_sample_spacing": "[0.01, 1] m"},
     Task: {
         "start": "[-1000, 1000] m",
         "target": "[-1000, 1000] m",

@@ -23,6 +23,7 @@ from drake_locomotion.planning.constraints import friction_frames, supporting_fe
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
+from drake_locomotion.torso import box_clearance
 
 # A plan is feasible when every family is within this [family units].
 TOLERANCE = 1e-6
@@ -198,6 +199,8 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
             clear.append(np.maximum(-clearance_eq16(ob, p), 0.0))
             clear.append(np.maximum(-clearance_eq16(ob, feet), 0.0))
     out["obstacles_eq16_17"] = _max(np.concatenate(clear)) if clear else 0.0
+    if spec.torso is not None:
+        out["torso_obstacles_eq16"] = torso_violation(plan, spec)
 
     final = []
     if spec.final_velocity_tolerance is not None:
@@ -211,6 +214,25 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     if spec.fixed_first_foothold is not None:
         out["fixed_foothold_eq11"] = _max(np.abs(p[0] - spec.fixed_first_foothold))
     return out
+
+
+def torso_clearances(plan: Plan, spec: ProblemSpec) -> np.ndarray:
+    """Per obstacle and knot k = 1..N, the exact clearance of the torso box (from the
+    cylinder's axis to the box's cross-section, minus r_obs + r_sec), with the knot's
+    heading from the plan's own steps, shape (len(obstacles), N) [m]."""
+    sos = np.asarray(plan.step_of_sample, dtype=int)
+    last = np.maximum.accumulate(np.where(sos >= 0, sos, 0))
+    headings = np.asarray(plan.headings, dtype=float)[last]
+    c = plan.com_position[1:]
+    return np.array(
+        [box_clearance(spec.torso, ob, c, headings) for ob in spec.obstacles]
+    ).reshape(len(spec.obstacles), len(c))
+
+
+def torso_violation(plan: Plan, spec: ProblemSpec) -> float:
+    """Largest intrusion of an obstacle's clearance radius into the torso box over the
+    knots [m] (0 when every knot is clear)."""
+    return _max(np.maximum(-torso_clearances(plan, spec), 0.0))
 
 
 def cop_diagnostics(plan: Plan, spec: ProblemSpec) -> dict[str, float]:

@@ -15,6 +15,7 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.obstacles import clearance_radius
 from drake_locomotion.point_mass import GRAVITY, heading_frame
+from drake_locomotion.torso import sample_offsets
 
 G = -GRAVITY[2]  # [m/s²]
 
@@ -517,6 +518,40 @@ def add_obstacles_eq16_17(prog: MathematicalProgram, x, spec):
             if np.linalg.norm(half) > 0:
                 for sign in (1.0, -1.0):
                     out.append(_outside_circle(prog, Q, P - sign * half, R2, x.p[j, :2]))
+    return out
+
+
+def knot_headings(spec) -> np.ndarray:
+    """The heading at each knot k = 1..N: that of the step (or, in flight, the last
+    step) of the interval ending there [rad]."""
+    return np.asarray(spec.headings, dtype=float)[spec.schedule.last_step_of_sample]
+
+
+def add_torso_clearance_eq16(prog: MathematicalProgram, x, spec):
+    """Eq. (16) for the torso box (beyond the paper; `torso.py`), when
+    `spec.torso` is set: at every knot k = 1..N and for every cylinder, each sample
+    point c_k + d_i of the box's cross-section stays out of the enlarged radius R',
+
+        ||c_k,plane - (P - d_i)||² >= R'²,
+
+    the CoM row's own quadratic about the shifted centre P - d_i (d_i constant per
+    knot: the heading is fixed per step)."""
+    if spec.torso is None:
+        return []
+    out = []
+    Q = 2 * np.eye(2)
+    headings = knot_headings(spec)
+    for ob in spec.obstacles:
+        P = np.asarray(ob.center, dtype=float)
+        axes = [0, 1] if ob.kind == "vertical" else [0, 2]
+        cache = {}
+        for k in range(1, x.num_samples + 1):
+            psi = float(headings[k - 1])
+            if psi not in cache:
+                cache[psi] = sample_offsets(spec.torso, ob, psi)
+            offsets, R = cache[psi]
+            for d in offsets:
+                out.append(_outside_circle(prog, Q, P - d, R * R, x.c[k, axes]))
     return out
 
 

@@ -178,6 +178,7 @@ CONSTRAINT_FAMILIES = {
     "support_line_eq13": C.add_support_line_eq13,
     "terrain_eq15": C.add_terrain_eq15,
     "obstacles_eq16_17": C.add_obstacles_eq16_17,
+    "torso_obstacles_eq16": C.add_torso_clearance_eq16,
     "final_boxes_eq18_19": C.add_final_boxes_eq18_19,
     "fixed_foothold_eq11": C.add_fixed_first_foothold,
 }

@@ -16,6 +16,7 @@ from drake_locomotion.obstacles import clearance_radius, push_out_of_obstacles
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import CostWeights, Gait, Obstacle, Robot, Scenario
 from drake_locomotion.terrain import TerrainModel
+from drake_locomotion.torso import TorsoBox, duck_below, torso_box_from_model
 
 # The CoP may sit this far from the line between the two supporting feet, at both ends
 # of every stance sample [m]: half the model's foot-sphere radius (0.025 m). Exactly on
@@ -66,6 +67,9 @@ class ProblemSpec:
     # Half-width w of the strip around the support line that the CoP must stay in at
     # both ends of every stance sample (Eq. 13, constraints.add_support_line_eq13) [m].
     support_line_half_width: float = SUPPORT_LINE_HALF_WIDTH
+    # The torso box kept clear of the obstacles too (constraints.add_torso_clearance_eq16),
+    # or None for the CoM point alone.
+    torso: TorsoBox | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
@@ -256,6 +260,8 @@ def long_term_spec(
     for k in range(N + 1):
         j = schedule.last_step_of_sample[min(k, N - 1)]
         guess[k, 2] = max(guess[k, 2], footholds[j, 2] + robot.nominal_com_height)
+    torso = scenario_torso(scenario)
+    guess = duck_torso_under(guess, obstacles, torso, heading)
 
     duration = schedule.duration
     speed = scenario.task.desired_speed
@@ -290,9 +296,37 @@ def long_term_spec(
         final_velocity_tolerance=scenario.task.final_velocity_tolerance,
         guess_positions=guess,
         guess_footholds=footholds,
+        torso=torso,
         name="long-term",
         extras={"detour_sides": list(sides), "from_step": from_step},
     )
+
+
+def scenario_torso(scenario: Scenario) -> TorsoBox | None:
+    """The torso box the programs of `scenario` keep clear of its obstacles, or None
+    (obstacle_avoidance.torso off, or no obstacles)."""
+    avoid = scenario.obstacle_avoidance
+    if not avoid.torso or not scenario.obstacles:
+        return None
+    return torso_box_from_model(avoid.torso_sample_spacing)
+
+
+def duck_torso_under(guess: np.ndarray, obstacles, torso: TorsoBox | None, heading: float):
+    """The guessed CoM positions (N+1, 3) lowered where the torso box would meet a
+    horizontal cylinder above the CoM, so that it passes under it."""
+    if torso is None:
+        return guess
+    out = np.array(guess, dtype=float)
+    for ob in obstacles:
+        if ob.kind != "horizontal":
+            continue
+        for k in range(len(out)):
+            if ob.center[1] < out[k, 2]:
+                continue
+            z = duck_below(torso, ob, out[k], heading)
+            if z is not None and z < out[k, 2]:
+                out[k, 2] = z
+    return out
 
 
 def _same_obstacle(a: Obstacle, b: Obstacle) -> bool:

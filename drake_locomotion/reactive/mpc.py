@@ -36,7 +36,7 @@ from drake_locomotion.planning.formulation import (
     update_program,
 )
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.planning.problem import ProblemSpec, scenario_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import Scenario
@@ -157,6 +157,8 @@ class Mpc:
         self.terrain = TerrainModel(scenario.terrain)
         # Every obstacle, including those unknown to the long-term planner.
         self.obstacles = list(scenario.obstacles)
+        # The torso box kept clear of them too, or None (obstacle_avoidance.torso).
+        self.torso = scenario_torso(scenario)
         self._cache: dict = {}
         self.solver = scenario.mpc.solver
         self._set_plan(long_term)
@@ -512,6 +514,7 @@ class Mpc:
             guess_footholds=footholds,
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,
+            torso=self.torso,
             name="mpc",
         )
 
