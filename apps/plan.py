@@ -67,6 +67,8 @@ def main(argv=None) -> int:
     ]
     if summary["smallest_obstacle_clearance"] is not None:
         rows.append(("smallest_obstacle_clearance", summary["smallest_obstacle_clearance"]))
+    if summary.get("smallest_torso_clearance") is not None:
+        rows.append(("smallest_torso_clearance", summary["smallest_torso_clearance"]))
     rows += [(f"violation {family}", value) for family, value in summary["max_violation"].items()]
     print_table(f"long-term plan: {name}", rows)
     if not res.success:

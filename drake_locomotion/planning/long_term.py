@@ -13,6 +13,7 @@ from drake_locomotion.planning.check import (
     cop_diagnostics,
     is_feasible,
     smallest_obstacle_clearance,
+    torso_clearances,
 )
 from drake_locomotion.planning.constraints import supporting_feet
 from drake_locomotion.planning.formulation import (
@@ -233,6 +234,13 @@ def plan_summary(res: LongTermResult) -> dict:
                 spec.obstacles,
             )
             if spec.obstacles
+            else None
+        ),
+        # The torso box's smallest clearance from the obstacles (torso.py), when the
+        # scenario keeps it clear (obstacle_avoidance.torso) [m].
+        "smallest_torso_clearance": (
+            float(torso_clearances(plan, spec).min())
+            if spec.torso is not None and spec.obstacles
             else None
         ),
         "max_violation": dict(res.violations),

@@ -5,9 +5,14 @@ support line, terrain, obstacles including those the long-term plan did not know
 aerial phases).
 
 The MPC keeps its own stepping clock (step index, sample within the step): the robot
-keeps stepping with the long-term plan's gait, step by step, however late it runs, and
-takes as many steps as it needs. A step's gait and durations are those of the long-term
-step with the same index (the last one beyond the plan's end). The foothold of a step
+keeps stepping with the long-term plan's gait, however late it runs, and takes as many
+steps as it needs. A step's gait and durations are those of the long-term step where the
+robot is along the plan, not of the step with the same count (`progress_step`): each new
+step takes the long-term step after the last one, unless the robot's reference time
+(its projection onto the long-term path) is nearer the start of the one it just took,
+and then repeats that one's gait; a robot delayed by pushes walks on up to a planned
+jump instead of jumping early. Pairs keep alternating by count. Beyond the plan's end
+the robot steps like its last step. The foothold of a step
 in contact stays fixed (Eq. 11 across solves): it is chosen by the solve at the step's
 first sample and held from then on.
 
@@ -49,6 +54,9 @@ class MpcState:
 
     # Index of the step in progress (0 = the long-term plan's first step) [-].
     step: int = 0
+    # The long-term step whose gait, durations and heading the step in progress takes
+    # (`Mpc.progress_step`) [-].
+    plan_step: int = 0
     # Sample within that step [-].
     sample_in_step: int = 0
     # Foothold of the step in progress once chosen, else None [m].
@@ -196,6 +204,7 @@ class Mpc:
                 state = replace(
                     state0,
                     step=j,
+                    plan_step=j,
                     sample_in_step=s,
                     foothold=self.plan.footholds[min(j, S - 1)].copy(),
                     previous_foothold=np.asarray(previous, dtype=float),
@@ -285,6 +294,10 @@ class Mpc:
         sos = long_term.step_of_sample
         S = len(long_term.footholds)
         self._n_stance = np.array([np.count_nonzero(sos == j) for j in range(S)])
+        # Long-term time at which each step's stance begins [s].
+        self._step_starts = np.array(
+            [np.flatnonzero(sos == j)[0] * long_term.dt for j in range(S)], dtype=float
+        )
         self._n_aerial = np.zeros(S, dtype=int)
         for j in range(S):
             idx = np.flatnonzero(sos == j)
@@ -299,11 +312,14 @@ class Mpc:
         return MpcState(previous_foothold=np.asarray(self.plan.initial_foothold, dtype=float))
 
     # -- the horizon's structure ------------------------------------------------------
-    def _step_layout(self, j: int):
+    def _step_layout(self, j: int, plan_step: int | None = None):
+        """(stance samples, aerial samples, gait kind, support, pair) of the run's step
+        `j` taking the layout of long-term step `plan_step` (default j)."""
         S = len(self.plan.footholds)
-        i = min(j, S - 1)
+        p = j if plan_step is None else plan_step
+        i = min(p, S - 1)
         # Beyond the plan the robot keeps stepping like the last step (no flight).
-        n_aerial = self._n_aerial[i] if j < S - 1 else 0
+        n_aerial = self._n_aerial[i] if p < S - 1 else 0
         return (
             int(self._n_stance[i]),
             int(n_aerial),
@@ -318,14 +334,16 @@ class Mpc:
         steps = []
         total = 0
         j = state.step
+        i = state.plan_step
         s = state.sample_in_step
-        n_st, n_ae, kind, support, pair = self._step_layout(j)
+        n_st, n_ae, kind, support, pair = self._step_layout(j, i)
         first = (max(n_st - s, 0), n_ae - max(s - n_st, 0), kind, support, pair)
         steps.append(first)
         total += first[0] + first[1]
         while total < self.horizon_samples:
             j += 1
-            n_st, n_ae, kind, support, pair = self._step_layout(j)
+            i += 1
+            n_st, n_ae, kind, support, pair = self._step_layout(j, i)
             take_st = min(n_st, self.horizon_samples - total)
             take_ae = min(n_ae, self.horizon_samples - total - take_st)
             steps.append((take_st, take_ae, kind, support, pair))
@@ -335,6 +353,20 @@ class Mpc:
             n_st = min(n_st, self.horizon_samples)
             steps[0] = (n_st, self.horizon_samples - n_st, *first[2:])
         return steps
+
+    def progress_step(self, state: MpcState, reference_time: float | None) -> int:
+        """The long-term step the run's next step takes its gait from, when the step in
+        progress (long-term step `state.plan_step`) ends: the next one, unless the
+        long-term time `reference_time` [s] one period ahead is nearer the start of the
+        step in progress than of the next (the robot is more than half a step late),
+        then the same one again. Never a step further (a robot ahead does not skip a
+        planned step); the count's next step without a reference time."""
+        nxt = state.plan_step + 1
+        if reference_time is None or nxt >= len(self._step_starts):
+            return nxt
+        tau = float(reference_time) + self.dt
+        here, there = self._step_starts[state.plan_step], self._step_starts[nxt]
+        return nxt if abs(there - tau) <= abs(tau - here) else state.plan_step
 
     def _reference_foothold(self, t: float) -> np.ndarray:
         """The long-term foothold in use (or last used) at long-term time t."""
@@ -433,7 +465,7 @@ class Mpc:
                     state, horizon.footholds[1] if len(horizon.footholds) > 1 else None
                 ),
             )
-            return self._advance(state, solution, True), solution
+            return self._advance(state, solution, True, reference_time), solution
         return self.failure(
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
@@ -443,7 +475,8 @@ class Mpc:
         schedule = schedule_from_steps(steps, self.dt)
         N = schedule.num_samples
         headings = np.full(
-            len(steps), float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)])
+            len(steps),
+            float(self.plan.headings[min(state.plan_step, len(self.plan.headings) - 1)]),
         )
         ref = np.zeros((N, 3))
         dv = np.atleast_2d(np.asarray(desired_velocity, dtype=float))
@@ -542,7 +575,7 @@ class Mpc:
             state, status, elapsed, reference_time, t, com_velocity, com_position
         )
         solution.consecutive_failures = state.consecutive_failures + 1
-        return self._advance(state, solution, False), solution
+        return self._advance(state, solution, False, reference_time), solution
 
     def _fallback(
         self,
@@ -567,7 +600,7 @@ class Mpc:
             # Nothing to follow. The contact schedule still holds: in flight no force
             # (c̈ = g); in stance brake the CoM within the friction pyramid and bring it
             # back to the nominal height.
-            n_st, _n_ae, *_ = self._step_layout(state.step)
+            n_st, _n_ae, *_ = self._step_layout(state.step, state.plan_step)
             in_stance = state.sample_in_step < n_st
             acceleration = (
                 self._braking_acceleration(com_velocity, com_position)
@@ -592,11 +625,12 @@ class Mpc:
         )
 
     def _clock(self, state: MpcState, next_foothold) -> StepClock:
-        n_st, n_ae, _kind, support, pair = self._step_layout(state.step)
+        j, i = state.step, state.plan_step
+        n_st, n_ae, _kind, support, pair = self._step_layout(j, i)
         previous = (
-            self._step_layout(state.step - 1) if state.step > 0 else (0, 0, "", support, 1 - pair)
+            self._step_layout(j - 1, max(i - 1, 0)) if j > 0 else (0, 0, "", support, 1 - pair)
         )
-        nxt = self._step_layout(state.step + 1)
+        nxt = self._step_layout(j + 1, i + 1)
         return StepClock(
             step=state.step,
             sample_in_step=state.sample_in_step,
@@ -604,7 +638,7 @@ class Mpc:
             aerial_samples=n_ae,
             support=support,
             parity=pair,
-            heading=float(self.plan.headings[min(state.step, len(self.plan.headings) - 1)]),
+            heading=float(self.plan.headings[min(state.plan_step, len(self.plan.headings) - 1)]),
             previous_foothold=None
             if state.previous_foothold is None
             else np.asarray(state.previous_foothold, dtype=float),
@@ -640,8 +674,10 @@ class Mpc:
         a[:2] = np.clip(-2.0 * v[:2], -limit, limit)
         return a
 
-    def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:
-        n_st, n_ae, *_ = self._step_layout(state.step)
+    def _advance(
+        self, state: MpcState, solution: MpcSolution, ok: bool, reference_time: float | None = None
+    ) -> MpcState:
+        n_st, n_ae, *_ = self._step_layout(state.step, state.plan_step)
         foothold = state.foothold
         if state.sample_in_step == 0 and ok:
             foothold = solution.horizon.footholds[0].copy()
@@ -649,9 +685,11 @@ class Mpc:
             foothold = solution.current_foothold
         s = state.sample_in_step + 1
         step = state.step
+        plan_step = state.plan_step
         previous = state.previous_foothold
         if s >= n_st + n_ae:
             step += 1
+            plan_step = self.progress_step(state, reference_time)
             s = 0
             # The step's foothold; when no solve of the step chose one, the one the last
             # applied solution planned for it, or else the one before.
@@ -660,6 +698,7 @@ class Mpc:
         return replace(
             state,
             step=step,
+            plan_step=plan_step,
             sample_in_step=s,
             foothold=foothold,
             previous_foothold=previous,

@@ -1,0 +1,147 @@
+"""The torso box in obstacle avoidance (drake_locomotion/torso.py): its size from the robot
+model as Drake loads it, the exact clearance against closed forms, the sampled rows
+implying the exact clearance, the duck under a cylinder lower than the torso's top that
+the CoM-point rows do not make, and the check catching a torso in a cylinder."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from helpers import SCENARIOS, copy_plan
+
+from drake_locomotion.obstacles import clearance_radius
+from drake_locomotion.planning.check import TOLERANCE, check_plan, torso_clearances
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.problem import scenario_torso
+from drake_locomotion.scenario import Obstacle, load_scenario
+from drake_locomotion.torso import (
+    TorsoBox,
+    box_clearance,
+    sample_offsets,
+    torso_box_from_model,
+)
+
+DUCK = SCENARIOS / "duck_under_torso.yaml"
+
+
+def test_torso_box_is_the_models_box_as_drake_loads_it():
+    """The model gives the torso a visual box only (only the feet collide), with its
+    origin at the torso frame's, which the plan's c is (the hips' height)."""
+    from pydrake.geometry import Box, SceneGraph
+    from pydrake.multibody.plant import MultibodyPlant
+
+    from drake_locomotion.quadruped import add_quadruped
+
+    plant = MultibodyPlant(0.0)
+    scene_graph = SceneGraph()
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    add_quadruped(plant)
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    torso = plant.GetBodyByName("torso")
+    (geometry,) = plant.GetVisualGeometriesForBody(torso)
+    shape = inspector.GetShape(geometry)
+    assert isinstance(shape, Box)
+    box = torso_box_from_model()
+    np.testing.assert_allclose(2 * np.array(box.half_extents), shape.size())
+    np.testing.assert_allclose(box.offset, inspector.GetPoseInFrame(geometry).translation())
+
+
+BOX = TorsoBox(half_extents=(0.4, 0.15, 0.075), offset=(0.0, 0.0, 0.0), sample_spacing=0.1)
+
+
+def test_box_clearance_matches_closed_forms():
+    horizontal = Obstacle(kind="horizontal", center=[1.0, 0.8], radius=0.15, security_radius=0.05)
+    R = clearance_radius(horizontal)
+    # Right under the axis: the gap between the torso's top and the axis, less R.
+    c = np.array([[1.0, 0.0, 0.54]])
+    np.testing.assert_allclose(box_clearance(BOX, horizontal, c, 0.0), 0.8 - 0.615 - R)
+    # Turned 90°: the box's shadow in x-z is its width, so at 0.3 m from the axis in x
+    # the corner (0.15, 0.075) away is what is nearest.
+    c = np.array([[0.7, 0.0, 0.54]])
+    expected = np.hypot(0.3 - 0.15, 0.8 - 0.615) - R
+    np.testing.assert_allclose(box_clearance(BOX, horizontal, c, np.pi / 2), expected)
+    vertical = Obstacle(kind="vertical", center=[0.0, 0.5], radius=0.1, security_radius=0.05)
+    # Heading along x: the side face is 0.15 m from the CoM; heading along y: the front
+    # face is 0.4 m from it.
+    c = np.zeros((1, 3))
+    np.testing.assert_allclose(box_clearance(BOX, vertical, c, 0.0), 0.5 - 0.15 - 0.15)
+    np.testing.assert_allclose(box_clearance(BOX, vertical, c, np.pi / 2), 0.5 - 0.4 - 0.15)
+    # The axis inside the box: negative, deeper than the clearance radius.
+    assert box_clearance(BOX, vertical, np.array([[0.0, 0.45, 0.5]]), 0.0)[0] < -0.15
+
+
+@pytest.mark.parametrize("kind", ["horizontal", "vertical"])
+@pytest.mark.parametrize("radius", [0.05, 0.2])
+def test_sampled_rows_imply_the_exact_clearance(kind, radius):
+    """Wherever every sample point of the box is R' from the axis (what the program's
+    rows hold), the whole box is R from it; and the rows do not give much away."""
+    ob = Obstacle(kind=kind, center=[0.0, 0.0], radius=radius, security_radius=0.0)
+    rng = np.random.default_rng(1)
+    held, worst = 0, np.inf
+    for psi in (0.0, 0.3, 1.2):
+        offsets, R_rows = sample_offsets(BOX, ob, psi)
+        axes = [0, 1] if kind == "vertical" else [0, 2]
+        com = np.zeros((4000, 3))
+        com[:, axes] = rng.uniform(-0.8, 0.8, size=(4000, 2))
+        points = com[:, axes][:, None, :] + offsets[None]
+        rows_hold = np.all(np.linalg.norm(points, axis=-1) >= R_rows, axis=1)
+        exact = box_clearance(BOX, ob, com, psi)
+        held += int(rows_hold.sum())
+        worst = min(worst, float(exact[rows_hold].min()))
+        # Conservative by at most the sagitta R' - R.
+        assert np.all(exact[~rows_hold] < R_rows - radius + 1e-12)
+    assert held > 500
+    assert worst >= -1e-12
+
+
+@pytest.fixture(scope="module")
+def duck_plans():
+    scenario = load_scenario(DUCK)
+    upright = dataclasses.replace(
+        scenario, obstacle_avoidance=dataclasses.replace(scenario.obstacle_avoidance, torso=False)
+    )
+    return scenario, plan_long_term(scenario), plan_long_term(upright)
+
+
+def test_the_torso_ducks_under_a_cylinder_the_com_point_clears(duck_plans):
+    scenario, torso, point = duck_plans
+    ob = scenario.obstacles[0]
+    box = scenario_torso(scenario)
+    # With the torso: feasible on every family (the torso's included), the box clear
+    # of the cylinder at every knot, and the CoM below where the torso's top touches.
+    assert torso.success, torso.result.status
+    assert torso.violations["torso_obstacles_eq16"] <= TOLERANCE
+    assert torso_clearances(torso.plan, torso.spec).min() >= -TOLERANCE
+    top_clear = ob.center[1] - clearance_radius(ob) - box.half_extents[2]
+    assert torso.plan.com_position[:, 2].min() < top_clear
+    # The CoM point alone clears the cylinder walking upright, with the torso in it.
+    assert point.success, point.result.status
+    assert point.plan.com_position[:, 2].min() > top_clear + 0.02
+    spec = dataclasses.replace(point.spec, torso=box)
+    assert check_plan(point.plan, spec)["torso_obstacles_eq16"] > 0.02
+
+
+def test_check_catches_a_torso_in_the_cylinder(duck_plans):
+    _, torso, _ = duck_plans
+    plan = copy_plan(torso.plan)
+    k = int(np.argmin(np.abs(plan.com_position[:, 0] - 1.2)))
+    plan.com_position[k, 2] += 0.05
+    assert check_plan(plan, torso.spec)["torso_obstacles_eq16"] > 0.03
+
+
+@pytest.mark.slow
+def test_the_mpc_keeps_the_torso_clear_in_closed_loop():
+    from drake_locomotion.simulation import run
+
+    scenario = load_scenario(DUCK)
+    plan = plan_long_term(scenario).plan
+    result = run(scenario, plan, progress=False)
+    assert result.success, result.termination
+    box = scenario_torso(scenario)
+    clear = box_clearance(box, scenario.obstacles[0], result.com_position, plan.headings[0])
+    # Every logged CoM state keeps the box clear, within the MPC's accept_violation.
+    assert clear.min() >= -scenario.mpc.accept_violation
+    assert result.com_position[:, 2].min() < 0.505
