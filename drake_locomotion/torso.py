@@ -66,7 +66,11 @@ def _read_torso(model_file: str) -> tuple[tuple, tuple]:
         box = element.find("geometry/box")
         size = tuple(0.5 * float(v) for v in box.get("size").split())
         origin = element.find("origin")
-        xyz = (0.0, 0.0, 0.0) if origin is None else tuple(float(v) for v in origin.get("xyz").split())
+        xyz = (
+            (0.0, 0.0, 0.0)
+            if origin is None
+            else tuple(float(v) for v in origin.get("xyz").split())
+        )
         return size, xyz
     raise ValueError(f"{model_file}: no link named {TORSO_LINK!r}")
 

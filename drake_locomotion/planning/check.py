@@ -224,9 +224,9 @@ def torso_clearances(plan: Plan, spec: ProblemSpec) -> np.ndarray:
     last = np.maximum.accumulate(np.where(sos >= 0, sos, 0))
     headings = np.asarray(plan.headings, dtype=float)[last]
     c = plan.com_position[1:]
-    return np.array(
-        [box_clearance(spec.torso, ob, c, headings) for ob in spec.obstacles]
-    ).reshape(len(spec.obstacles), len(c))
+    return np.array([box_clearance(spec.torso, ob, c, headings) for ob in spec.obstacles]).reshape(
+        len(spec.obstacles), len(c)
+    )
 
 
 def torso_violation(plan: Plan, spec: ProblemSpec) -> float:
