@@ -183,10 +183,16 @@ class Mpc:
     def prebuild(self) -> int:
         """Builds the program (and its QP structure) of every horizon structure the
         plan can visit: each sample of each step, from the first step to a horizon past
-        the plan's last one, from the plan's own state there. Returns how many."""
+        the plan's last one, from the plan's own state there; when the plan's steps
+        differ in layout (a gait transition), also with the pairs swapped, as after a
+        step the robot repeats (`progress_step`). Returns how many."""
         S = len(self.plan.footholds)
         state0 = self.initial_state()
-        for j in range(S + self.scenario.mpc.horizon_steps + 1):
+        layouts = {self._step_layout(j)[:4] for j in range(S)}
+        swaps = (0, 1) if len(layouts) > 1 else (0,)
+        for j, swap in (
+            (j, swap) for j in range(S + self.scenario.mpc.horizon_steps + 1) for swap in swaps
+        ):
             n_st, n_ae, *_ = self._step_layout(j)
             for s in range(n_st + n_ae):
                 k = (
@@ -203,7 +209,7 @@ class Mpc:
                 )
                 state = replace(
                     state0,
-                    step=j,
+                    step=j + swap,
                     plan_step=j,
                     sample_in_step=s,
                     foothold=self.plan.footholds[min(j, S - 1)].copy(),
