@@ -47,7 +47,10 @@ def measure_plan(scenario, torso) -> tuple[dict, object]:
         "cpu_s": cpu,
         "constraint_rows": res.form.num_constraint_rows,
         "com_z_min": float(res.plan.com_position[:, 2].min()),
-        "torso_clearance_min": float(torso_clearances(res.plan, spec).min()),
+        # None when the planner knows no obstacle (only the MPC sees them).
+        "torso_clearance_min": (
+            float(torso_clearances(res.plan, spec).min()) if spec.obstacles else None
+        ),
         "cost": res.result.cost,
     }
     return row, res

@@ -133,10 +133,13 @@ def test_check_catches_a_torso_in_the_cylinder(duck_plans):
 
 
 @pytest.mark.slow
-def test_the_mpc_keeps_the_torso_clear_in_closed_loop():
+@pytest.mark.parametrize("stem", ["duck_under_torso", "online_duck_torso"])
+def test_the_mpc_keeps_the_torso_clear_in_closed_loop(stem):
+    """Known to the long-term plan (which ducks) or only to the MPC (the plan walks
+    upright under it): the MPC's own torso rows keep the box clear."""
     from drake_locomotion.simulation import run
 
-    scenario = load_scenario(DUCK)
+    scenario = load_scenario(SCENARIOS / f"{stem}.yaml")
     plan = plan_long_term(scenario).plan
     result = run(scenario, plan, progress=False)
     assert result.success, result.termination
@@ -145,3 +148,5 @@ def test_the_mpc_keeps_the_torso_clear_in_closed_loop():
     # Every logged CoM state keeps the box clear, within the MPC's accept_violation.
     assert clear.min() >= -scenario.mpc.accept_violation
     assert result.com_position[:, 2].min() < 0.505
+    if not scenario.obstacles[0].known_to_planner:
+        assert plan.com_position[:, 2].min() > 0.53  # the ducking is the MPC's alone
