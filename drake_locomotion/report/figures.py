@@ -263,6 +263,27 @@ BEYOND_FIGURES = (
         paper="not reported",
         scenario_file="scenarios/pace_walk.yaml",
     ),
+    FigureSpec(
+        name="duck_under_torso",
+        label="beyond the paper",
+        case="the torso box kept clear: a cylinder below the torso's top, above the CoM",
+        paper="named as a limit (the torso geometry is not considered)",
+        scenario_file="scenarios/duck_under_torso.yaml",
+    ),
+    FigureSpec(
+        name="online_duck_torso",
+        label="beyond the paper",
+        case="the same cylinder known to the MPC only: its torso rows duck the robot",
+        paper="not reported",
+        scenario_file="scenarios/online_duck_torso.yaml",
+    ),
+    FigureSpec(
+        name="jump_after_push",
+        label="beyond the paper",
+        case="walk -> jump -> walk, pushed late: the MPC jumps where the plan does",
+        paper="not reported",
+        scenario_file="scenarios/jump_after_push.yaml",
+    ),
 )
 FIGURES = PAPER_FIGURES + BEYOND_FIGURES
 

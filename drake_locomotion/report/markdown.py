@@ -91,6 +91,8 @@ def plan_text(s: dict) -> str:
     ]
     if s.get("smallest_obstacle_clearance") is not None:
         parts.append(f"obstacle clearance {fmt(s['smallest_obstacle_clearance'])} m")
+    if s.get("smallest_torso_clearance") is not None:
+        parts.append(f"torso box clearance {fmt(s['smallest_torso_clearance'])} m")
     worst = _worst_violation(s)
     if worst:
         parts.append(worst)
