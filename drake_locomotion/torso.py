@@ -29,6 +29,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -83,26 +84,44 @@ def torso_box_from_model(sample_spacing: float = 0.1, model_file: Path = MODEL_F
     return TorsoBox(half_extents=size, offset=xyz, sample_spacing=float(sample_spacing))
 
 
-def cross_section(torso: TorsoBox, obstacle: Obstacle, heading: float):
-    """The box's rectangle in the obstacle's cross-section plane: (centre offset from the
-    CoM's two plane coordinates (2,), half-extents (2,), rotation angle of the rectangle
-    in the plane [rad])."""
+class Section(NamedTuple):
+    """The torso box's rectangle in a cylinder's cross-section plane."""
+
+    # Centre of the rectangle from the CoM's two plane coordinates (2,) [m].
+    centre: np.ndarray
+    # Half-extents along the rectangle's own axes (2,) [m].
+    half_extents: np.ndarray
+    # Rotation of the rectangle's axes from the plane's [rad].
+    angle: float
+
+
+def cross_section(torso: TorsoBox, obstacle: Obstacle, heading: float) -> Section:
+    """The box's rectangle in the obstacle's cross-section plane at heading ψ [rad]."""
     a, b, h = torso.half_extents
     o = np.asarray(torso.offset, dtype=float)
     o_xy = rotate_xy(heading, o[:2])
     if obstacle.kind == "vertical":
-        return o_xy, np.array([a, b]), float(heading)
+        return Section(o_xy, np.array([a, b]), float(heading))
     c, s = abs(math.cos(heading)), abs(math.sin(heading))
-    return np.array([o_xy[0], o[2]]), np.array([a * c + b * s, h]), 0.0
+    return Section(np.array([o_xy[0], o[2]]), np.array([a * c + b * s, h]), 0.0)
+
+
+class SamplePoints(NamedTuple):
+    """The points of a Section the program's rows hold clear, and how far."""
+
+    # Offsets d_i of the points from the CoM in the plane (M, 2) [m].
+    offsets: np.ndarray
+    # The radius R' = sqrt(R² + (s/2)²) the rows hold them from the axis [m].
+    radius: float
 
 
 def _grid(n: int, half: float) -> np.ndarray:
     return np.linspace(-half, half, n) if n > 1 else np.zeros(1)
 
 
-def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float):
-    """The offsets d_i of the sample points from the CoM in the obstacle's plane, (M, 2),
-    and the radius R' the rows hold them from the axis [m] (see the module docstring)."""
+def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float) -> SamplePoints:
+    """The sample points of the box's Section at heading ψ [rad] and the radius the rows
+    hold them from the axis (see the module docstring)."""
     centre, half, angle = cross_section(torso, obstacle, heading)
     R = clearance_radius(obstacle)
     s_max = float(torso.sample_spacing)
@@ -120,7 +139,7 @@ def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float):
     local = np.array(points, dtype=float)
     c, s = math.cos(angle), math.sin(angle)
     rotated = local @ np.array([[c, s], [-s, c]])
-    return centre + rotated, math.sqrt(R * R + 0.25 * spacing * spacing)
+    return SamplePoints(centre + rotated, math.sqrt(R * R + 0.25 * spacing * spacing))
 
 
 def box_clearance(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, headings) -> np.ndarray:
