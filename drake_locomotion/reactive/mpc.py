@@ -300,9 +300,10 @@ class Mpc:
         sos = long_term.step_of_sample
         S = len(long_term.footholds)
         self._n_stance = np.array([np.count_nonzero(sos == j) for j in range(S)])
-        # Long-term time at which each step's stance begins [s].
+        # Long-term time at which each step's stance begins (the time of the path the
+        # vector field's reference time is on) [s].
         self._step_starts = np.array(
-            [np.flatnonzero(sos == j)[0] * long_term.dt for j in range(S)], dtype=float
+            [long_term.times[np.flatnonzero(sos == j)[0]] for j in range(S)], dtype=float
         )
         self._n_aerial = np.zeros(S, dtype=int)
         for j in range(S):
