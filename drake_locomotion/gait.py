@@ -41,6 +41,32 @@ class Step:
 
 
 @dataclass(frozen=True)
+class FreePhase:
+    """The stance or the aerial part of one step whose sample interval h is a decision
+    variable (free timing, scenario.StepTiming): its samples all share h, so the phase
+    lasts n h, n its sample count."""
+
+    # Step index [-].
+    step: int
+    # True for the aerial part of the step, False for its stance part.
+    aerial: bool
+    # First sample and one past the last sample of the phase [-].
+    first: int
+    end: int
+    # Bounds on the sample interval h [s] (the phase's duration bounds over n).
+    interval_min: float
+    interval_max: float
+    # The interval the initial guess uses [s].
+    interval_guess: float
+    # Weight ω_T of the phase's duration n h in the cost [1/s].
+    duration_weight: float
+
+    @property
+    def num_samples(self) -> int:
+        return self.end - self.first
+
+
+@dataclass(frozen=True)
 class Schedule:
     """The sampled contact schedule of a whole plan or horizon."""
 
@@ -53,13 +79,39 @@ class Schedule:
     # Per sample: index of the step last in stance (for aerial samples, the step before
     # the flight) [-].
     last_step_of_sample: np.ndarray
+    # The phases whose sample interval is a decision variable (none: fixed timing, every
+    # sample lasts dt).
+    free_phases: tuple[FreePhase, ...] = ()
 
     @property
     def num_samples(self) -> int:
         return len(self.step_of_sample)
 
     @property
+    def is_timed(self) -> bool:
+        """Some phase's duration is a decision variable."""
+        return bool(self.free_phases)
+
+    @property
+    def phase_of_sample(self) -> np.ndarray:
+        """Per sample: the index of its free phase, or -1 where the interval is dt [-]."""
+        out = np.full(self.num_samples, -1, dtype=int)
+        for f, phase in enumerate(self.free_phases):
+            out[phase.first : phase.end] = f
+        return out
+
+    @property
+    def intervals(self) -> np.ndarray:
+        """Per sample: its interval, dt or its free phase's guess [s]."""
+        out = np.full(self.num_samples, self.dt)
+        for phase in self.free_phases:
+            out[phase.first : phase.end] = phase.interval_guess
+        return out
+
+    @property
     def duration(self) -> float:
+        if self.free_phases:
+            return float(np.sum(self.intervals))
         return self.num_samples * self.dt
 
     @property
@@ -78,7 +130,9 @@ class Schedule:
 
     @property
     def times(self) -> np.ndarray:
-        """Knot times t_0 .. t_N [s]."""
+        """Knot times t_0 .. t_N [s] (with free phases, at their guessed intervals)."""
+        if self.free_phases:
+            return np.concatenate([[0.0], np.cumsum(self.intervals)])
         return np.arange(self.num_samples + 1) * self.dt
 
 
@@ -97,6 +151,7 @@ def build_schedule(gait: Gait, dt: float, first_pair: int = 0) -> Schedule:
     steps = []
     step_of_sample: list[int] = []
     last: list[int] = []
+    free: list[FreePhase] = []
     k = 0
     total = sum(seg.steps for seg in gait.segments)
     for seg in gait.segments:
@@ -106,6 +161,9 @@ def build_schedule(gait: Gait, dt: float, first_pair: int = 0) -> Schedule:
             # The plan ends in stance: no flight after the very last step (there would
             # be no foothold to land on).
             n_aerial = int(round(seg.aerial_duration / dt)) if j < total - 1 else 0
+            if seg.timing is not None:
+                n_aerial, phases = _free_phases(seg, j, k, n_stance, n_aerial, dt, j < total - 1)
+                free += phases
             steps.append(
                 Step(
                     index=j,
@@ -125,7 +183,33 @@ def build_schedule(gait: Gait, dt: float, first_pair: int = 0) -> Schedule:
         steps=tuple(steps),
         step_of_sample=np.array(step_of_sample, dtype=int),
         last_step_of_sample=np.array(last, dtype=int),
+        free_phases=tuple(free),
     )
+
+
+def _free_phases(seg, j: int, k: int, n_stance: int, n_aerial: int, dt: float, flies: bool):
+    """The free phases of step j of a timed segment starting at sample k: its stance part
+    (n_stance samples of h in [min, max] / n_stance) if its stance is free, and its
+    aerial part if its aerial duration is free and the step is not the last: as many
+    samples as the bound's maximum takes at dt (at least one), each of h in
+    [min, max] / n. Returns (aerial samples, phases)."""
+    timing = seg.timing
+    w = float(timing.duration_weight)
+    phases = []
+    if timing.stance_duration:
+        lo, hi = timing.stance_duration
+        n = n_stance
+        phases.append(FreePhase(j, False, k, k + n, lo / n, hi / n, seg.stance_duration / n, w))
+    if timing.aerial_duration and flies:
+        lo, hi = timing.aerial_duration
+        n_aerial = max(1, int(np.ceil(hi / dt - 1e-9))) if hi > 0 else 0
+        if n_aerial:
+            first = k + n_stance
+            guess = seg.aerial_duration / n_aerial
+            phases.append(
+                FreePhase(j, True, first, first + n_aerial, lo / n_aerial, hi / n_aerial, guess, w)
+            )
+    return n_aerial, phases
 
 
 def support_line(step: Step, robot: Robot, heading: float) -> np.ndarray:

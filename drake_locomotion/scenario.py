@@ -92,6 +92,24 @@ class Robot:
 
 
 @dataclass
+class StepTiming:
+    """Step durations as decision variables (beyond the paper, whose durations are
+    inputs): each step of the segment gets its own stance and aerial durations within
+    these bounds, and the optimizer picks them (planning/constraints.add_dynamics_free_timing).
+    A bound pair left empty keeps that duration fixed at the segment's value."""
+
+    # [min, max] of each step's stance duration [s]; the segment's stance_duration is the
+    # initial guess and must lie within.
+    stance_duration: typing.List[float] = field(default_factory=list)
+    # [min, max] of the aerial duration after each stance [s]; min may be 0, so that the
+    # optimizer decides whether a step flies (a walking_trot step with a flight is a
+    # flying trot step); the segment's aerial_duration is the guess.
+    aerial_duration: typing.List[float] = field(default_factory=list)
+    # Weight ω_T of the segment's total duration in the cost (a linear term ω_T Σ t) [1/s].
+    duration_weight: float = 0.0
+
+
+@dataclass
 class GaitSegment:
     """A run of steps of one gait; segments follow each other in order."""
 
@@ -104,6 +122,8 @@ class GaitSegment:
     # Aerial (flight) duration after each stance [s]; > 0 only for flying_trot (Table 1:
     # 0.3).
     aerial_duration: float = 0.0
+    # Durations as decision variables within bounds, or None for the fixed durations above.
+    timing: typing.Optional[StepTiming] = None
 
 
 @dataclass
@@ -385,6 +405,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "steps": "[1, 1000]",
         "stance_duration": "(0, 60] s",
         "aerial_duration": "[0, 10] s",
+    },
+    StepTiming: {
+        "stance_duration": "(0, 60] s",
+        "aerial_duration": "[0, 10] s",
+        "duration_weight": "[0, 1e6] 1/s",
     },
     Terrain: {
         "height": "[-1000, 1000] m",
@@ -847,6 +872,25 @@ def _require_one_of(value: str, choices, path: str, what: str) -> None:
 MAX_PLAN_SAMPLES = 20_000
 
 
+def _validate_step_timing(p: str, seg: GaitSegment) -> None:
+    """Each bound pair of `seg.timing` is empty or [min, max] around the segment's value."""
+    if seg.timing is None:
+        return
+    for name in ("stance_duration", "aerial_duration"):
+        bounds = getattr(seg.timing, name)
+        where = f"{p}.timing.{name}"
+        if not bounds:
+            continue
+        _require(len(bounds) == 2, f"{where}: needs [min, max] [s], got {bounds}")
+        lo, hi = bounds
+        _require(lo <= hi, f"{where}: min {lo} s is above max {hi} s")
+        value = getattr(seg, name)
+        _require(
+            lo - 1e-9 <= value <= hi + 1e-9,
+            f"{where}: the segment's {name} {value} s (the guess) is outside [{lo}, {hi}] s",
+        )
+
+
 def validate_scenario(s: Scenario) -> None:
     """Checks the kinds and ranges of every field, then physical consistency; raises
     ScenarioError naming the field."""
@@ -886,6 +930,8 @@ def validate_scenario(s: Scenario) -> None:
             )
     T = s.planner.sample_interval
     _require(T > 0, "planner.sample_interval: must be positive")
+    for i, seg in enumerate(s.gait.segments):
+        _validate_step_timing(f"gait.segments[{i}]", seg)
     samples = (
         sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
     )

@@ -12,6 +12,10 @@ Eq. (12-13) are checked at both ends of every stance sample (the CoM at the samp
 start and end knots, with the sample's constant acceleration), against the line through
 the two supporting feet at their terrain heights; the friction pyramid about the terrain
 normal under the pair. A NaN anywhere in a family is a violation (inf).
+
+Every family is evaluated at the plan's own sample intervals, the differences of its
+knot times (free timing: each phase's chosen interval), and with free timing the
+chosen durations are checked against their bounds ("timing").
 """
 
 from __future__ import annotations
@@ -58,6 +62,28 @@ def normals_under_feet(feet: np.ndarray, terrain) -> np.ndarray:
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 
 
+def sample_intervals(plan: Plan):
+    """The interval of every sample [s]: the plan's T where its knots are evenly spaced
+    at T (fixed timing), else the differences of its knot times, shape (N, 1)."""
+    t = np.asarray(plan.times, dtype=float)
+    if abs(t[-1] - t[0] - plan.num_samples * plan.dt) <= 1e-9 * max(1.0, abs(t[-1])):
+        return plan.dt
+    return np.diff(t)[:, None]
+
+
+def stance_knots_of_plan(plan: Plan) -> list[tuple[int, int]]:
+    """(knot k, step j) for every knot at which step j supports, from the plan's own
+    samples: the start knot of each of its stance samples and the end knot of the last
+    (`gait.Schedule.stance_knots` of the plan's schedule)."""
+    out = []
+    sos = np.asarray(plan.step_of_sample, dtype=int)
+    for j in range(len(plan.footholds)):
+        ks = np.flatnonzero(sos == j)
+        if ks.size:
+            out += [(int(k), j) for k in range(ks[0], ks[-1] + 2)]
+    return out
+
+
 def moments_within_samples(plan: Plan, tau: float):
     """At the fraction `tau` in [0, 1] of every stance sample k on step j: the CoM
     c(t_k + τT) = c_k + ċ_k τT + ½ c̈_k (τT)², the specific force s = c̈_k - g (constant
@@ -66,7 +92,8 @@ def moments_within_samples(plan: Plan, tau: float):
     Returns (stance sample indices, their steps, c(τ), s, μ(τ))."""
     ks = np.flatnonzero(plan.stance)
     js = plan.step_of_sample[ks]
-    t = tau * plan.dt
+    T = sample_intervals(plan)
+    t = tau * (T if np.isscalar(T) else T[ks])
     a = plan.com_acceleration[ks]
     c = plan.com_position[ks] + plan.com_velocity[ks] * t + 0.5 * a * t * t
     s = a - GRAVITY
@@ -120,7 +147,7 @@ def cop_line_and_box_at(plan: Plan, spec: ProblemSpec, tau: float) -> tuple[floa
 def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     """Largest violation per constraint family (0 where it holds)."""
     r = spec.robot
-    T = plan.dt
+    T = sample_intervals(plan)
     c, v, a = plan.com_position, plan.com_velocity, plan.com_acceleration
     p = plan.footholds
     stance = plan.stance
@@ -152,7 +179,7 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     else:
         out["friction"] = 0.0
 
-    knots = spec.schedule.stance_knots()
+    knots = stance_knots_of_plan(plan)
     kk = np.array([k for k, _ in knots], dtype=int)
     jj = np.array([j for _, j in knots], dtype=int)
     height = c[kk, 2] - p[jj, 2]
@@ -210,7 +237,39 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["final_boxes_eq18_19"] = max(final) if final else 0.0
     if spec.fixed_first_foothold is not None:
         out["fixed_foothold_eq11"] = _max(np.abs(p[0] - spec.fixed_first_foothold))
+    if spec.schedule.is_timed:
+        out["timing"] = timing_violation(plan, spec)
     return out
+
+
+def step_durations(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """Each step's stance duration and the aerial duration after it, from the plan's
+    knot times, shape (S,) each [s]."""
+    t = np.asarray(plan.times, dtype=float)
+    sos = np.asarray(plan.step_of_sample, dtype=int)
+    S = len(plan.footholds)
+    stance, aerial = np.zeros(S), np.zeros(S)
+    for j in range(S):
+        ks = np.flatnonzero(sos == j)
+        if not ks.size:
+            continue
+        stance[j] = t[ks[-1] + 1] - t[ks[0]]
+        nxt = np.flatnonzero(sos == j + 1)
+        if nxt.size:
+            aerial[j] = t[nxt[0]] - t[ks[-1] + 1]
+    return stance, aerial
+
+
+def timing_violation(plan: Plan, spec: ProblemSpec) -> float:
+    """How far a free phase's duration, read from the plan's knot times, is outside its
+    bounds n [h_min, h_max] (an aerial phase the Plan left out counts as 0 s) [s]."""
+    stance, aerial = step_durations(plan)
+    viol = []
+    for ph in spec.schedule.free_phases:
+        d = (aerial if ph.aerial else stance)[ph.step]
+        n = ph.num_samples
+        viol.append(_box(d, n * ph.interval_min - 1e-12, n * ph.interval_max + 1e-12))
+    return _max(viol)
 
 
 def cop_diagnostics(plan: Plan, spec: ProblemSpec) -> dict[str, float]:

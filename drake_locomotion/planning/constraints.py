@@ -81,6 +81,65 @@ def add_dynamics(prog: MathematicalProgram, x, dt: float):
     return [prog.AddLinearEqualityConstraint(A, np.zeros(r), x.all)]
 
 
+def add_dynamics_free_timing(prog: MathematicalProgram, x, spec):
+    """Eq. (1, 20) with the sample interval h of each free phase a decision variable
+    (scenario.StepTiming), still exact for piecewise-constant c̈:
+
+        ċ_{k+1} = ċ_k + h c̈_k,   c_{k+1} = c_k + ½ h (ċ_k + ċ_{k+1}),
+
+    the second being c_k + h ċ_k + ½ h² c̈_k once the first holds, so every row is
+    bilinear (h ċ, h c̈) and no h² is needed. In an aerial phase c̈ = g is a constant,
+    so its velocity row ċ_{k+1} = ċ_k + h g is linear. Samples of fixed phases keep the
+    linear rows of `add_dynamics` at T. Rows are per component, 3 + 3 per free sample."""
+    sched = spec.schedule
+    T = sched.dt
+    phase = sched.phase_of_sample
+    stance = sched.stance
+    fixed = _Rows()
+    out = []
+    # ½ zᵀQz + bᵀz over [v_{k+1}, v_k, h, a_k]: v_{k+1} - v_k - h a_k.
+    Qv = np.zeros((4, 4))
+    Qv[2, 3] = Qv[3, 2] = -1.0
+    bv = np.array([1.0, -1.0, 0.0, 0.0])
+    # Over [c_{k+1}, c_k, h, v_k, v_{k+1}]: c_{k+1} - c_k - ½ h (v_k + v_{k+1}).
+    Qc = np.zeros((5, 5))
+    Qc[2, 3] = Qc[3, 2] = Qc[2, 4] = Qc[4, 2] = -0.5
+    bc = np.array([1.0, -1.0, 0.0, 0.0, 0.0])
+    for k in range(x.num_samples):
+        f = phase[k]
+        for i in range(3):
+            if f < 0:
+                fixed.add(
+                    [x.ic(k + 1, i), x.ic(k, i), x.iv(k, i), x.ia(k, i)],
+                    [1.0, -1.0, -T, -0.5 * T * T],
+                    0.0,
+                    0.0,
+                )
+                fixed.add([x.iv(k + 1, i), x.iv(k, i), x.ia(k, i)], [1.0, -1.0, -T], 0.0, 0.0)
+                continue
+            h = x.h[f]
+            if stance[k]:
+                zv = np.array([x.v[k + 1, i], x.v[k, i], h, x.a[k, i]])
+                out.append(prog.AddQuadraticConstraint(Qv, bv, 0.0, 0.0, zv))
+            else:
+                fixed.add([x.iv(k + 1, i), x.iv(k, i), x.ih(f)], [1.0, -1.0, -GRAVITY[i]], 0, 0)
+            zc = np.array([x.c[k + 1, i], x.c[k, i], h, x.v[k, i], x.v[k + 1, i]])
+            out.append(prog.AddQuadraticConstraint(Qc, bc, 0.0, 0.0, zc))
+    return fixed.add_to(prog, x, equality=True) + out
+
+
+def add_interval_bounds(prog: MathematicalProgram, x, spec):
+    """The duration bounds of each free phase (scenario.StepTiming) as bounds on its
+    sample interval: min / n <= h_f <= max / n, n its sample count (none with fixed
+    timing)."""
+    phases = spec.schedule.free_phases
+    if not phases:
+        return []
+    lo = np.array([f.interval_min for f in phases])
+    hi = np.array([f.interval_max for f in phases])
+    return [prog.AddBoundingBoxConstraint(lo, hi, x.h)]
+
+
 def add_initial_state(prog: MathematicalProgram, x, position, velocity):
     """The CoM starts at the measured state: c_0 = c(t_0), ċ_0 = ċ(t_0)."""
     b1 = prog.AddBoundingBoxConstraint(position, position, x.c[0])

@@ -1,5 +1,11 @@
 """One function per cost term of the paper (Eq. 3-6), each a Drake QuadraticCost over
-the lifted variables, integrated over time with the rectangle rule (weight × T)."""
+the lifted variables, integrated over time with the rectangle rule (weight × T).
+
+With free timing (scenario.StepTiming) the terms keep the weight T of the nominal
+sample interval, so that they stay quadratic (h ||·||² would be cubic): a program whose
+intervals sit at T costs exactly what the fixed-timing one does. Time enters through the
+dynamics (the velocity tracked is distance over the chosen time) and through the
+duration term ω_T Σ n_f h_f (`add_duration_cost`), linear in h."""
 
 from __future__ import annotations
 
@@ -133,3 +139,13 @@ def add_height_cost_eq6(prog: MathematicalProgram, x, spec):
         b = -2 * w * T * h * coeffs
         out.append(prog.AddQuadraticCost(Q, b, w * T * h * h, vars_, is_convex=True))
     return out
+
+
+def add_duration_cost(prog: MathematicalProgram, x, spec):
+    """Beyond the paper: ω_T Σ_f n_f h_f, each free phase's duration weighted by its
+    segment's duration_weight (none with fixed timing, or with every weight zero)."""
+    phases = spec.schedule.free_phases
+    weights = np.array([f.duration_weight * f.num_samples for f in phases])
+    if not phases or not np.any(weights):
+        return []
+    return [prog.AddLinearCost(weights, 0.0, x.h)]

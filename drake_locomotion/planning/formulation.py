@@ -7,9 +7,10 @@ c_k, ċ_k per knot k = 0..N; c̈_k per interval k = 0..N-1; p^f_j per step j; th
 moment per unit mass μ = r × (c̈ - g) at both ends of every stance interval k (μ_i at
 knot k and μ⁺_i at knot k + 1, both with the interval's c̈_k), so that the CoP box
 (Eq. 12) and the support line (Eq. 13) hold at both ends of every sample; and the rise
-Δz_j of each step's support line (the height of its front foot over its hind foot).
-The states are variables with exact integration rows (not condensed), so the program
-grows linearly with N.
+Δz_j of each step's support line (the height of its front foot over its hind foot);
+with free timing (scenario.StepTiming), the sample interval h_f of every free phase
+(the stance or the aerial part of a step), last. The states are variables with exact
+integration rows (not condensed), so the program grows linearly with N.
 """
 
 from __future__ import annotations
@@ -23,13 +24,14 @@ from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, guess_accelerations
-from drake_locomotion.point_mass import moment_per_mass
+from drake_locomotion.point_mass import GRAVITY, moment_per_mass
 
 
 @dataclass
 class Variables:
     """The decision variables, in the order they were created (so index arithmetic is
-    exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3), μ⁺ (M, 3), Δz (S,)."""
+    exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3), μ⁺ (M, 3), Δz (S,),
+    h (F,) (empty with fixed timing)."""
 
     c: np.ndarray
     v: np.ndarray
@@ -45,6 +47,8 @@ class Variables:
     moment_intervals: list
     # (knot k, step j) pairs in stance: knots stance_begin..stance_end of each step.
     knots_in_stance: list
+    # Sample interval of each free phase (Schedule.free_phases) [s].
+    h: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
 
     @property
     def num_samples(self) -> int:
@@ -66,12 +70,19 @@ class Variables:
                 self.mu_end.ravel(),
                 self.dz,
             ]
+            + ([self.h] if self.h.size else [])
         )
 
     @property
     def num_vars(self) -> int:
         return (
-            self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + self.dz.size
+            self.c.size
+            + self.v.size
+            + self.a.size
+            + self.p.size
+            + 2 * self.mu.size
+            + self.dz.size
+            + self.h.size
         )
 
     def ic(self, k: int, i: int) -> int:
@@ -94,6 +105,9 @@ class Variables:
 
     def idz(self, j: int) -> int:
         return self.c.size + self.v.size + self.a.size + self.p.size + 2 * self.mu.size + j
+
+    def ih(self, f: int) -> int:
+        return self.idz(0) + self.dz.size + f
 
     def stance_knots(self):
         return self.knots_in_stance
@@ -148,6 +162,11 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
     mu = prog.NewContinuousVariables(3 * len(moment_intervals), "mu")
     mu_end = prog.NewContinuousVariables(3 * len(moment_intervals), "mu_end")
     dz = prog.NewContinuousVariables(S, "dz")
+    h = (
+        prog.NewContinuousVariables(len(sched.free_phases), "h")
+        if sched.is_timed
+        else np.zeros(0, dtype=object)
+    )
     return Variables(
         c,
         v,
@@ -158,12 +177,17 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
         dz,
         moment_intervals,
         sched.stance_knots(),
+        h,
     )
 
 
 # Constraint families, in the order they are added; `check` evaluates the same families.
 CONSTRAINT_FAMILIES = {
-    "dynamics": lambda prog, x, spec: C.add_dynamics(prog, x, spec.schedule.dt),
+    "dynamics": lambda prog, x, spec: (
+        C.add_dynamics_free_timing(prog, x, spec)
+        if spec.schedule.is_timed
+        else C.add_dynamics(prog, x, spec.schedule.dt)
+    ),
     "initial_state": lambda prog, x, spec: C.add_initial_state(
         prog, x, spec.initial_position, spec.initial_velocity
     ),
@@ -180,6 +204,7 @@ CONSTRAINT_FAMILIES = {
     "obstacles_eq16_17": C.add_obstacles_eq16_17,
     "final_boxes_eq18_19": C.add_final_boxes_eq18_19,
     "fixed_foothold_eq11": C.add_fixed_first_foothold,
+    "timing": C.add_interval_bounds,
 }
 
 COST_TERMS = {
@@ -188,6 +213,7 @@ COST_TERMS = {
     "cop_eq5": J.add_cop_cost_eq5,
     "com_height_eq6": J.add_height_cost_eq6,
     "terminal": J.add_terminal_cost,
+    "duration": J.add_duration_cost,
 }
 
 
@@ -242,7 +268,9 @@ def initial_guess(form: Formulation) -> np.ndarray:
     spec, x = form.spec, form.x
     N = x.num_samples
     T = spec.schedule.dt
-    if spec.guess_accelerations is not None:
+    if spec.schedule.is_timed:
+        c, v, a = _timed_guess(spec)
+    elif spec.guess_accelerations is not None:
         a = np.asarray(spec.guess_accelerations, dtype=float)
         # Exact integration of piecewise-constant accelerations, in closed form:
         # v_k = v_0 + T Σ_{i<k} a_i,  c_k = c_0 + T Σ_{i<k} v_i + ½ T² Σ_{i<k} a_i.
@@ -266,9 +294,40 @@ def initial_guess(form: Formulation) -> np.ndarray:
         mu_end = moment_per_mass(c[ks + 1] - p[js], a[ks])
     dz = C.support_line_rises(spec, p)
     assert a.shape == (N, 3)
-    return np.concatenate(
-        [c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz]
-    )
+    parts = [c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz]
+    if spec.schedule.is_timed:
+        parts.append(np.array([f.interval_guess for f in spec.schedule.free_phases]))
+    return np.concatenate(parts)
+
+
+def _timed_guess(spec: ProblemSpec):
+    """(c, ċ, c̈) of the guess on a schedule with free phases, at the guessed intervals:
+    the spec's guessed positions (or the exact integration of its guessed
+    accelerations), velocities by central differences over the knot times (carried over
+    zero-length intervals), accelerations from them (g in aerial intervals)."""
+    sched = spec.schedule
+    h = sched.intervals
+    zero = np.zeros((1, 3))
+    if spec.guess_accelerations is not None:
+        a = np.asarray(spec.guess_accelerations, dtype=float)
+        v = spec.initial_velocity + np.concatenate([zero, np.cumsum(h[:, None] * a, axis=0)])
+        steps = h[:, None] * v[:-1] + 0.5 * (h * h)[:, None] * a
+        c = spec.initial_position + np.concatenate([zero, np.cumsum(steps, axis=0)])
+        return c, v, a
+    c = np.array(spec.guess_positions, dtype=float)
+    c[0] = spec.initial_position
+    t = sched.times
+    v = np.zeros_like(c)
+    for k in range(1, len(c) - 1):
+        span = t[k + 1] - t[k - 1]
+        v[k] = (c[k + 1] - c[k - 1]) / span if span > 1e-9 else v[k - 1]
+    v[0] = spec.initial_velocity
+    v[-1] = v[-2]
+    a = np.zeros((len(h), 3))
+    moving = h > 1e-9
+    a[moving] = (v[1:][moving] - v[:-1][moving]) / h[moving, None]
+    a[~sched.stance] = GRAVITY
+    return c, v, a
 
 
 def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | None = None) -> Plan:
@@ -279,6 +338,8 @@ def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | N
     n3 = n2 + x.a.size
     n4 = n3 + x.p.size
     sched = spec.schedule
+    if sched.is_timed:
+        return _timed_plan(form, z, metadata)
     return Plan(
         dt=sched.dt,
         mass=spec.robot.mass,
@@ -298,4 +359,73 @@ def solution_vector_to_plan(form: Formulation, z: np.ndarray, metadata: dict | N
             else np.full(3, np.nan)
         ),
         metadata=dict(metadata or {}),
+    )
+
+
+# A free aerial phase shorter than this is no flight: its samples are left out of the
+# Plan (their knots coincide to ~1e-7 m and m/s, inside check.TOLERANCE) [s].
+NO_FLIGHT = 1e-7
+
+
+def _timed_plan(form: Formulation, z: np.ndarray, metadata: dict | None) -> Plan:
+    """The Plan of a program with free phases: knot times from the solved intervals; the
+    samples of aerial phases that came out with no duration left out (the step walks);
+    a walking trot step that flies is reported as a flying trot step. The metadata
+    holds each step's stance and aerial durations ("step_timing")."""
+    spec, x = form.spec, form.x
+    sched = spec.schedule
+    n1 = x.c.size
+    n2 = n1 + x.v.size
+    n3 = n2 + x.a.size
+    n4 = n3 + x.p.size
+    c = z[:n1].reshape(-1, 3)
+    v = z[n1:n2].reshape(-1, 3)
+    a = z[n2:n3].reshape(-1, 3)
+    h_free = z[[x.ih(f) for f in range(x.h.size)]]
+    phase = sched.phase_of_sample
+    h = np.where(phase >= 0, h_free[np.maximum(phase, 0)], sched.dt)
+    keep = np.ones(len(h), dtype=bool)
+    for f, ph in enumerate(sched.free_phases):
+        if ph.aerial and ph.num_samples * h_free[f] < NO_FLIGHT:
+            keep[ph.first : ph.end] = False
+    knots = np.concatenate([[True], keep])
+    # The knot after a dropped sample goes; the one before it stays.
+    times = np.concatenate([[0.0], np.cumsum(h[keep])])
+    S = len(sched.steps)
+    stance_time = np.zeros(S)
+    aerial_time = np.zeros(S)
+    for k, j in enumerate(sched.step_of_sample):
+        if j >= 0:
+            stance_time[j] += h[k]
+        elif keep[k]:
+            aerial_time[sched.last_step_of_sample[k]] += h[k]
+    kinds = [
+        "flying_trot" if s.kind == "walking_trot" and aerial_time[s.index] > 0 else s.kind
+        for s in sched.steps
+    ]
+    meta = dict(metadata or {})
+    meta["step_timing"] = {
+        "stance_duration_s": stance_time.tolist(),
+        "aerial_duration_s": aerial_time.tolist(),
+        "flight_steps": [int(j) for j in np.flatnonzero(aerial_time > 0)],
+    }
+    return Plan(
+        dt=sched.dt,
+        mass=spec.robot.mass,
+        times=times,
+        com_position=c[knots].copy(),
+        com_velocity=v[knots].copy(),
+        com_acceleration=a[keep].copy(),
+        footholds=z[n3:n4].reshape(-1, 3).copy(),
+        step_of_sample=sched.step_of_sample[keep].copy(),
+        headings=np.asarray(spec.headings, dtype=float).copy(),
+        support_lines=spec.support_lines,
+        supports=[s.support for s in sched.steps],
+        gait_kinds=kinds,
+        initial_foothold=(
+            np.asarray(spec.previous_foothold, dtype=float).copy()
+            if spec.previous_foothold is not None
+            else np.full(3, np.nan)
+        ),
+        metadata=meta,
     )

@@ -13,6 +13,7 @@ from drake_locomotion.planning.check import (
     cop_diagnostics,
     is_feasible,
     smallest_obstacle_clearance,
+    stance_knots_of_plan,
 )
 from drake_locomotion.planning.constraints import supporting_feet
 from drake_locomotion.planning.formulation import (
@@ -199,7 +200,7 @@ def plan_summary(res: LongTermResult) -> dict:
     d = np.asarray(target) - start
     n = np.array([-d[1], d[0]]) / max(np.linalg.norm(d), 1e-12)
     sway = np.abs((c[:, :2] - start) @ n)
-    knots = spec.schedule.stance_knots()
+    knots = stance_knots_of_plan(plan)
     heights = np.array([c[k, 2] - plan.footholds[j, 2] for k, j in knots])
     cop = plan.cop()
     cop_offset = np.linalg.norm((cop - plan.foothold_of_sample())[plan.stance, :2], axis=1)

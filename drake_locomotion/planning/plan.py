@@ -1,7 +1,7 @@
 """A solved plan: sampled CoM trajectory, footholds, CoP, GRF and the solve's metadata.
 
-Knot k is at time t_k = k T; interval k is [t_k, t_{k+1}) with constant acceleration
-c̈_k. Arrays with N rows are per interval, with N + 1 rows per knot. Aerial intervals
+Knot k is at time t_k = k T (with free timing, at the times the program chose: see
+`times`); interval k is [t_k, t_{k+1}) with constant acceleration c̈_k. Arrays with N rows are per interval, with N + 1 rows per knot. Aerial intervals
 have step index -1 and NaN foothold, CoP and moment.
 """
 
@@ -90,8 +90,14 @@ class Plan:
         rel = t - self.times[0]
         if rel >= self.times[-1] - self.times[0]:
             return self.com_position[-1].copy(), self.com_velocity[-1].copy(), np.zeros(3)
-        k = int(np.clip(np.floor(rel / self.dt), 0, self.num_samples - 1))
-        tau = float(np.clip(rel - k * self.dt, 0.0, self.dt))
+        if abs(self.duration - self.num_samples * self.dt) > 1e-9:
+            # Free timing: intervals differ from T.
+            k = int(np.clip(np.searchsorted(self.times, t, "right") - 1, 0, self.num_samples - 1))
+            h = self.times[k + 1] - self.times[k]
+            tau = float(np.clip(t - self.times[k], 0.0, h))
+        else:
+            k = int(np.clip(np.floor(rel / self.dt), 0, self.num_samples - 1))
+            tau = float(np.clip(rel - k * self.dt, 0.0, self.dt))
         a = self.com_acceleration[k]
         p = self.com_position[k] + self.com_velocity[k] * tau + 0.5 * a * tau**2
         v = self.com_velocity[k] + a * tau

@@ -1,0 +1,12 @@
+# walk_flat with every step's stance duration a decision variable in [0.3, 0.7] s
+# (beyond the paper, whose durations are inputs; scenario.StepTiming).
+walk_flat_free:
+  gait:
+    segments:
+      - kind: walking_trot
+        steps: 8
+        stance_duration: 0.5
+        timing: {stance_duration: [0.3, 0.7]}
+  task:
+    start: [0.0, 0.0]
+    target: [2.0, 0.0]
