@@ -36,11 +36,29 @@ def add_velocity_cost_eq4(prog: MathematicalProgram, x, spec):
     forward/lateral/vertical weights in the heading frame and ṽ_k the reference (the
     desired speed along the heading, or the vector field's sequence, Eq. 25).
 
-    One binding per knot, so the MPC updates ṽ_k with UpdateCoefficients."""
+    One binding per knot, so the MPC updates ṽ_k with UpdateCoefficients. With free
+    timing, the knots that end a sample of a free aerial phase are left out
+    (`_in_free_flight`)."""
+    skip = _in_free_flight(spec)
     return [
         prog.AddQuadraticCost(*velocity_cost_coefficients(spec, k), x.v[k + 1], is_convex=True)
         for k in range(x.num_samples)
+        if not skip[k]
     ]
+
+
+def _in_free_flight(spec) -> np.ndarray:
+    """Per sample: whether it belongs to a free aerial phase. The knot terms at its end
+    are left out of Eq. (4) and (6): their weight would be the chosen interval h, a
+    cubic term, and at the nominal T a step whose flight shrinks to nothing would still
+    pay for knots that no longer exist, so a walking step would cost more with a
+    zero-length flight than without one. Left out, a flight of length zero costs exactly
+    what the walking step costs; a flight is paid for through its stance samples."""
+    out = np.zeros(spec.schedule.num_samples, dtype=bool)
+    for phase in spec.schedule.free_phases:
+        if phase.aerial:
+            out[phase.first : phase.end] = True
+    return out
 
 
 def velocity_cost_coefficients(spec, k: int):
@@ -113,7 +131,8 @@ def add_cop_cost_eq5(prog: MathematicalProgram, x, spec):
 def add_height_cost_eq6(prog: MathematicalProgram, x, spec):
     """Eq. (6): Σ_k ω_z T (r^z_k - r̃^z)², r^z = c_z - p^f_z over every stance knot; over
     an aerial knot the support height is interpolated linearly in time between the
-    footholds before and after the flight."""
+    footholds before and after the flight (knots of a free flight left out, see
+    `_in_free_flight`)."""
     T = spec.schedule.dt
     w = spec.weights.com_height
     h = spec.robot.nominal_com_height
@@ -121,8 +140,11 @@ def add_height_cost_eq6(prog: MathematicalProgram, x, spec):
         return []
     out = []
     steps = spec.schedule.steps
+    skip = _in_free_flight(spec)
     for k in range(1, x.num_samples + 1):
         kk = k - 1
+        if skip[kk]:
+            continue
         j = spec.schedule.step_of_sample[kk]
         if j >= 0:
             coeffs, vars_ = np.array([1.0, -1.0]), [x.c[k, 2], x.p[j, 2]]

@@ -1,0 +1,82 @@
+"""Free timing after the solve (scenario.StepTiming): flights too short to be flights
+snapped to zero, and the figures of a plan's timing."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from drake_locomotion.planning.check import stance_knots_of_plan, step_durations
+from drake_locomotion.planning.formulation import Formulation
+from drake_locomotion.planning.plan import Plan
+from drake_locomotion.planning.solve import SolveResult, solve
+from drake_locomotion.scenario import Solver
+
+# A free flight the solver left shorter than this is not a flight: the program is
+# solved again with it held at zero [s]. (Local optima keep flights of 0.2-2 ms at
+# walking exchanges, worth about 1e-4 of the cost; a step of the 0.05 s grid lasts 50 ms.)
+SNAP_FLIGHT = 0.005
+
+
+def snap_short_flights(form: Formulation, config: Solver, result: SolveResult) -> SolveResult:
+    """Holds every free aerial phase of `result` shorter than SNAP_FLIGHT at zero length
+    and solves again from `result` (its solve time and iterations added on). Keeps
+    `result` when there is none, or when the snapped program does not solve (its bounds
+    are then restored)."""
+    phases = form.spec.schedule.free_phases
+    if not phases or not form.bindings.get("timing"):
+        return result
+    x = form.x
+    h = result.z[[x.ih(f) for f in range(len(phases))]]
+    short = [
+        f
+        for f, ph in enumerate(phases)
+        if ph.aerial and 0.0 < ph.num_samples * h[f] < SNAP_FLIGHT and ph.interval_min == 0.0
+    ]
+    if not short:
+        return result
+    binding = form.bindings["timing"][0]
+    box = binding.evaluator()
+    lo, hi = box.lower_bound().copy(), box.upper_bound().copy()
+    snapped_hi = hi.copy()
+    snapped_hi[short] = 0.0
+    box.set_bounds(lo, snapped_hi)
+    z0 = result.z.copy()
+    z0[[x.ih(f) for f in short]] = 0.0
+    _refresh(form, config, binding)
+    again = solve(form, config, initial_guess=z0)
+    if not again.success:
+        box.set_bounds(lo, hi)
+        _refresh(form, config, binding)
+        return result
+    info = dict(again.info)
+    info["iterations"] = int(result.info.get("iterations", 0)) + int(info.get("iterations", 0))
+    info["snapped_flights"] = len(short)
+    return dataclasses.replace(
+        again, solve_time_s=result.solve_time_s + again.solve_time_s, info=info
+    )
+
+
+def _refresh(form: Formulation, config: Solver, binding) -> None:
+    if config.name == "sqp":
+        form.sqp_solver().refresh([binding])
+
+
+def timing_figures(plan: Plan, nominal_leg: float) -> dict:
+    """Per step its stance and aerial durations [s], the steps that fly, the plan's
+    duration [s] and its largest leg compression: the nominal leg length (the nominal CoM
+    height) less the shortest ||c_k - p^f_j|| over stance knots [m]."""
+    stance, aerial = step_durations(plan)
+    knots = stance_knots_of_plan(plan)
+    legs = np.array(
+        [np.linalg.norm(plan.com_position[k] - plan.footholds[j]) for k, j in knots]
+    )
+    return {
+        "duration_s": plan.duration,
+        "stance_duration_s": stance.tolist(),
+        "aerial_duration_s": aerial.tolist(),
+        "flight_steps": [int(j) for j in np.flatnonzero(aerial > 0)],
+        "leg_length_min": float(legs.min()) if legs.size else float("nan"),
+        "leg_compression_max": float(nominal_leg - legs.min()) if legs.size else float("nan"),
+    }
