@@ -5,8 +5,13 @@ the paper's Fig. 7 (.png) and a self-contained Meshcat replay (.html).
 Exits 0 when the plan is feasible, 1 when it is not (stderr says which constraint
 family is violated and by how much; the plan is still written), 2 on bad input.
 
+With --fewest_steps the number of steps of the last gait segment is searched too
+(planning/step_count.py): the plan written is the one with the fewest steps that plans,
+and the summary lists every try ("step_count_search", with the total time).
+
 Example:
   python apps/plan.py --scenario_file scenarios/walk_flat.yaml --solver snopt
+  python apps/plan.py --scenario_file scenarios/walk_flat.yaml --fewest_steps
 """
 
 from __future__ import annotations
@@ -25,6 +30,7 @@ from drake_locomotion.cli import (
 )
 from drake_locomotion.planning.long_term import plan_long_term, plan_summary
 from drake_locomotion.planning.plan import save_plan
+from drake_locomotion.planning.step_count import fewest_steps
 
 
 def main(argv=None) -> int:
@@ -38,13 +44,26 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--no_figures", action="store_true", help="skip the PNG figure and the HTML replay"
     )
+    parser.add_argument(
+        "--fewest_steps",
+        action="store_true",
+        help="search the fewest steps of the last gait segment for which the task plans",
+    )
     args = parser.parse_args(argv)
     scenario, name = scenario_from_args(args)
     out = output_dir(args, name)
 
-    res = plan_long_term(scenario, name=name)
+    search = None
+    if args.fewest_steps:
+        search = fewest_steps(scenario, name=name)
+        res = search.best if search.best is not None else search.failed
+        scenario = search.scenario if search.scenario is not None else scenario
+    else:
+        res = plan_long_term(scenario, name=name)
     summary = plan_summary(res)
     summary["scenario"] = name
+    if search is not None:
+        summary["step_count_search"] = search.summary()
     rows = [
         (k, summary[k])
         for k in (
@@ -67,6 +86,8 @@ def main(argv=None) -> int:
     ]
     if summary["smallest_obstacle_clearance"] is not None:
         rows.append(("smallest_obstacle_clearance", summary["smallest_obstacle_clearance"]))
+    if search is not None:
+        rows += [(f"search {k}", v) for k, v in search.summary().items() if k != "tries"]
     rows += [(f"violation {family}", value) for family, value in summary["max_violation"].items()]
     print_table(f"long-term plan: {name}", rows)
     if not res.success:

@@ -24,7 +24,7 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, long_term_spec
 from drake_locomotion.planning.solve import SolveResult, solve
-from drake_locomotion.planning.timing import snap_short_flights
+from drake_locomotion.planning.timing import snap_short_flights, timing_figures
 from drake_locomotion.scenario import Scenario, Solver
 
 
@@ -242,4 +242,9 @@ def plan_summary(res: LongTermResult) -> dict:
         "max_violation": dict(res.violations),
         **cop_diagnostics(plan, spec),
         "tolerance": TOLERANCE,
+        **(
+            {"step_timing": timing_figures(plan, spec.robot.nominal_com_height)}
+            if spec.schedule.is_timed
+            else {}
+        ),
     }
