@@ -123,7 +123,7 @@ class GaitSegment:
     # 0.3).
     aerial_duration: float = 0.0
     # Durations as decision variables within bounds, or None for the fixed durations above.
-    timing: typing.Optional[StepTiming] = None
+    timing: StepTiming | None = None
 
 
 @dataclass

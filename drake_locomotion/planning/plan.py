@@ -1,7 +1,8 @@
 """A solved plan: sampled CoM trajectory, footholds, CoP, GRF and the solve's metadata.
 
 Knot k is at time t_k = k T (with free timing, at the times the program chose: see
-`times`); interval k is [t_k, t_{k+1}) with constant acceleration c̈_k. Arrays with N rows are per interval, with N + 1 rows per knot. Aerial intervals
+`times`); interval k is [t_k, t_{k+1}) with constant acceleration c̈_k. Arrays with N
+rows are per interval, with N + 1 rows per knot. Aerial intervals
 have step index -1 and NaN foothold, CoP and moment.
 """
 

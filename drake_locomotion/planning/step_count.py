@@ -85,9 +85,11 @@ def reach_lower_bound(scenario: Scenario, segment: int) -> int:
     start-target distance at robot.step_forward_max each (the first measured from the
     start foothold, the CoM within reach of the last) [-]."""
     d = np.asarray(scenario.task.target, float) - np.asarray(scenario.task.start, float)
-    others = sum(s.steps for i, s in enumerate(scenario.gait.segments) if i != segment % len(
-        scenario.gait.segments
-    ))
+    others = sum(
+        s.steps
+        for i, s in enumerate(scenario.gait.segments)
+        if i != segment % len(scenario.gait.segments)
+    )
     needed = math.ceil(float(np.linalg.norm(d)) / scenario.robot.step_forward_max - 1.0 - 1e-9)
     return max(1, needed - others)
 
@@ -98,16 +100,12 @@ def _warm_start(spec: ProblemSpec, plan: Plan) -> ProblemSpec:
     s_old = (plan.times - plan.times[0]) / plan.duration
     t_new = spec.schedule.times
     s_new = t_new / t_new[-1]
-    guess = np.column_stack(
-        [np.interp(s_new, s_old, plan.com_position[:, i]) for i in range(3)]
-    )
+    guess = np.column_stack([np.interp(s_new, s_old, plan.com_position[:, i]) for i in range(3)])
     guess[0] = spec.initial_position
     S_old, S_new = len(plan.footholds), len(spec.schedule.steps)
     u_old = (np.arange(S_old) + 0.5) / S_old
     u_new = (np.arange(S_new) + 0.5) / S_new
-    feet = np.column_stack(
-        [np.interp(u_new, u_old, plan.footholds[:, i]) for i in range(3)]
-    )
+    feet = np.column_stack([np.interp(u_new, u_old, plan.footholds[:, i]) for i in range(3)])
     feet[:, 2] = spec.terrain.height(feet[:, 0], feet[:, 1])
     return dataclasses.replace(spec, guess_positions=guess, guess_footholds=feet)
 

@@ -69,9 +69,7 @@ def timing_figures(plan: Plan, nominal_leg: float) -> dict:
     height) less the shortest ||c_k - p^f_j|| over stance knots [m]."""
     stance, aerial = step_durations(plan)
     knots = stance_knots_of_plan(plan)
-    legs = np.array(
-        [np.linalg.norm(plan.com_position[k] - plan.footholds[j]) for k, j in knots]
-    )
+    legs = np.array([np.linalg.norm(plan.com_position[k] - plan.footholds[j]) for k, j in knots])
     return {
         "duration_s": plan.duration,
         "stance_duration_s": stance.tolist(),
