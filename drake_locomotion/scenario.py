@@ -123,7 +123,8 @@ class GaitSegment:
     # 0.3).
     aerial_duration: float = 0.0
     # Durations as decision variables within bounds, or None for the fixed durations above.
-    timing: StepTiming | None = None
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union, not `X | None`.)
+    timing: typing.Optional[StepTiming] = None  # noqa: UP045
 
 
 @dataclass
