@@ -37,6 +37,7 @@ from drake_locomotion.planning.solve import solve
 from drake_locomotion.planning.step_count import fewest_steps
 from drake_locomotion.planning.timing import snap_short_flights, timing_figures
 from drake_locomotion.scenario import load_scenario
+from drake_locomotion.visualization.timing_chart import plot_timing_chart
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -112,6 +113,9 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", help="write the figures to this JSON file")
+    parser.add_argument(
+        "--figure", help="write the timing chart of step_emergent and the hand-timed plan (PNG)"
+    )
     args = parser.parse_args(argv)
     out: dict = {"load_average": os.getloadavg()}
     print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared)")
@@ -213,6 +217,17 @@ def main(argv=None) -> int:
         "total flight [s]: emergent vs hand-timed",
         f"{sum(e['aerial_duration_s']):.3f} vs {sum(h['aerial_duration_s']):.3f}",
     )
+
+    if args.figure:
+        plot_timing_chart(
+            [
+                ("step_emergent (flight free)", emergent.plan),
+                ("step_transition (by hand)", hand.plan),
+            ],
+            emergent_scenario,
+            args.figure,
+        )
+        print(f"wrote {args.figure}")
 
     search = fewest_steps(load_scenario(SCENARIOS / "walk_flat.yaml"))
     out["step_count"] = search.summary()

@@ -91,7 +91,7 @@ class Plan:
         rel = t - self.times[0]
         if rel >= self.times[-1] - self.times[0]:
             return self.com_position[-1].copy(), self.com_velocity[-1].copy(), np.zeros(3)
-        if abs(self.duration - self.num_samples * self.dt) > 1e-9:
+        if not self.is_uniform:
             # Free timing: intervals differ from T.
             k = int(np.clip(np.searchsorted(self.times, t, "right") - 1, 0, self.num_samples - 1))
             h = self.times[k + 1] - self.times[k]
@@ -107,6 +107,20 @@ class Plan:
     @property
     def duration(self) -> float:
         return float(self.times[-1] - self.times[0])
+
+    @property
+    def is_uniform(self) -> bool:
+        """Every interval lasts dt (fixed timing); free timing gives each phase its own."""
+        return abs(self.duration - self.num_samples * self.dt) <= 1e-9
+
+    def fractions_of_samples(self, per_interval: int) -> np.ndarray:
+        """Times from the start of each interval at `per_interval` even fractions of it,
+        shape (N, per_interval, 1) or (1, per_interval, 1) when every interval lasts dt
+        [s] (for dense CoM paths)."""
+        if self.is_uniform:
+            return np.linspace(0.0, self.dt, per_interval, endpoint=False)[None, :, None]
+        u = np.linspace(0.0, 1.0, per_interval, endpoint=False)[None, :, None]
+        return u * np.diff(self.times)[:, None, None]
 
     def step_start_times(self) -> np.ndarray:
         """Time at which each step's stance begins [s]."""

@@ -169,7 +169,7 @@ def _plan_title(plan: Plan, scenario: Scenario) -> str:
 
 def _dense_points(plan: Plan, per_interval: int = 8) -> np.ndarray:
     """The exact piecewise-quadratic CoM path, `per_interval` points per interval."""
-    tau = np.linspace(0.0, plan.dt, per_interval, endpoint=False)[None, :, None]
+    tau = plan.fractions_of_samples(per_interval)
     c = plan.com_position[:-1, None, :]
     v = plan.com_velocity[:-1, None, :]
     a = plan.com_acceleration[:, None, :]

@@ -173,7 +173,7 @@ def draw_obstacle(
 
 def _dense_path(plan: Plan, per_interval: int = 8) -> np.ndarray:
     """The exact piecewise-quadratic CoM path, shape (per_interval N + 1, 3) [m]."""
-    tau = np.linspace(0.0, plan.dt, per_interval, endpoint=False)[None, :, None]
+    tau = plan.fractions_of_samples(per_interval)
     c, v = plan.com_position[:-1, None, :], plan.com_velocity[:-1, None, :]
     a = plan.com_acceleration[:, None, :]
     return np.vstack([(c + v * tau + 0.5 * a * tau**2).reshape(-1, 3), plan.com_position[-1:]])
@@ -246,8 +246,14 @@ def animate_point_mass(
     com_path = f"{prefix}/com"
     meshcat.SetObject(com_path, Sphere(com_radius), COM_RGBA)
     meshcat.SetTransform(com_path, RigidTransform(plan.com_position[0]))
+    # Knot k's frame: k, or with free timing the frame of its time at 1 / plan.dt.
+    frame = (
+        np.arange(len(plan.com_position))
+        if plan.is_uniform
+        else np.round((plan.times - plan.times[0]) / plan.dt).astype(int)
+    )
     for k, c in enumerate(plan.com_position):
-        anim.SetTransform(k, com_path, RigidTransform(c))
+        anim.SetTransform(int(frame[k]), com_path, RigidTransform(c))
         foot = _leg_of_frame(plan, k)
         if foot is None:
             continue
@@ -256,9 +262,9 @@ def animate_point_mass(
         meshcat.SetProperty(leg_path, "visible", k == 0)
         if k > 0:
             anim.SetProperty(0, leg_path, "visible", False)
-        anim.SetProperty(k, leg_path, "visible", True)
+        anim.SetProperty(int(frame[k]), leg_path, "visible", True)
         if k + 1 < len(plan.com_position):
-            anim.SetProperty(k + 1, leg_path, "visible", False)
+            anim.SetProperty(int(frame[k + 1]), leg_path, "visible", False)
     if animation is None:
         meshcat.SetAnimation(anim)
     return anim
