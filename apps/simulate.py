@@ -55,6 +55,13 @@ def main(argv=None) -> int:
     parser.add_argument("--no_progress", action="store_true", help="no progress bar on stderr")
     args = parser.parse_args(argv)
     scenario, name = scenario_from_args(args)
+    for i, seg in enumerate(scenario.gait.segments):
+        if seg.timing is not None:
+            # The MPC's horizon samples at a fixed T (README, "Limits worth knowing").
+            fail(
+                f"{args.scenario_file}: {name}: gait.segments[{i}].timing: free step durations"
+                " are planned long-term only (apps/plan.py); the closed loop needs fixed ones"
+            )
     if args.time_limit is not None:
         # Ends the run early (or late); the pushes were checked against the scenario's.
         why = check_field_value(Simulation, "time_limit", args.time_limit)

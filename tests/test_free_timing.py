@@ -212,3 +212,17 @@ def test_bad_timing_is_one_line_naming_the_field(timing, words, tmp_path):
     assert run.returncode == 2
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and "bad.yaml" in lines[0]
+
+
+def test_simulate_refuses_free_timing_in_one_line(tmp_path):
+    run = subprocess.run(
+        [sys.executable, str(ROOT / "apps" / "simulate.py"), "--scenario_file", str(FREE)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:"), run.stderr
+    assert "gait.segments[0].timing" in lines[0] and "walk_flat_free.yaml" in lines[0]
