@@ -7,6 +7,7 @@ count search stops at the fewest steps that plan."""
 from __future__ import annotations
 
 import dataclasses
+import json
 import subprocess
 import sys
 
@@ -226,3 +227,36 @@ def test_simulate_refuses_free_timing_in_one_line(tmp_path):
     lines = run.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:"), run.stderr
     assert "gait.segments[0].timing" in lines[0] and "walk_flat_free.yaml" in lines[0]
+
+
+def test_plan_app_searches_the_step_count(tmp_path):
+    path = tmp_path / "short.yaml"
+    path.write_text(
+        "short:\n  gait:\n    segments:\n      - {kind: walking_trot, steps: 5,"
+        " stance_duration: 0.5}\n  task: {start: [0.0, 0.0], target: [1.0, 0.0]}\n"
+    )
+    summary = tmp_path / "s.json"
+    run = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "apps" / "plan.py"),
+            "--scenario_file",
+            str(path),
+            "--fewest_steps",
+            "--no_figures",
+            "--summary_json",
+            str(summary),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stderr
+    data = json.loads(summary.read_text())
+    search = data["step_count_search"]
+    tries = search["tries"]
+    assert tries[0]["segment_steps"] == 5 and tries[0]["success"]
+    assert search["fewest_steps"] == data["num_steps"] < 5
+    assert search["total_time_s"] == pytest.approx(data["duration_s"])
+    assert data["success"]
