@@ -289,6 +289,23 @@ class VectorField:
 
 
 @dataclass
+class MpcTiming:
+    """Online timing adaptation (beyond the paper): at each control period the MPC also
+    solves the horizon with the step in progress one sample shorter and one sample
+    longer, and keeps the cheapest (stepping earlier after a push), within these
+    bounds per step. Every horizon keeps the same number of samples, so their costs
+    compare."""
+
+    # Most samples the step in progress may be shortened by, and lengthened by [-].
+    max_shorten_samples: int = 2
+    max_lengthen_samples: int = 2
+    # An adapted horizon is kept only if its cost is below (1 - this) times the
+    # unadapted one's [-] (the solves stop after a few iterations; small differences
+    # are noise).
+    min_improvement: float = 0.02
+
+
+@dataclass
 class Mpc:
     """The receding-horizon program of Sec. 4."""
 
@@ -315,6 +332,9 @@ class Mpc:
     # A halted robot that is still moving faster than simulation.stop_speed this long
     # after the halt cannot be stopped: the run ends [s].
     halt_timeout: float = 5.0
+    # Online timing adaptation of the step in progress, or None for the plan's timing.
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
+    timing: typing.Optional[MpcTiming] = None  # noqa: UP045
 
 
 @dataclass
@@ -467,6 +487,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+    },
+    MpcTiming: {
+        "max_shorten_samples": "[0, 100]",
+        "max_lengthen_samples": "[0, 100]",
+        "min_improvement": "[0, 1)",
     },
     Push: {
         "steps": "[0, 10000]",

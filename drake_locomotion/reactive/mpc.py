@@ -66,6 +66,9 @@ class MpcState:
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
+    # Samples the step in progress was shortened by (> 0) or lengthened by (< 0) by
+    # the online timing adaptation (scenario.MpcTiming) [-].
+    timing_shift: int = 0
 
 
 @dataclass(frozen=True)
@@ -414,7 +417,9 @@ class Mpc:
                 ),
             )
         if ok:
-            horizon = solution_vector_to_plan(form, result.z, {"status": result.status})
+            horizon = solution_vector_to_plan(
+                form, result.z, {"status": result.status, "cost": result.cost}
+            )
             horizon.times = horizon.times + t
             solution = MpcSolution(
                 success=True,
@@ -435,6 +440,38 @@ class Mpc:
         return self.failure(
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
+
+    def solve_adapting_timing(
+        self, state: MpcState, *args, **kwargs
+    ) -> tuple[MpcState, MpcSolution]:
+        """`solve`, and with scenario.mpc.timing also the horizons whose step in
+        progress is one sample shorter (the structure of the next sample) and one sample
+        longer (that of the sample before), within the step's bounds, once its foothold
+        is fixed and while it is in stance; the cheapest successful one is kept if it
+        beats the unadapted one by min_improvement. Each horizon has the same number of
+        samples. The clock then advances by 2, 1 or 0 samples."""
+        timing = self.scenario.mpc.timing
+        new_state, solution = self.solve(state, *args, **kwargs)
+        if timing is None:
+            return new_state, solution
+        n_st, *_ = self._step_layout(state.step)
+        s, shift = state.sample_in_step, state.timing_shift
+        shifts = []
+        if 1 <= s and s + 1 < n_st and shift + 1 <= timing.max_shorten_samples:
+            shifts.append(1)
+        if 2 <= s < n_st and -(shift - 1) <= timing.max_lengthen_samples:
+            shifts.append(-1)
+        best = (new_state, solution, 0)
+        if solution.success:
+            bar = (1.0 - timing.min_improvement) * solution.horizon.metadata["cost"]
+            for d in shifts:
+                st, sol = self.solve(replace(state, sample_in_step=s + d), *args, **kwargs)
+                if sol.success and sol.horizon.metadata["cost"] < bar:
+                    bar = sol.horizon.metadata["cost"]
+                    best = (st, sol, d)
+        new_state, solution, d = best
+        keep = new_state.step == state.step
+        return replace(new_state, timing_shift=shift + d if keep else 0), solution
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario

@@ -125,7 +125,7 @@ class MpcSystem(LeafSystem):
             stats = replace(stats, plan_version=guidance.plan_version)
         t0 = time.perf_counter()
         try:
-            new_state, solution = self._mpc.solve(
+            new_state, solution = self._mpc.solve_adapting_timing(
                 mpc_state,
                 x[:3].copy(),
                 x[3:].copy(),
