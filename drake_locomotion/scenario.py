@@ -898,6 +898,14 @@ def _require_one_of(value: str, choices, path: str, what: str) -> None:
 MAX_PLAN_SAMPLES = 20_000
 
 
+def _aerial_reach(seg: GaitSegment) -> float:
+    """The longest aerial duration a step of `seg` may have: its own, or the bound of a
+    free one (whose samples the program holds) [s]."""
+    if seg.timing is not None and len(seg.timing.aerial_duration) == 2:
+        return max(seg.aerial_duration, seg.timing.aerial_duration[1])
+    return seg.aerial_duration
+
+
 def _validate_step_timing(p: str, seg: GaitSegment) -> None:
     """Each bound pair of `seg.timing` is empty or [min, max] around the segment's value."""
     if seg.timing is None:
@@ -959,7 +967,7 @@ def validate_scenario(s: Scenario) -> None:
     for i, seg in enumerate(s.gait.segments):
         _validate_step_timing(f"gait.segments[{i}]", seg)
     samples = (
-        sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
+        sum(seg.steps * (seg.stance_duration + _aerial_reach(seg)) for seg in s.gait.segments) / T
     )
     _require(
         samples <= MAX_PLAN_SAMPLES,
