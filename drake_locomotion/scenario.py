@@ -102,6 +102,24 @@ class Robot:
 
 
 @dataclass
+class StepTiming:
+    """Step durations as decision variables (beyond the paper, whose durations are
+    inputs): each step of the segment gets its own stance and aerial durations within
+    these bounds, and the optimizer picks them (planning/constraints.add_dynamics_free_timing).
+    A bound pair left empty keeps that duration fixed at the segment's value."""
+
+    # [min, max] of each step's stance duration [s]; the segment's stance_duration is the
+    # initial guess and must lie within.
+    stance_duration: typing.List[float] = field(default_factory=list)
+    # [min, max] of the aerial duration after each stance [s]; min may be 0, so that the
+    # optimizer decides whether a step flies (a walking_trot step with a flight is a
+    # flying trot step); the segment's aerial_duration is the guess.
+    aerial_duration: typing.List[float] = field(default_factory=list)
+    # Weight ω_T of the segment's total duration in the cost (a linear term ω_T Σ t) [1/s].
+    duration_weight: float = 0.0
+
+
+@dataclass
 class GaitSegment:
     """A run of steps of one gait; segments follow each other in order."""
 
@@ -114,6 +132,9 @@ class GaitSegment:
     # Aerial (flight) duration after each stance [s]; > 0 only for flying_trot (Table 1:
     # 0.3).
     aerial_duration: float = 0.0
+    # Durations as decision variables within bounds, or None for the fixed durations above.
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union, not `X | None`.)
+    timing: typing.Optional[StepTiming] = None  # noqa: UP045
 
 
 @dataclass
@@ -292,6 +313,23 @@ class VectorField:
 
 
 @dataclass
+class MpcTiming:
+    """Online timing adaptation (beyond the paper): at each control period the MPC also
+    solves the horizon with the step in progress one sample shorter and one sample
+    longer, and keeps the cheapest (stepping earlier after a push), within these
+    bounds per step. Every horizon keeps the same number of samples, so their costs
+    compare."""
+
+    # Most samples the step in progress may be shortened by, and lengthened by [-].
+    max_shorten_samples: int = 2
+    max_lengthen_samples: int = 2
+    # An adapted horizon is kept only if its cost is below (1 - this) times the
+    # unadapted one's [-] (the solves stop after a few iterations; small differences
+    # are noise).
+    min_improvement: float = 0.02
+
+
+@dataclass
 class Mpc:
     """The receding-horizon program of Sec. 4."""
 
@@ -318,6 +356,9 @@ class Mpc:
     # A halted robot that is still moving faster than simulation.stop_speed this long
     # after the halt cannot be stopped: the run ends [s].
     halt_timeout: float = 5.0
+    # Online timing adaptation of the step in progress, or None for the plan's timing.
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
+    timing: typing.Optional[MpcTiming] = None  # noqa: UP045
 
 
 @dataclass
@@ -411,6 +452,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "stance_duration": "(0, 60] s",
         "aerial_duration": "[0, 10] s",
     },
+    StepTiming: {
+        "stance_duration": "(0, 60] s",
+        "aerial_duration": "[0, 10] s",
+        "duration_weight": "[0, 1e6] 1/s",
+    },
     Terrain: {
         "height": "[-1000, 1000] m",
         "slope_angle_deg": "[-60, 60] deg",
@@ -467,6 +513,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+    },
+    MpcTiming: {
+        "max_shorten_samples": "[0, 100]",
+        "max_lengthen_samples": "[0, 100]",
+        "min_improvement": "[0, 1)",
     },
     Push: {
         "steps": "[0, 10000]",
@@ -903,6 +954,33 @@ def _require_one_of(value: str, choices, path: str, what: str) -> None:
 MAX_PLAN_SAMPLES = 20_000
 
 
+def _aerial_reach(seg: GaitSegment) -> float:
+    """The longest aerial duration a step of `seg` may have: its own, or the bound of a
+    free one (whose samples the program holds) [s]."""
+    if seg.timing is not None and len(seg.timing.aerial_duration) == 2:
+        return max(seg.aerial_duration, seg.timing.aerial_duration[1])
+    return seg.aerial_duration
+
+
+def _validate_step_timing(p: str, seg: GaitSegment) -> None:
+    """Each bound pair of `seg.timing` is empty or [min, max] around the segment's value."""
+    if seg.timing is None:
+        return
+    for name in ("stance_duration", "aerial_duration"):
+        bounds = getattr(seg.timing, name)
+        where = f"{p}.timing.{name}"
+        if not bounds:
+            continue
+        _require(len(bounds) == 2, f"{where}: needs [min, max] [s], got {bounds}")
+        lo, hi = bounds
+        _require(lo <= hi, f"{where}: min {lo} s is above max {hi} s")
+        value = getattr(seg, name)
+        _require(
+            lo - 1e-9 <= value <= hi + 1e-9,
+            f"{where}: the segment's {name} {value} s (the guess) is outside [{lo}, {hi}] s",
+        )
+
+
 def validate_scenario(s: Scenario) -> None:
     """Checks the kinds and ranges of every field, then physical consistency; raises
     ScenarioError naming the field."""
@@ -943,8 +1021,10 @@ def validate_scenario(s: Scenario) -> None:
             )
     T = s.planner.sample_interval
     _require(T > 0, "planner.sample_interval: must be positive")
+    for i, seg in enumerate(s.gait.segments):
+        _validate_step_timing(f"gait.segments[{i}]", seg)
     samples = (
-        sum(seg.steps * (seg.stance_duration + seg.aerial_duration) for seg in s.gait.segments) / T
+        sum(seg.steps * (seg.stance_duration + _aerial_reach(seg)) for seg in s.gait.segments) / T
     )
     _require(
         samples <= MAX_PLAN_SAMPLES,

@@ -13,6 +13,7 @@ from drake_locomotion.planning.check import (
     cop_diagnostics,
     is_feasible,
     smallest_obstacle_clearance,
+    stance_knots_of_plan,
     torso_clearances,
 )
 from drake_locomotion.planning.constraints import supporting_feet
@@ -24,6 +25,7 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, long_term_spec
 from drake_locomotion.planning.solve import SolveResult, solve
+from drake_locomotion.planning.timing import snap_short_flights, timing_figures
 from drake_locomotion.scenario import Scenario, Solver
 
 
@@ -166,6 +168,8 @@ def _solve_spec(
 ) -> LongTermResult:
     form = build_program(spec) if form is None else form
     result = solve(form, config, initial_guess=initial_guess)
+    if spec.schedule.is_timed:
+        result = snap_short_flights(form, config, result)
     prog = form.prog
     plan = solution_vector_to_plan(
         form,
@@ -200,7 +204,7 @@ def plan_summary(res: LongTermResult) -> dict:
     d = np.asarray(target) - start
     n = np.array([-d[1], d[0]]) / max(np.linalg.norm(d), 1e-12)
     sway = np.abs((c[:, :2] - start) @ n)
-    knots = spec.schedule.stance_knots()
+    knots = stance_knots_of_plan(plan)
     heights = np.array([c[k, 2] - plan.footholds[j, 2] for k, j in knots])
     cop = plan.cop()
     cop_offset = np.linalg.norm((cop - plan.foothold_of_sample())[plan.stance, :2], axis=1)
@@ -246,4 +250,9 @@ def plan_summary(res: LongTermResult) -> dict:
         "max_violation": dict(res.violations),
         **cop_diagnostics(plan, spec),
         "tolerance": TOLERANCE,
+        **(
+            {"step_timing": timing_figures(plan, spec.robot.nominal_com_height)}
+            if spec.schedule.is_timed
+            else {}
+        ),
     }
