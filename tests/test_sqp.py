@@ -305,3 +305,50 @@ def test_dual_warm_start_keys_name_each_rows_family():
                 expected[family] = n
         assert got == expected
         assert len(set(keys)) == len(keys)
+
+
+def test_mpc_writes_the_same_qp_numbers_as_update_program():
+    """The MPC's per-period numbers written straight into the QP structure (initial
+    state, fixed foothold, step-length bounds, velocity references, terminal target) are
+    those a fresh structure reads from the program after `update_program`."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    state = mpc.initial_state()
+    for i in range(4):  # the first step's foothold fixed from the second sample on
+        tau = i * mpc.dt
+        c, v, _ = plan.sample(tau)
+        state, sol = mpc.solve(
+            state, c + [0.01, -0.02, 0.0], v, np.tile(v, (mpc.horizon_samples, 1)), tau, t=tau
+        )
+        assert sol.success
+    written = 0
+    for form in mpc._cache.values():
+        spec = form.spec
+        shifted = type(spec)(
+            **{
+                **spec.__dict__,
+                "initial_position": spec.initial_position + [0.02, -0.01, 0.005],
+                "initial_velocity": spec.initial_velocity + [0.1, 0.05, 0.0],
+                "reference_velocity": spec.reference_velocity * 1.3 + 0.01,
+                "terminal_position": np.asarray(spec.terminal_position) + [0.05, 0.02],
+                "previous_foothold": None
+                if spec.previous_foothold is None
+                else np.asarray(spec.previous_foothold) + [0.01, 0.03, 0.0],
+                "fixed_first_foothold": None
+                if spec.fixed_first_foothold is None
+                else np.asarray(spec.fixed_first_foothold) + [0.01, -0.01, 0.0],
+            }
+        )
+        assert mpc._write(form, shifted)
+        written += 1
+        update_program(form, shifted)
+        fresh = QpStructure(form.prog)
+        S = form.sqp_solver().structure
+        np.testing.assert_allclose(S.q, fresh.q, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(S.const, fresh.const, rtol=1e-13)
+        np.testing.assert_array_equal(S.P.toarray(), fresh.P.toarray())
+        np.testing.assert_array_equal(S.A_lin.toarray(), fresh.A_lin.toarray())
+        for name in ("lin_lb", "lin_ub", "xl", "xu", "box_eq_vals"):
+            np.testing.assert_array_equal(getattr(S, name), getattr(fresh, name))
+    assert written == len(mpc._cache)

@@ -54,15 +54,37 @@ class _QuadraticRows:
             self.idx[i, :n] = ids
             self.mask[i, :n] = True
         for i in range(self.m):
-            self.refresh_row(i)
+            self._read_row(i)
+        self.Q_plus = np.zeros_like(self.Q)
+        self.Q_minus = np.zeros_like(self.Q)
+        if self.m:
+            self._split_curvature(np.arange(self.m))
 
-    def refresh_row(self, i: int) -> None:
+    def _read_row(self, i: int) -> None:
         e = self.bindings[i].evaluator()
         n = e.num_vars()
         self.Q[i, :n, :n] = _symmetric(e.Q())
         self.b[i, :n] = e.b()
         self.lb[i] = e.lower_bound()[0]
         self.ub[i] = e.upper_bound()[0]
+
+    def refresh_row(self, i: int) -> None:
+        self._read_row(i)
+        self._split_curvature(np.array([i]))
+
+    def _split_curvature(self, rows: np.ndarray) -> None:
+        """Q = Q⁺ - Q⁻ with Q⁺, Q⁻ ⪰ 0 (the positive and negative parts of Q's
+        spectrum), once per row: the PSD part of ν Q is then max(ν, 0) Q⁺ + max(-ν, 0) Q⁻
+        for any multiplier ν, in closed form, with no eigendecomposition per iteration."""
+        vals, V = np.linalg.eigh(self.Q[rows])
+        self.Q_plus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+        self.Q_minus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(-vals, 0.0), V)
+
+    def psd_part(self, nu: np.ndarray, rows=slice(None)) -> np.ndarray:
+        """The PSD part of ν_i Q_i for the given rows: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻."""
+        pos = np.maximum(nu, 0.0)[:, None, None]
+        neg = np.maximum(-nu, 0.0)[:, None, None]
+        return pos * self.Q_plus[rows] + neg * self.Q_minus[rows]
 
     def values(self, z):
         zs = z[self.idx] * self.mask
@@ -97,6 +119,10 @@ class _Pattern:
         # One matrix whose data is overwritten (scipy's constructor checks cost more
         # than the numbers).
         self._matrix = sp.csc_matrix((np.zeros(self.nnz), self.indices, self.indptr), shape=shape)
+        # Its transpose on the same arrays (CSC of A is CSR of Aᵀ), for Aᵀ y.
+        self._transposed = sp.csr_matrix(
+            (self._matrix.data, self.indices, self.indptr), shape=(shape[1], shape[0])
+        )
 
     def assemble(self, values) -> np.ndarray:
         return np.bincount(self.positions, weights=values, minlength=self.nnz + 1)[: self.nnz]
@@ -104,7 +130,12 @@ class _Pattern:
     def matrix(self, data) -> sp.csc_matrix:
         """The pattern's matrix with `data`; the same object each call."""
         self._matrix.data = np.asarray(data, dtype=float)
+        self._transposed.data = self._matrix.data
         return self._matrix
+
+    def transposed(self) -> sp.csr_matrix:
+        """The transpose of the last `matrix`, on the same data."""
+        return self._transposed
 
 
 def _row_pairs(A: sp.csr_matrix, rows: np.ndarray):
@@ -175,6 +206,7 @@ class QpStructure:
         self.q = np.zeros(self.n)
         self.const = 0.0
         self._cost_linear = []
+        self._lc_off = None
         for binding, ids in self._costs:
             e = binding.evaluator()
             if isinstance(e, QuadraticCost):
@@ -198,11 +230,21 @@ class QpStructure:
         self._assemble_cost_hessian()
 
     def _sum_linear_costs(self):
-        self.q = np.zeros(self.n)
-        self.const = 0.0
-        for ids, b, c in self._cost_linear:
-            np.add.at(self.q, ids, b)
-            self.const += float(c)
+        """q and the constant from the costs' linear terms, kept flat (`_lc_*`) so that
+        `set_linear_costs` writes numbers in place."""
+        if getattr(self, "_lc_off", None) is None:
+            ids = [np.asarray(i, dtype=np.int64) for i, _b, _c in self._cost_linear]
+            self._lc_ids = _cat(ids, np.int64)
+            self._lc_off = np.cumsum([0] + [len(i) for i in ids])
+        self._lc_vals = _cat(
+            [np.asarray(b, dtype=float).ravel() for _i, b, _c in self._cost_linear]
+        )
+        self._lc_const = np.array([float(c) for _i, _b, c in self._cost_linear])
+        self._sum_flat_linear_costs()
+
+    def _sum_flat_linear_costs(self):
+        self.q = np.bincount(self._lc_ids, weights=self._lc_vals, minlength=self.n)
+        self.const = float(self._lc_const.sum())
 
     def _assemble_cost_hessian(self):
         values = np.concatenate(self._cost_Q) if self._cost_Q else np.zeros(0)
@@ -313,6 +355,55 @@ class QpStructure:
             if self._box_eq_pattern != old:
                 return False
         return self._same_row_kinds()
+
+    # -- numbers written in place (the MPC's per-period update, no Drake binding) ----
+    def _kind_of(self, binding, kind: str) -> int:
+        found, i = self._index.get(id(binding.evaluator()), (None, None))
+        if found != kind:
+            raise ValueError(f"{binding} is not a {kind} binding of this program")
+        return i
+
+    def box_equality_slots(self, binding) -> np.ndarray:
+        """Where a bounding box whose every entry is an equality (lb = ub) sits in
+        `box_eq_vals`, in the binding's variable order."""
+        i = self._kind_of(binding, "box")
+        off = np.cumsum([0, *self._box_eq_pattern])
+        if self._box_eq_pattern[i] != len(self._box_ids[i]):
+            raise ValueError(f"{binding} is not an equality on every entry")
+        return np.arange(off[i], off[i + 1])
+
+    def linear_rows(self, binding) -> slice:
+        """The rows of a linear binding in `lin_lb`, `lin_ub` and `A_lin`."""
+        return self._lin_slices[self._kind_of(binding, "lin")]
+
+    def cost_index(self, binding) -> int:
+        return self._kind_of(binding, "cost")
+
+    def set_box_equalities(self, slots: np.ndarray, values) -> None:
+        self.box_eq_vals[slots] = values
+
+    def set_row_bounds(self, rows: slice, lb, ub) -> None:
+        """New bounds of linear rows; an equality stays one (and an inequality one)."""
+        self.lin_lb[rows] = lb
+        self.lin_ub[rows] = ub
+
+    def set_linear_costs(self, *groups) -> None:
+        """Per group (costs, b, c): the linear coefficients b (k, w) and constants c (k,)
+        of the quadratic or linear cost bindings `costs` (indices from `cost_index`,
+        each of width w)."""
+        for costs, b, c in groups:
+            slots = self._lc_off[costs][:, None] + np.arange(b.shape[1])
+            self._lc_vals[slots] = b
+            self._lc_const[costs] = c
+            for k, i in enumerate(costs):  # what a later full re-read starts from
+                self._cost_linear[i] = (self._cost_linear[i][0], b[k], c[k])
+        self._sum_flat_linear_costs()
+
+    def same_quadratic_costs(self, costs: np.ndarray, Q: np.ndarray) -> bool:
+        """Whether the cost bindings `costs` already have the Hessians Q (k, w, w)."""
+        return all(
+            np.array_equal(self._cost_Q[i], _symmetric(Qk).ravel()) for i, Qk in zip(costs, Q)
+        )
 
     # -- the fixed patterns ---------------------------------------------------------
     def _row_bounds(self):
@@ -447,9 +538,11 @@ class QpStructure:
         )
         return g, jac, grads, G_gen
 
-    def violation(self, z) -> np.ndarray:
-        """Per row and per bounded variable: how far z is outside its bounds."""
-        g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
+    def violation(self, z, g=None) -> np.ndarray:
+        """Per row and per bounded variable: how far z is outside its bounds (`g`, the
+        row values at z, when the caller has them)."""
+        if g is None:
+            g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
         lb, ub = self._row_bounds()
         rows = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
         box = np.maximum(self.xl - z, 0.0) + np.maximum(z - self.xu, 0.0)
@@ -469,12 +562,14 @@ class QpStructure:
         values[o[0] : o[1]] = self._cost_values
         w = q.width
         if q.m and mode != "gauss_newton":
-            M = nu_quad[:, None, None] * q.Q
             quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m]
-            psd = np.ones(q.m, dtype=bool) if mode == "projected" else ~quad_eq
-            if np.any(psd):
-                vals, V = np.linalg.eigh(M[psd])
-                M[psd] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+            if mode == "projected":
+                M = q.psd_part(nu_quad)
+            else:
+                M = nu_quad[:, None, None] * q.Q
+                psd = ~quad_eq
+                if np.any(psd):
+                    M[psd] = q.psd_part(nu_quad[psd], psd)
             if mode == "augmented":
                 eqi = np.flatnonzero(quad_eq)
                 M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", grads[eqi], grads[eqi])

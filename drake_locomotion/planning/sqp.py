@@ -165,11 +165,11 @@ class SqpSolver:
         step_norm = np.inf
         kkt = np.inf
         max_it = int(opts.max_iterations)
+        evaluation = S.evaluate(z)
         for it in range(1, max_it + 1):
-            g, jac, grads, G_gen = S.evaluate(z)
+            g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
-            jE = S.JE.matrix(S.JE.assemble(jac[S._jac_is_eq]))
-            jI = S.JI.matrix(S.JI.assemble(jac[~S._jac_is_eq]))
+            jE, jI = self._jacobians(jac)
             bE = rhs_lo[eq]
             grad = S.P @ z + S.q
             xl, xu = S.xl - z, S.xu - z
@@ -183,7 +183,7 @@ class SqpSolver:
                     continue
                 c = grad.copy()
                 if attempt == "augmented":
-                    c += -2 * sigma * (jE.T @ bE)
+                    c += -2 * sigma * (S.JE.transposed() @ bE)
                 d, y, zi, zb, qp_status, used = self._qp(
                     opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, False
                 )
@@ -211,9 +211,9 @@ class SqpSolver:
             nu_new[ineq] = zi
             # KKT residual at z with the QP's multipliers: stationarity of the Lagrangian
             # and complementarity of the inequality rows and bounds.
-            kkt = self._kkt_residual(S, grad, jE, jI, y, zi, zb, g, lb, ub, z)
+            kkt = self._kkt_residual(S, grad, y, zi, zb, g, lb, ub, z)
             step_inf = float(np.max(np.abs(d))) if d.size else 0.0
-            viol0 = S.violation(z)
+            viol0 = S.violation(z, g)
             maxv0 = float(viol0.max()) if viol0.size else 0.0
             scale = 1.0 + float(np.max(np.abs(z)))
             small_step = step_inf <= opts.tolerance * scale
@@ -286,13 +286,32 @@ class SqpSolver:
             z = zt
             nu = (1 - alpha) * nu + alpha * nu_new
             step_norm = alpha * step_inf
+            evaluation = S.evaluate(z)
+            maxv1 = float(S.violation(z, evaluation[0]).max(initial=0.0))
             if opts.verbose:
-                viol = S.violation(z)
                 print(
-                    f"sqp {it:3d} f={S.cost(z):.6e} viol={viol.max():.2e} |d|={step_inf:.2e}"
+                    f"sqp {it:3d} f={S.cost(z):.6e} viol={maxv1:.2e} |d|={step_inf:.2e}"
                     f" kkt={kkt:.2e} alpha={alpha:.3g} rho={rho:.3g}"
                 )
-        viol = S.violation(z)
+            # The first acceptable iterate ends the solve, without a QP at it: in
+            # real-time mode every row within real_time_tolerance; else every row within
+            # feasibility_tolerance and the KKT residual at the new iterate, with the
+            # QP's multipliers, within kkt_tolerance.
+            if elastic:
+                continue
+            if opts.real_time:
+                if maxv1 <= opts.real_time_tolerance:
+                    status, success = "real-time iterate", True
+                    break
+            elif maxv1 <= opts.feasibility_tolerance:
+                g1, jac1, *_ = evaluation
+                self._jacobians(jac1)
+                kkt1 = self._kkt_residual(S, S.P @ z + S.q, y, zi, zb, g1, lb, ub, z)
+                if kkt1 <= opts.kkt_tolerance:
+                    status, success = "converged", True
+                    nu, kkt = nu_new, kkt1
+                    break
+        viol = S.violation(z, evaluation[0])
         maxv = float(viol.max()) if viol.size else 0.0
         eq_viol = viol[: S.m][S.eq_mask]
         ineq_viol = np.concatenate([viol[: S.m][~S.eq_mask], viol[S.m :]])
@@ -368,9 +387,18 @@ class SqpSolver:
                 break
         return z, 0.0, False, False
 
+    def _jacobians(self, jac):
+        """J_E and J_I from the Jacobian data (the patterns' matrix objects, whose
+        transposes `_kkt_residual` reads)."""
+        S = self.structure
+        jE = S.JE.matrix(S.JE.assemble(jac[S._jac_is_eq]))
+        jI = S.JI.matrix(S.JI.assemble(jac[~S._jac_is_eq]))
+        return jE, jI
+
     @staticmethod
-    def _kkt_residual(S, grad, jE, jI, y, zi, zb, g, lb, ub, z) -> float:
-        stat = grad + jE.T @ y + jI.T @ zi + zb
+    def _kkt_residual(S, grad, y, zi, zb, g, lb, ub, z) -> float:
+        """Scaled KKT residual at z with the Jacobians last set by `_jacobians`."""
+        stat = grad + S.JE.transposed() @ y + S.JI.transposed() @ zi + zb
         gi = g[S.ineq_rows]
         slack_hi = np.minimum(ub[S.ineq_rows] - gi, 1e6)
         slack_lo = np.minimum(gi - lb[S.ineq_rows], 1e6)

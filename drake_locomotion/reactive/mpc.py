@@ -29,9 +29,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drake_locomotion.gait import schedule_from_steps
+from drake_locomotion.planning import constraints as C
+from drake_locomotion.planning import costs as J
 from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.formulation import (
     build_program,
+    initial_guess,
     solution_vector_to_plan,
     update_program,
 )
@@ -66,6 +69,11 @@ class MpcState:
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract state with deepcopy at every update (a copy
+        # of the duals and the last solution cost more than the MPC's own numbers).
+        return self
 
 
 @dataclass(frozen=True)
@@ -117,6 +125,10 @@ class MpcSolution:
     # The stepping clock at this solve.
     clock: StepClock | None = None
 
+    def __deepcopy__(self, memo):
+        # Not modified once `Mpc.solve` or `Mpc.failure` has returned it: sharing is safe.
+        return self
+
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
 # re-reads only these (and the friction rows on a height map, whose normals follow the
@@ -128,6 +140,57 @@ UPDATED_FAMILIES = (
     "velocity_eq4",
     "terminal",
 )
+
+
+class _QpWriter:
+    """What `formulation.update_program` writes between MPC solves, written straight
+    into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
+    initial state and the fixed foothold (box equalities), the first step's length rows
+    (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
+    (linear cost terms). Slots are found once per structure; per period only numbers
+    are scattered, no Drake binding is read or written (the program itself keeps its
+    build-time numbers for these families; `write` says when the slow path is needed).
+    """
+
+    def __init__(self, form):
+        self.structure = S = form.sqp_solver().structure
+        b = form.bindings
+        x = form.x
+        self.c0 = S.box_equality_slots(b["initial_state"][0])
+        self.v0 = S.box_equality_slots(b["initial_state"][1])
+        fixed = b["fixed_foothold_eq11"]
+        self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
+        steps = b["step_length_eq10"]
+        self.step_rows = S.linear_rows(steps[0]) if steps else None
+        rows = C.step_length_rows(x, form.spec)
+        self.step_pattern = (rows.rows, rows.cols, rows.vals)
+        self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
+        self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
+
+    def write(self, form, spec: ProblemSpec) -> bool:
+        """Writes `spec`'s numbers; False (nothing written) when more than these would
+        change (a new heading: other coefficients), for `update_program` to do."""
+        S = self.structure
+        rows = C.step_length_rows(form.x, spec)
+        if (rows.rows, rows.cols, rows.vals) != self.step_pattern:
+            return False
+        Q, lin, const = J.velocity_cost_all(spec)
+        if not S.same_quadratic_costs(self.velocity, Q):
+            return False
+        if (spec.fixed_first_foothold is None) != (self.p0 is None):
+            return False
+        S.set_box_equalities(self.c0, spec.initial_position)
+        S.set_box_equalities(self.v0, spec.initial_velocity)
+        if self.p0 is not None:
+            S.set_box_equalities(self.p0, spec.fixed_first_foothold)
+        if self.step_rows is not None:
+            S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
+        groups = [(self.velocity, lin, const)]
+        if self.terminal.size:
+            _Q, b_t, c_t = J.terminal_cost_coefficients(spec)
+            groups.append((self.terminal, b_t[None, :], np.array([c_t])))
+        S.set_linear_costs(*groups)
+        return True
 
 
 def _flatten(bindings):
@@ -211,11 +274,23 @@ class Mpc:
                         prime = replace(self.solver.sqp, max_iterations=1)
                         self._quad_row_keys(form)
                         self._updated_bindings(form)
+                        form._qp_writer = _QpWriter(form)
                         form.sqp_solver().solve(
                             form.prog.GetInitialGuess(form.prog.decision_variables()), prime
                         )
                     self._cache[key] = form
         return len(self._cache)
+
+    def _write(self, form, spec: ProblemSpec) -> bool:
+        """The period's numbers straight into the sqp solver's QP structure
+        (`_QpWriter`); False when the slow path (`update_program`) must run: another
+        solver, a height map (its friction rows follow the footholds), a new heading."""
+        if self.solver.name != "sqp" or self.terrain.kind == "height_map":
+            return False
+        writer = getattr(form, "_qp_writer", None)
+        if writer is None or writer.structure is not form.sqp_solver().structure:
+            writer = form._qp_writer = _QpWriter(form)
+        return writer.write(form, spec)
 
     def _updated_bindings(self, form) -> list:
         """The bindings `update_program` writes, cached on the form."""
@@ -367,15 +442,19 @@ class Mpc:
             spec.terminal_position = c0[:2].copy()
         key = self._key(steps, fixed, spec)
         form = self._cache.get(key)
+        z0 = None
         if form is None:  # a structure the plan did not foresee (a step terrain region)
             form = build_program(spec)
             self._cache[key] = form
-        else:
+        elif not self._write(form, spec):
             update_program(form, spec)
             if self.solver.name == "sqp":
                 form.sqp_solver().refresh(self._updated_bindings(form))
+        else:
+            form.spec = spec
+            z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
-        result = solve(form, self.solver, quad_multipliers=duals)
+        result = solve(form, self.solver, initial_guess=z0, quad_multipliers=duals)
         if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
             state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))
