@@ -225,11 +225,17 @@ class SqpOptions:
     # When a QP's linearized rows are infeasible, it is solved again in elastic mode:
     # the inequality rows get slacks at this ℓ1 price, the equality rows stay hard [-].
     elastic_weight: float = 1e4
-    # Real-time iteration: run max_iterations iterations from the warm start and accept
-    # the iterate when every row holds within real_time_tolerance (no convergence test).
+    # Real-time iteration: up to max_iterations full steps from the warm start, stopping
+    # at the first iterate whose rows hold within real_time_tolerance (no convergence
+    # test); when the caller names the applied first stage (the MPC: its first
+    # sample), only that stage's rows, and the rest within real_time_horizon_tolerance.
     real_time: bool = False
-    # Largest row violation a real-time iterate may have to be accepted [-].
+    # Largest row violation a real-time iterate may have to be accepted (the first
+    # stage's rows, or every row) [-].
     real_time_tolerance: float = 1e-3
+    # Largest row violation of the rows past the first stage of an accepted real-time
+    # iterate (a bound on the prediction's residual, which later periods reduce) [-].
+    real_time_horizon_tolerance: float = 0.1
     # Print one line per iteration.
     verbose: bool = False
 
@@ -273,10 +279,16 @@ class Mpc:
 
     # Horizon length in steps [-] (the paper: 3).
     horizon_steps: int = 3
-    # The MPC's own solver; same names as the long-term solver. Its sqp defaults stop
-    # after a few iterations per control period, at a looser step tolerance.
+    # The MPC's own solver; same names as the long-term solver. Its sqp default is the
+    # real-time iteration: up to 6 full SQP steps per control period (most periods
+    # take one), stopping at the first iterate whose applied sample's rows hold within
+    # real_time_tolerance, on the convex-by-construction projected Hessian, the
+    # iterate carried into the next period. The converged mode is
+    # {sqp: {real_time: false, hessian: augmented, max_iterations: 5}}.
     solver: Solver = field(
-        default_factory=lambda: Solver(sqp=SqpOptions(max_iterations=5, tolerance=1e-4))
+        default_factory=lambda: Solver(
+            sqp=SqpOptions(max_iterations=6, tolerance=1e-4, real_time=True, hessian="projected")
+        )
     )
     # Consecutive failed solves after which the robot halts and re-plans [-].
     max_consecutive_failures: int = 3
@@ -427,6 +439,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "augmentation": "[0, 1e12)",
         "elastic_weight": "[0, 1e12)",
         "real_time_tolerance": "(0, 1)",
+        "real_time_horizon_tolerance": "(0, 1)",
     },
     Planner: {"sample_interval": "[0.001, 1] s"},
     VectorField: {
@@ -814,6 +827,7 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         "feasibility_tolerance",
         "qp_tolerance",
         "real_time_tolerance",
+        "real_time_horizon_tolerance",
     ):
         value = getattr(o, name)
         _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")

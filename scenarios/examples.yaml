@@ -64,7 +64,7 @@ OneOfEverything:
     com_height: 50.0
   solver:
     name: sqp
-    sqp: {max_iterations: 60, tolerance: 1.0e-6, kkt_tolerance: 1.0e-6, feasibility_tolerance: 1.0e-7, qp_solver: clarabel, qp_tolerance: 1.0e-8, regularization: 1.0e-6, hessian: augmented, augmentation: 100.0, elastic_weight: 1.0e+4, real_time: false, real_time_tolerance: 1.0e-3, verbose: false}
+    sqp: {max_iterations: 60, tolerance: 1.0e-6, kkt_tolerance: 1.0e-6, feasibility_tolerance: 1.0e-7, qp_solver: clarabel, qp_tolerance: 1.0e-8, regularization: 1.0e-6, hessian: augmented, augmentation: 100.0, elastic_weight: 1.0e+4, real_time: false, real_time_tolerance: 1.0e-3, real_time_horizon_tolerance: 0.1, verbose: false}
   planner:
     sample_interval: 0.05
   vector_field:

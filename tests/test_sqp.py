@@ -95,8 +95,9 @@ def test_real_time_iterations_apply_the_converged_control():
     apply the converged mode's acceleration within 0.1 m/s² (1 % of g)."""
     controls = {}
     for mode, text in {
-        "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7}}}}",
-        "rti": "{mpc: {solver: {sqp: {max_iterations: 2, real_time: true, hessian: projected}}}}",
+        "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7,"
+        " real_time: false, hessian: augmented}}}}",
+        "rti": "{}",  # the default: real-time iteration
     }.items():
         scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
         plan = plan_long_term(scenario).plan
@@ -244,7 +245,7 @@ def test_mpc_applies_no_solution_that_breaks_an_inequality_row(monkeypatch):
     real_solve = mpc_module.solve
 
     def stopped(violation):
-        def fake(form, config, initial_guess=None, quad_multipliers=None):
+        def fake(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
             result = real_solve(form, config)
             result.success = False
             result.status = "iteration limit"
@@ -352,3 +353,42 @@ def test_mpc_writes_the_same_qp_numbers_as_update_program():
         for name in ("lin_lb", "lin_ub", "xl", "xu", "box_eq_vals"):
             np.testing.assert_array_equal(getattr(S, name), getattr(fresh, name))
     assert written == len(mpc._cache)
+
+
+def test_closed_loop_real_time_controls_match_the_converged_solve(monkeypatch):
+    """Under the push of steps 0-2 (push_recovery, first 2.5 s, point mass), every period's
+    applied acceleration of the default real-time mode is within 0.25 m/s² (2.5 % of g)
+    of the converged solve of the same program from the same warm start, and within
+    0.02 m/s² at the median; no period fails."""
+    from dataclasses import replace
+
+    from drake_locomotion.reactive import mpc as mpc_module
+    from drake_locomotion.simulation import run
+
+    scenario = load_scenario(
+        SCENARIOS / "push_recovery.yaml", scenario_text="{simulation: {time_limit: 2.5}}"
+    )
+    assert scenario.mpc.solver.sqp.real_time
+    plan = plan_long_term(scenario).plan
+    converged = replace(
+        scenario.mpc.solver,
+        sqp=SqpOptions(max_iterations=30, tolerance=1e-8, real_time=False),
+    )
+    real_solve = mpc_module.solve
+    gaps = []
+
+    def shadowed(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
+        applied = real_solve(form, config, initial_guess, quad_multipliers, first_stage)
+        reference = real_solve(form, converged, initial_guess, quad_multipliers)
+        assert applied.success and reference.success, (applied.status, reference.status)
+        k = form.x.ia(0, 0)
+        gaps.append(np.max(np.abs(applied.z[k : k + 3] - reference.z[k : k + 3])))
+        return applied
+
+    monkeypatch.setattr(mpc_module, "solve", shadowed)
+    result = run(scenario, plan, progress=False)
+    assert result.mpc_failures == 0
+    assert np.any(result.push_active)
+    assert len(gaps) >= 40
+    assert np.max(gaps) <= 0.25, np.max(gaps)
+    assert np.median(gaps) <= 0.02, np.median(gaps)

@@ -399,12 +399,6 @@ class QpStructure:
                 self._cost_linear[i] = (self._cost_linear[i][0], b[k], c[k])
         self._sum_flat_linear_costs()
 
-    def same_quadratic_costs(self, costs: np.ndarray, Q: np.ndarray) -> bool:
-        """Whether the cost bindings `costs` already have the Hessians Q (k, w, w)."""
-        return all(
-            np.array_equal(self._cost_Q[i], _symmetric(Qk).ravel()) for i, Qk in zip(costs, Q)
-        )
-
     # -- the fixed patterns ---------------------------------------------------------
     def _row_bounds(self):
         gl, gu = self._generic_bounds()

@@ -126,13 +126,18 @@ class SqpSolver:
         z0: np.ndarray,
         options: SqpOptions | dict | None = None,
         quad_multipliers: np.ndarray | None = None,
+        first_stage: np.ndarray | None = None,
     ) -> SqpOutput:
         """Runs the SQP from z0 with `options` (scenario.SqpOptions or a dict of its
         fields), and optionally a warm start of the quadratic rows' multipliers (in
         `self.quad.bindings` order, QP convention; they set the first iteration's
-        curvature). The output holds the final ones."""
+        curvature). The output holds the final ones. `first_stage` (variable indices,
+        real-time mode only) names the variables of the stage the caller applies: the
+        rows and bounds that involve them must hold within real_time_tolerance, the
+        others within real_time_horizon_tolerance."""
         opts = _options(options)
         S = self.structure
+        stage = self._stage_mask(first_stage) if opts.real_time else None
         if not S.cost_is_convex(float(opts.regularization)):
             return SqpOutput(
                 z=np.array(z0, dtype=float),
@@ -287,7 +292,8 @@ class SqpSolver:
             nu = (1 - alpha) * nu + alpha * nu_new
             step_norm = alpha * step_inf
             evaluation = S.evaluate(z)
-            maxv1 = float(S.violation(z, evaluation[0]).max(initial=0.0))
+            viol1 = S.violation(z, evaluation[0])
+            maxv1 = float(viol1.max(initial=0.0))
             if opts.verbose:
                 print(
                     f"sqp {it:3d} f={S.cost(z):.6e} viol={maxv1:.2e} |d|={step_inf:.2e}"
@@ -300,7 +306,7 @@ class SqpSolver:
             if elastic:
                 continue
             if opts.real_time:
-                if maxv1 <= opts.real_time_tolerance:
+                if self._real_time_acceptable(viol1, stage, opts):
                     status, success = "real-time iterate", True
                     break
             elif maxv1 <= opts.feasibility_tolerance:
@@ -316,10 +322,12 @@ class SqpSolver:
         eq_viol = viol[: S.m][S.eq_mask]
         ineq_viol = np.concatenate([viol[: S.m][~S.eq_mask], viol[S.m :]])
         if not success and status == "iteration limit":
-            if opts.real_time and maxv <= opts.real_time_tolerance:
+            if opts.real_time and self._real_time_acceptable(viol, stage, opts):
                 status, success = "real-time iterate", True
             elif maxv <= opts.feasibility_tolerance:
                 status = "iteration limit (feasible)"
+        if stage is not None:
+            info["first_stage_violation"] = float(viol[stage].max(initial=0.0))
         info.update(
             iterations=it,
             max_violation=maxv,
@@ -386,6 +394,34 @@ class SqpSolver:
             if alpha < _MIN_STEP:
                 break
         return z, 0.0, False, False
+
+    def _stage_mask(self, columns) -> np.ndarray | None:
+        """Rows (then bounds, as `QpStructure.violation` orders them) that involve any
+        of the variables `columns`; None without them. Cached per set of columns."""
+        if columns is None:
+            return None
+        S = self.structure
+        key = (id(S), tuple(int(c) for c in columns))
+        cached = getattr(self, "_stage_cache", None)
+        if cached is None or cached[0] != key:
+            cols = np.asarray(columns, dtype=np.int64)
+            mask = np.zeros(S.m + S.n, dtype=bool)
+            mask[np.unique(S._jac_rows[np.isin(S._jac_cols, cols)])] = True
+            mask[S.m + cols] = True
+            self._stage_cache = (key, mask)
+        return self._stage_cache[1]
+
+    @staticmethod
+    def _real_time_acceptable(viol: np.ndarray, stage, opts: SqpOptions) -> bool:
+        """A real-time iterate is applied when every row (or, with a first stage, the
+        stage's rows) holds within real_time_tolerance, and with a first stage every
+        other row within real_time_horizon_tolerance."""
+        if stage is None:
+            return float(viol.max(initial=0.0)) <= opts.real_time_tolerance
+        return (
+            float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance
+            and float(viol[~stage].max(initial=0.0)) <= opts.real_time_horizon_tolerance
+        )
 
     def _jacobians(self, jac):
         """J_E and J_I from the Jacobian data (the patterns' matrix objects, whose

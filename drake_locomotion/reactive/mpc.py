@@ -155,30 +155,35 @@ class _QpWriter:
     def __init__(self, form):
         self.structure = S = form.sqp_solver().structure
         b = form.bindings
-        x = form.x
         self.c0 = S.box_equality_slots(b["initial_state"][0])
         self.v0 = S.box_equality_slots(b["initial_state"][1])
         fixed = b["fixed_foothold_eq11"]
         self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
         steps = b["step_length_eq10"]
         self.step_rows = S.linear_rows(steps[0]) if steps else None
-        rows = C.step_length_rows(x, form.spec)
-        self.step_pattern = (rows.rows, rows.cols, rows.vals)
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
+        # The coefficients that depend on the headings and weights alone, as built.
+        self.headings = np.array(form.spec.headings, dtype=float)
+        self.weights = form.spec.weights
+        self.velocity_Q = J.velocity_cost_all(form.spec)[0]
 
     def write(self, form, spec: ProblemSpec) -> bool:
         """Writes `spec`'s numbers; False (nothing written) when more than these would
-        change (a new heading: other coefficients), for `update_program` to do."""
+        change (new headings or weights: other coefficients), for `update_program`."""
         S = self.structure
-        rows = C.step_length_rows(form.x, spec)
-        if (rows.rows, rows.cols, rows.vals) != self.step_pattern:
+        if (
+            not np.array_equal(spec.headings, self.headings)
+            or spec.weights != self.weights
+            or (spec.fixed_first_foothold is None) != (self.p0 is None)
+        ):
             return False
-        Q, lin, const = J.velocity_cost_all(spec)
-        if not S.same_quadratic_costs(self.velocity, Q):
-            return False
-        if (spec.fixed_first_foothold is None) != (self.p0 is None):
-            return False
+        rows = C.step_length_rows(form.x, spec)  # same A, new bounds
+        # Eq. (4)'s velocity terms ½ vᵀQv + bᵀv + c with Q as built: b = -Q ṽ,
+        # c = ½ ṽᵀQṽ (costs.velocity_cost_coefficients).
+        ref = np.asarray(spec.reference_velocity, dtype=float)
+        lin = -np.einsum("kij,kj->ki", self.velocity_Q, ref)
+        const = -0.5 * np.einsum("ki,ki->k", ref, lin)
         S.set_box_equalities(self.c0, spec.initial_position)
         S.set_box_equalities(self.v0, spec.initial_velocity)
         if self.p0 is not None:
@@ -191,6 +196,21 @@ class _QpWriter:
             groups.append((self.terminal, b_t[None, :], np.array([c_t])))
         S.set_linear_costs(*groups)
         return True
+
+
+def _first_stage(form) -> np.ndarray:
+    """The variables of the applied sample: its acceleration c̈_0, the state it leads
+    to (c_1, ċ_1) and, in stance, its moments μ_0, μ⁺_0 (the real-time iterate is
+    accepted on the rows that involve them, `SqpSolver.solve`). Cached on the form."""
+    cols = getattr(form, "_first_stage", None)
+    if cols is None:
+        x = form.x
+        cols = [x.ia(0, i) for i in range(3)]
+        cols += [x.ic(1, i) for i in range(3)] + [x.iv(1, i) for i in range(3)]
+        if x.moment_intervals and x.moment_intervals[0][0] == 0:
+            cols += [x.imu(0, i) for i in range(3)] + [x.imu_end(0, i) for i in range(3)]
+        cols = form._first_stage = np.array(cols, dtype=int)
+    return cols
 
 
 def _flatten(bindings):
@@ -290,7 +310,10 @@ class Mpc:
         writer = getattr(form, "_qp_writer", None)
         if writer is None or writer.structure is not form.sqp_solver().structure:
             writer = form._qp_writer = _QpWriter(form)
-        return writer.write(form, spec)
+        if writer.write(form, spec):
+            return True
+        form._qp_writer = None  # built again from the program update_program now writes
+        return False
 
     def _updated_bindings(self, form) -> list:
         """The bindings `update_program` writes, cached on the form."""
@@ -454,7 +477,13 @@ class Mpc:
             form.spec = spec
             z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
-        result = solve(form, self.solver, initial_guess=z0, quad_multipliers=duals)
+        result = solve(
+            form,
+            self.solver,
+            initial_guess=z0,
+            quad_multipliers=duals,
+            first_stage=_first_stage(form),
+        )
         if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
             state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))
