@@ -10,8 +10,10 @@ Two configurations, each simulated for the same span of time from the plan's sta
   plus the VectorFieldSystem and the MPC solving every control period.
 
 Real-time factor = simulated time / wall time of `Simulator.AdvanceTo` (building the
-Diagram and the long-term plan are not timed). Figures are printed, never asserted;
-other processes on the machine lower them.
+Diagram and the long-term plan are not timed), and the same over this process's CPU
+time (`time.process_time`, which other processes on the machine lower less). Figures
+are printed beside the target of issue 9 (>= 1x real time with the MPC), never
+asserted.
 
 Examples:
   python benchmarks/multibody_bench.py
@@ -67,10 +69,17 @@ def time_run(make, scenario, plan, duration: float) -> dict:
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0.0)
     simulator.Initialize()
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     simulator.AdvanceTo(duration)
     wall = time.perf_counter() - start
-    out = {"sim_time_s": duration, "wall_time_s": wall, "realtime_factor": duration / wall}
+    cpu = time.process_time() - cpu_start
+    out = {
+        "sim_time_s": duration,
+        "wall_time_s": wall,
+        "realtime_factor": duration / wall,
+        "cpu_time_s": cpu,
+        "cpu_realtime_factor": duration / cpu,
+    }
     if mpc is not None:
         stats = mpc.get_stats(mpc.GetMyContextFromRoot(simulator.get_context()))
         solve = np.asarray(stats.solve_times, dtype=float)
@@ -117,6 +126,9 @@ def main(argv=None) -> int:
             "realtime_factor_median": float(np.median(rtf)),
             "realtime_factor_runs": rtf,
             "wall_time_median_s": float(np.median([r["wall_time_s"] for r in runs])),
+            "cpu_realtime_factor_median": float(
+                np.median([r["cpu_realtime_factor"] for r in runs])
+            ),
         }
         if "mpc_solve_time_total_s" in runs[0]:
             share = [r["mpc_solve_time_total_s"] / r["wall_time_s"] for r in runs]
@@ -131,9 +143,11 @@ def main(argv=None) -> int:
             if "mpc_share_of_wall_median" in entry
             else ""
         )
+        target = " (target >= 1.0)" if name == "full_loop" else ""
         print(
-            f"  {name:17s} real-time factor {entry['realtime_factor_median']:.2f} "
-            f"(runs: {', '.join(f'{x:.2f}' for x in rtf)}){extra}"
+            f"  {name:17s} real-time factor {entry['realtime_factor_median']:.2f}{target}"
+            f" (runs: {', '.join(f'{x:.2f}' for x in rtf)}), over CPU time"
+            f" {entry['cpu_realtime_factor_median']:.2f}{extra}"
         )
     if args.json:
         path = write_json(

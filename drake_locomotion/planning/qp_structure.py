@@ -71,6 +71,7 @@ class _QuadraticRows:
     def refresh_row(self, i: int) -> None:
         self._read_row(i)
         self._split_curvature(np.array([i]))
+        self._entries = None
 
     def _split_curvature(self, rows: np.ndarray) -> None:
         """Q = Q⁺ - Q⁻ with Q⁺, Q⁻ ⪰ 0 (the positive and negative parts of Q's
@@ -80,11 +81,14 @@ class _QuadraticRows:
         self.Q_plus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
         self.Q_minus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(-vals, 0.0), V)
 
-    def psd_part(self, nu: np.ndarray, rows=slice(None)) -> np.ndarray:
-        """The PSD part of ν_i Q_i for the given rows: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻."""
-        pos = np.maximum(nu, 0.0)[:, None, None]
-        neg = np.maximum(-nu, 0.0)[:, None, None]
-        return pos * self.Q_plus[rows] + neg * self.Q_minus[rows]
+    def entries(self, er, ei, ej):
+        """Q, Q⁺ and Q⁻ at the entries (row er, i, j), read once per set of numbers."""
+        if getattr(self, "_entries", None) is None or self._entries[0] is not er:
+            self._entries = (
+                er,
+                (self.Q[er, ei, ej], self.Q_plus[er, ei, ej], self.Q_minus[er, ei, ej]),
+            )
+        return self._entries[1]
 
     def values(self, z):
         zs = z[self.idx] * self.mask
@@ -472,15 +476,14 @@ class QpStructure:
         block and the diagonal."""
         n, q = self.n, self.quad
         parts_r, parts_c = [self._cost_pattern_rows()], [self._cost_pattern_cols()]
-        w = q.width
-        qi = np.broadcast_to(q.idx[:, :, None], (q.m, w, w))
-        qj = np.broadcast_to(q.idx[:, None, :], (q.m, w, w))
-        qmask = q.mask[:, :, None] & q.mask[:, None, :]
-        # Invalid slots point at (0, 0) and are dropped by a zero weight... they must not
-        # create entries: map them to the diagonal of variable 0, which always exists.
-        parts_r.append(np.where(qmask, qi, 0).ravel())
-        parts_c.append(np.where(qmask, qj, 0).ravel())
-        self._quad_block_mask = qmask.ravel()
+        # Each quadratic row's block, over its own variables and in the upper triangle
+        # only: the entries (row er, slots ei, ej).
+        er, ei, ej = np.nonzero(q.mask[:, :, None] & q.mask[:, None, :])
+        ri, rj = q.idx[er, ei], q.idx[er, ej]
+        upper = ri <= rj
+        self._quad_entries = (er[upper], ei[upper], ej[upper])
+        parts_r.append(ri[upper])
+        parts_c.append(rj[upper])
         # Equality rows of the linear part: a aᵀ over the row's entries, as pairs of
         # positions in A_lin's CSR data.
         p1, p2 = _row_pairs(self.A_lin, np.flatnonzero(self.eq_mask[: self.m_lin]))
@@ -554,20 +557,18 @@ class QpStructure:
         o = self._h_offsets
         values = np.zeros(o[-1])
         values[o[0] : o[1]] = self._cost_values
-        w = q.width
         if q.m and mode != "gauss_newton":
-            quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m]
-            if mode == "projected":
-                M = q.psd_part(nu_quad)
-            else:
-                M = nu_quad[:, None, None] * q.Q
-                psd = ~quad_eq
-                if np.any(psd):
-                    M[psd] = q.psd_part(nu_quad[psd], psd)
+            er, ei, ej = self._quad_entries
+            Qe, Qe_plus, Qe_minus = q.entries(er, ei, ej)
+            nu = nu_quad[er]
+            # The PSD part of ν Q in closed form: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻.
+            block = np.maximum(nu, 0.0) * Qe_plus + np.maximum(-nu, 0.0) * Qe_minus
             if mode == "augmented":
-                eqi = np.flatnonzero(quad_eq)
-                M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", grads[eqi], grads[eqi])
-            values[o[1] : o[2]] = (M.reshape(q.m, w * w)).ravel() * self._quad_block_mask
+                # Equality rows: the exact term plus the augmentation 2σ ∇g ∇gᵀ.
+                quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m][er]
+                exact = nu * Qe + 2 * sigma * grads[er, ei] * grads[er, ej]
+                block = np.where(quad_eq, exact, block)
+            values[o[1] : o[2]] = block
         if mode == "augmented":
             if self._aug_values is None:
                 a = self.A_lin.data
