@@ -104,11 +104,12 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
     config = dataclasses.replace(scenario.solver, name=solver_name)
     if solver_name != scenario.solver.name:
         config = dataclasses.replace(config, options={})  # options belong to their solver
-    times, successes, result = [], [], None
+    times, cpu, successes, result = [], [], [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         result = solve(form, config)
         times.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         plan = solution_vector_to_plan(form, result.z)
         successes.append(bool(result.success and is_feasible(check_plan(plan, spec))))
     return {
@@ -123,6 +124,8 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
         "min_s": min(times),
         "max_s": max(times),
         "times_s": times,
+        # CPU time of this process (other load on the machine inflates it less) [s].
+        "cpu_median_s": statistics.median(cpu),
         "success": all(successes),
         "successes": sum(successes),
         "status": result.status,
@@ -130,6 +133,9 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
         "info": result.info,
     }
 
+
+# Issue 9's target for the 30-step plan with the default solver [s] (printed, not asserted).
+WALK_LONG_TARGET_S = 0.15
 
 COLUMNS = [
     ("scenario", "{}"),
@@ -140,6 +146,7 @@ COLUMNS = [
     ("median_s", "{:.4f}"),
     ("min_s", "{:.4f}"),
     ("max_s", "{:.4f}"),
+    ("cpu_median_s", "{:.4f}"),
     ("success", "{}"),
     ("cost", "{:.6g}"),
 ]
@@ -165,6 +172,11 @@ def print_table(rows: list[dict]) -> None:
         if "error" in row:
             line += f"  error: {row['error']}"
         print(line)
+    for row in rows:
+        if row["scenario"] == "walk_long" and row["solver"] == "sqp" and "error" not in row:
+            for key in ("median_s", "cpu_median_s"):
+                met = "ok" if row[key] <= WALK_LONG_TARGET_S else "MISSED"
+                print(f"walk_long (30 steps), sqp, {key} {row[key]:.3f} s: target <= 0.15 s {met}")
 
 
 def main(argv=None) -> int:

@@ -287,10 +287,13 @@ def plan_timing(records: dict[str, dict], letters) -> list[str]:
 
 MPC_KEYS = (
     "solves",
+    "qps_per_solve",
     "median_ms",
     "p95_ms",
     "p99_ms",
     "max_ms",
+    "cpu_median_ms",
+    "cpu_p99_ms",
     "failures",
     "success",
     "final_error_m",
@@ -304,8 +307,9 @@ def mpc_timing(records: dict[str, dict], letters) -> list[str]:
         return ["", "No MPC benchmark in this report."]
     lines = [
         "",
-        "Wall time of the MPC's solves over whole point-mass runs, per MPC solver "
-        "configuration (`success`: the run reached its target).",
+        "Wall time (and CPU time, `cpu_*`) of the MPC's solves over whole point-mass runs,"
+        " per MPC solver configuration (`default` is the scenario's own; `success`: the"
+        " run reached its target). Targets: median <= 5 ms, p99 <= 10 ms, 0 failures.",
         "",
         "| scenario | config | " + " | ".join(MPC_KEYS) + " |",
         "|---|---|" + "---|" * len(MPC_KEYS),
