@@ -392,3 +392,27 @@ def test_closed_loop_real_time_controls_match_the_converged_solve(monkeypatch):
     assert len(gaps) >= 40
     assert np.max(gaps) <= 0.25, np.max(gaps)
     assert np.median(gaps) <= 0.02, np.median(gaps)
+
+
+def test_real_time_iterate_is_accepted_on_its_first_stage_rows():
+    """One real-time step on x0² = 1, x1² = 4 from (1, 1.9): the row of x0 holds
+    exactly, the row of x1 is left 1.05e-2 off (Newton's quadratic error). Accepted when
+    x0 is the applied first stage (the rest within real_time_horizon_tolerance), refused
+    when every row must hold within real_time_tolerance or when x1 is the first stage."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
+    options = SqpOptions(max_iterations=1, real_time=True, hessian="projected")
+    z0 = np.array([1.0, 1.9])
+    staged = SqpSolver(prog).solve(z0, options, first_stage=np.array([0]))
+    assert staged.success and staged.status == "real-time iterate", staged.status
+    np.testing.assert_allclose(staged.z, [1.0, 1.9 + 0.39 / 3.8], rtol=1e-6)
+    residual = staged.z[1] ** 2 - 4.0
+    assert options.real_time_tolerance < residual < options.real_time_horizon_tolerance
+    assert staged.info["first_stage_violation"] < 1e-6
+    every_row = SqpSolver(prog).solve(z0, options)
+    assert not every_row.success and every_row.status == "iteration limit"
+    wrong_stage = SqpSolver(prog).solve(z0, options, first_stage=np.array([1]))
+    assert not wrong_stage.success

@@ -401,15 +401,15 @@ class SqpSolver:
         if columns is None:
             return None
         S = self.structure
-        key = (id(S), tuple(int(c) for c in columns))
+        key = tuple(int(c) for c in columns)
         cached = getattr(self, "_stage_cache", None)
-        if cached is None or cached[0] != key:
+        if cached is None or cached[0] is not S or cached[1] != key:
             cols = np.asarray(columns, dtype=np.int64)
             mask = np.zeros(S.m + S.n, dtype=bool)
             mask[np.unique(S._jac_rows[np.isin(S._jac_cols, cols)])] = True
             mask[S.m + cols] = True
-            self._stage_cache = (key, mask)
-        return self._stage_cache[1]
+            self._stage_cache = (S, key, mask)
+        return self._stage_cache[2]
 
     @staticmethod
     def _real_time_acceptable(viol: np.ndarray, stage, opts: SqpOptions) -> bool:
