@@ -39,6 +39,11 @@ class _PiqpBackend:
         st.eps_rel = tol
         st.max_iter = 200
         st.preconditioner_iter = 0
+        # Initial proximal weight of the equality rows (PIQP's default 1e-4). Measured
+        # on the MPC's QPs near the end of obstacle_dead_ahead: 60 interior-point
+        # iterations with 1e-4, 13-20 with 1e-3 (p95 10.3 -> 3.9 ms per QP); the same
+        # 12-13 on the other MPC and long-term QPs; objectives within 1e-8.
+        st.delta_init = 1e-3
         st.verbose = False
         self.ready = False
         self.k = len(structure.ineq_rows) if elastic else 0
