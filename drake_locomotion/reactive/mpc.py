@@ -14,11 +14,15 @@ first sample and held from then on.
 Programs are built once per horizon structure (the split of the horizon into steps,
 which changes with the sample within the step), all of them when the MPC starts tracking
 a plan (`prebuild`), so that no control period pays for a build; between solves only the
-numbers change (`formulation.update_program`, then the SQP re-reads just the bindings
-that moved, `UPDATED_FAMILIES`). Warm start: the previous solution shifted
-by one period, and for steps it did not cover, the long-term footholds at the matching
-reference time (the time at the CoM's projection onto the long-term path), as the paper
-warm-starts from the long-term footholds.
+numbers change: with the sqp solver they are written straight into the QP structure's
+arrays (`_QpWriter`), else (and when a heading changes) `formulation.update_program`
+writes them into the program and the SQP re-reads the bindings that moved
+(`UPDATED_FAMILIES`). Warm start: the previous solution (or the last real-time iterate)
+shifted by one period, its quadratic rows' multipliers shifted by one knot, and for
+steps it did not cover, the long-term footholds at the matching reference time (the
+time at the CoM's projection onto the long-term path), as the paper warm-starts from
+the long-term footholds. With the default real-time iteration, the iterate is accepted
+on the rows of the applied sample (`_first_stage`, `SqpSolver.solve`).
 """
 
 from __future__ import annotations
