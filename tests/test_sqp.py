@@ -95,8 +95,9 @@ def test_real_time_iterations_apply_the_converged_control():
     apply the converged mode's acceleration within 0.1 m/s² (1 % of g)."""
     controls = {}
     for mode, text in {
-        "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7}}}}",
-        "rti": "{mpc: {solver: {sqp: {max_iterations: 2, real_time: true, hessian: projected}}}}",
+        "converged": "{mpc: {solver: {sqp: {max_iterations: 30, tolerance: 1.0e-7,"
+        " real_time: false, hessian: augmented}}}}",
+        "rti": "{}",  # the default: real-time iteration
     }.items():
         scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
         plan = plan_long_term(scenario).plan
@@ -244,7 +245,7 @@ def test_mpc_applies_no_solution_that_breaks_an_inequality_row(monkeypatch):
     real_solve = mpc_module.solve
 
     def stopped(violation):
-        def fake(form, config, initial_guess=None, quad_multipliers=None):
+        def fake(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
             result = real_solve(form, config)
             result.success = False
             result.status = "iteration limit"
@@ -305,3 +306,113 @@ def test_dual_warm_start_keys_name_each_rows_family():
                 expected[family] = n
         assert got == expected
         assert len(set(keys)) == len(keys)
+
+
+def test_mpc_writes_the_same_qp_numbers_as_update_program():
+    """The MPC's per-period numbers written straight into the QP structure (initial
+    state, fixed foothold, step-length bounds, velocity references, terminal target) are
+    those a fresh structure reads from the program after `update_program`."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    state = mpc.initial_state()
+    for i in range(4):  # the first step's foothold fixed from the second sample on
+        tau = i * mpc.dt
+        c, v, _ = plan.sample(tau)
+        state, sol = mpc.solve(
+            state, c + [0.01, -0.02, 0.0], v, np.tile(v, (mpc.horizon_samples, 1)), tau, t=tau
+        )
+        assert sol.success
+    written = 0
+    for form in mpc._cache.values():
+        spec = form.spec
+        shifted = type(spec)(
+            **{
+                **spec.__dict__,
+                "initial_position": spec.initial_position + [0.02, -0.01, 0.005],
+                "initial_velocity": spec.initial_velocity + [0.1, 0.05, 0.0],
+                "reference_velocity": spec.reference_velocity * 1.3 + 0.01,
+                "terminal_position": np.asarray(spec.terminal_position) + [0.05, 0.02],
+                "previous_foothold": None
+                if spec.previous_foothold is None
+                else np.asarray(spec.previous_foothold) + [0.01, 0.03, 0.0],
+                "fixed_first_foothold": None
+                if spec.fixed_first_foothold is None
+                else np.asarray(spec.fixed_first_foothold) + [0.01, -0.01, 0.0],
+            }
+        )
+        assert mpc._write(form, shifted)
+        written += 1
+        update_program(form, shifted)
+        fresh = QpStructure(form.prog)
+        S = form.sqp_solver().structure
+        np.testing.assert_allclose(S.q, fresh.q, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(S.const, fresh.const, rtol=1e-13)
+        np.testing.assert_array_equal(S.P.toarray(), fresh.P.toarray())
+        np.testing.assert_array_equal(S.A_lin.toarray(), fresh.A_lin.toarray())
+        for name in ("lin_lb", "lin_ub", "xl", "xu", "box_eq_vals"):
+            np.testing.assert_array_equal(getattr(S, name), getattr(fresh, name))
+    assert written == len(mpc._cache)
+
+
+def test_closed_loop_real_time_controls_match_the_converged_solve(monkeypatch):
+    """Under the push of steps 0-2 (push_recovery, first 2.5 s, point mass), every period's
+    applied acceleration of the default real-time mode is within 0.25 m/s² (2.5 % of g)
+    of the converged solve of the same program from the same warm start, and within
+    0.02 m/s² at the median; no period fails."""
+    from dataclasses import replace
+
+    from drake_locomotion.reactive import mpc as mpc_module
+    from drake_locomotion.simulation import run
+
+    scenario = load_scenario(
+        SCENARIOS / "push_recovery.yaml", scenario_text="{simulation: {time_limit: 2.5}}"
+    )
+    assert scenario.mpc.solver.sqp.real_time
+    plan = plan_long_term(scenario).plan
+    converged = replace(
+        scenario.mpc.solver,
+        sqp=SqpOptions(max_iterations=30, tolerance=1e-8, real_time=False),
+    )
+    real_solve = mpc_module.solve
+    gaps = []
+
+    def shadowed(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
+        applied = real_solve(form, config, initial_guess, quad_multipliers, first_stage)
+        reference = real_solve(form, converged, initial_guess, quad_multipliers)
+        assert applied.success and reference.success, (applied.status, reference.status)
+        k = form.x.ia(0, 0)
+        gaps.append(np.max(np.abs(applied.z[k : k + 3] - reference.z[k : k + 3])))
+        return applied
+
+    monkeypatch.setattr(mpc_module, "solve", shadowed)
+    result = run(scenario, plan, progress=False)
+    assert result.mpc_failures == 0
+    assert np.any(result.push_active)
+    assert len(gaps) >= 40
+    assert np.max(gaps) <= 0.25, np.max(gaps)
+    assert np.median(gaps) <= 0.02, np.median(gaps)
+
+
+def test_real_time_iterate_is_accepted_on_its_first_stage_rows():
+    """One real-time step on x0² = 1, x1² = 4 from (1, 1.9): the row of x0 holds
+    exactly, the row of x1 is left 1.05e-2 off (Newton's quadratic error). Accepted when
+    x0 is the applied first stage (the rest within real_time_horizon_tolerance), refused
+    when every row must hold within real_time_tolerance or when x1 is the first stage."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
+    options = SqpOptions(max_iterations=1, real_time=True, hessian="projected")
+    z0 = np.array([1.0, 1.9])
+    staged = SqpSolver(prog).solve(z0, options, first_stage=np.array([0]))
+    assert staged.success and staged.status == "real-time iterate", staged.status
+    np.testing.assert_allclose(staged.z, [1.0, 1.9 + 0.39 / 3.8], rtol=1e-6)
+    residual = staged.z[1] ** 2 - 4.0
+    assert options.real_time_tolerance < residual < options.real_time_horizon_tolerance
+    assert staged.info["first_stage_violation"] < 1e-6
+    every_row = SqpSolver(prog).solve(z0, options)
+    assert not every_row.success and every_row.status == "iteration limit"
+    wrong_stage = SqpSolver(prog).solve(z0, options, first_stage=np.array([1]))
+    assert not wrong_stage.success

@@ -54,15 +54,41 @@ class _QuadraticRows:
             self.idx[i, :n] = ids
             self.mask[i, :n] = True
         for i in range(self.m):
-            self.refresh_row(i)
+            self._read_row(i)
+        self.Q_plus = np.zeros_like(self.Q)
+        self.Q_minus = np.zeros_like(self.Q)
+        if self.m:
+            self._split_curvature(np.arange(self.m))
 
-    def refresh_row(self, i: int) -> None:
+    def _read_row(self, i: int) -> None:
         e = self.bindings[i].evaluator()
         n = e.num_vars()
         self.Q[i, :n, :n] = _symmetric(e.Q())
         self.b[i, :n] = e.b()
         self.lb[i] = e.lower_bound()[0]
         self.ub[i] = e.upper_bound()[0]
+
+    def refresh_row(self, i: int) -> None:
+        self._read_row(i)
+        self._split_curvature(np.array([i]))
+        self._entries = None
+
+    def _split_curvature(self, rows: np.ndarray) -> None:
+        """Q = Q⁺ - Q⁻ with Q⁺, Q⁻ ⪰ 0 (the positive and negative parts of Q's
+        spectrum), once per row: the PSD part of ν Q is then max(ν, 0) Q⁺ + max(-ν, 0) Q⁻
+        for any multiplier ν, in closed form, with no eigendecomposition per iteration."""
+        vals, V = np.linalg.eigh(self.Q[rows])
+        self.Q_plus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+        self.Q_minus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(-vals, 0.0), V)
+
+    def entries(self, er, ei, ej):
+        """Q, Q⁺ and Q⁻ at the entries (row er, i, j), read once per set of numbers."""
+        if getattr(self, "_entries", None) is None or self._entries[0] is not er:
+            self._entries = (
+                er,
+                (self.Q[er, ei, ej], self.Q_plus[er, ei, ej], self.Q_minus[er, ei, ej]),
+            )
+        return self._entries[1]
 
     def values(self, z):
         zs = z[self.idx] * self.mask
@@ -97,6 +123,10 @@ class _Pattern:
         # One matrix whose data is overwritten (scipy's constructor checks cost more
         # than the numbers).
         self._matrix = sp.csc_matrix((np.zeros(self.nnz), self.indices, self.indptr), shape=shape)
+        # Its transpose on the same arrays (CSC of A is CSR of Aᵀ), for Aᵀ y.
+        self._transposed = sp.csr_matrix(
+            (self._matrix.data, self.indices, self.indptr), shape=(shape[1], shape[0])
+        )
 
     def assemble(self, values) -> np.ndarray:
         return np.bincount(self.positions, weights=values, minlength=self.nnz + 1)[: self.nnz]
@@ -104,7 +134,12 @@ class _Pattern:
     def matrix(self, data) -> sp.csc_matrix:
         """The pattern's matrix with `data`; the same object each call."""
         self._matrix.data = np.asarray(data, dtype=float)
+        self._transposed.data = self._matrix.data
         return self._matrix
+
+    def transposed(self) -> sp.csr_matrix:
+        """The transpose of the last `matrix`, on the same data."""
+        return self._transposed
 
 
 def _row_pairs(A: sp.csr_matrix, rows: np.ndarray):
@@ -175,6 +210,7 @@ class QpStructure:
         self.q = np.zeros(self.n)
         self.const = 0.0
         self._cost_linear = []
+        self._lc_off = None
         for binding, ids in self._costs:
             e = binding.evaluator()
             if isinstance(e, QuadraticCost):
@@ -198,11 +234,21 @@ class QpStructure:
         self._assemble_cost_hessian()
 
     def _sum_linear_costs(self):
-        self.q = np.zeros(self.n)
-        self.const = 0.0
-        for ids, b, c in self._cost_linear:
-            np.add.at(self.q, ids, b)
-            self.const += float(c)
+        """q and the constant from the costs' linear terms, kept flat (`_lc_*`) so that
+        `set_linear_costs` writes numbers in place."""
+        if getattr(self, "_lc_off", None) is None:
+            ids = [np.asarray(i, dtype=np.int64) for i, _b, _c in self._cost_linear]
+            self._lc_ids = _cat(ids, np.int64)
+            self._lc_off = np.cumsum([0] + [len(i) for i in ids])
+        self._lc_vals = _cat(
+            [np.asarray(b, dtype=float).ravel() for _i, b, _c in self._cost_linear]
+        )
+        self._lc_const = np.array([float(c) for _i, _b, c in self._cost_linear])
+        self._sum_flat_linear_costs()
+
+    def _sum_flat_linear_costs(self):
+        self.q = np.bincount(self._lc_ids, weights=self._lc_vals, minlength=self.n)
+        self.const = float(self._lc_const.sum())
 
     def _assemble_cost_hessian(self):
         values = np.concatenate(self._cost_Q) if self._cost_Q else np.zeros(0)
@@ -314,6 +360,49 @@ class QpStructure:
                 return False
         return self._same_row_kinds()
 
+    # -- numbers written in place (the MPC's per-period update, no Drake binding) ----
+    def _kind_of(self, binding, kind: str) -> int:
+        found, i = self._index.get(id(binding.evaluator()), (None, None))
+        if found != kind:
+            raise ValueError(f"{binding} is not a {kind} binding of this program")
+        return i
+
+    def box_equality_slots(self, binding) -> np.ndarray:
+        """Where a bounding box whose every entry is an equality (lb = ub) sits in
+        `box_eq_vals`, in the binding's variable order."""
+        i = self._kind_of(binding, "box")
+        off = np.cumsum([0, *self._box_eq_pattern])
+        if self._box_eq_pattern[i] != len(self._box_ids[i]):
+            raise ValueError(f"{binding} is not an equality on every entry")
+        return np.arange(off[i], off[i + 1])
+
+    def linear_rows(self, binding) -> slice:
+        """The rows of a linear binding in `lin_lb`, `lin_ub` and `A_lin`."""
+        return self._lin_slices[self._kind_of(binding, "lin")]
+
+    def cost_index(self, binding) -> int:
+        return self._kind_of(binding, "cost")
+
+    def set_box_equalities(self, slots: np.ndarray, values) -> None:
+        self.box_eq_vals[slots] = values
+
+    def set_row_bounds(self, rows: slice, lb, ub) -> None:
+        """New bounds of linear rows; an equality stays one (and an inequality one)."""
+        self.lin_lb[rows] = lb
+        self.lin_ub[rows] = ub
+
+    def set_linear_costs(self, *groups) -> None:
+        """Per group (costs, b, c): the linear coefficients b (k, w) and constants c (k,)
+        of the quadratic or linear cost bindings `costs` (indices from `cost_index`,
+        each of width w)."""
+        for costs, b, c in groups:
+            slots = self._lc_off[costs][:, None] + np.arange(b.shape[1])
+            self._lc_vals[slots] = b
+            self._lc_const[costs] = c
+            for k, i in enumerate(costs):  # what a later full re-read starts from
+                self._cost_linear[i] = (self._cost_linear[i][0], b[k], c[k])
+        self._sum_flat_linear_costs()
+
     # -- the fixed patterns ---------------------------------------------------------
     def _row_bounds(self):
         gl, gu = self._generic_bounds()
@@ -387,15 +476,14 @@ class QpStructure:
         block and the diagonal."""
         n, q = self.n, self.quad
         parts_r, parts_c = [self._cost_pattern_rows()], [self._cost_pattern_cols()]
-        w = q.width
-        qi = np.broadcast_to(q.idx[:, :, None], (q.m, w, w))
-        qj = np.broadcast_to(q.idx[:, None, :], (q.m, w, w))
-        qmask = q.mask[:, :, None] & q.mask[:, None, :]
-        # Invalid slots point at (0, 0) and are dropped by a zero weight... they must not
-        # create entries: map them to the diagonal of variable 0, which always exists.
-        parts_r.append(np.where(qmask, qi, 0).ravel())
-        parts_c.append(np.where(qmask, qj, 0).ravel())
-        self._quad_block_mask = qmask.ravel()
+        # Each quadratic row's block, over its own variables and in the upper triangle
+        # only: the entries (row er, slots ei, ej).
+        er, ei, ej = np.nonzero(q.mask[:, :, None] & q.mask[:, None, :])
+        ri, rj = q.idx[er, ei], q.idx[er, ej]
+        upper = ri <= rj
+        self._quad_entries = (er[upper], ei[upper], ej[upper])
+        parts_r.append(ri[upper])
+        parts_c.append(rj[upper])
         # Equality rows of the linear part: a aᵀ over the row's entries, as pairs of
         # positions in A_lin's CSR data.
         p1, p2 = _row_pairs(self.A_lin, np.flatnonzero(self.eq_mask[: self.m_lin]))
@@ -447,9 +535,11 @@ class QpStructure:
         )
         return g, jac, grads, G_gen
 
-    def violation(self, z) -> np.ndarray:
-        """Per row and per bounded variable: how far z is outside its bounds."""
-        g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
+    def violation(self, z, g=None) -> np.ndarray:
+        """Per row and per bounded variable: how far z is outside its bounds (`g`, the
+        row values at z, when the caller has them)."""
+        if g is None:
+            g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
         lb, ub = self._row_bounds()
         rows = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
         box = np.maximum(self.xl - z, 0.0) + np.maximum(z - self.xu, 0.0)
@@ -467,18 +557,18 @@ class QpStructure:
         o = self._h_offsets
         values = np.zeros(o[-1])
         values[o[0] : o[1]] = self._cost_values
-        w = q.width
         if q.m and mode != "gauss_newton":
-            M = nu_quad[:, None, None] * q.Q
-            quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m]
-            psd = np.ones(q.m, dtype=bool) if mode == "projected" else ~quad_eq
-            if np.any(psd):
-                vals, V = np.linalg.eigh(M[psd])
-                M[psd] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
+            er, ei, ej = self._quad_entries
+            Qe, Qe_plus, Qe_minus = q.entries(er, ei, ej)
+            nu = nu_quad[er]
+            # The PSD part of ν Q in closed form: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻.
+            block = np.maximum(nu, 0.0) * Qe_plus + np.maximum(-nu, 0.0) * Qe_minus
             if mode == "augmented":
-                eqi = np.flatnonzero(quad_eq)
-                M[eqi] += 2 * sigma * np.einsum("mi,mj->mij", grads[eqi], grads[eqi])
-            values[o[1] : o[2]] = (M.reshape(q.m, w * w)).ravel() * self._quad_block_mask
+                # Equality rows: the exact term plus the augmentation 2σ ∇g ∇gᵀ.
+                quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m][er]
+                exact = nu * Qe + 2 * sigma * grads[er, ei] * grads[er, ej]
+                block = np.where(quad_eq, exact, block)
+            values[o[1] : o[2]] = block
         if mode == "augmented":
             if self._aug_values is None:
                 a = self.A_lin.data

@@ -19,11 +19,15 @@ first sample and held from then on.
 Programs are built once per horizon structure (the split of the horizon into steps,
 which changes with the sample within the step), all of them when the MPC starts tracking
 a plan (`prebuild`), so that no control period pays for a build; between solves only the
-numbers change (`formulation.update_program`, then the SQP re-reads just the bindings
-that moved, `UPDATED_FAMILIES`). Warm start: the previous solution shifted
-by one period, and for steps it did not cover, the long-term footholds at the matching
-reference time (the time at the CoM's projection onto the long-term path), as the paper
-warm-starts from the long-term footholds.
+numbers change: with the sqp solver they are written straight into the QP structure's
+arrays (`_QpWriter`), else (and when a heading changes) `formulation.update_program`
+writes them into the program and the SQP re-reads the bindings that moved
+(`UPDATED_FAMILIES`). Warm start: the previous solution (or the last real-time iterate)
+shifted by one period, its quadratic rows' multipliers shifted by one knot, and for
+steps it did not cover, the long-term footholds at the matching reference time (the
+time at the CoM's projection onto the long-term path), as the paper warm-starts from
+the long-term footholds. With the default real-time iteration, the iterate is accepted
+on the rows of the applied sample (`_first_stage`, `SqpSolver.solve`).
 """
 
 from __future__ import annotations
@@ -34,9 +38,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from drake_locomotion.gait import schedule_from_steps
+from drake_locomotion.planning import constraints as C
+from drake_locomotion.planning import costs as J
 from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.formulation import (
     build_program,
+    initial_guess,
     solution_vector_to_plan,
     update_program,
 )
@@ -77,6 +84,11 @@ class MpcState:
     # Samples the step in progress was shortened by (> 0) or lengthened by (< 0) by
     # the online timing adaptation (scenario.MpcTiming) [-].
     timing_shift: int = 0
+
+    def __deepcopy__(self, memo):
+        # Immutable: Drake clones abstract state with deepcopy at every update (a copy
+        # of the duals and the last solution cost more than the MPC's own numbers).
+        return self
 
 
 @dataclass(frozen=True)
@@ -128,6 +140,10 @@ class MpcSolution:
     # The stepping clock at this solve.
     clock: StepClock | None = None
 
+    def __deepcopy__(self, memo):
+        # Not modified once `Mpc.solve` or `Mpc.failure` has returned it: sharing is safe.
+        return self
+
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
 # re-reads only these (and the friction rows on a height map, whose normals follow the
@@ -139,6 +155,77 @@ UPDATED_FAMILIES = (
     "velocity_eq4",
     "terminal",
 )
+
+
+class _QpWriter:
+    """What `formulation.update_program` writes between MPC solves, written straight
+    into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
+    initial state and the fixed foothold (box equalities), the first step's length rows
+    (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
+    (linear cost terms). Slots are found once per structure; per period only numbers
+    are scattered, no Drake binding is read or written (the program itself keeps its
+    build-time numbers for these families; `write` says when the slow path is needed).
+    """
+
+    def __init__(self, form):
+        self.structure = S = form.sqp_solver().structure
+        b = form.bindings
+        self.c0 = S.box_equality_slots(b["initial_state"][0])
+        self.v0 = S.box_equality_slots(b["initial_state"][1])
+        fixed = b["fixed_foothold_eq11"]
+        self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
+        steps = b["step_length_eq10"]
+        self.step_rows = S.linear_rows(steps[0]) if steps else None
+        self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
+        self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
+        # The coefficients that depend on the headings and weights alone, as built.
+        self.headings = np.array(form.spec.headings, dtype=float)
+        self.weights = form.spec.weights
+        self.velocity_Q = J.velocity_cost_all(form.spec)[0]
+
+    def write(self, form, spec: ProblemSpec) -> bool:
+        """Writes `spec`'s numbers; False (nothing written) when more than these would
+        change (new headings or weights: other coefficients), for `update_program`."""
+        S = self.structure
+        if (
+            not np.array_equal(spec.headings, self.headings)
+            or spec.weights != self.weights
+            or (spec.fixed_first_foothold is None) != (self.p0 is None)
+        ):
+            return False
+        rows = C.step_length_rows(form.x, spec)  # same A, new bounds
+        # Eq. (4)'s velocity terms ½ vᵀQv + bᵀv + c with Q as built: b = -Q ṽ,
+        # c = ½ ṽᵀQṽ (costs.velocity_cost_coefficients).
+        ref = np.asarray(spec.reference_velocity, dtype=float)
+        lin = -np.einsum("kij,kj->ki", self.velocity_Q, ref)
+        const = -0.5 * np.einsum("ki,ki->k", ref, lin)
+        S.set_box_equalities(self.c0, spec.initial_position)
+        S.set_box_equalities(self.v0, spec.initial_velocity)
+        if self.p0 is not None:
+            S.set_box_equalities(self.p0, spec.fixed_first_foothold)
+        if self.step_rows is not None:
+            S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
+        groups = [(self.velocity, lin, const)]
+        if self.terminal.size:
+            _Q, b_t, c_t = J.terminal_cost_coefficients(spec)
+            groups.append((self.terminal, b_t[None, :], np.array([c_t])))
+        S.set_linear_costs(*groups)
+        return True
+
+
+def _first_stage(form) -> np.ndarray:
+    """The variables of the applied sample: its acceleration c̈_0, the state it leads
+    to (c_1, ċ_1) and, in stance, its moments μ_0, μ⁺_0 (the real-time iterate is
+    accepted on the rows that involve them, `SqpSolver.solve`). Cached on the form."""
+    cols = getattr(form, "_first_stage", None)
+    if cols is None:
+        x = form.x
+        cols = [x.ia(0, i) for i in range(3)]
+        cols += [x.ic(1, i) for i in range(3)] + [x.iv(1, i) for i in range(3)]
+        if x.moment_intervals and x.moment_intervals[0][0] == 0:
+            cols += [x.imu(0, i) for i in range(3)] + [x.imu_end(0, i) for i in range(3)]
+        cols = form._first_stage = np.array(cols, dtype=int)
+    return cols
 
 
 def _flatten(bindings):
@@ -231,11 +318,26 @@ class Mpc:
                         prime = replace(self.solver.sqp, max_iterations=1)
                         self._quad_row_keys(form)
                         self._updated_bindings(form)
+                        form._qp_writer = _QpWriter(form)
                         form.sqp_solver().solve(
                             form.prog.GetInitialGuess(form.prog.decision_variables()), prime
                         )
                     self._cache[key] = form
         return len(self._cache)
+
+    def _write(self, form, spec: ProblemSpec) -> bool:
+        """The period's numbers straight into the sqp solver's QP structure
+        (`_QpWriter`); False when the slow path (`update_program`) must run: another
+        solver, a height map (its friction rows follow the footholds), a new heading."""
+        if self.solver.name != "sqp" or self.terrain.kind == "height_map":
+            return False
+        writer = getattr(form, "_qp_writer", None)
+        if writer is None or writer.structure is not form.sqp_solver().structure:
+            writer = form._qp_writer = _QpWriter(form)
+        if writer.write(form, spec):
+            return True
+        form._qp_writer = None  # built again from the program update_program now writes
+        return False
 
     def _updated_bindings(self, form) -> list:
         """The bindings `update_program` writes, cached on the form."""
@@ -411,15 +513,25 @@ class Mpc:
             spec.terminal_position = c0[:2].copy()
         key = self._key(steps, fixed, spec)
         form = self._cache.get(key)
+        z0 = None
         if form is None:  # a structure the plan did not foresee (a step terrain region)
             form = build_program(spec)
             self._cache[key] = form
-        else:
+        elif not self._write(form, spec):
             update_program(form, spec)
             if self.solver.name == "sqp":
                 form.sqp_solver().refresh(self._updated_bindings(form))
+        else:
+            form.spec = spec
+            z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
-        result = solve(form, self.solver, quad_multipliers=duals)
+        result = solve(
+            form,
+            self.solver,
+            initial_guess=z0,
+            quad_multipliers=duals,
+            first_stage=_first_stage(form),
+        )
         if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
             state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))
