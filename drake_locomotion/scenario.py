@@ -324,7 +324,9 @@ class MpcTiming:
     solves the horizon with the step in progress one sample shorter and one sample
     longer, and keeps the cheapest (stepping earlier after a push), within these
     bounds per step. Every horizon keeps the same number of samples, so their costs
-    compare."""
+    compare; they compare only between converged solves, so with timing set an sqp MPC
+    in the real-time mode runs in the converged mode ({real_time: false, hessian:
+    augmented, max_iterations: 5})."""
 
     # Most samples the step in progress may be shortened by, and lengthened by [-].
     max_shorten_samples: int = 2

@@ -26,9 +26,15 @@ def test_adapted_steps_stay_in_bounds_and_cost_less():
     )
     plan = plan_long_term(scenario).plan
     adaptive = Mpc(scenario, plan)
+    # The reference: the same solver (timing puts a real-time sqp in the converged mode).
     plain = Mpc(
-        dataclasses.replace(scenario, mpc=dataclasses.replace(scenario.mpc, timing=None)), plan
+        dataclasses.replace(
+            scenario,
+            mpc=dataclasses.replace(scenario.mpc, timing=None, solver=adaptive.solver),
+        ),
+        plan,
     )
+    assert not adaptive.solver.sqp.real_time
     state = adaptive.initial_state()
     c, v, _ = plan.sample(0.0)
     dt = adaptive.dt

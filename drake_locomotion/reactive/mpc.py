@@ -259,6 +259,20 @@ class Mpc:
         self.torso = scenario_torso(scenario)
         self._cache: dict = {}
         self.solver = scenario.mpc.solver
+        if (
+            scenario.mpc.timing is not None
+            and self.solver.name == "sqp"
+            and self.solver.sqp.real_time
+        ):
+            # Timing adaptation compares the costs of differently timed horizons, which
+            # only means something between converged solves: a real-time iterate's cost
+            # mostly says how far its warm start was.
+            self.solver = replace(
+                self.solver,
+                sqp=replace(
+                    self.solver.sqp, real_time=False, hessian="augmented", max_iterations=5
+                ),
+            )
         self._set_plan(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
