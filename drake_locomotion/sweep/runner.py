@@ -5,7 +5,8 @@
     wall-clock watchdog --as_completed--> ResultsFile.append, progress bar
 
 The cluster is a LocalCluster on this machine by default (one single-threaded worker
-process per core, scheduler and workers on 127.0.0.1, no dashboard), or any running
+process per core, scheduler and workers on 127.0.0.1, no dashboard; the scheduler's
+HTTP health route on a free port of 127.0.0.1), or any running
 scheduler given by its address. A case that raises, exceeds `case_timeout` or loses
 its worker gets a row with its status and error, and the sweep goes on.
 
@@ -196,8 +197,11 @@ def open_client(scheduler: str | None = None, workers: int | None = None):
             processes=True,
             host="127.0.0.1",
             scheduler_port=0,
-            dashboard_address=None,
+            # No dashboard; the scheduler's own HTTP routes (health, metrics) still
+            # listen, on a free port of 127.0.0.1 (None would mean :8787).
+            dashboard_address="127.0.0.1:0",
             worker_dashboard_address=None,
+            scheduler_kwargs={"dashboard": False},
         )
     client = Client(cluster)
     client.owns_cluster = True
