@@ -29,6 +29,7 @@ from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
+from drake_locomotion.terrain import TerrainModel
 
 ROOT = Path(__file__).resolve().parents[1]
 SKIPPED = ("biped_walk", "examples")
@@ -58,6 +59,37 @@ def case_scenario(name: str, text: str = "{}"):
     return dataclasses.replace(scenario, simulation=sim)
 
 
+def planned_flights(plan, terrain) -> list[dict]:
+    """The flights of a plan: take-off and touchdown times [s], the take-off velocity
+    (the CoM velocity at the first aerial knot) [m/s] and the CoM's apex above the
+    terrain beneath it (ballistic, between the knots) [m]."""
+    sos = np.asarray(plan.step_of_sample)
+    out, k = [], 0
+    while k < len(sos):
+        if sos[k] >= 0:
+            k += 1
+            continue
+        k1 = k
+        while k1 < len(sos) and sos[k1] < 0:
+            k1 += 1
+        v0 = np.asarray(plan.com_velocity[k], dtype=float)
+        c0 = np.asarray(plan.com_position[k], dtype=float)
+        ts = np.linspace(0.0, plan.times[k1] - plan.times[k], 61)
+        path = c0[None, :] + ts[:, None] * v0[None, :]
+        path[:, 2] -= 0.5 * 9.81 * ts**2
+        apex = max(float(z - terrain.height(x, y)) for x, y, z in path)
+        out.append(
+            {
+                "takeoff_time_s": float(plan.times[k]),
+                "touchdown_time_s": float(plan.times[k1]),
+                "takeoff_velocity": v0.tolist(),
+                "apex_height_m": apex,
+            }
+        )
+        k = k1
+    return out
+
+
 def run_case(name: str, text: str = "{}") -> dict:
     """One case: plans long-term, runs the multibody loop, returns its figures."""
     scenario = case_scenario(name, text)
@@ -79,9 +111,10 @@ def run_case(name: str, text: str = "{}") -> dict:
         min_foot_obstacle_gap=result.min_foot_obstacle_gap,
         target_tolerance=result.target_tolerance,
     )
-    flights = getattr(result, "flights", None)
-    if flights:
-        row["flights"] = flights
+    planned = planned_flights(long_term.plan, TerrainModel(scenario.terrain))
+    if planned or result.flights:
+        row["flights"] = result.flights
+        row["planned_flights"] = planned
     return row
 
 
@@ -109,6 +142,36 @@ def markdown_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def flight_table(row: dict) -> str:
+    """Per planned flight: take-off vertical velocity and apex height, planned and
+    measured (the measured flight nearest in take-off time), and whether the robot was
+    airborne (all four feet off the ground)."""
+    lines = [
+        f"{row['case']}: flights, planned vs measured",
+        "| flight | take-off [s] plan / run | v_z take-off [m/s] plan / run | "
+        "v_x plan / run | apex above terrain [m] plan / run | airborne [s] |",
+        "|---|---|---|---|---|---|",
+    ]
+    measured = list(row.get("flights", []))
+    for i, p in enumerate(row["planned_flights"]):
+        m = min(
+            measured, key=lambda f: abs(f["takeoff_time_s"] - p["takeoff_time_s"]), default=None
+        )
+        if m is not None and abs(m["takeoff_time_s"] - p["takeoff_time_s"]) > 0.2:
+            m = None
+        run_t = "-" if m is None else f"{m['takeoff_time_s']:.3f}"
+        run_vz = "-" if m is None else f"{m['takeoff_velocity'][2]:.2f}"
+        run_vx = "-" if m is None else f"{m['takeoff_velocity'][0]:.2f}"
+        run_apex = "-" if m is None else f"{m['apex_height_m']:.3f}"
+        air = "no" if m is None else f"{m['touchdown_time_s'] - m['takeoff_time_s']:.3f}"
+        lines.append(
+            f"| {i} | {p['takeoff_time_s']:.3f} / {run_t} | {p['takeoff_velocity'][2]:.2f} / "
+            f"{run_vz} | {p['takeoff_velocity'][0]:.2f} / {run_vx} | "
+            f"{p['apex_height_m']:.3f} / {run_apex} | {air} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -127,8 +190,8 @@ def main(argv=None) -> int:
         rows = list(pool.map(run_case, names, [args.scenario_text] * len(names)))
     print(markdown_table(rows))
     for r in rows:
-        for k, f in enumerate(r.get("flights", [])):
-            print(f"  {r['case']} flight {k}: {f}")
+        if "planned_flights" in r:
+            print(flight_table(r))
     if args.json:
         path = write_json(
             args.json,

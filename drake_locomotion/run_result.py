@@ -110,6 +110,11 @@ class RunResult:
     # (None: never).
     min_foot_obstacle_gap: float | None = None
     foot_obstacle_contact_time_s: float | None = None
+    # Every flight of the run, all four feet off the ground for at least
+    # FLIGHT_MIN_DURATION (`simulation.flight_record`): take-off and touchdown times [s],
+    # the CoM velocity at take-off [m/s], the point-mass CoM's highest point above the
+    # terrain beneath it [m].
+    flights: list = field(default_factory=list)
 
     def summary(self) -> dict:
         """The figures of `SUMMARY_KEYS`, and for a multibody run those of

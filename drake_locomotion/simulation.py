@@ -60,6 +60,10 @@ MULTIBODY_TARGET_TOLERANCE = 0.10
 # than simulation.stop_speed this long [s] (the trot's sway crosses the speed bound
 # while the robot still walks).
 MULTIBODY_SETTLE_TIME = 0.3
+# A multibody run counts as airborne when every foot sphere is this far above the
+# terrain [m] for at least FLIGHT_MIN_DURATION [s].
+FLIGHT_FOOT_GAP = 0.004
+FLIGHT_MIN_DURATION = 0.02
 # A multibody run checks the target (and redraws the progress bar) this often [s].
 MULTIBODY_CHECK_PERIOD = 0.01
 PLANTS = ("point_mass", "multibody")
@@ -229,6 +233,8 @@ class _MultibodyWatch:
         self.distance: float | None = None
         self._since: float | None = None
         self._next_check = 0.0
+        self.flights: list = []
+        self._flight: dict | None = None
 
     def step(self, t: float) -> str:
         """Updates the figures from the state at time `t` [s]; returns why the run
@@ -272,11 +278,37 @@ class _MultibodyWatch:
                 self.gap = min(self.gap, float(np.hypot(f[0] - a, second - b)) - r)
         if self.contact_time is None and self.gap <= 0.0:
             self.contact_time = t
+        self._record_flight(t)
         if roll > self.max_tilt or pitch > self.max_tilt:
             self.fell = f"fell: torso tilted {np.degrees(max(roll, pitch)):.1f} deg"
         elif height < self.fall_height:
             self.fell = f"fell: torso {height:.3f} m above the ground"
         return self.fell
+
+    def _record_flight(self, t: float) -> None:
+        """Flight bookkeeping: all four feet off the ground (FLIGHT_FOOT_GAP)."""
+        plant, ctx = self.plant, self.plant_context
+        airborne = True
+        for body in self.feet:
+            f = plant.EvalBodyPoseInWorld(ctx, body).translation()
+            if f[2] - FOOT_RADIUS - float(self.terrain.height(f[0], f[1])) < FLIGHT_FOOT_GAP:
+                airborne = False
+                break
+        if airborne:
+            x = self.com_state()
+            height = float(x[2] - self.terrain.height(x[0], x[1]))
+            if self._flight is None:
+                self._flight = {
+                    "takeoff_time_s": t,
+                    "takeoff_velocity": x[3:].tolist(),
+                    "apex_height_m": height,
+                }
+            self._flight["apex_height_m"] = max(self._flight["apex_height_m"], height)
+            self._flight["touchdown_time_s"] = t
+        elif self._flight is not None:
+            flight, self._flight = self._flight, None
+            if flight["touchdown_time_s"] - flight["takeoff_time_s"] >= FLIGHT_MIN_DURATION:
+                self.flights.append(flight)
 
     def com_state(self) -> np.ndarray:
         """(c, ċ) of the point mass, as the StateEstimator gives it [m, m/s]."""
@@ -302,6 +334,7 @@ class _MultibodyWatch:
             "min_torso_height": float(self.min_height),
             "min_foot_obstacle_gap": float(self.gap) if self.has_obstacles else None,
             "foot_obstacle_contact_time_s": self.contact_time,
+            "flights": list(self.flights),
         }
 
 

@@ -262,8 +262,13 @@ def test_diagram_ports_are_connected_as_documented(scenario, walk_flat_sqp):
     for key, value in expected.items():
         assert connections.get(key) == value, key
     assert diagram.num_input_ports() == 0
+    # Optional inputs, documented as such: the MPC's measured foothold comes from the
+    # multibody robot's controller only.
+    optional = {("mpc", "measured_foothold")}
     for system in diagram.GetSystems():
         for i in range(system.num_input_ports()):
+            if (system.get_name(), system.get_input_port(i).get_name()) in optional:
+                continue
             assert (system, InputPortIndex(i)) in diagram.connection_map(), (
                 system.get_name(),
                 system.get_input_port(i).get_name(),

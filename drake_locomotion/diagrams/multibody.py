@@ -116,6 +116,7 @@ def build_multibody_diagram(
     planner: Callable = plan_long_term,
     gains: ControllerGains | None = None,
     obstacles_collide: bool = True,
+    measured_footholds: bool = True,
 ) -> MultibodyDiagram:
     """The reactive loop of the paper on the multibody robot (see the module
     docstring). The plant's default state stands the robot where the plan starts
@@ -123,7 +124,9 @@ def build_multibody_diagram(
     contact forces are drawn (`visualization.live.add_multibody_visualizers`, every
     `simulation.visualizer_publish_period`). `mpc`,
     `planner`: as in `add_reactive_planner`; `obstacles_collide`: see
-    `add_multibody_quadruped`; `terrain`: the run's TerrainModel."""
+    `add_multibody_quadruped`; `terrain`: the run's TerrainModel; `measured_footholds`:
+    the MPC replaces its foothold of the step in stance by the feet's (the controller's
+    `measured_foothold` output)."""
     builder = DiagramBuilder()
     loop = add_multibody_loop(
         builder, scenario, terrain, gains=gains, obstacles_collide=obstacles_collide
@@ -133,6 +136,11 @@ def build_multibody_diagram(
     com_state = loop.estimator.com_state_output
     connect_com_state(builder, com_state, reactive)
     builder.Connect(reactive.mpc.GetOutputPort("mpc_solution"), loop.controller.mpc_solution_input)
+    if measured_footholds:
+        builder.Connect(
+            loop.controller.measured_foothold_output,
+            reactive.mpc.GetInputPort("measured_foothold"),
+        )
     builder.Connect(
         reactive.pushes.GetOutputPort("disturbance_acceleration"),
         loop.perturbation.disturbance_input,

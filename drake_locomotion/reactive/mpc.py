@@ -55,6 +55,9 @@ class MpcState:
     foothold: np.ndarray | None = None
     # Foothold of the step before (the first step's length is measured from it) [m].
     previous_foothold: np.ndarray | None = None
+    # `foothold` is where the robot's feet stand (measured, `MpcSystem`'s
+    # measured_foothold input): fixed even in the step's first sample.
+    foothold_measured: bool = False
     # The last successful solution, for the warm start and as a fallback.
     last: MpcSolution | None = None
     # The last iterate when it is newer than `last` (a real-time iterate that was not
@@ -312,6 +315,33 @@ class Mpc:
             (j + int(self.plan.metadata.get("from_step", 0))) % 2,
         )
 
+    def touchdown(self, state: MpcState, foothold: np.ndarray) -> MpcState:
+        """`state` for a robot that stands on the next step while the clock is still in
+        the flight of the step in progress (an early touchdown): the clock moves to the
+        next step's first sample, with `foothold` (measured) fixed. Unchanged when the
+        clock is not in a flight."""
+        n_st, n_ae, *_ = self._step_layout(state.step)
+        if n_ae == 0 or state.sample_in_step < n_st:
+            return state
+        previous = state.foothold if state.foothold is not None else self._planned_foothold(state)
+        return replace(
+            state,
+            step=state.step + 1,
+            sample_in_step=0,
+            foothold=np.asarray(foothold, dtype=float),
+            foothold_measured=True,
+            previous_foothold=previous,
+        )
+
+    def takeoff(self, state: MpcState) -> MpcState:
+        """`state` for a robot that left the ground in the last stance sample of a step
+        a flight follows (an early take-off): the clock moves to the flight's first
+        sample. Unchanged otherwise."""
+        n_st, n_ae, *_ = self._step_layout(state.step)
+        if n_ae == 0 or state.sample_in_step != n_st - 1:
+            return state
+        return replace(state, sample_in_step=n_st)
+
     def _horizon_steps(self, state: MpcState):
         steps = []
         total = 0
@@ -361,7 +391,7 @@ class Mpc:
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
         steps = self._horizon_steps(state)
-        fixed = state.foothold if state.sample_in_step > 0 else None
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
         if halt:
             spec.terminal_position = c0[:2].copy()
@@ -640,7 +670,8 @@ class Mpc:
     def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:
         n_st, n_ae, *_ = self._step_layout(state.step)
         foothold = state.foothold
-        if state.sample_in_step == 0 and ok:
+        measured = state.foothold_measured
+        if state.sample_in_step == 0 and ok and not measured:
             foothold = solution.horizon.footholds[0].copy()
         elif foothold is None and solution.current_foothold is not None:
             foothold = solution.current_foothold
@@ -654,11 +685,13 @@ class Mpc:
             # applied solution planned for it, or else the one before.
             previous = foothold if foothold is not None else self._planned_foothold(state)
             foothold = None
+            measured = False
         return replace(
             state,
             step=step,
             sample_in_step=s,
             foothold=foothold,
+            foothold_measured=measured,
             previous_foothold=previous,
             last=solution if ok else state.last,
             iterate=None if ok else state.iterate,

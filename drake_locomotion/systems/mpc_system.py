@@ -63,6 +63,14 @@ class MpcSystem(LeafSystem):
     Input ports:
         com_state (6): measured CoM position and velocity (c, ċ) [m, m/s].
         guidance (abstract `Guidance`): the vector field's output.
+        measured_foothold (6): optional, (valid, step, x, y, z, airborne) of the step
+            the robot stands on (`QuadrupedController`). Valid for the MPC's current
+            step, it replaces the MPC's own foothold of that step (fixed from then on,
+            Eq. 11), so the horizon starts from where the feet are; valid for the next
+            step while the clock is in a flight (an early touchdown), the clock moves to
+            that step (`Mpc.touchdown`); airborne = 1 in the last stance sample before
+            a flight (an early take-off), the clock moves to the flight (`Mpc.takeoff`)
+            [-, -, m, m, m, -].
     Output ports:
         force (3): f = m (c̈ - g) [N], from the stored solution.
         mpc_solution (abstract `MpcSolution`; None only before initialization).
@@ -76,6 +84,7 @@ class MpcSystem(LeafSystem):
         self.guidance_input = self.DeclareAbstractInputPort(
             name="guidance", model_value=AbstractValue.Make(object())
         )
+        self.measured_foothold_input = self.DeclareVectorInputPort(name="measured_foothold", size=6)
         self._mpc_state = self.DeclareAbstractState(AbstractValue.Make(mpc.initial_state()))
         self._solution = self.DeclareAbstractState(AbstractValue.Make(None))
         self._stats = self.DeclareAbstractState(AbstractValue.Make(MpcStats()))
@@ -113,6 +122,21 @@ class MpcSystem(LeafSystem):
         acceleration = np.zeros(3) if solution is None else solution.acceleration
         output.SetFromVector(grf_eq1(self._mass, acceleration))
 
+    def _measured_contact(self, mpc_state, measured):
+        """The MPC's state corrected by the feet's measured contact (the
+        measured_foothold input): the foothold of the step in stance, an early
+        touchdown on the next step, an early take-off."""
+        step = int(round(measured[1]))
+        if measured[0] > 0.5 and step == mpc_state.step:
+            return replace(
+                mpc_state, foothold=np.array(measured[2:5], dtype=float), foothold_measured=True
+            )
+        if measured[0] > 0.5 and step == mpc_state.step + 1:
+            return self._mpc.touchdown(mpc_state, np.array(measured[2:5], dtype=float))
+        if measured[5] > 0.5:
+            return self._mpc.takeoff(mpc_state)
+        return mpc_state
+
     def _update(self, context, state) -> None:
         t = context.get_time()
         x = self.com_state_input.Eval(context)
@@ -123,6 +147,10 @@ class MpcSystem(LeafSystem):
             self._mpc.reset(guidance.plan)
             mpc_state = self._mpc.initial_state()
             stats = replace(stats, plan_version=guidance.plan_version)
+        if self.measured_foothold_input.HasValue(context):
+            mpc_state = self._measured_contact(
+                mpc_state, self.measured_foothold_input.Eval(context)
+            )
         t0 = time.perf_counter()
         try:
             new_state, solution = self._mpc.solve(

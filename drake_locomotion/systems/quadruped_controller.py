@@ -14,9 +14,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
+from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
 from drake_locomotion.control.force_distribution import split_net_force
 from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
+from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY, rotation_z
 from drake_locomotion.quadruped import (
@@ -77,12 +79,43 @@ class ControllerGains:
     # Regularization λ of the least-norm force difference that carries the attitude
     # moment [m²]; it also bounds the moment asked along a two-foot support line.
     force_regularization: float = 1e-3
+    # How the stance feet share the net force and the attitude moment: "qp", the
+    # whole-body stance QP (`control.whole_body_qp`: friction pyramids, normal force
+    # bounds, torque limits), or "split", the closed-form split of
+    # `control.force_distribution` (no torque limits).
+    stance_solver: str = "qp"
+    # Weight of the attitude moment rows in the stance QP against the force rows
+    # [1/m²]: moments in N·m weigh like forces of (moment / 1 m) x sqrt of this.
+    qp_moment_weight: float = 10.0
+    # Whether the stance QP gets the net force projected by Eq. (13) on two feet (the
+    # torso's turn about the support line then left alone), or the force as wanted,
+    # the QP trading it against the attitude moment about the line.
+    qp_support_line_projection: bool = True
+    # Largest normal force of a stance foot in the stance QP [N].
+    max_normal_force: float = 1500.0
+    # Early take-off: in this last part of a stance a flight follows, a stance foot
+    # that leaves the ground takes the whole stance off with it [s].
+    takeoff_window: float = 0.12
+    # The stance before a flight tracks the plan this far ahead, and takes off this
+    # much before the plan's take-off [s].
+    takeoff_lead: float = 0.025
+    # ... or once a stance leg's hip-foot distance reaches this fraction of the leg's
+    # length (thigh + shank) [-].
+    takeoff_reach: float = 0.93
+    # Largest torso pitch toward the terrain's rise under the hips [rad].
+    max_terrain_pitch: float = 0.17
+    # A swing foot past its planned touchdown reaches this far below its foothold [m].
+    touchdown_reach: float = 0.03
 
 
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
 # where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
 # at the last update, lift-off times and lift-off contact points.
 HoldPoint = namedview("HoldPoint", ["active", "x", "y", "z"])
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
 
 class QuadrupedController(LeafSystem):
@@ -142,6 +175,11 @@ class QuadrupedController(LeafSystem):
         desired_grf (3): optional; when connected, replaces the net force of step 2 [N].
     Output ports:
         actuation (12): joint torques for the plant's actuation input [N·m].
+        measured_foothold (6): (valid, step, x, y, z, airborne): while every foot the
+            plan has in stance stands on the ground, or after an early touchdown the
+            feet of the next step, their contact points' midpoint on the terrain and
+            the run's index of that step; valid = 0 otherwise. airborne = 1 after an
+            early take-off, before the plan's flight [-, -, m, m, m, -].
     """
 
     def __init__(
@@ -205,11 +243,26 @@ class QuadrupedController(LeafSystem):
                 for a in plant.GetJointActuatorIndices(model)
             ]
         )
+        # Effort limit per velocity index (inf where no actuator drives it) [N·m].
+        self._effort_v = np.full(self._nv, np.inf)
+        self._effort_v[self._u_v] = self._effort
         g = self._gains
         self._com_kp = np.asarray(g.com_kp, dtype=float)
         self._com_kd = np.asarray(g.com_kd, dtype=float)
         self._att_kp = np.asarray(g.attitude_kp, dtype=float)
         self._att_kd = np.asarray(g.attitude_kd, dtype=float)
+        if g.stance_solver not in ("qp", "split"):
+            raise ValueError(f"stance_solver: expected qp or split, got {g.stance_solver!r}")
+        self._stance_qp = StanceQp(
+            StanceQpWeights(
+                moment_weight=(g.qp_moment_weight,) * 3,
+                friction_margin=g.friction_margin,
+                min_normal_force=g.min_normal_force,
+                max_normal_force=g.max_normal_force,
+            )
+        )
+        # Stance QP solves that failed (the split's forces were used instead) [-].
+        self.qp_failures = 0
         # Per-horizon data, cached outside the Context (derived from an input only).
         self._info_key: tuple = (None, 0)
         self._info: HorizonSchedule | None = None
@@ -227,8 +280,18 @@ class QuadrupedController(LeafSystem):
         self._liftoff_time_state = self.DeclareDiscreteState(np.zeros(4))
         self._liftoff_position_state = self.DeclareDiscreteState(np.zeros(12))
         self._hold_state = self.DeclareDiscreteState(np.zeros(len(HoldPoint._fields)))
+        # Per foot (`contact_events`): 1 standing since an early touchdown, 2 flying
+        # since an early take-off, 0 neither.
+        self._early_state = self.DeclareDiscreteState(np.zeros(4))
+        # Per foot, coming down from a planned flight and not yet standing (1/0).
+        self._landing_index = self.DeclareDiscreteState(np.zeros(4))
+        # The measured foothold of the step in stance: (valid 1/0, step index, x, y, z).
+        self._foothold_index = self.DeclareDiscreteState(np.zeros(6))
         self.actuation_output = self.DeclareStateOutputPort(
             name="actuation", state_index=self._actuation_state
+        )
+        self.measured_foothold_output = self.DeclareStateOutputPort(
+            name="measured_foothold", state_index=self._foothold_index
         )
         self._period = float(period or plant.time_step())
         self.DeclarePeriodicDiscreteUpdateEvent(
@@ -249,6 +312,27 @@ class QuadrupedController(LeafSystem):
         # Last update's figures, for tests and logs (not part of the Context).
         self.last_grf = np.zeros((4, 3))
         self.last_net_force = np.zeros(3)
+        self.last_contact = np.ones(4, dtype=bool)
+        # Per foot, the horizon sample a swinging foot flies to (-1: past the horizon).
+        self._swing_next = np.zeros(4, dtype=int)
+        # The plan's take-off time of the flight after this stance, when the tick is
+        # in its take-off window [s] (None: not).
+        self._takeoff_time: float | None = None
+        self._takeoff_velocity = np.zeros(3)
+        self._hip_bodies = [plant.GetBodyByName(f"{leg}_hip", model) for leg in LEG_NAMES]
+        self._plant_context_for_hips = self._context
+        # Hip-to-foot-centre length of a straight leg [m], from the standing posture.
+        self._leg_length = self._straight_leg_length(model)
+
+    def _straight_leg_length(self, model) -> float:
+        """The distance from the first leg's hip body to its foot with the leg's
+        joints at zero (a straight leg) [m]."""
+        ctx = self._plant.CreateDefaultContext()
+        for j in LEG_JOINTS:
+            self._plant.GetJointByName(f"{LEG_NAMES[0]}_{j}", model).set_angle(ctx, 0.0)
+        hip = self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[0]).translation()
+        foot = self._plant.EvalBodyPoseInWorld(ctx, self._foot_bodies[0]).translation()
+        return float(np.linalg.norm(foot - hip))
 
     @property
     def com_height_offset(self) -> float:
@@ -306,9 +390,7 @@ class QuadrupedController(LeafSystem):
             k = int((t - info.t0) / info.dt + 1e-9) if t >= info.t0 else -1
             if not 0 <= k < info.n:
                 info = None
-        stance = self._all_stance if info is None else info.stance[k]
-        legs = [i for i in range(4) if stance[i]]
-        swing = [i for i in range(4) if not stance[i]]
+        planned = self._all_stance if info is None else info.stance[k]
 
         # Kinematics: CoM, gravity, torso, and the feet's translational Jacobians (12 x nv,
         # sphere centres) with their angular parts (12 x nv).
@@ -333,6 +415,31 @@ class QuadrupedController(LeafSystem):
             self._J_w[3 * i : 3 * i + 3] = Ji[:3]
             p_feet[i] = plant.EvalBodyPoseInWorld(ctx, self._foot_bodies[i]).translation()
         F = np.zeros(12)  # force the actuators put on each foot [N]
+        v_feet = J @ v
+        early = discrete_state.get_mutable_vector(self._early_state).get_mutable_value()
+        self._takeoff_time = None
+        if info is None:
+            stance = planned
+            early[:] = 0.0
+        else:
+            landing_state = discrete_state.get_mutable_vector(
+                self._landing_index
+            ).get_mutable_value()
+            stance = self._contact_stance(
+                info,
+                k,
+                t,
+                planned,
+                was_stance,
+                early,
+                p_feet,
+                v_feet,
+                liftoff_time,
+                c_dot,
+                landing_state,
+            )
+        legs = [i for i in range(4) if stance[i]]
+        swing = [i for i in range(4) if not stance[i]]
 
         # Net force and the attitude target.
         if info is None:
@@ -347,7 +454,20 @@ class QuadrupedController(LeafSystem):
         else:
             hold.active = 0.0
             c_d, v_d, a_d = info.sample(k, t)
+            if self._takeoff_time is not None:
+                # The stance before a flight tracks the plan `takeoff_lead` ahead: it
+                # reaches the take-off velocity before the legs reach the end of their
+                # reach (where a foot would leave the ground early).
+                t_ref = t + gains.takeoff_lead
+                k_ref = min(int((t_ref - info.t0) / info.dt + 1e-9), info.n - 1)
+                c_d, v_d, a_d = info.sample(k_ref, t_ref)
             heading = float(info.heading[k])
+            if legs and not planned.any():
+                # Early touchdown in a planned flight: the landing's first stance
+                # acceleration, from the measured state.
+                nxt = info.next_stance[k][info.next_stance[k] >= 0]
+                if nxt.size:
+                    a_d = info.com_acceleration[int(nxt.min())]
         if self._has_desired_grf(context):
             f = np.array(self.desired_grf_input.Eval(context), dtype=float)
         elif legs:
@@ -359,12 +479,19 @@ class QuadrupedController(LeafSystem):
 
         forces = np.zeros((4, 3))
         if legs:
-            M = self._attitude_moment(R_WB, heading, v[self._v_torso : self._v_torso + 3], c)
+            M = self._attitude_moment(
+                R_WB,
+                heading,
+                v[self._v_torso : self._v_torso + 3],
+                c,
+                self._terrain_pitch(c, heading),
+            )
             if self._flat:
                 normals = self._up[: len(legs)]
             else:
                 normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
             p_contact = p_feet[legs] - FOOT_RADIUS * normals
+            f_wanted = f
             f, f_legs = split_net_force(
                 f,
                 M,
@@ -376,6 +503,10 @@ class QuadrupedController(LeafSystem):
                 friction_margin=gains.friction_margin,
                 regularization=gains.force_regularization,
             )
+            if gains.stance_solver == "qp":
+                f_qp = f if gains.qp_support_line_projection else f_wanted
+                f_legs = self._solve_stance_qp(f_qp, M, legs, p_contact, normals, c, tau, f_legs)
+                f = f_legs.sum(axis=0)
             forces[legs] = f_legs
             for idx, leg in enumerate(legs):
                 # The leg pushes the ground with -f at the contact point C = F - r n:
@@ -403,7 +534,6 @@ class QuadrupedController(LeafSystem):
                 norm = float(np.sqrt(shift @ shift))
                 if norm > gains.foothold_max_shift:
                     shift *= gains.foothold_max_shift / norm
-            v_feet = J @ v
             for leg in swing:
                 if was_stance[leg] != 0.0:  # lift-off
                     liftoff_time[leg] = t
@@ -420,19 +550,203 @@ class QuadrupedController(LeafSystem):
                 tau[idx] -= gains.swing_joint_damping * v[idx]
         tau += J.T @ F
         was_stance[:] = stance
+        measured = discrete_state.get_mutable_vector(self._foothold_index).get_mutable_value()
+        measured[:] = 0.0
+        if info is not None:
+            self._measure_foothold(measured, info, solution, k, planned, legs, early, p_feet)
 
         u = np.clip(tau[self._u_v], -self._effort, self._effort)
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         self.last_grf = forces
         self.last_net_force = f
 
+    def _solve_stance_qp(self, f, M, legs, p_contact, normals, c, tau, split):
+        """The stance feet's forces from the whole-body stance QP (`StanceQp`): the net
+        force `f` (Eq. 13-projected on two feet) and the attitude moment `M` about the
+        true CoM `c`, each leg's torque u = τ_leg - J_Cᵀ f_i within its effort limits
+        (J_C the contact point's translational Jacobian on the leg's joints, τ the
+        gravity compensation). The closed-form `split` is the fallback."""
+        jac, bias, effort = [], [], []
+        for idx, leg in enumerate(legs):
+            rows = slice(3 * leg, 3 * leg + 3)
+            cols = self._leg_v[leg]
+            n = normals[idx]
+            # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
+            J_C = self._J[rows, cols] + FOOT_RADIUS * (_skew(n) @ self._J_w[rows][:, cols])
+            jac.append(J_C)
+            bias.append(tau[cols])
+            effort.append(self._effort_v[cols])
+        # The moment the QP is asked: about the true CoM, the one the torso turns about.
+        out = self._stance_qp.solve(
+            f,
+            M,
+            p_contact,
+            normals,
+            c,
+            self._mu,
+            jacobians=jac,
+            bias=bias,
+            effort=effort,
+            fallback=split,
+        )
+        if out.status != "solved":
+            self.qp_failures += 1
+        return out.forces
+
+    def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
+        """The `measured_foothold` output: the step the feet stand on, and whether
+        the robot took off early (see the port's description)."""
+        sos = np.asarray(solution.horizon.step_of_sample)
+        if planned.any() and not legs and np.any(early[planned] == 2.0):
+            measured[5] = 1.0
+            return
+        if not legs or not all(self.last_contact[leg] for leg in legs):
+            return
+        if planned.any():
+            pattern, j = planned, int(sos[k])
+        else:  # an early touchdown: the feet of the next stance
+            nxt = info.next_stance[k][info.next_stance[k] >= 0]
+            if not nxt.size:
+                return
+            kn = int(nxt.min())
+            pattern, j = info.stance[kn], int(sos[kn])
+        if sorted(legs) != [i for i in range(4) if pattern[i]]:
+            return
+        # The midpoint of the contact points on the terrain (the MPC's Eq. 11 point).
+        mid = p_feet[legs].mean(axis=0)[:2]
+        measured[:5] = (
+            1.0,
+            int(solution.first_step) + j,
+            mid[0],
+            mid[1],
+            float(self._terrain_height(mid[0], mid[1])),
+        )
+
+    def _contact_stance(
+        self,
+        info,
+        k,
+        t,
+        planned,
+        was_stance,
+        early,
+        p_feet,
+        v_feet,
+        liftoff_time,
+        c_dot,
+        landing_state,
+    ) -> np.ndarray:
+        """The feet standing at tick t: the plan's schedule corrected by the feet's
+        contact (`contact_events.effective_stance`); updates the `early` flags."""
+        if self._flat:
+            normals = self._up
+            ground = np.full(4, float(self._terrain_height(0.0, 0.0)))
+        else:
+            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
+            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
+        gap = (p_feet[:, 2] - ground) * normals[:, 2] - FOOT_RADIUS
+        speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
+        contact = foot_in_contact(gap, speed)
+        phase = np.zeros(4)
+        took_off = np.zeros(4, dtype=bool)
+        next_k = self._swing_next
+        pre_flight_end = False
+        self._takeoff_time = None
+        for leg in range(4):
+            if planned[leg]:
+                took_off[leg] = early[leg] == 2.0
+                k1 = k
+                while k1 + 1 < info.n and info.stance[k1 + 1, leg]:
+                    k1 += 1
+                if k1 + 1 < info.n and not info.stance[k1 + 1].any():
+                    t_end = info.t0 + (k1 + 1) * info.dt
+                    if t_end - t < self._gains.takeoff_window:
+                        pre_flight_end = True
+                        self._takeoff_time = t_end
+                        self._takeoff_velocity = info.com_velocity[k1 + 1]
+                # A foot that took off early flies to its stance after this one.
+                next_k[leg] = info.next_stance[k1 + 1, leg] if k1 + 1 < info.n else -1
+            else:
+                kn = info.next_stance[k, leg]
+                next_k[leg] = kn
+                t1 = info.t0 + kn * info.dt if kn >= 0 else info.t_end
+                phase[leg] = (t - liftoff_time[leg]) / max(t1 - liftoff_time[leg], 1e-3)
+        if not planned.any():
+            landing_state[:] = 1.0  # a planned flight: every foot lands from it
+        landing = landing_state != 0.0
+        stance, touched = effective_stance(
+            planned,
+            was_stance != 0.0,
+            contact,
+            early == 1.0,
+            phase,
+            took_off,
+            pre_flight_end,
+            landing,
+        )
+        landing_state[stance] = 0.0
+        if self._takeoff_time is not None and self._take_off_now(t, planned, p_feet, c_dot):
+            stance &= ~planned
+        for leg in range(4):
+            if planned[leg] and not stance[leg]:
+                if took_off[leg] or was_stance[leg] != 0.0:
+                    early[leg] = 2.0  # took off early: flies until its next stance
+                else:
+                    next_k[leg] = k  # late touchdown: reach for this stance's foothold
+            elif planned[leg]:
+                early[leg] = 0.0
+            else:
+                early[leg] = 1.0 if touched[leg] else 0.0
+        self.last_contact = contact
+        return stance
+
+    def _take_off_now(self, t, planned, p_feet, c_dot) -> bool:
+        """Whether the stance before a flight takes off at tick t: `takeoff_lead`
+        before the plan's take-off, or once the CoM has the plan's vertical take-off
+        velocity, or once a stance leg's hip-foot distance reaches `takeoff_reach` of
+        the leg's length (a foot about to leave the ground alone)."""
+        g = self._gains
+        if t + g.takeoff_lead >= self._takeoff_time:
+            return True
+        if c_dot[2] >= self._takeoff_velocity[2] - 1e-3:
+            return True
+        ctx = self._plant_context_for_hips
+        for leg in range(4):
+            if planned[leg]:
+                hip = self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
+                if np.linalg.norm(p_feet[leg] - hip) >= g.takeoff_reach * self._leg_length:
+                    return True
+        return False
+
+    def _terrain_pitch(self, c: np.ndarray, heading: float) -> float:
+        """The torso pitch that keeps the hips equally high above the terrain under
+        them, along the heading: -atan((h_front - h_hind) / 2 L), clipped to
+        ±`max_terrain_pitch` [rad] (0 on flat ground)."""
+        if self._flat:
+            return 0.0
+        L = self._robot.hip_half_length
+        u = np.array([np.cos(heading), np.sin(heading)])
+        front = c[:2] + L * u
+        hind = c[:2] - L * u
+        rise = float(self._terrain_height(*front)) - float(self._terrain_height(*hind))
+        limit = self._gains.max_terrain_pitch
+        return float(np.clip(-np.arctan2(rise, 2.0 * L), -limit, limit))
+
     def _attitude_moment(
-        self, R_WB: np.ndarray, heading: float, w_WB: np.ndarray, c: np.ndarray
+        self,
+        R_WB: np.ndarray,
+        heading: float,
+        w_WB: np.ndarray,
+        c: np.ndarray,
+        pitch: float = 0.0,
     ) -> np.ndarray:
         """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
         toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
         angular momentum L about its CoM `c` (in the controller's plant context)."""
         R_d = rotation_z(heading)
+        if pitch != 0.0:
+            cp, sp = np.cos(pitch), np.sin(pitch)
+            R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
         E = R_d @ R_WB.T
         e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
         M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
@@ -456,7 +770,7 @@ class QuadrupedController(LeafSystem):
         swing that left contact point p0 at time t0."""
         if info is None:
             return p0 + (0.0, 0.0, FOOT_RADIUS), np.zeros(3)
-        kn = info.next_stance[k, leg]
+        kn = self._swing_next[leg]
         if kn >= 0:
             p1 = info.foot[kn, leg] + shift
             t1 = info.t0 + kn * info.dt
@@ -477,6 +791,9 @@ class QuadrupedController(LeafSystem):
         s = min(max((t - t0) / duration, 0.0), 1.0)
         p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
         p[2] += FOOT_RADIUS
+        if t >= t1:
+            # Late touchdown: reach down until the foot meets the ground.
+            p[2] -= self._gains.touchdown_reach
         # Feed-forward velocity of the arc (its terrain clamp ignored).
         v = np.zeros(3)
         if s < 1.0:

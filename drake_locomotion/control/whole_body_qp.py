@@ -1,0 +1,195 @@
+"""The whole-body stance QP: the contact force of every stance foot, chosen once per
+control tick so that their sum and moment realize the wanted wrench on the CoM (the
+MPC's force and the torso's attitude moment) within each foot's friction pyramid about
+the terrain normal, its normal force bounds and its leg's torque limits (pure numpy +
+PIQP; every robot quantity is an argument).
+
+With f = (f_1, ..., f_n) ∈ R^{3n} the forces the ground puts on the stance feet at
+contact points p_i, r_i = p_i - c:
+
+    min_f  (A f - w)ᵀ W (A f - w) + α ‖f‖² + β ‖f - f_ref‖²
+    A = [[I, ..., I], [[r_1]×, ..., [r_n]×]],  w = (f_d, M_d)        (wrench, 6 rows)
+    s.t.   |f_i·t_ik| ≤ μ' f_i·n_i,  k = 1, 2                       (friction pyramid)
+           f_min ≤ f_i·n_i ≤ f_max                                    (normal force)
+           u_min,i ≤ b_i - J_iᵀ f_i ≤ u_max,i                         (torque limits)
+
+n_i the unit terrain normal, t_i1, t_i2 an orthonormal tangent basis, μ' = margin · μ;
+J_i (3 x m_i) the translational Jacobian of contact point i with respect to its leg's
+joint velocities, b_i the leg's torque without contact (gravity compensation): in
+statics the leg's joints hold u_i = b_i - J_iᵀ f_i (the ground pushes the foot with
+f_i). The stance feet do not move: no acceleration enters; the wrench is met exactly
+when the constraints allow it and in the W-weighted least-squares sense otherwise.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class StanceQpWeights:
+    """Weights and bounds of the stance QP (the forces in N, moments in N·m)."""
+
+    # W's diagonal on the force rows (x, y, z) [1/N²] and on the moment rows [1/(N·m)²].
+    force_weight: tuple = (1.0, 1.0, 1.0)
+    moment_weight: tuple = (10.0, 10.0, 10.0)
+    # α: Tikhonov regularization of the forces, it picks the least-norm split among
+    # those that meet the wrench [1/N²].
+    regularization: float = 1e-4
+    # β: pull toward a reference split (e.g. the last tick's forces) [1/N²].
+    reference_weight: float = 0.0
+    # Fraction of μ the pyramid allows [-] (the pyramid is inscribed in the cone for
+    # margin ≤ 1/√2).
+    friction_margin: float = 0.7
+    # Normal force bounds of a stance foot [N].
+    min_normal_force: float = 5.0
+    max_normal_force: float = 1500.0
+
+
+@dataclass
+class StanceForces:
+    """The QP's answer."""
+
+    # Per stance foot, the force the ground puts on it (n, 3) [N].
+    forces: np.ndarray
+    # Their resultant and moment about c [N, N·m].
+    net_force: np.ndarray
+    net_moment: np.ndarray
+    # "solved", or PIQP's status when it failed (the forces are then the fallback's).
+    status: str
+
+
+def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An orthonormal pair (t1, t2) perpendicular to the unit `normal`, t1 in the
+    normal's x-z plane (along +x on flat ground)."""
+    n = np.asarray(normal, dtype=float)
+    t1 = np.array([n[2], 0.0, -n[0]])
+    norm = float(np.linalg.norm(t1))
+    if norm < 1e-9:  # normal along ±y
+        t1 = np.array([1.0, 0.0, 0.0])
+    else:
+        t1 /= norm
+    t2 = np.cross(n, t1)
+    return t1, t2 / np.linalg.norm(t2)
+
+
+def skew(r: np.ndarray) -> np.ndarray:
+    """[r]×, the matrix of r × (.)."""
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+def wrench_matrix(p: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """A (6 x 3n): the resultant force and moment about c of forces f_i at points p_i,
+    (Σ f_i, Σ (p_i - c) × f_i) = A f."""
+    n = len(p)
+    A = np.zeros((6, 3 * n))
+    for i in range(n):
+        A[:3, 3 * i : 3 * i + 3] = np.eye(3)
+        A[3:, 3 * i : 3 * i + 3] = skew(p[i] - c)
+    return A
+
+
+def friction_pyramid_rows(normals: np.ndarray, mu: float) -> np.ndarray:
+    """G (4n x 3n) with G f ≤ 0 the pyramid |f_i·t_ik| ≤ μ f_i·n_i, k = 1, 2."""
+    n = len(normals)
+    G = np.zeros((4 * n, 3 * n))
+    for i, ni in enumerate(normals):
+        t1, t2 = tangent_basis(ni)
+        cols = slice(3 * i, 3 * i + 3)
+        G[4 * i, cols] = t1 - mu * ni
+        G[4 * i + 1, cols] = -t1 - mu * ni
+        G[4 * i + 2, cols] = t2 - mu * ni
+        G[4 * i + 3, cols] = -t2 - mu * ni
+    return G
+
+
+class StanceQp:
+    """The stance QP of the module docstring on PIQP's dense solver, one solver object
+    per stance count, set up once and then updated."""
+
+    def __init__(self, weights: StanceQpWeights | None = None):
+        self.weights = weights or StanceQpWeights()
+        self._solvers: dict[tuple, object] = {}
+
+    def solve(
+        self,
+        f_d: np.ndarray,
+        M_d: np.ndarray,
+        p: np.ndarray,
+        normals: np.ndarray,
+        c: np.ndarray,
+        mu: float,
+        *,
+        jacobians: Sequence[np.ndarray] = (),
+        bias: Sequence[np.ndarray] = (),
+        effort: Sequence[np.ndarray] = (),
+        f_ref: np.ndarray | None = None,
+        fallback: np.ndarray | None = None,
+    ) -> StanceForces:
+        """The forces (n, 3) [N] on the stance feet at contact points `p` (n, 3) [m]
+        with unit normals `normals` (n, 3), CoM `c` [m], friction coefficient `mu`,
+        realizing (f_d [N], M_d [N·m] about c). Torque limits when `jacobians` are given:
+        per foot J_i (3 x m_i), bias b_i (m_i) and effort limit (m_i) [N·m] of its leg's
+        joints. `f_ref` (n, 3): the reference split of the β term. `fallback` (n, 3):
+        returned when PIQP fails (default: f_d split evenly)."""
+        import piqp
+
+        w = self.weights
+        p = np.asarray(p, dtype=float)
+        normals = np.asarray(normals, dtype=float)
+        n = len(p)
+        nx = 3 * n
+        A = wrench_matrix(p, c)
+        W = np.concatenate([w.force_weight, w.moment_weight]).astype(float)
+        wrench = np.concatenate([f_d, M_d]).astype(float)
+        AW = A.T * W
+        P = 2.0 * (AW @ A + (w.regularization + w.reference_weight) * np.eye(nx))
+        q = -2.0 * (AW @ wrench)
+        if f_ref is not None and w.reference_weight > 0.0:
+            q -= 2.0 * w.reference_weight * np.asarray(f_ref, dtype=float).reshape(nx)
+        G_fric = friction_pyramid_rows(normals, w.friction_margin * mu)
+        G_norm = np.zeros((n, nx))
+        for i in range(n):
+            G_norm[i, 3 * i : 3 * i + 3] = normals[i]
+        rows = [G_fric, G_norm]
+        lo = [np.full(4 * n, -np.inf), np.full(n, w.min_normal_force)]
+        hi = [np.zeros(4 * n), np.full(n, w.max_normal_force)]
+        if len(jacobians):
+            for i, (Ji, bi, ei) in enumerate(zip(jacobians, bias, effort)):
+                Ji = np.asarray(Ji, dtype=float)
+                G_tau = np.zeros((Ji.shape[1], nx))
+                G_tau[:, 3 * i : 3 * i + 3] = -Ji.T
+                rows.append(G_tau)
+                lo.append(-np.asarray(ei, dtype=float) - bi)
+                hi.append(np.asarray(ei, dtype=float) - bi)
+        G = np.asfortranarray(np.vstack(rows))
+        h_l, h_u = np.concatenate(lo), np.concatenate(hi)
+        P = np.asfortranarray(P)
+        key = (n, G.shape[0])
+        solver = self._solvers.get(key)
+        if solver is None:
+            solver = piqp.DenseSolver()
+            st = solver.settings
+            st.verbose = False
+            st.eps_abs = 1e-7
+            st.eps_rel = 1e-8
+            st.max_iter = 100
+            solver.setup(P, q, None, None, G, h_l, h_u)
+            self._solvers[key] = solver
+        else:
+            solver.update(P=P, c=q, G=G, h_l=h_l, h_u=h_u)
+        status = solver.solve()
+        if status == piqp.PIQP_SOLVED:
+            forces = solver.result.x.reshape(n, 3).copy()
+            label = "solved"
+        else:
+            label = str(status).split(".")[-1]
+            if fallback is not None:
+                forces = np.asarray(fallback, dtype=float).reshape(n, 3)
+            else:
+                forces = np.tile(np.asarray(f_d, dtype=float) / n, (n, 1))
+        net = A @ forces.reshape(nx)
+        return StanceForces(forces, net[:3], net[3:], label)

@@ -1,0 +1,89 @@
+"""Every scenario under full physics (`simulation: {plant: multibody}`), closed loop with
+the reactive planner: no fall, the torso within 15° of level, and the robot follows the
+plan (it reaches the target, or, in a run cut short, it is where the plan is within a
+tolerance and has kept close to the plan's path). The pushes of push_recovery also at
+2x and 3x the paper's magnitude (`benchmarks/multibody_scenarios.py` has the cases).
+
+Short where the scenario is long: `time_limit` cuts the run, and the CoM is compared
+with the long-term plan at the time the run stopped. Known failures are `xfail`
+(strict: a fix makes them fail until the mark is removed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+
+import numpy as np
+import pytest
+from helpers import ROOT
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.simulation import run
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from multibody_scenarios import case_scenario  # noqa: E402
+
+# Largest roll or pitch of the torso over a run [deg] (the issue's target).
+MAX_TILT_DEG = 15.0
+# A run cut short follows the plan: its CoM is within this of the plan's at the same
+# time [m] ...
+MAX_LAG = 0.25
+# ... and its largest deviation ε from the path is below this [m].
+MAX_DEVIATION = 0.15
+
+JUMPS_FAIL = "flights under multibody not yet stable (the MPC fails from the first take-off)"
+# case: (time limit [s] or None for the scenario's, the run must reach the target)
+CASES = {
+    "walk_flat": (None, True),
+    "pace_walk": (None, True),
+    "duck_under": (None, True),
+    "online_obstacle": (None, True),
+    "obstacle_target": (None, True),
+    "obstacle_dead_ahead": (4.0, False),
+    "walk_long": (4.0, False),
+    "push_recovery": (5.0, False),
+    "push_recovery_2x": (5.0, False),
+    "push_recovery_3x": (5.0, False),
+    "big_push": (4.0, False),
+    "jump_slope": (None, True),
+    "step_transition": (None, True),
+}
+XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL}
+
+
+def _params():
+    for name in CASES:
+        marks = [pytest.mark.slow]
+        if name in XFAIL:
+            marks.append(pytest.mark.xfail(reason=XFAIL[name], strict=True))
+        yield pytest.param(name, marks=marks, id=name)
+
+
+@pytest.mark.parametrize("name", list(_params()))
+def test_scenario_under_multibody(name):
+    limit, must_reach = CASES[name]
+    scenario = case_scenario(name)
+    if limit is not None:
+        sim = dataclasses.replace(scenario.simulation, time_limit=limit)
+        scenario = dataclasses.replace(scenario, simulation=sim)
+    plan = plan_long_term(scenario, name=name).plan
+    result = run(scenario, plan, progress=False)
+    print(
+        f"\n{name}: {result.termination}, final error {result.final_position_error:.3f} m,"
+        f" tilt {result.max_roll_pitch_deg:.1f} deg, torque ratio {result.max_torque_ratio:.2f}"
+    )
+    assert not result.fell, result.termination
+    assert result.max_roll_pitch_deg <= MAX_TILT_DEG
+    if result.min_foot_obstacle_gap is not None:
+        assert result.min_foot_obstacle_gap > 0.0, "a foot touched an obstacle"
+    if must_reach:
+        assert result.success, result.termination
+        assert result.final_position_error < 0.05
+        return
+    # Cut short: where the plan is at that time (held at its end), and close to its path.
+    t = min(result.sim_time_s, plan.duration)
+    c_plan = plan.sample(t)[0]
+    lag = float(np.linalg.norm(result.com_position[-1, :2] - c_plan[:2]))
+    assert lag < MAX_LAG, f"CoM {lag:.3f} m from the plan's at t = {t:.2f} s"
+    assert result.max_deviation < MAX_DEVIATION
