@@ -315,6 +315,8 @@ class QuadrupedController(LeafSystem):
         self.last_contact = np.ones(4, dtype=bool)
         # Per foot, the horizon sample a swinging foot flies to (-1: past the horizon).
         self._swing_next = np.zeros(4, dtype=int)
+        # Per foot, landing late from a flight: its swing reaches below its foothold.
+        self._reaching = np.zeros(4, dtype=bool)
         # The plan's take-off time of the flight after this stance, when the tick is
         # in its take-off window [s] (None: not).
         self._takeoff_time: float | None = None
@@ -417,6 +419,7 @@ class QuadrupedController(LeafSystem):
         F = np.zeros(12)  # force the actuators put on each foot [N]
         v_feet = J @ v
         early = discrete_state.get_mutable_vector(self._early_state).get_mutable_value()
+        self._reaching[:] = False
         self._takeoff_time = None
         if info is None:
             stance = planned
@@ -687,12 +690,14 @@ class QuadrupedController(LeafSystem):
         landing_state[stance] = 0.0
         if self._takeoff_time is not None and self._take_off_now(t, planned, p_feet, c_dot):
             stance &= ~planned
+        self._reaching[:] = False
         for leg in range(4):
             if planned[leg] and not stance[leg]:
                 if took_off[leg] or was_stance[leg] != 0.0:
                     early[leg] = 2.0  # took off early: flies until its next stance
                 else:
                     next_k[leg] = k  # late touchdown: reach for this stance's foothold
+                    self._reaching[leg] = True
             elif planned[leg]:
                 early[leg] = 0.0
             else:
@@ -791,7 +796,7 @@ class QuadrupedController(LeafSystem):
         s = min(max((t - t0) / duration, 0.0), 1.0)
         p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
         p[2] += FOOT_RADIUS
-        if t >= t1:
+        if self._reaching[leg]:
             # Late touchdown: reach down until the foot meets the ground.
             p[2] -= self._gains.touchdown_reach
         # Feed-forward velocity of the arc (its terrain clamp ignored).
