@@ -111,9 +111,7 @@ def test_torque_limits_through_the_jacobian_transpose():
     free = qp.solve(f_d, np.zeros(3), FEET, UP, COM, 0.8)
     u_free = bias[3] - jac[3].T @ free.forces[3]
     assert np.max(np.abs(u_free)) > 10.0  # the limit binds
-    out = qp.solve(
-        f_d, np.zeros(3), FEET, UP, COM, 0.8, jacobians=jac, bias=bias, effort=effort
-    )
+    out = qp.solve(f_d, np.zeros(3), FEET, UP, COM, 0.8, jacobians=jac, bias=bias, effort=effort)
     assert out.status == "solved"
     for J, b, e, f in zip(jac, bias, effort, out.forces):
         assert np.all(np.abs(b - J.T @ f) <= e + 1e-4)
