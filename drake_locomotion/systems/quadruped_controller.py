@@ -122,11 +122,12 @@ class QuadrupedController(LeafSystem):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
-    Formulation: Jacobian transpose, no QP. An update costs eight Drake kinematics
-    calls and a 3 x 3 solve, ~0.2 ms in Python, so it runs at the plant's 1 kHz; a
-    whole-body QP would cost milliseconds per step. The MPC already chose a force
-    consistent with the point-mass dynamics, the CoP and friction, so the controller
-    only has to map it to torques.
+    Formulation: the stance feet's forces come from a small QP per tick
+    (`control.whole_body_qp`, PIQP dense, at most 12 variables: the wanted force and
+    attitude moment, friction pyramids about the terrain normal, normal force bounds,
+    torque limits through Jᵀ), the closed-form split of `control.force_distribution`
+    as its fallback (`stance_solver: split` uses the split alone); the torques are
+    Jacobian transpose. It runs at the plant's 1 kHz.
 
     At every period (the plant's time step) a periodic discrete update reads the plant
     state and the latest `mpc_solution` and stores the actuation, which the `actuation`
@@ -135,7 +136,12 @@ class QuadrupedController(LeafSystem):
     1. Schedule. The feet's phase at t comes from the solution's horizon: sample
        k = ⌊(t - t_0)/T⌋, step j = horizon.step_of_sample[k] (aerial: -1), the pair of
        step `first_step + j` (`quadruped.step_layout`, parity (first_step + j) % 2).
-       No solution, or t outside the horizon: all four feet stand.
+       No solution, or t outside the horizon: all four feet stand. The plan's stance
+       is then corrected by the feet's contact (`control.contact_events`): early and
+       late touchdown around a flight, and a take-off that leaves together, at the
+       first of `takeoff_lead` before the plan's, the plan's vertical take-off
+       velocity reached, or a stance leg at `takeoff_reach` of its length; the stance
+       before a flight tracks the horizon `takeoff_lead` ahead.
     2. Net force. f = m (c̈_d - g + K_p (c_d - c) + K_d (ċ_d - ċ)), (c_d, ċ_d, c̈_d) the
        horizon sampled at t (the MPC's prediction between its solves), c the point-mass
        CoM (`com_height_offset`); or the `desired_grf` input when connected. Standing
@@ -154,6 +160,10 @@ class QuadrupedController(LeafSystem):
        angular momentum about its CoM (damping L rather than the torso's ω keeps the
        heavy swing legs' momentum from being carried into the next stance). Each foot's
        force is then clipped to the friction cone (normal ≥ f_min, tangential ≤ margin μ normal).
+       With `stance_solver: qp` this split is the fallback of the stance QP, which
+       gets f and M (about the true CoM) and the legs' torque limits. On sloped
+       ground the attitude target pitches the torso with the terrain under the hips
+       (`max_terrain_pitch`).
     5. Stance torque. The ground pushes the foot with f_i, so the leg must push the
        ground with -f_i: in statics u + J_Ciᵀ f_i + τ_g = 0 on the leg's joints, so
        u = -J_Ciᵀ f_i - τ_g, J_Ci the translational Jacobian (w.r.t. v) of the contact
