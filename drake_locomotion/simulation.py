@@ -205,7 +205,7 @@ class _MultibodyWatch:
         parts = robot_in_plant(self.plant)
         self.torso = parts.base
         self.feet = parts.feet
-        foot_radius = parts.description.foot_radius
+        self.foot_radius = foot_radius = parts.description.foot_radius
         self.offset = loop.estimator.com_height_offset
         self.limits = loop.controller.effort_limits
         self.joint_names = [
@@ -293,7 +293,7 @@ class _MultibodyWatch:
         airborne = True
         for body in self.feet:
             f = plant.EvalBodyPoseInWorld(ctx, body).translation()
-            if f[2] - FOOT_RADIUS - float(self.terrain.height(f[0], f[1])) < FLIGHT_FOOT_GAP:
+            if f[2] - self.foot_radius - float(self.terrain.height(f[0], f[1])) < FLIGHT_FOOT_GAP:
                 airborne = False
                 break
         if airborne:
