@@ -268,6 +268,23 @@ class VectorField:
 
 
 @dataclass
+class MpcSupportLine:
+    """The support-line strip of Eq. (13) in the MPC's horizon (the long-term plan keeps
+    planning.problem.SUPPORT_LINE_HALF_WIDTH, half the foot radius)."""
+
+    # Half-width of the strip on the horizon's first sample, the one the MPC applies now
+    # [m]: the CoP may sit this far off the line between the two supporting feet. The
+    # model's feet are spheres of radius 0.025 m (models/quadruped.urdf); the moment
+    # about the line this leaves, m w (c̈_z + g) for one control period, goes into the
+    # torso's angular momentum. A push across the line moves the CoM across it within
+    # the sample, and with one constant c̈ per sample the narrow strip cannot be held
+    # at both ends.
+    current_sample_half_width: float = 0.025
+    # Half-width of the strip on the horizon's later samples [m].
+    half_width: float = 0.025
+
+
+@dataclass
 class Mpc:
     """The receding-horizon program of Sec. 4."""
 
@@ -294,6 +311,8 @@ class Mpc:
     # A halted robot that is still moving faster than simulation.stop_speed this long
     # after the halt cannot be stopped: the run ends [s].
     halt_timeout: float = 5.0
+    # The support-line strip in the horizon (Eq. 13).
+    support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
 
 
 @dataclass
@@ -441,6 +460,10 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+    },
+    MpcSupportLine: {
+        "current_sample_half_width": "[0, 0.1] m",
+        "half_width": "[0, 0.1] m",
     },
     Push: {
         "steps": "[0, 10000]",

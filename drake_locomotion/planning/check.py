@@ -77,12 +77,13 @@ def _cop_violations(plan: Plan, spec: ProblemSpec, tau: float):
     """Per stance sample at fraction `tau`: the CoP box violation of Eq. (12) in the
     program's form (offset × f_z / (m g) against the box) [m], the support-line moment
     |μ · r_trot| / |r_xy| about the line through the two feet in 3-D beyond the strip
-    w (c̈_z + g) (Eq. 13) [m²/s²], and the CoP's distance from that line,
-    |μ · r_trot| / (|r_xy| (c̈_z + g)) [m] (NaN with no line)."""
+    w (c̈_z + g) (Eq. 13; w per sample, `ProblemSpec.strip_half_widths`) [m²/s²], and
+    the CoP's distance from that line, |μ · r_trot| / (|r_xy| (c̈_z + g)) [m] (NaN with
+    no line)."""
     r = spec.robot
     G = -GRAVITY[2]
-    w = spec.support_line_half_width
-    _, js, _, s, moment = moments_within_samples(plan, tau)
+    ks, js, _, s, moment = moments_within_samples(plan, tau)
+    widths = spec.strip_half_widths(ks)
     feet = support_feet_3d(plan.footholds, plan.support_lines, spec.terrain)
     lines = feet[:, 0] - feet[:, 1]
     offset_fz = np.stack([-moment[:, 1], moment[:, 0]], axis=1)  # (p^p - p^f)_xy f_z / m
@@ -103,7 +104,7 @@ def _cop_violations(plan: Plan, spec: ProblemSpec, tau: float):
         if np.linalg.norm(plan.support_lines[j]) > 0:
             # Normalized by the line's horizontal length, as the program's rows.
             moment_about_line = abs(moment[i] @ lines[j]) / np.linalg.norm(lines[j, :2])
-            line[i] = np.maximum(moment_about_line - w * fz, 0.0)
+            line[i] = np.maximum(moment_about_line - widths[i] * fz, 0.0)
             distance[i] = moment_about_line / fz if fz > 0 else np.inf
     return box, line, distance
 

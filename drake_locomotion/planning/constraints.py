@@ -307,9 +307,12 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
     Why a strip and not w = 0: with c̈ constant over an interval, the line at both ends
     exactly puts c_k, c_{k+1} and the line in one plane (the force lines through both
     knots are parallel and meet the line), so every knot of a step would lie in one plane
-    through its support line; the walking scenarios are then infeasible."""
+    through its support line; the walking scenarios are then infeasible.
+
+    The program's first sample may have its own w (`spec.first_sample_half_width`, the
+    MPC's current sample, see `Mpc._spec`)."""
     lines = spec.support_lines
-    w = float(spec.support_line_half_width)
+    widths = spec.strip_half_widths([k for k, _ in x.moment_intervals])
     rises = constant_rises(spec)
     out = []
     linear = _Rows()
@@ -319,6 +322,7 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
         n = np.linalg.norm(lines[j])
         if n == 0:
             continue
+        w = float(widths[i])
         if rises[j] is not None:
             coeffs = np.array([lines[j][0], lines[j][1], rises[j]]) / n
             for start in (x.imu(i, 0), x.imu_end(i, 0)):

@@ -66,9 +66,21 @@ class ProblemSpec:
     # Half-width w of the strip around the support line that the CoP must stay in at
     # both ends of every stance sample (Eq. 13, constraints.add_support_line_eq13) [m].
     support_line_half_width: float = SUPPORT_LINE_HALF_WIDTH
+    # The strip's half-width on the program's first sample (interval 0) alone, or None
+    # for `support_line_half_width` there too [m]. The MPC widens it to the foot radius
+    # (scenario.MpcSupportLine): see `reactive.mpc.Mpc._spec`.
+    first_sample_half_width: float | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
+
+    def strip_half_widths(self, samples) -> np.ndarray:
+        """The support-line strip's half-width w of each sample index in `samples` [m]."""
+        ks = np.asarray(samples, dtype=int)
+        w = np.full(ks.shape, float(self.support_line_half_width))
+        if self.first_sample_half_width is not None:
+            w[ks == 0] = float(self.first_sample_half_width)
+        return w
 
     @property
     def support_lines(self) -> np.ndarray:

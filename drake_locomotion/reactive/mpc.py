@@ -512,6 +512,9 @@ class Mpc:
             guess_footholds=footholds,
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,
+            # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
+            support_line_half_width=sc.mpc.support_line.half_width,
+            first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
             name="mpc",
         )
 
