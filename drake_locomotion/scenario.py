@@ -285,6 +285,22 @@ class MpcSupportLine:
 
 
 @dataclass
+class MpcPushEstimate:
+    """The MPC's estimate of a push (beyond the paper): a constant extra horizontal CoM
+    acceleration ê, from what the last period's applied c̈ does not explain,
+    ê ← ê + β ((ċ(t) - ċ(t - T)) / T - c̈_applied - ê), predicted to fade over the
+    horizon, ê exp(-t / τ) (the dynamics rows alone; the contact rows stay on f/m)."""
+
+    # Gain β of the estimate per control period [-]; 0 turns it off.
+    gain: float = 1.0
+    # Largest horizontal estimate, per axis [m/s²].
+    max_acceleration: float = 3.0
+    # Time constant τ over which the predicted push fades in the horizon [s]: a push
+    # is not known to last.
+    fade_time: float = 0.25
+
+
+@dataclass
 class Mpc:
     """The receding-horizon program of Sec. 4."""
 
@@ -313,6 +329,8 @@ class Mpc:
     halt_timeout: float = 5.0
     # The support-line strip in the horizon (Eq. 13).
     support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
+    # The push estimate in the horizon's dynamics.
+    push_estimate: MpcPushEstimate = field(default_factory=MpcPushEstimate)
 
 
 @dataclass
@@ -460,6 +478,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+    },
+    MpcPushEstimate: {
+        "gain": "[0, 1]",
+        "max_acceleration": "[0, 50] m/s²",
+        "fade_time": "(0, 100] s",
     },
     MpcSupportLine: {
         "current_sample_half_width": "[0, 0.1] m",

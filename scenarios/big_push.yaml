@@ -1,7 +1,9 @@
 # A lateral push that drives the CoM out of the convergence space (|ε| > d): the robot
 # halts, re-plans long-term from where it stands, and still reaches the target (paper,
 # end of Sec. 4). The space is narrow here (d = 6 cm) so that a push the point mass can
-# still absorb within its CoP box and lateral step bounds leaves it.
+# still absorb within its CoP box and lateral step bounds leaves it. The paper's MPC,
+# without the push estimate (mpc.push_estimate): with it the robot leans into the push
+# and stays within the 6 cm.
 big_push:
   gait:
     segments:
@@ -11,6 +13,8 @@ big_push:
     target: [3.0, 0.0]
   vector_field:
     convergence_distance: 0.06
+  mpc:
+    push_estimate: {gain: 0.0}
   simulation:
     plant: point_mass
     time_limit: 30.0

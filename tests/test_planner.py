@@ -18,7 +18,7 @@ from drake_locomotion.planning.check import (
     smallest_obstacle_clearance,
 )
 from drake_locomotion.planning.constraints import supporting_feet
-from drake_locomotion.planning.formulation import build_program
+from drake_locomotion.planning.formulation import build_program, solution_vector_to_plan
 from drake_locomotion.planning.long_term import plan_long_term, plan_remaining, plan_summary
 from drake_locomotion.planning.plan import load_plan, plans_equal, save_plan
 from drake_locomotion.planning.problem import long_term_spec, remaining_gait
@@ -763,3 +763,85 @@ def test_remaining_gait_cuts_the_segment_in_progress():
         assert [s.steps for s in gait.segments] == expected, k
     with pytest.raises(ValueError):
         remaining_gait(scenario.gait, 11)
+
+
+def _distance_off_the_line(plan, k: int) -> float:
+    """Signed distance of sample k's CoP at its start knot from its support line [m]:
+    μ · r̂ / (c̈_z + g) with μ = (c_k - p^f_j) × (c̈_k - g) (flat ground)."""
+    j = plan.step_of_sample[k]
+    line = plan.support_lines[j]
+    s = plan.com_acceleration[k] - GRAVITY
+    moment = np.cross(plan.com_position[k] - plan.footholds[j], s)
+    return float(moment @ line / np.linalg.norm(line[:2]) / s[2])
+
+
+def _off_the_line(plan, k: int, distance: float) -> None:
+    """Tilts sample k's force across its support line (a horizontal change of c̈_k,
+    normal to the line) so that the CoP at the sample's start knot sits `distance` [m]
+    off the line (in place). The distance is affine in the change."""
+    j = plan.step_of_sample[k]
+    line = plan.support_lines[j]
+    n = np.array([-line[1], line[0], 0.0]) / np.linalg.norm(line[:2])
+    d0 = _distance_off_the_line(plan, k)
+    plan.com_acceleration[k] += n
+    d1 = _distance_off_the_line(plan, k)
+    plan.com_acceleration[k] += ((distance - d0) / (d1 - d0) - 1.0) * n
+
+
+def test_the_first_sample_has_its_own_strip_in_the_check_and_the_rows(walk_flat_sqp):
+    """`first_sample_half_width` (the MPC's current sample) widens the support-line strip
+    on sample 0 alone: a CoP 2 cm off the line there violates the 12.5 mm strip and holds
+    in a 3 cm one, in `check_plan` and in the program's own rows; on sample 1 the narrow
+    strip still applies."""
+    spec = walk_flat_sqp.spec
+    assert spec.first_sample_half_width is None
+    wide = dataclasses.replace(spec, first_sample_half_width=0.03)
+    np.testing.assert_allclose(wide.strip_half_widths([0, 1, 5]), [0.03, 0.0125, 0.0125])
+    for k, held_when_wide in ((0, True), (1, False)):
+        plan = copy_plan(walk_flat_sqp.plan)
+        _off_the_line(plan, k, 0.02)
+        np.testing.assert_allclose(_distance_off_the_line(plan, k), 0.02, rtol=1e-9)
+        assert check_plan(plan, spec)["support_line_eq13"] > 1e-3
+        violated = check_plan(plan, wide)["support_line_eq13"]
+        assert (violated <= TOLERANCE) == held_when_wide, (k, violated)
+    # The rows of sample 0 (the first four of the linear binding: ± at its start and its
+    # end knot), at the lifted point of a plan whose sample 0 is 2 cm off the line.
+    plan = copy_plan(walk_flat_sqp.plan)
+    _off_the_line(plan, 0, 0.02)
+    for s, holds in ((spec, False), (wide, True)):
+        s = dataclasses.replace(
+            s, guess_accelerations=plan.com_acceleration, guess_footholds=plan.footholds
+        )
+        form = build_program(s)
+        z = form.prog.GetInitialGuess(form.decision_variables)
+        binding = form.bindings["support_line_eq13"][0]
+        e = binding.evaluator()
+        value = e.Eval(z[form.prog.FindDecisionVariableIndices(binding.variables())])[:4]
+        ok = np.all(value <= e.upper_bound()[:4] + 1e-9) and np.all(value >= e.lower_bound()[:4])
+        assert ok == holds, (value, e.upper_bound()[:4])
+
+
+def test_a_known_extra_acceleration_enters_the_dynamics_rows_alone(walk_flat_sqp):
+    """`external_acceleration` e (the MPC's push estimate) moves the CoM beside c̈:
+    ċ_{k+1} = ċ_k + T (c̈_k + e). The lifted guess integrates it, the program's dynamics
+    rows hold there, and the check against the spec without e sees T |e|∞ exactly."""
+    spec = walk_flat_sqp.spec
+    e = np.array([0.3, -0.2, 0.1])
+    pushed = dataclasses.replace(
+        spec,
+        external_acceleration=e,
+        guess_accelerations=walk_flat_sqp.plan.com_acceleration,
+        guess_footholds=walk_flat_sqp.plan.footholds,
+    )
+    form = build_program(pushed)
+    z = form.prog.GetInitialGuess(form.decision_variables)
+    binding = form.bindings["dynamics"][0]
+    rows = binding.evaluator()
+    value = rows.Eval(z[form.prog.FindDecisionVariableIndices(binding.variables())])
+    np.testing.assert_allclose(value, rows.lower_bound(), atol=1e-12)
+    plan = solution_vector_to_plan(form, z)
+    assert check_plan(plan, pushed)["dynamics"] < 1e-12
+    T = spec.schedule.dt
+    np.testing.assert_allclose(check_plan(plan, spec)["dynamics"], T * 0.3, rtol=1e-9)
+    # The contact rows see c̈ alone: the accelerations are the guess's, untouched.
+    np.testing.assert_allclose(plan.com_acceleration, walk_flat_sqp.plan.com_acceleration)

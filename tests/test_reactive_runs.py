@@ -48,6 +48,35 @@ def test_big_push_halts_replans_and_reaches_the_target():
     assert len(result.halt_times) >= 1
     assert result.replans >= 1
     assert result.max_deviation > scenario.vector_field.convergence_distance
+    # Every MPC period after the lateral push applies a solution of its own: the CoP
+    # stays within the foot radius of the support line (mpc.support_line).
+    assert result.mpc_failures == 0
+
+
+# push_levels' case c0036 (scenarios/sweeps/push_levels.yaml): 3x the paper's push,
+# forward-left, for one step, on a 10-step walk.
+_PUSH_3X = (
+    "{gait: {segments: [{kind: walking_trot, steps: 10, stance_duration: 0.5}]},"
+    " task: {target: [2.5, 0.0]}, simulation: {time_limit: 10.0, pushes:"
+    " [{time_window: [1.0, 1.5], acceleration: [0.779422863, 0.45, 0.0]}]}}"
+)
+
+
+def test_a_3x_push_across_the_support_line_is_recovered_with_every_solve_applied():
+    """With the foot's strip (mpc.support_line) every period applies its own solution
+    and the target is reached; with the long-term plan's narrower strip (12.5 mm) in
+    the MPC the same push makes its horizon infeasible within a step (the robot fell,
+    2026-12-16)."""
+    scenario, plan, result = _run("push_recovery", _PUSH_3X)
+    assert result.success, result.termination
+    assert result.mpc_failures == 0
+    assert result.replans == 0
+    narrow = (
+        _PUSH_3X[:-1] + ", mpc: {support_line: {half_width: 0.0125,"
+        " current_sample_half_width: 0.0125}}}"
+    )
+    scenario, plan, result = _run("push_recovery", narrow)
+    assert result.mpc_failures > 0
 
 
 def test_an_unrecoverable_push_ends_within_the_replan_budget():

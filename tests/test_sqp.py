@@ -305,3 +305,38 @@ def test_dual_warm_start_keys_name_each_rows_family():
                 expected[family] = n
         assert got == expected
         assert len(set(keys)) == len(keys)
+
+
+def test_the_push_estimate_is_the_acceleration_the_applied_one_does_not_explain():
+    """After one period in which the CoM velocity changed by T (c̈_applied + push), the
+    MPC's estimate is the horizontal push (gain 1), bounded by max_acceleration, and the
+    next horizon is predicted with it fading as exp(-t / τ) in its dynamics rows."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    config = scenario.mpc.push_estimate
+    T = mpc.dt
+    c, v, _ = plan.sample(0.0)
+    ref = np.tile(v, (mpc.horizon_samples, 1))
+    state, first = mpc.solve(mpc.initial_state(), c, v, ref, 0.0, t=0.0)
+    assert first.success
+    np.testing.assert_allclose(state.push_estimate, 0.0)
+    for push, expected in (
+        (np.array([0.4, -0.3, 0.2]), np.array([0.4, -0.3, 0.0])),
+        (np.array([10.0, 0.0, 0.0]), np.array([config.max_acceleration, 0.0, 0.0])),
+    ):
+        c1 = c + T * v + 0.5 * T * T * (first.acceleration + push)
+        v1 = v + T * (first.acceleration + push)
+        after, sol = mpc.solve(state, c1, v1, ref, T, t=T)
+        np.testing.assert_allclose(after.push_estimate, expected, atol=1e-12)
+        if push[0] == 10.0:
+            continue  # the bound alone (a 10 m/s² push need not be feasible)
+        assert sol.success, sol.status
+        h = sol.horizon
+        k = np.arange(h.num_samples)
+        fade = np.exp(-(k + 0.5) * T / config.fade_time)
+        predicted = np.diff(h.com_velocity, axis=0) / T - h.com_acceleration
+        np.testing.assert_allclose(predicted, fade[:, None] * expected, atol=1e-6)
+    # A period that was not one control period long keeps the estimate.
+    held, _ = mpc.solve(state, c, v, ref, 0.0, t=5 * T)
+    np.testing.assert_allclose(held.push_estimate, state.push_estimate)

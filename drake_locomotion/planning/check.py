@@ -128,9 +128,12 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     G = -GRAVITY[2]
     out: dict[str, float] = {}
 
+    # c̈ is the contact's part; a known extra acceleration (an MPC's push estimate)
+    # moves the CoM too (constraints.add_dynamics).
+    e = np.zeros(3) if spec.external_acceleration is None else spec.external_acceleration
     out["dynamics"] = max(
-        _max(np.abs(c[1:] - (c[:-1] + T * v[:-1] + 0.5 * T * T * a))),
-        _max(np.abs(v[1:] - (v[:-1] + T * a))),
+        _max(np.abs(c[1:] - (c[:-1] + T * v[:-1] + 0.5 * T * T * (a + e)))),
+        _max(np.abs(v[1:] - (v[:-1] + T * (a + e)))),
     )
     out["initial_state"] = max(
         _max(np.abs(c[0] - spec.initial_position)), _max(np.abs(v[0] - spec.initial_velocity))

@@ -55,12 +55,14 @@ class _Rows:
         return [prog.AddLinearConstraint(A, np.array(self.lb), np.array(self.ub), x.all)]
 
 
-def add_dynamics(prog: MathematicalProgram, x, dt: float):
+def add_dynamics(prog: MathematicalProgram, x, dt: float, external=None):
     """Exact integration of piecewise-constant c̈ (Eq. 1 and 20):
 
-    c_{k+1} = c_k + T ċ_k + T²/2 c̈_k,  ċ_{k+1} = ċ_k + T c̈_k.
+    c_{k+1} = c_k + T ċ_k + T²/2 (c̈_k + e_k),  ċ_{k+1} = ċ_k + T (c̈_k + e_k),
 
-    One sparse linear equality over all knots, so the program grows linearly with N.
+    with c̈ = f/m + g the contact's part and e a known extra acceleration, (3,) or one
+    per sample (N, 3) (an estimated push, the MPC's; 0 by default) [m/s²]. One sparse
+    linear equality over all knots, so the program grows linearly with N.
     """
     N = x.num_samples
     rows, cols, vals = [], [], []
@@ -78,7 +80,16 @@ def add_dynamics(prog: MathematicalProgram, x, dt: float):
             vals += [1.0, -1.0, -dt]
             r += 1
     A = sp.csc_matrix((vals, (rows, cols)), shape=(r, x.num_vars))
-    return [prog.AddLinearEqualityConstraint(A, np.zeros(r), x.all)]
+    return [prog.AddLinearEqualityConstraint(A, dynamics_rhs(N, dt, external), x.all)]
+
+
+def dynamics_rhs(num_samples: int, dt: float, external=None) -> np.ndarray:
+    """The right-hand side of `add_dynamics`' rows: T²/2 e_k (position rows) and T e_k
+    (velocity rows) per sample k and axis, in the rows' order; e is (3,) or (N, 3)."""
+    e = np.zeros(3) if external is None else np.asarray(external, dtype=float)
+    e = np.broadcast_to(e, (num_samples, 3))
+    # Per sample and axis: (position row, velocity row), as add_dynamics orders them.
+    return np.stack([0.5 * dt * dt * e, dt * e], axis=2).ravel()
 
 
 def add_initial_state(prog: MathematicalProgram, x, position, velocity):

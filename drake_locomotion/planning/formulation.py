@@ -163,7 +163,9 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
 
 # Constraint families, in the order they are added; `check` evaluates the same families.
 CONSTRAINT_FAMILIES = {
-    "dynamics": lambda prog, x, spec: C.add_dynamics(prog, x, spec.schedule.dt),
+    "dynamics": lambda prog, x, spec: C.add_dynamics(
+        prog, x, spec.schedule.dt, spec.external_acceleration
+    ),
     "initial_state": lambda prog, x, spec: C.add_initial_state(
         prog, x, spec.initial_position, spec.initial_velocity
     ),
@@ -211,10 +213,14 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     terrain regions, obstacles and the same optional parts (fixed first foothold,
     previous foothold, terminal target). What changes between MPC solves is updated: the
     initial state, the step-length rows from the previous foothold (Eq. 10), the fixed
-    foothold (Eq. 11), the velocity references (Eq. 4) and the terminal target.
+    foothold (Eq. 11), the velocity references (Eq. 4), the terminal target and the
+    known extra acceleration of the dynamics rows (when the spec has one).
     """
     b = form.bindings
     x = form.x
+    if spec.external_acceleration is not None:
+        rhs = C.dynamics_rhs(x.num_samples, spec.schedule.dt, spec.external_acceleration)
+        b["dynamics"][0].evaluator().set_bounds(rhs, rhs)
     b["initial_state"][0].evaluator().set_bounds(spec.initial_position, spec.initial_position)
     b["initial_state"][1].evaluator().set_bounds(spec.initial_velocity, spec.initial_velocity)
     C.step_length_rows(x, spec).update(b["step_length_eq10"])
@@ -244,12 +250,14 @@ def initial_guess(form: Formulation) -> np.ndarray:
     T = spec.schedule.dt
     if spec.guess_accelerations is not None:
         a = np.asarray(spec.guess_accelerations, dtype=float)
-        # Exact integration of piecewise-constant accelerations, in closed form:
-        # v_k = v_0 + T Σ_{i<k} a_i,  c_k = c_0 + T Σ_{i<k} v_i + ½ T² Σ_{i<k} a_i.
+        # Exact integration of piecewise-constant accelerations (with the known extra
+        # one e), in closed form: v_k = v_0 + T Σ_{i<k} (a_i + e),
+        # c_k = c_0 + T Σ_{i<k} v_i + ½ T² Σ_{i<k} (a_i + e).
+        total = a + (0.0 if spec.external_acceleration is None else spec.external_acceleration)
         zero = np.zeros((1, 3))
-        v = spec.initial_velocity + T * np.concatenate([zero, np.cumsum(a, axis=0)])
+        v = spec.initial_velocity + T * np.concatenate([zero, np.cumsum(total, axis=0)])
         c = spec.initial_position + np.concatenate(
-            [zero, np.cumsum(T * v[:-1] + 0.5 * T * T * a, axis=0)]
+            [zero, np.cumsum(T * v[:-1] + 0.5 * T * T * total, axis=0)]
         )
     else:
         c = np.array(spec.guess_positions, dtype=float)

@@ -70,6 +70,11 @@ class ProblemSpec:
     # for `support_line_half_width` there too [m]. The MPC widens it to the foot radius
     # (scenario.MpcSupportLine): see `reactive.mpc.Mpc._spec`.
     first_sample_half_width: float | None = None
+    # A known extra CoM acceleration beside the contact force and gravity, (3,) or one
+    # per sample (N, 3) (the MPC's estimate of a push), or None [m/s²]; it
+    # enters the dynamics rows alone (constraints.add_dynamics): every contact row
+    # (friction, CoP, support line, unilateral contact) is on c̈ = f/m + g.
+    external_acceleration: np.ndarray | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)

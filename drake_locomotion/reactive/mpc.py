@@ -66,6 +66,10 @@ class MpcState:
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
+    # The last period's time [s], measured CoM velocity [m/s] and applied c̈ [m/s²],
+    # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
+    measured: tuple | None = None
+    push_estimate: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,7 @@ class MpcSolution:
 # re-reads only these (and the friction rows on a height map, whose normals follow the
 # guessed footholds).
 UPDATED_FAMILIES = (
+    "dynamics",
     "initial_state",
     "step_length_eq10",
     "fixed_foothold_eq11",
@@ -360,6 +365,7 @@ class Mpc:
         t0 = time.perf_counter()
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
+        state = replace(state, push_estimate=self._push_estimate(state, t, v0))
         steps = self._horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
@@ -431,10 +437,37 @@ class Mpc:
                     state, horizon.footholds[1] if len(horizon.footholds) > 1 else None
                 ),
             )
-            return self._advance(state, solution, True), solution
+            return self._advance(state, solution, True, v0), solution
         return self.failure(
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
+
+    def _predicted_push(self, state: MpcState, num_samples: int) -> np.ndarray:
+        """The push estimate over the horizon's samples, fading as exp(-t_k / τ) from
+        the sample's midpoint t_k, shape (N, 3) [m/s²]."""
+        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
+        t_mid = (np.arange(num_samples) + 0.5) * self.dt
+        fade = np.exp(-t_mid / self.scenario.mpc.push_estimate.fade_time)
+        return fade[:, None] * np.asarray(estimate, dtype=float)[None, :]
+
+    def _push_estimate(self, state: MpcState, t: float, v) -> np.ndarray:
+        """ê after the measurement ċ(t) (scenario.MpcPushEstimate): the part of the
+        velocity change over the last period that the c̈ applied then does not explain,
+        horizontal, low-passed with the gain β and bounded [m/s²]. Zero before the
+        second period; held when the last period was not one control period long."""
+        config = self.scenario.mpc.push_estimate
+        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
+        if config.gain == 0 or state.measured is None:
+            return estimate
+        t_last, v_last, applied = state.measured
+        elapsed = t - t_last
+        if not 0.5 * self.dt < elapsed < 1.5 * self.dt:
+            return estimate
+        residual = (np.asarray(v, dtype=float) - v_last) / elapsed - applied
+        residual[2] = 0.0  # pushes are horizontal; the height is the contact's to hold
+        new = estimate + config.gain * (residual - estimate)
+        limit = config.max_acceleration
+        return np.clip(new, -limit, limit)
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
@@ -515,6 +548,7 @@ class Mpc:
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,
             first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
+            external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
 
@@ -542,7 +576,7 @@ class Mpc:
             state, status, elapsed, reference_time, t, com_velocity, com_position
         )
         solution.consecutive_failures = state.consecutive_failures + 1
-        return self._advance(state, solution, False), solution
+        return self._advance(state, solution, False, com_velocity), solution
 
     def _fallback(
         self,
@@ -640,7 +674,9 @@ class Mpc:
         a[:2] = np.clip(-2.0 * v[:2], -limit, limit)
         return a
 
-    def _advance(self, state: MpcState, solution: MpcSolution, ok: bool) -> MpcState:
+    def _advance(
+        self, state: MpcState, solution: MpcSolution, ok: bool, com_velocity=None
+    ) -> MpcState:
         n_st, n_ae, *_ = self._step_layout(state.step)
         foothold = state.foothold
         if state.sample_in_step == 0 and ok:
@@ -667,4 +703,11 @@ class Mpc:
             iterate=None if ok else state.iterate,
             consecutive_failures=0 if ok else state.consecutive_failures + 1,
             total_failures=state.total_failures + (0 if ok else 1),
+            measured=None
+            if com_velocity is None
+            else (
+                solution.time,
+                np.asarray(com_velocity, dtype=float).copy(),
+                np.asarray(solution.acceleration, dtype=float).copy(),
+            ),
         )
