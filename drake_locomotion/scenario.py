@@ -296,8 +296,10 @@ class MpcPushEstimate:
     # Largest horizontal estimate, per axis [m/s²].
     max_acceleration: float = 3.0
     # Time constant τ over which the predicted push fades in the horizon [s]: a push
-    # is not known to last.
-    fade_time: float = 0.25
+    # is not known to last; about one stance (0.5 s) is held for the step in progress
+    # and the next one (0.25 s left 2x and 3x pushes of 2-3 steps falling, a push held
+    # over the whole horizon made it infeasible; push_levels sweep, 2026-12-16).
+    fade_time: float = 0.5
 
 
 @dataclass
