@@ -588,9 +588,13 @@ class Mpc:
         com_velocity=None,
         com_position=None,
     ) -> MpcSolution:
-        """Keep following the last solution, shifted to now; without one, brake."""
+        """Keep following the last solution, shifted to now, for at most
+        `mpc.max_consecutive_failures` periods in a row (an open-loop plan made from a
+        state the robot has left is not followed further); without one, or after
+        them, brake."""
         last = state.last
-        if last is not None and t < last.horizon.times[-1]:
+        fresh = state.consecutive_failures < self.scenario.mpc.max_consecutive_failures
+        if last is not None and t < last.horizon.times[-1] and fresh:
             acceleration = last.horizon.sample(t)[2]
             horizon = last.horizon
             k = int(
