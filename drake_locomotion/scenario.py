@@ -313,7 +313,8 @@ class Mpc:
     solver: Solver = field(
         default_factory=lambda: Solver(sqp=SqpOptions(max_iterations=5, tolerance=1e-4))
     )
-    # Consecutive failed solves after which the robot halts and re-plans [-].
+    # Consecutive failed solves after which the robot halts and re-plans [-]; the
+    # fallback follows the last solution for at most this many periods, then brakes.
     max_consecutive_failures: int = 3
     # A solve stopped at its iteration limit is applied only if no row, equality or
     # inequality (contact, friction, CoP box, leg, obstacles), is violated by more than
