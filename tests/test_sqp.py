@@ -340,3 +340,30 @@ def test_the_push_estimate_is_the_acceleration_the_applied_one_does_not_explain(
     # A period that was not one control period long keeps the estimate.
     held, _ = mpc.solve(state, c, v, ref, 0.0, t=5 * T)
     np.testing.assert_allclose(held.push_estimate, state.push_estimate)
+
+
+def test_the_fallback_follows_the_last_solution_for_a_bounded_number_of_periods():
+    """Failed periods follow the last applied solution shifted to now for at most
+    mpc.max_consecutive_failures periods in a row; then the brake (against the measured
+    velocity, within the friction pyramid), not the stale horizon."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    T = mpc.dt
+    c, v, _ = plan.sample(0.0)
+    ref = np.tile(v, (mpc.horizon_samples, 1))
+    state, applied = mpc.solve(mpc.initial_state(), c, v, ref, 0.0, t=0.0)
+    assert applied.success
+    moving = np.array([0.6, -0.3, 0.0])
+    limit = scenario.mpc.max_consecutive_failures
+    for n in range(limit + 2):
+        t = (n + 1) * T
+        state, sol = mpc.failure(state, "test", 0.0, t, t, com_velocity=moving, com_position=c)
+        assert not sol.success
+        if n < limit:
+            np.testing.assert_allclose(sol.acceleration, applied.horizon.sample(t)[2])
+        else:
+            assert sol.acceleration[0] < 0 < sol.acceleration[1], sol.acceleration
+            mu = scenario.robot.friction_coefficient
+            assert np.linalg.norm(sol.acceleration[:2]) <= mu * (sol.acceleration[2] - GRAVITY[2])
+    assert state.consecutive_failures == limit + 2
