@@ -338,6 +338,41 @@ class MpcTiming:
 
 
 @dataclass
+class MpcSupportLine:
+    """The support-line strip of Eq. (13) in the MPC's horizon (the long-term plan keeps
+    planning.problem.SUPPORT_LINE_HALF_WIDTH, half the foot radius)."""
+
+    # Half-width of the strip on the horizon's first sample, the one the MPC applies now
+    # [m]: the CoP may sit this far off the line between the two supporting feet. The
+    # model's feet are spheres of radius 0.025 m (models/quadruped.urdf); the moment
+    # about the line this leaves, m w (c̈_z + g) for one control period, goes into the
+    # torso's angular momentum. A push across the line moves the CoM across it within
+    # the sample, and with one constant c̈ per sample the narrow strip cannot be held
+    # at both ends.
+    current_sample_half_width: float = 0.025
+    # Half-width of the strip on the horizon's later samples [m].
+    half_width: float = 0.025
+
+
+@dataclass
+class MpcPushEstimate:
+    """The MPC's estimate of a push (beyond the paper): a constant extra horizontal CoM
+    acceleration ê, from what the last period's applied c̈ does not explain,
+    ê ← ê + β ((ċ(t) - ċ(t - T)) / T - c̈_applied - ê), predicted to fade over the
+    horizon, ê exp(-t / τ) (the dynamics rows alone; the contact rows stay on f/m)."""
+
+    # Gain β of the estimate per control period [-]; 0 turns it off.
+    gain: float = 1.0
+    # Largest horizontal estimate, per axis [m/s²].
+    max_acceleration: float = 3.0
+    # Time constant τ over which the predicted push fades in the horizon [s]: a push
+    # is not known to last; about one stance (0.5 s) is held for the step in progress
+    # and the next one (0.25 s left 2x and 3x pushes of 2-3 steps falling, a push held
+    # over the whole horizon made it infeasible; push_levels sweep, 2026-12-16).
+    fade_time: float = 0.5
+
+
+@dataclass
 class Mpc:
     """The receding-horizon program of Sec. 4."""
 
@@ -354,7 +389,8 @@ class Mpc:
             sqp=SqpOptions(max_iterations=6, tolerance=1e-4, real_time=True, hessian="projected")
         )
     )
-    # Consecutive failed solves after which the robot halts and re-plans [-].
+    # Consecutive failed solves after which the robot halts and re-plans [-]; the
+    # fallback follows the last solution for at most this many periods, then brakes.
     max_consecutive_failures: int = 3
     # A solve stopped at its iteration limit is applied only if no row, equality or
     # inequality (contact, friction, CoP box, leg, obstacles), is violated by more than
@@ -373,6 +409,10 @@ class Mpc:
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045
+    # The support-line strip in the horizon (Eq. 13).
+    support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
+    # The push estimate in the horizon's dynamics.
+    push_estimate: MpcPushEstimate = field(default_factory=MpcPushEstimate)
 
 
 @dataclass
@@ -533,6 +573,15 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_shorten_samples": "[0, 100]",
         "max_lengthen_samples": "[0, 100]",
         "min_improvement": "[0, 1)",
+    },
+    MpcPushEstimate: {
+        "gain": "[0, 1]",
+        "max_acceleration": "[0, 50] m/s²",
+        "fade_time": "(0, 100] s",
+    },
+    MpcSupportLine: {
+        "current_sample_half_width": "[0, 0.1] m",
+        "half_width": "[0, 0.1] m",
     },
     Push: {
         "steps": "[0, 10000]",

@@ -331,6 +331,9 @@ def test_mpc_writes_the_same_qp_numbers_as_update_program():
                 **spec.__dict__,
                 "initial_position": spec.initial_position + [0.02, -0.01, 0.005],
                 "initial_velocity": spec.initial_velocity + [0.1, 0.05, 0.0],
+                "external_acceleration": np.outer(
+                    np.linspace(1.0, 0.2, spec.schedule.num_samples), [0.3, -0.2, 0.0]
+                ),
                 "reference_velocity": spec.reference_velocity * 1.3 + 0.01,
                 "terminal_position": np.asarray(spec.terminal_position) + [0.05, 0.02],
                 "previous_foothold": None
@@ -416,3 +419,65 @@ def test_real_time_iterate_is_accepted_on_its_first_stage_rows():
     assert not every_row.success and every_row.status == "iteration limit"
     wrong_stage = SqpSolver(prog).solve(z0, options, first_stage=np.array([1]))
     assert not wrong_stage.success
+
+
+def test_the_push_estimate_is_the_acceleration_the_applied_one_does_not_explain():
+    """After one period in which the CoM velocity changed by T (c̈_applied + push), the
+    MPC's estimate is the horizontal push (gain 1), bounded by max_acceleration, and the
+    next horizon is predicted with it fading as exp(-t / τ) in its dynamics rows."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    config = scenario.mpc.push_estimate
+    T = mpc.dt
+    c, v, _ = plan.sample(0.0)
+    ref = np.tile(v, (mpc.horizon_samples, 1))
+    state, first = mpc.solve(mpc.initial_state(), c, v, ref, 0.0, t=0.0)
+    assert first.success
+    np.testing.assert_allclose(state.push_estimate, 0.0)
+    for push, expected in (
+        (np.array([0.4, -0.3, 0.2]), np.array([0.4, -0.3, 0.0])),
+        (np.array([10.0, 0.0, 0.0]), np.array([config.max_acceleration, 0.0, 0.0])),
+    ):
+        c1 = c + T * v + 0.5 * T * T * (first.acceleration + push)
+        v1 = v + T * (first.acceleration + push)
+        after, sol = mpc.solve(state, c1, v1, ref, T, t=T)
+        np.testing.assert_allclose(after.push_estimate, expected, atol=1e-12)
+        if push[0] == 10.0:
+            continue  # the bound alone (a 10 m/s² push need not be feasible)
+        assert sol.success, sol.status
+        h = sol.horizon
+        k = np.arange(h.num_samples)
+        fade = np.exp(-(k + 0.5) * T / config.fade_time)
+        predicted = np.diff(h.com_velocity, axis=0) / T - h.com_acceleration
+        np.testing.assert_allclose(predicted, fade[:, None] * expected, atol=1e-6)
+    # A period that was not one control period long keeps the estimate.
+    held, _ = mpc.solve(state, c, v, ref, 0.0, t=5 * T)
+    np.testing.assert_allclose(held.push_estimate, state.push_estimate)
+
+
+def test_the_fallback_follows_the_last_solution_for_a_bounded_number_of_periods():
+    """Failed periods follow the last applied solution shifted to now for at most
+    mpc.max_consecutive_failures periods in a row; then the brake (against the measured
+    velocity, within the friction pyramid), not the stale horizon."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    T = mpc.dt
+    c, v, _ = plan.sample(0.0)
+    ref = np.tile(v, (mpc.horizon_samples, 1))
+    state, applied = mpc.solve(mpc.initial_state(), c, v, ref, 0.0, t=0.0)
+    assert applied.success
+    moving = np.array([0.6, -0.3, 0.0])
+    limit = scenario.mpc.max_consecutive_failures
+    for n in range(limit + 2):
+        t = (n + 1) * T
+        state, sol = mpc.failure(state, "test", 0.0, t, t, com_velocity=moving, com_position=c)
+        assert not sol.success
+        if n < limit:
+            np.testing.assert_allclose(sol.acceleration, applied.horizon.sample(t)[2])
+        else:
+            assert sol.acceleration[0] < 0 < sol.acceleration[1], sol.acceleration
+            mu = scenario.robot.friction_coefficient
+            assert np.linalg.norm(sol.acceleration[:2]) <= mu * (sol.acceleration[2] - GRAVITY[2])
+    assert state.consecutive_failures == limit + 2

@@ -70,9 +70,26 @@ class ProblemSpec:
     # The torso box kept clear of the obstacles too (constraints.add_torso_clearance_eq16),
     # or None for the CoM point alone.
     torso: TorsoBox | None = None
+    # The strip's half-width on the program's first sample (interval 0) alone, or None
+    # for `support_line_half_width` there too [m]. The MPC widens it to the foot radius
+    # (scenario.MpcSupportLine): see `reactive.mpc.Mpc._spec`.
+    first_sample_half_width: float | None = None
+    # A known extra CoM acceleration beside the contact force and gravity, (3,) or one
+    # per sample (N, 3) (the MPC's estimate of a push), or None [m/s²]; it
+    # enters the dynamics rows alone (constraints.add_dynamics): every contact row
+    # (friction, CoP, support line, unilateral contact) is on c̈ = f/m + g.
+    external_acceleration: np.ndarray | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
+
+    def strip_half_widths(self, samples) -> np.ndarray:
+        """The support-line strip's half-width w of each sample index in `samples` [m]."""
+        ks = np.asarray(samples, dtype=int)
+        w = np.full(ks.shape, float(self.support_line_half_width))
+        if self.first_sample_half_width is not None:
+            w[ks == 0] = float(self.first_sample_half_width)
+        return w
 
     @property
     def support_lines(self) -> np.ndarray:

@@ -87,6 +87,10 @@ class MpcState:
     # Samples the step in progress was shortened by (> 0) or lengthened by (< 0) by
     # the online timing adaptation (scenario.MpcTiming) [-].
     timing_shift: int = 0
+    # The last period's time [s], measured CoM velocity [m/s] and applied c̈ [m/s²],
+    # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
+    measured: tuple | None = None
+    push_estimate: np.ndarray | None = None
 
     def __deepcopy__(self, memo):
         # Immutable: Drake clones abstract state with deepcopy at every update (a copy
@@ -152,6 +156,7 @@ class MpcSolution:
 # re-reads only these (and the friction rows on a height map, whose normals follow the
 # guessed footholds).
 UPDATED_FAMILIES = (
+    "dynamics",
     "initial_state",
     "step_length_eq10",
     "fixed_foothold_eq11",
@@ -163,6 +168,7 @@ UPDATED_FAMILIES = (
 class _QpWriter:
     """What `formulation.update_program` writes between MPC solves, written straight
     into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
+    dynamics rows' right-hand side (the push estimate), the
     initial state and the fixed foothold (box equalities), the first step's length rows
     (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
     (linear cost terms). Slots are found once per structure; per period only numbers
@@ -173,6 +179,8 @@ class _QpWriter:
     def __init__(self, form):
         self.structure = S = form.sqp_solver().structure
         b = form.bindings
+        # The dynamics rows' right-hand side (the push estimate, scenario.MpcPushEstimate).
+        self.dynamics_rows = S.linear_rows(b["dynamics"][0])
         self.c0 = S.box_equality_slots(b["initial_state"][0])
         self.v0 = S.box_equality_slots(b["initial_state"][1])
         fixed = b["fixed_foothold_eq11"]
@@ -202,6 +210,8 @@ class _QpWriter:
         ref = np.asarray(spec.reference_velocity, dtype=float)
         lin = -np.einsum("kij,kj->ki", self.velocity_Q, ref)
         const = -0.5 * np.einsum("ki,ki->k", ref, lin)
+        rhs = C.dynamics_rhs(form.x.num_samples, spec.schedule.dt, spec.external_acceleration)
+        S.set_row_bounds(self.dynamics_rows, rhs, rhs)
         S.set_box_equalities(self.c0, spec.initial_position)
         S.set_box_equalities(self.v0, spec.initial_velocity)
         if self.p0 is not None:
@@ -550,6 +560,7 @@ class Mpc:
         t0 = time.perf_counter()
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
+        state = replace(state, push_estimate=self._push_estimate(state, t, v0))
         steps = self._horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
@@ -633,7 +644,7 @@ class Mpc:
                     state, horizon.footholds[1] if len(horizon.footholds) > 1 else None
                 ),
             )
-            return self._advance(state, solution, True, reference_time), solution
+            return self._advance(state, solution, True, reference_time, v0), solution
         return self.failure(
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
@@ -669,6 +680,33 @@ class Mpc:
         new_state, solution, d = best
         keep = new_state.step == state.step
         return replace(new_state, timing_shift=shift + d if keep else 0), solution
+
+    def _predicted_push(self, state: MpcState, num_samples: int) -> np.ndarray:
+        """The push estimate over the horizon's samples, fading as exp(-t_k / τ) from
+        the sample's midpoint t_k, shape (N, 3) [m/s²]."""
+        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
+        t_mid = (np.arange(num_samples) + 0.5) * self.dt
+        fade = np.exp(-t_mid / self.scenario.mpc.push_estimate.fade_time)
+        return fade[:, None] * np.asarray(estimate, dtype=float)[None, :]
+
+    def _push_estimate(self, state: MpcState, t: float, v) -> np.ndarray:
+        """ê after the measurement ċ(t) (scenario.MpcPushEstimate): the part of the
+        velocity change over the last period that the c̈ applied then does not explain,
+        horizontal, low-passed with the gain β and bounded [m/s²]. Zero before the
+        second period; held when the last period was not one control period long."""
+        config = self.scenario.mpc.push_estimate
+        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
+        if config.gain == 0 or state.measured is None:
+            return estimate
+        t_last, v_last, applied = state.measured
+        elapsed = t - t_last
+        if not 0.5 * self.dt < elapsed < 1.5 * self.dt:
+            return estimate
+        residual = (np.asarray(v, dtype=float) - v_last) / elapsed - applied
+        residual[2] = 0.0  # pushes are horizontal; the height is the contact's to hold
+        new = estimate + config.gain * (residual - estimate)
+        limit = config.max_acceleration
+        return np.clip(new, -limit, limit)
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
@@ -748,6 +786,10 @@ class Mpc:
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,
             torso=self.torso,
+            # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
+            support_line_half_width=sc.mpc.support_line.half_width,
+            first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
+            external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
 
@@ -775,7 +817,7 @@ class Mpc:
             state, status, elapsed, reference_time, t, com_velocity, com_position
         )
         solution.consecutive_failures = state.consecutive_failures + 1
-        return self._advance(state, solution, False, reference_time), solution
+        return self._advance(state, solution, False, reference_time, com_velocity), solution
 
     def _fallback(
         self,
@@ -787,9 +829,13 @@ class Mpc:
         com_velocity=None,
         com_position=None,
     ) -> MpcSolution:
-        """Keep following the last solution, shifted to now; without one, brake."""
+        """Keep following the last solution, shifted to now, for at most
+        `mpc.max_consecutive_failures` periods in a row (an open-loop plan made from a
+        state the robot has left is not followed further); without one, or after
+        them, brake."""
         last = state.last
-        if last is not None and t < last.horizon.times[-1]:
+        fresh = state.consecutive_failures < self.scenario.mpc.max_consecutive_failures
+        if last is not None and t < last.horizon.times[-1] and fresh:
             acceleration = last.horizon.sample(t)[2]
             horizon = last.horizon
             k = int(
@@ -875,7 +921,12 @@ class Mpc:
         return a
 
     def _advance(
-        self, state: MpcState, solution: MpcSolution, ok: bool, reference_time: float | None = None
+        self,
+        state: MpcState,
+        solution: MpcSolution,
+        ok: bool,
+        reference_time: float | None = None,
+        com_velocity=None,
     ) -> MpcState:
         n_st, n_ae, *_ = self._step_layout(state.step, state.plan_step)
         foothold = state.foothold
@@ -909,4 +960,11 @@ class Mpc:
             iterate=None if ok else state.iterate,
             consecutive_failures=0 if ok else state.consecutive_failures + 1,
             total_failures=state.total_failures + (0 if ok else 1),
+            measured=None
+            if com_velocity is None
+            else (
+                solution.time,
+                np.asarray(com_velocity, dtype=float).copy(),
+                np.asarray(solution.acceleration, dtype=float).copy(),
+            ),
         )
