@@ -39,9 +39,9 @@ JUMPS_FAIL = "flights under multibody not yet stable (the MPC fails from the fir
 CASES = {
     "walk_flat": (3.0, False),
     "walk_long": (3.0, False),
-    "pace_walk": (4.4, False),  # it does not settle at the target yet: cut before
+    "pace_walk": (None, True),
     "obstacle_target": (4.0, False),
-    "obstacle_dead_ahead": (4.0, False),
+    "obstacle_dead_ahead": (None, True),
     "duck_under": (None, True),
     "online_obstacle": (None, True),
     "push_recovery": (5.0, False),

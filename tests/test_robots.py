@@ -158,9 +158,9 @@ def test_replay_with_meshes_renders_in_chromium(model, tmp_path):
     assert rgb.var() > 1e-3
 
 
-# ANYmal C falls in its second step under full physics (README, "Real robots"): the
-# torso rocks about each diagonal support line, growing step by step.
-PHYSICS_FAILS = {"anymal_c": "the torso rocks about the diagonal support line and tips over"}
+# Robots known to fall under full physics, model: reason (strict xfail). ANYmal C fell
+# in its second step with the Jacobian-transpose split; with the stance QP it walks.
+PHYSICS_FAILS: dict = {}
 
 
 @needs_robots
