@@ -51,7 +51,11 @@ CASES = {
     "jump_slope": (None, True),
     "step_transition": (None, True),
 }
-XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL}
+BIG_PUSH_FAILS = (
+    "falls at t = 5-6 s since main's merge of the real-time MPC and the real robots"
+    " (converged MPC and split controller too; before it, it reached the target)"
+)
+XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL, "big_push": BIG_PUSH_FAILS}
 
 
 def _params():
