@@ -359,7 +359,9 @@ class MpcPushEstimate:
     """The MPC's estimate of a push (beyond the paper): a constant extra horizontal CoM
     acceleration ê, from what the last period's applied c̈ does not explain,
     ê ← ê + β ((ċ(t) - ċ(t - T)) / T - c̈_applied - ê), predicted to fade over the
-    horizon, ê exp(-t / τ) (the dynamics rows alone; the contact rows stay on f/m)."""
+    horizon, ê exp(-t / τ) (the dynamics rows alone; the contact rows stay on f/m).
+    On the point-mass plant only: under `simulation.plant: multibody` the estimate is off
+    (the controller's tracking error would be taken for a push)."""
 
     # Gain β of the estimate per control period [-]; 0 turns it off.
     gain: float = 1.0

@@ -12,6 +12,10 @@ jump_after_push:
   task:
     start: [0.0, 0.0]
     target: [2.4, 0.0]
+  # The MPC's push estimate off: it leans into the push, and the robot would not be
+  # late enough at the jump to show the gait by progress.
+  mpc:
+    push_estimate: {gain: 0.0}
   simulation:
     plant: point_mass
     time_limit: 20.0

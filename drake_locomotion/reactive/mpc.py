@@ -286,6 +286,13 @@ class Mpc:
                     self.solver.sqp, real_time=False, hessian="augmented", max_iterations=5
                 ),
             )
+        # The push estimate (scenario.MpcPushEstimate) on the point mass only: under full
+        # physics the c̈ the whole-body controller realizes differs from the commanded one
+        # by its tracking error, which the estimate takes for a push (walk_flat under
+        # multibody falls with it, reaches the target 1.3 cm off without it).
+        self.push_estimate = scenario.mpc.push_estimate
+        if scenario.simulation.plant != "point_mass":
+            self.push_estimate = replace(self.push_estimate, gain=0.0)
         self._set_plan(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
@@ -686,7 +693,7 @@ class Mpc:
         the sample's midpoint t_k, shape (N, 3) [m/s²]."""
         estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
         t_mid = (np.arange(num_samples) + 0.5) * self.dt
-        fade = np.exp(-t_mid / self.scenario.mpc.push_estimate.fade_time)
+        fade = np.exp(-t_mid / self.push_estimate.fade_time)
         return fade[:, None] * np.asarray(estimate, dtype=float)[None, :]
 
     def _push_estimate(self, state: MpcState, t: float, v) -> np.ndarray:
@@ -694,7 +701,7 @@ class Mpc:
         velocity change over the last period that the c̈ applied then does not explain,
         horizontal, low-passed with the gain β and bounded [m/s²]. Zero before the
         second period; held when the last period was not one control period long."""
-        config = self.scenario.mpc.push_estimate
+        config = self.push_estimate
         estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
         if config.gain == 0 or state.measured is None:
             return estimate
