@@ -14,8 +14,6 @@ import argparse
 import dataclasses
 import json
 import os
-import shutil
-import subprocess
 import sys
 import tempfile
 import time
@@ -30,46 +28,20 @@ from drake_locomotion.robots.derive import derive_robot
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 from drake_locomotion.visualization.replay import write_plan_outputs
+from drake_locomotion.visualization.screenshot import chromium_path, replay_screenshot
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO_FILE = ROOT / "scenarios" / "robots" / "walk_flat.yaml"
-CHROMIUM_FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--window-size=1280,800",
-)
 
 
 def screenshot(html: Path, png: Path) -> bool:
     """Renders `html` in headless Chromium into `png` (written whole); False without
     Chromium or when it wrote nothing."""
-    chromium = shutil.which("chromium")
-    if chromium is None:
+    if chromium_path() is None:
         return False
-    with tempfile.TemporaryDirectory() as tmp:
-        shot = Path(tmp) / "shot.png"
-        subprocess.run(
-            [
-                chromium,
-                *CHROMIUM_FLAGS,
-                f"--user-data-dir={tmp}/profile",
-                f"--screenshot={shot}",
-                html.resolve().as_uri(),
-            ],
-            capture_output=True,
-            timeout=600,
-        )
-        if not shot.is_file():
-            return False
-        png.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(shutil.copy(shot, png.with_suffix(".tmp")), png)
-    return True
+    png.unlink(missing_ok=True)
+    replay_screenshot(html, png)
+    return png.is_file()
 
 
 def bench_robot(model: str, *, physics: bool, shots: Path | None) -> dict:

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import base64
 import re
-import shutil
-import subprocess
 import time
 from pathlib import Path
 
@@ -22,25 +20,13 @@ from drake_locomotion.quadruped import LEG_NAMES
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.visualization.replay import PlanOutputs, write_plan_outputs
 from drake_locomotion.visualization.robot_replay import RobotReplay, robot_motion_from_plan
+from drake_locomotion.visualization.screenshot import (
+    SCREENSHOT_SIZE,
+    chromium_path,
+    replay_screenshot,
+)
 
 SCENARIO_FILE = WALK_FLAT
-# Headless Chromium without --virtual-time-budget. The replay's animation autoplays, and
-# under a virtual-time budget Chromium renders every animation frame with SwiftShader at
-# 1280 x 800 before taking the screenshot: measured here at 10-45 s for a 0.1-0.5 s budget
-# and > 120 s (killed) for the suggested 8 s. Without it the screenshot is taken once the
-# page has loaded, which here is after Meshcat has applied the scene (13 of 13 renders
-# showed the robot, 3.5-5.5 s each).
-CHROMIUM_FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--enable-unsafe-swiftshader",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--window-size=1280,800",
-)
 
 
 @pytest.fixture(scope="module")
@@ -118,8 +104,7 @@ def torso_pixels(rgb: np.ndarray) -> np.ndarray:
 
 
 def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
-    chromium = shutil.which("chromium")
-    if chromium is None:
+    if chromium_path() is None:
         pytest.skip("chromium not installed: apt-get install chromium")
     scenario, plan = walk_flat
     start = time.perf_counter()
@@ -141,18 +126,11 @@ def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
         assert path in commands, path
 
     png = tmp_path / "replay.png"
-    command = [
-        chromium,
-        *CHROMIUM_FLAGS,
-        f"--user-data-dir={tmp_path / 'chromium_profile'}",
-        f"--screenshot={png}",
-        outputs.replay.resolve().as_uri(),
-    ]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=120)
-    assert png.is_file(), done.stderr[-2000:]
+    stderr = replay_screenshot(outputs.replay, png, timeout=120)
+    assert png.is_file(), stderr[-2000:]
 
     rgb = matplotlib.image.imread(png)[..., :3]
-    assert rgb.shape[:2] == (800, 1280), rgb.shape
+    assert rgb.shape[:2] == SCREENSHOT_SIZE[::-1], rgb.shape
     assert rgb.var() > 1e-3, rgb.var()  # not a blank page
     torso = torso_pixels(rgb)
     assert torso.sum() > 2000, torso.sum()

@@ -8,8 +8,6 @@ real robot is a one-line error that says what to install."""
 from __future__ import annotations
 
 import importlib.metadata
-import shutil
-import subprocess
 
 import matplotlib.image
 import numpy as np
@@ -18,7 +16,7 @@ from helpers import SCENARIOS
 from pydrake.geometry import Meshcat, Role
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
-from test_replay import CHROMIUM_FLAGS, decoded_commands
+from test_replay import decoded_commands
 
 from drake_locomotion.planning.check import TOLERANCE
 from drake_locomotion.planning.long_term import plan_long_term
@@ -29,6 +27,11 @@ from drake_locomotion.scenario import ScenarioError, load_scenario
 from drake_locomotion.simulation import run
 from drake_locomotion.visualization.replay import write_plan_outputs
 from drake_locomotion.visualization.robot_replay import robot_motion_from_plan
+from drake_locomotion.visualization.screenshot import (
+    SCREENSHOT_SIZE,
+    chromium_path,
+    replay_screenshot,
+)
 
 ROBOTS = list(CATALOG)
 ROBOT_SCENARIOS = SCENARIOS / "robots" / "walk_flat.yaml"
@@ -132,8 +135,7 @@ def test_scaled_walk_flat_plans_and_the_robot_follows(model):
 @pytest.mark.slow
 @pytest.mark.parametrize("model", ROBOTS)
 def test_replay_with_meshes_renders_in_chromium(model, tmp_path):
-    chromium = shutil.which("chromium")
-    if chromium is None:
+    if chromium_path() is None:
         pytest.skip("chromium not installed: apt-get install chromium")
     scenario = load_scenario(ROBOT_SCENARIOS, model)
     plan = plan_long_term(scenario).plan
@@ -144,17 +146,10 @@ def test_replay_with_meshes_renders_in_chromium(model, tmp_path):
     assert base.encode() in commands
     assert commands.count(b"_meshfile_geometry") >= 12
     png = tmp_path / "replay.png"
-    command = [
-        chromium,
-        *CHROMIUM_FLAGS,
-        f"--user-data-dir={tmp_path / 'chromium_profile'}",
-        f"--screenshot={png}",
-        outputs.replay.resolve().as_uri(),
-    ]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
-    assert png.is_file(), done.stderr[-2000:]
+    stderr = replay_screenshot(outputs.replay, png, timeout=300)
+    assert png.is_file(), stderr[-2000:]
     rgb = matplotlib.image.imread(png)[..., :3]
-    assert rgb.shape[:2] == (800, 1280)
+    assert rgb.shape[:2] == SCREENSHOT_SIZE[::-1]
     assert rgb.var() > 1e-3
 
 
