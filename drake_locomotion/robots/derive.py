@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_locomotion.quadruped import LegIk, add_quadruped, robot_in_plant
 from drake_locomotion.robots.description import load_description
+from drake_locomotion.robots.kinematics import LegIk, add_quadruped, robot_in_plant
 
 # The built-in model's leg reach R [m] (legs straight: 0.30 + 0.30 m and the foot
 # sphere's 0.025 m); its hand-set parameters over R or over its nominal height 0.54 m
