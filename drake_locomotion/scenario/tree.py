@@ -1,0 +1,448 @@
+"""The scenario tree's dataclasses: every input of the planners, the MPC and the
+simulation, each field with its unit (the package docstring says how it is read)."""
+
+import typing
+from dataclasses import dataclass, field
+
+SOLVER_NAMES = ("sqp", "snopt", "ipopt")
+GAIT_KINDS = ("walking_trot", "flying_trot", "pace", "biped")
+TERRAIN_KINDS = ("flat", "slope", "step", "height_map")
+OBSTACLE_KINDS = ("vertical", "horizontal")
+PLANT_KINDS = ("point_mass", "multibody")
+# Most obstacles and pushes a scenario may hold [-].
+MAX_OBSTACLES = 100
+MAX_PUSHES = 1000
+
+
+class ScenarioError(Exception):
+    """A bad scenario: the message names the file and the field or the cause."""
+
+
+@dataclass
+class Robot:
+    """The point-mass robot: mass, leg and step reach, CoP box (paper Sec. 2-3).
+
+    With `model` a real robot, every field below it that the scenario leaves unset is
+    derived from the model's kinematics when the scenario is loaded (robots/derive.py);
+    the defaults written here are the built-in model's."""
+
+    # The robot: builtin (the light hand-made model, models/quadruped.urdf) or one of
+    # go1, a1, anymal_c, hyq, solo12 from the example-robot-data package (the extra
+    # drake_locomotion[robots]).
+    model: str = "builtin"
+
+    # Total mass m of the robot [kg].
+    mass: float = 40.0
+    # Nominal CoM height above the supporting foothold r̃^z (Eq. 6) [m]; the paper uses
+    # the hip height, 0.54 m.
+    nominal_com_height: float = 0.54
+    # Lower leg length bound r_low of ||c - p^f|| (Eq. 9) [m].
+    leg_length_min: float = 0.45
+    # Upper leg length bound r_upp of ||c - p^f|| (Eq. 9) [m]; the model's legs reach
+    # 0.6225 m straight down and 0.615 m leaning 45° (models/quadruped.urdf), less a
+    # margin for the inverse kinematics.
+    leg_length_max: float = 0.60
+    # Step length box l^{df} of p^f_{j+1} - p^f_j along the heading (Eq. 10) [m].
+    step_forward_min: float = -0.15
+    # Upper forward step length [m].
+    step_forward_max: float = 0.35
+    # Lateral step length bounds, across the heading (Eq. 10) [m].
+    step_lateral_min: float = -0.10
+    # Upper lateral step length [m].
+    step_lateral_max: float = 0.10
+    # CoP box l^p around the foothold, along the heading (Eq. 12) [m].
+    cop_forward_min: float = -0.05
+    # Upper forward CoP offset [m].
+    cop_forward_max: float = 0.05
+    # CoP box across the heading (Eq. 12) [m].
+    cop_lateral_min: float = -0.03
+    # Upper lateral CoP offset [m].
+    cop_lateral_max: float = 0.03
+    # Half the distance between front and hind hips, along the body [m]; sets the trot
+    # and pace lines r_trot (Eq. 13).
+    hip_half_length: float = 0.30
+    # Half the distance between left and right hips, across the body [m].
+    hip_half_width: float = 0.15
+    # Coulomb friction coefficient of the linearized friction pyramid [-]; 0 disables it.
+    friction_coefficient: float = 0.8
+    # CoM height bounds above the supporting foothold (Eq. 8) [m].
+    com_height_min: float = 0.40
+    # Upper CoM height above the supporting foothold [m].
+    com_height_max: float = 0.60
+    # Bound on each horizontal CoM velocity component (Eq. 8) [m/s].
+    com_speed_max: float = 1.5
+    # Bound on each CoM acceleration component in stance (Eq. 8) [m/s²].
+    com_acceleration_max: float = 15.0
+
+
+@dataclass
+class StepTiming:
+    """Step durations as decision variables (beyond the paper, whose durations are
+    inputs): each step of the segment gets its own stance and aerial durations within
+    these bounds, and the optimizer picks them (planning/constraints.add_dynamics_free_timing).
+    A bound pair left empty keeps that duration fixed at the segment's value."""
+
+    # [min, max] of each step's stance duration [s]; the segment's stance_duration is the
+    # initial guess and must lie within.
+    stance_duration: typing.List[float] = field(default_factory=list)
+    # [min, max] of the aerial duration after each stance [s]; min may be 0, so that the
+    # optimizer decides whether a step flies (a walking_trot step with a flight is a
+    # flying trot step); the segment's aerial_duration is the guess.
+    aerial_duration: typing.List[float] = field(default_factory=list)
+    # Weight ω_T of the segment's total duration in the cost (a linear term ω_T Σ t) [1/s].
+    duration_weight: float = 0.0
+
+
+@dataclass
+class GaitSegment:
+    """A run of steps of one gait; segments follow each other in order."""
+
+    # One of walking_trot, flying_trot, pace, biped.
+    kind: str = "walking_trot"
+    # Number of steps in this segment [-].
+    steps: int = 8
+    # Stance (support) duration of each step [s] (Table 1: walk 0.5, jump 0.4).
+    stance_duration: float = 0.5
+    # Aerial (flight) duration after each stance [s]; > 0 only for flying_trot (Table 1:
+    # 0.3).
+    aerial_duration: float = 0.0
+    # Durations as decision variables within bounds, or None for the fixed durations above.
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union, not `X | None`.)
+    timing: typing.Optional[StepTiming] = None  # noqa: UP045
+
+
+@dataclass
+class Gait:
+    """The contact schedule (paper Table 1), written as a list of segments."""
+
+    # The segments, in time order; a transition is a change of segment.
+    segments: typing.List[GaitSegment] = field(default_factory=lambda: [GaitSegment()])
+
+
+@dataclass
+class Terrain:
+    """The ground height f_terr(x, y) of Eq. (15)."""
+
+    # One of flat, slope, step, height_map.
+    kind: str = "flat"
+    # Height of the flat ground and of the slope at the origin [m].
+    height: float = 0.0
+    # Slope angle, rising along slope_direction_deg [deg].
+    slope_angle_deg: float = 0.0
+    # Direction in which the slope rises, from the x axis [deg].
+    slope_direction_deg: float = 0.0
+    # Height of the step above `height` [m] (the paper's step is 0.23 m).
+    step_height: float = 0.0
+    # Position of the step edge along x [m]; the ground is higher for x > step_x.
+    step_x: float = 1.0
+    # Footholds keep at least this distance from the step edge in the planner [m].
+    step_edge_margin: float = 0.05
+    # Height map: grid origin (x, y) [m].
+    map_origin: typing.List[float] = field(default_factory=lambda: [0.0, 0.0])
+    # Height map: grid spacing [m].
+    map_spacing: float = 0.25
+    # Height map: heights [m], heights[i][j] at (origin_x + i·spacing, origin_y +
+    # j·spacing); bilinear in between, clamped at the edges.
+    map_heights: list[list[float]] = field(default_factory=list)
+
+
+@dataclass
+class Obstacle:
+    """A cylinder obstacle of Eq. (16-17)."""
+
+    # vertical (axis along z: CoM and footholds kept out in x-y) or horizontal (axis
+    # along y: CoM kept out in x-z).
+    kind: str = "vertical"
+    # Vertical: axis position (x, y); horizontal: axis position (x, z) [m].
+    center: typing.List[float] = field(default_factory=lambda: [1.0, 0.0])
+    # Cylinder radius r_obs [m].
+    radius: float = 0.1
+    # Security radius r_sec added to r_obs [m].
+    security_radius: float = 0.05
+    # False: the long-term planner does not know this obstacle; only the MPC sees it.
+    known_to_planner: bool = True
+
+
+@dataclass
+class ObstacleAvoidance:
+    """What the obstacle rows keep clear (beyond the paper's CoM point and footholds)."""
+
+    # True: every cylinder is also kept clear of the torso box of the robot model
+    # (drake_locomotion/torso.py), yawed to the heading, at every knot, in the long-term
+    # plan and in the MPC. Off by default: the paper's Eq. (16) keeps the CoM point
+    # clear, and the scenarios written for it (duck_under) are infeasible with the box.
+    torso: bool = False
+    # Largest spacing between the sample points of the torso's cross-section that the
+    # rows hold clear; the rows' radius grows by the sagitta this leaves [m].
+    torso_sample_spacing: float = 0.1
+
+
+@dataclass
+class Task:
+    """Where the robot starts and where it must stop (Eq. 18-19)."""
+
+    # CoM start position (x, y) [m]; the CoM starts at rest at the nominal height.
+    start: typing.List[float] = field(default_factory=lambda: [0.0, 0.0])
+    # CoM target position (x, y) [m].
+    target: typing.List[float] = field(default_factory=lambda: [2.0, 0.0])
+    # Half-size of the final CoM position box c_F (Eq. 19) [m].
+    final_position_tolerance: float = 0.005
+    # Half-size of the final CoM velocity box ċ_F (Eq. 18) [m/s].
+    final_velocity_tolerance: float = 0.05
+    # Desired walking speed along the heading ṽ^x (Eq. 4) [m/s]; 0 means the distance
+    # divided by the planned duration.
+    desired_speed: float = 0.0
+
+
+@dataclass
+class CostWeights:
+    """Weights ω of the least-squares costs (Eq. 3-6), each integrated over time."""
+
+    # CoM velocity along the heading against the desired speed (Eq. 4) [s/m²].
+    forward_velocity: float = 1.0
+    # CoM velocity across the heading (Eq. 4) [s/m²].
+    lateral_velocity: float = 1.0
+    # Vertical CoM velocity (Eq. 4) [s/m²].
+    vertical_velocity: float = 1.0
+    # CoM acceleration (Eq. 4) [s³/m²].
+    acceleration: float = 0.01
+    # CoP alignment ||r × (c̈ - g)||² per unit mass (Eq. 5) [s³/m⁴].
+    cop: float = 1.0
+    # CoM height above the support against the nominal height (Eq. 6) [1/(m² s)].
+    com_height: float = 50.0
+
+
+@dataclass
+class SqpOptions:
+    """Options of this package's SQP (`planning/sqp.py`): exact-curvature sequential
+    quadratic programming on a sparse QP solver kept alive between iterations."""
+
+    # Largest number of SQP iterations per solve [-].
+    max_iterations: int = 60
+    # Converged when the undamped QP step's infinity norm is below this, relative to
+    # 1 + ||z||∞ [-] ...
+    tolerance: float = 1e-6
+    # ... or when the scaled KKT residual (stationarity and complementarity) is below
+    # this [-] ...
+    kkt_tolerance: float = 1e-6
+    # ... and, in both cases, every row is violated by at most this [-].
+    feasibility_tolerance: float = 1e-7
+    # QP solver: piqp (sparse proximal interior point, warm-started) or clarabel
+    # (interior point); the other one is the retry when a QP fails numerically.
+    qp_solver: str = "piqp"
+    # Tolerance handed to the QP solver (PIQP's eps_abs and eps_rel, Clarabel's gap and
+    # feasibility tolerances) [-].
+    qp_tolerance: float = 1e-8
+    # Diagonal regularization δ of the QP Hessian [-].
+    regularization: float = 1e-6
+    # Constraint curvature in the QP: augmented (exact Lagrangian Hessian, made convex
+    # by σ JᵀJ on the equality rows and checked, falling back to projected), projected
+    # (PSD part of each row's term) or gauss_newton (the cost's Hessian alone).
+    hessian: str = "augmented"
+    # σ of the augmented Hessian [-].
+    augmentation: float = 100.0
+    # When a QP's linearized rows are infeasible, it is solved again in elastic mode:
+    # the inequality rows get slacks at this ℓ1 price, the equality rows stay hard [-].
+    elastic_weight: float = 1e4
+    # Real-time iteration: up to max_iterations full steps from the warm start, stopping
+    # at the first iterate whose rows hold within real_time_tolerance (no convergence
+    # test); when the caller names the applied first stage (the MPC: its first
+    # sample), only that stage's rows, and the rest within real_time_horizon_tolerance.
+    real_time: bool = False
+    # Largest row violation a real-time iterate may have to be accepted (the first
+    # stage's rows, or every row) [-].
+    real_time_tolerance: float = 1e-3
+    # Largest row violation of the rows past the first stage of an accepted real-time
+    # iterate (a bound on the prediction's residual, which later periods reduce) [-].
+    real_time_horizon_tolerance: float = 0.1
+    # Print one line per iteration.
+    verbose: bool = False
+
+
+@dataclass
+class Solver:
+    """The nonlinear programming solver; the solver is data."""
+
+    # sqp (this package's SQP, exact curvature), snopt or ipopt (Drake's).
+    name: str = "sqp"
+    # The sqp solver's options (used when name is sqp).
+    sqp: SqpOptions = field(default_factory=SqpOptions)
+    # Options handed to snopt or ipopt as Drake SolverOptions, over the defaults in
+    # planning/solve.py (used when name is snopt or ipopt).
+    options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(default_factory=dict)
+
+
+@dataclass
+class Planner:
+    """The long-term program's discretization."""
+
+    # Sampling interval T of the CoM trajectory (Eq. 20) [s].
+    sample_interval: float = 0.05
+
+
+@dataclass
+class VectorField:
+    """The vector field guidance of Eq. (22-25)."""
+
+    # Largest convergence speed v_C [m/s].
+    convergence_speed: float = 0.3
+    # Convergence ratio κ >= 1 [-].
+    convergence_ratio: float = 1.0
+    # Convergence space half-width d [m]; |ε| > d halts the robot and re-plans.
+    convergence_distance: float = 0.3
+
+
+@dataclass
+class MpcTiming:
+    """Online timing adaptation (beyond the paper): at each control period the MPC also
+    solves the horizon with the step in progress one sample shorter and one sample
+    longer, and keeps the cheapest (stepping earlier after a push), within these
+    bounds per step. Every horizon keeps the same number of samples, so their costs
+    compare; they compare only between converged solves, so with timing set an sqp MPC
+    in the real-time mode runs in the converged mode ({real_time: false, hessian:
+    augmented, max_iterations: 5})."""
+
+    # Most samples the step in progress may be shortened by, and lengthened by [-].
+    max_shorten_samples: int = 2
+    max_lengthen_samples: int = 2
+    # An adapted horizon is kept only if its cost is below (1 - this) times the
+    # unadapted one's [-] (the solves stop after a few iterations; small differences
+    # are noise).
+    min_improvement: float = 0.02
+
+
+@dataclass
+class MpcSupportLine:
+    """The support-line strip of Eq. (13) in the MPC's horizon (the long-term plan keeps
+    planning.problem.SUPPORT_LINE_HALF_WIDTH, half the foot radius)."""
+
+    # Half-width of the strip on the horizon's first sample, the one the MPC applies now
+    # [m]: the CoP may sit this far off the line between the two supporting feet. The
+    # model's feet are spheres of radius 0.025 m (models/quadruped.urdf); the moment
+    # about the line this leaves, m w (c̈_z + g) for one control period, goes into the
+    # torso's angular momentum. A push across the line moves the CoM across it within
+    # the sample, and with one constant c̈ per sample the narrow strip cannot be held
+    # at both ends.
+    current_sample_half_width: float = 0.025
+    # Half-width of the strip on the horizon's later samples [m].
+    half_width: float = 0.025
+
+
+@dataclass
+class MpcPushEstimate:
+    """The MPC's estimate of a push (beyond the paper): a constant extra horizontal CoM
+    acceleration ê, from what the last period's applied c̈ does not explain,
+    ê ← ê + β ((ċ(t) - ċ(t - T)) / T - c̈_applied - ê), predicted to fade over the
+    horizon, ê exp(-t / τ) (the dynamics rows alone; the contact rows stay on f/m).
+    On the point-mass plant only: under `simulation.plant: multibody` the estimate is off
+    (the controller's tracking error would be taken for a push)."""
+
+    # Gain β of the estimate per control period [-]; 0 turns it off.
+    gain: float = 1.0
+    # Largest horizontal estimate, per axis [m/s²].
+    max_acceleration: float = 3.0
+    # Time constant τ over which the predicted push fades in the horizon [s]: a push
+    # is not known to last; about one stance (0.5 s) is held for the step in progress
+    # and the next one (0.25 s left 2x and 3x pushes of 2-3 steps falling, a push held
+    # over the whole horizon made it infeasible; push_levels sweep, 2026-12-16).
+    fade_time: float = 0.5
+
+
+@dataclass
+class Mpc:
+    """The receding-horizon program of Sec. 4."""
+
+    # Horizon length in steps [-] (the paper: 3).
+    horizon_steps: int = 3
+    # The MPC's own solver; same names as the long-term solver. Its sqp default is the
+    # real-time iteration: up to 6 full SQP steps per control period (most periods
+    # take one), stopping at the first iterate whose applied sample's rows hold within
+    # real_time_tolerance, on the convex-by-construction projected Hessian, the
+    # iterate carried into the next period. The converged mode is
+    # {sqp: {real_time: false, hessian: augmented, max_iterations: 5}}.
+    solver: Solver = field(
+        default_factory=lambda: Solver(
+            sqp=SqpOptions(max_iterations=6, tolerance=1e-4, real_time=True, hessian="projected")
+        )
+    )
+    # Consecutive failed solves after which the robot halts and re-plans [-]; the
+    # fallback follows the last solution for at most this many periods, then brakes.
+    max_consecutive_failures: int = 3
+    # A solve stopped at its iteration limit is applied only if no row, equality or
+    # inequality (contact, friction, CoP box, leg, obstacles), is violated by more than
+    # this [-] (in each row's own units); otherwise the period falls back and counts as
+    # failed.
+    accept_violation: float = 1e-3
+    # Weight of the terminal pull toward the long-term path one horizon ahead [1/(m²)]
+    # (beyond the paper: closes the along-path gap the vector field leaves open).
+    terminal_weight: float = 2.0
+    # Long-term re-plans (successful or failed) a run may make; past them the robot
+    # stays halted and the run ends, saying so, instead of re-planning without end [-].
+    max_replans: int = 5
+    # A halted robot that is still moving faster than simulation.stop_speed this long
+    # after the halt cannot be stopped: the run ends [s].
+    halt_timeout: float = 5.0
+    # Online timing adaptation of the step in progress, or None for the plan's timing.
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
+    timing: typing.Optional[MpcTiming] = None  # noqa: UP045
+    # The support-line strip in the horizon (Eq. 13).
+    support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
+    # The push estimate in the horizon's dynamics.
+    push_estimate: MpcPushEstimate = field(default_factory=MpcPushEstimate)
+
+
+@dataclass
+class Push:
+    """One push: a constant extra CoM acceleration over a window."""
+
+    # First and last step index (0-based) during which the push acts; used when
+    # time_window is empty.
+    steps: typing.List[int] = field(default_factory=list)
+    # Start and end time [s]; overrides `steps` when given.
+    time_window: typing.List[float] = field(default_factory=list)
+    # Extra CoM acceleration (x, y, z) [m/s²]; the force is mass times this.
+    acceleration: typing.List[float] = field(default_factory=lambda: [0.3, 0.0, 0.0])
+
+
+@dataclass
+class Simulation:
+    """The closed-loop run of apps/simulate.py."""
+
+    # point_mass or multibody.
+    plant: str = "point_mass"
+    # Pushes applied to the robot, in any order.
+    pushes: typing.List[Push] = field(default_factory=list)
+    # Longest simulated time [s].
+    time_limit: float = 40.0
+    # Target reached when the CoM is within this distance of it [m] ...
+    target_tolerance: float = 0.05
+    # ... and slower than this [m/s].
+    stop_speed: float = 0.05
+    # Discrete time step of the multibody plant [s].
+    multibody_time_step: float = 0.001
+    # Swing foot lift height above the terrain [m].
+    swing_height: float = 0.08
+    # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
+    # can [-].
+    target_realtime_rate: float = 0.0
+    # Publish period of a multibody run's Meshcat visualizers, also the frame period of
+    # its replay [s].
+    visualizer_publish_period: float = 1.0 / 30.0
+
+
+@dataclass
+class Scenario:
+    """One complete task: robot, gait, terrain, obstacles, costs, solvers, run."""
+
+    robot: Robot = field(default_factory=Robot)
+    gait: Gait = field(default_factory=Gait)
+    terrain: Terrain = field(default_factory=Terrain)
+    obstacles: typing.List[Obstacle] = field(default_factory=list)
+    obstacle_avoidance: ObstacleAvoidance = field(default_factory=ObstacleAvoidance)
+    task: Task = field(default_factory=Task)
+    costs: CostWeights = field(default_factory=CostWeights)
+    solver: Solver = field(default_factory=Solver)
+    planner: Planner = field(default_factory=Planner)
+    vector_field: VectorField = field(default_factory=VectorField)
+    mpc: Mpc = field(default_factory=Mpc)
+    simulation: Simulation = field(default_factory=Simulation)
