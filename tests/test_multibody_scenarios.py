@@ -51,11 +51,7 @@ CASES = {
     "jump_slope": (None, True),
     "step_transition": (None, True),
 }
-BIG_PUSH_FAILS = (
-    "falls at t = 5-6 s since main's merge of the real-time MPC and the real robots"
-    " (converged MPC and split controller too; before it, it reached the target)"
-)
-XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL, "big_push": BIG_PUSH_FAILS}
+XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL}
 
 
 def _params():
@@ -90,7 +86,9 @@ def test_scenario_under_multibody(name):
             # The CoM and footholds outside the cylinders grown by their security radius.
             assert result.smallest_obstacle_clearance > -1e-3
         if name == "big_push":  # it halts and re-plans on the way
+            assert len(result.halt_times) >= 1
             assert result.replans >= 1
+            assert result.replan_times[0] > result.halt_times[0]
         return
     # Cut short: close to the plan's path, and on its way along it.
     path = np.asarray(plan.com_position, dtype=float)[:, :2]

@@ -457,6 +457,34 @@ class Mpc:
         """Standing at the plan's start, about to take the first step."""
         return MpcState(previous_foothold=np.asarray(self.plan.initial_foothold, dtype=float))
 
+    def stance_of(self, state: MpcState) -> tuple:
+        """(support, pair, stance samples) of `state`'s step under the plan tracked now,
+        for `carried_state` after a `reset`."""
+        n_st, _n_ae, _kind, support, pair = self._step_layout(state.step, state.plan_step)
+        return support, pair, n_st
+
+    def carried_state(self, old: MpcState, old_stance: tuple) -> MpcState:
+        """The state after a re-plan (`reset`) that keeps the stance in progress in `old`
+        (`old_stance` = `stance_of(old)` under the plan before): when the new plan's
+        first step stands on the same pair with the same support, its clock starts at
+        `old`'s sample within the step, on `old`'s foothold, so that the stance ends
+        when it would have and the next step catches the CoM, instead of a whole new
+        stance from a CoM at rest off its support line, where it can only fall away from
+        the line (the inverted pendulum about it). Else `initial_state`."""
+        state0 = self.initial_state()
+        n_st, _n_ae, _kind, support, pair = self._step_layout(0, 0)
+        old_support, old_pair, _old_n = old_stance
+        s = int(old.sample_in_step)
+        if old.foothold is None or (support, pair) != (old_support, old_pair) or not 0 < s < n_st:
+            return state0
+        return replace(
+            state0,
+            sample_in_step=s,
+            foothold=np.asarray(old.foothold, dtype=float).copy(),
+            foothold_measured=old.foothold_measured,
+            previous_foothold=old.previous_foothold,
+        )
+
     # -- the horizon's structure ------------------------------------------------------
     def _step_layout(self, j: int, plan_step: int | None = None):
         """(stance samples, aerial samples, gait kind, support, pair) of the run's step

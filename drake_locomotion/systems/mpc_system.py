@@ -3,7 +3,8 @@
 At every control period T = mpc.dt (at initialization, t = 0, then by a periodic event
 from t = T), an unrestricted update reads the measured `com_state` and the vector
 field's `guidance`, calls `Mpc.reset` if the long-term plan changed (a re-plan bumps
-`guidance.plan_version`; the MPC's stepping clock restarts with the new plan), solves,
+`guidance.plan_version`; the MPC's stepping clock restarts with the new plan, in the
+stance in progress when the new plan starts on the same pair: `Mpc.carried_state`), solves,
 and stores the MPC's state and solution.
 The `force` output is the ground reaction force of Eq. (1) for the stored solution's
 acceleration, held over [t, t + T):
@@ -144,8 +145,9 @@ class MpcSystem(LeafSystem):
         mpc_state = self.get_mpc_state(context)
         stats = self.get_stats(context)
         if guidance.plan_version != stats.plan_version:
+            stance = self._mpc.stance_of(mpc_state)
             self._mpc.reset(guidance.plan)
-            mpc_state = self._mpc.initial_state()
+            mpc_state = self._mpc.carried_state(mpc_state, stance)
             stats = replace(stats, plan_version=guidance.plan_version)
         if self.measured_foothold_input.HasValue(context):
             mpc_state = self._measured_contact(

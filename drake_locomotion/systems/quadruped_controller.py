@@ -110,6 +110,18 @@ class ControllerGains:
 HoldPoint = namedview("HoldPoint", ["active", "x", "y", "z"])
 
 
+def _horizon_first_pair(solution: MpcSolution) -> int:
+    """The pair parity of the first step of `solution`'s horizon, as the MPC planned it:
+    from its stepping clock (the MPC's pairs alternate from the step the long-term plan
+    starts at, `plan.metadata["from_step"]`, which after a re-plan need not be even),
+    else from the run's step count (a plan played back)."""
+    first = int(solution.first_step)
+    clock = getattr(solution, "clock", None)
+    if clock is None:
+        return first % 2
+    return (int(clock.parity) + first - int(clock.step)) % 2
+
+
 def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
@@ -367,7 +379,7 @@ class QuadrupedController(LeafSystem):
             return self._info
         self._info = horizon_schedule(
             solution.horizon,
-            int(solution.first_step),
+            _horizon_first_pair(solution),
             self._robot,
             self._terrain_height,
         )

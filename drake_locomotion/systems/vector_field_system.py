@@ -117,6 +117,38 @@ def remaining_from_step(plan: Plan, tau: float) -> int:
     return int(plan.metadata.get("from_step", 0)) + max(int(sos[k]), 0)
 
 
+def stance_pair_after(solution) -> int | None:
+    """The support pair (parity 0/1) the MPC stands on at its period after the one of
+    `solution` (an MpcSolution, read by the vector field's update, whose re-plan the MPC
+    takes up one period later): the pair of the solution's step, or of the next step
+    when the solution was at its step's last sample. None without a stepping clock."""
+    clock = getattr(solution, "clock", None)
+    if clock is None:
+        return None
+    pair = int(clock.parity)
+    if clock.sample_in_step + 1 >= clock.stance_samples + clock.aerial_samples:
+        pair = 1 - pair
+    return pair
+
+
+def from_step_with_pair(scenario: Scenario, from_step: int, pair: int | None) -> int:
+    """`from_step`, or a neighbouring step of the same gait segment, whose pair parity
+    (from_step % 2: a plan of the remaining task alternates its pairs from there) is
+    `pair`: the re-plan's first step stands on the feet that stand now, instead of
+    swapping the stance and swing pairs mid-stride (None: `from_step`)."""
+    if pair is None or from_step % 2 == pair:
+        return from_step
+    ends = np.cumsum([seg.steps for seg in scenario.gait.segments])
+    segment = int(np.searchsorted(ends, from_step, side="right"))
+    first = int(ends[segment - 1]) if segment > 0 else 0
+    last = int(ends[segment]) - 1 if segment < len(ends) else from_step
+    if from_step - 1 >= first:
+        return from_step - 1
+    if from_step + 1 <= last:
+        return from_step + 1
+    return from_step
+
+
 class VectorFieldSystem(LeafSystem):
     """Eq. (22-25) guidance with halt and long-term re-plan (see the module docstring).
 
@@ -261,7 +293,9 @@ class VectorFieldSystem(LeafSystem):
                             f" {mpc.max_replans})",
                         )
                     else:
-                        new = self._replan(new, x, guidance.reference_time, t)
+                        new = self._replan(
+                            new, x, guidance.reference_time, t, stance_pair_after(solution)
+                        )
             elif halted_for > mpc.halt_timeout:
                 new = replace(
                     new,
@@ -271,14 +305,22 @@ class VectorFieldSystem(LeafSystem):
         state.get_mutable_abstract_state(self._state_index).set_value(new)
 
     def _replan(
-        self, state: VectorFieldState, x: np.ndarray, tau: float, t: float
+        self,
+        state: VectorFieldState,
+        x: np.ndarray,
+        tau: float,
+        t: float,
+        pair: int | None = None,
     ) -> VectorFieldState:
         """Re-plans the remaining task from the measured CoM state `x` (position,
         velocity) [m, m/s]: the gait's steps from the one in progress at long-term time
         `tau` [s] on, clear of every obstacle (those only the MPC knew included); back to
         tracking on success. When the remaining steps cannot reach the target, the whole
-        gait schedule is tried from the same state."""
-        from_step = remaining_from_step(state.plan, tau)
+        gait schedule is tried from the same state. With `pair` (the support pair the
+        MPC stands on when it takes the new plan up), the first step is moved by one
+        within its gait segment where needed so that the new plan starts on that pair
+        (`from_step_with_pair`)."""
+        from_step = from_step_with_pair(self._scenario, remaining_from_step(state.plan, tau), pair)
         unknown = [ob for ob in self._scenario.obstacles if not ob.known_to_planner]
         kwargs = dict(
             start=np.asarray(x[:3], dtype=float).copy(),
@@ -286,8 +328,9 @@ class VectorFieldSystem(LeafSystem):
             extra_obstacles=unknown,
         )
         result = self._planner(self._scenario, from_step=from_step, **kwargs)
-        if not result.success and from_step > 0:
-            result = self._planner(self._scenario, from_step=0, **kwargs)
+        whole = from_step_with_pair(self._scenario, 0, pair)
+        if not result.success and from_step > whole:
+            result = self._planner(self._scenario, from_step=whole, **kwargs)
         if not result.success:
             return replace(
                 state,
