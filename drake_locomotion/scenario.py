@@ -446,6 +446,11 @@ class Simulation:
     stop_speed: float = 0.05
     # Discrete time step of the multibody plant [s].
     multibody_time_step: float = 0.001
+    # Update period of the multibody whole-body controller, a whole multiple of
+    # multibody_time_step; the torques are held between updates. 0.002 (500 Hz) runs
+    # the multibody loop about 1.35x faster, but obstacle_dead_ahead's CoM then enters
+    # the obstacle's security radius by 5 mm (+0.3 mm clear at 1 kHz) [s].
+    controller_period: float = 0.001
     # Swing foot lift height above the terrain [m].
     swing_height: float = 0.08
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
@@ -595,6 +600,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "target_tolerance": "(0, 10] m",
         "stop_speed": "(0, 10] m/s",
         "multibody_time_step": "[1e-5, 0.01] s",
+        "controller_period": "[1e-5, 0.01] s",
         "swing_height": "[0, 1] m",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
@@ -1160,6 +1166,12 @@ def validate_scenario(s: Scenario) -> None:
     _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
     _require_one_of(s.simulation.plant, PLANT_KINDS, "simulation.plant", "plant")
+    ticks = s.simulation.controller_period / s.simulation.multibody_time_step
+    _require(
+        ticks >= 1.0 - 1e-9 and abs(ticks - round(ticks)) <= 1e-6,
+        f"simulation.controller_period: {s.simulation.controller_period} s is not a whole"
+        f" multiple of simulation.multibody_time_step {s.simulation.multibody_time_step} s",
+    )
     limit = s.simulation.time_limit
     _require(
         len(s.simulation.pushes) <= MAX_PUSHES,

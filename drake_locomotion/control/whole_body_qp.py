@@ -65,15 +65,15 @@ class StanceForces:
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """An orthonormal pair (t1, t2) perpendicular to the unit `normal`, t1 in the
     normal's x-z plane (along +x on flat ground)."""
-    n = np.asarray(normal, dtype=float)
-    t1 = np.array([n[2], 0.0, -n[0]])
-    norm = float(np.linalg.norm(t1))
+    nx, ny, nz = (float(v) for v in normal)
+    norm = (nz * nz + nx * nx) ** 0.5
     if norm < 1e-9:  # normal along ±y
         t1 = np.array([1.0, 0.0, 0.0])
     else:
-        t1 /= norm
-    t2 = np.cross(n, t1)
-    return t1, t2 / np.linalg.norm(t2)
+        t1 = np.array([nz / norm, 0.0, -nx / norm])
+    # n × t1, written out (np.cross costs more than the rest of this function).
+    t2 = np.array([ny * t1[2], nz * t1[0] - nx * t1[2], -ny * t1[0]])
+    return t1, t2 / (t2 @ t2) ** 0.5
 
 
 def skew(r: np.ndarray) -> np.ndarray:
@@ -86,9 +86,14 @@ def wrench_matrix(p: np.ndarray, c: np.ndarray) -> np.ndarray:
     (Σ f_i, Σ (p_i - c) × f_i) = A f."""
     n = len(p)
     A = np.zeros((6, 3 * n))
-    for i in range(n):
-        A[:3, 3 * i : 3 * i + 3] = np.eye(3)
-        A[3:, 3 * i : 3 * i + 3] = skew(p[i] - c)
+    r = np.asarray(p, dtype=float) - np.asarray(c, dtype=float)
+    cols = 3 * np.arange(n)
+    for k in range(3):
+        A[k, cols + k] = 1.0
+    # [r]× per foot, entry by entry.
+    A[3, cols + 1], A[3, cols + 2] = -r[:, 2], r[:, 1]
+    A[4, cols + 0], A[4, cols + 2] = r[:, 2], -r[:, 0]
+    A[5, cols + 0], A[5, cols + 1] = -r[:, 1], r[:, 0]
     return A
 
 
@@ -113,6 +118,27 @@ class StanceQp:
     def __init__(self, weights: StanceQpWeights | None = None):
         self.weights = weights or StanceQpWeights()
         self._solvers: dict[tuple, object] = {}
+        # The rows that depend on the normals and μ alone (pyramid and normal force),
+        # with their bounds, by (normals, μ): on flat ground one entry per stance count.
+        self._normal_rows: dict[tuple, tuple] = {}
+
+    def _rows_of_normals(self, normals: np.ndarray, mu: float):
+        """(G, lower, upper) of the friction pyramid and the normal force bounds."""
+        key = (normals.tobytes(), float(mu))
+        rows = self._normal_rows.get(key)
+        if rows is None:
+            w = self.weights
+            n = len(normals)
+            G_norm = np.zeros((n, 3 * n))
+            for i in range(n):
+                G_norm[i, 3 * i : 3 * i + 3] = normals[i]
+            G = np.vstack([friction_pyramid_rows(normals, w.friction_margin * mu), G_norm])
+            lo = np.concatenate([np.full(4 * n, -np.inf), np.full(n, w.min_normal_force)])
+            hi = np.concatenate([np.zeros(4 * n), np.full(n, w.max_normal_force)])
+            if len(self._normal_rows) > 64:  # a terrain whose normals vary: keep it small
+                self._normal_rows.clear()
+            rows = self._normal_rows[key] = (G, lo, hi)
+        return rows
 
     def solve(
         self,
@@ -150,23 +176,21 @@ class StanceQp:
         q = -2.0 * (AW @ wrench)
         if f_ref is not None and w.reference_weight > 0.0:
             q -= 2.0 * w.reference_weight * np.asarray(f_ref, dtype=float).reshape(nx)
-        G_fric = friction_pyramid_rows(normals, w.friction_margin * mu)
-        G_norm = np.zeros((n, nx))
-        for i in range(n):
-            G_norm[i, 3 * i : 3 * i + 3] = normals[i]
-        rows = [G_fric, G_norm]
-        lo = [np.full(4 * n, -np.inf), np.full(n, w.min_normal_force)]
-        hi = [np.zeros(4 * n), np.full(n, w.max_normal_force)]
+        G_n, lo_n, hi_n = self._rows_of_normals(normals, mu)
         if len(jacobians):
-            for i, (Ji, bi, ei) in enumerate(zip(jacobians, bias, effort)):
-                Ji = np.asarray(Ji, dtype=float)
-                G_tau = np.zeros((Ji.shape[1], nx))
-                G_tau[:, 3 * i : 3 * i + 3] = -Ji.T
-                rows.append(G_tau)
-                lo.append(-np.asarray(ei, dtype=float) - bi)
-                hi.append(np.asarray(ei, dtype=float) - bi)
-        G = np.asfortranarray(np.vstack(rows))
-        h_l, h_u = np.concatenate(lo), np.concatenate(hi)
+            m = [np.shape(Ji)[1] for Ji in jacobians]
+            G = np.zeros((G_n.shape[0] + sum(m), nx), order="F")
+            G[: G_n.shape[0]] = G_n
+            row = G_n.shape[0]
+            for i, Ji in enumerate(jacobians):
+                G[row : row + m[i], 3 * i : 3 * i + 3] = -np.asarray(Ji, dtype=float).T
+                row += m[i]
+            e = np.concatenate(effort).astype(float)
+            b = np.concatenate(bias).astype(float)
+            h_l = np.concatenate([lo_n, -e - b])
+            h_u = np.concatenate([hi_n, e - b])
+        else:
+            G, h_l, h_u = np.asfortranarray(G_n), lo_n, hi_n
         P = np.asfortranarray(P)
         key = (n, G.shape[0])
         solver = self._solvers.get(key)

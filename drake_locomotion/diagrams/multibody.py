@@ -86,6 +86,7 @@ def add_multibody_loop(
             swing_height=scenario.simulation.swing_height,
             gains=gains,
             com_height_offset=offset,
+            period=scenario.simulation.controller_period,
         ),
     )
     perturbation = builder.AddNamedSystem("multibody_perturbation", MultibodyPerturbation(plant))

@@ -16,7 +16,10 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
 from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
-from drake_locomotion.control.force_distribution import split_net_force
+from drake_locomotion.control.force_distribution import (
+    onto_support_line_plane_eq13,
+    split_net_force,
+)
 from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
@@ -135,11 +138,12 @@ class QuadrupedController(LeafSystem):
     attitude moment, friction pyramids about the terrain normal, normal force bounds,
     torque limits through Jᵀ), the closed-form split of `control.force_distribution`
     as its fallback (`stance_solver: split` uses the split alone); the torques are
-    Jacobian transpose. It runs at the plant's 1 kHz.
+    Jacobian transpose. It runs every `period` (the run's `simulation.controller_period`,
+    by default the plant's 1 kHz).
 
-    At every period (the plant's time step) a periodic discrete update reads the plant
-    state and the latest `mpc_solution` and stores the actuation, which the `actuation`
-    output holds until the next update (one step of delay):
+    At every period (`period`, by default the plant's time step) a periodic discrete
+    update reads the plant state and the latest `mpc_solution` and stores the actuation,
+    which the `actuation` output holds until the next update (one step of delay):
 
     1. Schedule. The feet's phase at t comes from the solution's horizon: sample
        k = ⌊(t - t_0)/T⌋, step j = horizon.step_of_sample[k] (aerial: -1), the pair of
@@ -515,22 +519,29 @@ class QuadrupedController(LeafSystem):
             else:
                 normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
             p_contact = p_feet[legs] - self._foot_radius * normals
-            f_wanted = f
-            f, f_legs = split_net_force(
-                f,
-                M,
-                p_contact,
-                normals,
-                c,
-                self._mu,
-                min_normal_force=gains.min_normal_force,
-                friction_margin=gains.friction_margin,
-                regularization=gains.force_regularization,
-            )
+
+            def split(f=f, M=M, p_contact=p_contact, normals=normals):
+                return split_net_force(
+                    f,
+                    M,
+                    p_contact,
+                    normals,
+                    c,
+                    self._mu,
+                    min_normal_force=gains.min_normal_force,
+                    friction_margin=gains.friction_margin,
+                    regularization=gains.force_regularization,
+                )
+
             if gains.stance_solver == "qp":
-                f_qp = f if gains.qp_support_line_projection else f_wanted
-                f_legs = self._solve_stance_qp(f_qp, M, legs, p_contact, normals, c, tau, f_legs)
+                # The split is the QP's fallback only: computed when the QP fails.
+                f_qp = f
+                if gains.qp_support_line_projection and len(legs) == 2:
+                    f_qp = onto_support_line_plane_eq13(f, p_contact, c)
+                f_legs = self._solve_stance_qp(f_qp, M, legs, p_contact, normals, c, tau, split)
                 f = f_legs.sum(axis=0)
+            else:
+                f, f_legs = split()
             forces[legs] = f_legs
             for idx, leg in enumerate(legs):
                 # The leg pushes the ground with -f at the contact point C = F - r n:
@@ -589,7 +600,8 @@ class QuadrupedController(LeafSystem):
         force `f` (Eq. 13-projected on two feet) and the attitude moment `M` about the
         true CoM `c`, each leg's torque u = τ_leg - J_Cᵀ f_i within its effort limits
         (J_C the contact point's translational Jacobian on the leg's joints, τ the
-        gravity compensation). The closed-form `split` is the fallback."""
+        gravity compensation). The closed-form split (`split()`, returning the net force
+        and the feet's forces) is the fallback."""
         jac, bias, effort = [], [], []
         for idx, leg in enumerate(legs):
             rows = slice(3 * leg, 3 * leg + 3)
@@ -611,10 +623,10 @@ class QuadrupedController(LeafSystem):
             jacobians=jac,
             bias=bias,
             effort=effort,
-            fallback=split,
         )
         if out.status != "solved":
             self.qp_failures += 1
+            return split()[1]
         return out.forces
 
     def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
