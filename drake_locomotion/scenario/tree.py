@@ -420,6 +420,11 @@ class Simulation:
     stop_speed: float = 0.05
     # Discrete time step of the multibody plant [s].
     multibody_time_step: float = 0.001
+    # Update period of the multibody whole-body controller, a whole multiple of
+    # multibody_time_step; the torques are held between updates. 0.002 (500 Hz) runs
+    # the multibody loop about 1.35x faster, but obstacle_dead_ahead's CoM then enters
+    # the obstacle's security radius by 5 mm (+0.3 mm clear at 1 kHz) [s].
+    controller_period: float = 0.001
     # Swing foot lift height above the terrain [m].
     swing_height: float = 0.08
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it

@@ -215,6 +215,12 @@ def validate_scenario(s: Scenario) -> None:
     _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
     _require_one_of(s.simulation.plant, PLANT_KINDS, "simulation.plant", "plant")
+    ticks = s.simulation.controller_period / s.simulation.multibody_time_step
+    _require(
+        ticks >= 1.0 - 1e-9 and abs(ticks - round(ticks)) <= 1e-6,
+        f"simulation.controller_period: {s.simulation.controller_period} s is not a whole"
+        f" multiple of simulation.multibody_time_step {s.simulation.multibody_time_step} s",
+    )
     limit = s.simulation.time_limit
     _require(
         len(s.simulation.pushes) <= MAX_PUSHES,
