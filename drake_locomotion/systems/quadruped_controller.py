@@ -19,6 +19,13 @@ from drake_locomotion.control.contact_events import effective_stance, foot_in_co
 from drake_locomotion.control.force_distribution import split_net_force
 from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
+from drake_locomotion.control.takeoff import (
+    energy_takeoff_velocity,
+    landing_posture,
+    pushoff_acceleration,
+    reach_rise,
+    rise_before,
+)
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY, rotation_z
@@ -102,6 +109,17 @@ class ControllerGains:
     max_terrain_pitch: float = 0.17
     # A swing foot past its planned touchdown reaches this far below its foothold [m].
     touchdown_reach: float = 0.03
+    # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
+    # still have reach left at the plan's take-off (`control.takeoff`) [m].
+    takeoff_crouch: float = 0.0
+    # Push-off law in the take-off window (`control.takeoff`): the stance pushes at
+    # least with the acceleration that reaches, at the height its legs still reach
+    # (`takeoff_reach`), the vertical velocity whose ballistic apex is the plan's, and
+    # takes off once it has it; at most this acceleration [m/s²] (0: off).
+    takeoff_max_acceleration: float = 0.0
+    # A foot in a flight (planned, or after an early take-off) is held within this
+    # fraction of the leg's length from its hip: the touchdown posture (0: off) [-].
+    landing_reach: float = 0.0
 
 
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
@@ -326,6 +344,11 @@ class QuadrupedController(LeafSystem):
         # in its take-off window [s] (None: not).
         self._takeoff_time: float | None = None
         self._takeoff_velocity = np.zeros(3)
+        self._takeoff_height = 0.0
+        # The push-off law's take-off velocity at this tick [m/s] (None: law off).
+        self._pushoff_velocity: float | None = None
+        # Whether the stance at this tick is one a flight follows (in the horizon).
+        self._flight_next = False
         # Each leg's hip body: the child of its hip ab/adduction joint.
         self._leg_joint_names = parts.description.leg_joints
         self._hip_bodies = [
@@ -430,6 +453,7 @@ class QuadrupedController(LeafSystem):
         early = discrete_state.get_mutable_vector(self._early_state).get_mutable_value()
         self._reaching[:] = False
         self._takeoff_time = None
+        self._flight_next = False
         if info is None:
             stance = planned
             early[:] = 0.0
@@ -474,6 +498,8 @@ class QuadrupedController(LeafSystem):
                 k_ref = min(int((t_ref - info.t0) / info.dt + 1e-9), info.n - 1)
                 c_d, v_d, a_d = info.sample(k_ref, t_ref)
             heading = float(info.heading[k])
+            if self._flight_next and gains.takeoff_crouch > 0.0:
+                c_d = c_d - (0.0, 0.0, gains.takeoff_crouch)
             if legs and not planned.any():
                 # Early touchdown in a planned flight: the landing's first stance
                 # acceleration, from the measured state.
@@ -488,6 +514,9 @@ class QuadrupedController(LeafSystem):
             )
         else:
             f = np.zeros(3)
+        self._pushoff_velocity = None
+        if legs and self._takeoff_time is not None and gains.takeoff_max_acceleration > 0.0:
+            f[2] = max(f[2], self._pushoff_force(legs, c_pm, c_dot, t))
 
         forces = np.zeros((4, 3))
         if legs:
@@ -554,6 +583,14 @@ class QuadrupedController(LeafSystem):
                 p_d, v_d_foot = self._swing_target(
                     info, k, leg, t, liftoff_time[leg], liftoff_position[leg], shift
                 )
+                if gains.landing_reach > 0.0 and info is not None:
+                    if not planned.any() or early[leg] == 2.0:
+                        hip = plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
+                        p_d, held = landing_posture(
+                            hip, p_d, gains.landing_reach * self._leg_length
+                        )
+                        if held:
+                            v_d_foot = c_dot
                 rows = slice(3 * leg, 3 * leg + 3)
                 F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (
                     v_d_foot - v_feet[rows]
@@ -664,6 +701,7 @@ class QuadrupedController(LeafSystem):
         next_k = self._swing_next
         pre_flight_end = False
         self._takeoff_time = None
+        self._flight_next = False
         for leg in range(4):
             if planned[leg]:
                 took_off[leg] = early[leg] == 2.0
@@ -672,10 +710,12 @@ class QuadrupedController(LeafSystem):
                     k1 += 1
                 if k1 + 1 < info.n and not info.stance[k1 + 1].any():
                     t_end = info.t0 + (k1 + 1) * info.dt
+                    self._flight_next = True
                     if t_end - t < self._gains.takeoff_window:
                         pre_flight_end = True
                         self._takeoff_time = t_end
                         self._takeoff_velocity = info.com_velocity[k1 + 1]
+                        self._takeoff_height = float(info.com_position[k1 + 1][2])
                 # A foot that took off early flies to its stance after this one.
                 next_k[leg] = info.next_stance[k1 + 1, leg] if k1 + 1 < info.n else -1
             else:
@@ -714,6 +754,30 @@ class QuadrupedController(LeafSystem):
         self.last_contact = contact
         return stance
 
+    def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
+        """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
+        the acceleration that reaches the energy-equivalent take-off velocity within the
+        rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
+        the law's take-off velocity."""
+        reach = self._gains.takeoff_reach * self._leg_length
+        ctx = self._plant_context_for_hips
+        rise = min(
+            reach_rise(
+                self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation(),
+                self._p_feet[leg],
+                reach,
+            )
+            for leg in legs
+        )
+        g = -float(GRAVITY[2])
+        v_to = float(self._takeoff_velocity[2])
+        time_left = self._takeoff_time - t
+        height = min(rise, rise_before(float(c_dot[2]), v_to, time_left))
+        v_req = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + height, g)
+        self._pushoff_velocity = v_req
+        a = pushoff_acceleration(float(c_dot[2]), v_req, rise, time_left)
+        return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
+
     def _take_off_now(self, t, planned, p_feet, c_dot) -> bool:
         """Whether the stance before a flight takes off at tick t: `takeoff_lead`
         before the plan's take-off, or once the CoM has the plan's vertical take-off
@@ -722,7 +786,10 @@ class QuadrupedController(LeafSystem):
         g = self._gains
         if t + g.takeoff_lead >= self._takeoff_time:
             return True
-        if c_dot[2] >= self._takeoff_velocity[2] - 1e-3:
+        v_to = self._takeoff_velocity[2]
+        if self._pushoff_velocity is not None:
+            v_to = self._pushoff_velocity
+        if c_dot[2] >= v_to - 1e-3:
             return True
         ctx = self._plant_context_for_hips
         for leg in range(4):

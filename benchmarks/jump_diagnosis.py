@@ -1,0 +1,235 @@
+"""Per-flight diagnosis of a jump under full physics: runs a scenario's reactive loop
+on the multibody robot (`build_multibody_diagram`, or the long-term plan played back
+with `--playback`) and prints, per planned flight, the planned and measured take-off
+(time, CoM velocity), each stance leg's hip-foot distance against the straight leg's
+length at take-off, the touchdown (time and the feet that touched first), the flight's
+apex against the plan's, and the share of control ticks with a saturated joint in the
+0.1 s before take-off and after touchdown.
+
+Examples:
+  python benchmarks/jump_diagnosis.py --scenario jump_slope --duration 2.5
+  python benchmarks/jump_diagnosis.py --scenario step_transition --duration 4.5
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RollPitchYaw
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_locomotion.diagrams.multibody import add_multibody_loop, build_multibody_diagram
+from drake_locomotion.multibody_world import standing_positions_for_plan
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.quadruped import robot_in_plant
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.plan_source import PlanSource
+from drake_locomotion.systems.quadruped_controller import ControllerGains
+from drake_locomotion.terrain import TerrainModel
+
+ROOT = Path(__file__).resolve().parents[1]
+# A foot counts as on the ground below this gap [m] (simulation.FLIGHT_FOOT_GAP).
+GAP = 0.004
+
+
+def _build(scenario, plan, terrain, playback: bool, gains=None):
+    if not playback:
+        built = build_multibody_diagram(scenario, plan, terrain, gains=gains)
+        built.loop.mpc = built.planner.mpc
+        return built.diagram, built.loop
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, scenario, terrain, gains=gains)
+    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario, terrain))
+    source = builder.AddSystem(PlanSource(plan))
+    builder.Connect(source.mpc_solution_output, loop.controller.mpc_solution_input)
+    zero = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
+    builder.Connect(zero.get_output_port(), loop.perturbation.disturbance_input)
+    return builder.Build(), loop
+
+
+def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
+    """Logs of the run at every plant step: time, point-mass CoM and velocity, per foot
+    the gap to the ground, the hip-foot distance, the controller's stance, and the
+    largest |u| / limit per leg."""
+    terrain = TerrainModel(scenario.terrain)
+    diagram, loop = _build(scenario, plan, terrain, playback, gains)
+    plant, ctrl = loop.plant, loop.controller
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    pc = plant.GetMyContextFromRoot(context)
+    cc = ctrl.GetMyContextFromRoot(context)
+    parts = robot_in_plant(plant)
+    r = parts.description.foot_radius
+    hips = [
+        plant.GetJointByName(names[0], parts.model).child_body()
+        for names in parts.description.leg_joints
+    ]
+    offset = ctrl.com_height_offset
+    limits = ctrl.effort_limits
+    dt = scenario.simulation.multibody_time_step
+    log = {k: [] for k in ("t", "c", "v", "gap", "reach", "stance", "sat", "fz", "rpy")}
+    sim.Initialize()
+    t = 0.0
+    fell = ""
+    while t < duration - 1e-9:
+        t += dt
+        sim.AdvanceTo(t)
+        c = plant.CalcCenterOfMassPositionInWorld(pc) + (0.0, 0.0, offset)
+        v = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
+        gap, reach = np.zeros(4), np.zeros(4)
+        for i, (foot, hip) in enumerate(zip(parts.feet, hips)):
+            p = plant.EvalBodyPoseInWorld(pc, foot).translation()
+            h = plant.EvalBodyPoseInWorld(pc, hip).translation()
+            gap[i] = p[2] - r - float(terrain.height(p[0], p[1]))
+            reach[i] = np.linalg.norm(p - h) / ctrl._leg_length
+        u = np.abs(ctrl.actuation_output.Eval(cc)) / limits
+        stance = cc.get_discrete_state(1).value().copy()
+        log["t"].append(t)
+        log["c"].append(c)
+        log["v"].append(v)
+        log["gap"].append(gap)
+        log["reach"].append(reach)
+        log["stance"].append(stance)
+        log["sat"].append(u.reshape(4, 3).max(axis=1))
+        log["fz"].append(ctrl.last_grf[:, 2].copy())
+        X = plant.EvalBodyPoseInWorld(pc, parts.base)
+        log["rpy"].append(RollPitchYaw(X.rotation()).vector())
+        torso = X.translation()
+        if torso[2] - float(terrain.height(torso[0], torso[1])) < 0.3:
+            fell = f"fell at {t:.3f}"
+            break
+    out = {k: np.array(val) for k, val in log.items()}
+    out["fell"] = fell
+    mpc = getattr(loop, "mpc", None)
+    if mpc is not None:
+        out["mpc_failures"] = np.array(mpc.get_stats(mpc.GetMyContextFromRoot(context)).failure_times)
+    return out
+
+
+def planned_flights(plan) -> list[tuple[int, int]]:
+    """(first aerial knot, first knot of the next stance) of each flight of the plan."""
+    sos = np.asarray(plan.step_of_sample)
+    out, k = [], 0
+    while k < len(sos):
+        if sos[k] >= 0:
+            k += 1
+            continue
+        k1 = k
+        while k1 < len(sos) and sos[k1] < 0:
+            k1 += 1
+        out.append((k, k1))
+        k = k1
+    return out
+
+
+def report(plan, log, terrain) -> list[dict]:
+    t = log["t"]
+    on = log["gap"] < GAP
+    airborne = ~on.any(axis=1)
+    rows = []
+    for k0, k1 in planned_flights(plan):
+        tp0, tp1 = float(plan.times[k0]), float(plan.times[min(k1, len(plan.times) - 1)])
+        if tp0 > t[-1]:
+            break
+        near = np.where(airborne & (t > tp0 - 0.2) & (t < tp1 + 0.1))[0]
+        row = {
+            "plan_takeoff_t": tp0,
+            "plan_touchdown_t": tp1,
+            "plan_v": np.asarray(plan.com_velocity[k0]),
+            "plan_c": np.asarray(plan.com_position[k0]),
+        }
+        if near.size:
+            i0 = near[0]
+            run = np.split(near, np.where(np.diff(near) > 1)[0] + 1)[0]
+            i1 = run[-1] + 1
+            row.update(
+                takeoff_t=float(t[i0]),
+                v=log["v"][i0],
+                c=log["c"][i0],
+                reach=log["reach"][i0 - 1],
+                touchdown_t=float(t[min(i1, len(t) - 1)]),
+                touch_feet=[int(j) for j in np.where(on[min(i1, len(t) - 1)])[0]],
+                apex=float(
+                    max(
+                        log["c"][j, 2] - float(terrain.height(*log["c"][j, :2]))
+                        for j in range(i0, min(i1, len(t)))
+                    )
+                ),
+            )
+            pre = (t > t[i0] - 0.1) & (t <= t[i0])
+            post = (t >= t[min(i1, len(t) - 1)]) & (t < t[min(i1, len(t) - 1)] + 0.1)
+            row["sat_pre"] = float((log["sat"][pre].max(axis=1) > 0.999).mean())
+            row["sat_post"] = float((log["sat"][post].max(axis=1) > 0.999).mean())
+            # Largest leg extension over the push-off (0.15 s before the plan's take-off).
+            push = (t > tp0 - 0.15) & (t <= t[i0])
+            row["max_reach_push"] = log["reach"][push].max(axis=0)
+        rows.append(row)
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--scenario", default="jump_slope")
+    parser.add_argument("--duration", type=float, default=2.5)
+    parser.add_argument("--playback", action="store_true", help="the plan, no MPC")
+    parser.add_argument("--scenario_text", default="{}")
+    parser.add_argument(
+        "--gains", default="", help="ControllerGains overrides, e.g. takeoff_crouch=0.03,x=1"
+    )
+    parser.add_argument("--npz", default=None, help="also save the logs and the plan here")
+    args = parser.parse_args(argv)
+    scenario = load_scenario(
+        ROOT / "scenarios" / f"{args.scenario}.yaml", scenario_text=args.scenario_text
+    )
+    import dataclasses
+
+    scenario = dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
+    )
+    plan = plan_long_term(scenario, name=args.scenario).plan
+    terrain = TerrainModel(scenario.terrain)
+    gains = ControllerGains(
+        **{
+            key: float(value)
+            for key, value in (item.split("=") for item in args.gains.split(",") if item)
+        }
+    )
+    log = record(scenario, plan, args.duration, args.playback, gains)
+    print(log["fell"] or f"no fall in {args.duration} s")
+    if "mpc_failures" in log:
+        print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
+    if args.npz:
+        ts = log["t"]
+        planned = np.array([np.concatenate(plan.sample(min(t, plan.duration))) for t in ts])
+        np.savez(args.npz, plan=planned, **{k: v for k, v in log.items() if k != "fell"})
+    log.pop("mpc_failures", None)
+    for i, row in enumerate(report(plan, log, terrain)):
+        pv = row["plan_v"]
+        print(
+            f"flight {i}: plan take-off {row['plan_takeoff_t']:.3f} v=({pv[0]:.2f},{pv[2]:.2f})"
+            f" c_z={row['plan_c'][2]:.3f}",
+            end="",
+        )
+        if "takeoff_t" not in row:
+            print("  run: no flight")
+            continue
+        v = row["v"]
+        print(
+            f" | run {row['takeoff_t']:.3f} v=({v[0]:.2f},{v[1]:.2f},{v[2]:.2f})"
+            f" c_z={row['c'][2]:.3f} apex {row['apex']:.3f}"
+            f" td {row['touchdown_t']:.3f} (plan {row['plan_touchdown_t']:.3f})"
+            f" feet {row['touch_feet']}\n    reach@TO {np.round(row['reach'], 3)}"
+            f" max push {np.round(row['max_reach_push'], 3)}"
+            f" sat pre {row['sat_pre']:.2f} post {row['sat_post']:.2f}"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,86 @@
+"""control.takeoff: the push-off's reach, energy-equivalent take-off velocity and
+acceleration against their closed forms, and the landing posture."""
+
+import numpy as np
+import pytest
+
+from drake_locomotion.control.takeoff import (
+    energy_takeoff_velocity,
+    landing_posture,
+    pushoff_acceleration,
+    reach_rise,
+)
+
+G = 9.81
+
+
+def test_reach_rise_straight_down_is_the_reach_left():
+    hip = np.array([0.0, 0.0, 0.5])
+    foot = np.zeros(3)
+    np.testing.assert_allclose(reach_rise(hip, foot, 0.58), 0.08, atol=1e-12)
+
+
+@pytest.mark.parametrize("d", [(0.1, 0.05, 0.45), (-0.2, 0.0, 0.4), (0.0, 0.1, 0.3)])
+def test_reach_rise_ends_on_the_reach_sphere(d):
+    foot = np.array([0.3, -0.1, 0.02])
+    hip = foot + np.asarray(d)
+    reach = 0.6
+    rise = reach_rise(hip, foot, reach)
+    assert rise > 0.0
+    np.testing.assert_allclose(np.linalg.norm(hip + (0.0, 0.0, rise) - foot), reach, atol=1e-12)
+
+
+def test_reach_rise_is_zero_past_the_reach():
+    assert reach_rise(np.array([0.0, 0.0, 0.7]), np.zeros(3), 0.6) == 0.0
+    # Sideways so far that no vertical motion reaches the sphere.
+    assert reach_rise(np.array([0.7, 0.0, 0.0]), np.zeros(3), 0.6) == 0.0
+
+
+@pytest.mark.parametrize("z_max", [0.50, 0.55, 0.58])
+def test_energy_takeoff_velocity_keeps_the_plans_apex(z_max):
+    z_to, v_to = 0.58, 1.44
+    v = energy_takeoff_velocity(z_to, v_to, z_max, G)
+    np.testing.assert_allclose(z_max + v * v / (2 * G), z_to + v_to * v_to / (2 * G), atol=1e-12)
+    assert v >= v_to
+
+
+def test_energy_takeoff_velocity_is_the_plans_above_its_height():
+    assert energy_takeoff_velocity(0.58, 1.44, 0.60, G) == 1.44
+
+
+def test_pushoff_acceleration_reaches_the_velocity_over_the_rise():
+    v0, v_req, rise = 0.8, 1.5, 0.04
+    a = pushoff_acceleration(v0, v_req, rise)
+    # Constant acceleration over the rise: integrate and compare at the top.
+    dt, z, v = 1e-6, 0.0, v0
+    while z < rise:
+        z += v * dt + 0.5 * a * dt * dt
+        v += a * dt
+    np.testing.assert_allclose(v, v_req, atol=1e-3)
+
+
+def test_pushoff_acceleration_off_when_falling_or_fast_enough():
+    assert pushoff_acceleration(-0.1, 1.5, 0.05) == 0.0
+    assert pushoff_acceleration(1.6, 1.5, 0.05) == 0.0
+
+
+def test_landing_posture_holds_the_foot_within_reach():
+    hip = np.array([0.3, 0.15, 0.6])
+    near = hip + (0.05, 0.0, -0.4)
+    same, held = landing_posture(hip, near, 0.5)
+    assert not held
+    np.testing.assert_array_equal(same, near)
+    far = hip + (0.2, 0.0, -0.6)
+    p, held = landing_posture(hip, far, 0.5)
+    assert held
+    np.testing.assert_allclose(np.linalg.norm(p - hip), 0.5, atol=1e-12)
+    # Same direction from the hip.
+    np.testing.assert_allclose(np.cross(p - hip, far - hip), 0.0, atol=1e-12)
+
+
+def test_pushoff_acceleration_meets_the_plans_take_off_time():
+    v0, v_req, rise, time_left = 1.0, 1.5, 0.2, 0.02
+    a = pushoff_acceleration(v0, v_req, rise, time_left)
+    # The rise is ample: the time left sets it, v0 + a T = v_req.
+    np.testing.assert_allclose(v0 + a * time_left, v_req, atol=1e-12)
+    assert a >= pushoff_acceleration(v0, v_req, rise)
