@@ -71,10 +71,12 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     offset = ctrl.com_height_offset
     limits = ctrl.effort_limits
     dt = scenario.simulation.multibody_time_step
-    log = {k: [] for k in ("t", "c", "v", "gap", "reach", "stance", "sat", "fz", "rpy")}
+    log = {k: [] for k in ("t", "c", "v", "gap", "reach", "stance", "sat", "fz", "rpy", "ref")}
     sim.Initialize()
     t = 0.0
     fell = ""
+    mpc = getattr(loop, "mpc", None)
+    statuses, last = [], None
     while t < duration - 1e-9:
         t += dt
         sim.AdvanceTo(t)
@@ -89,6 +91,12 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
         u = np.abs(ctrl.actuation_output.Eval(cc)) / limits
         stance = cc.get_discrete_state(1).value().copy()
         log["t"].append(t)
+        if mpc is not None:
+            sol = mpc.get_solution(mpc.GetMyContextFromRoot(context))
+            if sol is not None and sol is not last:
+                last = sol
+                if not sol.success:
+                    statuses.append(f"{t:.3f} {sol.status[:90]}")
         log["c"].append(c)
         log["v"].append(v)
         log["gap"].append(gap)
@@ -96,6 +104,7 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
         log["stance"].append(stance)
         log["sat"].append(u.reshape(4, 3).max(axis=1))
         log["fz"].append(ctrl.last_grf[:, 2].copy())
+        log["ref"].append(ctrl.last_reference.copy())
         X = plant.EvalBodyPoseInWorld(pc, parts.base)
         log["rpy"].append(RollPitchYaw(X.rotation()).vector())
         torso = X.translation()
@@ -104,9 +113,11 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
             break
     out = {k: np.array(val) for k, val in log.items()}
     out["fell"] = fell
-    mpc = getattr(loop, "mpc", None)
+    out["statuses"] = statuses
     if mpc is not None:
-        out["mpc_failures"] = np.array(mpc.get_stats(mpc.GetMyContextFromRoot(context)).failure_times)
+        out["mpc_failures"] = np.array(
+            mpc.get_stats(mpc.GetMyContextFromRoot(context)).failure_times
+        )
     return out
 
 
@@ -204,10 +215,15 @@ def main(argv=None) -> int:
     print(log["fell"] or f"no fall in {args.duration} s")
     if "mpc_failures" in log:
         print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
+        print("\n".join(log["statuses"][:12]))
     if args.npz:
         ts = log["t"]
         planned = np.array([np.concatenate(plan.sample(min(t, plan.duration))) for t in ts])
-        np.savez(args.npz, plan=planned, **{k: v for k, v in log.items() if k != "fell"})
+        np.savez(
+            args.npz,
+            plan=planned,
+            **{k: v for k, v in log.items() if k not in ("fell", "statuses")},
+        )
     log.pop("mpc_failures", None)
     for i, row in enumerate(report(plan, log, terrain)):
         pv = row["plan_v"]

@@ -5,10 +5,13 @@ import numpy as np
 import pytest
 
 from drake_locomotion.control.takeoff import (
+    common_landing_gap,
     energy_takeoff_velocity,
     landing_posture,
+    lowest_reach_gap,
     pushoff_acceleration,
     reach_rise,
+    single_foot_force,
 )
 
 G = 9.81
@@ -74,8 +77,9 @@ def test_landing_posture_holds_the_foot_within_reach():
     p, held = landing_posture(hip, far, 0.5)
     assert held
     np.testing.assert_allclose(np.linalg.norm(p - hip), 0.5, atol=1e-12)
-    # Same direction from the hip.
-    np.testing.assert_allclose(np.cross(p - hip, far - hip), 0.0, atol=1e-12)
+    # Raised straight up: it still lands on its foothold's vertical.
+    np.testing.assert_allclose(p[:2], far[:2], atol=1e-12)
+    assert p[2] > far[2]
 
 
 def test_pushoff_acceleration_meets_the_plans_take_off_time():
@@ -84,3 +88,29 @@ def test_pushoff_acceleration_meets_the_plans_take_off_time():
     # The rise is ample: the time left sets it, v0 + a T = v_req.
     np.testing.assert_allclose(v0 + a * time_left, v_req, atol=1e-12)
     assert a >= pushoff_acceleration(v0, v_req, rise)
+
+
+def test_common_landing_gap_lands_two_levels_together():
+    reach = 0.55
+    hips = [np.array([1.5, 0.15, 0.75]), np.array([0.9, -0.15, 0.75])]
+    feet_xy = [np.array([1.5, 0.15]), np.array([0.9, -0.15])]
+    grounds = [0.23, 0.0]  # the front foot over a step's top, the hind one below
+    gaps = [lowest_reach_gap(h, f, g, reach) for h, f, g in zip(hips, feet_xy, grounds)]
+    np.testing.assert_allclose(gaps, [0.75 - 0.55 - 0.23, 0.75 - 0.55], atol=1e-12)
+    gap = common_landing_gap(gaps)
+    # Held at the common gap above their own ground, both feet are within reach and
+    # equally far from touching down.
+    for h, f, g in zip(hips, feet_xy, grounds):
+        p = np.array([f[0], f[1], g + gap])
+        assert np.linalg.norm(p - h) <= reach + 1e-12
+    assert common_landing_gap([-0.1, np.inf]) == 0.0
+
+
+def test_single_foot_force_has_no_moment_about_the_com():
+    com = np.array([0.1, 0.0, 0.55])
+    contact = np.array([0.3, 0.15, 0.0])
+    f = single_foot_force(np.array([20.0, -10.0, 400.0]), contact, com)
+    np.testing.assert_allclose(np.cross(contact - com, f), 0.0, atol=1e-9)
+    assert f[2] > 0.0
+    # A pull toward the ground is not a force a foot can push with.
+    np.testing.assert_allclose(single_foot_force(np.array([0, 0, -50.0]), contact, com), 0.0)

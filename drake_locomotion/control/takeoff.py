@@ -72,13 +72,49 @@ def rise_before(v_z: float, v_to: float, time_left: float) -> float:
 
 def landing_posture(hip: np.ndarray, target: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
     """A flying foot's target held within `reach` of its hip: `target` itself when
-    |target - hip| <= reach, else hip + reach (target - hip) / |target - hip| (the leg
-    bent to the landing length along the same direction); and whether it was clamped.
-    A leg that lands straight has no stroke left to absorb the impact, and a foot
-    reaching for the ground below the flight's arc lands early."""
+    |target - hip| <= reach, else the target raised onto the reach sphere straight
+    above it, z = hip_z - sqrt(reach² - |Δxy|²) (the foot still lands on its
+    foothold's vertical; scaled toward the hip when Δxy alone exceeds the reach); and
+    whether it was moved. A leg that lands straight has no stroke left to absorb the
+    impact, and a foot reaching for the ground below the flight's arc lands early."""
     hip = np.asarray(hip, dtype=float)
-    d = np.asarray(target, dtype=float) - hip
+    target = np.asarray(target, dtype=float)
+    d = target - hip
     n = float(np.sqrt(d @ d))
     if n <= reach or n < 1e-9:
-        return np.asarray(target, dtype=float), False
+        return target, False
+    disc = reach * reach - float(d[:2] @ d[:2])
+    if disc > 0.0:
+        return np.array([target[0], target[1], hip[2] - np.sqrt(disc)]), True
     return hip + (reach / n) * d, True
+
+
+def lowest_reach_gap(hip: np.ndarray, foot_xy: np.ndarray, ground: float, reach: float) -> float:
+    """How far above `ground` the lowest point within `reach` of `hip` straight above
+    `foot_xy` lies: hip_z - sqrt(reach² - |hip_xy - foot_xy|²) - ground [m] (+inf when
+    `foot_xy` is out of reach sideways)."""
+    d = np.asarray(hip[:2], dtype=float) - np.asarray(foot_xy, dtype=float)
+    disc = reach * reach - float(d @ d)
+    if disc <= 0.0:
+        return np.inf
+    return float(hip[2]) - float(np.sqrt(disc)) - float(ground)
+
+
+def common_landing_gap(gaps: np.ndarray) -> float:
+    """The gap above the ground every foot of a landing can hold: the largest of the
+    feet's lowest reachable gaps (`lowest_reach_gap`), at least 0 [m]. Holding each
+    landing foot this far above its own ground makes them touch down together, on
+    ground of different heights too (a step's edge between a pair)."""
+    gaps = np.asarray(gaps, dtype=float)
+    finite = gaps[np.isfinite(gaps)]
+    return max(0.0, float(finite.max())) if finite.size else 0.0
+
+
+def single_foot_force(f: np.ndarray, contact: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """The force one stance foot at `contact` may push with: `f` projected on the line
+    from the foot to the CoM `com`, u = (c - p)/|c - p|, f' = max(0, f·u) u, the one
+    force of a point foot with no moment about the CoM (a foot that lands alone would
+    otherwise spin the torso before the others land) [N]."""
+    u = np.asarray(com, dtype=float) - np.asarray(contact, dtype=float)
+    u /= max(float(np.linalg.norm(u)), 1e-9)
+    return max(0.0, float(np.asarray(f) @ u)) * u

@@ -20,11 +20,14 @@ from drake_locomotion.control.force_distribution import split_net_force
 from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.control.takeoff import (
+    common_landing_gap,
     energy_takeoff_velocity,
     landing_posture,
+    lowest_reach_gap,
     pushoff_acceleration,
     reach_rise,
     rise_before,
+    single_foot_force,
 )
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
@@ -100,8 +103,9 @@ class ControllerGains:
     # that leaves the ground takes the whole stance off with it [s].
     takeoff_window: float = 0.12
     # The stance before a flight tracks the plan this far ahead, and takes off this
-    # much before the plan's take-off [s].
-    takeoff_lead: float = 0.025
+    # much before the plan's take-off [s] (0: the push-off law of
+    # takeoff_max_acceleration times it instead).
+    takeoff_lead: float = 0.0
     # ... or once a stance leg's hip-foot distance reaches this fraction of the leg's
     # length (thigh + shank) [-].
     takeoff_reach: float = 0.93
@@ -111,15 +115,19 @@ class ControllerGains:
     touchdown_reach: float = 0.03
     # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
     # still have reach left at the plan's take-off (`control.takeoff`) [m].
-    takeoff_crouch: float = 0.0
+    takeoff_crouch: float = 0.02
     # Push-off law in the take-off window (`control.takeoff`): the stance pushes at
     # least with the acceleration that reaches, at the height its legs still reach
     # (`takeoff_reach`), the vertical velocity whose ballistic apex is the plan's, and
     # takes off once it has it; at most this acceleration [m/s²] (0: off).
-    takeoff_max_acceleration: float = 0.0
+    takeoff_max_acceleration: float = 30.0
     # A foot in a flight (planned, or after an early take-off) is held within this
-    # fraction of the leg's length from its hip: the touchdown posture (0: off) [-].
-    landing_reach: float = 0.0
+    # fraction of the leg's length from its hip, and the feet of a landing at a common
+    # gap above their own ground: the touchdown posture (0: off) [-].
+    landing_reach: float = 0.95
+    # A foot that stands alone pushes only along the line to the CoM (no moment about
+    # it: a foot landing before the others would spin the torso) (1/0).
+    single_foot_no_moment: bool = True
 
 
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
@@ -153,13 +161,19 @@ class QuadrupedController(LeafSystem):
        No solution, or t outside the horizon: all four feet stand. The plan's stance
        is then corrected by the feet's contact (`control.contact_events`): early and
        late touchdown around a flight, and a take-off that leaves together, at the
-       first of `takeoff_lead` before the plan's, the plan's vertical take-off
-       velocity reached, or a stance leg at `takeoff_reach` of its length; the stance
+       first of `takeoff_lead` before the plan's, the push-off's take-off velocity
+       reached, or a stance leg at `takeoff_reach` of its length; the stance
        before a flight tracks the horizon `takeoff_lead` ahead.
     2. Net force. f = m (c̈_d - g + K_p (c_d - c) + K_d (ċ_d - ċ)), (c_d, ċ_d, c̈_d) the
        horizon sampled at t (the MPC's prediction between its solves), c the point-mass
        CoM (`com_height_offset`); or the `desired_grf` input when connected. Standing
        (no solution), c_d holds the CoM where standing began, at the nominal height.
+       A stance a flight follows tracks c_d `takeoff_crouch` lower, and in its
+       take-off window pushes vertically at least with the push-off law of
+       `control.takeoff`: the acceleration that reaches, within the rise the stance
+       legs have left and the time to the plan's take-off, the vertical velocity whose
+       ballistic apex is the plan's (at most `takeoff_max_acceleration`). A foot
+       that stands alone pushes along the line to the CoM (`single_foot_no_moment`).
     3. Support line. On two feet, f loses its component normal to the plane through
        the feet and the true CoM: Eq. (13) for the robot as it is, so that f has no
        moment about the support line around the CoM, the one moment two point feet
@@ -189,7 +203,9 @@ class QuadrupedController(LeafSystem):
        solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇. Around a vertical
        cylinder obstacle the landing point is pushed out of it and the path bent
        sideways by D sin(π s) (`swing.obstacle_detour`), so that the foot sphere keeps
-       `swing_obstacle_margin` from its surface.
+       `swing_obstacle_margin` from its surface. In a flight the feet take the
+       touchdown posture (`landing_reach`, `control.takeoff.landing_posture`): within
+       reach of their hips, at a common gap above their own ground.
     7. Clip each joint's torque to its effort limit.
 
     Input ports:
@@ -335,6 +351,8 @@ class QuadrupedController(LeafSystem):
         # Last update's figures, for tests and logs (not part of the Context).
         self.last_grf = np.zeros((4, 3))
         self.last_net_force = np.zeros(3)
+        # The CoM position and velocity tracked at the last update [m, m/s].
+        self.last_reference = np.zeros(6)
         self.last_contact = np.ones(4, dtype=bool)
         # Per foot, the horizon sample a swinging foot flies to (-1: past the horizon).
         self._swing_next = np.zeros(4, dtype=int)
@@ -548,6 +566,9 @@ class QuadrupedController(LeafSystem):
                 f_qp = f if gains.qp_support_line_projection else f_wanted
                 f_legs = self._solve_stance_qp(f_qp, M, legs, p_contact, normals, c, tau, f_legs)
                 f = f_legs.sum(axis=0)
+            if len(legs) == 1 and gains.single_foot_no_moment:
+                f_legs = single_foot_force(f_legs[0], p_contact[0], c)[None, :]
+                f = f_legs[0]
             forces[legs] = f_legs
             for idx, leg in enumerate(legs):
                 # The leg pushes the ground with -f at the contact point C = F - r n:
@@ -575,22 +596,20 @@ class QuadrupedController(LeafSystem):
                 norm = float(np.sqrt(shift @ shift))
                 if norm > gains.foothold_max_shift:
                     shift *= gains.foothold_max_shift / norm
+            targets = {}
             for leg in swing:
                 if was_stance[leg] != 0.0:  # lift-off
                     liftoff_time[leg] = t
                     liftoff_position[leg] = p_feet[leg]
                     liftoff_position[leg, 2] -= self._foot_radius
-                p_d, v_d_foot = self._swing_target(
+                targets[leg] = self._swing_target(
                     info, k, leg, t, liftoff_time[leg], liftoff_position[leg], shift
                 )
-                if gains.landing_reach > 0.0 and info is not None:
-                    if not planned.any() or early[leg] == 2.0:
-                        hip = plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
-                        p_d, held = landing_posture(
-                            hip, p_d, gains.landing_reach * self._leg_length
-                        )
-                        if held:
-                            v_d_foot = c_dot
+            if gains.landing_reach > 0.0 and info is not None:
+                flying = [leg for leg in swing if not planned.any() or early[leg] == 2.0]
+                self._touchdown_posture(targets, flying, c_dot)
+            for leg in swing:
+                p_d, v_d_foot = targets[leg]
                 rows = slice(3 * leg, 3 * leg + 3)
                 F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (
                     v_d_foot - v_feet[rows]
@@ -608,6 +627,35 @@ class QuadrupedController(LeafSystem):
         discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
         self.last_grf = forces
         self.last_net_force = f
+        self.last_reference = np.concatenate([c_d, v_d])
+
+    def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
+        """The touchdown posture of the feet in a flight (`control.takeoff`): each
+        foot's swing target held within `landing_reach` of the leg's length from its
+        hip, and at least the common landing gap above its own ground (the feet of a
+        landing touch down together, on a step's two levels too). Updates `targets`
+        (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
+        if not flying:
+            return
+        reach = self._gains.landing_reach * self._leg_length
+        r = self._foot_radius
+        hips, grounds, gaps = {}, {}, []
+        for leg in flying:
+            hip = self._plant.EvalBodyPoseInWorld(self._context, self._hip_bodies[leg])
+            hips[leg] = hip.translation()
+            p_d = targets[leg][0]
+            grounds[leg] = float(self._terrain_height(p_d[0], p_d[1]))
+            gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
+        gap = common_landing_gap(gaps)
+        for leg in flying:
+            p_d, v_d = targets[leg]
+            p_d = p_d.copy()
+            held = False
+            if p_d[2] < grounds[leg] + r + gap:
+                p_d[2] = grounds[leg] + r + gap
+                held = True
+            p_d, clamped = landing_posture(hips[leg], p_d, reach)
+            targets[leg] = (p_d, c_dot if held or clamped else v_d)
 
     def _solve_stance_qp(self, f, M, legs, p_contact, normals, c, tau, split):
         """The stance feet's forces from the whole-body stance QP (`StanceQp`): the net
@@ -971,6 +1019,10 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
         friction_margin=gains.friction_margin,
         force_regularization=gains.force_regularization * length**2,
+        takeoff_crouch=gains.takeoff_crouch * length,
+        takeoff_max_acceleration=gains.takeoff_max_acceleration,
+        landing_reach=gains.landing_reach,
+        single_foot_no_moment=gains.single_foot_no_moment,
     )
 
 
