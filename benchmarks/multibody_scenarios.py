@@ -11,12 +11,15 @@ the simulation (other processes on the machine lower it; nothing is asserted).
 Examples:
   python benchmarks/multibody_scenarios.py --jobs 2 --json outputs/multibody_scenarios.json
   python benchmarks/multibody_scenarios.py --cases jump_slope,step_transition
+  python benchmarks/multibody_scenarios.py --cases jump_slope,step_transition --jobs 2 \
+      --json docs/multibody/scenarios.json --update
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import platform
 import time
@@ -179,6 +182,11 @@ def main(argv=None) -> int:
     parser.add_argument("--cases", default="", help="comma-separated (default: every case)")
     parser.add_argument("--jobs", type=int, default=1, help="cases run at once")
     parser.add_argument("--json", default=None, help="write the rows to this JSON file")
+    parser.add_argument(
+        "--update",
+        action="store_true",
+        help="with --json: replace only these cases' rows of the file's (others kept)",
+    )
     parser.add_argument("--scenario_text", default="{}", help="YAML merged over every case")
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.cases.split(",") if n.strip()] or case_names()
@@ -193,14 +201,20 @@ def main(argv=None) -> int:
         if "planned_flights" in r:
             print(flight_table(r))
     if args.json:
-        path = write_json(
-            args.json,
-            {
+        new = [{k: _jsonable(v) for k, v in r.items()} for r in rows]
+        document = {"machine": platform.platform(), "load_average": list(os.getloadavg())}
+        if args.update and Path(args.json).exists():
+            document = json.loads(Path(args.json).read_text())
+            done = {r["case"] for r in new}
+            kept = [r for r in document.get("rows", []) if r.get("case") not in done]
+            new = sorted(kept + new, key=lambda r: case_names().index(r["case"]))
+            document["updated"] = {
+                "cases": sorted(done),
                 "machine": platform.platform(),
                 "load_average": list(os.getloadavg()),
-                "rows": [{k: _jsonable(v) for k, v in r.items()} for r in rows],
-            },
-        )
+            }
+        document["rows"] = new
+        path = write_json(args.json, document)
         print(f"wrote {path}")
     return 0
 

@@ -22,7 +22,9 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.simulation import run
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from multibody_scenarios import case_scenario  # noqa: E402
+from multibody_scenarios import case_scenario, planned_flights  # noqa: E402
+
+from drake_locomotion.terrain import TerrainModel  # noqa: E402
 
 # Largest roll or pitch of the torso over a run [deg] (the target).
 MAX_TILT_DEG = 15.0
@@ -83,6 +85,13 @@ def test_scenario_under_multibody(name):
     assert result.max_roll_pitch_deg <= MAX_TILT_DEG
     if result.min_foot_obstacle_gap is not None:
         assert result.min_foot_obstacle_gap > 0.0, "a foot touched an obstacle"
+    planned = planned_flights(plan, TerrainModel(scenario.terrain))
+    if planned and must_reach:
+        # Every flight phase airborne: at least as many flights with all four feet off
+        # the ground as the plan has (the robot may take more steps than planned).
+        assert len(result.flights) >= len(planned), (
+            f"{len(result.flights)} airborne flights of the plan's {len(planned)}"
+        )
     if must_reach:
         assert result.success, result.termination
         assert result.final_position_error < 0.05

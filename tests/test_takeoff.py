@@ -114,3 +114,40 @@ def test_single_foot_force_has_no_moment_about_the_com():
     assert f[2] > 0.0
     # A pull toward the ground is not a force a foot can push with.
     np.testing.assert_allclose(single_foot_force(np.array([0, 0, -50.0]), contact, com), 0.0)
+
+
+@pytest.mark.slow
+def test_first_jump_of_jump_slope_flies_the_plans_arc():
+    """The plan played back (no MPC) on the multibody robot: the first flight of
+    jump_slope is airborne (all four feet off), leaves with the plan's flight energy
+    (apex within 3 cm of the plan's) and lands within 30 ms of the plan's touchdown."""
+    import dataclasses
+    import sys
+
+    from helpers import ROOT
+
+    from drake_locomotion.planning.long_term import plan_long_term
+    from drake_locomotion.scenario import load_scenario
+    from drake_locomotion.terrain import TerrainModel
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from jump_diagnosis import record, report
+
+    scenario = load_scenario(ROOT / "scenarios" / "jump_slope.yaml")
+    scenario = dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
+    )
+    plan = plan_long_term(scenario, name="jump_slope").plan
+    log = record(scenario, plan, 0.8, playback=True)
+    assert not log["fell"]
+    first = report(plan, log, TerrainModel(scenario.terrain))[0]
+    assert "takeoff_t" in first, "no flight with all four feet off the ground"
+    c0, v0 = first["plan_c"], first["plan_v"]
+    terrain = TerrainModel(scenario.terrain)
+    # The plan's ballistic apex above the terrain under it, from its take-off knot.
+    ts = np.linspace(0.0, first["plan_touchdown_t"] - first["plan_takeoff_t"], 301)
+    path = c0[None, :] + ts[:, None] * v0[None, :]
+    path[:, 2] -= 0.5 * G * ts**2
+    apex = max(z - float(terrain.height(x, y)) for x, y, z in path)
+    np.testing.assert_allclose(first["apex"], apex, atol=0.03)
+    np.testing.assert_allclose(first["touchdown_t"], first["plan_touchdown_t"], atol=0.03)

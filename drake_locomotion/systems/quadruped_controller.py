@@ -130,6 +130,10 @@ class ControllerGains:
     single_foot_no_moment: bool = True
 
 
+# How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
+# push-off keep the point-mass leg [m].
+LEG_BOUND_MARGIN = 0.005
+
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
 # where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
 # at the last update, lift-off times and lift-off contact points.
@@ -516,8 +520,8 @@ class QuadrupedController(LeafSystem):
                 k_ref = min(int((t_ref - info.t0) / info.dt + 1e-9), info.n - 1)
                 c_d, v_d, a_d = info.sample(k_ref, t_ref)
             heading = float(info.heading[k])
-            if self._flight_next and gains.takeoff_crouch > 0.0:
-                c_d = c_d - (0.0, 0.0, gains.takeoff_crouch)
+            if self._flight_next and gains.takeoff_crouch > 0.0 and legs:
+                c_d = c_d - (0.0, 0.0, self._crouch(c_d, legs))
             if legs and not planned.any():
                 # Early touchdown in a planned flight: the landing's first stance
                 # acceleration, from the measured state.
@@ -802,6 +806,20 @@ class QuadrupedController(LeafSystem):
         self.last_contact = contact
         return stance
 
+    def _foothold_point(self, legs) -> np.ndarray:
+        """The point-mass foothold of the stance feet: their contact points' midpoint
+        (the MPC's measured foothold) [m]."""
+        p = self._p_feet[legs].mean(axis=0)
+        return p - (0.0, 0.0, self._foot_radius)
+
+    def _crouch(self, c_d: np.ndarray, legs) -> float:
+        """`takeoff_crouch`, less where it would take the point-mass leg ||c_d - p||
+        below the plan's leg_length_min (Eq. 9, with LEG_BOUND_MARGIN), which the MPC
+        would then find violated at its first sample [m]."""
+        room = float(np.linalg.norm(c_d - self._foothold_point(legs)))
+        room -= self._robot.leg_length_min + LEG_BOUND_MARGIN
+        return min(self._gains.takeoff_crouch, max(0.0, room))
+
     def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
         """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
         the acceleration that reaches the energy-equivalent take-off velocity within the
@@ -816,6 +834,16 @@ class QuadrupedController(LeafSystem):
                 reach,
             )
             for leg in legs
+        )
+        # Nor past the plan's leg_length_max (Eq. 9) from the foothold, which the MPC
+        # would find violated at its last stance sample.
+        rise = min(
+            rise,
+            reach_rise(
+                c_pm,
+                self._foothold_point(legs),
+                self._robot.leg_length_max - LEG_BOUND_MARGIN,
+            ),
         )
         g = -float(GRAVITY[2])
         v_to = float(self._takeoff_velocity[2])
