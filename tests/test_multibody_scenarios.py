@@ -35,7 +35,11 @@ MAX_PATH_DISTANCE = 0.15
 # the time it stopped [-].
 MIN_PROGRESS = 0.5
 
-JUMPS_FAIL = "flights under multibody not yet stable (the MPC fails from the first take-off)"
+JUMPS_FAIL = (
+    "the take-off flies the plan's arc now, but jump_slope's MPC runs the forward speed down"
+    " and stops converging (t = 2.9 s), step_transition lands across the step's edge 4 cm"
+    " behind the plan and is pushed back off it"
+)
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.
 CASES = {
