@@ -205,9 +205,12 @@ def main(argv=None) -> int:
         document = {"machine": platform.platform(), "load_average": list(os.getloadavg())}
         if args.update and Path(args.json).exists():
             document = json.loads(Path(args.json).read_text())
-            done = {r["case"] for r in new}
-            kept = [r for r in document.get("rows", []) if r.get("case") not in done]
-            new = sorted(kept + new, key=lambda r: case_names().index(r["case"]))
+            fresh = {r["case"]: r for r in new}
+            old = document.get("rows", [])
+            seen = {r.get("case") for r in old}
+            new = [fresh.get(r.get("case"), r) for r in old]
+            new += [r for r in fresh.values() if r["case"] not in seen]
+            done = set(fresh)
             document["updated"] = {
                 "cases": sorted(done),
                 "machine": platform.platform(),
