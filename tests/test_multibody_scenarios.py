@@ -22,7 +22,9 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.simulation import run
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
-from multibody_scenarios import case_scenario  # noqa: E402
+from multibody_scenarios import case_scenario, planned_flights  # noqa: E402
+
+from drake_locomotion.terrain import TerrainModel  # noqa: E402
 
 # Largest roll or pitch of the torso over a run [deg] (the target).
 MAX_TILT_DEG = 15.0
@@ -33,7 +35,11 @@ MAX_PATH_DISTANCE = 0.15
 # the time it stopped [-].
 MIN_PROGRESS = 0.5
 
-JUMPS_FAIL = "flights under multibody not yet stable (the MPC fails from the first take-off)"
+JUMPS_FAIL = (
+    "the take-off flies the plan's arc now, but jump_slope's MPC runs the forward speed down"
+    " and stops converging (t = 2.9 s), step_transition lands across the step's edge 4 cm"
+    " behind the plan and is pushed back off it"
+)
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.
 CASES = {
@@ -79,6 +85,13 @@ def test_scenario_under_multibody(name):
     assert result.max_roll_pitch_deg <= MAX_TILT_DEG
     if result.min_foot_obstacle_gap is not None:
         assert result.min_foot_obstacle_gap > 0.0, "a foot touched an obstacle"
+    planned = planned_flights(plan, TerrainModel(scenario.terrain))
+    if planned and must_reach:
+        # Every flight phase airborne: at least as many flights with all four feet off
+        # the ground as the plan has (the robot may take more steps than planned).
+        assert len(result.flights) >= len(planned), (
+            f"{len(result.flights)} airborne flights of the plan's {len(planned)}"
+        )
     if must_reach:
         assert result.success, result.termination
         assert result.final_position_error < 0.05

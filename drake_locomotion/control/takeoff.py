@@ -1,0 +1,120 @@
+"""The push-off of a stance a flight follows (pure numpy): how far the robot's legs
+still let the CoM rise, and the vertical acceleration that leaves the ground with the
+plan's flight energy from there.
+
+The point-mass plan takes off at height z_to with vertical velocity v_to. A robot whose
+legs run out of reach below z_to cannot follow the plan's c(t) to its take-off; it can
+still fly the plan's ballistic arc (same apex z_to + v_to²/2g) if it leaves at the
+height z_max its legs reach with the energy-equivalent velocity
+
+    v_req = sqrt(v_to² + 2 g (z_to - z_max))            (z_max < z_to; else v_to)
+
+and it gets there, from (z, v_z) with the rise h = z_max - z left, by the constant
+acceleration
+
+    a_z = (v_req² - v_z²) / (2 h),
+
+or, when the plan's take-off time comes first (T left to it), by
+a_z = (v_req - v_z) / T; the push-off takes the larger of the two. Within time, the
+robot rises about h_T = (v_z + v_to) T / 2 until the plan's take-off, so z_max is
+z + min(h, h_T).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Smallest rise the acceleration divides by [m].
+MIN_RISE = 0.005
+# Smallest time left the acceleration divides by [s].
+MIN_TIME = 0.005
+
+
+def reach_rise(hip: np.ndarray, foot: np.ndarray, reach: float) -> float:
+    """How far `hip` can move straight up before |hip - foot| = `reach` [m]: the
+    largest Δ >= 0 with |d + Δ ẑ| = reach, d = hip - foot (0 when already past it).
+
+    |d + Δ ẑ|² = |d|² + 2 Δ d_z + Δ² = reach²  =>  Δ = -d_z + sqrt(d_z² - |d|² + reach²)."""
+    d = np.asarray(hip, dtype=float) - np.asarray(foot, dtype=float)
+    disc = d[2] * d[2] - float(d @ d) + reach * reach
+    if disc <= 0.0:
+        return 0.0
+    return max(0.0, -d[2] + float(np.sqrt(disc)))
+
+
+def energy_takeoff_velocity(z_to: float, v_to: float, z_max: float, g: float) -> float:
+    """v_req = sqrt(v_to² + 2 g (z_to - z_max)) for z_max < z_to, else v_to [m/s]: the
+    vertical velocity at z_max whose ballistic apex is the plan's."""
+    if z_max >= z_to or v_to <= 0.0:
+        return float(v_to)
+    return float(np.sqrt(v_to * v_to + 2.0 * g * (z_to - z_max)))
+
+
+def pushoff_acceleration(
+    v_z: float, v_req: float, rise: float, time_left: float | None = None
+) -> float:
+    """max((v_req² - v_z²) / (2 h), (v_req - v_z) / T): the constant vertical
+    acceleration from v_z to v_req within the rise h [m] and, if given, the time T
+    left [s] [m/s²] (0 when v_z <= 0 or v_z >= v_req: no push-off law)."""
+    if v_z <= 0.0 or v_z >= v_req:
+        return 0.0
+    a = (v_req * v_req - v_z * v_z) / (2.0 * max(rise, MIN_RISE))
+    if time_left is not None:
+        a = max(a, (v_req - v_z) / max(time_left, MIN_TIME))
+    return a
+
+
+def rise_before(v_z: float, v_to: float, time_left: float) -> float:
+    """h_T = (v_z + v_to) T / 2: about how far the CoM rises in the time T left to the
+    plan's take-off, going from v_z to v_to [m]."""
+    return max(0.0, 0.5 * (v_z + v_to) * time_left)
+
+
+def landing_posture(hip: np.ndarray, target: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
+    """A flying foot's target held within `reach` of its hip: `target` itself when
+    |target - hip| <= reach, else the target raised onto the reach sphere straight
+    above it, z = hip_z - sqrt(reach² - |Δxy|²) (the foot still lands on its
+    foothold's vertical; scaled toward the hip when Δxy alone exceeds the reach); and
+    whether it was moved. A leg that lands straight has no stroke left to absorb the
+    impact, and a foot reaching for the ground below the flight's arc lands early."""
+    hip = np.asarray(hip, dtype=float)
+    target = np.asarray(target, dtype=float)
+    d = target - hip
+    n = float(np.sqrt(d @ d))
+    if n <= reach or n < 1e-9:
+        return target, False
+    disc = reach * reach - float(d[:2] @ d[:2])
+    if disc > 0.0:
+        return np.array([target[0], target[1], hip[2] - np.sqrt(disc)]), True
+    return hip + (reach / n) * d, True
+
+
+def lowest_reach_gap(hip: np.ndarray, foot_xy: np.ndarray, ground: float, reach: float) -> float:
+    """How far above `ground` the lowest point within `reach` of `hip` straight above
+    `foot_xy` lies: hip_z - sqrt(reach² - |hip_xy - foot_xy|²) - ground [m] (+inf when
+    `foot_xy` is out of reach sideways)."""
+    d = np.asarray(hip[:2], dtype=float) - np.asarray(foot_xy, dtype=float)
+    disc = reach * reach - float(d @ d)
+    if disc <= 0.0:
+        return np.inf
+    return float(hip[2]) - float(np.sqrt(disc)) - float(ground)
+
+
+def common_landing_gap(gaps: np.ndarray) -> float:
+    """The gap above the ground every foot of a landing can hold: the largest of the
+    feet's lowest reachable gaps (`lowest_reach_gap`), at least 0 [m]. Holding each
+    landing foot this far above its own ground makes them touch down together, on
+    ground of different heights too (a step's edge between a pair)."""
+    gaps = np.asarray(gaps, dtype=float)
+    finite = gaps[np.isfinite(gaps)]
+    return max(0.0, float(finite.max())) if finite.size else 0.0
+
+
+def single_foot_force(f: np.ndarray, contact: np.ndarray, com: np.ndarray) -> np.ndarray:
+    """The force one stance foot at `contact` may push with: `f` projected on the line
+    from the foot to the CoM `com`, u = (c - p)/|c - p|, f' = max(0, f·u) u, the one
+    force of a point foot with no moment about the CoM (a foot that lands alone would
+    otherwise spin the torso before the others land) [N]."""
+    u = np.asarray(com, dtype=float) - np.asarray(contact, dtype=float)
+    u /= max(float(np.linalg.norm(u)), 1e-9)
+    return max(0.0, float(np.asarray(f) @ u)) * u
