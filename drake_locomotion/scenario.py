@@ -320,21 +320,25 @@ class VectorField:
 
 @dataclass
 class MpcTiming:
-    """Online timing adaptation (beyond the paper): at each control period the MPC also
-    solves the horizon with the step in progress one sample shorter and one sample
-    longer, and keeps the cheapest (stepping earlier after a push), within these
-    bounds per step. Every horizon keeps the same number of samples, so their costs
-    compare; they compare only between converged solves, so with timing set an sqp MPC
-    in the real-time mode runs in the converged mode ({real_time: false, hessian:
-    augmented, max_iterations: 5})."""
+    """Online timing adaptation (beyond the paper, issue 13 "Online"): at each control
+    period the MPC also solves the horizons with the step in progress or the next step
+    one sample shorter or longer than as timed now, and keeps the best (stepping earlier
+    after a push), within these bounds per step (reactive/timing.py). Every horizon keeps
+    the same number of samples, so their costs compare; they compare only between
+    converged solves, so with timing set an sqp MPC in the real-time mode runs in the
+    converged mode ({real_time: false, hessian: augmented, max_iterations: 5})."""
 
-    # Most samples the step in progress may be shortened by, and lengthened by [-].
+    # Most samples a step (in progress or next) may be shortened by, and lengthened by,
+    # against its long-term step [-].
     max_shorten_samples: int = 2
     max_lengthen_samples: int = 2
     # An adapted horizon is kept only if its cost is below (1 - this) times the
     # unadapted one's [-] (the solves stop after a few iterations; small differences
     # are noise).
     min_improvement: float = 0.02
+    # Price of each sample a step's stance differs from the long-term step's, added to
+    # a candidate horizon's cost (reactive/timing.py, timing_score) [-].
+    cut_cost: float = 0.01
 
 
 @dataclass
@@ -575,6 +579,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_shorten_samples": "[0, 100]",
         "max_lengthen_samples": "[0, 100]",
         "min_improvement": "[0, 1)",
+        "cut_cost": "[0, 1e6]",
     },
     MpcPushEstimate: {
         "gain": "[0, 1]",

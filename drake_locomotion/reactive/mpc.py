@@ -51,6 +51,7 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, scenario_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 
@@ -84,9 +85,11 @@ class MpcState:
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0
-    # Samples the step in progress was shortened by (> 0) or lengthened by (< 0) by
-    # the online timing adaptation (scenario.MpcTiming) [-].
-    timing_shift: int = 0
+    # Samples the step in progress is shorter (> 0) or longer (< 0) than its long-term
+    # step, and the same for the next step, by the online timing adaptation
+    # (scenario.MpcTiming, reactive/timing.py) [-].
+    stance_cut: int = 0
+    next_cut: int = 0
     # The last period's time [s], measured CoM velocity [m/s] and applied c̈ [m/s²],
     # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
     measured: tuple | None = None
@@ -482,6 +485,7 @@ class Mpc:
         next step's first sample, with `foothold` (measured) fixed. Unchanged when the
         clock is not in a flight."""
         n_st, n_ae, *_ = self._step_layout(state.step)
+        n_st -= state.stance_cut
         if n_ae == 0 or state.sample_in_step < n_st:
             return state
         previous = state.foothold if state.foothold is not None else self._planned_foothold(state)
@@ -492,6 +496,8 @@ class Mpc:
             foothold=np.asarray(foothold, dtype=float),
             foothold_measured=True,
             previous_foothold=previous,
+            stance_cut=state.next_cut,
+            next_cut=0,
         )
 
     def takeoff(self, state: MpcState) -> MpcState:
@@ -499,6 +505,7 @@ class Mpc:
         a flight follows (an early take-off): the clock moves to the flight's first
         sample. Unchanged otherwise."""
         n_st, n_ae, *_ = self._step_layout(state.step)
+        n_st -= state.stance_cut
         if n_ae == 0 or state.sample_in_step != n_st - 1:
             return state
         return replace(state, sample_in_step=n_st)
@@ -510,6 +517,7 @@ class Mpc:
         i = state.plan_step
         s = state.sample_in_step
         n_st, n_ae, kind, support, pair = self._step_layout(j, i)
+        n_st -= state.stance_cut
         first = (max(n_st - s, 0), n_ae - max(s - n_st, 0), kind, support, pair)
         steps.append(first)
         total += first[0] + first[1]
@@ -517,6 +525,8 @@ class Mpc:
             j += 1
             i += 1
             n_st, n_ae, kind, support, pair = self._step_layout(j, i)
+            if j == state.step + 1:
+                n_st -= state.next_cut
             take_st = min(n_st, self.horizon_samples - total)
             take_ae = min(n_ae, self.horizon_samples - total - take_st)
             steps.append((take_st, take_ae, kind, support, pair))
@@ -660,33 +670,34 @@ class Mpc:
         self, state: MpcState, *args, **kwargs
     ) -> tuple[MpcState, MpcSolution]:
         """`solve`, and with scenario.mpc.timing also the horizons whose step in
-        progress is one sample shorter (the structure of the next sample) and one sample
-        longer (that of the sample before), within the step's bounds, once its foothold
-        is fixed and while it is in stance; the cheapest successful one is kept if it
-        beats the unadapted one by min_improvement. Each horizon has the same number of
-        samples. The clock then advances by 2, 1 or 0 samples."""
+        progress or next step is one sample shorter or longer than as timed now
+        (reactive/timing.py: the candidates, their bounds and the rule that keeps one);
+        the kept candidate's timing stays in the state for the next periods."""
         timing = self.scenario.mpc.timing
         new_state, solution = self.solve(state, *args, **kwargs)
         if timing is None:
             return new_state, solution
-        n_st, *_ = self._step_layout(state.step)
-        s, shift = state.sample_in_step, state.timing_shift
-        shifts = []
-        if 1 <= s and s + 1 < n_st and shift + 1 <= timing.max_shorten_samples:
-            shifts.append(1)
-        if 2 <= s < n_st and -(shift - 1) <= timing.max_lengthen_samples:
-            shifts.append(-1)
-        best = (new_state, solution, 0)
-        if solution.success:
-            bar = (1.0 - timing.min_improvement) * solution.horizon.metadata["cost"]
-            for d in shifts:
-                st, sol = self.solve(replace(state, sample_in_step=s + d), *args, **kwargs)
-                if sol.success and sol.horizon.metadata["cost"] < bar:
-                    bar = sol.horizon.metadata["cost"]
-                    best = (st, sol, d)
-        new_state, solution, d = best
-        keep = new_state.step == state.step
-        return replace(new_state, timing_shift=shift + d if keep else 0), solution
+        n_st, *_ = self._step_layout(state.step, state.plan_step)
+        n_next = self._step_layout(state.step + 1, state.plan_step + 1)[0]
+
+        def score(sol, cuts):
+            cost = sol.horizon.metadata.get("cost", np.inf) if sol.success else np.inf
+            return timing_score(timing, cost, *cuts)
+
+        unadapted = best_score = score(solution, (state.stance_cut, state.next_cut))
+        best = (new_state, solution)
+        for cand in timing_candidates(
+            timing, state.stance_cut, state.next_cut, state.sample_in_step, n_st, n_next
+        ):
+            cuts = (cand.stance_cut, cand.next_cut)
+            trial = replace(state, stance_cut=cuts[0], next_cut=cuts[1])
+            st, sol = self.solve(trial, *args, **kwargs)
+            if keeps_candidate(timing, score(sol, cuts), best_score, unadapted):
+                best, best_score = (st, sol), score(sol, cuts)
+        if not best[1].success:
+            # Every timing failed: the failure as timed now is the one counted.
+            return new_state, solution
+        return best
 
     def _predicted_push(self, state: MpcState, num_samples: int) -> np.ndarray:
         """The push estimate over the horizon's samples, fading as exp(-t_k / τ) from
@@ -854,7 +865,7 @@ class Mpc:
             # (c̈ = g); in stance brake the CoM within the friction pyramid and bring it
             # back to the nominal height.
             n_st, _n_ae, *_ = self._step_layout(state.step, state.plan_step)
-            in_stance = state.sample_in_step < n_st
+            in_stance = state.sample_in_step < n_st - state.stance_cut
             acceleration = (
                 self._braking_acceleration(com_velocity, com_position)
                 if in_stance
@@ -880,6 +891,7 @@ class Mpc:
     def _clock(self, state: MpcState, next_foothold) -> StepClock:
         j, i = state.step, state.plan_step
         n_st, n_ae, _kind, support, pair = self._step_layout(j, i)
+        n_st -= state.stance_cut
         previous = (
             self._step_layout(j - 1, max(i - 1, 0)) if j > 0 else (0, 0, "", support, 1 - pair)
         )
@@ -936,6 +948,8 @@ class Mpc:
         com_velocity=None,
     ) -> MpcState:
         n_st, n_ae, *_ = self._step_layout(state.step, state.plan_step)
+        n_st -= state.stance_cut
+        cuts = (state.stance_cut, state.next_cut)
         foothold = state.foothold
         measured = state.foothold_measured
         if state.sample_in_step == 0 and ok and not measured:
@@ -955,8 +969,11 @@ class Mpc:
             previous = foothold if foothold is not None else self._planned_foothold(state)
             foothold = None
             measured = False
+            cuts = (state.next_cut, 0)
         return replace(
             state,
+            stance_cut=cuts[0],
+            next_cut=cuts[1],
             step=step,
             plan_step=plan_step,
             sample_in_step=s,
