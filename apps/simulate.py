@@ -35,9 +35,14 @@ from drake_locomotion.cli import (
     print_table,
     scenario_from_args,
 )
+from drake_locomotion.planning.check import step_durations
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import Simulation, check_field_value
-from drake_locomotion.simulation import run
+from drake_locomotion.simulation import closed_loop_timing, run
+
+
+def _pairs(pairs) -> str:
+    return " ".join(f"({a:.3f}, {b:.3f})" for a, b in pairs)
 
 
 def main(argv=None) -> int:
@@ -55,13 +60,6 @@ def main(argv=None) -> int:
     parser.add_argument("--no_progress", action="store_true", help="no progress bar on stderr")
     args = parser.parse_args(argv)
     scenario, name = scenario_from_args(args)
-    for i, seg in enumerate(scenario.gait.segments):
-        if seg.timing is not None:
-            # The MPC's horizon samples at a fixed T (README, "Limits worth knowing").
-            fail(
-                f"{args.scenario_file}: {name}: gait.segments[{i}].timing: free step durations"
-                " are planned long-term only (apps/plan.py); the closed loop needs fixed ones"
-            )
     if args.time_limit is not None:
         # Ends the run early (or late); the pushes were checked against the scenario's.
         why = check_field_value(Simulation, "time_limit", args.time_limit)
@@ -77,6 +75,22 @@ def main(argv=None) -> int:
     if not long_term.success:
         print(plan_failure(f"{args.scenario_file}: {name}", long_term), file=sys.stderr)
         return 1
+    free = any(seg.timing is not None for seg in scenario.gait.segments)
+    scenario, timed = closed_loop_timing(scenario, long_term.plan, name=name)
+    if free:
+        if timed is None:
+            message = (
+                f"{args.scenario_file}: {name}: the plan at its solved durations did not solve"
+            )
+            print(error_line(message), file=sys.stderr)
+            return 1
+        solved = step_durations(long_term.plan)
+        run_at = [(seg.stance_duration, seg.aerial_duration) for seg in scenario.gait.segments]
+        print(
+            f"free timing: solved (stance, aerial) per step [s]: {_pairs(zip(*solved))};"
+            f" the closed loop runs them on the {timed.dt:g} s grid: {_pairs(run_at)}"
+        )
+        long_term = dataclasses.replace(long_term, plan=timed)
     meshcat = None
     if args.meshcat or not args.no_figures:
         from pydrake.geometry import Meshcat

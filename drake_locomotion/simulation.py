@@ -38,6 +38,7 @@ from drake_locomotion.diagrams.reactive_planner import ClosedLoop
 from drake_locomotion.planning.check import smallest_obstacle_clearance
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
+from drake_locomotion.planning.solved_timing import plan_at_solved_timing
 from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.run_result import RunResult, push_sign
@@ -69,6 +70,20 @@ MULTIBODY_CHECK_PERIOD = 0.01
 PLANTS = ("point_mass", "multibody")
 
 
+def closed_loop_timing(scenario: Scenario, plan: Plan, name: str = "") -> tuple:
+    """(scenario, plan) for the closed loop. A plan whose step durations were decisions
+    (gait.segments[].timing) runs at its solved durations: the scenario's gait becomes
+    those durations rounded to the MPC's sample interval T (fixed timing: the MPC
+    samples at T) and the long-term plan is solved again on that schedule, from the same
+    start, warm-started from the free plan (`solved_timing.plan_at_solved_timing`); the
+    plan is None when that solve fails. Unchanged
+    without free timing."""
+    if not any(seg.timing is not None for seg in scenario.gait.segments):
+        return scenario, plan
+    fixed, result = plan_at_solved_timing(scenario, plan, name or plan.metadata.get("scenario", ""))
+    return fixed, result.plan if result.success else None
+
+
 def run(
     scenario: Scenario,
     plan: Plan,
@@ -87,6 +102,10 @@ def run(
     `gains` (the controller's) and `obstacles_collide=False` (obstacles visual only: a
     diagnosis, does the robot fall because a foot hits one?)."""
     kind = scenario.simulation.plant
+    scenario, timed = closed_loop_timing(scenario, plan)
+    if timed is None:
+        raise ValueError("gait.segments[].timing: the plan at its solved durations did not solve")
+    plan = timed
     if kind not in PLANTS:
         raise ValueError(f"simulation.plant: expected point_mass or multibody, got {kind!r}")
     terrain = TerrainModel(scenario.terrain)
