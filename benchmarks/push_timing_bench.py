@@ -1,71 +1,213 @@
-"""push_recovery with stronger pushes, with and without the MPC's online timing
-adaptation (scenario.MpcTiming; issue 13's target: success with adaptation higher
-than without, same pushes). Point-mass closed loops; the pushes are those of
-scenarios/push_recovery.yaml scaled by each factor (on the nominal step clock, so both
-runs get the same ones). No assertion on anything.
+"""Push recovery with and without the MPC's online timing adaptation (scenario.MpcTiming,
+reactive/timing.py; issue 13's target: at 3x the paper's push, success with adaptation
+higher than without, same pushes). No assertion on anything.
 
-  PYTHONPATH=$PWD python benchmarks/push_timing_bench.py --scales 3,3.5,4,4.5
+The cases are those of the push_levels sweep (scenarios/sweeps/push_levels.yaml: one
+push starting in step 2 of a 10-step walk, 6 horizontal directions, lasting 1, 2 or 3
+steps, its window on the nominal step clock so every variant gets the same push), at
+the magnitudes asked for (0.9 m/s² is 3x the paper's 0.3). Each case runs three ways
+on the point mass, from the same long-term plan:
+  realtime   the default MPC (real-time sqp iteration), no timing adaptation
+  converged  the solver the adaptation runs (converged sqp, at most 5 iterations),
+             no timing adaptation: what the solver change alone does
+  timing     converged sqp with mpc.timing (the step in progress and the next one
+             shortened or lengthened by whole samples)
+Success is the scenario's (target within 5 cm and stopped before the 10 s limit).
+Per variant: successes, MPC fallbacks (failed solves), re-plans, largest deviation,
+and for `timing` the steps whose stance ran shorter or longer than planned.
+
+  PYTHONPATH=$PWD python benchmarks/push_timing_bench.py --magnitudes 0.9 --jobs 2 \\
+      --json docs/push_timing/m09.json
+  PYTHONPATH=$PWD python benchmarks/push_timing_bench.py --tables docs/push_timing/m09.json
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import time
+from multiprocessing import Pool
 from pathlib import Path
+
+import numpy as np
 
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.scenario import MpcTiming, load_scenario
+from drake_locomotion.scenario import MpcTiming
 from drake_locomotion.simulation import run
+from drake_locomotion.sweep.cases import expand_cases
+from drake_locomotion.sweep.spec import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-KEYS = ("success", "steps_taken", "max_deviation", "replans", "mpc_failures")
+SWEEP = ROOT / "scenarios" / "sweeps" / "push_levels.yaml"
+VARIANTS = ("realtime", "converged", "timing")
+_PLANS: dict = {}
 
 
-def scaled(scenario, factor: float):
-    pushes = [
-        dataclasses.replace(p, acceleration=[factor * a for a in p.acceleration])
-        for p in scenario.simulation.pushes
-    ]
-    return dataclasses.replace(
-        scenario, simulation=dataclasses.replace(scenario.simulation, pushes=pushes)
-    )
+def variant(scenario, name: str):
+    """`scenario` with the MPC of variant `name` (see the module docstring)."""
+    mpc = scenario.mpc
+    if name == "converged":
+        sqp = dataclasses.replace(
+            mpc.solver.sqp, real_time=False, hessian="augmented", max_iterations=5
+        )
+        mpc = dataclasses.replace(mpc, solver=dataclasses.replace(mpc.solver, sqp=sqp))
+    elif name == "timing":
+        mpc = dataclasses.replace(mpc, timing=MpcTiming())
+    return dataclasses.replace(scenario, mpc=mpc)
+
+
+def stance_runs(result) -> list[int]:
+    """Control periods each foothold the run stood on supported it, in order [-]."""
+    support = np.asarray(result.support)
+    runs, count, last = [], 0, None
+    for s in support:
+        if s >= 0 and s == last:
+            count += 1
+        else:
+            if last is not None and last >= 0:
+                runs.append(count)
+            count, last = (1, s) if s >= 0 else (0, s)
+    return runs
+
+
+def run_case(job):
+    case, name = job
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    scenario = case.load()
+    key = case.scenario_file + case.scenario_name
+    if key not in _PLANS:  # every case shares the walk; only its push differs
+        _PLANS[key] = plan_long_term(scenario).plan
+    plan = _PLANS[key]
+    t0 = time.process_time()
+    result = run(variant(scenario, name), plan, meshcat=None, progress=False)
+    cpu = time.process_time() - t0
+    n_stance = int(round(scenario.gait.segments[0].stance_duration / plan.dt))
+    # The first and the last foothold stand longer than a step (start and stop).
+    runs = stance_runs(result)[1:-1]
+    summary = result.summary()
+    return {
+        "case": case.case_id,
+        **{k.split(".")[-1]: v for k, v in case.parameters.items()},
+        "variant": name,
+        "cpu_s": cpu,
+        "steps_shortened": sum(1 for n in runs if n < n_stance),
+        "steps_lengthened": sum(1 for n in runs if n > n_stance),
+        **{
+            k: summary[k]
+            for k in (
+                "success",
+                "steps_taken",
+                "max_deviation",
+                "final_position_error",
+                "replans",
+                "mpc_failures",
+                "termination",
+            )
+        },
+    }
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--scales", default="3,3.5,4,4.5")
-    parser.add_argument("--json", help="write the figures to this JSON file")
+    parser.add_argument("--magnitudes", default="0.9,1.2,1.5", help="push magnitudes [m/s²]")
+    parser.add_argument("--durations", default="0.5,1.0,1.5", help="push durations [s]")
+    parser.add_argument("--directions", default="30,90,150,210,270,330", help="[deg]")
+    parser.add_argument("--variants", default=",".join(VARIANTS))
+    parser.add_argument("--jobs", type=int, default=1, help="worker processes")
+    parser.add_argument("--json", help="write every run's figures to this JSON file")
+    parser.add_argument(
+        "--tables", help="comma-separated JSON files of earlier runs: print their table, run none"
+    )
     args = parser.parse_args(argv)
-    base = load_scenario(ROOT / "scenarios" / "push_recovery.yaml")
-    plan = plan_long_term(base).plan
-    print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared)")
-    print(f"{'scale':>5} {'timing':>7} " + " ".join(f"{k:>14}" for k in KEYS) + "   cpu [s]")
-    out = []
-    wins = {False: 0, True: 0}
-    for factor in [float(s) for s in args.scales.split(",")]:
-        for adapt in (False, True):
-            scenario = scaled(base, factor)
-            timing = MpcTiming() if adapt else None
-            scenario = dataclasses.replace(
-                scenario, mpc=dataclasses.replace(scenario.mpc, timing=timing)
+    if args.tables:
+        rows = [r for f in args.tables.split(",") for r in json.loads(Path(f).read_text())["runs"]]
+        print_table(summarize(rows, [n for n in VARIANTS if any(r["variant"] == n for r in rows)]))
+        return 0
+    sweep, _ = load_sweep(SWEEP)
+    # The sweep's axes, with the values asked for.
+    values = {
+        "push.magnitude": args.magnitudes,
+        "push.duration": args.durations,
+        "push.direction_deg": args.directions,
+    }
+    axes = [
+        dataclasses.replace(a, values=[float(v) for v in values[a.path].split(",")])
+        if a.path in values
+        else a
+        for a in sweep.axes
+    ]
+    cases = expand_cases(dataclasses.replace(sweep, axes=axes), str(SWEEP))
+    names = args.variants.split(",")
+    print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared); {len(cases)} cases")
+    jobs = [(c, n) for c in cases for n in names]
+    with Pool(args.jobs) as pool:
+        rows = []
+        for row in pool.imap_unordered(run_case, jobs):
+            rows.append(row)
+            print(
+                f"{row['case']} a={row['magnitude']:.2f} T={row['duration']:.1f}"
+                f" dir={row['direction_deg']:5.0f} {row['variant']:>9}"
+                f" ok={row['success']!s:5} fallbacks={row['mpc_failures']:4d}"
+                f" replans={row['replans']} dev={row['max_deviation']:.3f}"
+                f" short/long={row['steps_shortened']}/{row['steps_lengthened']}"
+                f" cpu={row['cpu_s']:.1f}",
+                flush=True,
             )
-            t0 = time.process_time()
-            summary = run(scenario, plan, meshcat=None, progress=False).summary()
-            cpu = time.process_time() - t0
-            wins[adapt] += bool(summary["success"])
-            out.append({"scale": factor, "timing": adapt, "cpu_s": cpu, **summary})
-            figures = " ".join(f"{summary[k]!s:>14.14}" for k in KEYS)
-            print(f"{factor:5.1f} {adapt!s:>7} {figures}   {cpu:.1f}", flush=True)
-    n = len(out) // 2
-    print(f"successes: without {wins[False]}/{n}, with timing adaptation {wins[True]}/{n}")
+    table = summarize(rows, names)
+    print()
+    print_table(table)
     if args.json:
-        write_json(args.json, {"runs": out, "successes": {str(k): v for k, v in wins.items()}})
+        write_json(args.json, {"load_average": os.getloadavg()[0], "runs": rows, "table": table})
     return 0
+
+
+def print_table(table: list[dict]) -> None:
+    print(
+        f"{'magnitude':>9} {'variant':>9} {'success':>8} {'no replan':>9} {'fallbacks':>9}"
+        f" {'replans':>7} {'dev med':>7} {'dev max':>7} {'short':>5} {'long':>5}"
+    )
+    for r in table:
+        print(
+            f"{r['magnitude']:9.2f} {r['variant']:>9} {r['successes']:>3}/{r['cases']:<4}"
+            f" {r['without_replan']:>5}/{r['cases']:<3} {r['fallbacks']:9d}"
+            f" {r['replans']:7d} {r['deviation_median']:7.3f} {r['deviation_max']:7.3f}"
+            f" {r['steps_shortened']:5d} {r['steps_lengthened']:5d}"
+        )
+
+
+def summarize(rows: list[dict], names: list[str]) -> list[dict]:
+    """Per magnitude and variant: successes of cases (and those without a re-plan),
+    fallbacks and re-plans summed, the median and largest of the runs' largest
+    deviations, stances shorter and longer than planned summed."""
+    out = []
+    for m in sorted({r["magnitude"] for r in rows}):
+        for n in names:
+            sel = [r for r in rows if r["magnitude"] == m and r["variant"] == n]
+            if not sel:
+                continue
+            dev = np.array([r["max_deviation"] for r in sel], dtype=float)
+            out.append(
+                {
+                    "magnitude": m,
+                    "variant": n,
+                    "cases": len(sel),
+                    "successes": sum(bool(r["success"]) for r in sel),
+                    # Reached without a halt and re-plan: recovered by the MPC alone.
+                    "without_replan": sum(bool(r["success"]) and r["replans"] == 0 for r in sel),
+                    "fallbacks": int(sum(r["mpc_failures"] for r in sel)),
+                    "replans": int(sum(r["replans"] for r in sel)),
+                    "deviation_median": float(np.median(dev)),
+                    "deviation_max": float(np.max(dev)),
+                    "steps_shortened": int(sum(r["steps_shortened"] for r in sel)),
+                    "steps_lengthened": int(sum(r["steps_lengthened"] for r in sel)),
+                }
+            )
+    return out
 
 
 if __name__ == "__main__":
