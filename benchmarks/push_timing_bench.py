@@ -27,6 +27,7 @@ import argparse
 import dataclasses
 import json
 import os
+import re
 import time
 from multiprocessing import Pool
 from pathlib import Path
@@ -121,11 +122,13 @@ def main(argv=None) -> int:
     parser.add_argument("--jobs", type=int, default=1, help="worker processes")
     parser.add_argument("--json", help="write every run's figures to this JSON file")
     parser.add_argument(
-        "--tables", help="comma-separated JSON files of earlier runs: print their table, run none"
+        "--tables",
+        help="comma-separated JSON files of earlier runs, or their printed logs (a run cut"
+        " short writes no JSON): print their table, run none",
     )
     args = parser.parse_args(argv)
     if args.tables:
-        rows = [r for f in args.tables.split(",") for r in json.loads(Path(f).read_text())["runs"]]
+        rows = [r for f in args.tables.split(",") for r in read_rows(Path(f))]
         print_table(summarize(rows, [n for n in VARIANTS if any(r["variant"] == n for r in rows)]))
         return 0
     sweep, _ = load_sweep(SWEEP)
@@ -164,6 +167,30 @@ def main(argv=None) -> int:
     if args.json:
         write_json(args.json, {"load_average": os.getloadavg()[0], "runs": rows, "table": table})
     return 0
+
+
+LINE = re.compile(
+    r"(?P<case>c\d+) a=(?P<magnitude>[\d.]+) T=(?P<duration>[\d.]+) dir=\s*(?P<direction_deg>\d+)"
+    r"\s+(?P<variant>\w+) ok=(?P<success>\w+)\s+fallbacks=\s*(?P<mpc_failures>\d+)"
+    r" replans=(?P<replans>\d+) dev=(?P<max_deviation>[\d.]+)"
+    r" short/long=(?P<steps_shortened>\d+)/(?P<steps_lengthened>\d+) cpu=(?P<cpu_s>[\d.]+)"
+)
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The runs of a JSON file this benchmark wrote, or of the lines it printed."""
+    if path.suffix == ".json":
+        return json.loads(path.read_text())["runs"]
+    rows = []
+    for m in LINE.finditer(path.read_text()):
+        r = m.groupdict()
+        for k in ("magnitude", "duration", "direction_deg", "max_deviation", "cpu_s"):
+            r[k] = float(r[k])
+        for k in ("mpc_failures", "replans", "steps_shortened", "steps_lengthened"):
+            r[k] = int(r[k])
+        r["success"] = r["success"] == "True"
+        rows.append(r)
+    return rows
 
 
 def print_table(table: list[dict]) -> None:

@@ -1,7 +1,8 @@
 # push_recovery (the paper's Sec. 5.3) with pushes three times as strong (0.9 m/s²),
-# without and with the MPC's online timing adaptation (scenario.MpcTiming: the step in
-# progress one sample shorter or longer when that costs less; beyond the paper). The
-# pushes act on the nominal 0.5 s step clock, so both runs get the same ones.
+# without and with the MPC's online timing adaptation (scenario.MpcTiming,
+# reactive/timing.py: the step in progress and the next step shortened or lengthened by
+# whole samples when that scores better; beyond the paper). The pushes act on the
+# nominal 0.5 s step clock, so both runs get the same ones.
 push_recovery_3x:
   gait:
     segments:

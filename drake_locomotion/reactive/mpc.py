@@ -570,10 +570,12 @@ class Mpc:
         reference_time: float,
         t: float = 0.0,
         halt: bool = False,
+        solver=None,
     ) -> tuple[MpcState, MpcSolution]:
         """Solves the horizon from the measured CoM state, tracking `desired_velocity`
         (n, 3), with the long-term reference at `reference_time` (Eq. 22-25). With
-        `halt`, the terminal pull holds the CoM where it is, so the robot stops."""
+        `halt`, the terminal pull holds the CoM where it is, so the robot stops.
+        `solver`: the solver options of this solve (default the MPC's)."""
         t0 = time.perf_counter()
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
@@ -599,7 +601,7 @@ class Mpc:
         duals = self._shifted_multipliers(form, state)
         result = solve(
             form,
-            self.solver,
+            solver or self.solver,
             initial_guess=z0,
             quad_multipliers=duals,
             first_stage=_first_stage(form),
@@ -694,6 +696,14 @@ class Mpc:
             st, sol = self.solve(trial, *args, **kwargs)
             if keeps_candidate(timing, score(sol, cuts), best_score, unadapted):
                 best, best_score = (st, sol), score(sol, cuts)
+        if not best[1].success and self.solver != self.scenario.mpc.solver:
+            # Every timing failed in the converged mode: the horizon as timed now in the
+            # scenario's own (real-time) mode, whose iterate is accepted on the applied
+            # sample's rows, before a fallback (a converged solve stopped at 5
+            # iterations fails where the real-time iteration holds the robot).
+            st, sol = self.solve(state, *args, solver=self.scenario.mpc.solver, **kwargs)
+            if sol.success:
+                return st, sol
         if not best[1].success:
             # Every timing failed: the failure as timed now is the one counted.
             return new_state, solution
