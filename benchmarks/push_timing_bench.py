@@ -36,7 +36,7 @@ import numpy as np
 
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.scenario import MpcTiming
+from drake_locomotion.scenario import MpcTiming, load_scenario
 from drake_locomotion.simulation import run
 from drake_locomotion.sweep.cases import expand_cases
 from drake_locomotion.sweep.spec import load_sweep
@@ -44,6 +44,8 @@ from drake_locomotion.sweep.spec import load_sweep
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "scenarios" / "sweeps" / "push_levels.yaml"
 VARIANTS = ("realtime", "converged", "timing")
+# Logs of the timing variant before the real-time rescue (commit 13a6e37) name it so.
+LOGGED_VARIANTS = (*VARIANTS, "pre_rescue")
 _PLANS: dict = {}
 
 
@@ -111,6 +113,34 @@ def run_case(job):
     }
 
 
+def push_recovery_scales(factors: list[float]) -> int:
+    """push_recovery (the paper's Sec. 5.3: 30 planned steps, pushes in steps 1-3, 10,
+    20, 30, 35-36) with every push scaled by each factor, on the nominal step clock,
+    without and with the adaptation; prints one line per run."""
+    base = load_scenario(ROOT / "scenarios" / "push_recovery.yaml")
+    plan = plan_long_term(base).plan
+    print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared)")
+    for factor in factors:
+        pushes = [
+            dataclasses.replace(p, acceleration=[factor * a for a in p.acceleration])
+            for p in base.simulation.pushes
+        ]
+        scaled = dataclasses.replace(
+            base, simulation=dataclasses.replace(base.simulation, pushes=pushes)
+        )
+        for name in ("realtime", "timing"):
+            t0 = time.process_time()
+            summary = run(variant(scaled, name), plan, meshcat=None, progress=False).summary()
+            print(
+                f"scale {factor:4.2f} {name:>8} ok={summary['success']!s:5}"
+                f" steps={summary['steps_taken']} dev={summary['max_deviation']:.3f}"
+                f" replans={summary['replans']} fallbacks={summary['mpc_failures']}"
+                f" cpu={time.process_time() - t0:.1f} ({summary['termination']})",
+                flush=True,
+            )
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -126,10 +156,25 @@ def main(argv=None) -> int:
         help="comma-separated JSON files of earlier runs, or their printed logs (a run cut"
         " short writes no JSON): print their table, run none",
     )
+    parser.add_argument(
+        "--push_recovery_scales",
+        help="comma-separated factors: instead of the sweep's cases, push_recovery (30"
+        " steps) with all its pushes scaled by each, realtime and timing",
+    )
     args = parser.parse_args(argv)
+    if args.push_recovery_scales:
+        return push_recovery_scales([float(f) for f in args.push_recovery_scales.split(",")])
     if args.tables:
-        rows = [r for f in args.tables.split(",") for r in read_rows(Path(f))]
-        print_table(summarize(rows, [n for n in VARIANTS if any(r["variant"] == n for r in rows)]))
+        rows, seen = [], set()
+        for r in (r for f in args.tables.split(",") for r in read_rows(Path(f))):
+            # One run per case and variant: the first file that has it.
+            key = (r["magnitude"], r["duration"], r["direction_deg"], r["variant"])
+            if key not in seen:
+                seen.add(key)
+                rows.append(r)
+        print_table(
+            summarize(rows, [n for n in LOGGED_VARIANTS if any(r["variant"] == n for r in rows)])
+        )
         return 0
     sweep, _ = load_sweep(SWEEP)
     # The sweep's axes, with the values asked for.

@@ -215,18 +215,32 @@ def test_bad_timing_is_one_line_naming_the_field(timing, words, tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error:") and "bad.yaml" in lines[0]
 
 
-def test_simulate_refuses_free_timing_in_one_line(tmp_path):
+def test_simulate_runs_free_timing_at_the_solved_durations(tmp_path):
+    # apps/simulate.py no longer refuses a free-timing plan: it runs the solved durations
+    # on the MPC's grid (simulation.closed_loop_timing) and says which.
+    summary = tmp_path / "summary.json"
     run = subprocess.run(
-        [sys.executable, str(ROOT / "apps" / "simulate.py"), "--scenario_file", str(FREE)],
+        [
+            sys.executable,
+            str(ROOT / "apps" / "simulate.py"),
+            "--scenario_file",
+            str(FREE),
+            "--scenario_name",
+            "walk_flat_free",
+            "--no_figures",
+            "--no_progress",
+            "--summary_json",
+            str(summary),
+        ],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=900,
         cwd=tmp_path,
     )
-    assert run.returncode == 2
-    lines = run.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:"), run.stderr
-    assert "gait.segments[0].timing" in lines[0] and "walk_flat_free.yaml" in lines[0]
+    assert run.returncode == 0, run.stderr
+    line = next(x for x in run.stdout.splitlines() if x.startswith("free timing:"))
+    assert "solved (stance, aerial) per step" in line and "0.05 s grid" in line
+    assert json.loads(summary.read_text())["success"] is True
 
 
 def test_plan_app_searches_the_step_count(tmp_path):
