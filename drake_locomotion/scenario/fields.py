@@ -128,6 +128,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_shorten_samples": "[0, 100]",
         "max_lengthen_samples": "[0, 100]",
         "min_improvement": "[0, 1)",
+        "cut_cost": "[0, 1e6]",
     },
     MpcPushEstimate: {
         "gain": "[0, 1]",
