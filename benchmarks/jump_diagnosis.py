@@ -23,6 +23,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_locomotion.diagrams.multibody import add_multibody_loop, build_multibody_diagram
+from drake_locomotion.gait import aerial_spans
 from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import robot_in_plant
@@ -123,18 +124,7 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
 
 def planned_flights(plan) -> list[tuple[int, int]]:
     """(first aerial knot, first knot of the next stance) of each flight of the plan."""
-    sos = np.asarray(plan.step_of_sample)
-    out, k = [], 0
-    while k < len(sos):
-        if sos[k] >= 0:
-            k += 1
-            continue
-        k1 = k
-        while k1 < len(sos) and sos[k1] < 0:
-            k1 += 1
-        out.append((k, k1))
-        k = k1
-    return out
+    return aerial_spans(plan.step_of_sample)
 
 
 def report(plan, log, terrain) -> list[dict]:

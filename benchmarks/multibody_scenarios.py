@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_locomotion.cli import write_json
+from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
@@ -66,15 +67,8 @@ def planned_flights(plan, terrain) -> list[dict]:
     """The flights of a plan: take-off and touchdown times [s], the take-off velocity
     (the CoM velocity at the first aerial knot) [m/s] and the CoM's apex above the
     terrain beneath it (ballistic, between the knots) [m]."""
-    sos = np.asarray(plan.step_of_sample)
-    out, k = [], 0
-    while k < len(sos):
-        if sos[k] >= 0:
-            k += 1
-            continue
-        k1 = k
-        while k1 < len(sos) and sos[k1] < 0:
-            k1 += 1
+    out = []
+    for k, k1 in aerial_spans(plan.step_of_sample):
         v0 = np.asarray(plan.com_velocity[k], dtype=float)
         c0 = np.asarray(plan.com_position[k], dtype=float)
         ts = np.linspace(0.0, plan.times[k1] - plan.times[k], 61)
@@ -89,7 +83,6 @@ def planned_flights(plan, terrain) -> list[dict]:
                 "apex_height_m": apex,
             }
         )
-        k = k1
     return out
 
 

@@ -243,3 +243,11 @@ def schedule_from_steps(steps: list[tuple[int, int, str, str, int]], dt: float) 
         last += [j] * (n_stance + n_aerial)
         k += n_stance + n_aerial
     return Schedule(dt, tuple(out), np.array(step_of_sample, dtype=int), np.array(last, dtype=int))
+
+
+def aerial_spans(step_of_sample) -> list[tuple[int, int]]:
+    """(first aerial sample, first sample of the next stance) of each flight, from a
+    plan's `step_of_sample` (negative on aerial samples)."""
+    aerial = np.asarray(step_of_sample) < 0
+    edges = np.diff(np.concatenate(([False], aerial, [False])).astype(int))
+    return list(zip(np.flatnonzero(edges == 1).tolist(), np.flatnonzero(edges == -1).tolist()))
