@@ -9,7 +9,9 @@ diagrams that wire them are in `drake_locomotion.diagrams`.
 - `MpcSystem`: the receding-horizon program, solved at every control period; its
   output is the ground reaction force f = m (c̈ - g).
 - `StateEstimator`: the point-mass state of the multibody quadruped.
-- `QuadrupedController`: the whole-body controller realizing the MPC's force.
+- `QuadrupedController`: the whole-body controller realizing the MPC's force (its
+  stance, flight and gains in `controller_stance`, `controller_flight`,
+  `controller_gains`).
 - `PlanSource`: a plan played back as MPC solutions (a stand-in for the MPC).
 - `RobotPoser`: the quadruped's positions from the current plan, for viewers.
 """

@@ -1,12 +1,12 @@
 """The whole-body controller of the multibody quadruped: stance legs realize the MPC's
 ground reaction force, swing legs fly their feet to the next footholds (the force split
-is `control.force_distribution`, the swing's way around pillars `control.swing`)."""
+is `control.force_distribution`, the swing's way around pillars `control.swing`). Its
+stance methods are in `controller_stance`, its take-off and flight in
+`controller_flight`, its gains in `controller_gains`."""
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.common.containers import namedview
@@ -15,127 +15,29 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
 from drake_locomotion.control.force_distribution import (
     onto_support_line_plane_eq13,
     split_net_force,
 )
 from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
 from drake_locomotion.control.swing import Pillar, obstacle_detour
-from drake_locomotion.control.takeoff import (
-    common_landing_gap,
-    energy_takeoff_velocity,
-    landing_posture,
-    lowest_reach_gap,
-    pushoff_acceleration,
-    reach_rise,
-    rise_before,
-    single_foot_force,
-)
+from drake_locomotion.control.takeoff import single_foot_force
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
-from drake_locomotion.point_mass import GRAVITY, rotation_z
-from drake_locomotion.quadruped import add_quadruped, robot_in_plant, swing_point
+from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.quadruped import robot_in_plant, swing_point
 from drake_locomotion.reactive.mpc import MpcSolution
-from drake_locomotion.robots.catalog import BUILTIN
 from drake_locomotion.scenario import Obstacle, Robot
+from drake_locomotion.systems.controller_flight import FlightPhases
+from drake_locomotion.systems.controller_gains import (  # noqa: F401 - re-exported
+    ControllerGains,
+    RobotScale,
+    gains_for_plant,
+    robot_scale,
+    scaled_gains,
+)
+from drake_locomotion.systems.controller_stance import StancePhases
 from drake_locomotion.terrain import TerrainModel
-
-
-@dataclass(frozen=True)
-class ControllerGains:
-    """Gains of `QuadrupedController`, sized for the 40 kg robot at 1 kHz."""
-
-    # CoM position feedback toward the MPC's predicted c(t), per axis x, y, z, added to
-    # the commanded specific force [1/s²].
-    com_kp: tuple = (40.0, 40.0, 150.0)
-    # CoM velocity feedback toward the predicted ċ(t), per axis [1/s].
-    com_kd: tuple = (12.0, 12.0, 25.0)
-    # Torso attitude stiffness about the heading frame's x (roll), y (pitch), z (yaw)
-    # [N·m/rad].
-    attitude_kp: tuple = (200.0, 300.0, 200.0)
-    # Torso attitude damping, same axes [N·m·s/rad]; roll and pitch are damped through
-    # the whole robot's angular momentum instead (momentum_kd).
-    attitude_kd: tuple = (0.0, 0.0, 20.0)
-    # Damping of the whole robot's angular momentum about its CoM, added to the attitude
-    # moment: M -= K_L L_Ccm (the swing legs' momentum is carried into the next stance,
-    # where its part along the new support line can no longer be balanced) [1/s].
-    momentum_kd: float = 60.0
-    # Cartesian stiffness of a swing foot toward its arc [N/m].
-    swing_kp: float = 2000.0
-    # Cartesian damping of a swing foot [N·s/m].
-    swing_kd: float = 60.0
-    # Joint damping of a swing leg [N·m·s/rad].
-    swing_joint_damping: float = 0.5
-    # Foothold feedback: a swing foot lands shifted by K_c (c - c_d) + K_v (ċ - ċ_d) in
-    # x-y (the capture point error for K_v = sqrt(h/g)), against the drift between MPC
-    # solves (or, with a plan played back, against all drift) [-] and [s].
-    foothold_kp: float = 1.5
-    foothold_kv: float = 0.25
-    # Largest foothold shift of that feedback [m].
-    foothold_max_shift: float = 0.15
-    # Clearance a swing foot's sphere keeps from a vertical cylinder obstacle's surface
-    # (r_obs, without the security radius): its landing point is pushed out of the
-    # cylinder grown by this plus the foot radius, and its horizontal path bent around
-    # it (`swing.obstacle_detour`) [m].
-    swing_obstacle_margin: float = 0.03
-    # Largest sideways detour of a swing foot around an obstacle [m].
-    swing_max_detour: float = 0.3
-    # Smallest normal force of a stance foot [N].
-    min_normal_force: float = 5.0
-    # Fraction of μ the tangential force of a stance foot may use [-].
-    friction_margin: float = 0.9
-    # Regularization λ of the least-norm force difference that carries the attitude
-    # moment [m²]; it also bounds the moment asked along a two-foot support line.
-    force_regularization: float = 1e-3
-    # How the stance feet share the net force and the attitude moment: "qp", the
-    # whole-body stance QP (`control.whole_body_qp`: friction pyramids, normal force
-    # bounds, torque limits), or "split", the closed-form split of
-    # `control.force_distribution` (no torque limits).
-    stance_solver: str = "qp"
-    # Weight of the attitude moment rows in the stance QP against the force rows
-    # [1/m²]: moments in N·m weigh like forces of (moment / 1 m) x sqrt of this.
-    qp_moment_weight: float = 10.0
-    # Whether the stance QP gets the net force projected by Eq. (13) on two feet (the
-    # torso's turn about the support line then left alone), or the force as wanted,
-    # the QP trading it against the attitude moment about the line.
-    qp_support_line_projection: bool = True
-    # Largest normal force of a stance foot in the stance QP [N].
-    max_normal_force: float = 1500.0
-    # Early take-off: in this last part of a stance a flight follows, a stance foot
-    # that leaves the ground takes the whole stance off with it [s].
-    takeoff_window: float = 0.12
-    # The stance before a flight tracks the plan this far ahead, and takes off this
-    # much before the plan's take-off [s] (0: the push-off law of
-    # takeoff_max_acceleration times it instead).
-    takeoff_lead: float = 0.0
-    # ... or once a stance leg's hip-foot distance reaches this fraction of the leg's
-    # length (thigh + shank) [-].
-    takeoff_reach: float = 0.93
-    # Largest torso pitch toward the terrain's rise under the hips [rad].
-    max_terrain_pitch: float = 0.17
-    # A swing foot past its planned touchdown reaches this far below its foothold [m].
-    touchdown_reach: float = 0.03
-    # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
-    # still have reach left at the plan's take-off (`control.takeoff`) [m].
-    takeoff_crouch: float = 0.02
-    # Push-off law in the take-off window (`control.takeoff`): the stance pushes at
-    # least with the acceleration that reaches, at the height its legs still reach
-    # (`takeoff_reach`), the vertical velocity whose ballistic apex is the plan's, and
-    # takes off once it has it; at most this acceleration [m/s²] (0: off).
-    takeoff_max_acceleration: float = 30.0
-    # A foot in a flight (planned, or after an early take-off) is held within this
-    # fraction of the leg's length from its hip, and the feet of a landing at a common
-    # gap above their own ground: the touchdown posture (0: off) [-].
-    landing_reach: float = 0.95
-    # A foot that stands alone pushes only along the line to the CoM (no moment about
-    # it: a foot landing before the others would spin the torso) (1/0).
-    single_foot_no_moment: bool = True
-
-
-# How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
-# push-off keep the point-mass leg [m].
-LEG_BOUND_MARGIN = 0.005
 
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
 # where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
@@ -155,11 +57,7 @@ def _horizon_first_pair(solution: MpcSolution) -> int:
     return (int(clock.parity) + first - int(clock.step)) % 2
 
 
-def _skew(r: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-
-
-class QuadrupedController(LeafSystem):
+class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
@@ -656,286 +554,6 @@ class QuadrupedController(LeafSystem):
         self.last_net_force = f
         self.last_reference = np.concatenate([c_d, v_d])
 
-    def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
-        """The touchdown posture of the feet in a flight (`control.takeoff`): each
-        foot's swing target held within `landing_reach` of the leg's length from its
-        hip, and at least the common landing gap above its own ground (the feet of a
-        landing touch down together, on a step's two levels too). Updates `targets`
-        (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
-        if not flying:
-            return
-        reach = self._gains.landing_reach * self._leg_length
-        r = self._foot_radius
-        hips, grounds, gaps = {}, {}, []
-        for leg in flying:
-            hip = self._plant.EvalBodyPoseInWorld(self._context, self._hip_bodies[leg])
-            hips[leg] = hip.translation()
-            p_d = targets[leg][0]
-            grounds[leg] = float(self._terrain_height(p_d[0], p_d[1]))
-            gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
-        gap = common_landing_gap(gaps)
-        for leg in flying:
-            p_d, v_d = targets[leg]
-            p_d = p_d.copy()
-            held = False
-            if p_d[2] < grounds[leg] + r + gap:
-                p_d[2] = grounds[leg] + r + gap
-                held = True
-            p_d, clamped = landing_posture(hips[leg], p_d, reach)
-            targets[leg] = (p_d, c_dot if held or clamped else v_d)
-
-    def _solve_stance_qp(self, f, M, legs, p_contact, normals, c, tau, split):
-        """The stance feet's forces from the whole-body stance QP (`StanceQp`): the net
-        force `f` (Eq. 13-projected on two feet) and the attitude moment `M` about the
-        true CoM `c`, each leg's torque u = τ_leg - J_Cᵀ f_i within its effort limits
-        (J_C the contact point's translational Jacobian on the leg's joints, τ the
-        gravity compensation). The closed-form split (`split()`, returning the net force
-        and the feet's forces) is the fallback."""
-        jac, bias, effort = [], [], []
-        for idx, leg in enumerate(legs):
-            rows = slice(3 * leg, 3 * leg + 3)
-            cols = self._leg_v[leg]
-            n = normals[idx]
-            # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
-            J_C = self._J[rows, cols] + self._foot_radius * (_skew(n) @ self._J_w[rows][:, cols])
-            jac.append(J_C)
-            bias.append(tau[cols])
-            effort.append(self._effort_v[cols])
-        # The moment the QP is asked: about the true CoM, the one the torso turns about.
-        out = self._stance_qp.solve(
-            f,
-            M,
-            p_contact,
-            normals,
-            c,
-            self._mu,
-            jacobians=jac,
-            bias=bias,
-            effort=effort,
-        )
-        if out.status != "solved":
-            self.qp_failures += 1
-            return split()[1]
-        return out.forces
-
-    def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
-        """The `measured_foothold` output: the step the feet stand on, and whether
-        the robot took off early (see the port's description)."""
-        sos = np.asarray(solution.horizon.step_of_sample)
-        if planned.any() and not legs and np.any(early[planned] == 2.0):
-            measured[5] = 1.0
-            return
-        if not legs or not all(self.last_contact[leg] for leg in legs):
-            return
-        if planned.any():
-            pattern, j = planned, int(sos[k])
-        else:  # an early touchdown: the feet of the next stance
-            nxt = info.next_stance[k][info.next_stance[k] >= 0]
-            if not nxt.size:
-                return
-            kn = int(nxt.min())
-            pattern, j = info.stance[kn], int(sos[kn])
-        if sorted(legs) != [i for i in range(4) if pattern[i]]:
-            return
-        # The midpoint of the contact points on the terrain (the MPC's Eq. 11 point).
-        mid = p_feet[legs].mean(axis=0)[:2]
-        measured[:5] = (
-            1.0,
-            int(solution.first_step) + j,
-            mid[0],
-            mid[1],
-            float(self._terrain_height(mid[0], mid[1])),
-        )
-
-    def _contact_stance(
-        self,
-        info,
-        k,
-        t,
-        planned,
-        was_stance,
-        early,
-        p_feet,
-        v_feet,
-        liftoff_time,
-        c_dot,
-        landing_state,
-    ) -> np.ndarray:
-        """The feet standing at tick t: the plan's schedule corrected by the feet's
-        contact (`contact_events.effective_stance`); updates the `early` flags."""
-        if self._flat:
-            normals = self._up
-            ground = np.full(4, float(self._terrain_height(0.0, 0.0)))
-        else:
-            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
-            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
-        gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
-        speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
-        contact = foot_in_contact(gap, speed)
-        phase = np.zeros(4)
-        took_off = np.zeros(4, dtype=bool)
-        next_k = self._swing_next
-        pre_flight_end = False
-        self._takeoff_time = None
-        self._flight_next = False
-        for leg in range(4):
-            if planned[leg]:
-                took_off[leg] = early[leg] == 2.0
-                k1 = k
-                while k1 + 1 < info.n and info.stance[k1 + 1, leg]:
-                    k1 += 1
-                if k1 + 1 < info.n and not info.stance[k1 + 1].any():
-                    t_end = info.t0 + (k1 + 1) * info.dt
-                    self._flight_next = True
-                    if t_end - t < self._gains.takeoff_window:
-                        pre_flight_end = True
-                        self._takeoff_time = t_end
-                        self._takeoff_velocity = info.com_velocity[k1 + 1]
-                        self._takeoff_height = float(info.com_position[k1 + 1][2])
-                # A foot that took off early flies to its stance after this one.
-                next_k[leg] = info.next_stance[k1 + 1, leg] if k1 + 1 < info.n else -1
-            else:
-                kn = info.next_stance[k, leg]
-                next_k[leg] = kn
-                t1 = info.t0 + kn * info.dt if kn >= 0 else info.t_end
-                phase[leg] = (t - liftoff_time[leg]) / max(t1 - liftoff_time[leg], 1e-3)
-        if not planned.any():
-            landing_state[:] = 1.0  # a planned flight: every foot lands from it
-        landing = landing_state != 0.0
-        stance, touched = effective_stance(
-            planned,
-            was_stance != 0.0,
-            contact,
-            early == 1.0,
-            phase,
-            took_off,
-            pre_flight_end,
-            landing,
-        )
-        landing_state[stance] = 0.0
-        if self._takeoff_time is not None and self._take_off_now(t, planned, p_feet, c_dot):
-            stance &= ~planned
-        self._reaching[:] = False
-        for leg in range(4):
-            if planned[leg] and not stance[leg]:
-                if took_off[leg] or was_stance[leg] != 0.0:
-                    early[leg] = 2.0  # took off early: flies until its next stance
-                else:
-                    next_k[leg] = k  # late touchdown: reach for this stance's foothold
-                    self._reaching[leg] = True
-            elif planned[leg]:
-                early[leg] = 0.0
-            else:
-                early[leg] = 1.0 if touched[leg] else 0.0
-        self.last_contact = contact
-        return stance
-
-    def _foothold_point(self, legs) -> np.ndarray:
-        """The point-mass foothold of the stance feet: their contact points' midpoint
-        (the MPC's measured foothold) [m]."""
-        p = self._p_feet[legs].mean(axis=0)
-        return p - (0.0, 0.0, self._foot_radius)
-
-    def _crouch(self, c_d: np.ndarray, legs) -> float:
-        """`takeoff_crouch`, less where it would take the point-mass leg ||c_d - p||
-        below the plan's leg_length_min (Eq. 9, with LEG_BOUND_MARGIN), which the MPC
-        would then find violated at its first sample [m]."""
-        room = float(np.linalg.norm(c_d - self._foothold_point(legs)))
-        room -= self._robot.leg_length_min + LEG_BOUND_MARGIN
-        return min(self._gains.takeoff_crouch, max(0.0, room))
-
-    def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
-        """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
-        the acceleration that reaches the energy-equivalent take-off velocity within the
-        rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
-        the law's take-off velocity."""
-        reach = self._gains.takeoff_reach * self._leg_length
-        ctx = self._plant_context_for_hips
-        rise = min(
-            reach_rise(
-                self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation(),
-                self._p_feet[leg],
-                reach,
-            )
-            for leg in legs
-        )
-        # Nor past the plan's leg_length_max (Eq. 9) from the foothold, which the MPC
-        # would find violated at its last stance sample.
-        rise = min(
-            rise,
-            reach_rise(
-                c_pm,
-                self._foothold_point(legs),
-                self._robot.leg_length_max - LEG_BOUND_MARGIN,
-            ),
-        )
-        g = -float(GRAVITY[2])
-        v_to = float(self._takeoff_velocity[2])
-        time_left = self._takeoff_time - t
-        height = min(rise, rise_before(float(c_dot[2]), v_to, time_left))
-        v_req = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + height, g)
-        self._pushoff_velocity = v_req
-        a = pushoff_acceleration(float(c_dot[2]), v_req, rise, time_left)
-        return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
-
-    def _take_off_now(self, t, planned, p_feet, c_dot) -> bool:
-        """Whether the stance before a flight takes off at tick t: `takeoff_lead`
-        before the plan's take-off, or once the CoM has the plan's vertical take-off
-        velocity, or once a stance leg's hip-foot distance reaches `takeoff_reach` of
-        the leg's length (a foot about to leave the ground alone)."""
-        g = self._gains
-        if t + g.takeoff_lead >= self._takeoff_time:
-            return True
-        v_to = self._takeoff_velocity[2]
-        if self._pushoff_velocity is not None:
-            v_to = self._pushoff_velocity
-        if c_dot[2] >= v_to - 1e-3:
-            return True
-        ctx = self._plant_context_for_hips
-        for leg in range(4):
-            if planned[leg]:
-                hip = self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
-                if np.linalg.norm(p_feet[leg] - hip) >= g.takeoff_reach * self._leg_length:
-                    return True
-        return False
-
-    def _terrain_pitch(self, c: np.ndarray, heading: float) -> float:
-        """The torso pitch that keeps the hips equally high above the terrain under
-        them, along the heading: -atan((h_front - h_hind) / 2 L), clipped to
-        ±`max_terrain_pitch` [rad] (0 on flat ground)."""
-        if self._flat:
-            return 0.0
-        L = self._robot.hip_half_length
-        u = np.array([np.cos(heading), np.sin(heading)])
-        front = c[:2] + L * u
-        hind = c[:2] - L * u
-        rise = float(self._terrain_height(*front)) - float(self._terrain_height(*hind))
-        limit = self._gains.max_terrain_pitch
-        return float(np.clip(-np.arctan2(rise, 2.0 * L), -limit, limit))
-
-    def _attitude_moment(
-        self,
-        R_WB: np.ndarray,
-        heading: float,
-        w_WB: np.ndarray,
-        c: np.ndarray,
-        pitch: float = 0.0,
-    ) -> np.ndarray:
-        """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
-        toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
-        angular momentum L about its CoM `c` (in the controller's plant context)."""
-        R_d = rotation_z(heading)
-        if pitch != 0.0:
-            cp, sp = np.cos(pitch), np.sin(pitch)
-            R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-        E = R_d @ R_WB.T
-        e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
-        if self._gains.momentum_kd > 0.0:
-            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
-            M -= self._gains.momentum_kd * L
-        return M
-
     def _has_mpc(self, context) -> bool:
         if self._mpc_connected is None:
             self._mpc_connected = self.mpc_solution_input.HasValue(context)
@@ -993,103 +611,3 @@ class QuadrupedController(LeafSystem):
 
 # ----------------------------------------------------------------------------------
 # Gains for a robot of another size.
-
-
-@dataclass(frozen=True)
-class RobotScale:
-    """What the gains are scaled by: a robot's total mass m [kg], the composite
-    rotational inertia of the whole robot about its CoM in the standing posture,
-    diagonal in the base frame (I_xx, I_yy, I_zz) [kg·m²], the mass of one leg [kg] and
-    the leg reach R (the standing base height, `RobotDescription.standing_base_height`,
-    the built-in model's 0.54 m) [m]."""
-
-    mass: float
-    inertia: tuple
-    leg_mass: float
-    reach: float
-
-
-def robot_scale(plant: MultibodyPlant) -> RobotScale:
-    """The RobotScale of the robot in `plant`, in its default (standing) posture."""
-    parts = robot_in_plant(plant)
-    context = plant.CreateDefaultContext()
-    mass = float(plant.CalcTotalMass(context, [parts.model]))
-    c = plant.CalcCenterOfMassPositionInWorld(context, [parts.model])
-    R_WB = plant.EvalBodyPoseInWorld(context, parts.base).rotation().matrix()
-    inertia = np.zeros((3, 3))
-    for index in plant.GetBodyIndices(parts.model):
-        body = plant.get_body(index)
-        M_BBo_B = body.CalcSpatialInertiaInBodyFrame(context)
-        X_WB = plant.EvalBodyPoseInWorld(context, body)
-        M_W = M_BBo_B.ReExpress(X_WB.rotation()).Shift(c - X_WB.translation())
-        inertia += M_W.CalcRotationalInertia().CopyToFullMatrix3()
-    inertia = R_WB.T @ inertia @ R_WB
-    # A leg: every body outboard of its hip ab/adduction joint.
-    hips = [
-        plant.GetJointByName(leg[0], parts.model).index() for leg in parts.description.leg_joints
-    ]
-    leg_bodies = plant.GetBodiesKinematicallyAffectedBy(hips)
-    leg_mass = sum(plant.get_body(i).default_mass() for i in leg_bodies) / 4.0
-    return RobotScale(
-        mass=mass,
-        inertia=tuple(float(v) for v in np.diag(inertia)),
-        leg_mass=float(leg_mass),
-        reach=float(parts.description.standing_base_height),
-    )
-
-
-def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> ControllerGains:
-    """`gains` (tuned for the robot `ref`) carried over to `robot` by dynamic similarity:
-    time scales with sqrt(R/g), so a frequency ω with f = sqrt(R_ref / R); stiffnesses
-    and dampings carry the mass or inertia they act on:
-
-        com_kp ∝ f², com_kd ∝ f, momentum_kd ∝ f            (per unit mass)
-        attitude_kp_i ∝ I_ii f², attitude_kd_i ∝ I_ii f     (whole-robot inertia)
-        swing_kp ∝ m_leg f², swing_kd ∝ m_leg f, swing_joint_damping ∝ m_leg R² f
-        foothold_kv ∝ 1/f; foothold_max_shift, swing margins ∝ R; regularization ∝ R²
-        min_normal_force ∝ m
-
-    (foothold_kp and friction_margin are dimensionless and stay)."""
-    f = float(np.sqrt(ref.reach / robot.reach))
-    length = robot.reach / ref.reach
-    leg = robot.leg_mass / ref.leg_mass
-    inertia = np.asarray(robot.inertia) / np.asarray(ref.inertia)
-    return ControllerGains(
-        com_kp=tuple(float(v) * f * f for v in gains.com_kp),
-        com_kd=tuple(float(v) * f for v in gains.com_kd),
-        attitude_kp=tuple(float(v * r) * f * f for v, r in zip(gains.attitude_kp, inertia)),
-        attitude_kd=tuple(float(v * r) * f for v, r in zip(gains.attitude_kd, inertia)),
-        momentum_kd=gains.momentum_kd * f,
-        swing_kp=gains.swing_kp * leg * f * f,
-        swing_kd=gains.swing_kd * leg * f,
-        swing_joint_damping=gains.swing_joint_damping * leg * length**2 * f,
-        foothold_kp=gains.foothold_kp,
-        foothold_kv=gains.foothold_kv / f,
-        foothold_max_shift=gains.foothold_max_shift * length,
-        swing_obstacle_margin=gains.swing_obstacle_margin * length,
-        swing_max_detour=gains.swing_max_detour * length,
-        min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
-        friction_margin=gains.friction_margin,
-        force_regularization=gains.force_regularization * length**2,
-        takeoff_crouch=gains.takeoff_crouch * length,
-        takeoff_max_acceleration=gains.takeoff_max_acceleration,
-        landing_reach=gains.landing_reach,
-        single_foot_no_moment=gains.single_foot_no_moment,
-    )
-
-
-def gains_for_plant(plant: MultibodyPlant) -> ControllerGains:
-    """ControllerGains for the robot in `plant`: the defaults (tuned on the built-in
-    model) as they are for the built-in model, `scaled_gains` from it for another."""
-    description = robot_in_plant(plant).description
-    if description.model == BUILTIN:
-        return ControllerGains()
-    return scaled_gains(ControllerGains(), _builtin_scale(), robot_scale(plant))
-
-
-@functools.lru_cache(maxsize=1)
-def _builtin_scale() -> RobotScale:
-    plant = MultibodyPlant(time_step=0.0)
-    add_quadruped(plant)
-    plant.Finalize()
-    return robot_scale(plant)

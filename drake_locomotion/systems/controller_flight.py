@@ -1,0 +1,123 @@
+"""The whole-body controller's take-off and flight (a mixin of `QuadrupedController`):
+the push-off to the plan's flight (`control.takeoff`), the crouch before it, when to
+leave the ground, and the touchdown posture of the landing feet."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_locomotion.control.takeoff import (
+    common_landing_gap,
+    energy_takeoff_velocity,
+    landing_posture,
+    lowest_reach_gap,
+    pushoff_acceleration,
+    reach_rise,
+    rise_before,
+)
+from drake_locomotion.point_mass import GRAVITY
+
+# How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
+# push-off keep the point-mass leg [m].
+LEG_BOUND_MARGIN = 0.005
+
+
+class FlightPhases:
+    """Take-off and flight methods of `QuadrupedController` (its state, its gains)."""
+
+    def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
+        """The touchdown posture of the feet in a flight (`control.takeoff`): each
+        foot's swing target held within `landing_reach` of the leg's length from its
+        hip, and at least the common landing gap above its own ground (the feet of a
+        landing touch down together, on a step's two levels too). Updates `targets`
+        (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
+        if not flying:
+            return
+        reach = self._gains.landing_reach * self._leg_length
+        r = self._foot_radius
+        hips, grounds, gaps = {}, {}, []
+        for leg in flying:
+            hip = self._plant.EvalBodyPoseInWorld(self._context, self._hip_bodies[leg])
+            hips[leg] = hip.translation()
+            p_d = targets[leg][0]
+            grounds[leg] = float(self._terrain_height(p_d[0], p_d[1]))
+            gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
+        gap = common_landing_gap(gaps)
+        for leg in flying:
+            p_d, v_d = targets[leg]
+            p_d = p_d.copy()
+            held = False
+            if p_d[2] < grounds[leg] + r + gap:
+                p_d[2] = grounds[leg] + r + gap
+                held = True
+            p_d, clamped = landing_posture(hips[leg], p_d, reach)
+            targets[leg] = (p_d, c_dot if held or clamped else v_d)
+
+    def _foothold_point(self, legs) -> np.ndarray:
+        """The point-mass foothold of the stance feet: their contact points' midpoint
+        (the MPC's measured foothold) [m]."""
+        p = self._p_feet[legs].mean(axis=0)
+        return p - (0.0, 0.0, self._foot_radius)
+
+    def _crouch(self, c_d: np.ndarray, legs) -> float:
+        """`takeoff_crouch`, less where it would take the point-mass leg ||c_d - p||
+        below the plan's leg_length_min (Eq. 9, with LEG_BOUND_MARGIN), which the MPC
+        would then find violated at its first sample [m]."""
+        room = float(np.linalg.norm(c_d - self._foothold_point(legs)))
+        room -= self._robot.leg_length_min + LEG_BOUND_MARGIN
+        return min(self._gains.takeoff_crouch, max(0.0, room))
+
+    def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
+        """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
+        the acceleration that reaches the energy-equivalent take-off velocity within the
+        rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
+        the law's take-off velocity."""
+        reach = self._gains.takeoff_reach * self._leg_length
+        ctx = self._plant_context_for_hips
+        rise = min(
+            reach_rise(
+                self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation(),
+                self._p_feet[leg],
+                reach,
+            )
+            for leg in legs
+        )
+        # Nor past the plan's leg_length_max (Eq. 9) from the foothold, which the MPC
+        # would find violated at its last stance sample.
+        rise = min(
+            rise,
+            reach_rise(
+                c_pm,
+                self._foothold_point(legs),
+                self._robot.leg_length_max - LEG_BOUND_MARGIN,
+            ),
+        )
+        g = -float(GRAVITY[2])
+        v_to = float(self._takeoff_velocity[2])
+        time_left = self._takeoff_time - t
+        height = min(rise, rise_before(float(c_dot[2]), v_to, time_left))
+        v_req = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + height, g)
+        self._pushoff_velocity = v_req
+        a = pushoff_acceleration(float(c_dot[2]), v_req, rise, time_left)
+        return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
+
+    def _take_off_now(self, t, planned, p_feet, c_dot) -> bool:
+        """Whether the stance before a flight takes off at tick t: `takeoff_lead`
+        before the plan's take-off, or once the CoM has the plan's vertical take-off
+        velocity, or once a stance leg's hip-foot distance reaches `takeoff_reach` of
+        the leg's length (a foot about to leave the ground alone)."""
+        g = self._gains
+        if t + g.takeoff_lead >= self._takeoff_time:
+            return True
+        v_to = self._takeoff_velocity[2]
+        if self._pushoff_velocity is not None:
+            v_to = self._pushoff_velocity
+        if c_dot[2] >= v_to - 1e-3:
+            return True
+        ctx = self._plant_context_for_hips
+        for leg in range(4):
+            if planned[leg]:
+                hip = self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
+                if np.linalg.norm(p_feet[leg] - hip) >= g.takeoff_reach * self._leg_length:
+                    return True
+        return False

@@ -1,0 +1,204 @@
+"""The whole-body controller's gains (`ControllerGains`) and their scaling from the
+built-in model to a real robot by dynamic similarity (`scaled_gains`, `gains_for_plant`)."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_locomotion.quadruped import add_quadruped, robot_in_plant
+from drake_locomotion.robots.catalog import BUILTIN
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Gains of `QuadrupedController`, sized for the 40 kg robot at 1 kHz."""
+
+    # CoM position feedback toward the MPC's predicted c(t), per axis x, y, z, added to
+    # the commanded specific force [1/s²].
+    com_kp: tuple = (40.0, 40.0, 150.0)
+    # CoM velocity feedback toward the predicted ċ(t), per axis [1/s].
+    com_kd: tuple = (12.0, 12.0, 25.0)
+    # Torso attitude stiffness about the heading frame's x (roll), y (pitch), z (yaw)
+    # [N·m/rad].
+    attitude_kp: tuple = (200.0, 300.0, 200.0)
+    # Torso attitude damping, same axes [N·m·s/rad]; roll and pitch are damped through
+    # the whole robot's angular momentum instead (momentum_kd).
+    attitude_kd: tuple = (0.0, 0.0, 20.0)
+    # Damping of the whole robot's angular momentum about its CoM, added to the attitude
+    # moment: M -= K_L L_Ccm (the swing legs' momentum is carried into the next stance,
+    # where its part along the new support line can no longer be balanced) [1/s].
+    momentum_kd: float = 60.0
+    # Cartesian stiffness of a swing foot toward its arc [N/m].
+    swing_kp: float = 2000.0
+    # Cartesian damping of a swing foot [N·s/m].
+    swing_kd: float = 60.0
+    # Joint damping of a swing leg [N·m·s/rad].
+    swing_joint_damping: float = 0.5
+    # Foothold feedback: a swing foot lands shifted by K_c (c - c_d) + K_v (ċ - ċ_d) in
+    # x-y (the capture point error for K_v = sqrt(h/g)), against the drift between MPC
+    # solves (or, with a plan played back, against all drift) [-] and [s].
+    foothold_kp: float = 1.5
+    foothold_kv: float = 0.25
+    # Largest foothold shift of that feedback [m].
+    foothold_max_shift: float = 0.15
+    # Clearance a swing foot's sphere keeps from a vertical cylinder obstacle's surface
+    # (r_obs, without the security radius): its landing point is pushed out of the
+    # cylinder grown by this plus the foot radius, and its horizontal path bent around
+    # it (`swing.obstacle_detour`) [m].
+    swing_obstacle_margin: float = 0.03
+    # Largest sideways detour of a swing foot around an obstacle [m].
+    swing_max_detour: float = 0.3
+    # Smallest normal force of a stance foot [N].
+    min_normal_force: float = 5.0
+    # Fraction of μ the tangential force of a stance foot may use [-].
+    friction_margin: float = 0.9
+    # Regularization λ of the least-norm force difference that carries the attitude
+    # moment [m²]; it also bounds the moment asked along a two-foot support line.
+    force_regularization: float = 1e-3
+    # How the stance feet share the net force and the attitude moment: "qp", the
+    # whole-body stance QP (`control.whole_body_qp`: friction pyramids, normal force
+    # bounds, torque limits), or "split", the closed-form split of
+    # `control.force_distribution` (no torque limits).
+    stance_solver: str = "qp"
+    # Weight of the attitude moment rows in the stance QP against the force rows
+    # [1/m²]: moments in N·m weigh like forces of (moment / 1 m) x sqrt of this.
+    qp_moment_weight: float = 10.0
+    # Whether the stance QP gets the net force projected by Eq. (13) on two feet (the
+    # torso's turn about the support line then left alone), or the force as wanted,
+    # the QP trading it against the attitude moment about the line.
+    qp_support_line_projection: bool = True
+    # Largest normal force of a stance foot in the stance QP [N].
+    max_normal_force: float = 1500.0
+    # Early take-off: in this last part of a stance a flight follows, a stance foot
+    # that leaves the ground takes the whole stance off with it [s].
+    takeoff_window: float = 0.12
+    # The stance before a flight tracks the plan this far ahead, and takes off this
+    # much before the plan's take-off [s] (0: the push-off law of
+    # takeoff_max_acceleration times it instead).
+    takeoff_lead: float = 0.0
+    # ... or once a stance leg's hip-foot distance reaches this fraction of the leg's
+    # length (thigh + shank) [-].
+    takeoff_reach: float = 0.93
+    # Largest torso pitch toward the terrain's rise under the hips [rad].
+    max_terrain_pitch: float = 0.17
+    # A swing foot past its planned touchdown reaches this far below its foothold [m].
+    touchdown_reach: float = 0.03
+    # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
+    # still have reach left at the plan's take-off (`control.takeoff`) [m].
+    takeoff_crouch: float = 0.02
+    # Push-off law in the take-off window (`control.takeoff`): the stance pushes at
+    # least with the acceleration that reaches, at the height its legs still reach
+    # (`takeoff_reach`), the vertical velocity whose ballistic apex is the plan's, and
+    # takes off once it has it; at most this acceleration [m/s²] (0: off).
+    takeoff_max_acceleration: float = 30.0
+    # A foot in a flight (planned, or after an early take-off) is held within this
+    # fraction of the leg's length from its hip, and the feet of a landing at a common
+    # gap above their own ground: the touchdown posture (0: off) [-].
+    landing_reach: float = 0.95
+    # A foot that stands alone pushes only along the line to the CoM (no moment about
+    # it: a foot landing before the others would spin the torso) (1/0).
+    single_foot_no_moment: bool = True
+
+
+@dataclass(frozen=True)
+class RobotScale:
+    """What the gains are scaled by: a robot's total mass m [kg], the composite
+    rotational inertia of the whole robot about its CoM in the standing posture,
+    diagonal in the base frame (I_xx, I_yy, I_zz) [kg·m²], the mass of one leg [kg] and
+    the leg reach R (the standing base height, `RobotDescription.standing_base_height`,
+    the built-in model's 0.54 m) [m]."""
+
+    mass: float
+    inertia: tuple
+    leg_mass: float
+    reach: float
+
+
+def robot_scale(plant: MultibodyPlant) -> RobotScale:
+    """The RobotScale of the robot in `plant`, in its default (standing) posture."""
+    parts = robot_in_plant(plant)
+    context = plant.CreateDefaultContext()
+    mass = float(plant.CalcTotalMass(context, [parts.model]))
+    c = plant.CalcCenterOfMassPositionInWorld(context, [parts.model])
+    R_WB = plant.EvalBodyPoseInWorld(context, parts.base).rotation().matrix()
+    inertia = np.zeros((3, 3))
+    for index in plant.GetBodyIndices(parts.model):
+        body = plant.get_body(index)
+        M_BBo_B = body.CalcSpatialInertiaInBodyFrame(context)
+        X_WB = plant.EvalBodyPoseInWorld(context, body)
+        M_W = M_BBo_B.ReExpress(X_WB.rotation()).Shift(c - X_WB.translation())
+        inertia += M_W.CalcRotationalInertia().CopyToFullMatrix3()
+    inertia = R_WB.T @ inertia @ R_WB
+    # A leg: every body outboard of its hip ab/adduction joint.
+    hips = [
+        plant.GetJointByName(leg[0], parts.model).index() for leg in parts.description.leg_joints
+    ]
+    leg_bodies = plant.GetBodiesKinematicallyAffectedBy(hips)
+    leg_mass = sum(plant.get_body(i).default_mass() for i in leg_bodies) / 4.0
+    return RobotScale(
+        mass=mass,
+        inertia=tuple(float(v) for v in np.diag(inertia)),
+        leg_mass=float(leg_mass),
+        reach=float(parts.description.standing_base_height),
+    )
+
+
+def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> ControllerGains:
+    """`gains` (tuned for the robot `ref`) carried over to `robot` by dynamic similarity:
+    time scales with sqrt(R/g), so a frequency ω with f = sqrt(R_ref / R); stiffnesses
+    and dampings carry the mass or inertia they act on:
+
+        com_kp ∝ f², com_kd ∝ f, momentum_kd ∝ f            (per unit mass)
+        attitude_kp_i ∝ I_ii f², attitude_kd_i ∝ I_ii f     (whole-robot inertia)
+        swing_kp ∝ m_leg f², swing_kd ∝ m_leg f, swing_joint_damping ∝ m_leg R² f
+        foothold_kv ∝ 1/f; foothold_max_shift, swing margins ∝ R; regularization ∝ R²
+        min_normal_force ∝ m
+
+    (foothold_kp and friction_margin are dimensionless and stay)."""
+    f = float(np.sqrt(ref.reach / robot.reach))
+    length = robot.reach / ref.reach
+    leg = robot.leg_mass / ref.leg_mass
+    inertia = np.asarray(robot.inertia) / np.asarray(ref.inertia)
+    return ControllerGains(
+        com_kp=tuple(float(v) * f * f for v in gains.com_kp),
+        com_kd=tuple(float(v) * f for v in gains.com_kd),
+        attitude_kp=tuple(float(v * r) * f * f for v, r in zip(gains.attitude_kp, inertia)),
+        attitude_kd=tuple(float(v * r) * f for v, r in zip(gains.attitude_kd, inertia)),
+        momentum_kd=gains.momentum_kd * f,
+        swing_kp=gains.swing_kp * leg * f * f,
+        swing_kd=gains.swing_kd * leg * f,
+        swing_joint_damping=gains.swing_joint_damping * leg * length**2 * f,
+        foothold_kp=gains.foothold_kp,
+        foothold_kv=gains.foothold_kv / f,
+        foothold_max_shift=gains.foothold_max_shift * length,
+        swing_obstacle_margin=gains.swing_obstacle_margin * length,
+        swing_max_detour=gains.swing_max_detour * length,
+        min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
+        friction_margin=gains.friction_margin,
+        force_regularization=gains.force_regularization * length**2,
+        takeoff_crouch=gains.takeoff_crouch * length,
+        takeoff_max_acceleration=gains.takeoff_max_acceleration,
+        landing_reach=gains.landing_reach,
+        single_foot_no_moment=gains.single_foot_no_moment,
+    )
+
+
+def gains_for_plant(plant: MultibodyPlant) -> ControllerGains:
+    """ControllerGains for the robot in `plant`: the defaults (tuned on the built-in
+    model) as they are for the built-in model, `scaled_gains` from it for another."""
+    description = robot_in_plant(plant).description
+    if description.model == BUILTIN:
+        return ControllerGains()
+    return scaled_gains(ControllerGains(), _builtin_scale(), robot_scale(plant))
+
+
+@functools.lru_cache(maxsize=1)
+def _builtin_scale() -> RobotScale:
+    plant = MultibodyPlant(time_step=0.0)
+    add_quadruped(plant)
+    plant.Finalize()
+    return robot_scale(plant)

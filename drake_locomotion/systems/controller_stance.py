@@ -1,0 +1,202 @@
+"""The whole-body controller's stance (a mixin of `QuadrupedController`): the stance QP
+(`control.whole_body_qp`) with the force split as its fallback, the torso's attitude
+moment, and the contact events that move the MPC's clock and footholds
+(`control.contact_events`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
+from drake_locomotion.point_mass import rotation_z
+
+
+def _skew(r: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+class StancePhases:
+    """Stance methods of `QuadrupedController` (its state, its gains)."""
+
+    def _solve_stance_qp(self, f, M, legs, p_contact, normals, c, tau, split):
+        """The stance feet's forces from the whole-body stance QP (`StanceQp`): the net
+        force `f` (Eq. 13-projected on two feet) and the attitude moment `M` about the
+        true CoM `c`, each leg's torque u = τ_leg - J_Cᵀ f_i within its effort limits
+        (J_C the contact point's translational Jacobian on the leg's joints, τ the
+        gravity compensation). The closed-form split (`split()`, returning the net force
+        and the feet's forces) is the fallback."""
+        jac, bias, effort = [], [], []
+        for idx, leg in enumerate(legs):
+            rows = slice(3 * leg, 3 * leg + 3)
+            cols = self._leg_v[leg]
+            n = normals[idx]
+            # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
+            J_C = self._J[rows, cols] + self._foot_radius * (_skew(n) @ self._J_w[rows][:, cols])
+            jac.append(J_C)
+            bias.append(tau[cols])
+            effort.append(self._effort_v[cols])
+        # The moment the QP is asked: about the true CoM, the one the torso turns about.
+        out = self._stance_qp.solve(
+            f,
+            M,
+            p_contact,
+            normals,
+            c,
+            self._mu,
+            jacobians=jac,
+            bias=bias,
+            effort=effort,
+        )
+        if out.status != "solved":
+            self.qp_failures += 1
+            return split()[1]
+        return out.forces
+
+    def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
+        """The `measured_foothold` output: the step the feet stand on, and whether
+        the robot took off early (see the port's description)."""
+        sos = np.asarray(solution.horizon.step_of_sample)
+        if planned.any() and not legs and np.any(early[planned] == 2.0):
+            measured[5] = 1.0
+            return
+        if not legs or not all(self.last_contact[leg] for leg in legs):
+            return
+        if planned.any():
+            pattern, j = planned, int(sos[k])
+        else:  # an early touchdown: the feet of the next stance
+            nxt = info.next_stance[k][info.next_stance[k] >= 0]
+            if not nxt.size:
+                return
+            kn = int(nxt.min())
+            pattern, j = info.stance[kn], int(sos[kn])
+        if sorted(legs) != [i for i in range(4) if pattern[i]]:
+            return
+        # The midpoint of the contact points on the terrain (the MPC's Eq. 11 point).
+        mid = p_feet[legs].mean(axis=0)[:2]
+        measured[:5] = (
+            1.0,
+            int(solution.first_step) + j,
+            mid[0],
+            mid[1],
+            float(self._terrain_height(mid[0], mid[1])),
+        )
+
+    def _contact_stance(
+        self,
+        info,
+        k,
+        t,
+        planned,
+        was_stance,
+        early,
+        p_feet,
+        v_feet,
+        liftoff_time,
+        c_dot,
+        landing_state,
+    ) -> np.ndarray:
+        """The feet standing at tick t: the plan's schedule corrected by the feet's
+        contact (`contact_events.effective_stance`); updates the `early` flags."""
+        if self._flat:
+            normals = self._up
+            ground = np.full(4, float(self._terrain_height(0.0, 0.0)))
+        else:
+            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
+            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
+        gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
+        speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
+        contact = foot_in_contact(gap, speed)
+        phase = np.zeros(4)
+        took_off = np.zeros(4, dtype=bool)
+        next_k = self._swing_next
+        pre_flight_end = False
+        self._takeoff_time = None
+        self._flight_next = False
+        for leg in range(4):
+            if planned[leg]:
+                took_off[leg] = early[leg] == 2.0
+                k1 = k
+                while k1 + 1 < info.n and info.stance[k1 + 1, leg]:
+                    k1 += 1
+                if k1 + 1 < info.n and not info.stance[k1 + 1].any():
+                    t_end = info.t0 + (k1 + 1) * info.dt
+                    self._flight_next = True
+                    if t_end - t < self._gains.takeoff_window:
+                        pre_flight_end = True
+                        self._takeoff_time = t_end
+                        self._takeoff_velocity = info.com_velocity[k1 + 1]
+                        self._takeoff_height = float(info.com_position[k1 + 1][2])
+                # A foot that took off early flies to its stance after this one.
+                next_k[leg] = info.next_stance[k1 + 1, leg] if k1 + 1 < info.n else -1
+            else:
+                kn = info.next_stance[k, leg]
+                next_k[leg] = kn
+                t1 = info.t0 + kn * info.dt if kn >= 0 else info.t_end
+                phase[leg] = (t - liftoff_time[leg]) / max(t1 - liftoff_time[leg], 1e-3)
+        if not planned.any():
+            landing_state[:] = 1.0  # a planned flight: every foot lands from it
+        landing = landing_state != 0.0
+        stance, touched = effective_stance(
+            planned,
+            was_stance != 0.0,
+            contact,
+            early == 1.0,
+            phase,
+            took_off,
+            pre_flight_end,
+            landing,
+        )
+        landing_state[stance] = 0.0
+        if self._takeoff_time is not None and self._take_off_now(t, planned, p_feet, c_dot):
+            stance &= ~planned
+        self._reaching[:] = False
+        for leg in range(4):
+            if planned[leg] and not stance[leg]:
+                if took_off[leg] or was_stance[leg] != 0.0:
+                    early[leg] = 2.0  # took off early: flies until its next stance
+                else:
+                    next_k[leg] = k  # late touchdown: reach for this stance's foothold
+                    self._reaching[leg] = True
+            elif planned[leg]:
+                early[leg] = 0.0
+            else:
+                early[leg] = 1.0 if touched[leg] else 0.0
+        self.last_contact = contact
+        return stance
+
+    def _terrain_pitch(self, c: np.ndarray, heading: float) -> float:
+        """The torso pitch that keeps the hips equally high above the terrain under
+        them, along the heading: -atan((h_front - h_hind) / 2 L), clipped to
+        ±`max_terrain_pitch` [rad] (0 on flat ground)."""
+        if self._flat:
+            return 0.0
+        L = self._robot.hip_half_length
+        u = np.array([np.cos(heading), np.sin(heading)])
+        front = c[:2] + L * u
+        hind = c[:2] - L * u
+        rise = float(self._terrain_height(*front)) - float(self._terrain_height(*hind))
+        limit = self._gains.max_terrain_pitch
+        return float(np.clip(-np.arctan2(rise, 2.0 * L), -limit, limit))
+
+    def _attitude_moment(
+        self,
+        R_WB: np.ndarray,
+        heading: float,
+        w_WB: np.ndarray,
+        c: np.ndarray,
+        pitch: float = 0.0,
+    ) -> np.ndarray:
+        """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
+        toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
+        angular momentum L about its CoM `c` (in the controller's plant context)."""
+        R_d = rotation_z(heading)
+        if pitch != 0.0:
+            cp, sp = np.cos(pitch), np.sin(pitch)
+            R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+        E = R_d @ R_WB.T
+        e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
+        if self._gains.momentum_kd > 0.0:
+            L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
+            M -= self._gains.momentum_kd * L
+        return M
