@@ -249,6 +249,16 @@ def _flatten(bindings):
             yield b
 
 
+def _integrated_positions(c0, v0, acc: np.ndarray, dt: float) -> np.ndarray:
+    """The CoM at the knots 0..N from (c0, ċ0) under the piecewise-constant
+    accelerations `acc` (N, 3), as `formulation.initial_guess` integrates them [m]."""
+    zero = np.zeros((1, 3))
+    v = np.asarray(v0, dtype=float) + dt * np.concatenate([zero, np.cumsum(acc, axis=0)])
+    return np.asarray(c0, dtype=float) + np.concatenate(
+        [zero, np.cumsum(dt * v[:-1] + 0.5 * dt * dt * acc, axis=0)]
+    )
+
+
 def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
     """The plan's (piecewise-constant) CoM acceleration at each time of `t`, zero
     after its end (as `Plan.sample`), vectorized [m/s²]."""
@@ -299,17 +309,22 @@ class Mpc:
         self.prebuild()
 
     def reset(self, long_term: Plan) -> None:
-        """Tracks a new long-term plan (after a re-plan); cached programs are dropped
-        since the headings may have changed, and the new plan's are built."""
+        """Tracks a new long-term plan (after a re-plan): the new plan's structures are
+        prebuilt, each taken over from the old plan's when it has the same key (the
+        key holds the heading, and a program's other numbers are written each period),
+        so a re-plan on the same gait and heading builds nothing; the rest are
+        dropped."""
+        old = dict(self._cache)
         self._set_plan(long_term)
-        self.prebuild()
+        self.prebuild(reuse=old)
 
-    def prebuild(self) -> int:
+    def prebuild(self, reuse: dict | None = None) -> int:
         """Builds the program (and its QP structure) of every horizon structure the
         plan can visit: each sample of each step, from the first step to a horizon past
         the plan's last one, from the plan's own state there; when the plan's steps
         differ in layout (a gait transition), also with the pairs swapped, as after a
-        step the robot repeats (`progress_step`). Returns how many."""
+        step the robot repeats (`progress_step`). A structure found in `reuse` (key to
+        built program) is taken from there. Returns how many."""
         S = len(self.plan.footholds)
         state0 = self.initial_state()
         layouts = {self._step_layout(j)[:4] for j in range(S)}
@@ -345,7 +360,9 @@ class Mpc:
                     state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
                 )
                 key = self._key(steps, fixed, spec)
-                if key not in self._cache:
+                if key not in self._cache and reuse and key in reuse:
+                    self._cache[key] = reuse[key]
+                elif key not in self._cache:
                     form = build_program(spec)
                     if self.solver.name == "sqp":
                         # One iteration sets up the QP solver objects of this structure.
@@ -426,11 +443,15 @@ class Mpc:
         )
 
     def _key(self, steps, fixed, spec):
+        """What a program's structure and its build-time numbers depend on: the steps'
+        layout, the optional parts, the terrain regions and the headings (written at
+        build only: `_QpWriter` and `update_program` keep them)."""
         return (
             tuple(steps),
             fixed is not None,
             spec.previous_foothold is not None,
             self._regions(spec),
+            tuple(float(h) for h in spec.headings),
         )
 
     def _set_plan(self, long_term: Plan) -> None:
@@ -744,6 +765,8 @@ class Mpc:
         stance_acc = acc[schedule.stance]
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
         acc[schedule.stance] = stance_acc
+        push = self._predicted_push(state, N)
+        com_guess = _integrated_positions(c0, v0, acc + push, self.dt) if last is not None else None
         footholds = np.zeros((len(steps), 3))
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
@@ -759,6 +782,20 @@ class Mpc:
                 )
             ):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
+            elif com_guess is not None:
+                # A step the last solution did not cover: the long-term foothold's
+                # offset from its CoM at mid-stance, about the guessed CoM at this
+                # step's mid-stance (a robot a push delayed steps where it is, not
+                # where the plan is by then: the plan's foothold shifted by the CoM's
+                # offset now put the new step 0.8 m ahead on big_push, and the
+                # real-time iteration needed 4 iterations to pull it back).
+                k = min(k0 + n_st / 2.0, N)
+                lo = int(np.floor(k))
+                hi = min(lo + 1, N)
+                c_mid = com_guess[lo] + (k - lo) * (com_guess[hi] - com_guess[lo])
+                p = self._reference_foothold(tau + mid)
+                p[:2] += c_mid[:2] - self.plan.sample(tau + mid)[0][:2]
+                footholds[i] = p
             else:
                 p = self._reference_foothold(tau + mid)
                 p[:2] += offset[:2]
@@ -796,7 +833,7 @@ class Mpc:
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,
             first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
-            external_acceleration=self._predicted_push(state, N),
+            external_acceleration=push,
             name="mpc",
         )
 
