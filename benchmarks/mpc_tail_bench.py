@@ -132,12 +132,16 @@ class _Recorder:
                 if rec.current is not None:
                     iters = int(self.solver.result.info.iter) if kind == "piqp" else -1
                     rows = []
-                    if self.elastic and kind == "piqp" and out[0] is not None:
-                        rows = rec.slack_families(self.s, self.solver.result.x[len(out[0]) :])
+                    if self.elastic and out[0] is not None:
+                        rows = rec.slack_families(self)
+                    full = self.elastic and self.slacks.shape[1] == 2 * len(self.s.ineq_rows)
                     rec.current["qps"].append(
                         {
                             "slack_rows": rows,
-                            "elastic": bool(self.elastic),
+                            # A QP with slacks on every inequality row (the fallback),
+                            # or one whose slacks on the soft rows relaxed some.
+                            "elastic": bool(full),
+                            "relaxed": bool(rows),
                             "cpu_ms": 1e3 * (time.process_time() - t0),
                             "iterations": iters,
                             "status": out[4],
@@ -166,9 +170,10 @@ class _Recorder:
             else:
                 setattr(owner, name, original)
 
-    def slack_families(self, structure, slacks, tol: float = 1e-6) -> list[str]:
-        """The families of the inequality rows an elastic QP's slacks (s⁺ then s⁻)
-        relaxed by more than `tol`, with the largest slack of each."""
+    def slack_families(self, backend, tol: float = 1e-6) -> list[str]:
+        """The families of the inequality rows the last QP's slacks relaxed by more
+        than `tol`, with the largest slack of each."""
+        structure = backend.s
         form = next(
             (f for f in self.mpc._cache.values() if f.sqp_solver().structure is structure), None
         )
@@ -184,12 +189,11 @@ class _Recorder:
             row_family[sl] = [family_of.get(id(b.evaluator()), "?")] * (sl.stop - sl.start)
         for i, b in enumerate(S.quad.bindings):
             row_family[S.m_lin + i] = family_of.get(id(b.evaluator()), "?")
-        k = len(S.ineq_rows)
-        relaxed = np.maximum(slacks[:k], slacks[k : 2 * k])
         worst: dict = {}
-        for i in np.flatnonzero(relaxed > tol):
-            f = row_family[S.ineq_rows[i]] or "other"
-            worst[f] = max(worst.get(f, 0.0), float(relaxed[i]))
+        rows = backend.slacks.indices  # each slack column's J_I row
+        for column in np.flatnonzero(backend.slack > tol):
+            f = row_family[S.ineq_rows[rows[column]]] or "other"
+            worst[f] = max(worst.get(f, 0.0), float(backend.slack[column]))
         return [f"{f} {v:.1e}" for f, v in sorted(worst.items())]
 
     def planner(self, *args, **kwargs):
@@ -206,6 +210,9 @@ def _causes(record: dict) -> list[str]:
     elastic = [q for q in record["qps"] if q["elastic"]]
     if elastic:
         causes.append(f"elastic QP x{len(elastic)}")
+    relaxed = [q for q in record["qps"] if q["relaxed"] and not q["elastic"]]
+    if relaxed:
+        causes.append(f"soft rows relaxed x{len(relaxed)}")
     iterations = sum(s["iterations"] for s in record["sqp"])
     if iterations > 1:
         causes.append(f"{iterations} SQP iterations")
@@ -228,12 +235,13 @@ def bench(scenario_file: str, threshold_ms: float, show: bool) -> dict:
         cpu_run = time.process_time() - c0
     cpu = np.array([r["cpu_ms"] for r in rec.solves])
     slow = [r for r in rec.solves if r["cpu_ms"] > threshold_ms]
-    counts = Counter(c.split(" x")[0] if "elastic" in c else c for r in slow for c in _causes(r))
+    counts = Counter(c.split(" x")[0] for r in slow for c in _causes(r))
     if show:
         print(f"{scenario_file}: {len(slow)} of {len(rec.solves)} solves above {threshold_ms} ms")
         for r in slow:
             qps = ", ".join(
-                f"{'E' if q['elastic'] else 'R'}{q['iterations']}it/{q['cpu_ms']:.1f}ms"
+                f"{'E' if q['elastic'] else 'S' if q['relaxed'] else 'R'}"
+                f"{q['iterations']}it/{q['cpu_ms']:.1f}ms"
                 + (f" slack on {'; '.join(q['slack_rows'])}" if q["slack_rows"] else "")
                 for q in r["qps"]
             )
@@ -242,7 +250,7 @@ def bench(scenario_file: str, threshold_ms: float, show: bool) -> dict:
                 f"  qp total {sum(q['cpu_ms'] for q in r['qps']):.1f} ms"
                 f"  ({'; '.join(_causes(r)) or 'one regular QP'}) {r['status'][:40]}"
             )
-    elastic_solves = [r for r in rec.solves if any(q["elastic"] for q in r["qps"])]
+    elastic_solves = [r for r in rec.solves if any(q["elastic"] or q["relaxed"] for q in r["qps"])]
     mpc_cpu = float(cpu.sum()) / 1e3
     sim_time = float(result.times[-1])
     return {
@@ -286,7 +294,8 @@ def main(argv=None) -> int:
             f" {r['success']}; CPU median {r['cpu_median_ms']:.1f} ms, p99"
             f" {r['cpu_p99_ms']:.1f}, max {r['cpu_max_ms']:.1f}; above threshold"
             f" {r['above_threshold']} {r['causes_above_threshold']}; solves with an elastic"
-            f" QP {r['solves_with_elastic_qp']} (median {r['elastic_solves_median_ms']:.1f} ms)"
+            f" or relaxed QP {r['solves_with_elastic_qp']}"
+            f" (median {r['elastic_solves_median_ms']:.1f} ms)"
         )
         print(
             f"  run CPU {r['cpu_run_s']:.2f} s = MPC solves {r['cpu_mpc_solves_s']:.2f}"

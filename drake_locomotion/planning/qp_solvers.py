@@ -12,27 +12,44 @@ import scipy.sparse as sp
 from drake_locomotion.planning.qp_structure import QpStructure
 
 
-def _elastic(P, c, JE, JI, xl, xu, k: int, weight: float):
-    """The elastic QP: slacks s⁺, s⁻ >= 0 on the k inequality rows, h_l <= J_I d + s⁺ -
-    s⁻ <= h_u, priced at `weight` each (ℓ1); the equality rows stay hard."""
-    P = sp.block_diag([P, sp.csc_matrix((2 * k, 2 * k))], format="csc")
-    c = np.concatenate([c, np.full(2 * k, weight)])
-    JE = sp.hstack([JE, sp.csc_matrix((JE.shape[0], 2 * k))], format="csc")
-    eye = sp.identity(k, format="csc")
-    JI = sp.hstack([JI, eye, -eye], format="csc")
-    xl = np.concatenate([xl, np.zeros(2 * k)])
-    xu = np.concatenate([xu, np.full(2 * k, np.inf)])
+def slack_columns(num_rows: int, rows=None, lower=None, upper=None) -> sp.csc_matrix:
+    """The slacks' columns in the inequality rows h_l <= J_I d + E s <= h_u, s >= 0:
+    all `num_rows` rows with s⁺ and s⁻ each (E = [I, -I]) when `rows` is None, else one
+    slack per finite side of each row in `rows` (+1 for a finite lower side, -1 for a
+    finite upper one; `lower`, `upper`: which sides are finite, per row of `rows`)."""
+    if rows is None:
+        eye = sp.identity(num_rows, format="csc")
+        return sp.hstack([eye, -eye], format="csc")
+    rows = np.asarray(rows, dtype=np.int64)
+    r = np.concatenate([rows[np.asarray(lower, bool)], rows[np.asarray(upper, bool)]])
+    sign = np.concatenate([np.ones(int(np.sum(lower))), -np.ones(int(np.sum(upper)))])
+    return sp.csc_matrix((sign, (r, np.arange(len(r)))), shape=(num_rows, len(r)))
+
+
+def _elastic(P, c, JE, JI, xl, xu, E: sp.csc_matrix, weight: float):
+    """The QP with slacks s >= 0 in the inequality rows, h_l <= J_I d + E s <= h_u,
+    priced at `weight` each (ℓ1); the equality rows stay hard. With the price above the
+    rows' multipliers, a QP whose rows are feasible has the same solution with s = 0
+    (an exact penalty)."""
+    k = E.shape[1]
+    P = sp.block_diag([P, sp.csc_matrix((k, k))], format="csc")
+    c = np.concatenate([c, np.full(k, weight)])
+    JE = sp.hstack([JE, sp.csc_matrix((JE.shape[0], k))], format="csc")
+    JI = sp.hstack([JI, E], format="csc")
+    xl = np.concatenate([xl, np.zeros(k)])
+    xu = np.concatenate([xu, np.full(k, np.inf)])
     return P, c, JE, JI, xl, xu
 
 
 class _PiqpBackend:
-    """One PIQP SparseSolver per structure, set up once and then updated."""
+    """One PIQP SparseSolver per structure (and slack layout), set up once and then
+    updated. `slacks`: the slack columns E of `slack_columns`, or None (a hard QP);
+    `slack` holds the last solution's slack values."""
 
-    def __init__(self, structure: QpStructure, tol: float, elastic: bool):
+    def __init__(self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None):
         import piqp
 
         self.s = structure
-        self.elastic = elastic
         self.solver = piqp.SparseSolver()
         st = self.solver.settings
         st.eps_abs = tol
@@ -42,16 +59,22 @@ class _PiqpBackend:
         # Initial proximal weight of the equality rows (PIQP's default 1e-4). Measured
         # on the MPC's QPs near the end of obstacle_dead_ahead: 60 interior-point
         # iterations with 1e-4, 13-20 with 1e-3 (p95 10.3 -> 3.9 ms per QP); the same
-        # 12-13 on the other MPC and long-term QPs; objectives within 1e-8.
-        st.delta_init = 1e-3
+        # 12-13 on the other MPC and long-term QPs; objectives within 1e-8. 1e-3 still
+        # took 51-169 iterations (9-29 ms) on four QPs near the end of
+        # obstacle_dead_ahead, 10-11 with 3e-2; on 344 QPs sampled from the 7 reactive
+        # runs the same median (10-11 iterations), p95 14 (15 with 1e-3), max 21 (28),
+        # objectives within 5e-9 relative (benchmarks/mpc_tail_bench.py finds them).
+        st.delta_init = 3e-2
         st.verbose = False
         self.ready = False
-        self.k = len(structure.ineq_rows) if elastic else 0
+        self.slacks = slacks
+        self.elastic = slacks is not None
+        self.slack = np.zeros(0)
 
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         n = P.shape[0]
         if self.elastic:
-            P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.k, weight)
+            P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.slacks, weight)
         if not self.ready:
             self.solver.setup(P, c, JE, bE, JI, hl, hu, xl, xu)
             self.ready = True
@@ -63,6 +86,7 @@ class _PiqpBackend:
         if status != piqp.PIQP_SOLVED:
             return None, None, None, None, str(status).split(".")[-1]
         r = self.solver.result
+        self.slack = r.x[n:].copy()
         return (
             r.x[:n].copy(),
             r.y.copy(),
@@ -74,21 +98,23 @@ class _PiqpBackend:
 
 class _ClarabelBackend:
     """Clarabel (the `clarabel` package) on the same arrays: equality rows in the zero
-    cone, finite inequality sides and variable bounds in the nonnegative cone."""
+    cone, finite inequality sides and variable bounds in the nonnegative cone (a new
+    solver per QP). `slacks` as for PIQP."""
 
-    def __init__(self, structure: QpStructure, tol: float, elastic: bool):
+    def __init__(self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None):
         self.s = structure
         self.tol = tol
-        self.elastic = elastic
+        self.slacks = slacks
+        self.elastic = slacks is not None
         self.solver = None
-        self.k = len(structure.ineq_rows) if elastic else 0
+        self.slack = np.zeros(0)
 
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         import clarabel
 
         n = P.shape[0]
         if self.elastic:
-            P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.k, weight)
+            P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.slacks, weight)
         N = P.shape[0]
         fu, fl = np.isfinite(hu), np.isfinite(hl)
         bu, bl = np.isfinite(xu), np.isfinite(xl)
@@ -115,6 +141,7 @@ class _ClarabelBackend:
         zb = np.zeros(N)
         zb[bu] += zz[mE + mu + ml : mE + mu + ml + nbu]
         zb[bl] -= zz[mE + mu + ml + nbu :]
+        self.slack = np.asarray(sol.x)[n:].copy()
         return np.asarray(sol.x)[:n], y, zi, zb[:n], "solved"
 
 

@@ -380,6 +380,16 @@ class QpStructure:
         """The rows of a linear binding in `lin_lb`, `lin_ub` and `A_lin`."""
         return self._lin_slices[self._kind_of(binding, "lin")]
 
+    def rows_of(self, binding) -> np.ndarray:
+        """The rows of a linear or quadratic binding in g(z) (`evaluate`'s order)."""
+        kind, i = self._index.get(id(binding.evaluator()), (None, None))
+        if kind == "lin":
+            s = self._lin_slices[i]
+            return np.arange(s.start, s.stop)
+        if kind == "quad":
+            return np.array([self.m_lin + i])
+        raise ValueError(f"{binding} is not a linear or quadratic binding of this program")
+
     def cost_index(self, binding) -> int:
         return self._kind_of(binding, "cost")
 

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from drake_locomotion.planning.qp_solvers import BACKENDS
+from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.scenario import SqpOptions
 
@@ -51,6 +51,8 @@ from drake_locomotion.scenario import SqpOptions
 _MAX_BACKTRACKS = 30
 # Smallest accepted step length of the line search [-].
 _MIN_STEP = 1e-8
+# A QP slack above this relaxed its row: the step is an elastic one [-].
+_SLACK_TOLERANCE = 1e-6
 
 
 @dataclass
@@ -86,6 +88,39 @@ class SqpSolver:
         self.quad = self.structure.quad
         self._backends: dict = {}
         self._needs_refresh = False
+        self._soft_bindings: list = []
+        self._soft: tuple | None = None
+
+    def set_soft_rows(self, bindings) -> None:
+        """Inequality rows that may become infeasible once linearized (the MPC's
+        obstacle rows): when a QP's linearized rows are infeasible, it is solved again
+        with one slack per finite side of each of these rows, priced at elastic_weight
+        (ℓ1), before the elastic QP with slacks on every inequality row (5-50x slower
+        to solve: 2k slacks, where k is every inequality row). Where the rows are
+        feasible that QP's step is the hard QP's, with zero slacks (an exact
+        penalty). Equality rows are refused."""
+        self._soft_bindings = list(bindings)
+        self._soft = None
+        self._backends = {k: v for k, v in self._backends.items() if k[2] != "soft"}
+
+    def _soft_columns(self):
+        """(E, rows) of the soft rows on the current structure (E as
+        `qp_solvers.slack_columns`, rows: each slack's structure row), or None."""
+        S = self.structure
+        if not self._soft_bindings:
+            return None
+        if self._soft is None or self._soft[0] is not S:
+            rows = np.concatenate([S.rows_of(b) for b in self._soft_bindings])
+            if np.any(S.eq_mask[rows]):
+                raise ValueError("set_soft_rows: equality rows cannot be soft")
+            position = np.empty(S.m, dtype=np.int64)
+            position[S.ineq_rows] = np.arange(len(S.ineq_rows))
+            lb, ub = S._row_bounds()
+            E = slack_columns(
+                len(S.ineq_rows), position[rows], np.isfinite(lb[rows]), np.isfinite(ub[rows])
+            )
+            self._soft = (S, E)
+        return self._soft[1]
 
     def refresh(self, bindings=None) -> None:
         """Re-reads the numbers of `bindings` (all when None) before the next solve."""
@@ -94,20 +129,39 @@ class SqpSolver:
             self.quad = self.structure.quad
             self._backends.clear()
 
-    def _backend(self, name: str, tol: float, elastic: bool):
-        key = (name, tol, elastic)
+    def _backend(self, name: str, tol: float, mode: str):
+        """The QP solver object of `mode`: hard (no slacks), soft (slacks on the soft
+        rows) or elastic (slacks on every inequality row)."""
+        key = (name, tol, mode)
         if key not in self._backends:
-            self._backends[key] = BACKENDS[name](self.structure, tol, elastic)
+            S = self.structure
+            slacks = {
+                "hard": None,
+                "soft": self._soft_columns() if mode == "soft" else None,
+                "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
+            }[mode]
+            self._backends[key] = BACKENDS[name](S, tol, slacks)
         return self._backends[key]
 
-    def _qp(self, opts: SqpOptions, data, c, JE, bE, JI, hl, hu, xl, xu, elastic: bool):
+    def _relaxed_rows(self, backend) -> np.ndarray:
+        """The structure rows whose slack in `backend`'s last solution exceeds
+        _SLACK_TOLERANCE (none for a hard QP)."""
+        if backend.slacks is None or backend.slack.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        columns = backend.slacks.indices  # one entry per slack column: its J_I row
+        relaxed = np.unique(columns[backend.slack > _SLACK_TOLERANCE])
+        return self.structure.ineq_rows[relaxed]
+
+    def _qp(self, opts: SqpOptions, data, c, JE, bE, JI, hl, hu, xl, xu, mode: str):
         """Solves one QP with the configured solver, retrying with the other one when it
-        fails numerically. Returns (d, y, z, zb, status, solver used)."""
+        fails numerically. Returns (d, y, z, zb, status, solver used); the rows its
+        slacks relaxed are in `self._last_relaxed`."""
         P = self.structure.H.matrix(data)
         names = [opts.qp_solver] + [s for s in BACKENDS if s != opts.qp_solver]
         status = "not solved"
+        self._last_relaxed = np.zeros(0, dtype=np.int64)
         for name in names:
-            backend = self._backend(name, float(opts.qp_tolerance), elastic)
+            backend = self._backend(name, float(opts.qp_tolerance), mode)
             try:
                 d, y, z, zb, status = backend.solve(
                     P, c, JE, bE, JI, hl, hu, xl, xu, float(opts.elastic_weight)
@@ -115,6 +169,7 @@ class SqpSolver:
             except (ValueError, RuntimeError) as e:  # a numerical failure inside the solver
                 d, status = None, f"{type(e).__name__}: {e}"
             if d is not None and np.all(np.isfinite(d)):
+                self._last_relaxed = self._relaxed_rows(backend)
                 return d, y, z, zb, status, name
             if "INFEASIBLE" in status.upper():  # infeasible is an answer, not a failure
                 break
@@ -170,6 +225,7 @@ class SqpSolver:
         step_norm = np.inf
         kkt = np.inf
         max_it = int(opts.max_iterations)
+        soft = opts.elastic_weight > 0 and self._soft_columns() is not None
         evaluation = S.evaluate(z)
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
@@ -190,7 +246,17 @@ class SqpSolver:
                 if attempt == "augmented":
                     c += -2 * sigma * (S.JE.transposed() @ bE)
                 d, y, zi, zb, qp_status, used = self._qp(
-                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, False
+                    opts,
+                    data,
+                    c,
+                    jE,
+                    bE,
+                    jI,
+                    rhs_lo[ineq],
+                    rhs_hi[ineq],
+                    xl,
+                    xu,
+                    "hard",
                 )
                 if used is not None and used != opts.qp_solver:
                     info["qp_retries"] += 1
@@ -198,14 +264,19 @@ class SqpSolver:
                     break
                 info["qp_fallbacks"] += 1
             elastic = False
-            if d is None and opts.elastic_weight > 0:
+            # Linearized rows infeasible: the QP again with slacks on the soft rows, else
+            # on every inequality row (ℓ1 at elastic_weight; equality rows stay hard).
+            modes = (["soft"] if soft else []) + ["elastic"]
+            while d is None and opts.elastic_weight > 0 and modes:
+                mode = modes.pop(0)
                 d, y, zi, zb, qp_status, used = self._qp(
-                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, True
+                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
                 )
-                if d is not None:
-                    elastic = True
-                    info["elastic_steps"] += 1
-                    rho = max(rho, float(opts.elastic_weight))
+                elastic = d is not None and (mode == "elastic" or self._last_relaxed.size > 0)
+            if elastic:
+                info["elastic_steps"] += 1
+                info["relaxed_rows"] = self._last_relaxed.tolist()
+                rho = max(rho, float(opts.elastic_weight))
             if d is None:
                 status = (
                     f"QP failed ({qp_status}): linearized rows infeasible or numerically unsolvable"
@@ -300,15 +371,18 @@ class SqpSolver:
                     f" kkt={kkt:.2e} alpha={alpha:.3g} rho={rho:.3g}"
                 )
             # The first acceptable iterate ends the solve, without a QP at it: in
-            # real-time mode every row within real_time_tolerance; else every row within
-            # feasibility_tolerance and the KKT residual at the new iterate, with the
-            # QP's multipliers, within kkt_tolerance.
-            if elastic:
-                continue
+            # real-time mode every row within real_time_tolerance (tested on the rows
+            # at the iterate, so also after an elastic step: the slacks relaxed the
+            # linearized rows, the test is on the nonlinear ones); else, after a step
+            # with no slack, every row within feasibility_tolerance and the KKT
+            # residual at the new iterate, with the QP's multipliers, within
+            # kkt_tolerance.
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):
                     status, success = "real-time iterate", True
                     break
+            elif elastic:
+                continue
             elif maxv1 <= opts.feasibility_tolerance:
                 g1, jac1, *_ = evaluation
                 self._jacobians(jac1)
@@ -381,7 +455,7 @@ class SqpSolver:
                 hi[S.ineq_rows],
                 xl,
                 xu,
-                False,
+                "hard",
             )
             if d2 is not None and ok(z + d2, 1.0):
                 return z + d2, 1.0, True, True

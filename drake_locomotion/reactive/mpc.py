@@ -152,6 +152,12 @@ class MpcSolution:
         return self
 
 
+# The families whose rows may turn infeasible once linearized, from a measured state the
+# plan did not foresee (the nonconvex obstacle rows: their tangent half-planes and the
+# reachable c_1): the sqp solver's QPs carry slacks on them (`SqpSolver.set_soft_rows`),
+# one QP per iteration instead of a failed QP and an elastic one.
+SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
+
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
 # re-reads only these (and the friction rows on a height map, whose normals follow the
 # guessed footholds).
@@ -363,7 +369,7 @@ class Mpc:
                 if key not in self._cache and reuse and key in reuse:
                     self._cache[key] = reuse[key]
                 elif key not in self._cache:
-                    form = build_program(spec)
+                    form = self._build(spec)
                     if self.solver.name == "sqp":
                         # One iteration sets up the QP solver objects of this structure.
                         prime = replace(self.solver.sqp, max_iterations=1)
@@ -375,6 +381,14 @@ class Mpc:
                         )
                     self._cache[key] = form
         return len(self._cache)
+
+    def _build(self, spec: ProblemSpec):
+        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
+        form = build_program(spec)
+        if self.solver.name == "sqp":
+            soft = [form.bindings.get(f) or [] for f in SOFT_FAMILIES]
+            form.sqp_solver().set_soft_rows(list(_flatten(soft)))
+        return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:
         """The period's numbers straight into the sqp solver's QP structure
@@ -598,7 +612,7 @@ class Mpc:
         form = self._cache.get(key)
         z0 = None
         if form is None:  # a structure the plan did not foresee (a step terrain region)
-            form = build_program(spec)
+            form = self._build(spec)
             self._cache[key] = form
         elif not self._write(form, spec):
             update_program(form, spec)
