@@ -20,6 +20,7 @@ from collections import Counter
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning import qp_solvers, sqp
@@ -134,7 +135,8 @@ class _Recorder:
                     rows = []
                     if self.elastic and out[0] is not None:
                         rows = rec.slack_families(self)
-                    full = self.elastic and self.slacks.shape[1] == 2 * len(self.s.ineq_rows)
+                    slacks = _slack_layout(self)
+                    full = slacks is not None and slacks.shape[1] == 2 * len(self.s.ineq_rows)
                     rec.current["qps"].append(
                         {
                             "slack_rows": rows,
@@ -190,10 +192,15 @@ class _Recorder:
         for i, b in enumerate(S.quad.bindings):
             row_family[S.m_lin + i] = family_of.get(id(b.evaluator()), "?")
         worst: dict = {}
-        rows = backend.slacks.indices  # each slack column's J_I row
-        for column in np.flatnonzero(backend.slack > tol):
+        rows = _slack_layout(backend).indices  # each slack column's J_I row
+        slack = getattr(backend, "slack", None)
+        if slack is None and not hasattr(backend.solver, "result"):
+            return ["(slacks not kept by this backend)"]
+        if slack is None:  # older backends: every inequality row's s⁺, s⁻ after d
+            slack = backend.solver.result.x[S.n :]
+        for column in np.flatnonzero(slack > tol):
             f = row_family[S.ineq_rows[rows[column]]] or "other"
-            worst[f] = max(worst.get(f, 0.0), float(backend.slack[column]))
+            worst[f] = max(worst.get(f, 0.0), float(slack[column]))
         return [f"{f} {v:.1e}" for f, v in sorted(worst.items())]
 
     def planner(self, *args, **kwargs):
@@ -202,6 +209,17 @@ class _Recorder:
             return plan_long_term(*args, **kwargs)
         finally:
             self.planner_cpu += time.process_time() - t0
+
+
+def _slack_layout(backend):
+    """The backend's slack columns (qp_solvers.slack_columns), or None for a hard QP;
+    for the backends before soft rows, every inequality row's s⁺ and s⁻ when elastic."""
+    if hasattr(backend, "slacks"):
+        return backend.slacks
+    if not backend.elastic:
+        return None
+    eye = sp.identity(len(backend.s.ineq_rows), format="csc")
+    return sp.hstack([eye, -eye], format="csc")
 
 
 def _causes(record: dict) -> list[str]:

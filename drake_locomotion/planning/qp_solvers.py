@@ -71,8 +71,9 @@ class _PiqpBackend:
         self.elastic = slacks is not None
         self.slack = np.zeros(0)
 
-    def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
-        n = P.shape[0]
+    def setup(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight) -> None:
+        """Loads a QP without solving it: the first call sets the solver up (its
+        symbolic work), later ones update its numbers."""
         if self.elastic:
             P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.slacks, weight)
         if not self.ready:
@@ -80,6 +81,10 @@ class _PiqpBackend:
             self.ready = True
         else:
             self.solver.update(P=P, c=c, A=JE, b=bE, G=JI, h_l=hl, h_u=hu, x_l=xl, x_u=xu)
+
+    def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
+        n = P.shape[0]
+        self.setup(P, c, JE, bE, JI, hl, hu, xl, xu, weight)
         status = self.solver.solve()
         import piqp
 
@@ -108,6 +113,9 @@ class _ClarabelBackend:
         self.elastic = slacks is not None
         self.solver = None
         self.slack = np.zeros(0)
+
+    def setup(self, *qp) -> None:
+        """Nothing to set up ahead: a new Clarabel solver per QP."""
 
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         import clarabel

@@ -29,6 +29,17 @@ def _cat(arrays, dtype=float) -> np.ndarray:
     return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
 
 
+def _variable_indices(prog: MathematicalProgram, bindings) -> list[np.ndarray]:
+    """Each binding's decision-variable indices, found in one call (one call per
+    binding cost a third of a structure's build on the MPC's programs)."""
+    variables = [b.variables() for b in bindings]
+    sizes = [len(v) for v in variables]
+    if not variables:
+        return []
+    flat = np.asarray(prog.FindDecisionVariableIndices(np.concatenate(variables)), dtype=int)
+    return np.split(flat, np.cumsum(sizes)[:-1])
+
+
 def _symmetric(Q: np.ndarray) -> np.ndarray:
     return 0.5 * (Q + Q.T)
 
@@ -39,7 +50,8 @@ class _QuadraticRows:
     def __init__(self, prog: MathematicalProgram, bindings):
         self.bindings = bindings
         self.m = len(bindings)
-        sizes = [len(b.variables()) for b in bindings]
+        ids = _variable_indices(prog, bindings)
+        sizes = [len(i) for i in ids]
         self.width = max(sizes) if sizes else 0
         w = self.width
         self.idx = np.zeros((self.m, w), dtype=int)
@@ -48,10 +60,9 @@ class _QuadraticRows:
         self.b = np.zeros((self.m, w))
         self.lb = np.zeros(self.m)
         self.ub = np.zeros(self.m)
-        for i, binding in enumerate(bindings):
-            ids = prog.FindDecisionVariableIndices(binding.variables())
-            n = len(ids)
-            self.idx[i, :n] = ids
+        for i, row in enumerate(ids):
+            n = len(row)
+            self.idx[i, :n] = row
             self.mask[i, :n] = True
         for i in range(self.m):
             self._read_row(i)
@@ -174,18 +185,17 @@ class QpStructure:
                 generic.append(binding)
         self.linear, self.boxes, self.generic = linear, boxes, generic
         self.quad = _QuadraticRows(prog, quadratic)
-        ids = prog.FindDecisionVariableIndices
-        self._lin_ids = [np.asarray(ids(b.variables())) for b in linear]
-        self._box_ids = [np.asarray(ids(b.variables())) for b in boxes]
-        self._gen_ids = [np.asarray(ids(b.variables())) for b in generic]
-        self._costs = []
-        for binding in prog.GetAllCosts():
+        self._lin_ids = _variable_indices(prog, linear)
+        self._box_ids = _variable_indices(prog, boxes)
+        self._gen_ids = _variable_indices(prog, generic)
+        costs = prog.GetAllCosts()
+        for binding in costs:
             e = binding.evaluator()
             if not isinstance(e, (QuadraticCost, LinearCost)):
                 raise ValueError(
                     f"sqp supports quadratic and linear costs only, not {type(e).__name__}"
                 )
-            self._costs.append((binding, np.asarray(ids(binding.variables()))))
+        self._costs = list(zip(costs, _variable_indices(prog, costs)))
         # Bindings are found again by their evaluator; the wrappers are kept alive so
         # that pybind11 hands out the same Python object (and id) for each evaluator.
         self._evaluators = [b.evaluator() for b in (*linear, *boxes, *quadratic, *generic)] + [

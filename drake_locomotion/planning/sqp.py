@@ -175,6 +175,31 @@ class SqpSolver:
                 break
         return None, None, None, None, status, None
 
+    def prepare(self, z0: np.ndarray, options: SqpOptions | dict | None = None) -> None:
+        """Sets up the QP solver objects of this structure (the hard QP's, and with soft
+        rows the soft QP's) on the first QP at z0, without solving it, and checks the
+        cost's convexity: the work a first solve would otherwise do (the MPC's
+        prebuild)."""
+        opts = _options(options)
+        S = self.structure
+        z = np.asarray(z0, dtype=float)
+        delta = float(opts.regularization)
+        if not S.cost_is_convex(delta):
+            return
+        g, jac, grads, G_gen = S.evaluate(z)
+        lb, ub = S._row_bounds()
+        jE, jI = self._jacobians(jac)
+        mode = "gauss_newton" if opts.hessian == "gauss_newton" else "projected"
+        data = S.hessian_data(
+            mode, np.zeros(S.quad.m), np.zeros(S.m_gen), grads, G_gen, 0.0, delta
+        )
+        P = S.H.matrix(data)
+        qp = (P, S.P @ z + S.q, jE, (lb - g)[S.eq_rows], jI, (lb - g)[S.ineq_rows])
+        qp += ((ub - g)[S.ineq_rows], S.xl - z, S.xu - z, float(opts.elastic_weight))
+        modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
+        for mode in modes:
+            self._backend(opts.qp_solver, float(opts.qp_tolerance), mode).setup(*qp)
+
     # -- the iteration ------------------------------------------------------------------
     def solve(
         self,

@@ -371,13 +371,13 @@ class Mpc:
                 elif key not in self._cache:
                     form = self._build(spec)
                     if self.solver.name == "sqp":
-                        # One iteration sets up the QP solver objects of this structure.
-                        prime = replace(self.solver.sqp, max_iterations=1)
+                        # The QP solver objects of this structure set up on its first
+                        # QP (not solved: a solve from the plan's state cost 4 ms more).
                         self._quad_row_keys(form)
                         self._updated_bindings(form)
                         form._qp_writer = _QpWriter(form)
-                        form.sqp_solver().solve(
-                            form.prog.GetInitialGuess(form.prog.decision_variables()), prime
+                        form.sqp_solver().prepare(
+                            form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
                         )
                     self._cache[key] = form
         return len(self._cache)
@@ -432,8 +432,9 @@ class Mpc:
             c_end = form.x.c.size
             count: dict = {}
             keys = []
-            for b in form.sqp_solver().quad.bindings:
-                ids = np.asarray(form.prog.FindDecisionVariableIndices(b.variables()))
+            quad = form.sqp_solver().quad
+            for i, b in enumerate(quad.bindings):
+                ids = quad.idx[i][quad.mask[i]]
                 on_c = ids[ids < c_end]
                 knot = int(on_c.min()) // 3 if on_c.size else None
                 family = family_of.get(id(b.evaluator()), "")
