@@ -181,24 +181,38 @@ class SqpSolver:
         cost's convexity: the work a first solve would otherwise do (the MPC's
         prebuild)."""
         opts = _options(options)
+        if not self.structure.cost_is_convex(float(opts.regularization)):
+            return
+        data, *qp = self._first_qp(z0, opts)
+        qp = (self.structure.H.matrix(data), *qp, float(opts.elastic_weight))
+        modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
+        for mode in modes:
+            self._backend(opts.qp_solver, float(opts.qp_tolerance), mode).setup(*qp)
+
+    def _first_qp(self, z0, opts: SqpOptions):
+        """The QP of a first iteration at z0 with zero multipliers (projected, or
+        Gauss-Newton, Hessian), as `_qp` takes it: (H data, c, J_E, b_E, J_I, h_l, h_u,
+        x_l, x_u)."""
         S = self.structure
         z = np.asarray(z0, dtype=float)
-        delta = float(opts.regularization)
-        if not S.cost_is_convex(delta):
-            return
         g, jac, grads, G_gen = S.evaluate(z)
         lb, ub = S._row_bounds()
         jE, jI = self._jacobians(jac)
         mode = "gauss_newton" if opts.hessian == "gauss_newton" else "projected"
-        data = S.hessian_data(
-            mode, np.zeros(S.quad.m), np.zeros(S.m_gen), grads, G_gen, 0.0, delta
+        zeros = (np.zeros(S.quad.m), np.zeros(S.m_gen))
+        data = S.hessian_data(mode, *zeros, grads, G_gen, 0.0, float(opts.regularization))
+        rhs_lo, rhs_hi = lb - g, ub - g
+        return (
+            data,
+            S.P @ z + S.q,
+            jE,
+            rhs_lo[S.eq_rows],
+            jI,
+            rhs_lo[S.ineq_rows],
+            rhs_hi[S.ineq_rows],
+            S.xl - z,
+            S.xu - z,
         )
-        P = S.H.matrix(data)
-        qp = (P, S.P @ z + S.q, jE, (lb - g)[S.eq_rows], jI, (lb - g)[S.ineq_rows])
-        qp += ((ub - g)[S.ineq_rows], S.xl - z, S.xu - z, float(opts.elastic_weight))
-        modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
-        for mode in modes:
-            self._backend(opts.qp_solver, float(opts.qp_tolerance), mode).setup(*qp)
 
     # -- the iteration ------------------------------------------------------------------
     def solve(

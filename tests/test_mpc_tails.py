@@ -1,0 +1,156 @@
+"""What removed the MPC's slow periods keeps its answers: the QP with slacks on the soft
+(obstacle) rows gives the hard QP's step where the rows are feasible and names the rows
+it relaxed where they are not; a re-plan takes over the structures whose key it shares;
+a step the last solution did not cover is guessed where the robot will be."""
+
+import copy
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.planning.formulation import build_program, initial_guess
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.sqp import SqpSolver
+from drake_locomotion.reactive.mpc import SOFT_FAMILIES, Mpc
+from drake_locomotion.scenario import SqpOptions, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(scope="module")
+def obstacle_mpc():
+    scenario = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml")
+    return Mpc(scenario, plan_long_term(scenario).plan)
+
+
+def test_soft_qp_gives_the_hard_qps_step_where_the_rows_are_feasible(obstacle_mpc):
+    """On every prebuilt obstacle structure, at its build-time guess: the QP with slacks
+    on the obstacle rows has zero slacks and the hard QP's step and multipliers within
+    1e-5 (the QP tolerance is 1e-8; the exact ℓ1 penalty leaves the solution alone
+    while the price, 1e4, is above the rows' multipliers)."""
+    opts = obstacle_mpc.solver.sqp
+    compared = 0
+    for form in obstacle_mpc._cache.values():
+        solver = form.sqp_solver()
+        soft = solver._soft_columns()
+        assert soft is not None and soft.shape[1] > 0
+        qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
+        d, y, z, zb, status, _ = solver._qp(opts, *qp, "hard")
+        if d is None:  # this guess's linearization is infeasible: nothing to compare
+            continue
+        ds, ys, zs, zbs, status_s, _ = solver._qp(opts, *qp, "soft")
+        assert ds is not None, status_s
+        assert solver._last_relaxed.size == 0
+        scale = 1.0 + np.abs(d).max()
+        np.testing.assert_allclose(ds, d, atol=1e-5 * scale)
+        np.testing.assert_allclose(ys, y, atol=1e-5 * (1.0 + np.abs(y).max()))
+        np.testing.assert_allclose(zs, z, atol=1e-5 * (1.0 + np.abs(z).max()))
+        compared += 1
+    assert compared >= len(obstacle_mpc._cache) // 2
+
+
+def test_soft_rows_are_the_obstacle_families(obstacle_mpc):
+    form = next(iter(obstacle_mpc._cache.values()))
+    S = form.sqp_solver().structure
+    expected = sum(len(form.bindings.get(f) or []) for f in SOFT_FAMILIES)
+    assert expected > 0
+    # One slack per finite side: the obstacle rows are lower bounds only.
+    assert form.sqp_solver()._soft_columns().shape[1] == expected
+    lb, ub = S._row_bounds()
+    rows = np.concatenate([S.rows_of(b) for b in form.bindings["obstacles_eq16_17"]])
+    assert np.all(np.isfinite(lb[rows])) and not np.any(np.isfinite(ub[rows]))
+
+
+def _outside_circle_inside_a_box():
+    """min ||x||² s.t. ||x||² >= 1 (soft) and |x_i| <= 0.5 (bounds): infeasible, and
+    so is every linearization from x = (0.3, 0)."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    circle = prog.AddQuadraticConstraint(2 * np.eye(2), np.zeros(2), 1.0, np.inf, x)
+    prog.AddBoundingBoxConstraint(-0.5, 0.5, x)
+    return prog, circle
+
+
+def test_infeasible_soft_rows_are_reported_as_relaxed():
+    prog, circle = _outside_circle_inside_a_box()
+    solver = SqpSolver(prog)
+    solver.set_soft_rows([circle])
+    out = solver.solve(np.array([0.3, 0.0]), SqpOptions(max_iterations=20))
+    assert not out.success
+    assert "infeasible" in out.status
+    assert out.info["elastic_steps"] >= 1
+    # The soft QP answered (no elastic QP on every row was needed) and named the row.
+    assert out.info["relaxed_rows"] == solver.structure.rows_of(circle).tolist()
+    assert ("piqp", 1e-8, "elastic") not in solver._backends
+    assert out.info["max_violation"] > 0.5
+
+
+def test_equality_rows_cannot_be_soft():
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    row = prog.AddLinearEqualityConstraint(np.array([[1.0, 1.0]]), [1.0], x)
+    solver = SqpSolver(prog)
+    solver.set_soft_rows([row])
+    with pytest.raises(ValueError, match="equality"):
+        solver.solve(np.zeros(2))
+
+
+def test_a_replan_takes_over_the_structures_it_shares():
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    before = dict(mpc._cache)
+    mpc.reset(plan)  # the same plan: every structure taken over, none built
+    assert mpc._cache.keys() == before.keys()
+    assert all(mpc._cache[k] is before[k] for k in before)
+    turned = copy.deepcopy(plan)
+    turned.headings = plan.headings + 0.1  # another heading: other programs
+    mpc.reset(turned)
+    assert len(mpc._cache) == len(before)
+    assert not any(form is old for form in mpc._cache.values() for old in before.values())
+    assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
+
+
+def test_a_step_the_last_solution_did_not_cover_is_guessed_where_the_robot_will_be():
+    """A robot that stands still while the plan walks on (a push stopped it): every
+    step of the horizon that the last solution did not plan is guessed at the plan's
+    own foothold-to-CoM offset from the guessed CoM at that step's mid-stance, not
+    where the plan's CoM is by then (which the guess's leg rows could not reach)."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    state = mpc.initial_state()
+    c, v, _ = plan.sample(0.0)
+    stand = np.zeros(3)
+    checked = 0
+    for i in range(25):
+        tau = i * mpc.dt  # the plan's clock runs on, the robot stays at c
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 else None
+        desired = np.zeros((mpc.horizon_samples, 3))
+        spec = mpc._spec(state, steps, c, stand, desired, tau, fixed)
+        last = state.last
+        com = initial_guess(build_program(spec))[: 3 * (spec.schedule.num_samples + 1)]
+        com = com.reshape(-1, 3)
+        k0 = 0
+        for j, (n_st, n_ae, *_rest) in enumerate(steps):
+            g = state.step + j
+            covered = last is not None and 0 <= g - last.first_step < len(last.horizon.footholds)
+            if last is not None and not covered and n_st > 0:
+                mid = k0 + n_st // 2
+                guess = spec.guess_footholds[j][:2]
+                t_mid = tau + mid * mpc.dt
+                plan_offset = mpc._reference_foothold(t_mid)[:2] - plan.sample(t_mid)[0][:2]
+                away = np.linalg.norm(guess - com[mid, :2])
+                assert away <= np.linalg.norm(plan_offset) + 0.05, (i, j, away)
+                checked += 1
+            k0 += n_st + n_ae
+        state, sol = mpc.solve(state, c, stand, desired, tau, t=tau)
+        assert sol.success, (i, sol.status)
+        state = replace(state, measured=None)
+    assert checked > 0
