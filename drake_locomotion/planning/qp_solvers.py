@@ -1,7 +1,9 @@
 """The QP solvers of the SQP's QP path, one object per program structure:
 PIQP's SparseSolver set up once and then `update()`d, or Clarabel (the `clarabel`
 package) on the same arrays. Each `solve` returns the step, the multipliers in the QP
-convention (H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0) and a status.
+convention (H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0) and a status. A backend may carry
+ℓ1-priced slacks in its inequality rows (`slack_columns`: on every row, the elastic QP,
+or on a few, the soft rows); `setup` loads a QP without solving it (the MPC's prebuild).
 """
 
 from __future__ import annotations

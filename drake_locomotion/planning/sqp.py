@@ -32,6 +32,13 @@ Curvature (`hessian` option):
 - projected: the PSD part of every row's term, convex by construction;
 - gauss_newton: P alone.
 
+Infeasible linearizations: when the QP's linearized rows have no solution, the QP is
+solved again with ℓ1-priced slacks (elastic_weight) on the soft rows a caller named
+(`set_soft_rows`: the MPC's obstacle rows, the ones a measured state can put out of
+reach), and only if that fails with slacks on every inequality row; equality rows stay
+hard. Such a step is an elastic one (the merit's weight rises to the price); the rows
+its slacks relaxed are in info["relaxed_rows"].
+
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
 """

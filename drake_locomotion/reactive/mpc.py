@@ -154,8 +154,9 @@ class MpcSolution:
 
 # The families whose rows may turn infeasible once linearized, from a measured state the
 # plan did not foresee (the nonconvex obstacle rows: their tangent half-planes and the
-# reachable c_1): the sqp solver's QPs carry slacks on them (`SqpSolver.set_soft_rows`),
-# one QP per iteration instead of a failed QP and an elastic one.
+# reachable c_1): an infeasible QP is solved again with slacks on these rows only
+# (`SqpSolver.set_soft_rows`; 42 slacks on obstacle_dead_ahead instead of 2 x 596 for
+# the elastic QP on every inequality row: 6-8 ms instead of 7-54).
 SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
