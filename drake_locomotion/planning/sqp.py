@@ -417,18 +417,17 @@ class SqpSolver:
                     f" kkt={kkt:.2e} alpha={alpha:.3g} rho={rho:.3g}"
                 )
             # The first acceptable iterate ends the solve, without a QP at it: in
-            # real-time mode every row within real_time_tolerance (tested on the rows
-            # at the iterate, so also after an elastic step: the slacks relaxed the
-            # linearized rows, the test is on the nonlinear ones); else, after a step
-            # with no slack, every row within feasibility_tolerance and the KKT
-            # residual at the new iterate, with the QP's multipliers, within
-            # kkt_tolerance.
+            # real-time mode every row within real_time_tolerance; else every row within
+            # feasibility_tolerance and the KKT residual at the new iterate, with the
+            # QP's multipliers, within kkt_tolerance. Never right after an elastic step
+            # (tried for real-time iterates: two 3x lateral pushes of push_levels fell,
+            # the iterate right after an elastic step was applied).
+            if elastic:
+                continue
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):
                     status, success = "real-time iterate", True
                     break
-            elif elastic:
-                continue
             elif maxv1 <= opts.feasibility_tolerance:
                 g1, jac1, *_ = evaluation
                 self._jacobians(jac1)
