@@ -118,9 +118,9 @@ def test_a_replan_takes_over_the_structures_it_shares():
 
 def test_a_step_the_last_solution_did_not_cover_is_guessed_where_the_robot_will_be():
     """A robot that stands still while the plan walks on (a push stopped it): every
-    step of the horizon that the last solution did not plan is guessed at the plan's
-    own foothold-to-CoM offset from the guessed CoM at that step's mid-stance, not
-    where the plan's CoM is by then (which the guess's leg rows could not reach)."""
+    step of the horizon that the last solution did not plan is guessed within a leg's
+    reach (leg_length_max) of the guessed CoM at that step's mid-stance, not where the
+    plan's CoM is by then (0.40 m away)."""
     scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)
@@ -143,11 +143,10 @@ def test_a_step_the_last_solution_did_not_cover_is_guessed_where_the_robot_will_
             covered = last is not None and 0 <= g - last.first_step < len(last.horizon.footholds)
             if last is not None and not covered and n_st > 0:
                 mid = k0 + n_st // 2
-                guess = spec.guess_footholds[j][:2]
-                t_mid = tau + mid * mpc.dt
-                plan_offset = mpc._reference_foothold(t_mid)[:2] - plan.sample(t_mid)[0][:2]
-                away = np.linalg.norm(guess - com[mid, :2])
-                assert away <= np.linalg.norm(plan_offset) + 0.05, (i, j, away)
+                guess = spec.guess_footholds[j]
+                reach = np.sqrt(scenario.robot.leg_length_max**2 - (com[mid, 2] - guess[2]) ** 2)
+                away = np.linalg.norm(guess[:2] - com[mid, :2])
+                assert away <= reach + 0.02, (i, j, away, reach)
                 checked += 1
             k0 += n_st + n_ae
         state, sol = mpc.solve(state, c, stand, desired, tau, t=tau)

@@ -798,23 +798,11 @@ class Mpc:
                 )
             ):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
-            elif com_guess is not None:
-                # A step the last solution did not cover: the long-term foothold's
-                # offset from its CoM at mid-stance, about the guessed CoM at this
-                # step's mid-stance (a robot a push delayed steps where it is, not
-                # where the plan is by then: the plan's foothold shifted by the CoM's
-                # offset now put the new step 0.8 m ahead on big_push, and the
-                # real-time iteration needed 4 iterations to pull it back).
-                k = min(k0 + n_st / 2.0, N)
-                lo = int(np.floor(k))
-                hi = min(lo + 1, N)
-                c_mid = com_guess[lo] + (k - lo) * (com_guess[hi] - com_guess[lo])
-                p = self._reference_foothold(tau + mid)
-                p[:2] += c_mid[:2] - self.plan.sample(tau + mid)[0][:2]
-                footholds[i] = p
             else:
                 p = self._reference_foothold(tau + mid)
                 p[:2] += offset[:2]
+                if com_guess is not None:
+                    p[:2] = self._within_reach(p, com_guess, min(k0 + n_st / 2.0, N))
                 footholds[i] = p
             k0 += n_st + n_ae
         footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
@@ -852,6 +840,25 @@ class Mpc:
             external_acceleration=push,
             name="mpc",
         )
+
+    def _within_reach(self, p: np.ndarray, com_guess: np.ndarray, k: float) -> np.ndarray:
+        """The guessed foothold `p` of a step the last solution did not cover, moved
+        toward the guessed CoM at the step's mid-stance (knot `k`, fractional) until a
+        leg of leg_length_max reaches it from there: the plan's foothold shifted by the
+        CoM's offset now put a new step 0.8 m ahead of a robot a push had stopped
+        (big_push), and the real-time iteration needed 4 iterations to pull it back.
+        Moving it all the way to the guessed CoM instead made a 5x push fall (the
+        foothold of a robot pushed backwards then lagged behind it). Returns (x, y)."""
+        lo = int(np.floor(k))
+        hi = min(lo + 1, len(com_guess) - 1)
+        c_mid = com_guess[lo] + (k - lo) * (com_guess[hi] - com_guess[lo])
+        height = max(c_mid[2] - p[2], 0.0)
+        reach = np.sqrt(max(self.scenario.robot.leg_length_max**2 - height**2, 0.0))
+        offset = p[:2] - c_mid[:2]
+        distance = float(np.linalg.norm(offset))
+        if distance <= reach:
+            return p[:2]
+        return c_mid[:2] + offset * (reach / distance)
 
     def _regions(self, spec: ProblemSpec):
         """The terrain pieces each foot is assigned to (part of a program's structure
