@@ -1,17 +1,15 @@
 """What removed the MPC's slow periods keeps its answers: the QP with slacks on the soft
 (obstacle) rows gives the hard QP's step where the rows are feasible and names the rows
-it relaxed where they are not; a re-plan takes over the structures whose key it shares;
-a step the last solution did not cover is guessed where the robot will be."""
+it relaxed where they are not; a re-plan takes over the structures whose key it
+shares."""
 
 import copy
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
 from pydrake.solvers import MathematicalProgram
 
-from drake_locomotion.planning.formulation import build_program, initial_guess
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc import SOFT_FAMILIES, Mpc
@@ -114,42 +112,3 @@ def test_a_replan_takes_over_the_structures_it_shares():
     assert len(mpc._cache) == len(before)
     assert not any(form is old for form in mpc._cache.values() for old in before.values())
     assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
-
-
-def test_a_step_the_last_solution_did_not_cover_is_guessed_where_the_robot_will_be():
-    """A robot that stands still while the plan walks on (a push stopped it): every
-    step of the horizon that the last solution did not plan is guessed within a leg's
-    reach (leg_length_max) of the guessed CoM at that step's mid-stance, not where the
-    plan's CoM is by then (0.40 m away)."""
-    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
-    plan = plan_long_term(scenario).plan
-    mpc = Mpc(scenario, plan)
-    state = mpc.initial_state()
-    c, v, _ = plan.sample(0.0)
-    stand = np.zeros(3)
-    checked = 0
-    for i in range(25):
-        tau = i * mpc.dt  # the plan's clock runs on, the robot stays at c
-        steps = mpc._horizon_steps(state)
-        fixed = state.foothold if state.sample_in_step > 0 else None
-        desired = np.zeros((mpc.horizon_samples, 3))
-        spec = mpc._spec(state, steps, c, stand, desired, tau, fixed)
-        last = state.last
-        com = initial_guess(build_program(spec))[: 3 * (spec.schedule.num_samples + 1)]
-        com = com.reshape(-1, 3)
-        k0 = 0
-        for j, (n_st, n_ae, *_rest) in enumerate(steps):
-            g = state.step + j
-            covered = last is not None and 0 <= g - last.first_step < len(last.horizon.footholds)
-            if last is not None and not covered and n_st > 0:
-                mid = k0 + n_st // 2
-                guess = spec.guess_footholds[j]
-                reach = np.sqrt(scenario.robot.leg_length_max**2 - (com[mid, 2] - guess[2]) ** 2)
-                away = np.linalg.norm(guess[:2] - com[mid, :2])
-                assert away <= reach + 0.02, (i, j, away, reach)
-                checked += 1
-            k0 += n_st + n_ae
-        state, sol = mpc.solve(state, c, stand, desired, tau, t=tau)
-        assert sol.success, (i, sol.status)
-        state = replace(state, measured=None)
-    assert checked > 0

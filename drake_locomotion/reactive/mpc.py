@@ -256,16 +256,6 @@ def _flatten(bindings):
             yield b
 
 
-def _integrated_positions(c0, v0, acc: np.ndarray, dt: float) -> np.ndarray:
-    """The CoM at the knots 0..N from (c0, ċ0) under the piecewise-constant
-    accelerations `acc` (N, 3), as `formulation.initial_guess` integrates them [m]."""
-    zero = np.zeros((1, 3))
-    v = np.asarray(v0, dtype=float) + dt * np.concatenate([zero, np.cumsum(acc, axis=0)])
-    return np.asarray(c0, dtype=float) + np.concatenate(
-        [zero, np.cumsum(dt * v[:-1] + 0.5 * dt * dt * acc, axis=0)]
-    )
-
-
 def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
     """The plan's (piecewise-constant) CoM acceleration at each time of `t`, zero
     after its end (as `Plan.sample`), vectorized [m/s²]."""
@@ -781,8 +771,6 @@ class Mpc:
         stance_acc = acc[schedule.stance]
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
         acc[schedule.stance] = stance_acc
-        push = self._predicted_push(state, N)
-        com_guess = _integrated_positions(c0, v0, acc + push, self.dt) if last is not None else None
         footholds = np.zeros((len(steps), 3))
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
@@ -801,8 +789,6 @@ class Mpc:
             else:
                 p = self._reference_foothold(tau + mid)
                 p[:2] += offset[:2]
-                if com_guess is not None:
-                    p[:2] = self._within_reach(p, com_guess, min(k0 + n_st / 2.0, N))
                 footholds[i] = p
             k0 += n_st + n_ae
         footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
@@ -837,28 +823,9 @@ class Mpc:
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,
             first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
-            external_acceleration=push,
+            external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
-
-    def _within_reach(self, p: np.ndarray, com_guess: np.ndarray, k: float) -> np.ndarray:
-        """The guessed foothold `p` of a step the last solution did not cover, moved
-        toward the guessed CoM at the step's mid-stance (knot `k`, fractional) until a
-        leg of leg_length_max reaches it from there: the plan's foothold shifted by the
-        CoM's offset now put a new step 0.8 m ahead of a robot a push had stopped
-        (big_push), and the real-time iteration needed 4 iterations to pull it back.
-        Moving it all the way to the guessed CoM instead made a 5x push fall (the
-        foothold of a robot pushed backwards then lagged behind it). Returns (x, y)."""
-        lo = int(np.floor(k))
-        hi = min(lo + 1, len(com_guess) - 1)
-        c_mid = com_guess[lo] + (k - lo) * (com_guess[hi] - com_guess[lo])
-        height = max(c_mid[2] - p[2], 0.0)
-        reach = np.sqrt(max(self.scenario.robot.leg_length_max**2 - height**2, 0.0))
-        offset = p[:2] - c_mid[:2]
-        distance = float(np.linalg.norm(offset))
-        if distance <= reach:
-            return p[:2]
-        return c_mid[:2] + offset * (reach / distance)
 
     def _regions(self, spec: ProblemSpec):
         """The terrain pieces each foot is assigned to (part of a program's structure
