@@ -62,11 +62,13 @@ class _PiqpBackend:
         # on the MPC's QPs near the end of obstacle_dead_ahead: 60 interior-point
         # iterations with 1e-4, 13-20 with 1e-3 (p95 10.3 -> 3.9 ms per QP); the same
         # 12-13 on the other MPC and long-term QPs; objectives within 1e-8. 1e-3 still
-        # took 51-169 iterations (9-29 ms) on four QPs near the end of
-        # obstacle_dead_ahead, 10-11 with 3e-2; on 344 QPs sampled from the 7 reactive
-        # runs the same median (10-11 iterations), p95 14 (15 with 1e-3), max 21 (28),
-        # objectives within 5e-9 relative (benchmarks/mpc_tail_bench.py finds them).
-        st.delta_init = 3e-2
+        # takes 51-169 iterations (9-29 ms) on four QPs near the end of
+        # obstacle_dead_ahead (benchmarks/mpc_tail_bench.py finds them), 10-11 with
+        # 3e-2, which on 344 QPs sampled from the 7 reactive runs kept the median
+        # (10-11 iterations), p95 14 (15), max 21 (28), objectives within 5e-9
+        # relative; but its steps differ by up to 1e-4, and a 5x push of push_levels
+        # (1.5 m/s² at 30° for 1.5 s) then fell: kept at 1e-3.
+        st.delta_init = 1e-3
         st.verbose = False
         self.ready = False
         self.slacks = slacks
