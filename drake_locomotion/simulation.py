@@ -23,7 +23,6 @@ added to the robot's recording, which is published (for `meshcat.StaticHtml()`).
 
 from __future__ import annotations
 
-import gc
 import sys
 import time
 from collections.abc import Callable
@@ -131,11 +130,6 @@ def run(
 
     simulator.set_monitor(monitor)
     recorder = built.recorder
-    # What the build made (the MPC's programs of every horizon structure: some 10⁵
-    # objects) is moved out of the collector's reach for the run: a full collection
-    # scanned it in 30 ms, inside one MPC period (obstacle_target).
-    gc.collect()
-    gc.freeze()
     wall_start = time.perf_counter()
     try:
         if recorder is not None:
@@ -146,7 +140,6 @@ def run(
         status = simulator.AdvanceTo(scenario.simulation.time_limit)
     finally:
         wall = time.perf_counter() - wall_start
-        gc.unfreeze()
         bar.close()
         if recorder is not None:
             recorder.StopRecording()
