@@ -155,6 +155,13 @@ class MpcSolution:
         return self
 
 
+# The families whose rows may turn infeasible once linearized, from a measured state the
+# plan did not foresee (the nonconvex obstacle rows: their tangent half-planes and the
+# reachable c_1): an infeasible QP is solved again with slacks on these rows only
+# (`SqpSolver.set_soft_rows`; 42 slacks on obstacle_dead_ahead instead of 2 x 596 for
+# the elastic QP on every inequality row: 6-8 ms instead of 7-54).
+SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
+
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
 # re-reads only these (and the friction rows on a height map, whose normals follow the
 # guessed footholds).
@@ -302,17 +309,22 @@ class Mpc:
         self.prebuild()
 
     def reset(self, long_term: Plan) -> None:
-        """Tracks a new long-term plan (after a re-plan); cached programs are dropped
-        since the headings may have changed, and the new plan's are built."""
+        """Tracks a new long-term plan (after a re-plan): the new plan's structures are
+        prebuilt, each taken over from the old plan's when it has the same key (the
+        key holds the heading, and a program's other numbers are written each period),
+        so a re-plan on the same gait and heading builds nothing; the rest are
+        dropped."""
+        old = dict(self._cache)
         self._set_plan(long_term)
-        self.prebuild()
+        self.prebuild(reuse=old)
 
-    def prebuild(self) -> int:
+    def prebuild(self, reuse: dict | None = None) -> int:
         """Builds the program (and its QP structure) of every horizon structure the
         plan can visit: each sample of each step, from the first step to a horizon past
         the plan's last one, from the plan's own state there; when the plan's steps
         differ in layout (a gait transition), also with the pairs swapped, as after a
-        step the robot repeats (`progress_step`). Returns how many."""
+        step the robot repeats (`progress_step`). A structure found in `reuse` (key to
+        built program) is taken from there. Returns how many."""
         S = len(self.plan.footholds)
         state0 = self.initial_state()
         layouts = {self._step_layout(j)[:4] for j in range(S)}
@@ -348,19 +360,29 @@ class Mpc:
                     state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
                 )
                 key = self._key(steps, fixed, spec)
-                if key not in self._cache:
-                    form = build_program(spec)
+                if key not in self._cache and reuse and key in reuse:
+                    self._cache[key] = reuse[key]
+                elif key not in self._cache:
+                    form = self._build(spec)
                     if self.solver.name == "sqp":
-                        # One iteration sets up the QP solver objects of this structure.
-                        prime = replace(self.solver.sqp, max_iterations=1)
+                        # The QP solver objects of this structure set up on its first
+                        # QP (not solved: a solve from the plan's state cost 4 ms more).
                         self._quad_row_keys(form)
                         self._updated_bindings(form)
                         form._qp_writer = _QpWriter(form)
-                        form.sqp_solver().solve(
-                            form.prog.GetInitialGuess(form.prog.decision_variables()), prime
+                        form.sqp_solver().prepare(
+                            form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
                         )
                     self._cache[key] = form
         return len(self._cache)
+
+    def _build(self, spec: ProblemSpec):
+        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
+        form = build_program(spec)
+        if self.solver.name == "sqp":
+            soft = [form.bindings.get(f) or [] for f in SOFT_FAMILIES]
+            form.sqp_solver().set_soft_rows(list(_flatten(soft)))
+        return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:
         """The period's numbers straight into the sqp solver's QP structure
@@ -404,8 +426,9 @@ class Mpc:
             c_end = form.x.c.size
             count: dict = {}
             keys = []
-            for b in form.sqp_solver().quad.bindings:
-                ids = np.asarray(form.prog.FindDecisionVariableIndices(b.variables()))
+            quad = form.sqp_solver().quad
+            for i, b in enumerate(quad.bindings):
+                ids = quad.idx[i][quad.mask[i]]
                 on_c = ids[ids < c_end]
                 knot = int(on_c.min()) // 3 if on_c.size else None
                 family = family_of.get(id(b.evaluator()), "")
@@ -429,11 +452,15 @@ class Mpc:
         )
 
     def _key(self, steps, fixed, spec):
+        """What a program's structure and its build-time numbers depend on: the steps'
+        layout, the optional parts, the terrain regions and the headings (written at
+        build only: `_QpWriter` and `update_program` keep them)."""
         return (
             tuple(steps),
             fixed is not None,
             spec.previous_foothold is not None,
             self._regions(spec),
+            tuple(float(h) for h in spec.headings),
         )
 
     def _set_plan(self, long_term: Plan) -> None:
@@ -617,7 +644,7 @@ class Mpc:
         form = self._cache.get(key)
         z0 = None
         if form is None:  # a structure the plan did not foresee (a step terrain region)
-            form = build_program(spec)
+            form = self._build(spec)
             self._cache[key] = form
         elif not self._write(form, spec):
             update_program(form, spec)
