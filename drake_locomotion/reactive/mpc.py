@@ -18,31 +18,30 @@ first sample and held from then on.
 
 Programs are built once per horizon structure (the split of the horizon into steps,
 which changes with the sample within the step), all of them when the MPC starts tracking
-a plan (`prebuild`), so that no control period pays for a build; between solves only the
-numbers change: with the sqp solver they are written straight into the QP structure's
-arrays (`_QpWriter`), else (and when a heading changes) `formulation.update_program`
-writes them into the program and the SQP re-reads the bindings that moved
-(`UPDATED_FAMILIES`). Warm start: the previous solution (or the last real-time iterate)
-shifted by one period, its quadratic rows' multipliers shifted by one knot, and for
-steps it did not cover, the long-term footholds at the matching reference time (the
-time at the CoM's projection onto the long-term path), as the paper warm-starts from
-the long-term footholds. With the default real-time iteration, the iterate is accepted
-on the rows of the applied sample (`_first_stage`, `SqpSolver.solve`).
+a plan (`prebuild`, in `mpc_structures`), so that no control period pays for a build;
+between solves only the numbers change: with the sqp solver they are written straight
+into the QP structure's arrays (`_QpWriter`, in `qp_writer`), else (and when a heading
+changes) `formulation.update_program` writes them into the program and the SQP re-reads
+the bindings that moved (`UPDATED_FAMILIES`). Warm start: the previous solution (or the
+last real-time iterate) shifted by one period, its quadratic rows' multipliers shifted by
+one knot, and for steps it did not cover, the long-term footholds at the matching
+reference time (the time at the CoM's projection onto the long-term path), as the paper
+warm-starts from the long-term footholds. With the default real-time iteration, the
+iterate is accepted on the rows of the applied sample (`_first_stage`,
+`SqpSolver.solve`). A failed period falls back as `mpc_fallback` says; the state kept
+between periods is `mpc_state`'s.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
 from drake_locomotion.gait import schedule_from_steps
-from drake_locomotion.planning import constraints as C
-from drake_locomotion.planning import costs as J
 from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.formulation import (
-    build_program,
     initial_guess,
     solution_vector_to_plan,
     update_program,
@@ -51,212 +50,23 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, scenario_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive.mpc_fallback import FallbackControl
+from drake_locomotion.reactive.mpc_state import (  # noqa: F401 - re-exported
+    MpcSolution,
+    MpcState,
+    StepClock,
+)
+from drake_locomotion.reactive.mpc_structures import HorizonStructures
+from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
+    SOFT_FAMILIES,
+    UPDATED_FAMILIES,
+    _first_stage,
+    _flatten,
+    _QpWriter,
+)
 from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
-
-
-@dataclass(frozen=True)
-class MpcState:
-    """The MPC's stepping clock and memory between solves."""
-
-    # Index of the step in progress (0 = the long-term plan's first step) [-].
-    step: int = 0
-    # The long-term step whose gait, durations and heading the step in progress takes
-    # (`Mpc.progress_step`) [-].
-    plan_step: int = 0
-    # Sample within that step [-].
-    sample_in_step: int = 0
-    # Foothold of the step in progress once chosen, else None [m].
-    foothold: np.ndarray | None = None
-    # Foothold of the step before (the first step's length is measured from it) [m].
-    previous_foothold: np.ndarray | None = None
-    # `foothold` is where the robot's feet stand (measured, `MpcSystem`'s
-    # measured_foothold input): fixed even in the step's first sample.
-    foothold_measured: bool = False
-    # The last successful solution, for the warm start and as a fallback.
-    last: MpcSolution | None = None
-    # The last iterate when it is newer than `last` (a real-time iterate that was not
-    # applied), for the warm start only.
-    iterate: MpcSolution | None = None
-    # The last solve's quadratic-row multipliers by (family, knot, ordinal), for the
-    # dual warm start.
-    last_duals: dict | None = None
-    # Failed solves in a row, and in all [-].
-    consecutive_failures: int = 0
-    total_failures: int = 0
-    # Samples the step in progress is shorter (> 0) or longer (< 0) than its long-term
-    # step, and the same for the next step, by the online timing adaptation
-    # (scenario.MpcTiming, reactive/timing.py) [-].
-    stance_cut: int = 0
-    next_cut: int = 0
-    # The last period's time [s], measured CoM velocity [m/s] and applied c̈ [m/s²],
-    # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
-    measured: tuple | None = None
-    push_estimate: np.ndarray | None = None
-
-    def __deepcopy__(self, memo):
-        # Immutable: Drake clones abstract state with deepcopy at every update (a copy
-        # of the duals and the last solution cost more than the MPC's own numbers).
-        return self
-
-
-@dataclass(frozen=True)
-class StepClock:
-    """Where the robot is in its stepping, at a solve (for viewers and controllers)."""
-
-    # Step in progress and the sample within it [-].
-    step: int
-    sample_in_step: int
-    # Stance and aerial samples of that step [-].
-    stance_samples: int
-    aerial_samples: int
-    # Support kind and pair parity of the step ("diagonal", "same_side", "point"; 0/1).
-    support: str
-    parity: int
-    # Heading of the step [rad].
-    heading: float
-    # Footholds of the step before, and of the next step as planned now, or None [m].
-    previous_foothold: np.ndarray | None
-    next_foothold: np.ndarray | None
-    # Support kind of the step before and of the next step.
-    previous_support: str
-    next_support: str
-
-
-@dataclass
-class MpcSolution:
-    """One MPC solve."""
-
-    success: bool
-    status: str
-    # Wall time of this solve, including the update of the program [s].
-    solve_time_s: float
-    # c̈ to apply over [t, t + T) [m/s²].
-    acceleration: np.ndarray
-    # The predicted horizon, with absolute times [s].
-    horizon: Plan
-    # Foothold of the step in progress (None in flight) [m].
-    current_foothold: np.ndarray | None
-    in_stance: bool
-    # Index of the step in progress [-].
-    step: int
-    # Global step index of the horizon's first step [-].
-    first_step: int
-    # Time of the solve [s].
-    time: float = 0.0
-    # Failed solves in a row, this one included [-].
-    consecutive_failures: int = 0
-    # The stepping clock at this solve.
-    clock: StepClock | None = None
-
-    def __deepcopy__(self, memo):
-        # Not modified once `Mpc.solve` or `Mpc.failure` has returned it: sharing is safe.
-        return self
-
-
-# The families whose rows may turn infeasible once linearized, from a measured state the
-# plan did not foresee (the nonconvex obstacle rows: their tangent half-planes and the
-# reachable c_1): an infeasible QP is solved again with slacks on these rows only
-# (`SqpSolver.set_soft_rows`; 42 slacks on obstacle_dead_ahead instead of 2 x 596 for
-# the elastic QP on every inequality row: 6-8 ms instead of 7-54).
-SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
-
-# The families `formulation.update_program` writes between MPC solves; the SQP's QP path
-# re-reads only these (and the friction rows on a height map, whose normals follow the
-# guessed footholds).
-UPDATED_FAMILIES = (
-    "dynamics",
-    "initial_state",
-    "step_length_eq10",
-    "fixed_foothold_eq11",
-    "velocity_eq4",
-    "terminal",
-)
-
-
-class _QpWriter:
-    """What `formulation.update_program` writes between MPC solves, written straight
-    into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
-    dynamics rows' right-hand side (the push estimate), the
-    initial state and the fixed foothold (box equalities), the first step's length rows
-    (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
-    (linear cost terms). Slots are found once per structure; per period only numbers
-    are scattered, no Drake binding is read or written (the program itself keeps its
-    build-time numbers for these families; `write` says when the slow path is needed).
-    """
-
-    def __init__(self, form):
-        self.structure = S = form.sqp_solver().structure
-        b = form.bindings
-        # The dynamics rows' right-hand side (the push estimate, scenario.MpcPushEstimate).
-        self.dynamics_rows = S.linear_rows(b["dynamics"][0])
-        self.c0 = S.box_equality_slots(b["initial_state"][0])
-        self.v0 = S.box_equality_slots(b["initial_state"][1])
-        fixed = b["fixed_foothold_eq11"]
-        self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
-        steps = b["step_length_eq10"]
-        self.step_rows = S.linear_rows(steps[0]) if steps else None
-        self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
-        self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
-        # The coefficients that depend on the headings and weights alone, as built.
-        self.headings = np.array(form.spec.headings, dtype=float)
-        self.weights = form.spec.weights
-        self.velocity_Q = J.velocity_cost_all(form.spec)[0]
-
-    def write(self, form, spec: ProblemSpec) -> bool:
-        """Writes `spec`'s numbers; False (nothing written) when more than these would
-        change (new headings or weights: other coefficients), for `update_program`."""
-        S = self.structure
-        if (
-            not np.array_equal(spec.headings, self.headings)
-            or spec.weights != self.weights
-            or (spec.fixed_first_foothold is None) != (self.p0 is None)
-        ):
-            return False
-        rows = C.step_length_rows(form.x, spec)  # same A, new bounds
-        # Eq. (4)'s velocity terms ½ vᵀQv + bᵀv + c with Q as built: b = -Q ṽ,
-        # c = ½ ṽᵀQṽ (costs.velocity_cost_coefficients).
-        ref = np.asarray(spec.reference_velocity, dtype=float)
-        lin = -np.einsum("kij,kj->ki", self.velocity_Q, ref)
-        const = -0.5 * np.einsum("ki,ki->k", ref, lin)
-        rhs = C.dynamics_rhs(form.x.num_samples, spec.schedule.dt, spec.external_acceleration)
-        S.set_row_bounds(self.dynamics_rows, rhs, rhs)
-        S.set_box_equalities(self.c0, spec.initial_position)
-        S.set_box_equalities(self.v0, spec.initial_velocity)
-        if self.p0 is not None:
-            S.set_box_equalities(self.p0, spec.fixed_first_foothold)
-        if self.step_rows is not None:
-            S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
-        groups = [(self.velocity, lin, const)]
-        if self.terminal.size:
-            _Q, b_t, c_t = J.terminal_cost_coefficients(spec)
-            groups.append((self.terminal, b_t[None, :], np.array([c_t])))
-        S.set_linear_costs(*groups)
-        return True
-
-
-def _first_stage(form) -> np.ndarray:
-    """The variables of the applied sample: its acceleration c̈_0, the state it leads
-    to (c_1, ċ_1) and, in stance, its moments μ_0, μ⁺_0 (the real-time iterate is
-    accepted on the rows that involve them, `SqpSolver.solve`). Cached on the form."""
-    cols = getattr(form, "_first_stage", None)
-    if cols is None:
-        x = form.x
-        cols = [x.ia(0, i) for i in range(3)]
-        cols += [x.ic(1, i) for i in range(3)] + [x.iv(1, i) for i in range(3)]
-        if x.moment_intervals and x.moment_intervals[0][0] == 0:
-            cols += [x.imu(0, i) for i in range(3)] + [x.imu_end(0, i) for i in range(3)]
-        cols = form._first_stage = np.array(cols, dtype=int)
-    return cols
-
-
-def _flatten(bindings):
-    for b in bindings:
-        if isinstance(b, (list, tuple)):
-            yield from _flatten(b)
-        else:
-            yield b
 
 
 def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
@@ -269,7 +79,7 @@ def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
     return acc
 
 
-class Mpc:
+class Mpc(HorizonStructures, FallbackControl):
     """Receding-horizon point-mass program, tracking the vector field."""
 
     def __init__(self, scenario: Scenario, long_term: Plan):
@@ -317,151 +127,6 @@ class Mpc:
         old = dict(self._cache)
         self._set_plan(long_term)
         self.prebuild(reuse=old)
-
-    def prebuild(self, reuse: dict | None = None) -> int:
-        """Builds the program (and its QP structure) of every horizon structure the
-        plan can visit: each sample of each step, from the first step to a horizon past
-        the plan's last one, from the plan's own state there; when the plan's steps
-        differ in layout (a gait transition), also with the pairs swapped, as after a
-        step the robot repeats (`progress_step`). A structure found in `reuse` (key to
-        built program) is taken from there. Returns how many."""
-        S = len(self.plan.footholds)
-        state0 = self.initial_state()
-        layouts = {self._step_layout(j)[:4] for j in range(S)}
-        swaps = (0, 1) if len(layouts) > 1 else (0,)
-        for j, swap in (
-            (j, swap) for j in range(S + self.scenario.mpc.horizon_steps + 1) for swap in swaps
-        ):
-            n_st, n_ae, *_ = self._step_layout(j)
-            for s in range(n_st + n_ae):
-                k = (
-                    int(np.flatnonzero(self.plan.step_of_sample == j)[0])
-                    if j < S
-                    else self.plan.num_samples
-                )
-                tau = min(self.plan.duration, (k + s) * self.dt)
-                c0, v0, _ = self.plan.sample(tau)
-                previous = (
-                    self.plan.footholds[j - 1]
-                    if 0 < j <= S
-                    else (state0.previous_foothold if j == 0 else self.plan.footholds[-1])
-                )
-                state = replace(
-                    state0,
-                    step=j + swap,
-                    plan_step=j,
-                    sample_in_step=s,
-                    foothold=self.plan.footholds[min(j, S - 1)].copy(),
-                    previous_foothold=np.asarray(previous, dtype=float),
-                )
-                steps = self._horizon_steps(state)
-                fixed = state.foothold if s > 0 else None
-                spec = self._spec(
-                    state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
-                )
-                key = self._key(steps, fixed, spec)
-                if key not in self._cache and reuse and key in reuse:
-                    self._cache[key] = reuse[key]
-                elif key not in self._cache:
-                    form = self._build(spec)
-                    if self.solver.name == "sqp":
-                        # The QP solver objects of this structure set up on its first
-                        # QP (not solved: a solve from the plan's state cost 4 ms more).
-                        self._quad_row_keys(form)
-                        self._updated_bindings(form)
-                        form._qp_writer = _QpWriter(form)
-                        form.sqp_solver().prepare(
-                            form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
-                        )
-                    self._cache[key] = form
-        return len(self._cache)
-
-    def _build(self, spec: ProblemSpec):
-        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
-        form = build_program(spec)
-        if self.solver.name == "sqp":
-            soft = [form.bindings.get(f) or [] for f in SOFT_FAMILIES]
-            form.sqp_solver().set_soft_rows(list(_flatten(soft)))
-        return form
-
-    def _write(self, form, spec: ProblemSpec) -> bool:
-        """The period's numbers straight into the sqp solver's QP structure
-        (`_QpWriter`); False when the slow path (`update_program`) must run: another
-        solver, a height map (its friction rows follow the footholds), a new heading."""
-        if self.solver.name != "sqp" or self.terrain.kind == "height_map":
-            return False
-        writer = getattr(form, "_qp_writer", None)
-        if writer is None or writer.structure is not form.sqp_solver().structure:
-            writer = form._qp_writer = _QpWriter(form)
-        if writer.write(form, spec):
-            return True
-        form._qp_writer = None  # built again from the program update_program now writes
-        return False
-
-    def _updated_bindings(self, form) -> list:
-        """The bindings `update_program` writes, cached on the form."""
-        bindings = getattr(form, "_updated_bindings", None)
-        if bindings is None:
-            height_map = self.terrain.kind == "height_map"
-            families = UPDATED_FAMILIES + (("friction",) if height_map else ())
-            bindings = list(_flatten(form.bindings[f] for f in families))
-            form._updated_bindings = bindings
-        return bindings
-
-    def _quad_row_keys(self, form) -> list:
-        """Per quadratic row of `form` (SqpSolver order): (family, knot, ordinal), the
-        knot being the first CoM knot the row involves (None for rows on footholds
-        alone), cached on the form."""
-        keys = getattr(form, "_quad_row_keys", None)
-        if keys is None:
-            # Evaluators are matched by identity: the wrappers are kept alive in
-            # `alive` while the map is in use, so that pybind11 hands out the same
-            # Python object (and id) for each (a temporary's id may be reused).
-            alive, family_of = [], {}
-            for family, bindings in form.bindings.items():
-                for b in _flatten(bindings):
-                    e = b.evaluator()
-                    alive.append(e)
-                    family_of[id(e)] = family
-            c_end = form.x.c.size
-            count: dict = {}
-            keys = []
-            quad = form.sqp_solver().quad
-            for i, b in enumerate(quad.bindings):
-                ids = quad.idx[i][quad.mask[i]]
-                on_c = ids[ids < c_end]
-                knot = int(on_c.min()) // 3 if on_c.size else None
-                family = family_of.get(id(b.evaluator()), "")
-                ordinal = count.get((family, knot), 0)
-                count[(family, knot)] = ordinal + 1
-                keys.append((family, knot, ordinal))
-            form._quad_row_keys = keys
-        return keys
-
-    def _shifted_multipliers(self, form, state: MpcState):
-        """The quadratic rows' multipliers of the last solve, shifted by one period
-        (the row at knot k now was at knot k + 1 then), zero where there is none."""
-        memory = state.last_duals
-        if self.solver.name != "sqp" or memory is None:
-            return None
-        return np.array(
-            [
-                memory.get((f, None if k is None else k + 1, r), 0.0)
-                for f, k, r in self._quad_row_keys(form)
-            ]
-        )
-
-    def _key(self, steps, fixed, spec):
-        """What a program's structure and its build-time numbers depend on: the steps'
-        layout, the optional parts, the terrain regions and the headings (written at
-        build only: `_QpWriter` and `update_program` keep them)."""
-        return (
-            tuple(steps),
-            fixed is not None,
-            spec.previous_foothold is not None,
-            self._regions(spec),
-            tuple(float(h) for h in spec.headings),
-        )
 
     def _set_plan(self, long_term: Plan) -> None:
         self.plan = long_term
@@ -902,57 +567,6 @@ class Mpc:
         solution.consecutive_failures = state.consecutive_failures + 1
         return self._advance(state, solution, False, reference_time, com_velocity), solution
 
-    def _fallback(
-        self,
-        state: MpcState,
-        status: str,
-        elapsed: float,
-        tau: float,
-        t: float,
-        com_velocity=None,
-        com_position=None,
-    ) -> MpcSolution:
-        """Keep following the last solution, shifted to now, for at most
-        `mpc.max_consecutive_failures` periods in a row (an open-loop plan made from a
-        state the robot has left is not followed further); without one, or after
-        them, brake."""
-        last = state.last
-        fresh = state.consecutive_failures < self.scenario.mpc.max_consecutive_failures
-        if last is not None and t < last.horizon.times[-1] and fresh:
-            acceleration = last.horizon.sample(t)[2]
-            horizon = last.horizon
-            k = int(
-                np.clip(np.floor((t - horizon.times[0]) / horizon.dt), 0, horizon.num_samples - 1)
-            )
-            in_stance = bool(horizon.step_of_sample[k] >= 0)
-        else:
-            # Nothing to follow. The contact schedule still holds: in flight no force
-            # (c̈ = g); in stance brake the CoM within the friction pyramid and bring it
-            # back to the nominal height.
-            n_st, _n_ae, *_ = self._step_layout(state.step, state.plan_step)
-            in_stance = state.sample_in_step < n_st - state.stance_cut
-            acceleration = (
-                self._braking_acceleration(com_velocity, com_position)
-                if in_stance
-                else GRAVITY.copy()
-            )
-            horizon = last.horizon if last is not None else self.plan
-        return MpcSolution(
-            success=False,
-            status=status,
-            solve_time_s=elapsed,
-            acceleration=np.asarray(acceleration, dtype=float),
-            horizon=horizon,
-            current_foothold=state.foothold,
-            in_stance=in_stance,
-            step=state.step,
-            first_step=last.first_step if last is not None else state.step,
-            time=t,
-            clock=last.clock
-            if last is not None and last.clock is not None and last.clock.step == state.step
-            else self._clock(state, None),
-        )
-
     def _clock(self, state: MpcState, next_foothold) -> StepClock:
         j, i = state.step, state.plan_step
         n_st, n_ae, _kind, support, pair = self._step_layout(j, i)
@@ -984,25 +598,6 @@ class Mpc:
         if last is not None and 0 <= state.step - last.first_step < len(last.horizon.footholds):
             return last.horizon.footholds[state.step - last.first_step].copy()
         return state.previous_foothold
-
-    def _braking_acceleration(self, com_velocity, com_position=None) -> np.ndarray:
-        """The brake [m/s²]: vertically a critically damped pull (2 rad/s) to the nominal
-        height over the ground, within ±g/2, when the position is known (else no vertical
-        acceleration); horizontally -2 ċ_xy within half the friction pyramid of that
-        normal force. Zero without a measured velocity."""
-        if com_velocity is None:
-            return np.zeros(3)
-        g = float(-GRAVITY[2])
-        v = np.asarray(com_velocity, dtype=float)
-        a = np.zeros(3)
-        if com_position is not None:
-            c = np.asarray(com_position, dtype=float)
-            ground = float(self.terrain.height(c[0], c[1]))
-            height_error = c[2] - ground - self.scenario.robot.nominal_com_height
-            a[2] = np.clip(-4.0 * height_error - 4.0 * v[2], -0.5 * g, 0.5 * g)
-        limit = 0.5 * (self.scenario.robot.friction_coefficient or 0.5) * (a[2] + g)
-        a[:2] = np.clip(-2.0 * v[:2], -limit, limit)
-        return a
 
     def _advance(
         self,

@@ -1,0 +1,165 @@
+"""The MPC's programs, one per horizon structure (a mixin of `Mpc`): built ahead
+(`prebuild`), found by key, their numbers written between solves, and the dual warm
+start shifted by one knot."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from drake_locomotion.planning.formulation import (
+    build_program,
+)
+from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.reactive.mpc_state import MpcState
+from drake_locomotion.reactive.qp_writer import SOFT_FAMILIES, UPDATED_FAMILIES, _flatten, _QpWriter
+
+
+class HorizonStructures:
+    """Program-cache methods of `Mpc` (its plan, scenario and state)."""
+
+    def prebuild(self, reuse: dict | None = None) -> int:
+        """Builds the program (and its QP structure) of every horizon structure the
+        plan can visit: each sample of each step, from the first step to a horizon past
+        the plan's last one, from the plan's own state there; when the plan's steps
+        differ in layout (a gait transition), also with the pairs swapped, as after a
+        step the robot repeats (`progress_step`). A structure found in `reuse` (key to
+        built program) is taken from there. Returns how many."""
+        S = len(self.plan.footholds)
+        state0 = self.initial_state()
+        layouts = {self._step_layout(j)[:4] for j in range(S)}
+        swaps = (0, 1) if len(layouts) > 1 else (0,)
+        for j, swap in (
+            (j, swap) for j in range(S + self.scenario.mpc.horizon_steps + 1) for swap in swaps
+        ):
+            n_st, n_ae, *_ = self._step_layout(j)
+            for s in range(n_st + n_ae):
+                k = (
+                    int(np.flatnonzero(self.plan.step_of_sample == j)[0])
+                    if j < S
+                    else self.plan.num_samples
+                )
+                tau = min(self.plan.duration, (k + s) * self.dt)
+                c0, v0, _ = self.plan.sample(tau)
+                previous = (
+                    self.plan.footholds[j - 1]
+                    if 0 < j <= S
+                    else (state0.previous_foothold if j == 0 else self.plan.footholds[-1])
+                )
+                state = replace(
+                    state0,
+                    step=j + swap,
+                    plan_step=j,
+                    sample_in_step=s,
+                    foothold=self.plan.footholds[min(j, S - 1)].copy(),
+                    previous_foothold=np.asarray(previous, dtype=float),
+                )
+                steps = self._horizon_steps(state)
+                fixed = state.foothold if s > 0 else None
+                spec = self._spec(
+                    state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
+                )
+                key = self._key(steps, fixed, spec)
+                if key not in self._cache and reuse and key in reuse:
+                    self._cache[key] = reuse[key]
+                elif key not in self._cache:
+                    form = self._build(spec)
+                    if self.solver.name == "sqp":
+                        # The QP solver objects of this structure set up on its first
+                        # QP (not solved: a solve from the plan's state cost 4 ms more).
+                        self._quad_row_keys(form)
+                        self._updated_bindings(form)
+                        form._qp_writer = _QpWriter(form)
+                        form.sqp_solver().prepare(
+                            form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
+                        )
+                    self._cache[key] = form
+        return len(self._cache)
+
+    def _build(self, spec: ProblemSpec):
+        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
+        form = build_program(spec)
+        if self.solver.name == "sqp":
+            soft = [form.bindings.get(f) or [] for f in SOFT_FAMILIES]
+            form.sqp_solver().set_soft_rows(list(_flatten(soft)))
+        return form
+
+    def _write(self, form, spec: ProblemSpec) -> bool:
+        """The period's numbers straight into the sqp solver's QP structure
+        (`_QpWriter`); False when the slow path (`update_program`) must run: another
+        solver, a height map (its friction rows follow the footholds), a new heading."""
+        if self.solver.name != "sqp" or self.terrain.kind == "height_map":
+            return False
+        writer = getattr(form, "_qp_writer", None)
+        if writer is None or writer.structure is not form.sqp_solver().structure:
+            writer = form._qp_writer = _QpWriter(form)
+        if writer.write(form, spec):
+            return True
+        form._qp_writer = None  # built again from the program update_program now writes
+        return False
+
+    def _updated_bindings(self, form) -> list:
+        """The bindings `update_program` writes, cached on the form."""
+        bindings = getattr(form, "_updated_bindings", None)
+        if bindings is None:
+            height_map = self.terrain.kind == "height_map"
+            families = UPDATED_FAMILIES + (("friction",) if height_map else ())
+            bindings = list(_flatten(form.bindings[f] for f in families))
+            form._updated_bindings = bindings
+        return bindings
+
+    def _quad_row_keys(self, form) -> list:
+        """Per quadratic row of `form` (SqpSolver order): (family, knot, ordinal), the
+        knot being the first CoM knot the row involves (None for rows on footholds
+        alone), cached on the form."""
+        keys = getattr(form, "_quad_row_keys", None)
+        if keys is None:
+            # Evaluators are matched by identity: the wrappers are kept alive in
+            # `alive` while the map is in use, so that pybind11 hands out the same
+            # Python object (and id) for each (a temporary's id may be reused).
+            alive, family_of = [], {}
+            for family, bindings in form.bindings.items():
+                for b in _flatten(bindings):
+                    e = b.evaluator()
+                    alive.append(e)
+                    family_of[id(e)] = family
+            c_end = form.x.c.size
+            count: dict = {}
+            keys = []
+            quad = form.sqp_solver().quad
+            for i, b in enumerate(quad.bindings):
+                ids = quad.idx[i][quad.mask[i]]
+                on_c = ids[ids < c_end]
+                knot = int(on_c.min()) // 3 if on_c.size else None
+                family = family_of.get(id(b.evaluator()), "")
+                ordinal = count.get((family, knot), 0)
+                count[(family, knot)] = ordinal + 1
+                keys.append((family, knot, ordinal))
+            form._quad_row_keys = keys
+        return keys
+
+    def _shifted_multipliers(self, form, state: MpcState):
+        """The quadratic rows' multipliers of the last solve, shifted by one period
+        (the row at knot k now was at knot k + 1 then), zero where there is none."""
+        memory = state.last_duals
+        if self.solver.name != "sqp" or memory is None:
+            return None
+        return np.array(
+            [
+                memory.get((f, None if k is None else k + 1, r), 0.0)
+                for f, k, r in self._quad_row_keys(form)
+            ]
+        )
+
+    def _key(self, steps, fixed, spec):
+        """What a program's structure and its build-time numbers depend on: the steps'
+        layout, the optional parts, the terrain regions and the headings (written at
+        build only: `_QpWriter` and `update_program` keep them)."""
+        return (
+            tuple(steps),
+            fixed is not None,
+            spec.previous_foothold is not None,
+            self._regions(spec),
+            tuple(float(h) for h in spec.headings),
+        )

@@ -1,0 +1,114 @@
+"""The numbers `formulation.update_program` writes between MPC solves, written straight
+into the program's QP structure (`_QpWriter`), and the rows of the applied sample
+(`_first_stage`) on which the real-time iteration is accepted."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_locomotion.planning import constraints as C
+from drake_locomotion.planning import costs as J
+from drake_locomotion.planning.problem import ProblemSpec
+
+# The families whose rows may turn infeasible once linearized, from a measured state the
+# plan did not foresee (the nonconvex obstacle rows: their tangent half-planes and the
+# reachable c_1): an infeasible QP is solved again with slacks on these rows only
+# (`SqpSolver.set_soft_rows`; 42 slacks on obstacle_dead_ahead instead of 2 x 596 for
+# the elastic QP on every inequality row: 6-8 ms instead of 7-54).
+SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
+
+# The families `formulation.update_program` writes between MPC solves; the SQP's QP path
+# re-reads only these (and the friction rows on a height map, whose normals follow the
+# guessed footholds).
+UPDATED_FAMILIES = (
+    "dynamics",
+    "initial_state",
+    "step_length_eq10",
+    "fixed_foothold_eq11",
+    "velocity_eq4",
+    "terminal",
+)
+
+
+class _QpWriter:
+    """What `formulation.update_program` writes between MPC solves, written straight
+    into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
+    dynamics rows' right-hand side (the push estimate), the
+    initial state and the fixed foothold (box equalities), the first step's length rows
+    (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
+    (linear cost terms). Slots are found once per structure; per period only numbers
+    are scattered, no Drake binding is read or written (the program itself keeps its
+    build-time numbers for these families; `write` says when the slow path is needed).
+    """
+
+    def __init__(self, form):
+        self.structure = S = form.sqp_solver().structure
+        b = form.bindings
+        # The dynamics rows' right-hand side (the push estimate, scenario.MpcPushEstimate).
+        self.dynamics_rows = S.linear_rows(b["dynamics"][0])
+        self.c0 = S.box_equality_slots(b["initial_state"][0])
+        self.v0 = S.box_equality_slots(b["initial_state"][1])
+        fixed = b["fixed_foothold_eq11"]
+        self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
+        steps = b["step_length_eq10"]
+        self.step_rows = S.linear_rows(steps[0]) if steps else None
+        self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
+        self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
+        # The coefficients that depend on the headings and weights alone, as built.
+        self.headings = np.array(form.spec.headings, dtype=float)
+        self.weights = form.spec.weights
+        self.velocity_Q = J.velocity_cost_all(form.spec)[0]
+
+    def write(self, form, spec: ProblemSpec) -> bool:
+        """Writes `spec`'s numbers; False (nothing written) when more than these would
+        change (new headings or weights: other coefficients), for `update_program`."""
+        S = self.structure
+        if (
+            not np.array_equal(spec.headings, self.headings)
+            or spec.weights != self.weights
+            or (spec.fixed_first_foothold is None) != (self.p0 is None)
+        ):
+            return False
+        rows = C.step_length_rows(form.x, spec)  # same A, new bounds
+        # Eq. (4)'s velocity terms ½ vᵀQv + bᵀv + c with Q as built: b = -Q ṽ,
+        # c = ½ ṽᵀQṽ (costs.velocity_cost_coefficients).
+        ref = np.asarray(spec.reference_velocity, dtype=float)
+        lin = -np.einsum("kij,kj->ki", self.velocity_Q, ref)
+        const = -0.5 * np.einsum("ki,ki->k", ref, lin)
+        rhs = C.dynamics_rhs(form.x.num_samples, spec.schedule.dt, spec.external_acceleration)
+        S.set_row_bounds(self.dynamics_rows, rhs, rhs)
+        S.set_box_equalities(self.c0, spec.initial_position)
+        S.set_box_equalities(self.v0, spec.initial_velocity)
+        if self.p0 is not None:
+            S.set_box_equalities(self.p0, spec.fixed_first_foothold)
+        if self.step_rows is not None:
+            S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
+        groups = [(self.velocity, lin, const)]
+        if self.terminal.size:
+            _Q, b_t, c_t = J.terminal_cost_coefficients(spec)
+            groups.append((self.terminal, b_t[None, :], np.array([c_t])))
+        S.set_linear_costs(*groups)
+        return True
+
+
+def _first_stage(form) -> np.ndarray:
+    """The variables of the applied sample: its acceleration c̈_0, the state it leads
+    to (c_1, ċ_1) and, in stance, its moments μ_0, μ⁺_0 (the real-time iterate is
+    accepted on the rows that involve them, `SqpSolver.solve`). Cached on the form."""
+    cols = getattr(form, "_first_stage", None)
+    if cols is None:
+        x = form.x
+        cols = [x.ia(0, i) for i in range(3)]
+        cols += [x.ic(1, i) for i in range(3)] + [x.iv(1, i) for i in range(3)]
+        if x.moment_intervals and x.moment_intervals[0][0] == 0:
+            cols += [x.imu(0, i) for i in range(3)] + [x.imu_end(0, i) for i in range(3)]
+        cols = form._first_stage = np.array(cols, dtype=int)
+    return cols
+
+
+def _flatten(bindings):
+    for b in bindings:
+        if isinstance(b, (list, tuple)):
+            yield from _flatten(b)
+        else:
+            yield b
