@@ -778,6 +778,8 @@ class Mpc:
         ref[:m, : dv.shape[1]] = dv[:m]
         if m < N:
             ref[m:] = ref[m - 1] if m else 0.0
+        if not schedule.stance.all():
+            ref[:, :2] += self._clock_phase_shift_xy(state, tau, N)
         # Warm start: previous solution shifted by one period; else the long-term plan at
         # the reference time, offset to the measured CoM.
         # Accelerations integrated from the measured state, so the guess satisfies the
@@ -848,6 +850,26 @@ class Mpc:
             external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
+
+    def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:
+        """Per horizon sample, v_plan(t_clock + t_k) - v_plan(τ + t_k) in x-y [m/s]: what
+        moves the vector field's reference velocity (the plan's velocity at the
+        projection's time τ, plus the convergence part) to the phase of the MPC's own
+        contact clock, t_clock = the long-term start of the step in progress plus the
+        samples taken in it. With flights the plan's speed dips in every stance (landing
+        brakes, push-off accelerates); a robot behind the path has τ < t_clock, and
+        unshifted the reference asks for the stance dip at the push-off, so each
+        take-off is slower and the lag grows."""
+        plan = self.plan
+        step = min(state.plan_step, len(self._step_starts) - 1)
+        t_clock = float(self._step_starts[step]) + state.sample_in_step * self.dt
+        t_k = (np.arange(num_samples) + 1) * self.dt
+        end = plan.duration
+
+        def velocity_xy(times):
+            return np.array([plan.sample(min(max(s, 0.0), end))[1][:2] for s in times])
+
+        return velocity_xy(t_clock + t_k) - velocity_xy(float(tau) + t_k)
 
     def _regions(self, spec: ProblemSpec):
         """The terrain pieces each foot is assigned to (part of a program's structure
