@@ -1,0 +1,151 @@
+"""Per-solve diagnosis of the MPC in a jump under full physics: runs the scenario as
+benchmarks/jump_diagnosis.py does and prints, at every MPC period, the MPC's clock
+(step/sample), the vector field's reference time τ and its lag t - τ, the measured CoM
+x and velocity against the long-term plan's at t, the first reference velocity ṽ_0
+against the plan's at τ, the applied c̈ against the plan's at τ, the stance foothold
+relative to the CoM, and the horizon's planned take-off speed (the x velocity at the
+first aerial knot of the horizon).
+
+With `--probe T`, the solve at time T is repeated to convergence (SQP, not real-time,
+`--probe_iterations`) from the same MPC state, and again with the measured CoM
+velocity replaced by `--probe_velocity vx,vy,vz`: what the program itself asks for
+from that state, free of the real-time iteration.
+
+Examples:
+  python benchmarks/jump_mpc_diagnosis.py --scenario jump_slope --duration 3.2
+  python benchmarks/jump_mpc_diagnosis.py --duration 2.92 --probe 2.9 \
+      --probe_velocity 0.278,0.0,-0.372
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+
+from benchmarks.jump_diagnosis import record
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.reactive import mpc as mpc_module
+from drake_locomotion.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _takeoff_speed(solution) -> float | None:
+    """x velocity at the first aerial knot of a solution's horizon, None without one."""
+    if not solution.success:
+        return None
+    aerial = np.flatnonzero(solution.horizon.step_of_sample < 0)
+    if aerial.size == 0:
+        return None
+    return float(solution.horizon.com_velocity[aerial[0], 0])
+
+
+def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterations=100):
+    """Runs the loop with `Mpc.solve` wrapped; returns (rows, probes, log)."""
+    rows, probes = [], []
+    original = mpc_module.Mpc.solve
+
+    def wrapped(self, state, c0, v0, dv, tau, t=0.0, halt=False, solver=None):
+        new_state, sol = original(self, state, c0, v0, dv, tau, t=t, halt=halt, solver=solver)
+        p = self.plan
+        plan_c, plan_v = p.sample(min(t, p.duration))[:2]
+        tau_v, tau_a = p.sample(min(tau, p.duration))[1:3]
+        foothold = state.foothold if sol.current_foothold is None else sol.current_foothold
+        rows.append(
+            dict(
+                t=t,
+                step=state.step,
+                sample=state.sample_in_step,
+                ok=sol.success,
+                tau=float(tau),
+                c=np.array(c0, dtype=float),
+                v=np.array(v0, dtype=float),
+                plan_c=plan_c,
+                plan_v=plan_v,
+                ref0=np.atleast_2d(dv)[0].copy(),
+                tau_v=tau_v,
+                acc=sol.acceleration.copy(),
+                tau_a=tau_a,
+                foothold=None if foothold is None else np.array(foothold, dtype=float),
+                takeoff=_takeoff_speed(sol),
+            )
+        )
+        if probe is not None and abs(t - probe) < 0.5 * self.dt:
+            sqp = dataclasses.replace(
+                self.solver.sqp, real_time=False, max_iterations=probe_iterations
+            )
+            converged = dataclasses.replace(
+                self.solver, sqp=dataclasses.replace(sqp, hessian="augmented")
+            )
+            for label, v in (("measured", v0), ("replaced", probe_velocity)):
+                if v is None:
+                    continue
+                _s, s2 = original(self, state, c0, np.asarray(v), dv, tau, t=t, solver=converged)
+                probes.append((label, np.asarray(v), s2))
+        return new_state, sol
+
+    mpc_module.Mpc.solve = wrapped
+    try:
+        log = record(scenario, plan, duration, playback=False)
+    finally:
+        mpc_module.Mpc.solve = original
+    return rows, probes, log
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--scenario", default="jump_slope")
+    parser.add_argument("--duration", type=float, default=3.2)
+    parser.add_argument("--scenario_text", default="{}")
+    parser.add_argument("--probe", type=float, default=None, help="re-solve at this time [s]")
+    parser.add_argument("--probe_velocity", default=None, help="vx,vy,vz for the probe")
+    parser.add_argument("--probe_iterations", type=int, default=100)
+    args = parser.parse_args(argv)
+    scenario = load_scenario(
+        ROOT / "scenarios" / f"{args.scenario}.yaml", scenario_text=args.scenario_text
+    )
+    scenario = dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
+    )
+    plan = plan_long_term(scenario, name=args.scenario).plan
+    velocity = (
+        None if args.probe_velocity is None else [float(v) for v in args.probe_velocity.split(",")]
+    )
+    rows, probes, log = run(
+        scenario, plan, args.duration, args.probe, velocity, args.probe_iterations
+    )
+    print(log["fell"] or f"no fall in {args.duration} s")
+    print(
+        "t | clock | ok | tau (lag) | c_x (plan) | v_x, v_y (plan v_x) | ref_x (plan v_x at tau)"
+        " | a_x, a_z (plan at tau) | foothold - c (x, y) | horizon take-off v_x"
+    )
+    for r in rows:
+        f = r["foothold"]
+        rel = "-" if f is None else f"{f[0] - r['c'][0]:+.3f},{f[1] - r['c'][1]:+.3f}"
+        to = "-" if r["takeoff"] is None else f"{r['takeoff']:.2f}"
+        print(
+            f"{r['t']:.2f} | {r['step']}/{r['sample']} | {int(r['ok'])} |"
+            f" {r['tau']:.2f} ({r['t'] - r['tau']:+.2f}) | {r['c'][0]:.3f} ({r['plan_c'][0]:.3f}) |"
+            f" {r['v'][0]:.2f}, {r['v'][1]:+.2f} ({r['plan_v'][0]:.2f}) |"
+            f" {r['ref0'][0]:.2f} ({r['tau_v'][0]:.2f}) |"
+            f" {r['acc'][0]:+.2f}, {r['acc'][2]:+.2f}"
+            f" ({r['tau_a'][0]:+.2f}, {r['tau_a'][2]:+.2f}) |"
+            f" {rel} | {to}"
+        )
+    for label, v, sol in probes:
+        print(
+            f"probe at {args.probe} ({label} velocity {np.round(v, 3).tolist()}): {sol.status};"
+            f" horizon take-off v_x {_takeoff_speed(sol)}"
+        )
+        if sol.success:
+            print("  horizon v_x", np.round(sol.horizon.com_velocity[:, 0], 2).tolist())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
