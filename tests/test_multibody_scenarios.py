@@ -36,8 +36,9 @@ MAX_PATH_DISTANCE = 0.15
 MIN_PROGRESS = 0.5
 
 JUMPS_FAIL = (
-    "the take-off flies the plan's arc now, but jump_slope's MPC runs the forward speed down"
-    " and stops converging (t = 2.9 s), step_transition lands across the step's edge 4 cm"
+    "the take-off flies the plan's arc and the MPC's reference follows its clock now, but"
+    " after jump_slope's 5th landing a lateral velocity makes the MPC brake (t = 3.0 s),"
+    " step_transition lands across the step's edge 4 cm"
     " behind the plan and is pushed back off it"
 )
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
