@@ -3,7 +3,8 @@
 plan's velocity at the projection's time τ, which for a robot behind the path lags the
 clock; a flying trot's planned speed dips in each stance, and unshifted the reference
 asked for that dip at the push-off (jump_slope under multibody: take-off speeds 0.53,
-0.36, 0.07 m/s against the plan's 0.55)."""
+0.36, 0.07 m/s against the plan's 0.55). The shift is made under full physics only (on
+the point mass step_transition's loop falls with it)."""
 
 from __future__ import annotations
 
@@ -18,8 +19,10 @@ from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import load_scenario
 
 
-def _mpc(name):
-    scenario = load_scenario(SCENARIOS / f"{name}.yaml")
+def _mpc(name, plant="multibody"):
+    scenario = load_scenario(
+        SCENARIOS / f"{name}.yaml", scenario_text=f"{{simulation: {{plant: {plant}}}}}"
+    )
     return Mpc(scenario, plan_long_term(scenario).plan)
 
 
@@ -67,6 +70,19 @@ def test_walking_horizons_keep_the_vector_field_reference():
     t_clock = float(mpc._step_starts[2]) + 3 * mpc.dt
     tau = t_clock - 0.15
     steps = mpc._horizon_steps(state)
+    n = sum(a + b for a, b, *_ in steps)
+    plan_v = np.array([mpc.plan.sample(tau + (i + 1) * mpc.dt)[1] for i in range(n)])
+    np.testing.assert_allclose(_reference(mpc, state, tau)[:, :2], plan_v[:, :2], atol=1e-12)
+
+
+def test_the_point_mass_keeps_the_vector_field_reference_in_flight_horizons():
+    mpc = _mpc("jump_slope", plant="point_mass")
+    step, sample = 2, 3
+    t_clock = float(mpc._step_starts[step]) + sample * mpc.dt
+    tau = t_clock - 0.15
+    state = _clock_state(mpc, step, sample)
+    steps = mpc._horizon_steps(state)
+    assert any(n_ae > 0 for _n_st, n_ae, *_ in steps)
     n = sum(a + b for a, b, *_ in steps)
     plan_v = np.array([mpc.plan.sample(tau + (i + 1) * mpc.dt)[1] for i in range(n)])
     np.testing.assert_allclose(_reference(mpc, state, tau)[:, :2], plan_v[:, :2], atol=1e-12)

@@ -113,6 +113,12 @@ class Mpc(HorizonStructures, FallbackControl):
         self.push_estimate = scenario.mpc.push_estimate
         if scenario.simulation.plant != "point_mass":
             self.push_estimate = replace(self.push_estimate, gain=0.0)
+        # The reference velocity at the contact clock's phase in horizons with flights
+        # (`_clock_phase_shift_xy`) under full physics only: there it keeps jump_slope's
+        # take-off speeds at the plan's (0.58, 0.56, 0.58 m/s against 0.55; unshifted
+        # 0.53, 0.36, 0.07), but on the point mass step_transition's loop falls with it
+        # (at 3.7 s, 0.87 m short) and reaches the target 2.0 cm off without it.
+        self.clock_phase_reference = scenario.simulation.plant == "multibody"
         self._set_plan(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
@@ -470,7 +476,7 @@ class Mpc(HorizonStructures, FallbackControl):
         ref[:m, : dv.shape[1]] = dv[:m]
         if m < N:
             ref[m:] = ref[m - 1] if m else 0.0
-        if not schedule.stance.all():
+        if self.clock_phase_reference and not schedule.stance.all():
             ref[:, :2] += self._clock_phase_shift_xy(state, tau, N)
         # Warm start: previous solution shifted by one period; else the long-term plan at
         # the reference time, offset to the measured CoM.
