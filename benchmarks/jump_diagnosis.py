@@ -14,9 +14,9 @@ Examples:
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
+from multibody_scenarios import case_scenario
 from pydrake.math import RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -27,12 +27,10 @@ from drake_locomotion.gait import aerial_spans
 from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import robot_in_plant
-from drake_locomotion.scenario import load_scenario
 from drake_locomotion.systems.plan_source import PlanSource
 from drake_locomotion.systems.quadruped_controller import ControllerGains
 from drake_locomotion.terrain import TerrainModel
 
-ROOT = Path(__file__).resolve().parents[1]
 # A foot counts as on the ground below this gap [m] (simulation.FLIGHT_FOOT_GAP).
 GAP = 0.004
 
@@ -185,14 +183,7 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--npz", default=None, help="also save the logs and the plan here")
     args = parser.parse_args(argv)
-    scenario = load_scenario(
-        ROOT / "scenarios" / f"{args.scenario}.yaml", scenario_text=args.scenario_text
-    )
-    import dataclasses
-
-    scenario = dataclasses.replace(
-        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
-    )
+    scenario = case_scenario(args.scenario, args.scenario_text)
     plan = plan_long_term(scenario, name=args.scenario).plan
     terrain = TerrainModel(scenario.terrain)
     gains = ControllerGains(

@@ -21,16 +21,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-from pathlib import Path
 
 import numpy as np
+from jump_diagnosis import record
+from multibody_scenarios import case_scenario
 
-from benchmarks.jump_diagnosis import record
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive import mpc as mpc_module
-from drake_locomotion.scenario import load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _takeoff_speed(solution) -> float | None:
@@ -106,12 +103,7 @@ def main(argv=None) -> int:
     parser.add_argument("--probe_velocity", default=None, help="vx,vy,vz for the probe")
     parser.add_argument("--probe_iterations", type=int, default=100)
     args = parser.parse_args(argv)
-    scenario = load_scenario(
-        ROOT / "scenarios" / f"{args.scenario}.yaml", scenario_text=args.scenario_text
-    )
-    scenario = dataclasses.replace(
-        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
-    )
+    scenario = case_scenario(args.scenario, args.scenario_text)
     plan = plan_long_term(scenario, name=args.scenario).plan
     velocity = (
         None if args.probe_velocity is None else [float(v) for v in args.probe_velocity.split(",")]
