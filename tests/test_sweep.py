@@ -209,7 +209,9 @@ def test_a_case_over_its_time_is_recorded_as_timed_out(tmp_path):
     path = tmp_path / "tiny.yaml"
     path.write_text(TINY)
     case = expand_cases(load_sweep(path)[0])[0]
-    outcome = evaluate_case(case, timeout=0.5)
+    # 10 ms: less than the long-term solve alone takes (0.5 s was once longer than the
+    # whole case, and on a quiet machine the case finished within it).
+    outcome = evaluate_case(case, timeout=0.01)
     assert outcome["status"] == "timeout", outcome
     assert "case_timeout" in outcome["error"]
     assert outcome["wall_time_s"] < 30.0
