@@ -35,11 +35,13 @@ from pathlib import Path
 import numpy as np
 
 from drake_locomotion.cli import write_json
+from drake_locomotion.diagrams.reactive_planner import nominal_step_duration
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.scenario import MpcTiming, load_scenario
+from drake_locomotion.scenario import MpcTiming, Push, load_scenario
 from drake_locomotion.simulation import run
 from drake_locomotion.sweep.cases import expand_cases
 from drake_locomotion.sweep.spec import load_sweep
+from drake_locomotion.systems.perturbation import resolve_push
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "scenarios" / "sweeps" / "push_levels.yaml"
@@ -113,31 +115,89 @@ def run_case(job):
     }
 
 
-def push_recovery_scales(factors: list[float]) -> int:
+def _scaled_pushes(base, factor: float) -> list:
+    return [
+        dataclasses.replace(p, acceleration=[factor * a for a in p.acceleration])
+        for p in base.simulation.pushes
+    ]
+
+
+def _shifted_pushes(base, plan, factor: float, offset: float, mirror: bool) -> list:
+    """push_recovery's pushes scaled by `factor`, each window moved `offset` [s] later on
+    the nominal clock (the same push arriving at another phase of the step), the lateral
+    component's sign flipped when `mirror` (Fig. 11's +/- marks read the other way)."""
+    out = []
+    for p in base.simulation.pushes:
+        w = resolve_push(p, plan.step_start_times(), nominal_step_duration(base.gait))
+        a = factor * np.asarray(w.acceleration, dtype=float)
+        if mirror:
+            a[1] = -a[1]
+        out.append(Push(time_window=[w.t0 + offset, w.t1 + offset], acceleration=a.tolist()))
+    return out
+
+
+def _run_push_recovery(job):
+    label, scaled, name = job
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+    key = "push_recovery"
+    if key not in _PLANS:
+        _PLANS[key] = plan_long_term(scaled).plan
+    t0 = time.process_time()
+    summary = run(variant(scaled, name), _PLANS[key], meshcat=None, progress=False).summary()
+    return {
+        "case": label,
+        "variant": name,
+        "cpu_s": time.process_time() - t0,
+        **{
+            k: summary[k]
+            for k in (
+                "success",
+                "steps_taken",
+                "max_deviation",
+                "final_position_error",
+                "replans",
+                "mpc_failures",
+                "termination",
+            )
+        },
+    }
+
+
+def push_recovery_cases(cases: list[tuple[str, list]], jobs: int, json_path) -> int:
     """push_recovery (the paper's Sec. 5.3: 30 planned steps, pushes in steps 1-3, 10,
-    20, 30, 35-36) with every push scaled by each factor, on the nominal step clock,
-    without and with the adaptation; prints one line per run."""
+    20, 30, 35-36) with each case's pushes, without and with the adaptation; prints one
+    line per run and the successes of each variant."""
     base = load_scenario(ROOT / "scenarios" / "push_recovery.yaml")
-    plan = plan_long_term(base).plan
-    print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared)")
-    for factor in factors:
-        pushes = [
-            dataclasses.replace(p, acceleration=[factor * a for a in p.acceleration])
-            for p in base.simulation.pushes
-        ]
-        scaled = dataclasses.replace(
-            base, simulation=dataclasses.replace(base.simulation, pushes=pushes)
+    print(f"load average {os.getloadavg()[0]:.2f} (2 cores, shared); {len(cases)} cases")
+    work = [
+        (
+            label,
+            dataclasses.replace(base, simulation=dataclasses.replace(base.simulation, pushes=p)),
+            n,
         )
-        for name in ("realtime", "timing"):
-            t0 = time.process_time()
-            summary = run(variant(scaled, name), plan, meshcat=None, progress=False).summary()
+        for label, p in cases
+        for n in ("realtime", "timing")
+    ]
+    rows = []
+    with Pool(jobs) as pool:
+        for r in pool.imap_unordered(_run_push_recovery, work):
+            rows.append(r)
             print(
-                f"scale {factor:4.2f} {name:>8} ok={summary['success']!s:5}"
-                f" steps={summary['steps_taken']} dev={summary['max_deviation']:.3f}"
-                f" replans={summary['replans']} fallbacks={summary['mpc_failures']}"
-                f" cpu={time.process_time() - t0:.1f} ({summary['termination']})",
+                f"{r['case']:>24} {r['variant']:>8} ok={r['success']!s:5}"
+                f" steps={r['steps_taken']} dev={r['max_deviation']:.3f}"
+                f" replans={r['replans']} fallbacks={r['mpc_failures']}"
+                f" cpu={r['cpu_s']:.1f} ({r['termination']})",
                 flush=True,
             )
+    for n in ("realtime", "timing"):
+        sel = [r for r in rows if r["variant"] == n]
+        print(
+            f"{n:>8}: {sum(bool(r['success']) for r in sel)}/{len(sel)} reached,"
+            f" {sum(bool(r['success']) and r['replans'] == 0 for r in sel)}/{len(sel)}"
+            f" without a re-plan, {sum(r['mpc_failures'] for r in sel)} failed MPC periods"
+        )
+    if json_path:
+        write_json(json_path, {"load_average": os.getloadavg()[0], "runs": rows})
     return 0
 
 
@@ -161,9 +221,33 @@ def main(argv=None) -> int:
         help="comma-separated factors: instead of the sweep's cases, push_recovery (30"
         " steps) with all its pushes scaled by each, realtime and timing",
     )
+    parser.add_argument(
+        "--push_recovery_phases",
+        help="a factor: push_recovery with its pushes scaled by it, every window moved"
+        " 0, 0.1, ..., 0.4 s later (each push at five phases of its step), and the same"
+        " with the lateral pushes' signs flipped: 10 cases, realtime and timing",
+    )
     args = parser.parse_args(argv)
     if args.push_recovery_scales:
-        return push_recovery_scales([float(f) for f in args.push_recovery_scales.split(",")])
+        base = load_scenario(ROOT / "scenarios" / "push_recovery.yaml")
+        cases = [
+            (f"scale {f:4.2f}", _scaled_pushes(base, f))
+            for f in (float(v) for v in args.push_recovery_scales.split(","))
+        ]
+        return push_recovery_cases(cases, args.jobs, args.json)
+    if args.push_recovery_phases:
+        base = load_scenario(ROOT / "scenarios" / "push_recovery.yaml")
+        plan = plan_long_term(base).plan
+        factor = float(args.push_recovery_phases)
+        cases = [
+            (
+                f"x{factor:g} +{offset:.1f}s{' mirrored' if mirror else ''}",
+                _shifted_pushes(base, plan, factor, offset, mirror),
+            )
+            for mirror in (False, True)
+            for offset in (0.0, 0.1, 0.2, 0.3, 0.4)
+        ]
+        return push_recovery_cases(cases, args.jobs, args.json)
     if args.tables:
         rows, seen = [], set()
         for r in (r for f in args.tables.split(",") for r in read_rows(Path(f))):
