@@ -7,6 +7,7 @@ import pytest
 from drake_locomotion.control.takeoff import (
     common_landing_gap,
     energy_takeoff_velocity,
+    landing_line_shift,
     landing_posture,
     lowest_reach_gap,
     pushoff_acceleration,
@@ -151,3 +152,25 @@ def test_first_jump_of_jump_slope_flies_the_plans_arc():
     apex = max(z - float(terrain.height(x, y)) for x, y, z in path)
     np.testing.assert_allclose(first["apex"], apex, atol=0.03)
     np.testing.assert_allclose(first["touchdown_t"], first["plan_touchdown_t"], atol=0.03)
+
+
+@pytest.mark.parametrize("a", [(0.0, 0.0, 0.0), (-2.8, 0.4, 14.2), (1.5, -1.0, 5.0)])
+def test_landing_line_shift_puts_the_line_through_the_cop(a):
+    feet = np.array([[0.3, -0.12, 0.01], [-0.3, 0.14, -0.02]])
+    com = np.array([0.02, 0.01, 0.55])
+    a = np.asarray(a)
+    shift = landing_line_shift(feet, com, a, G, max_shift=1.0)
+    assert shift[2] == 0.0
+    moved = feet + shift
+    # The force m (c̈ + g ẑ) through the CoM then has no moment about the moved line
+    # (Eq. 13 on the real feet), up to the feet's height difference.
+    f = a + (0.0, 0.0, G)
+    z = feet[:, 2].mean()
+    cop = com - f * (com[2] - z) / f[2]
+    d = moved[0, :2] - moved[1, :2]
+    r = cop[:2] - moved[1, :2]
+    np.testing.assert_allclose(d[0] * r[1] - d[1] * r[0], 0.0, atol=1e-12)
+    # The shift is across the line, and clipped.
+    np.testing.assert_allclose(shift[:2] @ d, 0.0, atol=1e-12)
+    small = landing_line_shift(feet, com, a, G, max_shift=0.001)
+    assert np.linalg.norm(small) <= 0.001 + 1e-12

@@ -118,3 +118,34 @@ def single_foot_force(f: np.ndarray, contact: np.ndarray, com: np.ndarray) -> np
     u = np.asarray(com, dtype=float) - np.asarray(contact, dtype=float)
     u /= max(float(np.linalg.norm(u)), 1e-9)
     return max(0.0, float(np.asarray(f) @ u)) * u
+
+
+def landing_line_shift(
+    feet: np.ndarray, com: np.ndarray, acceleration: np.ndarray, g: float, max_shift: float
+) -> np.ndarray:
+    """The horizontal shift [m] of a landing pair's feet `feet` (2, 3) (contact points)
+    that puts their support line through the CoP of the planned first stance sample:
+    the CoM `com` [m] with acceleration `acceleration` [m/s²] has its force line through
+
+        p_cop = c - (c̈ + g ẑ) (c_z - z̄) / (c̈_z + g)                 (z̄ the feet's mean height)
+
+    and the shift is e n̂, n̂ the horizontal unit normal of the line and
+    e = (p_cop - p̄)·n̂ (p̄ the feet's midpoint), |e| at most `max_shift`. Two point
+    feet push only through their line: a CoP off it is a force they cannot give."""
+    feet = np.asarray(feet, dtype=float)
+    com = np.asarray(com, dtype=float)
+    a = np.asarray(acceleration, dtype=float)
+    out = np.zeros(3)
+    lift = float(a[2]) + g
+    if lift < 1e-3:
+        return out
+    z = float(feet[:, 2].mean())
+    cop = com[:2] - a[:2] * (com[2] - z) / lift
+    d = feet[0, :2] - feet[1, :2]
+    norm = float(np.hypot(d[0], d[1]))
+    if norm < 1e-9:
+        return out
+    n = np.array([-d[1], d[0]]) / norm
+    e = float((cop - feet[:, :2].mean(axis=0)) @ n)
+    out[:2] = float(np.clip(e, -max_shift, max_shift)) * n
+    return out

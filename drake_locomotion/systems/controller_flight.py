@@ -9,6 +9,7 @@ import numpy as np
 from drake_locomotion.control.takeoff import (
     common_landing_gap,
     energy_takeoff_velocity,
+    landing_line_shift,
     landing_posture,
     lowest_reach_gap,
     pushoff_acceleration,
@@ -52,6 +53,29 @@ class FlightPhases:
                 held = True
             p_d, clamped = landing_posture(hips[leg], p_d, reach)
             targets[leg] = (p_d, c_dot if held or clamped else v_d)
+
+    def _landing_cop_shift(self, info, targets: dict, flying: list) -> None:
+        """Moves the flying feet of the next stance's pair (both flying, both landing
+        at the same sample) by `control.takeoff.landing_line_shift` toward the CoP of
+        that sample's planned CoM and acceleration (the true CoM: the horizon's less
+        `com_height_offset`). Updates `targets` in place."""
+        max_shift = self._gains.landing_cop_max_shift
+        kn = {leg: int(self._swing_next[leg]) for leg in flying}
+        samples = {k for k in kn.values() if k >= 0}
+        if max_shift <= 0.0 or len(samples) != 1:
+            return
+        k = samples.pop()
+        legs = [leg for leg in range(4) if info.stance[k, leg]]
+        if len(legs) != 2 or any(leg not in kn or kn[leg] != k for leg in legs):
+            return
+        com = info.com_position[k] - (0.0, 0.0, self._offset)
+        feet = info.foot[k, legs]
+        shift = landing_line_shift(
+            feet, com, info.com_acceleration[k], -float(GRAVITY[2]), max_shift
+        )
+        for leg in legs:
+            p_d, v_d = targets[leg]
+            targets[leg] = (p_d + shift, v_d)
 
     def _foothold_point(self, legs) -> np.ndarray:
         """The point-mass foothold of the stance feet: their contact points' midpoint

@@ -99,6 +99,12 @@ class ControllerGains:
     # fraction of the leg's length from its hip, and the feet of a landing at a common
     # gap above their own ground: the touchdown posture (0: off) [-].
     landing_reach: float = 0.95
+    # In a flight, the landing pair's feet move across their support line (at most
+    # this far [m], 0: off) so that the line passes through the CoP of the horizon's
+    # first stance sample (`control.takeoff.landing_line_shift`): the MPC's Eq. (13)
+    # strip (mpc.support_line, half-width 0.025 m) lets that CoP sit off the line, two
+    # point feet cannot (the force then loses its part across the line).
+    landing_cop_max_shift: float = 0.025
     # A foot that stands alone pushes only along the line to the CoM (no moment about
     # it: a foot landing before the others would spin the torso) (1/0).
     single_foot_no_moment: bool = True
@@ -183,6 +189,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         takeoff_crouch=gains.takeoff_crouch * length,
         takeoff_max_acceleration=gains.takeoff_max_acceleration,
         landing_reach=gains.landing_reach,
+        landing_cop_max_shift=gains.landing_cop_max_shift * length,
         single_foot_no_moment=gains.single_foot_no_moment,
     )
 
