@@ -37,7 +37,8 @@ MIN_PROGRESS = 0.5
 
 JUMPS_FAIL = (
     "the take-off flies the plan's arc and the MPC's reference follows its clock now, but"
-    " after jump_slope's 5th landing a lateral velocity makes the MPC brake (t = 3.0 s),"
+    " in jump_slope's 5th stance the MPC's Eq. 13 strip and the feet's line disagree, the"
+    " lateral drift brakes the MPC (it fails from 3.7 s),"
     " step_transition lands across the step's edge 4 cm"
     " behind the plan and is pushed back off it"
 )

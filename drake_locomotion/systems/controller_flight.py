@@ -21,6 +21,9 @@ from drake_locomotion.point_mass import GRAVITY
 # How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
 # push-off keep the point-mass leg [m].
 LEG_BOUND_MARGIN = 0.005
+# The landing CoP shift does not move a foot where the ground rises or falls more than
+# this per metre of shift (a step's edge) [-].
+MAX_SHIFT_SLOPE = 0.5
 
 
 class FlightPhases:
@@ -73,6 +76,12 @@ class FlightPhases:
         shift = landing_line_shift(
             feet, com, info.com_acceleration[k], -float(GRAVITY[2]), max_shift
         )
+        size = float(np.hypot(shift[0], shift[1]))
+        for p in feet:
+            # Not across an edge (a step's): the MPC kept its footholds off it.
+            rise = float(self._terrain_height(p[0] + shift[0], p[1] + shift[1])) - p[2]
+            if abs(rise) > MAX_SHIFT_SLOPE * size:
+                return
         for leg in legs:
             p_d, v_d = targets[leg]
             targets[leg] = (p_d + shift, v_d)

@@ -532,7 +532,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 )
             if gains.landing_reach > 0.0 and info is not None:
                 flying = [leg for leg in swing if not planned.any() or early[leg] == 2.0]
-                self._landing_cop_shift(info, targets, flying)
+                if getattr(solution, "success", True):  # not on a failed period's horizon
+                    self._landing_cop_shift(info, targets, flying)
                 self._touchdown_posture(targets, flying, c_dot)
             for leg in swing:
                 p_d, v_d_foot = targets[leg]
