@@ -8,7 +8,7 @@ on the multibody robot (as benchmarks/jump_diagnosis.py does) and prints, per la
   projection on two feet), the QP's resultant, and the force the robot got,
   m c̈ - m g with c̈ the measured CoM acceleration (finite differences of the plant's
   CoM velocity), each averaged over the window [N];
-- the share of ticks with fewer stance feet than the plan's, with a joint at its
+- the share of ticks with fewer than two stance feet, with a joint at its
   effort limit, and with a stance foot's force on its friction pyramid's edge;
 - the same forces in the window before each take-off, and the lateral velocity there;
 - the lateral velocity at touchdown and at the window's end against the plan's at
