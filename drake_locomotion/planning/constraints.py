@@ -248,8 +248,10 @@ def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
 
 def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     """Eq. (9): r_low² <= ||c_k - p^f_j||² <= r_upp² at every knot in stance on step j
-    (both steps at the instant of a support exchange)."""
+    (both steps at the instant of a support exchange); on step 0 r_low is
+    `spec.first_step_leg_length_min` when set."""
     lo = spec.robot.leg_length_min**2
+    lo_first = lo if spec.first_step_leg_length_min is None else first_step_leg_bound(spec)
     hi = spec.robot.leg_length_max**2
     Q = np.zeros((6, 6))
     Q[:3, :3] = 2 * np.eye(3)
@@ -257,10 +259,20 @@ def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     Q[:3, 3:] = Q[3:, :3] = -2 * np.eye(3)
     out = []
     for k, j in x.stance_knots():
+        low = lo_first if j == 0 else lo
         out.append(
-            prog.AddQuadraticConstraint(Q, np.zeros(6), lo, hi, np.concatenate([x.c[k], x.p[j]]))
+            prog.AddQuadraticConstraint(Q, np.zeros(6), low, hi, np.concatenate([x.c[k], x.p[j]]))
         )
     return out
+
+
+def first_step_leg_bound(spec) -> float:
+    """r_low² of Eq. (9) at the knots of step 0 [m²]: the smaller of
+    robot.leg_length_min and `spec.first_step_leg_length_min` (None: the former)."""
+    r = spec.robot.leg_length_min
+    if spec.first_step_leg_length_min is not None:
+        r = min(r, float(spec.first_step_leg_length_min))
+    return r**2
 
 
 def add_step_length_eq10(prog: MathematicalProgram, x, spec):
@@ -506,7 +518,8 @@ def add_terrain_eq15(prog: MathematicalProgram, x, spec):
     the initial guess to the low or the high flat piece and kept on it at least
     `step_edge_margin` from the edge (linear bounds on p^f_x), so the program never sees
     the discontinuity, and a pair may straddle the edge (front feet up, hind feet down).
-    Height map: a smooth nonlinear equality on the C¹ interpolant with its gradient."""
+    Height map: a smooth nonlinear equality on the C¹ interpolant with its gradient.
+    On a step, a fixed first foothold (Eq. 11) gets no row."""
     terrain = spec.terrain
     out = []
     halves = 0.5 * spec.support_lines
@@ -515,6 +528,11 @@ def add_terrain_eq15(prog: MathematicalProgram, x, spec):
             out.append(_add_height_map_row(prog, terrain, x.p[j], halves[j]))
         return out
     for j, pair in enumerate(pair_pieces(spec)):
+        if j == 0 and spec.fixed_first_foothold is not None and terrain.kind == "step":
+            # A step's foothold the feet already stand on (the MPC's measured one) is
+            # fixed by Eq. (11) where they stand, straddling the edge or not: its pieces
+            # and margin, assigned from a guess, could only contradict that.
+            continue
         (p_plus, p_minus), h = pair, halves[j]
         # z = ½ Σ (z0 + g · foot) over the two feet = z0_mean + g_mean · p + ½ (g₊ - g₋) · h
         gx = 0.5 * (p_plus.gx + p_minus.gx)

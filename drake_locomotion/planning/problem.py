@@ -55,6 +55,9 @@ class ProblemSpec:
     final_velocity_tolerance: float | None = None
     # Foothold of step 0 held fixed (a step already in contact), or None [m].
     fixed_first_foothold: np.ndarray | None = None
+    # Eq. (9)'s r_low at the knots of step 0 (the MPC: what the measured state can still
+    # keep, after a landing lower than the plan's), or None for robot.leg_length_min [m].
+    first_step_leg_length_min: float | None = None
     # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
     terminal_position: np.ndarray | None = None
     terminal_weight: float = 0.0

@@ -64,6 +64,7 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     _flatten,
     _QpWriter,
 )
+from drake_locomotion.reactive.step_guess import landing_leg_length_min, reachable_step_guess
 from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
@@ -518,7 +519,7 @@ class Mpc(HorizonStructures, FallbackControl):
             footholds[0] = fixed
         horizon_end = tau + N * self.dt
         terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
-        return ProblemSpec(
+        spec = ProblemSpec(
             robot=sc.robot,
             weights=sc.costs,
             terrain=self.terrain,
@@ -536,6 +537,7 @@ class Mpc(HorizonStructures, FallbackControl):
             ),
             reference_velocity=ref,
             fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
+            first_step_leg_length_min=landing_leg_length_min(c0, v0, fixed, sc.robot),
             guess_positions=None,
             guess_accelerations=acc,
             guess_footholds=footholds,
@@ -548,6 +550,22 @@ class Mpc(HorizonStructures, FallbackControl):
             external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
+        if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
+            previous = fixed if fixed is not None else state.previous_foothold
+            p = reachable_step_guess(
+                footholds,
+                0.5 * spec.support_lines,
+                previous,
+                headings,
+                sc.robot,
+                sc.terrain,
+                fixed is not None,
+            )
+            p[:, 2] = self.terrain.height(p[:, 0], p[:, 1])
+            if fixed is not None:
+                p[0] = fixed
+            spec.guess_footholds = p
+        return spec
 
     def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:
         """Per horizon sample, v_plan(t_clock + t_k) - v_plan(τ + t_k) in x-y [m/s]: what

@@ -33,10 +33,10 @@ UPDATED_FAMILIES = (
 class _QpWriter:
     """What `formulation.update_program` writes between MPC solves, written straight
     into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
-    dynamics rows' right-hand side (the push estimate), the
-    initial state and the fixed foothold (box equalities), the first step's length rows
-    (Eq. 10, their bounds), the velocity references (Eq. 4) and the terminal target
-    (linear cost terms). Slots are found once per structure; per period only numbers
+    dynamics rows' right-hand side (the push estimate), the initial state and the fixed
+    foothold (box equalities), the first step's length rows (Eq. 10, their bounds) and
+    leg length lower bounds (Eq. 9), the velocity references (Eq. 4) and the terminal
+    target (linear cost terms). Slots are found once per structure; per period only numbers
     are scattered, no Drake binding is read or written (the program itself keeps its
     build-time numbers for these families; `write` says when the slow path is needed).
     """
@@ -52,6 +52,16 @@ class _QpWriter:
         self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
         steps = b["step_length_eq10"]
         self.step_rows = S.linear_rows(steps[0]) if steps else None
+        # Eq. (9)'s rows at the knots of step 0 (their r_low, `first_step_leg_bound`).
+        legs = b.get("leg_length_eq9") or []
+        self.first_leg_rows = np.array(
+            [
+                S.rows_of(legs[i])[0] - S.m_lin
+                for i, (_k, j) in enumerate(form.x.stance_knots())
+                if j == 0 and i < len(legs)
+            ],
+            dtype=int,
+        )
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
         # The coefficients that depend on the headings and weights alone, as built.
@@ -83,6 +93,8 @@ class _QpWriter:
             S.set_box_equalities(self.p0, spec.fixed_first_foothold)
         if self.step_rows is not None:
             S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
+        if self.first_leg_rows.size:
+            S.quad.lb[self.first_leg_rows] = C.first_step_leg_bound(spec)
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)

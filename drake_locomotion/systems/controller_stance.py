@@ -71,15 +71,12 @@ class StancePhases:
             pattern, j = info.stance[kn], int(sos[kn])
         if sorted(legs) != [i for i in range(4) if pattern[i]]:
             return
-        # The midpoint of the contact points on the terrain (the MPC's Eq. 11 point).
+        # The midpoint of the contact points, at the mean of the ground heights under
+        # them (the MPC's Eq. 11 point; Eq. 15's pair rule, so that a pair straddling a
+        # step's edge stands at half its height).
         mid = p_feet[legs].mean(axis=0)[:2]
-        measured[:5] = (
-            1.0,
-            int(solution.first_step) + j,
-            mid[0],
-            mid[1],
-            float(self._terrain_height(mid[0], mid[1])),
-        )
+        ground = np.mean([float(self._terrain_height(p[0], p[1])) for p in p_feet[legs]])
+        measured[:5] = (1.0, int(solution.first_step) + j, mid[0], mid[1], ground)
 
     def _contact_stance(
         self,

@@ -1,0 +1,130 @@
+"""The MPC on a step terrain from where the robot measurably stands (reactive/step_guess.py,
+constraints.add_terrain_eq15 and add_leg_length_eq9): the foothold the feet stand on is
+not held to the pieces and margin of a guess, the guessed footholds are moved so that the
+pieces they assign can be reached within Eq. (10)'s step box, and a landing lower than
+the plan's relaxes Eq. (9)'s r_low on the step it lands on to what its state can keep.
+Under full physics each of these made every MPC solve of step_transition fail."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from helpers import SCENARIOS
+
+from drake_locomotion.planning.formulation import build_program
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.reactive.step_guess import (
+    LANDING_LEG_MARGIN,
+    landing_leg_length_min,
+    reachable_step_guess,
+)
+from drake_locomotion.scenario import Robot, Terrain, load_scenario
+
+STEP = Terrain(kind="step", step_height=0.23, step_x=1.2, step_edge_margin=0.05)
+
+
+def _feet_x(footholds, halves):
+    return np.concatenate([footholds[:, 0] + halves[:, 0], footholds[:, 0] - halves[:, 0]])
+
+
+def _in_box(robot, footholds, first):
+    d = np.diff(np.vstack([first[None, :2], footholds[:, :2]]), axis=0)
+    return np.all(
+        (d[:, 0] >= robot.step_forward_min - 1e-9)
+        & (d[:, 0] <= robot.step_forward_max + 1e-9)
+        & (d[:, 1] >= robot.step_lateral_min - 1e-9)
+        & (d[:, 1] <= robot.step_lateral_max + 1e-9)
+    )
+
+
+def test_a_foot_inside_the_edge_band_moves_to_the_side_the_step_box_reaches():
+    robot = Robot()
+    # step_transition under full physics at t = 2.25 s: the take-off stance's foothold
+    # stands 4.3 cm short of the plan's; the plan's next two footholds, 0.35 m apart,
+    # put the third pair's hind foot 6 mm onto the step's top.
+    fixed = np.array([0.807, 0.001, 0.0])
+    guess = np.array([fixed, [1.156, -0.099, 0.0], [1.506, 0.001, 0.23]])
+    halves = np.array([[0.3, -0.15, 0.0], [0.3, 0.15, 0.0], [0.3, -0.15, 0.0]])
+    out = reachable_step_guess(guess, halves, None, np.zeros(3), robot, STEP, True)
+    np.testing.assert_array_equal(out[0], fixed)
+    feet = _feet_x(out, halves)
+    assert np.all(np.abs(feet - STEP.step_x) >= STEP.step_edge_margin)
+    assert _in_box(robot, out[1:], out[0])
+    # On the top the hind foot would need the foothold at 1.55 m, 0.39 m ahead: it
+    # stays on the low side, and the pair straddles the edge once more.
+    assert out[2, 0] - halves[2, 0] < STEP.step_x
+    # A guess already reachable, with no foot in the band, is left where it is.
+    np.testing.assert_array_equal(out[1], guess[1])
+
+
+def test_a_guess_beyond_the_step_box_is_moved_into_it():
+    robot = Robot()
+    guess = np.array([[0.0, 0.0, 0.0], [0.45, 0.2, 0.0]])
+    halves = np.array([[0.3, 0.15, 0.0], [0.3, -0.15, 0.0]])
+    out = reachable_step_guess(guess, halves, None, np.zeros(2), robot, STEP, True)
+    np.testing.assert_allclose(out[1, :2], [robot.step_forward_max, robot.step_lateral_max])
+
+
+def test_the_landing_leg_bound_is_what_a_falling_com_can_keep():
+    robot = Robot()
+    p = np.array([1.038, 0.076, 0.115])
+    assert landing_leg_length_min([1.0, 0.0, 0.6], [0.0, 0.0, -1.0], None, robot) is None
+    # High and slow: the robot's own r_low.
+    high = landing_leg_length_min(p + (0.0, 0.0, 0.52), [0.3, 0.0, -0.2], p, robot)
+    assert high == robot.leg_length_min
+    # step_transition's straddling landing: 0.44 m above the foothold, falling 1.09 m/s.
+    c0, v0 = np.array([1.012, 0.053, 0.554]), np.array([0.286, 0.056, -1.089])
+    low = landing_leg_length_min(c0, v0, p, robot)
+    sink = v0[2] ** 2 / (2.0 * robot.com_acceleration_max)
+    expected = np.linalg.norm(c0 - p) - sink - LANDING_LEG_MARGIN
+    np.testing.assert_allclose(low, expected)
+    assert low < robot.leg_length_min
+
+
+@pytest.fixture(scope="module")
+def step_mpc():
+    scenario = load_scenario(
+        SCENARIOS / "step_transition.yaml", scenario_text="{simulation: {plant: multibody}}"
+    )
+    return Mpc(scenario, plan_long_term(scenario).plan)
+
+
+def test_a_measured_straddling_landing_gets_no_piece_and_a_lower_leg_bound(step_mpc):
+    mpc = step_mpc
+    # The landing on the pair straddling the edge (step 5), 11 cm short of the plan's
+    # foothold and 4 cm low: the feet's midpoint at half the step's height.
+    fixed = np.array([1.038, 0.076, 0.115])
+    state = replace(
+        mpc.initial_state(),
+        step=5,
+        plan_step=5,
+        sample_in_step=1,
+        foothold=fixed,
+        foothold_measured=True,
+    )
+    c0, v0 = np.array([1.012, 0.053, 0.554]), np.array([0.286, 0.056, -1.089])
+    steps = mpc._horizon_steps(state)
+    n = sum(a + b for a, b, *_ in steps)
+    tau = 2.72
+    dv = np.array([mpc.plan.sample(tau + (i + 1) * mpc.dt)[1] for i in range(n)])
+    spec = mpc._spec(state, steps, c0, v0, dv, tau, fixed)
+    form = build_program(spec)
+    # Eq. (15) has a row per later step only (the first is fixed where the feet stand).
+    assert len(form.bindings["terrain_eq15"]) == 2 * (len(steps) - 1)
+    r_first = spec.first_step_leg_length_min
+    assert r_first < mpc.scenario.robot.leg_length_min
+    knots = form.x.stance_knots()
+    lows = np.array([b.evaluator().lower_bound()[0] for b in form.bindings["leg_length_eq9"]])
+    first = np.array([j == 0 for _k, j in knots])
+    np.testing.assert_allclose(lows[first], r_first**2)
+    np.testing.assert_allclose(lows[~first], mpc.scenario.robot.leg_length_min**2)
+    # The measured state keeps the relaxed bound at the first knot.
+    assert np.linalg.norm(c0 - fixed) >= r_first
+    # Every guessed foothold reachable from the one before, no foot in the edge band.
+    guess = np.asarray(spec.guess_footholds)
+    halves = 0.5 * spec.support_lines
+    assert _in_box(mpc.scenario.robot, guess[1:], guess[0])
+    assert np.all(np.abs(_feet_x(guess, halves) - 1.2) >= 0.05 - 1e-9)
