@@ -64,7 +64,10 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     _flatten,
     _QpWriter,
 )
-from drake_locomotion.reactive.step_guess import landing_leg_length_min, reachable_step_guess
+from drake_locomotion.reactive.step_guess import (
+    landing_leg_length_min,
+    step_spec_guess,
+)
 from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
@@ -551,20 +554,7 @@ class Mpc(HorizonStructures, FallbackControl):
             name="mpc",
         )
         if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
-            previous = fixed if fixed is not None else state.previous_foothold
-            p = reachable_step_guess(
-                footholds,
-                0.5 * spec.support_lines,
-                previous,
-                headings,
-                sc.robot,
-                sc.terrain,
-                fixed is not None,
-            )
-            p[:, 2] = self.terrain.height(p[:, 0], p[:, 1])
-            if fixed is not None:
-                p[0] = fixed
-            spec.guess_footholds = p
+            spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold)
         return spec
 
     def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:

@@ -98,3 +98,22 @@ def landing_leg_length_min(c0, v0, fixed, robot: Robot) -> float | None:
     reach = float(np.linalg.norm(np.asarray(c0, dtype=float) - np.asarray(fixed, dtype=float)))
     sink = max(0.0, -float(v0[2])) ** 2 / (2.0 * float(robot.com_acceleration_max))
     return min(float(robot.leg_length_min), reach - sink - LANDING_LEG_MARGIN)
+
+
+def step_spec_guess(spec, fixed, previous) -> np.ndarray:
+    """`spec.guess_footholds` moved by `reachable_step_guess` (the MPC's horizon on a
+    step terrain): `fixed` the measured first foothold or None, `previous` the foothold
+    before the first step; z on the terrain, the fixed foothold kept as it is [m]."""
+    p = reachable_step_guess(
+        spec.guess_footholds,
+        0.5 * spec.support_lines,
+        fixed if fixed is not None else previous,
+        spec.headings,
+        spec.robot,
+        spec.terrain.config,
+        fixed is not None,
+    )
+    p[:, 2] = spec.terrain.height(p[:, 0], p[:, 1])
+    if fixed is not None:
+        p[0] = fixed
+    return p
