@@ -37,9 +37,13 @@ MIN_PROGRESS = 0.5
 
 JUMPS_FAIL = (
     "the take-off flies the plan's arc and the MPC's reference follows its clock now, but"
-    " after jump_slope's 5th landing a lateral velocity makes the MPC brake (t = 3.0 s),"
-    " step_transition lands across the step's edge 4 cm"
-    " behind the plan and is pushed back off it"
+    " after jump_slope's 5th landing a lateral velocity makes the MPC brake (t = 3.0 s)"
+)
+STEP_FAILS = (
+    "the MPC now solves from the measured straddling foothold, but step_transition's"
+    " take-off stance lands 4-16 cm short of the plan, 3-4 cm low and falling at"
+    " 1.1-1.9 m/s, with the legs saturated and 7-15 deg of roll from the flight;"
+    " the MPC's real-time iterates stop converging 0.1 s later (t = 2.85 s)"
 )
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.
@@ -58,7 +62,7 @@ CASES = {
     "jump_slope": (None, True),
     "step_transition": (None, True),
 }
-XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": JUMPS_FAIL}
+XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
 
 
 def _params():
