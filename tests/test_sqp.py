@@ -245,7 +245,7 @@ def test_mpc_applies_no_solution_that_breaks_an_inequality_row(monkeypatch):
     real_solve = mpc_module.solve
 
     def stopped(violation):
-        def fake(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
+        def fake(form, config, initial_guess=None, quad_multipliers=None, **_kw):
             result = real_solve(form, config)
             result.success = False
             result.status = "iteration limit"
@@ -380,8 +380,10 @@ def test_closed_loop_real_time_controls_match_the_converged_solve(monkeypatch):
     real_solve = mpc_module.solve
     gaps = []
 
-    def shadowed(form, config, initial_guess=None, quad_multipliers=None, first_stage=None):
-        applied = real_solve(form, config, initial_guess, quad_multipliers, first_stage)
+    def shadowed(
+        form, config, initial_guess=None, quad_multipliers=None, first_stage=None, qp_mode="hard"
+    ):
+        applied = real_solve(form, config, initial_guess, quad_multipliers, first_stage, qp_mode)
         reference = real_solve(form, converged, initial_guess, quad_multipliers)
         assert applied.success and reference.success, (applied.status, reference.status)
         k = form.x.ia(0, 0)

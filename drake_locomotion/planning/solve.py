@@ -75,17 +75,18 @@ def solve(
     initial_guess: np.ndarray | None = None,
     quad_multipliers: np.ndarray | None = None,
     first_stage: np.ndarray | None = None,
+    qp_mode: str = "hard",
 ) -> SolveResult:
     """Solves `form.prog` with the solver `config` names, from `initial_guess` (or the
     program's own initial guess); sqp also takes a warm start of its quadratic rows'
     multipliers and the variables of the first stage a real-time iterate is accepted
-    on (see `SqpSolver.solve`)."""
+    on, and the QP its iterations start from (`qp_mode`, see `SqpSolver.solve`)."""
     prog = form.prog
     z0 = prog.GetInitialGuess(form.decision_variables) if initial_guess is None else initial_guess
     if config.name == "sqp":
         sqp = form.sqp_solver()
         t0 = time.perf_counter()
-        out = sqp.solve(z0, config.sqp, quad_multipliers, first_stage)
+        out = sqp.solve(z0, config.sqp, quad_multipliers, first_stage, qp_mode)
         elapsed = time.perf_counter() - t0
         return SolveResult(
             solver="sqp",

@@ -228,6 +228,7 @@ class SqpSolver:
         options: SqpOptions | dict | None = None,
         quad_multipliers: np.ndarray | None = None,
         first_stage: np.ndarray | None = None,
+        qp_mode: str = "hard",
     ) -> SqpOutput:
         """Runs the SQP from z0 with `options` (scenario.SqpOptions or a dict of its
         fields), and optionally a warm start of the quadratic rows' multipliers (in
@@ -235,7 +236,12 @@ class SqpSolver:
         curvature). The output holds the final ones. `first_stage` (variable indices,
         real-time mode only) names the variables of the stage the caller applies: the
         rows and bounds that involve them must hold within real_time_tolerance, the
-        others within real_time_horizon_tolerance."""
+        others within real_time_horizon_tolerance. `qp_mode`: the QP the iterations
+        start from, hard, or soft or elastic after a solve whose last QP needed its
+        slacks (info["qp_mode"] of that solve): once a QP's linearized rows were
+        infeasible, the next QPs go straight to the QP with slacks (an exact penalty:
+        where the rows are feasible its step is the hard QP's) instead of first proving
+        the hard QP infeasible again, until one relaxes nothing."""
         opts = _options(options)
         S = self.structure
         stage = self._stage_mask(first_stage) if opts.real_time else None
@@ -272,6 +278,11 @@ class SqpSolver:
         kkt = np.inf
         max_it = int(opts.max_iterations)
         soft = opts.elastic_weight > 0 and self._soft_columns() is not None
+        # The QPs in the order they are tried; the iterations start at `start`.
+        ladder = (
+            ["hard"] + (["soft"] if soft else []) + (["elastic"] if opts.elastic_weight > 0 else [])
+        )
+        start = qp_mode if qp_mode in ladder else "hard"
         evaluation = S.evaluate(z)
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
@@ -291,6 +302,8 @@ class SqpSolver:
                 c = grad.copy()
                 if attempt == "augmented":
                     c += -2 * sigma * (S.JE.transposed() @ bE)
+                if start != "hard":
+                    break  # straight to the QP with slacks, below
                 d, y, zi, zb, qp_status, used = self._qp(
                     opts,
                     data,
@@ -310,15 +323,26 @@ class SqpSolver:
                     break
                 info["qp_fallbacks"] += 1
             elastic = False
+            solved = "hard"
             # Linearized rows infeasible: the QP again with slacks on the soft rows, else
             # on every inequality row (ℓ1 at elastic_weight; equality rows stay hard).
-            modes = (["soft"] if soft else []) + ["elastic"]
-            while d is None and opts.elastic_weight > 0 and modes:
+            modes = ladder[max(ladder.index(start), 1) :]
+            while d is None and modes:
                 mode = modes.pop(0)
                 d, y, zi, zb, qp_status, used = self._qp(
                     opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
                 )
-                elastic = d is not None and (mode == "elastic" or self._last_relaxed.size > 0)
+                solved = mode
+                # A QP started at its slacks (`qp_mode`) relaxed rows only if a slack did.
+                elastic = d is not None and (
+                    (mode == "elastic" and start == "hard") or self._last_relaxed.size > 0
+                )
+            # Where the next QP starts: at the slacks while they relax rows (on the soft
+            # QP when only soft rows were relaxed), else hard again.
+            if d is not None and solved != "hard" and self._last_relaxed.size > 0:
+                start = "soft" if soft and self._relaxed_are_soft() else solved
+            elif d is not None:
+                start = "hard"
             if elastic:
                 info["elastic_steps"] += 1
                 info["relaxed_rows"] = self._last_relaxed.tolist()
@@ -454,6 +478,7 @@ class SqpSolver:
             max_inequality_violation=float(ineq_viol.max()) if ineq_viol.size else 0.0,
             last_step=float(step_norm),
             kkt_residual=float(kkt),
+            qp_mode=start,
         )
         return SqpOutput(
             z=z,
@@ -513,6 +538,15 @@ class SqpSolver:
             if alpha < _MIN_STEP:
                 break
         return z, 0.0, False, False
+
+    def _relaxed_are_soft(self) -> bool:
+        """Whether every row the last QP's slacks relaxed is a soft row."""
+        E = self._soft_columns()
+        if E is None:
+            return False
+        S = self.structure
+        soft_rows = S.ineq_rows[E.indices]
+        return bool(np.all(np.isin(self._last_relaxed, soft_rows)))
 
     def _stage_mask(self, columns) -> np.ndarray | None:
         """Rows (then bounds, as `QpStructure.violation` orders them) that involve any

@@ -331,7 +331,9 @@ class Mpc(HorizonStructures, FallbackControl):
             initial_guess=z0,
             quad_multipliers=duals,
             first_stage=_first_stage(form),
+            qp_mode=state.qp_mode,
         )
+        state = replace(state, qp_mode=result.info.get("qp_mode", "hard"))
         if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
             state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))

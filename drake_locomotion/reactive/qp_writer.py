@@ -15,6 +15,11 @@ from drake_locomotion.planning.problem import ProblemSpec
 # reachable c_1): an infeasible QP is solved again with slacks on these rows only
 # (`SqpSolver.set_soft_rows`; 42 slacks on obstacle_dead_ahead instead of 2 x 596 for
 # the elastic QP on every inequality row: 6-8 ms instead of 7-54).
+# Not the step-length rows (Eq. 10), which a strong push puts out of reach by 1-2 cm
+# (push_recovery_3x): soft, with the real-time iterates that relaxed only them accepted,
+# push_recovery_3x's p99 fell from 180 to 27 ms, but two 5x pushes of push_levels (330°,
+# 1.0 and 1.5 s) fell, where main halts and re-plans; soft alone, with the next solve
+# starting at the soft QP (`MpcState.qp_mode`), the same two fell (2026-12-16).
 SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path
