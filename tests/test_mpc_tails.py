@@ -1,9 +1,11 @@
 """What removed the MPC's slow periods keeps its answers: the QP with slacks on the soft
 (obstacle) rows gives the hard QP's step where the rows are feasible and names the rows
 it relaxed where they are not; a solve after relaxed rows starts at the QP with slacks
-and gets the same answers; a re-plan takes over the structures whose key it shares."""
+and gets the same answers; a re-plan takes over the structures whose key it shares; on a
+step terrain the structures of the other piece near the edge are prebuilt."""
 
 import copy
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,7 @@ from pydrake.solvers import MathematicalProgram
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc import SOFT_FAMILIES, Mpc
+from drake_locomotion.reactive.mpc_structures import HorizonStructures
 from drake_locomotion.scenario import SqpOptions, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -148,3 +151,39 @@ def test_a_replan_takes_over_the_structures_it_shares():
     assert len(mpc._cache) == len(before)
     assert not any(form is old for form in mpc._cache.values() for old in before.values())
     assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
+
+
+def _solve_behind_the_plan(mpc, plan, step: int, sample: int, lag: float) -> bool:
+    """One solve on step_transition in `step`'s `sample`, the robot `lag` seconds
+    behind the plan (on the plan's path at the reference time); whether it built a
+    structure."""
+    start = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]])
+    state = replace(
+        mpc.initial_state(),
+        step=step,
+        plan_step=step,
+        sample_in_step=sample,
+        foothold=plan.footholds[step].copy(),
+        previous_foothold=plan.footholds[step - 1].copy(),
+    )
+    tau = start + sample * mpc.dt - lag
+    c0, v0, _ = plan.sample(tau)
+    before = len(mpc._cache)
+    mpc.solve(state, c0, v0, np.tile(v0, (mpc.horizon_samples, 1)), tau, t=tau + lag)
+    return len(mpc._cache) > before
+
+
+def test_the_structures_of_the_other_terrain_piece_are_prebuilt(monkeypatch):
+    """step_transition, 0.1 s behind the plan in the third step: the step entering the
+    horizon is guessed a step back, one of its feet on the lower piece where the plan
+    has it on the upper one. The prebuilt structure of that piece is the one used (no
+    build in the period); without the edge variants the period builds it."""
+    scenario = load_scenario(SCENARIOS / "step_transition.yaml")
+    plan = plan_long_term(scenario).plan
+    cases = [(2, 5, 0.1), (2, 7, 0.1)]
+    mpc = Mpc(scenario, plan)
+    assert not any(_solve_behind_the_plan(mpc, plan, *case) for case in cases)
+    monkeypatch.setattr(HorizonStructures, "_edge_variants", lambda self, spec: [])
+    plain = Mpc(scenario, plan)
+    assert len(plain._cache) < len(mpc._cache)
+    assert all(_solve_behind_the_plan(plain, plan, *case) for case in cases)

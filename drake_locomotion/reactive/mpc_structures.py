@@ -13,7 +13,12 @@ from drake_locomotion.planning.formulation import (
 )
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.reactive.mpc_state import MpcState
-from drake_locomotion.reactive.qp_writer import SOFT_FAMILIES, UPDATED_FAMILIES, _flatten, _QpWriter
+from drake_locomotion.reactive.qp_writer import (
+    SOFT_FAMILIES,
+    UPDATED_FAMILIES,
+    _flatten,
+    _QpWriter,
+)
 
 
 class HorizonStructures:
@@ -24,8 +29,10 @@ class HorizonStructures:
         plan can visit: each sample of each step, from the first step to a horizon past
         the plan's last one, from the plan's own state there; when the plan's steps
         differ in layout (a gait transition), also with the pairs swapped, as after a
-        step the robot repeats (`progress_step`). A structure found in `reuse` (key to
-        built program) is taken from there. Returns how many."""
+        step the robot repeats (`progress_step`); on a step terrain also with the
+        guessed foothold of the step entering the horizon a plan step back
+        (`_edge_variants`). A structure found in `reuse` (key to built program) is
+        taken from there. Returns how many."""
         S = len(self.plan.footholds)
         state0 = self.initial_state()
         layouts = {self._step_layout(j)[:4] for j in range(S)}
@@ -60,22 +67,46 @@ class HorizonStructures:
                 spec = self._spec(
                     state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
                 )
-                key = self._key(steps, fixed, spec)
-                if key not in self._cache and reuse and key in reuse:
-                    self._cache[key] = reuse[key]
-                elif key not in self._cache:
-                    form = self._build(spec)
-                    if self.solver.name == "sqp":
-                        # The QP solver objects of this structure set up on its first
-                        # QP (not solved: a solve from the plan's state cost 4 ms more).
-                        self._quad_row_keys(form)
-                        self._updated_bindings(form)
-                        form._qp_writer = _QpWriter(form)
-                        form.sqp_solver().prepare(
-                            form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
-                        )
-                    self._cache[key] = form
+                for variant in (spec, *self._edge_variants(spec)):
+                    self._prebuild_one(self._key(steps, fixed, variant), variant, reuse)
         return len(self._cache)
+
+    def _prebuild_one(self, key, spec: ProblemSpec, reuse: dict | None) -> None:
+        """The program of `spec` under `key`, taken from `reuse` or built, unless the
+        cache has it."""
+        if key not in self._cache and reuse and key in reuse:
+            self._cache[key] = reuse[key]
+        elif key not in self._cache:
+            form = self._build(spec)
+            if self.solver.name == "sqp":
+                # The QP solver objects of this structure set up on its first QP (not
+                # solved: a solve from the plan's state cost 4 ms more).
+                self._quad_row_keys(form)
+                self._updated_bindings(form)
+                form._qp_writer = _QpWriter(form)
+                form.sqp_solver().prepare(
+                    form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
+                )
+            self._cache[key] = form
+
+    def _edge_variants(self, spec: ProblemSpec) -> list:
+        """On a step terrain, `spec` with the guessed foothold of its last step (the
+        one entering the horizon) moved to the plan's foothold a step before the
+        nearest one, when that puts a foot on another terrain piece than the plan's
+        guess does (another key, `_regions`). A robot behind the plan guesses that
+        foothold from its reference time (`_spec`), a step back: near the edge, on
+        step_transition, 3-4 structures per run were built in control periods (28-40
+        ms each), none with this (238 structures against 182). Moving every step's
+        guess, or a step ahead too, prebuilt 642 and removed no further build."""
+        if self.terrain.kind != "step" or spec.guess_footholds is None:
+            return []
+        planned = np.asarray(self.plan.footholds, dtype=float)
+        guess = np.array(spec.guess_footholds, dtype=float)
+        nearest = int(np.argmin(np.linalg.norm(planned[:, :2] - guess[-1, :2], axis=1)))
+        guess[-1, :2] = planned[max(nearest - 1, 0), :2]
+        guess[:, 2] = self.terrain.height(guess[:, 0], guess[:, 1])
+        variant = replace(spec, guess_footholds=guess)
+        return [variant] if self._regions(variant) != self._regions(spec) else []
 
     def _build(self, spec: ProblemSpec):
         """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
