@@ -1,7 +1,7 @@
 """What removed the MPC's slow periods keeps its answers: the QP with slacks on the soft
 (obstacle) rows gives the hard QP's step where the rows are feasible and names the rows
-it relaxed where they are not; a solve after relaxed rows starts at the QP with slacks
-and gets the same answers; a re-plan takes over the structures whose key it shares; on a
+it relaxed where they are not; a solve after relaxed rows starts at the elastic QP and
+gets the same answers; a re-plan takes over the structures whose key it shares; on a
 step terrain the structures of the other piece near the edge are prebuilt."""
 
 import copy
@@ -90,40 +90,46 @@ def test_infeasible_soft_rows_are_reported_as_relaxed():
     assert out.info["max_violation"] > 0.5
 
 
-def test_a_solve_after_relaxed_rows_starts_at_the_soft_qp():
-    """Once the soft QP relaxed rows, the next solve (qp_mode from the last one) skips
-    the hard QP, which would only be proven infeasible again; the answer is the same."""
+def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
+    """Once the elastic QP relaxed rows, the next iterations and the next solve
+    (qp_mode from the last one) skip the hard QP, which would only be proven infeasible
+    again; the answers are the same. After the soft QP relaxed its rows, the next
+    solve starts hard."""
     prog, circle = _outside_circle_inside_a_box()
-    solver = SqpSolver(prog)
-    solver.set_soft_rows([circle])
-    opts = SqpOptions(max_iterations=3)
-    first = solver.solve(np.array([0.3, 0.0]), opts)
-    assert first.info["qp_mode"] == "soft"
-    hard = solver._backends[("piqp", 1e-8, "hard")]
+    solver = SqpSolver(prog)  # no soft rows: the circle's relaxed by the elastic QP
+    opts = SqpOptions(max_iterations=3, hessian="projected")  # one hard QP per iteration
+    hard = solver._backend("piqp", 1e-8, "hard")
     calls = []
     original = hard.solve
     hard.solve = lambda *a: calls.append(1) or original(*a)
+    first = solver.solve(np.array([0.3, 0.0]), opts)
+    assert first.info["qp_mode"] == "elastic"
+    assert len(calls) == 1  # the first iteration's; the later ones start elastic
     again = solver.solve(np.array([0.3, 0.0]), opts, qp_mode=first.info["qp_mode"])
-    assert not calls
+    assert len(calls) == 1
     np.testing.assert_allclose(again.z, first.z, atol=1e-6)
     assert again.info["relaxed_rows"] == first.info["relaxed_rows"]
+    soft = SqpSolver(prog)
+    soft.set_soft_rows([circle])
+    assert soft.solve(np.array([0.3, 0.0]), opts).info["qp_mode"] == "hard"
 
 
 def test_the_soft_qp_start_gives_the_hard_solution_where_the_rows_are_feasible():
-    """min ||x - (2, 1)||² s.t. ||x||² <= 1 (soft) from qp_mode soft: the hard QP's
-    solution (x on the circle toward (2, 1)), nothing relaxed, and the next solve starts
-    hard again."""
+    """min ||x - (2, 1)||² s.t. ||x||² <= 1 from qp_mode elastic (and soft, with the
+    row soft): the hard QP's solution (x on the circle toward (2, 1)), nothing relaxed,
+    and the next solve starts hard again."""
     prog = MathematicalProgram()
     x = prog.NewContinuousVariables(2, "x")
     prog.AddQuadraticErrorCost(np.eye(2), np.array([2.0, 1.0]), x)
     circle = prog.AddQuadraticConstraint(2 * np.eye(2), np.zeros(2), -np.inf, 1.0, x)
-    solver = SqpSolver(prog)
-    solver.set_soft_rows([circle])
-    out = solver.solve(np.array([0.1, 0.0]), SqpOptions(), qp_mode="soft")
-    assert out.success, out.status
-    np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)
-    assert out.info["elastic_steps"] == 0
-    assert out.info["qp_mode"] == "hard"
+    for mode, soft_rows in (("elastic", []), ("soft", [circle])):
+        solver = SqpSolver(prog)
+        solver.set_soft_rows(soft_rows)
+        out = solver.solve(np.array([0.1, 0.0]), SqpOptions(), qp_mode=mode)
+        assert out.success, out.status
+        np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)
+        assert out.info["elastic_steps"] == 0
+        assert out.info["qp_mode"] == "hard"
 
 
 def test_equality_rows_cannot_be_soft():

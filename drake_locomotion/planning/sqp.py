@@ -237,11 +237,12 @@ class SqpSolver:
         real-time mode only) names the variables of the stage the caller applies: the
         rows and bounds that involve them must hold within real_time_tolerance, the
         others within real_time_horizon_tolerance. `qp_mode`: the QP the iterations
-        start from, hard, or soft or elastic after a solve whose last QP needed its
-        slacks (info["qp_mode"] of that solve): once a QP's linearized rows were
-        infeasible, the next QPs go straight to the QP with slacks (an exact penalty:
-        where the rows are feasible its step is the hard QP's) instead of first proving
-        the hard QP infeasible again, until one relaxes nothing."""
+        start from: hard, or elastic after a solve whose last QP was an elastic one that
+        relaxed rows (info["qp_mode"] of that solve; soft is taken too). Once the
+        elastic QP relaxed rows other than the soft ones, the next QPs go straight to it
+        (an exact penalty: where the rows are feasible its step is the hard QP's)
+        instead of first proving the hard QP (and the soft one) infeasible again, until
+        one relaxes nothing."""
         opts = _options(options)
         S = self.structure
         stage = self._stage_mask(first_stage) if opts.real_time else None
@@ -337,10 +338,14 @@ class SqpSolver:
                 elastic = d is not None and (
                     (mode == "elastic" and start == "hard") or self._last_relaxed.size > 0
                 )
-            # Where the next QP starts: at the slacks while they relax rows (on the soft
-            # QP when only soft rows were relaxed), else hard again.
-            if d is not None and solved != "hard" and self._last_relaxed.size > 0:
-                start = "soft" if soft and self._relaxed_are_soft() else solved
+            # Where the next QP starts: at the elastic QP while it relaxes rows that are
+            # not soft rows, else hard again. Not at the soft QP: a soft row relaxed
+            # (an obstacle row crossed) is mostly followed by feasible rows, where the
+            # soft QP took more interior-point iterations than the hard one
+            # (obstacle_dead_ahead: 20-52 against 13-25, p99 +2-5 ms).
+            relaxed = self._last_relaxed.size > 0
+            if d is not None and solved == "elastic" and relaxed and not self._relaxed_are_soft():
+                start = "elastic"
             elif d is not None:
                 start = "hard"
             if elastic:
