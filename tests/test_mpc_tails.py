@@ -97,7 +97,8 @@ def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
     solve starts hard."""
     prog, circle = _outside_circle_inside_a_box()
     solver = SqpSolver(prog)  # no soft rows: the circle's relaxed by the elastic QP
-    opts = SqpOptions(max_iterations=3, hessian="projected")  # one hard QP per iteration
+    # Real-time mode (the converged one always starts hard); one hard QP per iteration.
+    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True)
     hard = solver._backend("piqp", 1e-8, "hard")
     calls = []
     original = hard.solve
@@ -109,6 +110,12 @@ def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
     assert len(calls) == 1
     np.testing.assert_allclose(again.z, first.z, atol=1e-6)
     assert again.info["relaxed_rows"] == first.info["relaxed_rows"]
+    # The converged mode tries the hard QP first in every iteration, whatever qp_mode says.
+    converged = solver.solve(
+        np.array([0.3, 0.0]), replace(opts, real_time=False), qp_mode="elastic"
+    )
+    assert converged.info["qp_mode"] == "hard"
+    assert len(calls) == 1 + converged.info["iterations"] > 2
     soft = SqpSolver(prog)
     soft.set_soft_rows([circle])
     assert soft.solve(np.array([0.3, 0.0]), opts).info["qp_mode"] == "hard"
@@ -125,7 +132,8 @@ def test_the_soft_qp_start_gives_the_hard_solution_where_the_rows_are_feasible()
     for mode, soft_rows in (("elastic", []), ("soft", [circle])):
         solver = SqpSolver(prog)
         solver.set_soft_rows(soft_rows)
-        out = solver.solve(np.array([0.1, 0.0]), SqpOptions(), qp_mode=mode)
+        opts = SqpOptions(max_iterations=20, real_time=True, real_time_tolerance=1e-9)
+        out = solver.solve(np.array([0.1, 0.0]), opts, qp_mode=mode)
         assert out.success, out.status
         np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)
         assert out.info["elastic_steps"] == 0

@@ -237,12 +237,12 @@ class SqpSolver:
         real-time mode only) names the variables of the stage the caller applies: the
         rows and bounds that involve them must hold within real_time_tolerance, the
         others within real_time_horizon_tolerance. `qp_mode`: the QP the iterations
-        start from: hard, or elastic after a solve whose last QP was an elastic one that
-        relaxed rows (info["qp_mode"] of that solve; soft is taken too). Once the
-        elastic QP relaxed rows other than the soft ones, the next QPs go straight to it
-        (an exact penalty: where the rows are feasible its step is the hard QP's)
-        instead of first proving the hard QP (and the soft one) infeasible again, until
-        one relaxes nothing."""
+        start from in real-time mode: hard, or elastic after a solve whose last QP was
+        an elastic one that relaxed rows (info["qp_mode"] of that solve; soft is taken
+        too). Once the elastic QP relaxed rows other than the soft ones, the next QPs go
+        straight to it (an exact penalty: where the rows are feasible its step is the
+        hard QP's) instead of first proving the hard QP (and the soft one) infeasible
+        again, until one relaxes nothing. The converged mode always starts hard."""
         opts = _options(options)
         S = self.structure
         stage = self._stage_mask(first_stage) if opts.real_time else None
@@ -283,7 +283,10 @@ class SqpSolver:
         ladder = (
             ["hard"] + (["soft"] if soft else []) + (["elastic"] if opts.elastic_weight > 0 else [])
         )
-        start = qp_mode if qp_mode in ladder else "hard"
+        # Real-time mode only: in the converged mode (the long-term planner's) a start
+        # at the elastic QP left a re-plan of step_transition at its iteration limit
+        # (tests/test_planner.py, plan_remaining with an obstacle the MPC had seen).
+        start = qp_mode if qp_mode in ladder and opts.real_time else "hard"
         evaluation = S.evaluate(z)
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
@@ -344,7 +347,13 @@ class SqpSolver:
             # soft QP took more interior-point iterations than the hard one
             # (obstacle_dead_ahead: 20-52 against 13-25, p99 +2-5 ms).
             relaxed = self._last_relaxed.size > 0
-            if d is not None and solved == "elastic" and relaxed and not self._relaxed_are_soft():
+            if (
+                d is not None
+                and opts.real_time
+                and solved == "elastic"
+                and relaxed
+                and not self._relaxed_are_soft()
+            ):
                 start = "elastic"
             elif d is not None:
                 start = "hard"
