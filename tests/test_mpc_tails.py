@@ -1,9 +1,11 @@
 """What removed the MPC's slow periods keeps its answers: the QP with slacks on the soft
 (obstacle) rows gives the hard QP's step where the rows are feasible and names the rows
-it relaxed where they are not; a re-plan takes over the structures whose key it
-shares."""
+it relaxed where they are not; a solve after relaxed rows starts at the elastic QP and
+gets the same answers; a re-plan takes over the structures whose key it shares; on a
+step terrain the structures of the other piece near the edge are prebuilt."""
 
 import copy
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,7 @@ from pydrake.solvers import MathematicalProgram
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc import SOFT_FAMILIES, Mpc
+from drake_locomotion.reactive.mpc_structures import HorizonStructures
 from drake_locomotion.scenario import SqpOptions, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -87,6 +90,56 @@ def test_infeasible_soft_rows_are_reported_as_relaxed():
     assert out.info["max_violation"] > 0.5
 
 
+def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
+    """Once the elastic QP relaxed rows, the next iterations and the next solve
+    (qp_mode from the last one) skip the hard QP, which would only be proven infeasible
+    again; the answers are the same. After the soft QP relaxed its rows, the next
+    solve starts hard."""
+    prog, circle = _outside_circle_inside_a_box()
+    solver = SqpSolver(prog)  # no soft rows: the circle's relaxed by the elastic QP
+    # Real-time mode (the converged one always starts hard); one hard QP per iteration.
+    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True)
+    hard = solver._backend("piqp", 1e-8, "hard")
+    calls = []
+    original = hard.solve
+    hard.solve = lambda *a: calls.append(1) or original(*a)
+    first = solver.solve(np.array([0.3, 0.0]), opts)
+    assert first.info["qp_mode"] == "elastic"
+    assert len(calls) == 1  # the first iteration's; the later ones start elastic
+    again = solver.solve(np.array([0.3, 0.0]), opts, qp_mode=first.info["qp_mode"])
+    assert len(calls) == 1
+    np.testing.assert_allclose(again.z, first.z, atol=1e-6)
+    assert again.info["relaxed_rows"] == first.info["relaxed_rows"]
+    # The converged mode tries the hard QP first in every iteration, whatever qp_mode says.
+    converged = solver.solve(
+        np.array([0.3, 0.0]), replace(opts, real_time=False), qp_mode="elastic"
+    )
+    assert converged.info["qp_mode"] == "hard"
+    assert len(calls) == 1 + converged.info["iterations"] > 2
+    soft = SqpSolver(prog)
+    soft.set_soft_rows([circle])
+    assert soft.solve(np.array([0.3, 0.0]), opts).info["qp_mode"] == "hard"
+
+
+def test_the_soft_qp_start_gives_the_hard_solution_where_the_rows_are_feasible():
+    """min ||x - (2, 1)||² s.t. ||x||² <= 1 from qp_mode elastic (and soft, with the
+    row soft): the hard QP's solution (x on the circle toward (2, 1)), nothing relaxed,
+    and the next solve starts hard again."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticErrorCost(np.eye(2), np.array([2.0, 1.0]), x)
+    circle = prog.AddQuadraticConstraint(2 * np.eye(2), np.zeros(2), -np.inf, 1.0, x)
+    for mode, soft_rows in (("elastic", []), ("soft", [circle])):
+        solver = SqpSolver(prog)
+        solver.set_soft_rows(soft_rows)
+        opts = SqpOptions(max_iterations=20, real_time=True, real_time_tolerance=1e-9)
+        out = solver.solve(np.array([0.1, 0.0]), opts, qp_mode=mode)
+        assert out.success, out.status
+        np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)
+        assert out.info["elastic_steps"] == 0
+        assert out.info["qp_mode"] == "hard"
+
+
 def test_equality_rows_cannot_be_soft():
     prog = MathematicalProgram()
     x = prog.NewContinuousVariables(2, "x")
@@ -112,3 +165,39 @@ def test_a_replan_takes_over_the_structures_it_shares():
     assert len(mpc._cache) == len(before)
     assert not any(form is old for form in mpc._cache.values() for old in before.values())
     assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
+
+
+def _solve_behind_the_plan(mpc, plan, step: int, sample: int, lag: float) -> bool:
+    """One solve on step_transition in `step`'s `sample`, the robot `lag` seconds
+    behind the plan (on the plan's path at the reference time); whether it built a
+    structure."""
+    start = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]])
+    state = replace(
+        mpc.initial_state(),
+        step=step,
+        plan_step=step,
+        sample_in_step=sample,
+        foothold=plan.footholds[step].copy(),
+        previous_foothold=plan.footholds[step - 1].copy(),
+    )
+    tau = start + sample * mpc.dt - lag
+    c0, v0, _ = plan.sample(tau)
+    before = len(mpc._cache)
+    mpc.solve(state, c0, v0, np.tile(v0, (mpc.horizon_samples, 1)), tau, t=tau + lag)
+    return len(mpc._cache) > before
+
+
+def test_the_structures_of_the_other_terrain_piece_are_prebuilt(monkeypatch):
+    """step_transition, 0.1 s behind the plan in the third step: the step entering the
+    horizon is guessed a step back, one of its feet on the lower piece where the plan
+    has it on the upper one. The prebuilt structure of that piece is the one used (no
+    build in the period); without the edge variants the period builds it."""
+    scenario = load_scenario(SCENARIOS / "step_transition.yaml")
+    plan = plan_long_term(scenario).plan
+    cases = [(2, 5, 0.1), (2, 7, 0.1)]
+    mpc = Mpc(scenario, plan)
+    assert not any(_solve_behind_the_plan(mpc, plan, *case) for case in cases)
+    monkeypatch.setattr(HorizonStructures, "_edge_variants", lambda self, spec: [])
+    plain = Mpc(scenario, plan)
+    assert len(plain._cache) < len(mpc._cache)
+    assert all(_solve_behind_the_plan(plain, plan, *case) for case in cases)
