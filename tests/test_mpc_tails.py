@@ -201,3 +201,54 @@ def test_the_structures_of_the_other_terrain_piece_are_prebuilt(monkeypatch):
     plain = Mpc(scenario, plan)
     assert len(plain._cache) < len(mpc._cache)
     assert all(_solve_behind_the_plan(plain, plan, *case) for case in cases)
+
+
+def _solve_on_foothold(mpc, plan, step: int, sample: int, foothold) -> bool:
+    """One solve on `step`'s `sample` at the plan's state there, the feet standing on
+    `foothold` (measured, fixed); whether it built a structure."""
+    start = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]])
+    state = replace(
+        mpc.initial_state(),
+        step=step,
+        plan_step=step,
+        sample_in_step=sample,
+        foothold=np.asarray(foothold, dtype=float),
+        previous_foothold=plan.footholds[step - 1].copy(),
+    )
+    tau = start + sample * mpc.dt
+    c0, v0, _ = plan.sample(tau)
+    before = len(mpc._cache)
+    mpc.solve(state, c0, v0, np.tile(v0, (mpc.horizon_samples, 1)), tau, t=tau)
+    return len(mpc._cache) > before
+
+
+def test_a_fixed_foothold_straddling_the_edge_has_its_structure_prebuilt(monkeypatch):
+    """step_transition: the feet stand on a pair straddling the step's edge where the
+    plan has both feet on one piece (the MPC's guess keeps a pair straddling one step
+    more). The structure with that first step's pieces is prebuilt; without the
+    first-step placements the period builds it."""
+    scenario = load_scenario(SCENARIOS / "step_transition.yaml")
+    plan = plan_long_term(scenario).plan
+    t = scenario.terrain
+    mpc = Mpc(scenario, plan)
+    pieces = [
+        tuple(
+            mpc.terrain.foothold_region(*(p[:2] + s * 0.5 * np.asarray(line)[:2])).z0
+            for s in (1, -1)
+        )
+        for p, line in zip(plan.footholds, plan.support_lines, strict=True)
+    ]
+    # A step of the plan near the edge with both feet on one piece.
+    j = next(
+        j
+        for j, p in enumerate(plan.footholds)
+        if j > 0 and abs(p[0] - t.step_x) < 0.4 and pieces[j][0] == pieces[j][1]
+    )
+    straddling = plan.footholds[j].copy()
+    straddling[0] = t.step_x
+    straddling[2] = t.height + 0.5 * t.step_height
+    assert not _solve_on_foothold(mpc, plan, j, 2, straddling)
+    monkeypatch.setattr(HorizonStructures, "_first_step_placements", lambda self, spec: [])
+    plain = Mpc(scenario, plan)
+    assert len(plain._cache) < len(mpc._cache)
+    assert _solve_on_foothold(plain, plan, j, 2, straddling)

@@ -106,7 +106,38 @@ class HorizonStructures:
         guess[-1, :2] = planned[max(nearest - 1, 0), :2]
         guess[:, 2] = self.terrain.height(guess[:, 0], guess[:, 1])
         variant = replace(spec, guess_footholds=guess)
-        return [variant] if self._regions(variant) != self._regions(spec) else []
+        out = [variant] if self._regions(variant) != self._regions(spec) else []
+        seen = {self._regions(spec), *(self._regions(v) for v in out)}
+        for base in (spec, *out):
+            for v in self._first_step_placements(base):
+                if self._regions(v) not in seen:
+                    seen.add(self._regions(v))
+                    out.append(v)
+        return out
+
+    def _first_step_placements(self, spec: ProblemSpec) -> list:
+        """On a step terrain, `spec` with its fixed first foothold's guess moved to the
+        placements next to its own among: both feet below the edge, straddling it, both
+        above. Only when it stands within a support line of the edge. The foothold the
+        feet stand on is the MPC's own guess of a period before (`step_guess` keeps a
+        pair straddling one step more), not the plan's, and its pieces set the support
+        line's rise (a number written at build). Without these, step_transition built
+        13 structures in control periods after its jump (26-31 ms each)."""
+        if spec.fixed_first_foothold is None:
+            return []
+        t = self.terrain.config
+        half = abs(0.5 * float(spec.support_lines[0][0]))
+        x0 = float(spec.guess_footholds[0][0])
+        if abs(x0 - t.step_x) > half + 2 * t.step_edge_margin:
+            return []
+        placements = (t.step_x - half - 0.01, t.step_x, t.step_x + half + 0.01)
+        now = 0 if x0 < t.step_x - half else (2 if x0 > t.step_x + half else 1)
+        out = []
+        for x in (placements[i] for i in (now - 1, now + 1) if 0 <= i <= 2):
+            guess = np.array(spec.guess_footholds, dtype=float)
+            guess[0, 0] = x
+            out.append(replace(spec, guess_footholds=guess))
+        return out
 
     def _build(self, spec: ProblemSpec):
         """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
