@@ -128,3 +128,35 @@ def test_infeasible_bounds_return_the_fallback():
     )
     assert out.status != "solved"
     np.testing.assert_allclose(out.forces, fallback)
+
+
+@pytest.mark.parametrize("legs", [[0, 1, 2, 3], [0, 3]])
+def test_interior_shortcut_is_the_qp_solution(legs):
+    """A wrench whose least-squares split meets every row: the shortcut answers it
+    without PIQP, with PIQP's forces (to its tolerance) and the same rows met."""
+    rng = np.random.default_rng(2)
+    jac = [rng.normal(scale=0.3, size=(3, 3)) for _ in legs]
+    bias = [np.array([0.0, 1.0, -2.0])] * len(legs)
+    effort = [np.full(3, 200.0)] * len(legs)
+    f_d = np.array([20.0, -5.0, MASS * G])
+    M_d = np.array([3.0, -2.0, 1.0])
+    args = (f_d, M_d, FEET[legs], UP[legs], COM, 0.8)
+    kwargs = {"jacobians": jac, "bias": bias, "effort": effort}
+    fast, slow = StanceQp(), StanceQp(shortcut=False)
+    a, b = fast.solve(*args, **kwargs), slow.solve(*args, **kwargs)
+    assert (fast.shortcut_solves, fast.piqp_solves) == (1, 0)
+    assert (slow.shortcut_solves, slow.piqp_solves) == (0, 1)
+    assert a.status == b.status == "solved"
+    np.testing.assert_allclose(a.forces, b.forces, atol=1e-2)
+    _in_pyramid(a.forces, UP[legs], 0.7 * 0.8)
+
+
+def test_shortcut_hands_a_violated_row_to_piqp():
+    """The normal force bound binds (a big roll moment would unload two feet): the
+    unconstrained split violates it, so PIQP solves, and the bound holds."""
+    w = StanceQpWeights(min_normal_force=20.0, max_normal_force=150.0)
+    qp = StanceQp(w)
+    out = qp.solve(np.array([0.0, 0.0, 400.0]), np.array([300.0, 0.0, 0.0]), FEET, UP, COM, 0.8)
+    assert (qp.shortcut_solves, qp.piqp_solves) == (0, 1)
+    fn = out.forces[:, 2]
+    assert np.all(fn >= 20.0 - 1e-4) and np.all(fn <= 150.0 + 1e-4)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -99,4 +100,35 @@ def horizon_schedule(
         com_position=np.asarray(plan.com_position, dtype=float),
         com_velocity=np.asarray(plan.com_velocity, dtype=float),
         com_acceleration=np.asarray(plan.com_acceleration, dtype=float),
+    )
+
+
+class ScheduleLists(NamedTuple):
+    """A HorizonSchedule's per-sample tables as Python lists, read at every tick (a
+    numpy element read costs more than the arithmetic done with it)."""
+
+    # Whether any foot stands at sample k [-].
+    any_stance: list
+    # Per sample and foot: the last sample of the stance run foot i is in at k (its
+    # stance ends after it; -1 where the foot swings), (n, 4).
+    run_end: list
+    # HorizonSchedule.next_stance, (n, 4).
+    next_stance: list
+    # The horizon's step of each sample (-1: aerial).
+    step_of_sample: list
+
+
+def schedule_lists(info: HorizonSchedule, step_of_sample) -> ScheduleLists:
+    """The ScheduleLists of `info` (`step_of_sample`: its horizon's)."""
+    stance = info.stance
+    run_end = np.full(stance.shape, -1, dtype=int)
+    for k in range(info.n - 1, -1, -1):
+        ends_here = k + 1 >= info.n or ~stance[k + 1]
+        later = run_end[k + 1] if k + 1 < info.n else run_end[k]
+        run_end[k] = np.where(stance[k], np.where(ends_here, k, later), -1)
+    return ScheduleLists(
+        any_stance=stance.any(axis=1).tolist(),
+        run_end=run_end.tolist(),
+        next_stance=info.next_stance.tolist(),
+        step_of_sample=np.asarray(step_of_sample, dtype=int).tolist(),
     )

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg.lapack import dposv
 
 
 @dataclass(frozen=True)
@@ -81,19 +82,38 @@ def skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
 
 
+# Per foot count n: A's constant part (the identity blocks of the force rows) and the
+# flat indices of its moment entries, in the order of _MOMENT_PICK (see wrench_matrix).
+_WRENCH_TEMPLATES: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+# [r]× row by row: (3, c+1) = -r_z, (3, c+2) = r_y, (4, c) = r_z, (4, c+2) = -r_x,
+# (5, c) = -r_y, (5, c+1) = r_x, c = 3i.
+_MOMENT_PICK = np.array([2, 1, 2, 0, 1, 0])
+_MOMENT_SIGN = np.array([-1.0, 1.0, 1.0, -1.0, -1.0, 1.0])
+_MOMENT_ROWS = np.array([3, 3, 4, 4, 5, 5])
+_MOMENT_COLS = np.array([1, 2, 0, 2, 0, 1])
+
+
+def _wrench_template(n: int) -> tuple[np.ndarray, np.ndarray]:
+    template = _WRENCH_TEMPLATES.get(n)
+    if template is None:
+        A = np.zeros((6, 3 * n))
+        cols = 3 * np.arange(n)
+        for k in range(3):
+            A[k, cols + k] = 1.0
+        # (n, 6) flat indices: foot i's six entries.
+        flat = _MOMENT_ROWS[None, :] * (3 * n) + cols[:, None] + _MOMENT_COLS[None, :]
+        template = _WRENCH_TEMPLATES[n] = (A, flat.ravel())
+    return template
+
+
 def wrench_matrix(p: np.ndarray, c: np.ndarray) -> np.ndarray:
     """A (6 x 3n): the resultant force and moment about c of forces f_i at points p_i,
     (Σ f_i, Σ (p_i - c) × f_i) = A f."""
-    n = len(p)
-    A = np.zeros((6, 3 * n))
     r = np.asarray(p, dtype=float) - np.asarray(c, dtype=float)
-    cols = 3 * np.arange(n)
-    for k in range(3):
-        A[k, cols + k] = 1.0
-    # [r]× per foot, entry by entry.
-    A[3, cols + 1], A[3, cols + 2] = -r[:, 2], r[:, 1]
-    A[4, cols + 0], A[4, cols + 2] = r[:, 2], -r[:, 0]
-    A[5, cols + 0], A[5, cols + 1] = -r[:, 1], r[:, 0]
+    template, flat = _wrench_template(len(r))
+    A = template.copy()
+    # [r_i]× per foot, its six nonzero entries at once.
+    A.reshape(-1)[flat] = (r[:, _MOMENT_PICK] * _MOMENT_SIGN).ravel()
     return A
 
 
@@ -113,14 +133,28 @@ def friction_pyramid_rows(normals: np.ndarray, mu: float) -> np.ndarray:
 
 class StanceQp:
     """The stance QP of the module docstring on PIQP's dense solver, one solver object
-    per stance count, set up once and then updated."""
+    per stance count, set up once and then updated.
 
-    def __init__(self, weights: StanceQpWeights | None = None):
+    Interior shortcut: the cost is strictly convex (α > 0), so when the unconstrained
+    minimizer f* = H⁻¹ g of ½ fᵀ P f + qᵀ f (H = AᵀWA + (α + β) I, g = AᵀW w + β f_ref)
+    meets every row, it is the QP's solution and PIQP is not called (a 3n x 3n solve
+    and a check of the rows; on a trot in push_recovery every tick). `shortcut=False`
+    always calls PIQP."""
+
+    def __init__(self, weights: StanceQpWeights | None = None, *, shortcut: bool = True):
         self.weights = weights or StanceQpWeights()
+        self.shortcut = bool(shortcut)
         self._solvers: dict[tuple, object] = {}
         # The rows that depend on the normals and μ alone (pyramid and normal force),
         # with their bounds, by (normals, μ): on flat ground one entry per stance count.
         self._normal_rows: dict[tuple, tuple] = {}
+        w = self.weights
+        self._W = np.concatenate([w.force_weight, w.moment_weight]).astype(float)
+        # (α + β) I per variable count.
+        self._ridge: dict[int, np.ndarray] = {}
+        # Solves answered by the shortcut and by PIQP [-].
+        self.shortcut_solves = 0
+        self.piqp_solves = 0
 
     def _rows_of_normals(self, normals: np.ndarray, mu: float):
         """(G, lower, upper) of the friction pyramid and the normal force bounds."""
@@ -161,22 +195,52 @@ class StanceQp:
         per foot J_i (3 x m_i), bias b_i (m_i) and effort limit (m_i) [N·m] of its leg's
         joints. `f_ref` (n, 3): the reference split of the β term. `fallback` (n, 3):
         returned when PIQP fails (default: f_d split evenly)."""
-        import piqp
-
         w = self.weights
         p = np.asarray(p, dtype=float)
         normals = np.asarray(normals, dtype=float)
         n = len(p)
         nx = 3 * n
         A = wrench_matrix(p, c)
-        W = np.concatenate([w.force_weight, w.moment_weight]).astype(float)
         wrench = np.concatenate([f_d, M_d]).astype(float)
-        AW = A.T * W
-        P = 2.0 * (AW @ A + (w.regularization + w.reference_weight) * np.eye(nx))
-        q = -2.0 * (AW @ wrench)
+        AW = A.T * self._W
+        ridge = self._ridge.get(nx)
+        if ridge is None:
+            ridge = self._ridge[nx] = (w.regularization + w.reference_weight) * np.eye(nx)
+        H = AW @ A + ridge
+        g = AW @ wrench
         if f_ref is not None and w.reference_weight > 0.0:
-            q -= 2.0 * w.reference_weight * np.asarray(f_ref, dtype=float).reshape(nx)
+            g += w.reference_weight * np.asarray(f_ref, dtype=float).reshape(nx)
         G_n, lo_n, hi_n = self._rows_of_normals(normals, mu)
+        if self.shortcut:
+            # H is symmetric positive definite: LAPACK's Cholesky solve (numpy's solve
+            # costs more in its checks than in the 3n x 3n solve).
+            _, x, info = dposv(H, g)
+            if info == 0 and self._meets_rows(x, G_n, lo_n, hi_n, jacobians, bias, effort):
+                self.shortcut_solves += 1
+                forces = x.reshape(n, 3)
+                net = A @ x
+                return StanceForces(forces, net[:3], net[3:], "solved")
+        return self._solve_piqp(
+            n, A, 2.0 * H, -2.0 * g, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback
+        )
+
+    @staticmethod
+    def _meets_rows(x, G_n, lo_n, hi_n, jacobians, bias, effort) -> bool:
+        """Whether forces `x` (3n) meet the pyramid, normal force and torque rows."""
+        r = G_n @ x
+        if not ((r >= lo_n) & (r <= hi_n)).all():
+            return False
+        for i, Ji in enumerate(jacobians):
+            u = bias[i] - x[3 * i : 3 * i + 3] @ Ji
+            if not (np.abs(u) <= effort[i]).all():
+                return False
+        return True
+
+    def _solve_piqp(self, n, A, P, q, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback):
+        """The QP on PIQP's dense solver (one object per row count, updated)."""
+        import piqp
+
+        nx = 3 * n
         if len(jacobians):
             m = [np.shape(Ji)[1] for Ji in jacobians]
             G = np.zeros((G_n.shape[0] + sum(m), nx), order="F")
@@ -205,6 +269,7 @@ class StanceQp:
             self._solvers[key] = solver
         else:
             solver.update(P=P, c=q, G=G, h_l=h_l, h_u=h_u)
+        self.piqp_solves += 1
         status = solver.solve()
         if status == piqp.PIQP_SOLVED:
             forces = solver.result.x.reshape(n, 3).copy()

@@ -5,14 +5,19 @@ moment, and the contact events that move the MPC's clock and footholds
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
-from drake_locomotion.point_mass import rotation_z
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+
+
+# [ẑ]×, the flat ground's normal.
+_SKEW_UP = _skew(np.array([0.0, 0.0, 1.0]))
 
 
 class StancePhases:
@@ -26,12 +31,13 @@ class StancePhases:
         gravity compensation). The closed-form split (`split()`, returning the net force
         and the feet's forces) is the fallback."""
         jac, bias, effort = [], [], []
+        r = self._foot_radius
         for idx, leg in enumerate(legs):
             rows = slice(3 * leg, 3 * leg + 3)
-            cols = self._leg_v[leg]
-            n = normals[idx]
+            cols = self._leg_cols[leg]
             # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
-            J_C = self._J[rows, cols] + self._foot_radius * (_skew(n) @ self._J_w[rows][:, cols])
+            n_x = _SKEW_UP if self._flat else _skew(normals[idx])
+            J_C = self._J[rows, cols] + r * (n_x @ self._J_w[rows, cols])
             jac.append(J_C)
             bias.append(tau[cols])
             effort.append(self._effort_v[cols])
@@ -55,31 +61,29 @@ class StancePhases:
     def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
         """The `measured_foothold` output: the step the feet stand on, and whether
         the robot took off early (see the port's description)."""
-        sos = np.asarray(solution.horizon.step_of_sample)
-        if planned.any() and not legs and np.any(early[planned] == 2.0):
+        lists = self._schedule_lists
+        sos = lists.step_of_sample
+        any_planned = lists.any_stance[k]
+        if any_planned and not legs and np.any(early[planned] == 2.0):
             measured[5] = 1.0
             return
-        if not legs or not all(self.last_contact[leg] for leg in legs):
+        contact = self.last_contact
+        if not legs or not all(contact[leg] for leg in legs):
             return
-        if planned.any():
-            pattern, j = planned, int(sos[k])
+        if any_planned:
+            pattern, j = planned, sos[k]
         else:  # an early touchdown: the feet of the next stance
-            nxt = info.next_stance[k][info.next_stance[k] >= 0]
-            if not nxt.size:
+            nxt = [kn for kn in lists.next_stance[k] if kn >= 0]
+            if not nxt:
                 return
-            kn = int(nxt.min())
-            pattern, j = info.stance[kn], int(sos[kn])
+            kn = min(nxt)
+            pattern, j = info.stance[kn], sos[kn]
         if sorted(legs) != [i for i in range(4) if pattern[i]]:
             return
         # The midpoint of the contact points on the terrain (the MPC's Eq. 11 point).
-        mid = p_feet[legs].mean(axis=0)[:2]
-        measured[:5] = (
-            1.0,
-            int(solution.first_step) + j,
-            mid[0],
-            mid[1],
-            float(self._terrain_height(mid[0], mid[1])),
-        )
+        mid = p_feet[legs, :2].sum(axis=0) / len(legs)
+        mx, my = float(mid[0]), float(mid[1])
+        measured[:5] = (1.0, int(solution.first_step) + j, mx, my, self._height_at(mx, my))
 
     def _contact_stance(
         self,
@@ -98,13 +102,13 @@ class StancePhases:
         """The feet standing at tick t: the plan's schedule corrected by the feet's
         contact (`contact_events.effective_stance`); updates the `early` flags."""
         if self._flat:
-            normals = self._up
-            ground = np.full(4, float(self._terrain_height(0.0, 0.0)))
+            gap = p_feet[:, 2] - self._flat_height - self._foot_radius
+            speed = v_feet[2::3]
         else:
             normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
             ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
-        gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
-        speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
+            gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
+            speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
         contact = foot_in_contact(gap, speed)
         phase = np.zeros(4)
         took_off = np.zeros(4, dtype=bool)
@@ -112,13 +116,13 @@ class StancePhases:
         pre_flight_end = False
         self._takeoff_time = None
         self._flight_next = False
-        for leg in range(4):
-            if planned[leg]:
+        lists = self._schedule_lists
+        run_end, next_stance = lists.run_end[k], lists.next_stance
+        for leg, planned_leg in enumerate(planned.tolist()):
+            if planned_leg:
                 took_off[leg] = early[leg] == 2.0
-                k1 = k
-                while k1 + 1 < info.n and info.stance[k1 + 1, leg]:
-                    k1 += 1
-                if k1 + 1 < info.n and not info.stance[k1 + 1].any():
+                k1 = run_end[leg]  # the last sample of this stance
+                if k1 + 1 < info.n and not lists.any_stance[k1 + 1]:
                     t_end = info.t0 + (k1 + 1) * info.dt
                     self._flight_next = True
                     if t_end - t < self._gains.takeoff_window:
@@ -127,13 +131,13 @@ class StancePhases:
                         self._takeoff_velocity = info.com_velocity[k1 + 1]
                         self._takeoff_height = float(info.com_position[k1 + 1][2])
                 # A foot that took off early flies to its stance after this one.
-                next_k[leg] = info.next_stance[k1 + 1, leg] if k1 + 1 < info.n else -1
+                next_k[leg] = next_stance[k1 + 1][leg] if k1 + 1 < info.n else -1
             else:
-                kn = info.next_stance[k, leg]
+                kn = next_stance[k][leg]
                 next_k[leg] = kn
                 t1 = info.t0 + kn * info.dt if kn >= 0 else info.t_end
                 phase[leg] = (t - liftoff_time[leg]) / max(t1 - liftoff_time[leg], 1e-3)
-        if not planned.any():
+        if not lists.any_stance[k]:
             landing_state[:] = 1.0  # a planned flight: every foot lands from it
         landing = landing_state != 0.0
         stance, touched = effective_stance(
@@ -189,13 +193,16 @@ class StancePhases:
         """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
         toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
         angular momentum L about its CoM `c` (in the controller's plant context)."""
-        R_d = rotation_z(heading)
+        cy, sy = math.cos(heading), math.sin(heading)
+        R_d = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])  # rotation_z
         if pitch != 0.0:
             cp, sp = np.cos(pitch), np.sin(pitch)
             R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-        E = R_d @ R_WB.T
-        e_W = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        M = R_d @ (self._att_kp * (R_d.T @ e_W) - self._att_kd * (R_d.T @ w_WB))
+        E = (R_d @ R_WB.T).tolist()
+        e_W = np.array([E[2][1] - E[1][2], E[0][2] - E[2][0], E[1][0] - E[0][1]])
+        e_W *= 0.5
+        R_dT = R_d.T
+        M = R_d @ (self._att_kp * (R_dT @ e_W) - self._att_kd * (R_dT @ w_WB))
         if self._gains.momentum_kd > 0.0:
             L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
             M -= self._gains.momentum_kd * L

@@ -6,6 +6,7 @@ stance methods are in `controller_stance`, its take-off and flight in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -19,13 +20,18 @@ from drake_locomotion.control.force_distribution import (
     onto_support_line_plane_eq13,
     split_net_force,
 )
-from drake_locomotion.control.horizon import HorizonSchedule, horizon_schedule
+from drake_locomotion.control.horizon import (
+    HorizonSchedule,
+    ScheduleLists,
+    horizon_schedule,
+    schedule_lists,
+)
 from drake_locomotion.control.swing import Pillar, obstacle_detour
 from drake_locomotion.control.takeoff import single_foot_force
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.quadruped import robot_in_plant, swing_point
+from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.reactive.mpc import MpcSolution
 from drake_locomotion.scenario import Obstacle, Robot
 from drake_locomotion.systems.controller_flight import FlightPhases
@@ -43,6 +49,9 @@ from drake_locomotion.terrain import TerrainModel
 # where (x, y, z) [m]; a discrete state group of the controller, with the feet's stance
 # at the last update, lift-off times and lift-off contact points.
 HoldPoint = namedview("HoldPoint", ["active", "x", "y", "z"])
+# The cyclic index shifts of a cross product: (a × b)_i = a_{i+1} b_{i+2} - a_{i+2} b_{i+1}.
+_NEXT = np.array([1, 2, 0])
+_PREV = np.array([2, 0, 1])
 
 
 def _horizon_first_pair(solution: MpcSolution) -> int:
@@ -223,6 +232,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         # Per-horizon data, cached outside the Context (derived from an input only).
         self._info_key: tuple = (None, 0)
         self._info: HorizonSchedule | None = None
+        self._schedule_lists: ScheduleLists | None = None
+        self._flat_height = float(terrain.height(0.0, 0.0))
 
         nx = self._nq + self._nv
         self.plant_state_input = self.DeclareVectorInputPort(name="plant_state", size=nx)
@@ -250,6 +261,15 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         self.measured_foothold_output = self.DeclareStateOutputPort(
             name="measured_foothold", state_index=self._foothold_index
         )
+        # The groups' indices as ints (DiscreteValues.get_mutable_value takes them).
+        self._actuation_group = int(self._actuation_state)
+        self._stance_group = int(self._stance_state)
+        self._liftoff_time_group = int(self._liftoff_time_state)
+        self._liftoff_position_group = int(self._liftoff_position_state)
+        self._hold_group = int(self._hold_state)
+        self._early_group = int(self._early_state)
+        self._landing_group = int(self._landing_index)
+        self._foothold_group = int(self._foothold_index)
         self._period = float(period or plant.time_step())
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._update
@@ -263,6 +283,13 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         self._J = np.zeros((12, self._nv))
         self._J_w = np.zeros((12, self._nv))
         self._p_feet = np.zeros((4, 3))
+        # Each foot's rows in those (4, 3), each leg's joint columns (a slice where
+        # they are contiguous, as in the built-in model).
+        self._leg_rows = np.arange(12).reshape(4, 3)
+        self._leg_cols = [
+            slice(int(ix[0]), int(ix[-1]) + 1) if np.all(np.diff(ix) == 1) else ix
+            for ix in self._leg_v
+        ]
         # Whether the optional inputs are connected (asked once: wiring is fixed).
         self._mpc_connected: bool | None = None
         self._grf_connected: bool | None = None
@@ -330,8 +357,15 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             self._robot,
             self._terrain_height,
         )
+        self._schedule_lists = schedule_lists(self._info, solution.horizon.step_of_sample)
         self._info_key = key
         return self._info
+
+    def _height_at(self, x: float, y: float) -> float:
+        """f_terr(x, y) as a float [m] (flat ground: its height, without numpy)."""
+        if self._flat:
+            return self._flat_height
+        return float(self._terrain_height(x, y))
 
     # -- the update -------------------------------------------------------------------
     def _update(self, context, discrete_state) -> None:
@@ -340,16 +374,13 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         x = self.plant_state_input.Eval(context)
         plant.SetPositionsAndVelocities(ctx, x)
         v = x[self._nq :]
-        was_stance = discrete_state.get_mutable_vector(self._stance_state).get_mutable_value()
-        liftoff_time = discrete_state.get_mutable_vector(
-            self._liftoff_time_state
-        ).get_mutable_value()
-        liftoff_position = (
-            discrete_state.get_mutable_vector(self._liftoff_position_state)
-            .get_mutable_value()
-            .reshape(4, 3)
-        )
-        hold = HoldPoint(discrete_state.get_mutable_vector(self._hold_state).get_mutable_value())
+        # The discrete state groups, as writable views.
+        value = discrete_state.get_mutable_value
+        was_stance = value(self._stance_group)
+        liftoff_time = value(self._liftoff_time_group)
+        liftoff_position = value(self._liftoff_position_group).reshape(4, 3)
+        hold = value(self._hold_group)  # a HoldPoint: active, x, y, z
+        early = value(self._early_group)
         gains = self._gains
 
         solution = self.mpc_solution_input.Eval(context) if self._has_mpc(context) else None
@@ -370,23 +401,16 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         c_pm[2] += self._offset
         tau = -plant.CalcGravityGeneralizedForces(ctx)
         R_WB = plant.EvalBodyPoseInWorld(ctx, self._torso).rotation().matrix()
-        J = self._J
+        J, J_w = self._J, self._J_w
         p_feet = self._p_feet
-        for i in range(4):
-            Ji = plant.CalcJacobianSpatialVelocity(
-                ctx,
-                JacobianWrtVariable.kV,
-                self._foot_frames[i],
-                self._zero3,
-                self._world,
-                self._world,
-            )
+        kv, world, zero3 = JacobianWrtVariable.kV, self._world, self._zero3
+        for i, (frame, body) in enumerate(zip(self._foot_frames, self._foot_bodies)):
+            Ji = plant.CalcJacobianSpatialVelocity(ctx, kv, frame, zero3, world, world)
             J[3 * i : 3 * i + 3] = Ji[3:]
-            self._J_w[3 * i : 3 * i + 3] = Ji[:3]
-            p_feet[i] = plant.EvalBodyPoseInWorld(ctx, self._foot_bodies[i]).translation()
+            J_w[3 * i : 3 * i + 3] = Ji[:3]
+            p_feet[i] = plant.EvalBodyPoseInWorld(ctx, body).translation()
         F = np.zeros(12)  # force the actuators put on each foot [N]
         v_feet = J @ v
-        early = discrete_state.get_mutable_vector(self._early_state).get_mutable_value()
         self._reaching[:] = False
         self._takeoff_time = None
         self._flight_next = False
@@ -394,9 +418,6 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             stance = planned
             early[:] = 0.0
         else:
-            landing_state = discrete_state.get_mutable_vector(
-                self._landing_index
-            ).get_mutable_value()
             stance = self._contact_stance(
                 info,
                 k,
@@ -408,23 +429,22 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 v_feet,
                 liftoff_time,
                 c_dot,
-                landing_state,
+                value(self._landing_group),
             )
-        legs = [i for i in range(4) if stance[i]]
-        swing = [i for i in range(4) if not stance[i]]
+        stance_list = stance.tolist()
+        legs = [i for i in range(4) if stance_list[i]]
+        swing = [i for i in range(4) if not stance_list[i]]
 
         # Net force and the attitude target.
         if info is None:
-            if hold.active == 0.0:
-                hold.x, hold.y = c_pm[0], c_pm[1]
-                hold.z = (
-                    float(self._terrain_height(c_pm[0], c_pm[1])) + self._robot.nominal_com_height
-                )
-                hold.active = 1.0
-            c_d, v_d, a_d = np.array([hold.x, hold.y, hold.z]), self._zero3, self._zero3
+            if hold[0] == 0.0:
+                hold[1], hold[2] = c_pm[0], c_pm[1]
+                hold[3] = self._height_at(c_pm[0], c_pm[1]) + self._robot.nominal_com_height
+                hold[0] = 1.0
+            c_d, v_d, a_d = hold[1:4].copy(), zero3, zero3
             heading = float(np.arctan2(R_WB[1, 0], R_WB[0, 0]))
         else:
-            hold.active = 0.0
+            hold[0] = 0.0
             c_d, v_d, a_d = info.sample(k, t)
             if self._takeoff_time is not None:
                 # The stance before a flight tracks the plan `takeoff_lead` ahead: it
@@ -436,7 +456,7 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             heading = float(info.heading[k])
             if self._flight_next and gains.takeoff_crouch > 0.0 and legs:
                 c_d = c_d - (0.0, 0.0, self._crouch(c_d, legs))
-            if legs and not planned.any():
+            if legs and not self._schedule_lists.any_stance[k]:
                 # Early touchdown in a planned flight: the landing's first stance
                 # acceleration, from the measured state.
                 nxt = info.next_stance[k][info.next_stance[k] >= 0]
@@ -495,32 +515,33 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 f_legs = single_foot_force(f_legs[0], p_contact[0], c)[None, :]
                 f = f_legs[0]
             forces[legs] = f_legs
-            for idx, leg in enumerate(legs):
-                # The leg pushes the ground with -f at the contact point C = F - r n:
-                # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f).
-                rows = slice(3 * leg, 3 * leg + 3)
-                F[rows] = -f_legs[idx]
-                n = normals[idx]
-                fi = f_legs[idx]
-                n_cross_T_f = np.array(
-                    [
-                        fi[1] * n[2] - fi[2] * n[1],
-                        fi[2] * n[0] - fi[0] * n[2],
-                        fi[0] * n[1] - fi[1] * n[0],
-                    ]
-                )  # [n]×ᵀ f = f × n
-                tau -= self._foot_radius * (self._J_w[rows].T @ n_cross_T_f)
+            # The leg pushes the ground with -f at the contact point C = F - r n:
+            # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f), with
+            # [n]×ᵀ f = f × n.
+            rows = self._leg_rows[legs].ravel()
+            F[rows] = -f_legs.ravel()
+            f_x_n = np.zeros(12)
+            f_x_n[rows] = (
+                f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
+            ).ravel()
+            tau -= self._foot_radius * (J_w.T @ f_x_n)
 
         if swing:
             shift = self._zero3
             if info is not None:
-                shift = np.zeros(3)
-                shift[:2] = (
-                    gains.foothold_kp * (c_pm - c_d)[:2] + gains.foothold_kv * (c_dot - v_d)[:2]
+                # The capture-point feedback on the landing points, at most
+                # foothold_max_shift long.
+                sx = gains.foothold_kp * (c_pm[0] - c_d[0]) + gains.foothold_kv * (
+                    c_dot[0] - v_d[0]
                 )
-                norm = float(np.sqrt(shift @ shift))
+                sy = gains.foothold_kp * (c_pm[1] - c_d[1]) + gains.foothold_kv * (
+                    c_dot[1] - v_d[1]
+                )
+                norm = float(np.sqrt(sx * sx + sy * sy))
                 if norm > gains.foothold_max_shift:
-                    shift *= gains.foothold_max_shift / norm
+                    scale = gains.foothold_max_shift / norm
+                    sx, sy = sx * scale, sy * scale
+                shift = np.array([sx, sy, 0.0])
             targets = {}
             for leg in swing:
                 if was_stance[leg] != 0.0:  # lift-off
@@ -531,25 +552,25 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                     info, k, leg, t, liftoff_time[leg], liftoff_position[leg], shift
                 )
             if gains.landing_reach > 0.0 and info is not None:
-                flying = [leg for leg in swing if not planned.any() or early[leg] == 2.0]
+                in_flight = not self._schedule_lists.any_stance[k]
+                flying = [leg for leg in swing if in_flight or early[leg] == 2.0]
                 self._touchdown_posture(targets, flying, c_dot)
+            kp, kd, damping = gains.swing_kp, gains.swing_kd, gains.swing_joint_damping
             for leg in swing:
                 p_d, v_d_foot = targets[leg]
                 rows = slice(3 * leg, 3 * leg + 3)
-                F[rows] = gains.swing_kp * (p_d - p_feet[leg]) + gains.swing_kd * (
-                    v_d_foot - v_feet[rows]
-                )
-                idx = self._leg_v[leg]
-                tau[idx] -= gains.swing_joint_damping * v[idx]
+                F[rows] = kp * (p_d - p_feet[leg]) + kd * (v_d_foot - v_feet[rows])
+                cols = self._leg_cols[leg]
+                tau[cols] -= damping * v[cols]
         tau += J.T @ F
         was_stance[:] = stance
-        measured = discrete_state.get_mutable_vector(self._foothold_index).get_mutable_value()
+        measured = value(self._foothold_group)
         measured[:] = 0.0
         if info is not None:
             self._measure_foothold(measured, info, solution, k, planned, legs, early, p_feet)
 
-        u = np.clip(tau[self._u_v], -self._effort, self._effort)
-        discrete_state.get_mutable_vector(self._actuation_state).SetFromVector(u)
+        tau_u = tau[self._u_v]
+        value(self._actuation_group)[:] = np.minimum(np.maximum(tau_u, -self._effort), self._effort)
         self.last_grf = forces
         self.last_net_force = f
         self.last_reference = np.concatenate([c_d, v_d])
@@ -566,47 +587,60 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
 
     def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
         """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
-        swing that left contact point p0 at time t0."""
+        swing that left contact point p0 at time t0 (`quadruped.swing_point` and its
+        feed-forward velocity, in floats)."""
+        r = self._foot_radius
         if info is None:
-            return p0 + (0.0, 0.0, self._foot_radius), np.zeros(3)
+            return p0 + (0.0, 0.0, r), np.zeros(3)
         kn = self._swing_next[leg]
         if kn >= 0:
-            p1 = info.foot[kn, leg] + shift
+            x1, y1, z1 = info.foot[kn, leg].tolist()
             t1 = info.t0 + kn * info.dt
         else:
-            p1 = info.final_foot[leg] + shift
+            x1, y1, z1 = info.final_foot[leg].tolist()
             t1 = info.t_end
+        x1 += shift[0]
+        y1 += shift[1]
         for px, py, radius in self._pillars:
             # A landing point inside a pillar (the foothold feedback's shift, or a
             # foothold that keeps only the pair's midpoint out) is pushed out radially.
-            dx, dy = p1[0] - px, p1[1] - py
-            r = float(np.hypot(dx, dy))
-            if r < radius:
-                ux, uy = (dx / r, dy / r) if r > 1e-9 else (1.0, 0.0)
-                p1[0], p1[1] = px + radius * ux, py + radius * uy
+            dx, dy = x1 - px, y1 - py
+            rr = math.hypot(dx, dy)
+            if rr < radius:
+                ux, uy = (dx / rr, dy / rr) if rr > 1e-9 else (1.0, 0.0)
+                x1, y1 = px + radius * ux, py + radius * uy
         if not self._flat:
-            p1[2] = float(self._terrain_height(p1[0], p1[1]))
+            z1 = self._height_at(x1, y1)
+        x0, y0, z0 = p0.tolist()
+        h = self._swing_height
         duration = max(t1 - t0, 1e-3)
         s = min(max((t - t0) / duration, 0.0), 1.0)
-        p = swing_point(p0, p1, s, self._swing_height, self._terrain_height).copy()
-        p[2] += self._foot_radius
+        # swing_point(p0, p1, s, h, f_terr) + r ẑ.
+        sigma = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
+        x, y = x0 + sigma * (x1 - x0), y0 + sigma * (y1 - y0)
+        z_top = max(z0, z1) + h
+        z_from = z0 if s <= 0.5 else z1
+        lift = math.sin(math.pi * s)
+        z = max(z_from + (z_top - z_from) * lift, self._height_at(x, y) + h * lift) + r
         if self._reaching[leg]:
             # Late touchdown: reach down until the foot meets the ground.
-            p[2] -= self._gains.touchdown_reach
+            z -= self._gains.touchdown_reach
         # Feed-forward velocity of the arc (its terrain clamp ignored).
-        v = np.zeros(3)
+        vx = vy = vz = 0.0
         if s < 1.0:
             ds_dt = 1.0 / duration
-            v[:2] = (30.0 * s * s * (1.0 - s) ** 2 * ds_dt) * (p1[:2] - p0[:2])
-            z_top = max(p0[2], p1[2]) + self._swing_height
-            z_from = p0[2] if s <= 0.5 else p1[2]
-            v[2] = (z_top - z_from) * np.pi * np.cos(np.pi * s) * ds_dt
+            rate = 30.0 * s * s * (1.0 - s) ** 2 * ds_dt
+            vx, vy = rate * (x1 - x0), rate * (y1 - y0)
+            vz = (z_top - z_from) * math.pi * math.cos(math.pi * s) * ds_dt
         if self._pillars and 0.0 < s < 1.0:
+            p1 = np.array([x1, y1, z1])
             bump, n = obstacle_detour(p0, p1, self._pillars, self._gains.swing_max_detour)
             if bump > 0.0:
-                p[:2] += bump * np.sin(np.pi * s) * n
-                v[:2] += bump * np.pi * np.cos(np.pi * s) / duration * n
-        return p, v
+                side = bump * math.sin(math.pi * s)
+                x, y = x + side * n[0], y + side * n[1]
+                rate = bump * math.pi * math.cos(math.pi * s) / duration
+                vx, vy = vx + rate * n[0], vy + rate * n[1]
+        return np.array([x, y, z]), np.array([vx, vy, vz])
 
 
 # ----------------------------------------------------------------------------------
