@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from helpers import WALK_FLAT, copy_plan
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import InputPortIndex
+from pydrake.systems.framework import DiagramBuilder, InputPortIndex, LeafSystem
 
 from drake_locomotion.diagrams.point_mass import build_point_mass_diagram
 from drake_locomotion.planning.plan import Plan
@@ -25,7 +25,7 @@ from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.run_result import SUMMARY_KEYS
 from drake_locomotion.scenario import Push, load_scenario
 from drake_locomotion.simulation import run as simulate
-from drake_locomotion.systems.perturbation import PerturbationSource
+from drake_locomotion.systems.perturbation import PerturbationSource, PushSteps
 from drake_locomotion.systems.point_mass_plant import PointMassPlant
 from drake_locomotion.systems.vector_field_system import (
     HALT,
@@ -140,6 +140,42 @@ def test_perturbation_source_windows():
     for t, a in expected.items():
         context.SetTime(t)
         np.testing.assert_allclose(port.Eval(context), a, err_msg=f"t = {t}")
+
+
+class _StepSampler(LeafSystem):
+    """Reads its input at every step of period h, as a discrete plant does."""
+
+    def __init__(self, h: float):
+        super().__init__()
+        self.input = self.DeclareVectorInputPort("a", 3)
+        self.samples: list[tuple[float, np.ndarray]] = []
+        self.DeclarePeriodicDiscreteUpdateEvent(h, 0.0, self._sample)
+
+    def _sample(self, context, state):
+        self.samples.append((context.get_time(), self.input.Eval(context).copy()))
+
+
+def test_push_steps_hold_the_source_value_at_every_plant_step():
+    """PushSteps: at each step time k h a plant reads a_push(k h) of the
+    PerturbationSource, edges on the step grid and off it (0.2005, 0.3333) alike."""
+    h = 0.001
+    pushes = [
+        Push(time_window=[0.0, 0.1], acceleration=[1.0, 0.0, 0.0]),
+        Push(time_window=[0.2005, 0.3333], acceleration=[0.0, 2.0, 0.0]),
+        Push(time_window=[0.3, 0.3], acceleration=[0.0, 0.0, 5.0]),  # empty
+    ]
+    source = PerturbationSource(pushes, np.array([0.0, 0.5]), 0.5)
+    builder = DiagramBuilder()
+    builder.AddSystem(source)
+    steps = builder.AddSystem(PushSteps(source, h))
+    sampler = builder.AddSystem(_StepSampler(h))
+    builder.Connect(steps.disturbance_output, sampler.input)
+    Simulator(builder.Build()).AdvanceTo(0.4)
+    assert len(sampler.samples) == 400  # t = 0, h, ..., 0.399
+    for t, a in sampler.samples:
+        np.testing.assert_array_equal(a, source.acceleration_at(t), err_msg=f"t = {t}")
+    on = [t for t, a in sampler.samples if a[1] > 0.0]
+    assert on[0] == pytest.approx(0.201) and on[-1] == pytest.approx(0.333)
 
 
 # ----------------------------------------------------------------------------------

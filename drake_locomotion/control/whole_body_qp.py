@@ -193,15 +193,16 @@ class StanceQp:
         with unit normals `normals` (n, 3), CoM `c` [m], friction coefficient `mu`,
         realizing (f_d [N], M_d [N·m] about c). Torque limits when `jacobians` are given:
         per foot J_i (3 x m_i), bias b_i (m_i) and effort limit (m_i) [N·m] of its leg's
-        joints. `f_ref` (n, 3): the reference split of the β term. `fallback` (n, 3):
-        returned when PIQP fails (default: f_d split evenly)."""
+        joints (or arrays (n, 3, m), (n, m), (n, m)). `f_ref` (n, 3): the reference
+        split of the β term. `fallback` (n, 3): returned when PIQP fails (default: f_d
+        split evenly)."""
         w = self.weights
         p = np.asarray(p, dtype=float)
         normals = np.asarray(normals, dtype=float)
         n = len(p)
         nx = 3 * n
         A = wrench_matrix(p, c)
-        wrench = np.concatenate([f_d, M_d]).astype(float)
+        wrench = np.concatenate((f_d, M_d), dtype=float)
         AW = A.T * self._W
         ridge = self._ridge.get(nx)
         if ridge is None:
@@ -230,6 +231,9 @@ class StanceQp:
         r = G_n @ x
         if not ((r >= lo_n) & (r <= hi_n)).all():
             return False
+        if isinstance(jacobians, np.ndarray):  # (n, 3, m), with bias and effort (n, m)
+            u = bias - np.einsum("ni,nij->nj", x.reshape(-1, 3), jacobians)
+            return bool((np.abs(u) <= effort).all())
         for i, Ji in enumerate(jacobians):
             u = bias[i] - x[3 * i : 3 * i + 3] @ Ji
             if not (np.abs(u) <= effort[i]).all():

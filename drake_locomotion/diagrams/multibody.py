@@ -3,7 +3,7 @@
     plant --state--> StateEstimator --com_state--> (VectorFieldSystem, MpcSystem)
     MpcSystem --mpc_solution--> QuadrupedController --actuation--> plant
     plant --state--> QuadrupedController
-    PerturbationSource --disturbance_acceleration--> MultibodyPerturbation
+    PerturbationSource --(PushSteps)--> disturbance_acceleration --> MultibodyPerturbation
         --applied_spatial_force--> plant
 
 `add_multibody_loop` adds the plant side alone (plant, estimator, controller, push
@@ -36,7 +36,7 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import Scenario
-from drake_locomotion.systems.perturbation import MultibodyPerturbation
+from drake_locomotion.systems.perturbation import MultibodyPerturbation, PushSteps
 from drake_locomotion.systems.quadruped_controller import ControllerGains, QuadrupedController
 from drake_locomotion.systems.state_estimator import StateEstimator
 from drake_locomotion.terrain import TerrainModel
@@ -142,10 +142,11 @@ def build_multibody_diagram(
             loop.controller.measured_foothold_output,
             reactive.mpc.GetInputPort("measured_foothold"),
         )
-    builder.Connect(
-        reactive.pushes.GetOutputPort("disturbance_acceleration"),
-        loop.perturbation.disturbance_input,
+    # The pushes switched at the plant's steps (PushSteps), not computed at every step.
+    pushes = builder.AddNamedSystem(
+        "push_steps", PushSteps(reactive.pushes, loop.plant.time_step())
     )
+    builder.Connect(pushes.disturbance_output, loop.perturbation.disturbance_input)
     loggers = add_run_loggers(builder, com_state, reactive)
     visualizer = contact = None
     if meshcat is not None:

@@ -30,17 +30,15 @@ class StancePhases:
         (J_C the contact point's translational Jacobian on the leg's joints, τ the
         gravity compensation). The closed-form split (`split()`, returning the net force
         and the feet's forces) is the fallback."""
-        jac, bias, effort = [], [], []
-        r = self._foot_radius
-        for idx, leg in enumerate(legs):
-            rows = slice(3 * leg, 3 * leg + 3)
-            cols = self._leg_cols[leg]
-            # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
-            n_x = _SKEW_UP if self._flat else _skew(normals[idx])
-            J_C = self._J[rows, cols] + r * (n_x @ self._J_w[rows, cols])
-            jac.append(J_C)
-            bias.append(tau[cols])
-            effort.append(self._effort_v[cols])
+        # Per stance leg (n, 3, 3): the sphere centre's translational and angular
+        # Jacobians on the leg's joints, in one gather each.
+        cols = self._leg_v[legs]  # (n, 3)
+        rows = self._leg_rows[legs][:, :, None]
+        J_F, J_w = self._J[rows, cols[:, None, :]], self._J_w[rows, cols[:, None, :]]
+        # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
+        n_x = _SKEW_UP if self._flat else np.array([_skew(n) for n in normals])
+        jac = J_F + self._foot_radius * (n_x @ J_w)
+        bias, effort = tau[cols], self._effort_v[cols]
         # The moment the QP is asked: about the true CoM, the one the torso turns about.
         out = self._stance_qp.solve(
             f,

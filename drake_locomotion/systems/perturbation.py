@@ -105,6 +105,61 @@ class PerturbationSource(LeafSystem):
         output.SetFromVector(self.acceleration_at(context.get_time()))
 
 
+def first_step_at_or_after(t: float, step: float) -> int:
+    """The smallest k >= 0 with k * step >= t (in floating point, as the simulator's
+    periodic step times k * step are compared with a window's edge) [-]."""
+    k = max(int(np.ceil(t / step)), 0)
+    while k > 0 and (k - 1) * step >= t:
+        k -= 1
+    while k * step < t:
+        k += 1
+    return k
+
+
+class PushSteps(LeafSystem):
+    """`PerturbationSource`'s acceleration for a discrete plant, held in a discrete
+    state: a_push at the plant's step times k h, switched by an event at the step before
+    each window edge (the plant's update at that step still reads the old value). Its
+    output is the state, so that a plant step evaluates no Python when no edge passes
+    (PerturbationSource's output is a function of time, computed at every step).
+
+    Output ports:
+        disturbance_acceleration (3): a_push(k h) [m/s²] at t in [k h, (k + 1) h).
+    """
+
+    # Period of the edge events: one firing each, within any run [s].
+    _ONCE = 1.0e9
+
+    def __init__(self, source: PerturbationSource, step: float) -> None:
+        """`source`: the run's PerturbationSource; `step` [s]: the plant's time step."""
+        super().__init__()
+        self._source = source
+        self._step = float(step)
+        self._state = self.DeclareDiscreteState(3)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+        steps = set()
+        for t0, t1, _ in source.push_windows():
+            for edge in (t0, t1):
+                k = first_step_at_or_after(edge, self._step)
+                if k > 0:
+                    steps.add(k)
+        for k in sorted(steps):
+            self.DeclarePeriodicDiscreteUpdateEvent(
+                period_sec=self._ONCE,
+                offset_sec=(k - 1) * self._step,
+                update=lambda context, state, k=k: self._switch(state, k),
+            )
+        self.disturbance_output = self.DeclareStateOutputPort(
+            name="disturbance_acceleration", state_index=self._state
+        )
+
+    def _initialize(self, context, state) -> None:
+        state.set_value(0, self._source.acceleration_at(context.get_time()))
+
+    def _switch(self, state, k: int) -> None:
+        state.set_value(0, self._source.acceleration_at(k * self._step))
+
+
 class MultibodyPerturbation(LeafSystem):
     """A push as a force on the torso: F = m a_push, m the robot's total mass, applied at
     the point of the torso frame where the CoM is in the standing posture (so that a
