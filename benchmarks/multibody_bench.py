@@ -18,11 +18,14 @@ asserted.
 Examples:
   python benchmarks/multibody_bench.py
   python benchmarks/multibody_bench.py --runs 2 --duration 3 --json outputs/multibody_bench.json
+  python benchmarks/multibody_bench.py --scenario push_recovery --runs 1 --duration 6 \
+      --configs full_loop --scenario_text '{simulation: {controller_period: 0.002}}'
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import platform
 import time
 from pathlib import Path
@@ -102,6 +105,11 @@ def main(argv=None) -> int:
         "--configs", default=",".join(CONFIGS), help=f"comma-separated, of {', '.join(CONFIGS)}"
     )
     parser.add_argument("--json", default=None, help="write the figures to this JSON file")
+    parser.add_argument(
+        "--scenario_text",
+        default="{}",
+        help="YAML merged over the scenario, e.g. '{simulation: {controller_period: 0.002}}'",
+    )
     args = parser.parse_args(argv)
     names = [n.strip() for n in args.configs.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONFIGS]
@@ -109,14 +117,17 @@ def main(argv=None) -> int:
         parser.error(f"unknown configs {unknown}" if unknown else "--runs must be >= 1")
 
     scenario = load_scenario(
-        ROOT / "scenarios" / f"{args.scenario}.yaml",
-        scenario_text="{simulation: {plant: multibody}}",
+        ROOT / "scenarios" / f"{args.scenario}.yaml", scenario_text=args.scenario_text
+    )
+    scenario = dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
     )
     plan = plan_long_term(scenario, name=args.scenario).plan
     duration = float(args.duration or plan.duration)
     print(
         f"{args.scenario}: {duration:.2f} s simulated, plant time step "
-        f"{scenario.simulation.multibody_time_step * 1e3:.1f} ms, {args.runs} runs each"
+        f"{scenario.simulation.multibody_time_step * 1e3:.1f} ms, controller period "
+        f"{scenario.simulation.controller_period * 1e3:.1f} ms, {args.runs} runs each"
     )
     results = {}
     for name in names:

@@ -23,6 +23,7 @@ added to the robot's recording, which is published (for `meshcat.StaticHtml()`).
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 from collections.abc import Callable
@@ -233,6 +234,7 @@ class _MultibodyWatch:
         ]
         self.peak_torque = np.zeros_like(self.limits)
         self.terrain = terrain
+        self._flat_height = float(terrain.height(0.0, 0.0)) if terrain.kind == "flat" else None
         self.fall_height = FALL_TORSO_HEIGHT_FRACTION * scenario.robot.nominal_com_height
         self.max_tilt = np.radians(FALL_TILT_DEG)
         self.has_obstacles = bool(scenario.obstacles)
@@ -279,24 +281,30 @@ class _MultibodyWatch:
             self._since = None
         return ""
 
+    def _height(self, x: float, y: float) -> float:
+        """f_terr(x, y) [m] (flat ground without numpy: this runs at every step)."""
+        if self._flat_height is not None:
+            return self._flat_height
+        return float(self.terrain.height(x, y))
+
     def _measure(self, t: float) -> str:
         plant, ctx = self.plant, self.plant_context
         X = plant.EvalBodyPoseInWorld(ctx, self.torso)
         R = X.rotation().matrix()
-        p = X.translation()
+        p = X.translation().tolist()
         # R = Rz(yaw) Ry(pitch) Rx(roll): R20 = -sin(pitch), R21 / R22 = tan(roll).
-        pitch = abs(float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0))))
-        roll = abs(float(np.arctan2(R[2, 1], R[2, 2])))
+        pitch = abs(math.asin(min(max(-float(R[2, 0]), -1.0), 1.0)))
+        roll = abs(math.atan2(float(R[2, 1]), float(R[2, 2])))
         self.tilt = max(self.tilt, roll, pitch)
-        height = float(p[2] - self.terrain.height(p[0], p[1]))
+        height = p[2] - self._height(p[0], p[1])
         self.min_height = min(self.min_height, height)
         u = self.controller.actuation_output.Eval(self.controller_context)
         np.maximum(self.peak_torque, np.abs(u), out=self.peak_torque)
         for body in self.feet if self.obstacles else ():
-            f = plant.EvalBodyPoseInWorld(ctx, body).translation()
+            f = plant.EvalBodyPoseInWorld(ctx, body).translation().tolist()
             for kind, a, b, r in self.obstacles:
                 second = f[1] if kind == "vertical" else f[2]
-                self.gap = min(self.gap, float(np.hypot(f[0] - a, second - b)) - r)
+                self.gap = min(self.gap, math.hypot(f[0] - a, second - b) - r)
         if self.contact_time is None and self.gap <= 0.0:
             self.contact_time = t
         self._record_flight(t)
@@ -311,8 +319,8 @@ class _MultibodyWatch:
         plant, ctx = self.plant, self.plant_context
         airborne = True
         for body in self.feet:
-            f = plant.EvalBodyPoseInWorld(ctx, body).translation()
-            if f[2] - self.foot_radius - float(self.terrain.height(f[0], f[1])) < FLIGHT_FOOT_GAP:
+            f = plant.EvalBodyPoseInWorld(ctx, body).translation().tolist()
+            if f[2] - self.foot_radius - self._height(f[0], f[1]) < FLIGHT_FOOT_GAP:
                 airborne = False
                 break
         if airborne:
