@@ -43,12 +43,9 @@ from drake_locomotion.robots.description import load_description
 from drake_locomotion.scenario import Obstacle, Scenario, Terrain
 from drake_locomotion.terrain import TerrainModel
 
-# Contact model and discrete contact approximation of the plant (MultibodyPlantConfig).
-# TAMSI rather than the convex `lagged` (SAP) approximation: with four point contacts
-# its step costs 0.2 ms less of a 1 ms plant step (a quarter of the multibody loop),
-# and every multibody scenario keeps its outcome (final errors within 1 mm).
+# Contact model of the plant (MultibodyPlantConfig); its discrete contact
+# approximation is `simulation.contact_approximation` (lagged by default).
 CONTACT_MODEL = "point"
-DISCRETE_CONTACT_APPROXIMATION = "tamsi"
 # Colours of the ground and of the obstacles (RGBA).
 GROUND_COLOR = np.array([0.55, 0.6, 0.5, 1.0])
 OBSTACLE_COLOR = np.array([0.8, 0.35, 0.2, 0.6])
@@ -68,9 +65,10 @@ def add_multibody_quadruped(
     obstacles_collide: bool = True,
 ) -> tuple[MultibodyPlant, SceneGraph, ModelInstanceIndex]:
     """Adds a finalized discrete MultibodyPlant (`multibody_plant_config(scenario)`: time
-    step `scenario.simulation.multibody_time_step`, point contact, TAMSI discrete
-    contact) holding the robot of `scenario.robot.model` in its standing posture and
-    the scenario's ground and obstacles (collision and visual geometry; obstacles visual only when
+    step `scenario.simulation.multibody_time_step`, point contact, the discrete
+    contact approximation `scenario.simulation.contact_approximation`) holding the
+    robot of `scenario.robot.model` in its standing posture and the scenario's ground
+    and obstacles (collision and visual geometry; obstacles visual only when
     `obstacles_collide` is False), every contact with friction
     `scenario.robot.friction_coefficient`. Only the feet collide (the built-in URDF gives
     the torso and legs no collision geometry; a real robot's is replaced by foot
@@ -97,11 +95,12 @@ def add_multibody_quadruped(
 
 def multibody_plant_config(scenario: Scenario) -> MultibodyPlantConfig:
     """Drake's plant config of a multibody run: `simulation.multibody_time_step` [s],
-    point contact, the `tamsi` discrete contact approximation."""
+    point contact, the discrete contact approximation
+    `simulation.contact_approximation` (lagged or tamsi)."""
     return MultibodyPlantConfig(
         time_step=scenario.simulation.multibody_time_step,
         contact_model=CONTACT_MODEL,
-        discrete_contact_approximation=DISCRETE_CONTACT_APPROXIMATION,
+        discrete_contact_approximation=scenario.simulation.contact_approximation,
     )
 
 

@@ -49,3 +49,20 @@ def test_the_controller_runs_at_the_scenario_period_and_stands(period):
 def test_a_period_off_the_plant_step_is_refused():
     with pytest.raises(ScenarioError, match="simulation.controller_period"):
         load_scenario(scenario_text="{simulation: {controller_period: 0.0015}}")
+
+
+@pytest.mark.parametrize("approximation", ["lagged", "tamsi"])
+def test_the_plant_uses_the_scenario_contact_approximation(approximation):
+    scenario = load_scenario(
+        scenario_text=(
+            f"{{simulation: {{plant: multibody, contact_approximation: {approximation}}}}}"
+        )
+    )
+    builder = DiagramBuilder()
+    loop = add_multibody_loop(builder, scenario)
+    assert loop.plant.get_discrete_contact_approximation().name == f"k{approximation.title()}"
+
+
+def test_an_unknown_contact_approximation_is_refused():
+    with pytest.raises(ScenarioError, match="simulation.contact_approximation"):
+        load_scenario(scenario_text="{simulation: {contact_approximation: sap2}}")

@@ -29,6 +29,7 @@ from drake_locomotion.scenario.loader import (
     scenario_names,
 )
 from drake_locomotion.scenario.tree import (
+    CONTACT_APPROXIMATIONS,
     GAIT_KINDS,
     MAX_OBSTACLES,
     MAX_PUSHES,
@@ -80,6 +81,7 @@ __all__ = [
     "MAX_OBSTACLES",
     "MAX_PUSHES",
     "OBSTACLE_KINDS",
+    "CONTACT_APPROXIMATIONS",
     "PLANT_KINDS",
     "SOLVER_NAMES",
     "TERRAIN_KINDS",

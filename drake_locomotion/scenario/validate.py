@@ -9,6 +9,7 @@ from drake_locomotion.planning.solver_options import SolverOptionError, normaliz
 from drake_locomotion.robots.catalog import ROBOT_MODELS
 from drake_locomotion.scenario.fields import _check_node, _require, _require_one_of
 from drake_locomotion.scenario.tree import (
+    CONTACT_APPROXIMATIONS,
     GAIT_KINDS,
     MAX_OBSTACLES,
     MAX_PUSHES,
@@ -215,6 +216,12 @@ def validate_scenario(s: Scenario) -> None:
     _require(vf.convergence_distance > 0, "vector_field.convergence_distance: must be positive")
     _require(s.mpc.horizon_steps >= 1, "mpc.horizon_steps: must be >= 1")
     _require_one_of(s.simulation.plant, PLANT_KINDS, "simulation.plant", "plant")
+    _require_one_of(
+        s.simulation.contact_approximation,
+        CONTACT_APPROXIMATIONS,
+        "simulation.contact_approximation",
+        "contact approximation",
+    )
     ticks = s.simulation.controller_period / s.simulation.multibody_time_step
     _require(
         ticks >= 1.0 - 1e-9 and abs(ticks - round(ticks)) <= 1e-6,
