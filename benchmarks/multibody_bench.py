@@ -41,16 +41,17 @@ from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.systems.plan_source import PlanSource
+from drake_locomotion.systems.quadruped_controller import ControllerGains
 from drake_locomotion.terrain import TerrainModel
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def plant_controller_diagram(scenario, plan):
+def plant_controller_diagram(scenario, plan, gains=None):
     """Plant + estimator + controller + push converter, the plan played back."""
     builder = DiagramBuilder()
     terrain = TerrainModel(scenario.terrain)
-    loop = add_multibody_loop(builder, scenario, terrain)
+    loop = add_multibody_loop(builder, scenario, terrain, gains=gains)
     loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario, terrain))
     source = builder.AddNamedSystem("plan_source", PlanSource(plan))
     builder.Connect(source.mpc_solution_output, loop.controller.mpc_solution_input)
@@ -59,16 +60,16 @@ def plant_controller_diagram(scenario, plan):
     return builder.Build(), None
 
 
-def full_loop_diagram(scenario, plan):
-    built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain))
+def full_loop_diagram(scenario, plan, gains=None):
+    built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain), gains=gains)
     return built.diagram, built.planner.mpc
 
 
 CONFIGS = {"plant_controller": plant_controller_diagram, "full_loop": full_loop_diagram}
 
 
-def time_run(make, scenario, plan, duration: float) -> dict:
-    diagram, mpc = make(scenario, plan)
+def time_run(make, scenario, plan, duration: float, gains=None) -> dict:
+    diagram, mpc = make(scenario, plan, gains)
     simulator = Simulator(diagram)
     simulator.set_target_realtime_rate(0.0)
     simulator.Initialize()
@@ -110,7 +111,14 @@ def main(argv=None) -> int:
         default="{}",
         help="YAML merged over the scenario, e.g. '{simulation: {controller_period: 0.002}}'",
     )
+    parser.add_argument(
+        "--qp_shortcut",
+        action="store_true",
+        help="the stance QP's interior shortcut on (ControllerGains.qp_shortcut; the"
+        " built-in robot's gains)",
+    )
     args = parser.parse_args(argv)
+    gains = ControllerGains(qp_shortcut=True) if args.qp_shortcut else None
     names = [n.strip() for n in args.configs.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONFIGS]
     if unknown or args.runs < 1:
@@ -131,7 +139,7 @@ def main(argv=None) -> int:
     )
     results = {}
     for name in names:
-        runs = [time_run(CONFIGS[name], scenario, plan, duration) for _ in range(args.runs)]
+        runs = [time_run(CONFIGS[name], scenario, plan, duration, gains) for _ in range(args.runs)]
         rtf = [r["realtime_factor"] for r in runs]
         entry = {
             "realtime_factor_median": float(np.median(rtf)),

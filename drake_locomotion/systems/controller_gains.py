@@ -71,6 +71,11 @@ class ControllerGains:
     # torso's turn about the support line then left alone), or the force as wanted,
     # the QP trading it against the attitude moment about the line.
     qp_support_line_projection: bool = True
+    # Whether the stance QP answers from its unconstrained minimizer when that meets
+    # every row (`StanceQp`'s interior shortcut: the QP's exact solution, PIQP's to
+    # 1e-3 N; the multibody loop about 1.2x faster). Off: push_recovery_2x is so close
+    # to its limits that this difference turns its reaching into a fall.
+    qp_shortcut: bool = False
     # Largest normal force of a stance foot in the stance QP [N].
     max_normal_force: float = 1500.0
     # Early take-off: in this last part of a stance a flight follows, a stance foot

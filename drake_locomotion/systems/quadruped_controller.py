@@ -225,7 +225,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 friction_margin=g.friction_margin,
                 min_normal_force=g.min_normal_force,
                 max_normal_force=g.max_normal_force,
-            )
+            ),
+            shortcut=g.qp_shortcut,
         )
         # Stance QP solves that failed (the split's forces were used instead) [-].
         self.qp_failures = 0
