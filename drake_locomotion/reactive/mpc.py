@@ -542,7 +542,10 @@ class Mpc(HorizonStructures, FallbackControl):
             ),
             reference_velocity=ref,
             fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
-            first_step_leg_length_min=landing_leg_length_min(c0, v0, fixed, sc.robot),
+            # Relaxed only in the stance after a planned flight (see landing_leg_length_min).
+            first_step_leg_length_min=landing_leg_length_min(c0, v0, fixed, sc.robot)
+            if state.plan_step > 0 and self._step_layout(state.plan_step - 1)[1] > 0
+            else None,
             guess_positions=None,
             guess_accelerations=acc,
             guess_footholds=footholds,

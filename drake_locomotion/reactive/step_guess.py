@@ -92,7 +92,10 @@ def landing_leg_length_min(c0, v0, fixed, robot: Robot) -> float | None:
     ||c0 - p|| - v_z² / (2 a_max); the bound is that less LANDING_LEG_MARGIN [m].
     (Under full physics a landing lower or faster than the plan's, on a pair straddling
     the step's edge in step_transition, started at 0.40 m against r_low 0.45 m, and no
-    MPC solve was accepted from then on.)"""
+    MPC solve was accepted from then on.) The MPC asks for it only in the stance
+    right after a planned flight: in every stance it relaxed the walking legs after
+    push_recovery_3x's pushes under full physics, and that run then halted and gave
+    up where it reaches the target without."""
     if fixed is None:
         return None
     reach = float(np.linalg.norm(np.asarray(c0, dtype=float) - np.asarray(fixed, dtype=float)))
