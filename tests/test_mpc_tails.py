@@ -98,7 +98,7 @@ def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
     prog, circle = _outside_circle_inside_a_box()
     solver = SqpSolver(prog)  # no soft rows: the circle's relaxed by the elastic QP
     # Real-time mode (the converged one always starts hard); one hard QP per iteration.
-    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True)
+    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True, elastic_start=True)
     hard = solver._backend("piqp", 1e-8, "hard")
     calls = []
     original = hard.solve
@@ -116,6 +116,11 @@ def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
     )
     assert converged.info["qp_mode"] == "hard"
     assert len(calls) == 1 + converged.info["iterations"] > 2
+    # Off (the default), every iteration tries the hard QP first.
+    n = len(calls)
+    off = solver.solve(np.array([0.3, 0.0]), replace(opts, elastic_start=False), qp_mode="elastic")
+    assert len(calls) - n == off.info["iterations"]
+    assert not SqpOptions().elastic_start
     soft = SqpSolver(prog)
     soft.set_soft_rows([circle])
     assert soft.solve(np.array([0.3, 0.0]), opts).info["qp_mode"] == "hard"
@@ -132,7 +137,9 @@ def test_the_soft_qp_start_gives_the_hard_solution_where_the_rows_are_feasible()
     for mode, soft_rows in (("elastic", []), ("soft", [circle])):
         solver = SqpSolver(prog)
         solver.set_soft_rows(soft_rows)
-        opts = SqpOptions(max_iterations=20, real_time=True, real_time_tolerance=1e-9)
+        opts = SqpOptions(
+            max_iterations=20, real_time=True, real_time_tolerance=1e-9, elastic_start=True
+        )
         out = solver.solve(np.array([0.1, 0.0]), opts, qp_mode=mode)
         assert out.success, out.status
         np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)

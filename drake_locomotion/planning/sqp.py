@@ -286,7 +286,8 @@ class SqpSolver:
         # Real-time mode only: in the converged mode (the long-term planner's) a start
         # at the elastic QP left a re-plan of step_transition at its iteration limit
         # (tests/test_planner.py, plan_remaining with an obstacle the MPC had seen).
-        start = qp_mode if qp_mode in ladder and opts.real_time else "hard"
+        elastic_start = opts.real_time and opts.elastic_start
+        start = qp_mode if qp_mode in ladder and elastic_start else "hard"
         evaluation = S.evaluate(z)
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
@@ -349,7 +350,7 @@ class SqpSolver:
             relaxed = self._last_relaxed.size > 0
             if (
                 d is not None
-                and opts.real_time
+                and elastic_start
                 and solved == "elastic"
                 and relaxed
                 and not self._relaxed_are_soft()

@@ -257,6 +257,12 @@ class SqpOptions:
     # Largest row violation of the rows past the first stage of an accepted real-time
     # iterate (a bound on the prediction's residual, which later periods reduce) [-].
     real_time_horizon_tolerance: float = 0.1
+    # Real-time mode: once an elastic QP relaxed rows that are not soft rows, start the
+    # next QPs of the solve, and of the caller's next solve (the MPC's next period), at
+    # the elastic QP instead of proving the hard one infeasible again. Off by default:
+    # it cuts point-mass push_recovery_3x's p99 from 119 to 41 ms, but under full
+    # physics push_recovery_2x then falls (it reaches the target without).
+    elastic_start: bool = False
     # Print one line per iteration.
     verbose: bool = False
 
