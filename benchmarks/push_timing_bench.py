@@ -49,6 +49,16 @@ VARIANTS = ("realtime", "converged", "timing")
 # Logs of the timing variant before the real-time rescue (commit 13a6e37) name it so.
 LOGGED_VARIANTS = (*VARIANTS, "pre_rescue")
 _PLANS: dict = {}
+# The run summary's fields every row keeps.
+SUMMARY_KEYS = (
+    "success",
+    "steps_taken",
+    "max_deviation",
+    "final_position_error",
+    "replans",
+    "mpc_failures",
+    "termination",
+)
 
 
 def variant(scenario, name: str):
@@ -100,18 +110,7 @@ def run_case(job):
         "cpu_s": cpu,
         "steps_shortened": sum(1 for n in runs if n < n_stance),
         "steps_lengthened": sum(1 for n in runs if n > n_stance),
-        **{
-            k: summary[k]
-            for k in (
-                "success",
-                "steps_taken",
-                "max_deviation",
-                "final_position_error",
-                "replans",
-                "mpc_failures",
-                "termination",
-            )
-        },
+        **{k: summary[k] for k in SUMMARY_KEYS},
     }
 
 
@@ -148,18 +147,7 @@ def _run_push_recovery(job):
         "case": label,
         "variant": name,
         "cpu_s": time.process_time() - t0,
-        **{
-            k: summary[k]
-            for k in (
-                "success",
-                "steps_taken",
-                "max_deviation",
-                "final_position_error",
-                "replans",
-                "mpc_failures",
-                "termination",
-            )
-        },
+        **{k: summary[k] for k in SUMMARY_KEYS},
     }
 
 
