@@ -236,13 +236,14 @@ class SqpSolver:
         curvature). The output holds the final ones. `first_stage` (variable indices,
         real-time mode only) names the variables of the stage the caller applies: the
         rows and bounds that involve them must hold within real_time_tolerance, the
-        others within real_time_horizon_tolerance. `qp_mode`: the QP the iterations
-        start from in real-time mode: hard, or elastic after a solve whose last QP was
-        an elastic one that relaxed rows (info["qp_mode"] of that solve; soft is taken
-        too). Once the elastic QP relaxed rows other than the soft ones, the next QPs go
-        straight to it (an exact penalty: where the rows are feasible its step is the
-        hard QP's) instead of first proving the hard QP (and the soft one) infeasible
-        again, until one relaxes nothing. The converged mode always starts hard."""
+        others within real_time_horizon_tolerance. `qp_mode` (real-time mode with
+        `elastic_start` only): the QP the iterations start from: hard, or elastic after
+        a solve whose last QP was an elastic one that relaxed rows (info["qp_mode"] of
+        that solve; soft is taken too). Once the elastic QP relaxed rows other than the
+        soft ones, the next QPs go straight to it (an exact penalty: where the rows are
+        feasible its step is the hard QP's) instead of first proving the hard QP (and
+        the soft one) infeasible again, until one relaxes nothing. The converged mode
+        always starts hard."""
         opts = _options(options)
         S = self.structure
         stage = self._stage_mask(first_stage) if opts.real_time else None
