@@ -50,18 +50,25 @@ def _build(scenario, plan, terrain, playback: bool, gains=None):
     return builder.Build(), loop
 
 
+def simulator(scenario, plan, playback: bool, gains=None):
+    """The loop of `_build` in a Simulator: (terrain, loop, simulator, the plant's and
+    the controller's contexts, the robot's parts in the plant)."""
+    terrain = TerrainModel(scenario.terrain)
+    diagram, loop = _build(scenario, plan, terrain, playback, gains)
+    sim = Simulator(diagram)
+    context = sim.get_mutable_context()
+    pc = loop.plant.GetMyContextFromRoot(context)
+    cc = loop.controller.GetMyContextFromRoot(context)
+    return terrain, loop, sim, pc, cc, robot_in_plant(loop.plant)
+
+
 def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     """Logs of the run at every plant step: time, point-mass CoM and velocity, per foot
     the gap to the ground, the hip-foot distance, the controller's stance, and the
     largest |u| / limit per leg."""
-    terrain = TerrainModel(scenario.terrain)
-    diagram, loop = _build(scenario, plan, terrain, playback, gains)
-    plant, ctrl = loop.plant, loop.controller
-    sim = Simulator(diagram)
+    terrain, loop, sim, pc, cc, parts = simulator(scenario, plan, playback, gains)
     context = sim.get_mutable_context()
-    pc = plant.GetMyContextFromRoot(context)
-    cc = ctrl.GetMyContextFromRoot(context)
-    parts = robot_in_plant(plant)
+    plant, ctrl = loop.plant, loop.controller
     r = parts.description.foot_radius
     hips = [
         plant.GetJointByName(names[0], parts.model).child_body()

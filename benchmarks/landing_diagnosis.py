@@ -23,17 +23,14 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from jump_diagnosis import _build
+from jump_diagnosis import simulator
 from multibody_scenarios import case_scenario
-from pydrake.systems.analysis import Simulator
 
 from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.systems import quadruped_controller as qc_module
 from drake_locomotion.systems.quadruped_controller import ControllerGains
-from drake_locomotion.terrain import TerrainModel
 
 GAP = 0.004
 
@@ -42,14 +39,9 @@ def record(scenario, plan, duration, gains=None) -> dict:
     """Per plant step: t, CoM velocity, feet gaps, the controller's stance, the wanted
     force (pre-projection), the QP's asked and returned resultants, saturation, and
     whether any stance force sits on its friction pyramid's edge."""
-    terrain = TerrainModel(scenario.terrain)
-    diagram, loop = _build(scenario, plan, terrain, False, gains)
-    plant, ctrl = loop.plant, loop.controller
-    sim = Simulator(diagram)
+    terrain, loop, sim, pc, cc, parts = simulator(scenario, plan, False, gains)
     context = sim.get_mutable_context()
-    pc = plant.GetMyContextFromRoot(context)
-    cc = ctrl.GetMyContextFromRoot(context)
-    parts = robot_in_plant(plant)
+    plant, ctrl = loop.plant, loop.controller
     r = parts.description.foot_radius
     limits = ctrl.effort_limits
     mu = float(scenario.robot.friction_coefficient) * ctrl._gains.friction_margin

@@ -174,17 +174,17 @@ def test_a_replan_takes_over_the_structures_it_shares():
     assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
 
 
-def _solve_behind_the_plan(mpc, plan, step: int, sample: int, lag: float) -> bool:
+def _solve_behind_the_plan(mpc, plan, step: int, sample: int, lag: float, foothold=None) -> bool:
     """One solve on step_transition in `step`'s `sample`, the robot `lag` seconds
-    behind the plan (on the plan's path at the reference time); whether it built a
-    structure."""
+    behind the plan (on the plan's path at the reference time), standing on `foothold`
+    (default the plan's); whether it built a structure."""
     start = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]])
     state = replace(
         mpc.initial_state(),
         step=step,
         plan_step=step,
         sample_in_step=sample,
-        foothold=plan.footholds[step].copy(),
+        foothold=np.array(plan.footholds[step] if foothold is None else foothold, dtype=float),
         previous_foothold=plan.footholds[step - 1].copy(),
     )
     tau = start + sample * mpc.dt - lag
@@ -208,25 +208,6 @@ def test_the_structures_of_the_other_terrain_piece_are_prebuilt(monkeypatch):
     plain = Mpc(scenario, plan)
     assert len(plain._cache) < len(mpc._cache)
     assert all(_solve_behind_the_plan(plain, plan, *case) for case in cases)
-
-
-def _solve_on_foothold(mpc, plan, step: int, sample: int, foothold) -> bool:
-    """One solve on `step`'s `sample` at the plan's state there, the feet standing on
-    `foothold` (measured, fixed); whether it built a structure."""
-    start = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]])
-    state = replace(
-        mpc.initial_state(),
-        step=step,
-        plan_step=step,
-        sample_in_step=sample,
-        foothold=np.asarray(foothold, dtype=float),
-        previous_foothold=plan.footholds[step - 1].copy(),
-    )
-    tau = start + sample * mpc.dt
-    c0, v0, _ = plan.sample(tau)
-    before = len(mpc._cache)
-    mpc.solve(state, c0, v0, np.tile(v0, (mpc.horizon_samples, 1)), tau, t=tau)
-    return len(mpc._cache) > before
 
 
 def test_a_fixed_foothold_straddling_the_edge_has_its_structure_prebuilt(monkeypatch):
@@ -254,8 +235,8 @@ def test_a_fixed_foothold_straddling_the_edge_has_its_structure_prebuilt(monkeyp
     straddling = plan.footholds[j].copy()
     straddling[0] = t.step_x
     straddling[2] = t.height + 0.5 * t.step_height
-    assert not _solve_on_foothold(mpc, plan, j, 2, straddling)
+    assert not _solve_behind_the_plan(mpc, plan, j, 2, 0.0, straddling)
     monkeypatch.setattr(HorizonStructures, "_first_step_placements", lambda self, spec: [])
     plain = Mpc(scenario, plan)
     assert len(plain._cache) < len(mpc._cache)
-    assert _solve_on_foothold(plain, plan, j, 2, straddling)
+    assert _solve_behind_the_plan(plain, plan, j, 2, 0.0, straddling)

@@ -142,7 +142,7 @@ def test_interior_shortcut_is_the_qp_solution(legs):
     M_d = np.array([3.0, -2.0, 1.0])
     args = (f_d, M_d, FEET[legs], UP[legs], COM, 0.8)
     kwargs = {"jacobians": jac, "bias": bias, "effort": effort}
-    fast, slow = StanceQp(), StanceQp(shortcut=False)
+    fast, slow = StanceQp(shortcut=True), StanceQp()
     a, b = fast.solve(*args, **kwargs), slow.solve(*args, **kwargs)
     assert (fast.shortcut_solves, fast.piqp_solves) == (1, 0)
     assert (slow.shortcut_solves, slow.piqp_solves) == (0, 1)
@@ -155,7 +155,7 @@ def test_shortcut_hands_a_violated_row_to_piqp():
     """The normal force bound binds (a big roll moment would unload two feet): the
     unconstrained split violates it, so PIQP solves, and the bound holds."""
     w = StanceQpWeights(min_normal_force=20.0, max_normal_force=150.0)
-    qp = StanceQp(w)
+    qp = StanceQp(w, shortcut=True)
     out = qp.solve(np.array([0.0, 0.0, 400.0]), np.array([300.0, 0.0, 0.0]), FEET, UP, COM, 0.8)
     assert (qp.shortcut_solves, qp.piqp_solves) == (0, 1)
     fn = out.forces[:, 2]

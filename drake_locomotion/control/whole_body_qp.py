@@ -138,10 +138,10 @@ class StanceQp:
     Interior shortcut: the cost is strictly convex (α > 0), so when the unconstrained
     minimizer f* = H⁻¹ g of ½ fᵀ P f + qᵀ f (H = AᵀWA + (α + β) I, g = AᵀW w + β f_ref)
     meets every row, it is the QP's solution and PIQP is not called (a 3n x 3n solve
-    and a check of the rows; on a trot in push_recovery every tick). `shortcut=False`
-    always calls PIQP."""
+    and a check of the rows; on a trot in push_recovery every tick). Off by default
+    (`ControllerGains.qp_shortcut`): without it every solve calls PIQP."""
 
-    def __init__(self, weights: StanceQpWeights | None = None, *, shortcut: bool = True):
+    def __init__(self, weights: StanceQpWeights | None = None, *, shortcut: bool = False):
         self.weights = weights or StanceQpWeights()
         self.shortcut = bool(shortcut)
         self._solvers: dict[tuple, object] = {}
