@@ -120,7 +120,6 @@ def test_a_solve_after_relaxed_rows_starts_at_the_elastic_qp():
     n = len(calls)
     off = solver.solve(np.array([0.3, 0.0]), replace(opts, elastic_start=False), qp_mode="elastic")
     assert len(calls) - n == off.info["iterations"]
-    assert not SqpOptions().elastic_start
     soft = SqpSolver(prog)
     soft.set_soft_rows([circle])
     assert soft.solve(np.array([0.3, 0.0]), opts).info["qp_mode"] == "hard"
@@ -145,6 +144,52 @@ def test_the_soft_qp_start_gives_the_hard_solution_where_the_rows_are_feasible()
         np.testing.assert_allclose(out.z, np.array([2.0, 1.0]) / np.sqrt(5.0), atol=1e-6)
         assert out.info["elastic_steps"] == 0
         assert out.info["qp_mode"] == "hard"
+
+
+def test_a_slack_start_that_relaxes_nothing_takes_the_regular_qps_step():
+    """From qp_mode elastic on feasible rows, the elastic QP relaxes nothing, so the
+    iteration takes the regular QP's step, as a start at the regular QP does: the same
+    iterate to the last bit (the elastic QP's own step differs in the last digits, and
+    on the MPC's ill-conditioned QPs by up to 2e-4)."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticErrorCost(np.eye(2), np.array([2.0, 1.0]), x)
+    prog.AddQuadraticConstraint(2 * np.eye(2), np.zeros(2), -np.inf, 1.0, x)
+    opts = SqpOptions(max_iterations=1, hessian="projected", real_time=True, elastic_start=True)
+    z0 = np.array([0.1, 0.0])
+    hard = SqpSolver(prog).solve(z0, opts)
+    started = SqpSolver(prog)
+    out = started.solve(z0, opts, qp_mode="elastic")
+    assert ("piqp", 1e-8, "elastic") in started._backends  # it did start there
+    assert np.array_equal(out.z, hard.z)
+    assert out.info["elastic_steps"] == 0 and out.info["qp_mode"] == "hard"
+
+
+def test_after_rows_out_of_reach_the_next_qps_start_at_the_soft_qp():
+    """Rows no QP can hold (the circle inside the box) relaxed by the elastic QP: with
+    soft rows, the next iterations start at the soft QP (where the ladder from the
+    regular QP would go next), not at the regular one, and the next solve does too."""
+    prog, circle = _outside_circle_inside_a_box()
+    x = prog.decision_variables()
+    row = prog.AddLinearConstraint(np.array([[1.0, 0.0]]), [-np.inf], [10.0], x)
+    solver = SqpSolver(prog)
+    solver.set_soft_rows([row])
+    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True, elastic_start=True)
+    counts = {"hard": 0, "soft": 0, "elastic": 0}
+    for mode in counts:
+        backend = solver._backend("piqp", 1e-8, mode)
+        original = backend.solve
+        backend.solve = lambda *a, _o=original, _m=mode: (
+            counts.__setitem__(_m, counts[_m] + 1) or _o(*a)
+        )
+    first = solver.solve(np.array([0.3, 0.0]), opts)
+    assert first.info["qp_mode"] == "soft"
+    n = first.info["iterations"]
+    assert n >= 2 and counts == {"hard": 1, "soft": n, "elastic": n}
+    assert first.info["relaxed_rows"] == solver.structure.rows_of(circle).tolist()
+    again = solver.solve(np.array([0.3, 0.0]), opts, qp_mode=first.info["qp_mode"])
+    m = n + again.info["iterations"]
+    assert counts == {"hard": 1, "soft": m, "elastic": m}
 
 
 def test_equality_rows_cannot_be_soft():

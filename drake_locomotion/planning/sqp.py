@@ -237,13 +237,16 @@ class SqpSolver:
         real-time mode only) names the variables of the stage the caller applies: the
         rows and bounds that involve them must hold within real_time_tolerance, the
         others within real_time_horizon_tolerance. `qp_mode` (real-time mode with
-        `elastic_start` only): the QP the iterations start from: hard, or elastic after
-        a solve whose last QP was an elastic one that relaxed rows (info["qp_mode"] of
-        that solve; soft is taken too). Once the elastic QP relaxed rows other than the
-        soft ones, the next QPs go straight to it (an exact penalty: where the rows are
-        feasible its step is the hard QP's) instead of first proving the hard QP (and
-        the soft one) infeasible again, until one relaxes nothing. The converged mode
-        always starts hard."""
+        `elastic_start` only): the QP the iterations start from: hard, or the first QP
+        with slacks (soft if there are soft rows, else elastic) after a solve whose last
+        QP was an elastic one that relaxed rows (info["qp_mode"] of that solve). Once
+        the elastic QP relaxed rows other than the soft ones, the next QPs start at the
+        first QP with slacks instead of first proving the hard QP infeasible again;
+        when that QP relaxes nothing, the hard QP is solved and its step taken (slacks
+        that relax nothing do not make the step the hard QP's to the last digit, and
+        where the hard QP's multipliers exceed the price they relax rows it holds: the
+        run then differs from one that starts hard). The converged mode always starts
+        hard."""
         opts = _options(options)
         S = self.structure
         stage = self._stage_mask(first_stage) if opts.real_time else None
@@ -343,11 +346,26 @@ class SqpSolver:
                 elastic = d is not None and (
                     (mode == "elastic" and start == "hard") or self._last_relaxed.size > 0
                 )
-            # Where the next QP starts: at the elastic QP while it relaxes rows that are
-            # not soft rows, else hard again. Not at the soft QP: a soft row relaxed
-            # (an obstacle row crossed) is mostly followed by feasible rows, where the
-            # soft QP took more interior-point iterations than the hard one
-            # (obstacle_dead_ahead: 20-52 against 13-25, p99 +2-5 ms).
+            if d is not None and start != "hard" and self._last_relaxed.size == 0:
+                # A QP started at its slacks that relaxed nothing: the regular QP is
+                # feasible (an exact penalty), and its step is the one taken, as from a
+                # start at the regular QP (the slack QP's step differs from it by up to
+                # 2e-4 on the MPC's ill-conditioned QPs, enough to flip a push run).
+                hard = self._qp(
+                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, "hard"
+                )
+                if hard[0] is not None:
+                    d, y, zi, zb, qp_status, used = hard
+                    solved, elastic = "hard", False
+                else:  # as after a failed regular QP: an elastic QP's step is elastic
+                    elastic = solved == "elastic"
+            # Where the next QP starts: while the elastic QP relaxes rows that are not
+            # soft rows (rows the regular and the soft QP cannot hold: proven by the
+            # slacks, an exact penalty), at the first QP with slacks (the soft one, if
+            # any), which is what the ladder from the regular QP would reach; else at
+            # the regular QP again. Not after a soft QP that relaxed soft rows only: an
+            # obstacle row crossed is mostly followed by feasible rows, and a start at
+            # a QP with slacks then costs a second QP per iteration.
             relaxed = self._last_relaxed.size > 0
             if (
                 d is not None
@@ -356,7 +374,7 @@ class SqpSolver:
                 and relaxed
                 and not self._relaxed_are_soft()
             ):
-                start = "elastic"
+                start = ladder[1]
             elif d is not None:
                 start = "hard"
             if elastic:

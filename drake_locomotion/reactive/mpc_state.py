@@ -49,8 +49,9 @@ class MpcState:
     # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
     measured: tuple | None = None
     push_estimate: np.ndarray | None = None
-    # The QP the next solve's SQP starts from (hard, or elastic when the last solve's
-    # last QP was an elastic one that relaxed rows: `SqpSolver.solve`'s qp_mode).
+    # The QP the next solve's SQP starts from (hard, or the first QP with slacks when
+    # the last solve's last QP was an elastic one that relaxed rows that are not soft
+    # rows: `SqpSolver.solve`'s qp_mode).
     qp_mode: str = "hard"
 
     def __deepcopy__(self, memo):

@@ -19,7 +19,11 @@ from drake_locomotion.planning.problem import ProblemSpec
 # (push_recovery_3x): soft, with the real-time iterates that relaxed only them accepted,
 # push_recovery_3x's p99 fell from 180 to 27 ms, but two 5x pushes of push_levels (330°,
 # 1.0 and 1.5 s) fell, where main halts and re-plans; soft alone, with the next solve
-# starting at the soft QP (`MpcState.qp_mode`), the same two fell (2026-12-16).
+# starting at the soft QP (`MpcState.qp_mode`), the same two fell (2026-12-16). With
+# ℓ1-priced slacks in every QP, the regular one included (no infeasible QP to prove):
+# on 83 regular QPs of push_recovery_3x PIQP took 16 iterations instead of 11 (2.9
+# against 2.1 ms per QP; 13 at a price of 30, still above every multiplier), and the
+# steps moved by up to 2e-4 with every slack 0 (2026-12-17).
 SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path

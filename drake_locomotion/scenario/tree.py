@@ -259,10 +259,12 @@ class SqpOptions:
     real_time_horizon_tolerance: float = 0.1
     # Real-time mode: once an elastic QP relaxed rows that are not soft rows, start the
     # next QPs of the solve, and of the caller's next solve (the MPC's next period), at
-    # the elastic QP instead of proving the hard one infeasible again. Off by default:
-    # it cuts point-mass push_recovery_3x's p99 from 119 to 41 ms, but under full
-    # physics push_recovery_2x then falls (it reaches the target without).
-    elastic_start: bool = False
+    # the first QP with slacks instead of proving the hard one infeasible again; one
+    # that relaxes nothing is followed by the hard QP, whose step is taken. Cuts
+    # point-mass push_recovery_3x's p99 from 128 to 46 ms. Under full physics
+    # push_recovery_2x reaches or falls with the push's phase, with it and without it
+    # alike (benchmarks/push_shift_bench.py): a flip, not a worse control.
+    elastic_start: bool = True
     # Print one line per iteration.
     verbose: bool = False
 
