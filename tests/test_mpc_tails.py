@@ -53,6 +53,28 @@ def test_soft_qp_gives_the_hard_qps_step_where_the_rows_are_feasible(obstacle_mp
     assert compared >= len(obstacle_mpc._cache) // 2
 
 
+def test_obstacle_programs_start_piqp_at_a_larger_proximal_weight(obstacle_mpc):
+    """The MPC's programs with obstacle rows set PIQP's delta_init to 3e-2 (1e-3
+    elsewhere); on every prebuilt obstacle structure the hard QP's step is the one PIQP
+    gives from 1e-3, within 1e-5 (the starting weight moves the iterates, not the
+    optimum)."""
+    from drake_locomotion.reactive.mpc_structures import OBSTACLE_DELTA_INIT
+
+    opts = obstacle_mpc.solver.sqp
+    for form in obstacle_mpc._cache.values():
+        solver = form.sqp_solver()
+        assert solver.delta_init == OBSTACLE_DELTA_INIT
+        qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
+        d, *_ = solver._qp(opts, *qp, "hard")
+        assert solver._backends[("piqp", 1e-8, "hard")].solver.settings.delta_init == 3e-2
+        reference = SqpSolver(form.prog)
+        assert reference.delta_init == 1e-3
+        d0, *_ = reference._qp(opts, *qp, "hard")
+        assert (d is None) == (d0 is None)
+        if d is not None:
+            np.testing.assert_allclose(d, d0, atol=1e-5 * (1.0 + np.abs(d0).max()))
+
+
 def test_soft_rows_are_the_obstacle_families(obstacle_mpc):
     form = next(iter(obstacle_mpc._cache.values()))
     S = form.sqp_solver().structure

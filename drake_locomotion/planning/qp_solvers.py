@@ -48,7 +48,13 @@ class _PiqpBackend:
     updated. `slacks`: the slack columns E of `slack_columns`, or None (a hard QP);
     `slack` holds the last solution's slack values."""
 
-    def __init__(self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None):
+    def __init__(
+        self,
+        structure: QpStructure,
+        tol: float,
+        slacks: sp.csc_matrix | None,
+        delta_init: float = 1e-3,
+    ):
         import piqp
 
         self.s = structure
@@ -67,8 +73,9 @@ class _PiqpBackend:
         # 3e-2, which on 344 QPs sampled from the 7 reactive runs kept the median
         # (10-11 iterations), p95 14 (15), max 21 (28), objectives within 5e-9
         # relative; but its steps differ by up to 1e-4, and a 5x push of push_levels
-        # (1.5 m/s² at 30° for 1.5 s) then fell: kept at 1e-3.
-        st.delta_init = 1e-3
+        # (1.5 m/s² at 30° for 1.5 s) then fell: kept at 1e-3 (`SqpSolver.delta_init`
+        # sets it per program: the MPC's programs with obstacle rows take 3e-2).
+        st.delta_init = delta_init
         st.verbose = False
         self.ready = False
         self.slacks = slacks
@@ -110,7 +117,9 @@ class _ClarabelBackend:
     cone, finite inequality sides and variable bounds in the nonnegative cone (a new
     solver per QP). `slacks` as for PIQP."""
 
-    def __init__(self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None):
+    def __init__(
+        self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None, delta_init=None
+    ):
         self.s = structure
         self.tol = tol
         self.slacks = slacks

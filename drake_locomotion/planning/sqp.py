@@ -97,6 +97,8 @@ class SqpSolver:
         self._needs_refresh = False
         self._soft_bindings: list = []
         self._soft: tuple | None = None
+        # PIQP's initial proximal weight (`qp_solvers._PiqpBackend`) on this program.
+        self.delta_init = 1e-3
 
     def set_soft_rows(self, bindings) -> None:
         """Inequality rows that may become infeasible once linearized (the MPC's
@@ -147,7 +149,7 @@ class SqpSolver:
                 "soft": self._soft_columns() if mode == "soft" else None,
                 "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
             }[mode]
-            self._backends[key] = BACKENDS[name](S, tol, slacks)
+            self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init)
         return self._backends[key]
 
     def _relaxed_rows(self, backend) -> np.ndarray:

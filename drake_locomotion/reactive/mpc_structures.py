@@ -20,6 +20,11 @@ from drake_locomotion.reactive.qp_writer import (
     _QpWriter,
 )
 
+# PIQP's initial proximal weight on the MPC's programs with obstacle rows (1e-3
+# elsewhere, `qp_solvers._PiqpBackend`): near the end of obstacle_dead_ahead four QPs
+# took 51-169 interior-point iterations with 1e-3, 10-11 with 3e-2.
+OBSTACLE_DELTA_INIT = 3e-2
+
 
 class HorizonStructures:
     """Program-cache methods of `Mpc` (its plan, scenario and state)."""
@@ -143,8 +148,10 @@ class HorizonStructures:
         """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
         form = build_program(spec)
         if self.solver.name == "sqp":
-            soft = [form.bindings.get(f) or [] for f in SOFT_FAMILIES]
-            form.sqp_solver().set_soft_rows(list(_flatten(soft)))
+            soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
+            form.sqp_solver().set_soft_rows(soft)
+            if soft:
+                form.sqp_solver().delta_init = OBSTACLE_DELTA_INIT
         return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:
