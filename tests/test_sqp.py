@@ -308,6 +308,33 @@ def test_dual_warm_start_keys_name_each_rows_family():
         assert len(set(keys)) == len(keys)
 
 
+def test_dual_warm_start_moves_each_rows_multiplier_one_knot_back():
+    """After a period's solve, the next structure's warm-start multipliers are the last
+    solve's, row by row, from the row one knot later of the same family and ordinal,
+    zero where the last structure has no such row (and again from the cached map)."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    state = mpc.initial_state()
+    for i in range(3):
+        tau = i * mpc.dt
+        c, v, _ = plan.sample(tau)
+        state, sol = mpc.solve(state, c, v, np.tile(v, (mpc.horizon_samples, 1)), tau, t=tau)
+        assert sol.success
+        keys, values = state.last_duals
+        last = dict(zip(keys, values))
+        assert any(abs(value) > 0 for value in values)
+        for form in list(mpc._cache.values())[:4]:
+            expected = [
+                last.get((f, None if k is None else k + 1, r), 0.0)
+                for f, k, r in mpc._quad_row_keys(form)
+            ]
+            for _ in range(2):
+                got = mpc._shifted_multipliers(form, state)
+                assert np.array_equal(got, np.array(expected))
+            assert np.any(got != 0)
+
+
 def test_mpc_writes_the_same_qp_numbers_as_update_program():
     """The MPC's per-period numbers written straight into the QP structure (initial
     state, fixed foothold, step-length bounds, velocity references, terminal target) are

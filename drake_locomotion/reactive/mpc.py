@@ -340,7 +340,7 @@ class Mpc(HorizonStructures, FallbackControl):
         state = replace(state, qp_mode=result.info.get("qp_mode", "hard"))
         if result.quad_multipliers is not None:
             keys = self._quad_row_keys(form)
-            state = replace(state, last_duals=dict(zip(keys, result.quad_multipliers)))
+            state = replace(state, last_duals=(keys, result.quad_multipliers))
         elapsed = time.perf_counter() - t0
         # Only physical solutions are applied: a converged solve, or one stopped at its
         # iteration limit whose every row (equalities and inequalities: contact,

@@ -34,9 +34,9 @@ class MpcState:
     # The last iterate when it is newer than `last` (a real-time iterate that was not
     # applied), for the warm start only.
     iterate: MpcSolution | None = None
-    # The last solve's quadratic-row multipliers by (family, knot, ordinal), for the
-    # dual warm start.
-    last_duals: dict | None = None
+    # The last solve's quadratic-row multipliers, for the dual warm start: (its form's
+    # row keys, (family, knot, ordinal) per row, `_quad_row_keys`; the values).
+    last_duals: tuple | None = None
     # Failed solves in a row, and in all [-].
     consecutive_failures: int = 0
     total_failures: int = 0

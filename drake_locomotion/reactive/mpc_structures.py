@@ -214,12 +214,28 @@ class HorizonStructures:
         memory = state.last_duals
         if self.solver.name != "sqp" or memory is None:
             return None
-        return np.array(
-            [
-                memory.get((f, None if k is None else k + 1, r), 0.0)
-                for f, k, r in self._quad_row_keys(form)
-            ]
-        )
+        before, values = memory
+        # Per row of `form`, the row of the last solve's form it was (-1: none), cached
+        # on the form per predecessor (the entry keeps `before` alive, so its id stays).
+        maps = getattr(form, "_dual_maps", None)
+        if maps is None:
+            maps = form._dual_maps = {}
+        entry = maps.get(id(before))
+        if entry is None:
+            position = {key: i for i, key in enumerate(before)}
+            index = np.array(
+                [
+                    position.get((f, None if k is None else k + 1, r), -1)
+                    for f, k, r in self._quad_row_keys(form)
+                ],
+                dtype=np.int64,
+            )
+            entry = maps[id(before)] = (before, index)
+        index = entry[1]
+        out = np.zeros(len(index))
+        found = index >= 0
+        out[found] = np.asarray(values)[index[found]]
+        return out
 
     def _key(self, steps, fixed, spec):
         """What a program's structure and its build-time numbers depend on: the steps'
