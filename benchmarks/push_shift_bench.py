@@ -9,7 +9,7 @@ offsets is a worse control. No assertion on anything.
 
   PYTHONPATH=$PWD python benchmarks/push_shift_bench.py --scale 2 \\
       --offsets=-0.1,-0.05,0,0.05,0.1 --jobs 2 \\
-      --variants 'main={}' 'elastic_start={mpc: {solver: {sqp: {elastic_start: true}}}}'
+      --variants 'default={}' 'elastic_start_off={mpc: {solver: {sqp: {elastic_start: false}}}}'
 """
 
 from __future__ import annotations
