@@ -2,8 +2,10 @@
 constraints.add_terrain_eq15 and add_leg_length_eq9): the foothold the feet stand on is
 not held to the pieces and margin of a guess, the guessed footholds are moved so that the
 pieces they assign can be reached within Eq. (10)'s step box, and a landing lower than
-the plan's relaxes Eq. (9)'s r_low on the step it lands on to what its state can keep.
-Under full physics each of these made every MPC solve of step_transition fail."""
+the plan's relaxes Eq. (9)'s r_low on the step it lands on to what its state can keep
+(from the flight's samples on), and a take-off stance's last samples relax r_upp to
+what the measured push-off reaches. Under full physics each of these made every MPC
+solve of step_transition fail."""
 
 from __future__ import annotations
 
@@ -15,11 +17,15 @@ from helpers import SCENARIOS
 
 from drake_locomotion.planning.formulation import build_program
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.solve import solve
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.reactive.step_guess import (
     LANDING_LEG_MARGIN,
+    TAKEOFF_LEG_EXTRA,
     landing_leg_length_min,
+    plan_takeoff_vz,
     reachable_step_guess,
+    takeoff_leg_length_max,
 )
 from drake_locomotion.scenario import Robot, Terrain, load_scenario
 
@@ -128,3 +134,90 @@ def test_a_measured_straddling_landing_gets_no_piece_and_a_lower_leg_bound(step_
     halves = 0.5 * spec.support_lines
     assert _in_box(mpc.scenario.robot, guess[1:], guess[0])
     assert np.all(np.abs(_feet_x(guess, halves) - 1.2) >= 0.05 - 1e-9)
+
+
+def _converged(mpc):
+    sqp = replace(mpc.solver.sqp, real_time=False, hessian="augmented", max_iterations=60)
+    return replace(mpc.solver, sqp=sqp)
+
+
+def test_the_takeoff_leg_bound_is_what_the_measured_push_off_reaches(step_mpc):
+    mpc = step_mpc
+    robot = mpc.scenario.robot
+    # step_transition under full physics at t = 2.35 s: the take-off stance's last
+    # sample, rising at 1.23 m/s against the plan's 1.62 at take-off.
+    fixed = np.array([0.812, -0.003, 0.0])
+    state = replace(
+        mpc.initial_state(),
+        step=4,
+        plan_step=4,
+        sample_in_step=7,
+        foothold=fixed,
+        foothold_measured=True,
+        previous_foothold=np.array([0.603, -0.001, 0.0]),
+    )
+    c0, v0 = np.array([0.855, 0.0, 0.529]), np.array([0.39, 0.076, 1.233])
+    steps = mpc._horizon_steps(state)
+    assert steps[0][:2] == (1, 6)
+    vz = plan_takeoff_vz(mpc.plan, 4)
+    np.testing.assert_allclose(vz, 1.62, atol=0.01)
+    r = takeoff_leg_length_max(c0, v0, fixed, robot, steps, mpc.dt, vz)
+    tau = mpc.dt
+    reach = np.linalg.norm(c0 + (v0[0] * tau, v0[1] * tau, 0.5 * (v0[2] + vz) * tau) - fixed)
+    assert robot.leg_length_max < reach < r <= robot.leg_length_max + TAKEOFF_LEG_EXTRA
+    # Early in the stance, in a walking step, or not standing: the robot's own bound.
+    assert takeoff_leg_length_max(c0, v0, fixed, robot, [(5, 6)], mpc.dt, vz) is None
+    assert takeoff_leg_length_max(c0, v0, fixed, robot, [(1, 0)], mpc.dt, vz) is None
+    assert takeoff_leg_length_max(c0, v0, None, robot, steps, mpc.dt, vz) is None
+    # The program from that state, solved to 60 SQP iterations from the plan's guess:
+    # within the MPC's accept_violation with the relaxed bound (an applied solve), not
+    # without it.
+    tau_ref = 2.21
+    n = sum(a + b for a, b, *_ in steps)
+    dv = np.array([mpc.plan.sample(tau_ref + (i + 1) * mpc.dt)[1] for i in range(n)])
+    spec = mpc._spec(state, steps, c0, v0, dv, tau_ref, fixed)
+    np.testing.assert_allclose(spec.first_step_leg_length_max, r)
+    solver = _converged(mpc)
+    relaxed = solve(build_program(spec), solver)
+    spec.first_step_leg_length_max = None
+    strict = solve(build_program(spec), solver)
+    tol = mpc.scenario.mpc.accept_violation
+    assert relaxed.info["max_violation"] <= tol < strict.info["max_violation"]
+
+
+def test_in_a_flight_the_landing_gets_the_relaxed_leg_bound(step_mpc):
+    mpc = step_mpc
+    robot = mpc.scenario.robot
+    # step_transition under full physics at t = 2.65 s, the flight's last sample:
+    # 0.66 m up, falling at 0.98 m/s, toward the pair straddling the edge.
+    state = replace(
+        mpc.initial_state(),
+        step=4,
+        plan_step=4,
+        sample_in_step=13,
+        foothold=np.array([0.812, -0.003, 0.0]),
+        foothold_measured=True,
+        previous_foothold=np.array([0.603, -0.001, 0.0]),
+    )
+    c0, v0 = np.array([0.994, 0.022, 0.665]), np.array([0.467, 0.074, -0.975])
+    steps = mpc._horizon_steps(state)
+    assert steps[0][:2] == (0, 1)
+    tau = 2.48
+    n = sum(a + b for a, b, *_ in steps)
+    dv = np.array([mpc.plan.sample(tau + (i + 1) * mpc.dt)[1] for i in range(n)])
+    spec = mpc._spec(state, steps, c0, v0, dv, tau, state.foothold)
+    r_first = spec.first_step_leg_length_min
+    assert r_first is not None and r_first < robot.leg_length_min
+    # On the landing's knots (step 1, the first in stance), the others keep r_low.
+    form = build_program(spec)
+    knots = form.x.stance_knots()
+    assert knots[0][1] == 1
+    lows = np.array([b.evaluator().lower_bound()[0] for b in form.bindings["leg_length_eq9"]])
+    landing = np.array([j == 1 for _k, j in knots])
+    np.testing.assert_allclose(lows[landing], r_first**2)
+    np.testing.assert_allclose(lows[~landing], robot.leg_length_min**2)
+    # A walking horizon gets neither bound.
+    walk = replace(mpc.initial_state(), step=1, plan_step=1, sample_in_step=3)
+    walk_steps = mpc._horizon_steps(walk)
+    spec = mpc._spec(walk, walk_steps, c0, v0, dv, tau, np.array([0.2, 0.0, 0.0]))
+    assert spec.first_step_leg_length_min is None and spec.first_step_leg_length_max is None

@@ -4,6 +4,7 @@ cross it, so the horizontal path is bent sideways by D sin(π s)."""
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -56,3 +57,58 @@ def obstacle_detour(
             best = bump
             direction = -n0 if perp > 0.0 else n0
     return best, direction
+
+
+# Bisection steps of `edge_clearance_progress` (the held point is found to 2⁻⁸ of the
+# swing's horizontal progress).
+EDGE_BISECTIONS = 8
+# Ground within this much above the foot's bottom does not hold it (the terrain's own
+# rise along a slope, or the foothold's level at lift-off and touchdown) [m].
+EDGE_TOLERANCE = 0.01
+
+
+def edge_clearance_progress(
+    x0: float,
+    y0: float,
+    x1: float,
+    y1: float,
+    sigma: float,
+    bottom: float,
+    clearance: float,
+    window: float,
+    height,
+) -> float:
+    """The horizontal progress σ' <= σ [-] of a swing foot from (x0, y0) to (x1, y1)
+    whose sphere's bottom is at height `bottom` [m]: σ itself when the ground within
+    `window` [m] of the point x0 + σ (x1 - x0) along the chord (`height(x, y)`, the
+    terrain) lies `clearance` [m] (less EDGE_TOLERANCE) below the bottom, else the
+    largest progress before the foot comes that near the higher ground (0 when even
+    the lift-off point is that near it). A foot swinging up a step's edge is so held
+    off the riser until it has risen above the top, instead of crossing at the arc's
+    height: under full physics in step_transition the flight's swing foot, lifted off
+    8 cm before the edge toward a foothold 63 cm ahead, reached the riser 1 cm under
+    the top and struck the corner (a 60 ms impact of up to 150 N that rolled the
+    torso 20° before the landing)."""
+    dx, dy = x1 - x0, y1 - y0
+    length = math.hypot(dx, dy)
+    if length < 1e-6:
+        return sigma
+    ux, uy = window * dx / length, window * dy / length
+    limit = bottom - clearance + EDGE_TOLERANCE
+
+    def clear(s: float) -> bool:
+        x, y = x0 + s * dx, y0 + s * dy
+        return max(height(x - ux, y - uy), height(x, y), height(x + ux, y + uy)) <= limit
+
+    if clear(sigma):
+        return sigma
+    if not clear(0.0):
+        return 0.0
+    lo, hi = 0.0, sigma
+    for _ in range(EDGE_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        if clear(mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo

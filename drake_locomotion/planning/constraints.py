@@ -248,20 +248,23 @@ def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
 
 def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     """Eq. (9): r_low² <= ||c_k - p^f_j||² <= r_upp² at every knot in stance on step j
-    (both steps at the instant of a support exchange); on step 0 r_low is
-    `spec.first_step_leg_length_min` when set."""
+    (both steps at the instant of a support exchange); on the first step in stance
+    (step 0, or in a flight the landing's) r_low is `spec.first_step_leg_length_min`
+    and r_upp `spec.first_step_leg_length_max` when set."""
     lo = spec.robot.leg_length_min**2
     lo_first = lo if spec.first_step_leg_length_min is None else first_step_leg_bound(spec)
     hi = spec.robot.leg_length_max**2
+    hi_first = first_step_leg_upper(spec)
     Q = np.zeros((6, 6))
     Q[:3, :3] = 2 * np.eye(3)
     Q[3:, 3:] = 2 * np.eye(3)
     Q[:3, 3:] = Q[3:, :3] = -2 * np.eye(3)
     out = []
-    for k, j in x.stance_knots():
-        low = lo_first if j == 0 else lo
+    knots = x.stance_knots()
+    for k, j in knots:
+        low, high = (lo_first, hi_first) if j == knots[0][1] else (lo, hi)
         out.append(
-            prog.AddQuadraticConstraint(Q, np.zeros(6), low, hi, np.concatenate([x.c[k], x.p[j]]))
+            prog.AddQuadraticConstraint(Q, np.zeros(6), low, high, np.concatenate([x.c[k], x.p[j]]))
         )
     return out
 
@@ -272,6 +275,15 @@ def first_step_leg_bound(spec) -> float:
     r = spec.robot.leg_length_min
     if spec.first_step_leg_length_min is not None:
         r = min(r, float(spec.first_step_leg_length_min))
+    return r**2
+
+
+def first_step_leg_upper(spec) -> float:
+    """r_upp² of Eq. (9) at the knots of step 0 [m²]: the larger of
+    robot.leg_length_max and `spec.first_step_leg_length_max` (None: the former)."""
+    r = spec.robot.leg_length_max
+    if spec.first_step_leg_length_max is not None:
+        r = max(r, float(spec.first_step_leg_length_max))
     return r**2
 
 

@@ -58,6 +58,9 @@ class ProblemSpec:
     # Eq. (9)'s r_low at the knots of step 0 (the MPC: what the measured state can still
     # keep, after a landing lower than the plan's), or None for robot.leg_length_min [m].
     first_step_leg_length_min: float | None = None
+    # Eq. (9)'s r_upp at the knots of step 0 (the MPC: what the take-off from the
+    # measured state needs), or None for robot.leg_length_max [m].
+    first_step_leg_length_max: float | None = None
     # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
     terminal_position: np.ndarray | None = None
     terminal_weight: float = 0.0

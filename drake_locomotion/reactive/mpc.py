@@ -64,10 +64,7 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     _flatten,
     _QpWriter,
 )
-from drake_locomotion.reactive.step_guess import (
-    landing_leg_length_min,
-    step_spec_guess,
-)
+from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
 from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
@@ -542,10 +539,6 @@ class Mpc(HorizonStructures, FallbackControl):
             ),
             reference_velocity=ref,
             fixed_first_foothold=None if fixed is None else np.asarray(fixed, dtype=float),
-            # Relaxed only in the stance after a planned flight (see landing_leg_length_min).
-            first_step_leg_length_min=landing_leg_length_min(c0, v0, fixed, sc.robot)
-            if state.plan_step > 0 and self._step_layout(state.plan_step - 1)[1] > 0
-            else None,
             guess_positions=None,
             guess_accelerations=acc,
             guess_footholds=footholds,
@@ -558,6 +551,8 @@ class Mpc(HorizonStructures, FallbackControl):
             external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )
+        # Eq. (9) from the measured state at a take-off or a landing (walking: unchanged).
+        measured_leg_bounds(spec, self, state, steps, fixed, footholds)
         if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
             spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold)
         return spec

@@ -57,13 +57,14 @@ class _QpWriter:
         self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
         steps = b["step_length_eq10"]
         self.step_rows = S.linear_rows(steps[0]) if steps else None
-        # Eq. (9)'s rows at the knots of step 0 (their r_low, `first_step_leg_bound`).
+        # Eq. (9)'s rows at the knots of step 0 (their r_low and r_upp, `first_step_leg_bound`,
+        # `first_step_leg_upper`).
         legs = b.get("leg_length_eq9") or []
         self.first_leg_rows = np.array(
             [
                 S.rows_of(legs[i])[0] - S.m_lin
                 for i, (_k, j) in enumerate(form.x.stance_knots())
-                if j == 0 and i < len(legs)
+                if j == form.x.stance_knots()[0][1] and i < len(legs)
             ],
             dtype=int,
         )
@@ -100,6 +101,7 @@ class _QpWriter:
             S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
         if self.first_leg_rows.size:
             S.quad.lb[self.first_leg_rows] = C.first_step_leg_bound(spec)
+            S.quad.ub[self.first_leg_rows] = C.first_step_leg_upper(spec)
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)

@@ -120,3 +120,96 @@ def step_spec_guess(spec, fixed, previous) -> np.ndarray:
     if fixed is not None:
         p[0] = fixed
     return p
+
+
+# What the relaxed r_upp keeps above the leg length the take-off from the measured state
+# reaches [m], and the most it relaxes robot.leg_length_max by [m].
+TAKEOFF_LEG_MARGIN = 0.01
+TAKEOFF_LEG_EXTRA = 0.05
+# The take-off stance's samples (the last ones before its flight) where r_upp is relaxed.
+TAKEOFF_LEG_SAMPLES = 2
+
+
+def takeoff_leg_length_max(c0, v0, fixed, robot: Robot, steps, dt, takeoff_vz) -> float | None:
+    """Eq. (9)'s r_upp in the last TAKEOFF_LEG_SAMPLES samples of a stance a flight
+    follows (`steps[0]` = (stance samples left, aerial samples, ...), `fixed` the
+    foothold, None: not standing): robot.leg_length_max, or more when the measured CoM
+    (c0, v0) reaches farther from the foothold by the take-off. A stance that must
+    reach the plan's vertical take-off velocity `takeoff_vz` [m/s] in the τ = n dt it has
+    left, at the MPC's constant acceleration per sample, rises 0.5 (v_z + v_to) τ while
+    moving v_xy τ; the bound is that leg length plus TAKEOFF_LEG_MARGIN, at most
+    TAKEOFF_LEG_EXTRA above robot.leg_length_max. (Under full physics in
+    step_transition the take-off stance came to its last sample at v_z = 1.23 m/s
+    against the plan's 1.62 at take-off, whose CoM the plan puts at r_upp: reaching it
+    took the leg to 0.603 m against 0.60, the MPC's real-time iterations and its
+    converged solve failed from then on, through the flight and the landing; relaxed to
+    0.65 m the converged solve plans the take-off at (0.47, 0.07, 1.59) m/s.)"""
+    n_left, n_aerial = int(steps[0][0]), int(steps[0][1])
+    if fixed is None or n_aerial == 0 or not 0 < n_left <= TAKEOFF_LEG_SAMPLES:
+        return None
+    tau = n_left * dt
+    v0 = np.asarray(v0, dtype=float)
+    rise = 0.5 * (max(float(v0[2]), 0.0) + float(takeoff_vz)) * tau
+    c = np.asarray(c0, dtype=float) + (v0[0] * tau, v0[1] * tau, rise)
+    reach = float(np.linalg.norm(c - np.asarray(fixed, dtype=float))) + TAKEOFF_LEG_MARGIN
+    r_upp = float(robot.leg_length_max)
+    return float(np.clip(reach, r_upp, r_upp + TAKEOFF_LEG_EXTRA))
+
+
+def plan_takeoff_vz(plan, step: int) -> float:
+    """The long-term plan's vertical CoM velocity at the take-off that ends its step
+    `step` (the first aerial knot after it), 0 when no flight follows it [m/s]."""
+    sos = plan.step_of_sample
+    idx = np.flatnonzero(sos == min(step, len(plan.footholds) - 1))
+    k = int(idx[-1]) + 1 if idx.size else len(sos)
+    return float(plan.com_velocity[k, 2]) if k < len(sos) and sos[k] < 0 else 0.0
+
+
+def first_stance_leg_length_min(
+    c0, v0, fixed, guess, robot: Robot, steps, dt, after_flight: bool, terrain, heading
+) -> float | None:
+    """`landing_leg_length_min` for the horizon's first stance when it is a landing:
+    in the stance right after a planned flight (`after_flight`) on the foothold the
+    feet stand on (`fixed`) or, before they touch (the stance's first sample), on the
+    guessed one (`guess[0]`); in a flight (`steps[0]` has no stance samples left) on
+    the guess of the landing step (`guess[1]`), from the CoM state the flight brings
+    at touchdown (ballistic over its samples left). A guessed foothold's height is the
+    mean ground under its pair's feet (Eq. 15's pair rule, at ± robot.hip_half_length
+    along `heading`). None otherwise. (Under full physics in step_transition the
+    landing's first sample, its foothold not yet measured, kept r_low = 0.45 m with the
+    CoM 0.49 m above the straddling foothold falling at 1.47 m/s: every solve failed
+    from the flight's last sample to the fall; relaxed, it solves.)"""
+    c0, v0 = np.asarray(c0, dtype=float), np.asarray(v0, dtype=float)
+    n_stance, n_aerial = int(steps[0][0]), int(steps[0][1])
+    if n_stance == 0 and n_aerial > 0 and len(guess) > 1:
+        t = n_aerial * dt
+        gravity = np.array([0.0, 0.0, -9.81])
+        c0, v0 = c0 + v0 * t + 0.5 * gravity * t * t, v0 + gravity * t
+        p = np.asarray(guess[1], dtype=float).copy()
+    elif after_flight:
+        if fixed is not None:
+            return landing_leg_length_min(c0, v0, fixed, robot)
+        p = np.asarray(guess[0], dtype=float).copy()
+    else:
+        return None
+    e = robot.hip_half_length * np.array([np.cos(heading), np.sin(heading)])
+    p[2] = 0.5 * float(terrain.height(p[0] + e[0], p[1] + e[1]))
+    p[2] += 0.5 * float(terrain.height(p[0] - e[0], p[1] - e[1]))
+    return landing_leg_length_min(c0, v0, p, robot)
+
+
+def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
+    """Sets `spec`'s Eq. (9) bounds on the horizon's first stance from the measured
+    state (the MPC's `_spec`: `mpc` the Mpc, `state` its MpcState, `steps` the
+    horizon's steps, `fixed` the fixed foothold or None, `guess` the guessed
+    footholds): r_low by `first_stance_leg_length_min` (a landing), r_upp by
+    `takeoff_leg_length_max` (a take-off); None where neither applies, and then the
+    robot's bounds hold (walking horizons are unchanged)."""
+    after_flight = state.plan_step > 0 and mpc._step_layout(state.plan_step - 1)[1] > 0
+    c0, v0, robot = spec.initial_position, spec.initial_velocity, spec.robot
+    spec.first_step_leg_length_min = first_stance_leg_length_min(
+        c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain, spec.headings[0]
+    )
+    spec.first_step_leg_length_max = takeoff_leg_length_max(
+        c0, v0, fixed, robot, steps, mpc.dt, plan_takeoff_vz(mpc.plan, state.plan_step)
+    )

@@ -52,6 +52,10 @@ class ControllerGains:
     swing_obstacle_margin: float = 0.03
     # Largest sideways detour of a swing foot around an obstacle [m].
     swing_max_detour: float = 0.3
+    # A swing foot is held off higher ground (a step's riser) until its sphere's bottom
+    # is this much above it (times the arc's sin(π s)), and this much plus its radius
+    # away from it horizontally (`swing.edge_clearance_progress`) [m].
+    swing_edge_clearance: float = 0.04
     # Smallest normal force of a stance foot [N].
     min_normal_force: float = 5.0
     # Fraction of μ the tangential force of a stance foot may use [-].
@@ -188,6 +192,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         foothold_max_shift=gains.foothold_max_shift * length,
         swing_obstacle_margin=gains.swing_obstacle_margin * length,
         swing_max_detour=gains.swing_max_detour * length,
+        swing_edge_clearance=gains.swing_edge_clearance * length,
         min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
         friction_margin=gains.friction_margin,
         force_regularization=gains.force_regularization * length**2,

@@ -26,7 +26,7 @@ from drake_locomotion.control.horizon import (
     horizon_schedule,
     schedule_lists,
 )
-from drake_locomotion.control.swing import Pillar, obstacle_detour
+from drake_locomotion.control.swing import Pillar, edge_clearance_progress, obstacle_detour
 from drake_locomotion.control.takeoff import single_foot_force
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
@@ -625,6 +625,15 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         z_from = z0 if s <= 0.5 else z1
         lift = math.sin(math.pi * s)
         z = max(z_from + (z_top - z_from) * lift, self._height_at(x, y) + h * lift) + r
+        held = sigma
+        if not self._flat and 0.0 < s < 1.0:
+            # Held off higher ground (a step's riser) until the foot is above it.
+            clearance = self._gains.swing_edge_clearance
+            held = edge_clearance_progress(
+                x0, y0, x1, y1, sigma, z - r, clearance * lift, r + clearance, self._height_at
+            )
+            if held < sigma:
+                x, y = x0 + held * (x1 - x0), y0 + held * (y1 - y0)
         if self._reaching[leg]:
             # Late touchdown: reach down until the foot meets the ground.
             z -= self._gains.touchdown_reach
@@ -633,7 +642,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         if s < 1.0:
             ds_dt = 1.0 / duration
             rate = 30.0 * s * s * (1.0 - s) ** 2 * ds_dt
-            vx, vy = rate * (x1 - x0), rate * (y1 - y0)
+            if held == sigma:
+                vx, vy = rate * (x1 - x0), rate * (y1 - y0)
             vz = (z_top - z_from) * math.pi * math.cos(math.pi * s) * ds_dt
         if self._pillars and 0.0 < s < 1.0:
             p1 = np.array([x1, y1, z1])
