@@ -41,10 +41,11 @@ JUMPS_FAIL = (
     " lateral drift brakes the MPC (it fails from 3.7 s)"
 )
 STEP_FAILS = (
-    "the MPC now solves from the measured straddling foothold, but step_transition's"
-    " take-off stance lands 4-16 cm short of the plan, 3-4 cm low and falling at"
-    " 1.1-1.9 m/s, with the legs saturated and 7-15 deg of roll from the flight;"
-    " the MPC's real-time iterates stop converging 0.1 s later (t = 2.85 s)"
+    "the swing feet now clear the step's corner in the flight and the MPC applies the"
+    " take-off and the landing's first samples (Eq. 9 from the measured state), but"
+    " step_transition's pair lands 13 cm short of the plan with 14 deg of roll, its hind"
+    " foot slides on the lower level (no friction from Drake's lagged contact for 40 ms)"
+    " and every MPC period fails from 2.75 s (tilted 20 deg at 2.98 s)"
 )
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.
