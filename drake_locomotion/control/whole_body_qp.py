@@ -29,6 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg.lapack import dposv
 
+# PIQP, imported at the first QP solve.
+piqp = None
+
 
 @dataclass(frozen=True)
 class StanceQpWeights:
@@ -145,6 +148,9 @@ class StanceQp:
         self.weights = weights or StanceQpWeights()
         self.shortcut = bool(shortcut)
         self._solvers: dict[tuple, object] = {}
+        # Per (stance count, row count): G, h_l, h_u, G's torque-block index and the
+        # normals' rows they hold (`_rows_of_legs`).
+        self._leg_rows: dict[tuple, list] = {}
         # The rows that depend on the normals and μ alone (pyramid and normal force),
         # with their bounds, by (normals, μ): on flat ground one entry per stance count.
         self._normal_rows: dict[tuple, tuple] = {}
@@ -240,12 +246,41 @@ class StanceQp:
                 return False
         return True
 
+    def _rows_of_legs(self, n, G_n, lo_n, hi_n, jacobians, bias, effort):
+        """(G, h_l, h_u) of the pyramid, normal force and torque rows for per-leg arrays
+        `jacobians` (n, 3, m), `bias` and `effort` (n, m): written into arrays kept per
+        row count (PIQP copies them), the rows of the normals only when they change."""
+        m = jacobians.shape[2]
+        n_rows = G_n.shape[0]
+        key = (n, n_rows + n * m)
+        work = self._leg_rows.get(key)
+        if work is None:
+            G = np.zeros((key[1], 3 * n), order="F")
+            # Leg i's torque rows n_rows + i m + j hold -J_iᵀ[j, :] in columns 3i..3i+2.
+            i, j, col = np.meshgrid(np.arange(n), np.arange(m), np.arange(3), indexing="ij")
+            index = (n_rows + i * m + j, 3 * i + col)
+            work = self._leg_rows[key] = [G, np.empty(key[1]), np.empty(key[1]), index, None]
+        G, h_l, h_u, index, rows_of = work
+        if rows_of is not G_n:
+            G[:n_rows] = G_n
+            h_l[:n_rows] = lo_n
+            h_u[:n_rows] = hi_n
+            work[4] = G_n
+        G[index] = -jacobians.transpose(0, 2, 1)
+        h_l[n_rows:] = (-effort - bias).ravel()
+        h_u[n_rows:] = (effort - bias).ravel()
+        return G, h_l, h_u
+
     def _solve_piqp(self, n, A, P, q, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback):
         """The QP on PIQP's dense solver (one object per row count, updated)."""
-        import piqp
+        global piqp
+        if piqp is None:
+            import piqp
 
         nx = 3 * n
-        if len(jacobians):
+        if isinstance(jacobians, np.ndarray) and jacobians.ndim == 3:
+            G, h_l, h_u = self._rows_of_legs(n, G_n, lo_n, hi_n, jacobians, bias, effort)
+        elif len(jacobians):
             m = [np.shape(Ji)[1] for Ji in jacobians]
             G = np.zeros((G_n.shape[0] + sum(m), nx), order="F")
             G[: G_n.shape[0]] = G_n

@@ -32,9 +32,17 @@ class StancePhases:
         and the feet's forces) is the fallback."""
         # Per stance leg (n, 3, 3): the sphere centre's translational and angular
         # Jacobians on the leg's joints, in one gather each.
-        cols = self._leg_v[legs]  # (n, 3)
-        rows = self._leg_rows[legs][:, :, None]
-        J_F, J_w = self._J[rows, cols[:, None, :]], self._J_w[rows, cols[:, None, :]]
+        key = tuple(legs)
+        index = self._stance_index.get(key)
+        if index is None:
+            cols = self._leg_v[legs]  # (n, 3)
+            index = self._stance_index[key] = (
+                cols,
+                self._leg_rows[legs][:, :, None],
+                cols[:, None, :],
+            )
+        cols, rows, block_cols = index
+        J_F, J_w = self._J[rows, block_cols], self._J_w[rows, block_cols]
         # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
         n_x = _SKEW_UP if self._flat else np.array([_skew(n) for n in normals])
         jac = J_F + self._foot_radius * (n_x @ J_w)
@@ -82,7 +90,7 @@ class StancePhases:
         # them (the MPC's Eq. 11 point; Eq. 15's pair rule, so that a pair straddling a
         # step's edge stands at half its height).
         mid = p_feet[legs, :2].sum(axis=0) / len(legs)
-        ground = sum(float(self._terrain_height(p[0], p[1])) for p in p_feet[legs]) / len(legs)
+        ground = sum([self._height_at(p[0], p[1]) for p in p_feet[legs].tolist()]) / len(legs)
         measured[:5] = (1.0, int(solution.first_step) + j, float(mid[0]), float(mid[1]), ground)
 
     def _contact_stance(

@@ -287,6 +287,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         # Each foot's rows in those (4, 3), each leg's joint columns (a slice where
         # they are contiguous, as in the built-in model).
         self._leg_rows = np.arange(12).reshape(4, 3)
+        # Per tuple of stance legs: the stance QP's gather indices (`_solve_stance_qp`).
+        self._stance_index: dict[tuple, tuple] = {}
         self._leg_cols = [
             slice(int(ix[0]), int(ix[-1]) + 1) if np.all(np.diff(ix) == 1) else ix
             for ix in self._leg_v
