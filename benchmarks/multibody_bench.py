@@ -117,8 +117,22 @@ def main(argv=None) -> int:
         help="the stance QP's interior shortcut on (ControllerGains.qp_shortcut; the"
         " built-in robot's gains)",
     )
+    parser.add_argument(
+        "--force_every",
+        type=int,
+        default=None,
+        help="the controller decides every N ticks, torques at every tick"
+        " (ControllerGains.force_every; default: the gains' own)",
+    )
     args = parser.parse_args(argv)
-    gains = ControllerGains(qp_shortcut=True) if args.qp_shortcut else None
+    options = {}
+    if args.qp_shortcut:
+        options["qp_shortcut"] = True
+    if args.force_every is not None:
+        if args.force_every < 1:
+            parser.error("--force_every must be >= 1")
+        options["force_every"] = args.force_every
+    gains = ControllerGains(**options) if options else None
     names = [n.strip() for n in args.configs.split(",") if n.strip()]
     unknown = [n for n in names if n not in CONFIGS]
     if unknown or args.runs < 1:

@@ -76,6 +76,13 @@ class ControllerGains:
     # 1e-3 N; the multibody loop about 1.2x faster). Off: push_recovery_2x is so close
     # to its limits that this difference turns its reaching into a fall.
     qp_shortcut: bool = False
+    # The controller decides (contact events, net force, attitude, stance QP, swing
+    # targets) every this many ticks and turns the last decision into torques with
+    # fresh kinematics at the others (`controller_torque`) [-]; 1: every tick decides.
+    force_every: int = 1
+    # ... except after a tick whose torques used more than this fraction of a joint's
+    # effort limit (a hard push): the next tick decides [-].
+    split_torque_ratio: float = 0.5
     # Largest normal force of a stance foot in the stance QP [N].
     max_normal_force: float = 1500.0
     # Early take-off: in this last part of a stance a flight follows, a stance foot
@@ -196,6 +203,8 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
         single_foot_no_moment=gains.single_foot_no_moment,
+        force_every=gains.force_every,
+        split_torque_ratio=gains.split_torque_ratio,
     )
 
 

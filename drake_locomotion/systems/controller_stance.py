@@ -93,6 +93,19 @@ class StancePhases:
         ground = sum([self._height_at(p[0], p[1]) for p in p_feet[legs].tolist()]) / len(legs)
         measured[:5] = (1.0, int(solution.first_step) + j, float(mid[0]), float(mid[1]), ground)
 
+    def _feet_in_contact(self, p_feet: np.ndarray, v_feet: np.ndarray) -> np.ndarray:
+        """Per foot, on the ground (`contact_events.foot_in_contact`), from the sphere
+        centres `p_feet` (4, 3) [m] and their velocities `v_feet` (12) [m/s]."""
+        if self._flat:
+            gap = p_feet[:, 2] - self._flat_height - self._foot_radius
+            speed = v_feet[2::3]
+        else:
+            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
+            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
+            gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
+            speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
+        return foot_in_contact(gap, speed)
+
     def _contact_stance(
         self,
         info,
@@ -109,15 +122,7 @@ class StancePhases:
     ) -> np.ndarray:
         """The feet standing at tick t: the plan's schedule corrected by the feet's
         contact (`contact_events.effective_stance`); updates the `early` flags."""
-        if self._flat:
-            gap = p_feet[:, 2] - self._flat_height - self._foot_radius
-            speed = v_feet[2::3]
-        else:
-            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
-            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
-            gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
-            speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
-        contact = foot_in_contact(gap, speed)
+        contact = self._feet_in_contact(p_feet, v_feet)
         phase = np.zeros(4)
         took_off = np.zeros(4, dtype=bool)
         next_k = self._swing_next

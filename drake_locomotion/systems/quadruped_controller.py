@@ -43,6 +43,7 @@ from drake_locomotion.systems.controller_gains import (  # noqa: F401 - re-expor
     scaled_gains,
 )
 from drake_locomotion.systems.controller_stance import StancePhases
+from drake_locomotion.systems.controller_torque import TorqueDecision, TorqueTicks
 from drake_locomotion.terrain import TerrainModel
 
 # The point the CoM is held at while standing (no horizon): whether it is set (1/0) and
@@ -66,7 +67,7 @@ def _horizon_first_pair(solution: MpcSolution) -> int:
     return (int(clock.parity) + first - int(clock.step)) % 2
 
 
-class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
+class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
@@ -230,6 +231,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         )
         # Stance QP solves that failed (the split's forces were used instead) [-].
         self.qp_failures = 0
+        # Ticks that decided (`controller_torque`; every tick with force_every = 1) [-].
+        self.decisions = 0
         # Per-horizon data, cached outside the Context (derived from an input only).
         self._info_key: tuple = (None, 0)
         self._info: HorizonSchedule | None = None
@@ -272,6 +275,12 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
         self._landing_group = int(self._landing_index)
         self._foothold_group = int(self._foothold_index)
         self._period = float(period or plant.time_step())
+        # Decisions every `force_every` ticks, torques from them at every tick
+        # (`controller_torque`); the last decision.
+        self._force_every = int(self._gains.force_every)
+        if self._force_every < 1:
+            raise ValueError(f"force_every: expected >= 1, got {self._force_every}")
+        self._decision: TorqueDecision | None = None
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._update
         )
@@ -373,6 +382,9 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
     # -- the update -------------------------------------------------------------------
     def _update(self, context, discrete_state) -> None:
         t = context.get_time()
+        if not self._decision_due(t) and self._torque_tick(context, discrete_state, t):
+            return
+        self.decisions += 1
         plant, ctx = self._plant, self._context
         x = self.plant_state_input.Eval(context)
         plant.SetPositionsAndVelocities(ctx, x)
@@ -478,6 +490,7 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             f[2] = max(f[2], self._pushoff_force(legs, c_pm, c_dot, t))
 
         forces = np.zeros((4, 3))
+        stance_rows = stance_force = f_x_n = None
         if legs:
             M = self._attitude_moment(
                 R_WB,
@@ -521,8 +534,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             # The leg pushes the ground with -f at the contact point C = F - r n:
             # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f), with
             # [n]×ᵀ f = f × n.
-            rows = self._leg_rows[legs].ravel()
-            F[rows] = -f_legs.ravel()
+            rows = stance_rows = self._leg_rows[legs].ravel()
+            F[rows] = stance_force = -f_legs.ravel()
             f_x_n = np.zeros(12)
             f_x_n[rows] = (
                 f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
@@ -568,6 +581,15 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 cols = self._leg_cols[leg]
                 tau[cols] -= damping * v[cols]
         tau += J.T @ F
+        if self._force_every > 1:
+            self._decision = TorqueDecision(
+                t,
+                stance_rows,
+                stance_force,
+                f_x_n,
+                [(leg, *targets[leg]) for leg in swing] if swing else [],
+                contact=None if info is None else self.last_contact.copy(),
+            )
         was_stance[:] = stance
         measured = value(self._foothold_group)
         measured[:] = 0.0
@@ -576,6 +598,9 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
 
         tau_u = tau[self._u_v]
         value(self._actuation_group)[:] = np.minimum(np.maximum(tau_u, -self._effort), self._effort)
+        if self._force_every > 1:
+            ratio = float(np.max(np.abs(tau_u) / self._effort))
+            self._decision.stressed = ratio > gains.split_torque_ratio
         self.last_grf = forces
         self.last_net_force = f
         self.last_reference = np.concatenate([c_d, v_d])

@@ -1,0 +1,110 @@
+"""The whole-body controller's torque ticks (a mixin of `QuadrupedController`): with
+`ControllerGains.force_every` = N > 1 the controller decides every N-th tick (contact
+events, net force, attitude moment, stance QP, swing targets, measured foothold) and,
+at the ticks between, turns those decisions into joint torques with the plant's
+kinematics of that tick:
+
+    u = -τ_g(q) + J(q)ᵀ F,  F_i = -f_i (stance, the decision tick's forces),
+    F_i = K_s (p_d + ṗ_d (t - t_d) - p_i) + D_s (ṗ_d - ṗ_i) (swing),
+
+τ_g, the feet's Jacobians J (with the contact point's lever, `QuadrupedController`
+step 5) and the swing feet's positions and velocities p_i, ṗ_i of this tick, the swing
+target (p_d, ṗ_d) of the decision tick t_d carried along its velocity, and the swing
+legs' joint damping. The discrete state (stance memory, lift-offs, measured foothold)
+changes at decision ticks only. A tick between decisions decides after all when a
+foot's contact (`contact_events.foot_in_contact`) changed since the last decision (the
+contact events keep the every-tick timing), or when the last decision's torques used
+more than `ControllerGains.split_torque_ratio` of a joint's effort limit.
+
+Off by default (force_every = 1: every tick decides, the torques bit for bit those of
+the controller without this module). force_every = 2 makes the multibody loop of
+push_recovery about 1.2-1.3x faster over CPU time, but the runs at the edge of their
+limits change outcome: push_recovery_3x halts and gives up instead of reaching (the
+README's multibody-speed section)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+
+@dataclass
+class TorqueDecision:
+    """What a decision tick leaves for the torque ticks after it."""
+
+    # Time of the decision tick [s].
+    t: float
+    # The stance feet's rows of F (3 per foot) and their values -f_i [N] (None: no
+    # stance foot), and f_i × n_i on those rows (12), for the contact point's lever.
+    stance_rows: np.ndarray | None
+    stance_force: np.ndarray | None
+    force_cross_normal: np.ndarray | None
+    # Per swing foot: (leg, p_d [m], ṗ_d [m/s]) of its sphere centre.
+    swing: list
+    # Whether a joint's torque there used more than `split_torque_ratio` of its
+    # effort limit: the next tick decides too.
+    stressed: bool = False
+    # The feet on the ground at the decision tick (None: not checked, no horizon); a
+    # tick at which one of them touches down or leaves decides.
+    contact: np.ndarray | None = None
+
+
+class TorqueTicks:
+    """Torque ticks of `QuadrupedController` (its plant, state and gains)."""
+
+    def _decision_due(self, t: float) -> bool:
+        """Whether the tick at t decides (see the module docstring): every
+        `force_every`-th tick of the period grid, and any tick with no decision of the
+        last `force_every` - 1 ticks to carry."""
+        every = self._force_every
+        if every <= 1:
+            return True
+        decision = self._decision
+        if decision is None or decision.stressed:
+            return True
+        if not 0.0 < t - decision.t < (every - 0.5) * self._period:
+            return True
+        return round(t / self._period) % every == 0
+
+    def _torque_tick(self, context, discrete_state, t: float) -> bool:
+        """The actuation of a tick between decisions (the module docstring's u); False
+        (nothing written) when a foot's contact changed since the decision: the tick
+        decides instead."""
+        decision = self._decision
+        plant, ctx = self._plant, self._context
+        x = self.plant_state_input.Eval(context)
+        plant.SetPositionsAndVelocities(ctx, x)
+        v = x[self._nq :]
+        tau = -plant.CalcGravityGeneralizedForces(ctx)
+        J, J_w = self._J, self._J_w
+        kv, world, zero3 = JacobianWrtVariable.kV, self._world, self._zero3
+        for i, frame in enumerate(self._foot_frames):
+            Ji = plant.CalcJacobianSpatialVelocity(ctx, kv, frame, zero3, world, world)
+            J[3 * i : 3 * i + 3] = Ji[3:]
+            J_w[3 * i : 3 * i + 3] = Ji[:3]
+        p_feet = self._p_feet
+        for i, body in enumerate(self._foot_bodies):
+            p_feet[i] = plant.EvalBodyPoseInWorld(ctx, body).translation()
+        if decision.contact is not None:
+            if (self._feet_in_contact(p_feet, J @ v) != decision.contact).any():
+                return False
+        F = np.zeros(12)
+        if decision.stance_rows is not None:
+            F[decision.stance_rows] = decision.stance_force
+            tau -= self._foot_radius * (J_w.T @ decision.force_cross_normal)
+        if decision.swing:
+            gains = self._gains
+            kp, kd, damping = gains.swing_kp, gains.swing_kd, gains.swing_joint_damping
+            elapsed = t - decision.t
+            for leg, p_d, v_d in decision.swing:
+                rows = slice(3 * leg, 3 * leg + 3)
+                F[rows] = kp * (p_d + elapsed * v_d - p_feet[leg]) + kd * (v_d - J[rows] @ v)
+                cols = self._leg_cols[leg]
+                tau[cols] -= damping * v[cols]
+        tau += J.T @ F
+        tau_u = tau[self._u_v]
+        actuation = discrete_state.get_mutable_value(self._actuation_group)
+        actuation[:] = np.minimum(np.maximum(tau_u, -self._effort), self._effort)
+        return True

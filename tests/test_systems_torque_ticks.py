@@ -1,0 +1,115 @@
+"""The whole-body controller at split rate (`ControllerGains.force_every`,
+`systems.controller_torque`): decisions every N ticks, torques from them at every tick
+with that tick's kinematics."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from helpers import WALK_FLAT
+from pydrake.math import RollPitchYaw
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from drake_locomotion.diagrams.multibody import add_multibody_loop
+from drake_locomotion.multibody_world import standing_positions_for_plan
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.plan_source import PlanSource
+from drake_locomotion.systems.quadruped_controller import ControllerGains
+from drake_locomotion.terrain import TerrainModel
+
+
+@pytest.fixture(scope="module")
+def walk_flat():
+    scenario = load_scenario(WALK_FLAT)
+    return scenario, plan_long_term(scenario, name="walk_flat").plan
+
+
+def _played_back(scenario, plan, gains):
+    """Plant + controller, the plan played back (no MPC)."""
+    builder = DiagramBuilder()
+    terrain = TerrainModel(scenario.terrain)
+    loop = add_multibody_loop(builder, scenario, terrain, gains=gains)
+    loop.plant.SetDefaultPositions(standing_positions_for_plan(loop.plant, plan, scenario, terrain))
+    source = builder.AddSystem(PlanSource(plan))
+    builder.Connect(source.mpc_solution_output, loop.controller.mpc_solution_input)
+    push = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
+    builder.Connect(push.get_output_port(), loop.perturbation.disturbance_input)
+    simulator = Simulator(builder.Build())
+    simulator.Initialize()
+    return loop, simulator
+
+
+def _actuation_log(scenario, plan, gains, until, every=0.01):
+    loop, simulator = _played_back(scenario, plan, gains)
+    context = loop.controller.GetMyContextFromRoot(simulator.get_mutable_context())
+    log = []
+    for t in np.arange(every, until + 1e-9, every):
+        simulator.AdvanceTo(t)
+        log.append(loop.controller.actuation_output.Eval(context).copy())
+    return loop, simulator, np.array(log)
+
+
+def test_a_torque_tick_at_the_decision_state_gives_the_decision_torques(walk_flat):
+    """Stance forces, swing targets and kinematics all the decision tick's: a torque
+    tick then reproduces the decision tick's torques."""
+    scenario, plan = walk_flat
+    loop, simulator = _played_back(scenario, plan, ControllerGains(force_every=2))
+    simulator.AdvanceTo(0.6)  # mid-trot: two feet in stance, two in swing
+    controller = loop.controller
+    context = controller.GetMyContextFromRoot(simulator.get_context())
+    decided = context.get_discrete_state().Clone()
+    controller._update(context, decided)
+    decision = controller._decision
+    assert decision.t == context.get_time()
+    assert decision.stance_rows is not None and len(decision.swing) == 2
+    carried = context.get_discrete_state().Clone()
+    assert controller._torque_tick(context, carried, context.get_time())
+    group = controller._actuation_group
+    np.testing.assert_allclose(carried.get_value(group), decided.get_value(group), atol=1e-9)
+    # Half a tick later the swing targets have moved along their velocity: the torques
+    # differ, on the swing legs only (the stance legs' kinematics are the same).
+    later = context.get_discrete_state().Clone()
+    assert controller._torque_tick(context, later, context.get_time() + 5e-4)
+    moved = np.abs(later.get_value(group) - decided.get_value(group)) > 1e-9
+    swing_legs = [leg for leg, _, _ in decision.swing]
+    swing_v = np.concatenate([controller._leg_v[leg] for leg in swing_legs])
+    swing_actuators = np.flatnonzero(np.isin(controller._u_v, swing_v))
+    assert moved.any()
+    assert not moved[np.setdiff1d(np.arange(12), swing_actuators)].any()
+
+
+def test_split_rate_decides_every_other_tick_and_walks(walk_flat):
+    """force_every = 2 on the plan played back: about half the ticks decide (contact
+    changes add some), and the robot walks the plan upright."""
+    scenario, plan = walk_flat
+    loop, simulator, _ = _actuation_log(scenario, plan, ControllerGains(force_every=2), 1.5)
+    ticks = round(1.5 / loop.controller._period) + 1
+    share = loop.controller.decisions / ticks
+    print(f"\nsplit rate: {loop.controller.decisions} decisions in {ticks} ticks")
+    assert 0.5 <= share < 0.75
+    plant = loop.plant
+    plant_context = plant.GetMyContextFromRoot(simulator.get_context())
+    rpy = RollPitchYaw(plant.EvalBodyPoseInWorld(plant_context, loop.controller._torso).rotation())
+    assert max(abs(rpy.roll_angle()), abs(rpy.pitch_angle())) < np.radians(10.0)
+    c = plant.CalcCenterOfMassPositionInWorld(plant_context)
+    c_plan = plan.sample(1.5)[0]
+    assert np.linalg.norm(c[:2] - np.asarray(c_plan)[:2]) < 0.05
+
+
+def test_a_stressed_tick_makes_the_next_decide(walk_flat):
+    """With split_torque_ratio 0 every tick with any torque is stressed, so every tick
+    decides: the run is the every-tick controller's, torque for torque."""
+    scenario, plan = walk_flat
+    gains = ControllerGains(force_every=2, split_torque_ratio=0.0)
+    _, _, split = _actuation_log(scenario, plan, gains, 0.3)
+    _, _, every = _actuation_log(scenario, plan, ControllerGains(), 0.3)
+    np.testing.assert_array_equal(split, every)
+
+
+def test_force_every_below_one_is_refused(walk_flat):
+    scenario, plan = walk_flat
+    with pytest.raises(ValueError, match="force_every"):
+        _played_back(scenario, plan, ControllerGains(force_every=0))
