@@ -33,6 +33,7 @@ from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
+from drake_locomotion.systems.controller_gains import ControllerGains
 from drake_locomotion.terrain import TerrainModel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -86,14 +87,17 @@ def planned_flights(plan, terrain) -> list[dict]:
     return out
 
 
-def run_case(name: str, text: str = "{}") -> dict:
-    """One case: plans long-term, runs the multibody loop, returns its figures."""
+def run_case(name: str, text: str = "{}", force_every: int | None = None) -> dict:
+    """One case: plans long-term, runs the multibody loop, returns its figures.
+    `force_every`: the controller's `ControllerGains.force_every` (the built-in robot's
+    gains otherwise), None for the default gains."""
     scenario = case_scenario(name, text)
     long_term = plan_long_term(scenario, name=name)
     if not long_term.success:
         return {"case": name, "error": "long-term plan failed"}
+    gains = None if force_every is None else ControllerGains(force_every=force_every)
     cpu = time.process_time()
-    result = run(scenario, long_term.plan, progress=False)
+    result = run(scenario, long_term.plan, progress=False, gains=gains)
     cpu = time.process_time() - cpu
     row = {"case": name, **result.summary()}
     row.update(
@@ -181,14 +185,30 @@ def main(argv=None) -> int:
         help="with --json: replace only these cases' rows of the file's (others kept)",
     )
     parser.add_argument("--scenario_text", default="{}", help="YAML merged over every case")
+    parser.add_argument(
+        "--force_every",
+        type=int,
+        default=None,
+        help="the controller decides every N ticks (ControllerGains.force_every, the"
+        " built-in robot's gains; default: each robot's own gains)",
+    )
     args = parser.parse_args(argv)
+    if args.force_every is not None and args.force_every < 1:
+        parser.error("--force_every must be >= 1")
     names = [n.strip() for n in args.cases.split(",") if n.strip()] or case_names()
     unknown = sorted(set(names) - set(case_names()))
     if unknown or args.jobs < 1:
         parser.error(f"unknown cases {unknown}" if unknown else "--jobs must be >= 1")
     print(f"load {os.getloadavg()[0]:.2f}, {len(names)} cases, {args.jobs} at once")
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(run_case, names, [args.scenario_text] * len(names)))
+        rows = list(
+            pool.map(
+                run_case,
+                names,
+                [args.scenario_text] * len(names),
+                [args.force_every] * len(names),
+            )
+        )
     print(markdown_table(rows))
     for r in rows:
         if "planned_flights" in r:
