@@ -81,7 +81,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
 
     At every period (`period`, by default the plant's time step) a periodic discrete
     update reads the plant state and the latest `mpc_solution` and stores the actuation,
-    which the `actuation` output holds until the next update (one step of delay):
+    which the `actuation` output holds until the next update (a zero-order hold over one period):
 
     1. Schedule. The feet's phase at t comes from the solution's horizon: sample
        k = ⌊(t - t_0)/T⌋, step j = horizon.step_of_sample[k] (aerial: -1), the pair of
