@@ -62,6 +62,21 @@ def simulator(scenario, plan, playback: bool, gains=None):
     return terrain, loop, sim, pc, cc, robot_in_plant(loop.plant)
 
 
+def _contact_forces(plant, pc, feet) -> np.ndarray:
+    """The ground's force on each foot (4, 3) from the plant's contact results [N]."""
+    out = np.zeros((4, 3))
+    index = {foot.index(): i for i, foot in enumerate(feet)}
+    results = plant.get_contact_results_output_port().Eval(pc)
+    for k in range(results.num_point_pair_contacts()):
+        info = results.point_pair_contact_info(k)
+        f = info.contact_force()  # on body B, from A
+        if info.bodyB_index() in index:
+            out[index[info.bodyB_index()]] += f
+        elif info.bodyA_index() in index:
+            out[index[info.bodyA_index()]] -= f
+    return out
+
+
 def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     """Logs of the run at every plant step: time, point-mass CoM and velocity, per foot
     the gap to the ground, the hip-foot distance, the controller's stance, and the
@@ -77,7 +92,28 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     offset = ctrl.com_height_offset
     limits = ctrl.effort_limits
     dt = scenario.simulation.multibody_time_step
-    log = {k: [] for k in ("t", "c", "v", "gap", "reach", "stance", "sat", "fz", "rpy", "ref")}
+    log = {
+        k: []
+        for k in (
+            "t",
+            "c",
+            "v",
+            "gap",
+            "reach",
+            "stance",
+            "sat",
+            "u",
+            "fz",
+            "rpy",
+            "ref",
+            "w",
+            "L",
+            "p",
+            "hip",
+            "grf",
+            "real",
+        )
+    }
     sim.Initialize()
     t = 0.0
     fell = ""
@@ -89,6 +125,8 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
         c = plant.CalcCenterOfMassPositionInWorld(pc) + (0.0, 0.0, offset)
         v = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
         gap, reach = np.zeros(4), np.zeros(4)
+        log["p"].append([plant.EvalBodyPoseInWorld(pc, f).translation() for f in parts.feet])
+        log["hip"].append([plant.EvalBodyPoseInWorld(pc, h).translation() for h in hips])
         for i, (foot, hip) in enumerate(zip(parts.feet, hips)):
             p = plant.EvalBodyPoseInWorld(pc, foot).translation()
             h = plant.EvalBodyPoseInWorld(pc, hip).translation()
@@ -109,10 +147,16 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
         log["reach"].append(reach)
         log["stance"].append(stance)
         log["sat"].append(u.reshape(4, 3).max(axis=1))
+        log["u"].append(u)
         log["fz"].append(ctrl.last_grf[:, 2].copy())
+        log["grf"].append(ctrl.last_grf.copy())
+        log["real"].append(_contact_forces(plant, pc, parts.feet))
         log["ref"].append(ctrl.last_reference.copy())
         X = plant.EvalBodyPoseInWorld(pc, parts.base)
         log["rpy"].append(RollPitchYaw(X.rotation()).vector())
+        log["w"].append(plant.EvalBodySpatialVelocityInWorld(pc, parts.base).rotational())
+        com = plant.CalcCenterOfMassPositionInWorld(pc)
+        log["L"].append(plant.CalcSpatialMomentumInWorldAboutPoint(pc, com).rotational())
         torso = X.translation()
         if torso[2] - float(terrain.height(torso[0], torso[1])) < 0.3:
             fell = f"fell at {t:.3f}"
@@ -170,11 +214,74 @@ def report(plan, log, terrain) -> list[dict]:
             post = (t >= t[min(i1, len(t) - 1)]) & (t < t[min(i1, len(t) - 1)] + 0.1)
             row["sat_pre"] = float((log["sat"][pre].max(axis=1) > 0.999).mean())
             row["sat_post"] = float((log["sat"][post].max(axis=1) > 0.999).mean())
+            # The torso's attitude and angular velocity and the centroidal angular
+            # momentum (about the CoM, world frame) at take-off and at touchdown.
+            j1 = min(i1, len(t) - 1)
+            row["rpy_to"], row["rpy_td"] = log["rpy"][i0], log["rpy"][j1]
+            row["w_to"], row["w_td"] = log["w"][i0], log["w"][j1]
+            row["L_to"], row["L_td"] = log["L"][i0], log["L"][j1]
             # Largest leg extension over the push-off (0.15 s before the plan's take-off).
             push = (t > tp0 - 0.15) & (t <= t[i0])
             row["max_reach_push"] = log["reach"][push].max(axis=0)
         rows.append(row)
     return rows
+
+
+# A loaded foot slides when faster than this along the ground [m/s] ...
+SLIP_SPEED = 0.05
+# ... under a normal force above this [N].
+LOADED = 20.0
+JOINTS = ("hip_aa", "hip_fe", "knee")
+
+
+def episodes(mask: np.ndarray, gap: int = 3, shortest: int = 5) -> list[np.ndarray]:
+    """The runs of True in `mask` (indices; runs closer than `gap` merged, shorter than
+    `shortest` dropped)."""
+    idx = np.where(mask)[0]
+    if idx.size == 0:
+        return []
+    runs = np.split(idx, np.where(np.diff(idx) > gap)[0] + 1)
+    return [r for r in runs if len(r) >= shortest]
+
+
+def slips(log, terrain) -> list[str]:
+    """Per foot, the episodes in which it slides while loaded (the plant's contact
+    force on it): time span, largest sliding speed, the mean and least ratio of the
+    ground's tangential to normal force (μ = 0.8 would hold it)."""
+    t, p, real = log["t"], log["p"], log["real"]
+    v = np.gradient(p, t, axis=0)
+    lines = []
+    for leg in range(4):
+        n = np.array(terrain.normal(p[:, leg, 0], p[:, leg, 1]), dtype=float).reshape(-1, 3)
+        fn = np.einsum("ij,ij->i", real[:, leg], n)
+        ft = np.linalg.norm(real[:, leg] - fn[:, None] * n, axis=1)
+        vn = np.einsum("ij,ij->i", v[:, leg], n)
+        vt = np.linalg.norm(v[:, leg] - vn[:, None] * n, axis=1)
+        for r in episodes((fn > LOADED) & (vt > SLIP_SPEED)):
+            ratio = ft[r] / fn[r]
+            lines.append(
+                f"  foot {leg} slides {t[r[0]]:.3f}-{t[r[-1]]:.3f} s: up to {vt[r].max():.2f}"
+                f" m/s, |f_t|/f_n mean {ratio.mean():.2f} least {ratio.min():.2f}"
+            )
+    return lines
+
+
+def saturations(log) -> list[str]:
+    """The episodes in which a joint's torque is at its effort limit, in time order."""
+    t, u = log["t"], log["u"]
+    found = []
+    for j in range(u.shape[1]):
+        for r in episodes(u[:, j] > 0.999, shortest=2):
+            stance = log["stance"][r[0]].astype(bool)
+            what = "stance" if stance[j // 3] else "swing"
+            found.append(
+                (
+                    t[r[0]],
+                    f"  leg {j // 3} {JOINTS[j % 3]} at its limit"
+                    f" {t[r[0]]:.3f}-{t[r[-1]]:.3f} s ({what})",
+                )
+            )
+    return [line for _, line in sorted(found)]
 
 
 def main(argv=None) -> int:
@@ -213,6 +320,10 @@ def main(argv=None) -> int:
             **{k: v for k, v in log.items() if k not in ("fell", "statuses")},
         )
     log.pop("mpc_failures", None)
+    print("loaded feet sliding (the plant's contact forces):")
+    print("\n".join(slips(log, terrain)) or "  none")
+    print("joints at their effort limit:")
+    print("\n".join(saturations(log)) or "  none")
     for i, row in enumerate(report(plan, log, terrain)):
         pv = row["plan_v"]
         print(
@@ -231,6 +342,13 @@ def main(argv=None) -> int:
             f" feet {row['touch_feet']}\n    reach@TO {np.round(row['reach'], 3)}"
             f" max push {np.round(row['max_reach_push'], 3)}"
             f" sat pre {row['sat_pre']:.2f} post {row['sat_post']:.2f}"
+        )
+        deg = np.degrees
+        print(
+            f"    roll/pitch [deg] TO {np.round(deg(row['rpy_to'][:2]), 1)}"
+            f" TD {np.round(deg(row['rpy_td'][:2]), 1)}"
+            f" | w [deg/s] TO {np.round(deg(row['w_to']), 0)} TD {np.round(deg(row['w_td']), 0)}"
+            f" | L [N m s] TO {np.round(row['L_to'], 2)} TD {np.round(row['L_td'], 2)}"
         )
     return 0
 

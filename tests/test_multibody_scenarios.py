@@ -36,9 +36,9 @@ MAX_PATH_DISTANCE = 0.15
 MIN_PROGRESS = 0.5
 
 JUMPS_FAIL = (
-    "the take-off flies the plan's arc and the MPC's reference follows its clock now, but"
-    " in jump_slope's 5th stance the MPC's Eq. 13 strip and the feet's line disagree, the"
-    " lateral drift brakes the MPC (it fails from 3.7 s)"
+    "the take-off flies the plan's arc and sliding stance feet are damped now, but the"
+    " take-offs still lose forward speed, the landings roll the torso 5-10 deg and the"
+    " MPC fails every period from 2.25 s (jump_slope tilts past 20 deg at 3.6 s)"
 )
 STEP_FAILS = (
     "the MPC now solves from the measured straddling foothold, but step_transition's"

@@ -5,14 +5,17 @@ import numpy as np
 import pytest
 
 from drake_locomotion.control.takeoff import (
+    attitude_error,
     common_landing_gap,
     energy_takeoff_velocity,
+    flight_attitude_torques,
     landing_line_shift,
     landing_posture,
     lowest_reach_gap,
     pushoff_acceleration,
     reach_rise,
     single_foot_force,
+    slip_damping_force,
 )
 
 G = 9.81
@@ -174,3 +177,54 @@ def test_landing_line_shift_puts_the_line_through_the_cop(a):
     np.testing.assert_allclose(shift[:2] @ d, 0.0, atol=1e-12)
     small = landing_line_shift(feet, com, a, G, max_shift=0.001)
     assert np.linalg.norm(small) <= 0.001 + 1e-12
+
+
+def _rotation(axis, angle):
+    """Rodrigues' rotation about a unit axis."""
+    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+@pytest.mark.parametrize("axis", [(1, 0, 0), (0, 1, 0), (0.3, -0.5, 0.8)])
+def test_attitude_error_is_the_small_rotation_back_to_the_target(axis):
+    # The torso turned by 0.05 rad about `axis` from yaw 0.4, pitch -0.08: the error
+    # turns it back (its direction, about sin of the angle in size).
+    R_d = _rotation((0, 0, 1), 0.4) @ _rotation((0, 1, 0), -0.08)
+    R = _rotation(axis, 0.05) @ R_d
+    e = attitude_error(R, 0.4, -0.08)
+    k = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    np.testing.assert_allclose(e, -np.sin(0.05) * k, atol=1e-12)
+    np.testing.assert_allclose(attitude_error(R_d, 0.4, -0.08), 0.0, atol=1e-12)
+
+
+def test_flight_attitude_torques_give_the_acceleration_with_the_light_joints():
+    rng = np.random.default_rng(3)
+    G = rng.normal(size=(3, 12))
+    e = np.array([0.7, -1.2, 0.3])
+    w = np.ones(12)
+    w[:6] = 100.0  # a landing pair's joints
+    du = flight_attitude_torques(G, e, w, regularization=0.0)
+    np.testing.assert_allclose(G @ du, e, atol=1e-9)
+    # The least weighted change: no other Δu that meets G Δu = e costs less.
+    null = np.linalg.svd(G)[2][3:].T
+    cost = du @ (w * du)
+    for _ in range(20):
+        other = du + null @ rng.normal(size=9) * 0.1
+        assert other @ (w * other) >= cost - 1e-9
+    # The heavy joints move less than the light ones.
+    assert np.abs(du[:6]).max() < np.abs(du[6:]).max()
+    # One axis alone (the landing pair's diagonal).
+    d = np.array([0.8, 0.6, 0.0])
+    du1 = flight_attitude_torques(d[None, :] @ G, np.array([0.5]), w, regularization=0.0)
+    assert float(d @ G @ du1) == pytest.approx(0.5)
+
+
+def test_slip_damping_force_opposes_the_slide_along_the_ground():
+    n = np.array([-np.sin(0.087), 0.0, np.cos(0.087)])
+    v = np.array([-0.4, 0.3, -0.2])
+    f = slip_damping_force(v, n, 0.1, 200.0)
+    v_t = v - (v @ n) * n
+    np.testing.assert_allclose(f, -200.0 * v_t)
+    assert abs(f @ n) < 1e-9  # nothing along the normal
+    assert not slip_damping_force(0.05 * v_t / np.linalg.norm(v_t) + 2.0 * n, n, 0.1, 200.0).any()

@@ -149,3 +149,50 @@ def landing_line_shift(
     e = float((cop - feet[:, :2].mean(axis=0)) @ n)
     out[:2] = float(np.clip(e, -max_shift, max_shift)) * n
     return out
+
+
+def attitude_error(R_WB: np.ndarray, heading: float, pitch: float = 0.0) -> np.ndarray:
+    """e = ½ vee(R_d R_WBᵀ - R_WB R_dᵀ), the rotation (world frame, small-angle) that
+    takes the torso's attitude R_WB to R_d = R_z(heading) R_y(pitch) [rad]."""
+    cy, sy = np.cos(heading), np.sin(heading)
+    R_d = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    if pitch != 0.0:
+        cp, sp = np.cos(pitch), np.sin(pitch)
+        R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    E = R_d @ np.asarray(R_WB, dtype=float).T
+    return 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+
+
+def flight_attitude_torques(
+    G: np.ndarray, error: np.ndarray, weights: np.ndarray, regularization: float = 1e-6
+) -> np.ndarray:
+    """The least change Δu of the joint torques that changes the torso's angular
+    acceleration by `error` in flight [N·m]:
+
+        min Δuᵀ W Δu  s.t.  G Δu = e   =>   Δu = W⁻¹ Gᵀ (G W⁻¹ Gᵀ + εI)⁻¹ e
+
+    G (3, n): the torso's angular acceleration per unit joint torque (the rows of M⁻¹ B
+    of its angular velocity); W = diag(`weights`) (n): a leg with a large weight (one
+    about to land on its foothold) moves little, the others turn the torso. In flight
+    the robot's angular momentum about its CoM is conserved, so the torso turns only
+    against the legs: the legs not landing next are its attitude actuators."""
+    G = np.asarray(G, dtype=float)
+    w_inv = 1.0 / np.asarray(weights, dtype=float)
+    GW = G * w_inv
+    A = GW @ G.T + regularization * np.eye(G.shape[0])
+    return GW.T @ np.linalg.solve(A, np.asarray(error, dtype=float))
+
+
+def slip_damping_force(
+    v_foot: np.ndarray, normal: np.ndarray, speed: float, kd: float
+) -> np.ndarray:
+    """F = -k_d v_t when the foot slides along the ground faster than `speed`, else 0:
+    v_t = v - (v·n) n, the foot's velocity `v_foot` [m/s] along the ground of unit
+    normal `normal` [N]. The stance forces assume a foot that sticks; on one that slides
+    they only accelerate the foot, and the damping stops it."""
+    v = np.asarray(v_foot, dtype=float)
+    n = np.asarray(normal, dtype=float)
+    v_t = v - float(v @ n) * n
+    if float(v_t @ v_t) <= speed * speed:
+        return np.zeros(3)
+    return -kd * v_t

@@ -7,14 +7,17 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.control.takeoff import (
+    attitude_error,
     common_landing_gap,
     energy_takeoff_velocity,
+    flight_attitude_torques,
     landing_line_shift,
     landing_posture,
     lowest_reach_gap,
     pushoff_acceleration,
     reach_rise,
     rise_before,
+    slip_damping_force,
 )
 from drake_locomotion.point_mass import GRAVITY
 
@@ -85,6 +88,57 @@ class FlightPhases:
         for leg in legs:
             p_d, v_d = targets[leg]
             targets[leg] = (p_d + shift, v_d)
+
+    def _flight_attitude(self, tau: np.ndarray, v: np.ndarray, R_WB, heading, c, info) -> None:
+        """In a flight (no foot stands), the joint torques' least change
+        (`control.takeoff.flight_attitude_torques`) that gives the torso the angular
+        acceleration ω̇_d = k_p e - k_d ω toward the landing attitude (the stance's:
+        heading, the terrain's pitch) about the landing pair's diagonal d (the one
+        axis two point feet cannot turn the torso about; all three axes for another
+        landing), from the full dynamics v̇ = M⁻¹(τ_g - C v + B u) with the torques u
+        the legs would apply. The landing pair's joints and the others' knees weigh
+        `flight_landing_weight`, the others' hips 1. Updates `tau` (the actuated rows)
+        in place."""
+        g = self._gains
+        plant, ctx = self._plant, self._context
+        u0 = np.clip(tau[self._u_v], -self._effort, self._effort)
+        Bu = np.zeros_like(tau)
+        Bu[self._u_v] = u0
+        M = plant.CalcMassMatrix(ctx)
+        rhs = plant.CalcGravityGeneralizedForces(ctx) - plant.CalcBiasTerm(ctx) + Bu
+        w_rows = slice(self._v_torso, self._v_torso + 3)
+        Minv_w = np.linalg.solve(M, np.eye(M.shape[0])[:, w_rows]).T  # rows of M⁻¹
+        w_dot0 = Minv_w @ rhs
+        G = Minv_w[:, self._u_v]
+        e = attitude_error(R_WB, heading, self._terrain_pitch(c, heading))
+        w_dot_d = g.flight_attitude_kp * e - g.flight_attitude_kd * v[w_rows]
+        kn = np.asarray(self._swing_next, dtype=int)
+        first = int(kn[kn >= 0].min()) if np.any(kn >= 0) else -1
+        weights = np.ones(len(self._u_v))
+        for leg in range(4):
+            joints = self._leg_v[leg] if kn[leg] == first else self._leg_v[leg][2:]
+            weights[np.isin(self._u_v, joints)] = g.flight_landing_weight
+        landing = [leg for leg in range(4) if kn[leg] == first] if first >= 0 else []
+        error = w_dot_d - w_dot0
+        if len(landing) == 2:
+            p = info.foot[first, landing]
+            d = np.array([p[0, 0] - p[1, 0], p[0, 1] - p[1, 1], 0.0])
+            d /= max(float(np.linalg.norm(d)), 1e-9)
+            G, error = d[None, :] @ G, np.array([d @ error])
+        tau[self._u_v] = u0 + flight_attitude_torques(G, error, weights)
+
+    def _slip_damping(self, F: np.ndarray, legs, v_feet: np.ndarray, normals) -> None:
+        """In a horizon with a flight, a stance foot sliding faster than
+        `stance_slip_speed` along the ground gets the damping force
+        -`stance_slip_kd` v_t added to what the actuators put on it (the stance QP's
+        forces assume a foot that sticks; one that slides turns them into its own
+        acceleration). Updates `F` (12, the feet's actuator forces) in place."""
+        if all(self._schedule_lists.any_stance):
+            return
+        g = self._gains
+        for leg, n in zip(legs, normals):
+            rows = slice(3 * leg, 3 * leg + 3)
+            F[rows] += slip_damping_force(v_feet[rows], n, g.stance_slip_speed, g.stance_slip_kd)
 
     def _foothold_point(self, legs) -> np.ndarray:
         """The point-mass foothold of the stance feet: their contact points' midpoint

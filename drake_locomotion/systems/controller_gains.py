@@ -110,6 +110,17 @@ class ControllerGains:
     # strip (mpc.support_line, half-width 0.025 m) lets that CoP sit off the line, two
     # point feet cannot (the force then loses its part across the line).
     landing_cop_max_shift: float = 0.025
+    # In a flight, the torso's attitude PD toward the landing attitude, realized by
+    # the legs' least torque change (`control.takeoff.flight_attitude_torques`):
+    # ω̇_d = kp e - kd ω [1/s², 1/s] (kp 0: off) ...
+    flight_attitude_kp: float = 0.0
+    flight_attitude_kd: float = 20.0
+    # ... in which a leg of the pair landing next weighs this much against 1 [-].
+    flight_landing_weight: float = 10.0
+    # In a horizon with a flight, a stance foot sliding along the ground faster than
+    # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
+    stance_slip_speed: float = 0.1
+    stance_slip_kd: float = 400.0
     # A foot that stands alone pushes only along the line to the CoM (no moment about
     # it: a foot landing before the others would spin the torso) (1/0).
     single_foot_no_moment: bool = True
@@ -195,6 +206,11 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         takeoff_max_acceleration=gains.takeoff_max_acceleration,
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
+        flight_attitude_kp=gains.flight_attitude_kp * f * f,
+        flight_attitude_kd=gains.flight_attitude_kd * f,
+        flight_landing_weight=gains.flight_landing_weight,
+        stance_slip_speed=gains.stance_slip_speed * length * f,
+        stance_slip_kd=gains.stance_slip_kd * leg * f,
         single_foot_no_moment=gains.single_foot_no_moment,
     )
 

@@ -521,6 +521,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
             # [n]×ᵀ f = f × n.
             rows = self._leg_rows[legs].ravel()
             F[rows] = -f_legs.ravel()
+            if gains.stance_slip_kd > 0.0 and info is not None:
+                self._slip_damping(F, legs, v_feet, normals)
             f_x_n = np.zeros(12)
             f_x_n[rows] = (
                 f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
@@ -566,6 +568,8 @@ class QuadrupedController(StancePhases, FlightPhases, LeafSystem):
                 cols = self._leg_cols[leg]
                 tau[cols] -= damping * v[cols]
         tau += J.T @ F
+        if not legs and info is not None and gains.flight_attitude_kp > 0.0:
+            self._flight_attitude(tau, v, R_WB, heading, c, info)
         was_stance[:] = stance
         measured = value(self._foothold_group)
         measured[:] = 0.0

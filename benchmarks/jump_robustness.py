@@ -1,0 +1,68 @@
+"""How long a jump survives under full physics, over small changes of its start: the
+multibody runs of `jump_diagnosis.py` from start points shifted sideways by a few
+millimetres (the plan is almost the same, the closed loop is chaotic: one run's fall
+time says little), per set of `ControllerGains` overrides. Prints, per set, each run's
+fall time (or none) and airborne flights, and their mean.
+
+Examples:
+  python benchmarks/jump_robustness.py --gains "stance_slip_kd=0;stance_slip_kd=400"
+  python benchmarks/jump_robustness.py --offsets 0,0.002,-0.002 --duration 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import re
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
+
+
+def one_run(scenario: str, gains: str, dy: float, duration: float) -> tuple[float | None, int]:
+    """(fall time or None, airborne flights) of one jump_diagnosis run."""
+    text = "{task: {start: [0.0, " + repr(dy) + "]}}"
+    out = subprocess.run(
+        [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
+        + ["--gains", gains, "--scenario_text", text],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    fell = re.match(r"fell at ([0-9.]+)", out)
+    return (float(fell.group(1)) if fell else None), len(re.findall(r"\| run ", out))
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--scenario", default="jump_slope")
+    parser.add_argument("--duration", type=float, default=7.0)
+    parser.add_argument(
+        "--gains", default="", help="';'-separated sets of ControllerGains overrides"
+    )
+    parser.add_argument("--offsets", default="0,0.002,-0.002,0.004", help="start y offsets [m]")
+    parser.add_argument("--jobs", type=int, default=2)
+    args = parser.parse_args(argv)
+    sets = args.gains.split(";")
+    offsets = [float(x) for x in args.offsets.split(",")]
+    cases = list(itertools.product(sets, offsets))
+    with ThreadPoolExecutor(args.jobs) as pool:
+        results = list(pool.map(lambda c: one_run(args.scenario, c[0], c[1], args.duration), cases))
+    for gains in sets:
+        rows = [r for (g, _), r in zip(cases, results) if g == gains]
+        times = [args.duration if t is None else t for t, _ in rows]
+        runs = ", ".join(f"{'none' if t is None else f'{t:.2f}'} ({n})" for t, n in rows)
+        print(
+            f"{gains or 'defaults'}: fell at [s] (flights) {runs};"
+            f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration})"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
