@@ -307,3 +307,37 @@ def test_a_fixed_foothold_straddling_the_edge_has_its_structure_prebuilt(monkeyp
     plain = Mpc(scenario, plan)
     assert len(plain._cache) < len(mpc._cache)
     assert _solve_behind_the_plan(plain, plan, j, 2, 0.0, straddling)
+
+
+def test_a_horizon_with_a_flight_starts_at_the_hard_qp(monkeypatch):
+    """The elastic start is for walking horizons only: a horizon with aerial samples
+    solves with `elastic_start` off from the hard QP, even after relaxed rows."""
+    import drake_locomotion.reactive.mpc as mpc_module
+
+    scenario = load_scenario(SCENARIOS / "jump_slope.yaml")
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    assert mpc.solver.sqp.elastic_start
+    seen = []
+    real_solve = mpc_module.solve
+
+    def spy(form, config, **kwargs):
+        seen.append((config.sqp.elastic_start, kwargs["qp_mode"]))
+        return real_solve(form, config, **kwargs)
+
+    monkeypatch.setattr(mpc_module, "solve", spy)
+    state = replace(mpc.initial_state(), qp_mode="elastic")
+    steps = mpc._horizon_steps(state)
+    assert any(n_aerial > 0 for _n, n_aerial, *_ in steps)
+    c0, v0, _ = plan.sample(0.0)
+    new_state, _ = mpc.solve(state, c0, v0, np.tile(v0, (mpc.horizon_samples, 1)), 0.0)
+    assert seen == [(False, "hard")]
+    # A walking horizon keeps the carried mode.
+    walk = load_scenario(SCENARIOS / "walk_flat.yaml")
+    walk_plan = plan_long_term(walk).plan
+    walk_mpc = Mpc(walk, walk_plan)
+    state = replace(walk_mpc.initial_state(), qp_mode="elastic")
+    assert not any(n_aerial > 0 for _n, n_aerial, *_ in walk_mpc._horizon_steps(state))
+    c0, v0, _ = walk_plan.sample(0.0)
+    walk_mpc.solve(state, c0, v0, np.tile(v0, (walk_mpc.horizon_samples, 1)), 0.0)
+    assert seen[-1] == (True, "elastic")

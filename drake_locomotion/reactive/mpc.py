@@ -326,13 +326,19 @@ class Mpc(HorizonStructures, FallbackControl):
             form.spec = spec
             z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
+        solver, qp_mode = solver or self.solver, state.qp_mode
+        if solver.sqp.elastic_start and any(n_ae > 0 for _n_st, n_ae, *_ in steps):
+            # A horizon with a flight starts its QPs at the hard rows: with the elastic
+            # start, jump_slope under full physics falls at 2.8 s on average over 7
+            # start offsets, without it at 5.3 s (benchmarks/jump_robustness.py).
+            solver, qp_mode = replace(solver, sqp=replace(solver.sqp, elastic_start=False)), "hard"
         result = solve(
             form,
-            solver or self.solver,
+            solver,
             initial_guess=z0,
             quad_multipliers=duals,
             first_stage=_first_stage(form),
-            qp_mode=state.qp_mode,
+            qp_mode=qp_mode,
         )
         state = replace(state, qp_mode=result.info.get("qp_mode", "hard"))
         if result.quad_multipliers is not None:
