@@ -96,7 +96,7 @@ def add_multibody_quadruped(
 def multibody_plant_config(scenario: Scenario) -> MultibodyPlantConfig:
     """Drake's plant config of a multibody run: `simulation.multibody_time_step` [s],
     point contact, the discrete contact approximation
-    `simulation.contact_approximation` (lagged or tamsi)."""
+    `simulation.contact_approximation` (lagged, similar or tamsi)."""
     return MultibodyPlantConfig(
         time_step=scenario.simulation.multibody_time_step,
         contact_model=CONTACT_MODEL,

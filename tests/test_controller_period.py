@@ -51,7 +51,7 @@ def test_a_period_off_the_plant_step_is_refused():
         load_scenario(scenario_text="{simulation: {controller_period: 0.0015}}")
 
 
-@pytest.mark.parametrize("approximation", ["lagged", "tamsi"])
+@pytest.mark.parametrize("approximation", ["lagged", "similar", "tamsi"])
 def test_the_plant_uses_the_scenario_contact_approximation(approximation):
     scenario = load_scenario(
         scenario_text=(

@@ -10,7 +10,7 @@ TERRAIN_KINDS = ("flat", "slope", "step", "height_map")
 OBSTACLE_KINDS = ("vertical", "horizontal")
 PLANT_KINDS = ("point_mass", "multibody")
 # Drake discrete contact approximations a multibody run can use.
-CONTACT_APPROXIMATIONS = ("lagged", "tamsi")
+CONTACT_APPROXIMATIONS = ("lagged", "similar", "tamsi")
 # Most obstacles and pushes a scenario may hold [-].
 MAX_OBSTACLES = 100
 MAX_PUSHES = 1000
@@ -435,10 +435,13 @@ class Simulation:
     # Discrete time step of the multibody plant [s].
     multibody_time_step: float = 0.001
     # Drake's discrete contact approximation of the multibody plant (point contact):
-    # lagged (convex, SAP) or tamsi, whose step costs about 0.2 ms less of the 1 ms
-    # plant step (the multibody loop about 1.3x faster) but changes outcomes:
-    # push_recovery_3x then ends at its time limit 6 cm from the target instead of
-    # reaching it.
+    # lagged (convex, SAP), similar (convex) or tamsi, whose step costs about 0.2 ms
+    # less of the 1 ms plant step (the multibody loop about 1.3x faster) but changes
+    # outcomes: push_recovery_3x then ends at its time limit 6 cm from the target
+    # instead of reaching it. lagged bounds friction by the previous state's
+    # Hunt-Crossley normal impulse: a loaded foot (400-700 N) can slide with no
+    # friction in the jumps; similar and tamsi keep Coulomb's law, but jump_slope then
+    # falls at its first landing (benchmarks/contact_friction_check.py, README).
     contact_approximation: str = "lagged"
     # Update period of the multibody whole-body controller, a whole multiple of
     # multibody_time_step; the torques are held between updates. 0.002 (500 Hz) runs
