@@ -263,7 +263,8 @@ class SqpOptions:
     # that relaxes nothing is followed by the hard QP, whose step is taken. Cuts
     # point-mass push_recovery_3x's p99 from 128 to 46 ms. Under full physics
     # push_recovery_2x reaches or falls with the push's phase, with it and without it
-    # alike (benchmarks/push_shift_bench.py): a flip, not a worse control.
+    # alike (benchmarks/push_shift_bench.py): a flip, not a worse control. The MPC
+    # leaves it off in horizons with a flight (the jumps fall earlier with it).
     elastic_start: bool = True
     # Print one line per iteration.
     verbose: bool = False
