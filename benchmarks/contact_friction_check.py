@@ -104,17 +104,23 @@ def set_contact(props: ProximityProperties, stiffness: float, dissipation: float
             props.AddProperty("material", name, value)
 
 
-def set_all_contact(scene_graph, plant, root_context, contact) -> None:
-    """Sets (stiffness, dissipation) `contact` on every proximity geometry in the
-    SceneGraph context of `root_context` (the diagram's)."""
-    sg_context = scene_graph.GetMyMutableContextFromRoot(root_context)
+def contact_roles(scene_graph, contact):
+    """(geometry id, its proximity properties with (stiffness, dissipation) `contact`
+    set) for every proximity geometry of `scene_graph`'s model."""
     inspector = scene_graph.model_inspector()
     for gid in inspector.GetAllGeometryIds():
         props = inspector.GetProximityProperties(gid)
-        if props is None:
-            continue
-        props = ProximityProperties(props)
-        set_contact(props, *contact)
+        if props is not None:
+            props = ProximityProperties(props)
+            set_contact(props, *contact)
+            yield gid, props
+
+
+def set_all_contact(scene_graph, plant, root_context, contact) -> None:
+    """Sets `contact` on every proximity geometry in the SceneGraph context of
+    `root_context` (the diagram's)."""
+    sg_context = scene_graph.GetMyMutableContextFromRoot(root_context)
+    for gid, props in contact_roles(scene_graph, contact):
         scene_graph.AssignRole(sg_context, plant.get_source_id(), gid, props, RoleAssign.kReplace)
 
 
@@ -161,13 +167,7 @@ def press(
     plant.WeldFrames(plant.world_frame(), ballast.body_frame(), RigidTransform([0, 0, 10.0]))
     plant.Finalize()
     if contact is not None:
-        inspector = scene_graph.model_inspector()
-        for gid in inspector.GetAllGeometryIds():
-            props = inspector.GetProximityProperties(gid)
-            if props is None:
-                continue
-            props = ProximityProperties(props)
-            set_contact(props, *contact)
+        for gid, props in list(contact_roles(scene_graph, contact)):
             scene_graph.AssignRole(plant.get_source_id(), gid, props, RoleAssign.kReplace)
     t0 = 0.2
     push = builder.AddSystem(PushOff(body.index(), peak, period, ratio, t0))

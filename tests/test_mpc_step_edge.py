@@ -98,19 +98,27 @@ def step_mpc():
     return Mpc(scenario, plan_long_term(scenario).plan)
 
 
+def _standing(mpc, step: int, sample: int, foothold, previous=None):
+    """The MPC's state in `sample` of `step` (plan and run alike), standing on the
+    measured `foothold` (the step before on `previous`, if given)."""
+    extra = {} if previous is None else {"previous_foothold": np.array(previous, dtype=float)}
+    return replace(
+        mpc.initial_state(),
+        step=step,
+        plan_step=step,
+        sample_in_step=sample,
+        foothold=np.array(foothold, dtype=float),
+        foothold_measured=True,
+        **extra,
+    )
+
+
 def test_a_measured_straddling_landing_gets_no_piece_and_a_lower_leg_bound(step_mpc):
     mpc = step_mpc
     # The landing on the pair straddling the edge (step 5), 11 cm short of the plan's
     # foothold and 4 cm low: the feet's midpoint at half the step's height.
     fixed = np.array([1.038, 0.076, 0.115])
-    state = replace(
-        mpc.initial_state(),
-        step=5,
-        plan_step=5,
-        sample_in_step=1,
-        foothold=fixed,
-        foothold_measured=True,
-    )
+    state = _standing(mpc, 5, 1, fixed)
     c0, v0 = np.array([1.012, 0.053, 0.554]), np.array([0.286, 0.056, -1.089])
     steps = mpc._horizon_steps(state)
     n = sum(a + b for a, b, *_ in steps)
@@ -147,15 +155,7 @@ def test_the_takeoff_leg_bound_is_what_the_measured_push_off_reaches(step_mpc):
     # step_transition under full physics at t = 2.35 s: the take-off stance's last
     # sample, rising at 1.23 m/s against the plan's 1.62 at take-off.
     fixed = np.array([0.812, -0.003, 0.0])
-    state = replace(
-        mpc.initial_state(),
-        step=4,
-        plan_step=4,
-        sample_in_step=7,
-        foothold=fixed,
-        foothold_measured=True,
-        previous_foothold=np.array([0.603, -0.001, 0.0]),
-    )
+    state = _standing(mpc, 4, 7, fixed, previous=[0.603, -0.001, 0.0])
     c0, v0 = np.array([0.855, 0.0, 0.529]), np.array([0.39, 0.076, 1.233])
     steps = mpc._horizon_steps(state)
     assert steps[0][:2] == (1, 6)
@@ -190,15 +190,7 @@ def test_in_a_flight_the_landing_gets_the_relaxed_leg_bound(step_mpc):
     robot = mpc.scenario.robot
     # step_transition under full physics at t = 2.65 s, the flight's last sample:
     # 0.66 m up, falling at 0.98 m/s, toward the pair straddling the edge.
-    state = replace(
-        mpc.initial_state(),
-        step=4,
-        plan_step=4,
-        sample_in_step=13,
-        foothold=np.array([0.812, -0.003, 0.0]),
-        foothold_measured=True,
-        previous_foothold=np.array([0.603, -0.001, 0.0]),
-    )
+    state = _standing(mpc, 4, 13, [0.812, -0.003, 0.0], previous=[0.603, -0.001, 0.0])
     c0, v0 = np.array([0.994, 0.022, 0.665]), np.array([0.467, 0.074, -0.975])
     steps = mpc._horizon_steps(state)
     assert steps[0][:2] == (0, 1)

@@ -251,10 +251,8 @@ def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     (both steps at the instant of a support exchange); on the first step in stance
     (step 0, or in a flight the landing's) r_low is `spec.first_step_leg_length_min`
     and r_upp `spec.first_step_leg_length_max` when set."""
-    lo = spec.robot.leg_length_min**2
-    lo_first = lo if spec.first_step_leg_length_min is None else first_step_leg_bound(spec)
-    hi = spec.robot.leg_length_max**2
-    hi_first = first_step_leg_upper(spec)
+    lo, hi = spec.robot.leg_length_min**2, spec.robot.leg_length_max**2
+    lo_first, hi_first = first_step_leg_bounds(spec)
     Q = np.zeros((6, 6))
     Q[:3, :3] = 2 * np.eye(3)
     Q[3:, 3:] = 2 * np.eye(3)
@@ -269,22 +267,16 @@ def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     return out
 
 
-def first_step_leg_bound(spec) -> float:
-    """r_low² of Eq. (9) at the knots of step 0 [m²]: the smaller of
-    robot.leg_length_min and `spec.first_step_leg_length_min` (None: the former)."""
-    r = spec.robot.leg_length_min
+def first_step_leg_bounds(spec) -> tuple[float, float]:
+    """(r_low², r_upp²) of Eq. (9) at the knots of the first step in stance [m²]: the
+    smaller of robot.leg_length_min and `spec.first_step_leg_length_min`, the larger of
+    robot.leg_length_max and `spec.first_step_leg_length_max` (None: the robot's)."""
+    low, upp = spec.robot.leg_length_min, spec.robot.leg_length_max
     if spec.first_step_leg_length_min is not None:
-        r = min(r, float(spec.first_step_leg_length_min))
-    return r**2
-
-
-def first_step_leg_upper(spec) -> float:
-    """r_upp² of Eq. (9) at the knots of step 0 [m²]: the larger of
-    robot.leg_length_max and `spec.first_step_leg_length_max` (None: the former)."""
-    r = spec.robot.leg_length_max
+        low = min(low, float(spec.first_step_leg_length_min))
     if spec.first_step_leg_length_max is not None:
-        r = max(r, float(spec.first_step_leg_length_max))
-    return r**2
+        upp = max(upp, float(spec.first_step_leg_length_max))
+    return low**2, upp**2
 
 
 def add_step_length_eq10(prog: MathematicalProgram, x, spec):

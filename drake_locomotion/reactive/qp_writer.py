@@ -61,8 +61,8 @@ class _QpWriter:
         self.p0 = S.box_equality_slots(fixed[0]) if fixed else None
         steps = b["step_length_eq10"]
         self.step_rows = S.linear_rows(steps[0]) if steps else None
-        # Eq. (9)'s rows at the knots of step 0 (their r_low and r_upp, `first_step_leg_bound`,
-        # `first_step_leg_upper`).
+        # Eq. (9)'s rows at the knots of step 0 (their r_low and r_upp,
+        # `first_step_leg_bounds`).
         legs = b.get("leg_length_eq9") or []
         self.first_leg_rows = np.array(
             [
@@ -104,8 +104,9 @@ class _QpWriter:
         if self.step_rows is not None:
             S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
         if self.first_leg_rows.size:
-            S.quad.lb[self.first_leg_rows] = C.first_step_leg_bound(spec)
-            S.quad.ub[self.first_leg_rows] = C.first_step_leg_upper(spec)
+            low, upp = C.first_step_leg_bounds(spec)
+            S.quad.lb[self.first_leg_rows] = low
+            S.quad.ub[self.first_leg_rows] = upp
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)
