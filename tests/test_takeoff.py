@@ -7,6 +7,7 @@ import pytest
 from drake_locomotion.control.takeoff import (
     attitude_error,
     common_landing_gap,
+    contact_point_velocity,
     energy_takeoff_velocity,
     flight_attitude_torques,
     landing_line_shift,
@@ -228,3 +229,23 @@ def test_slip_damping_force_opposes_the_slide_along_the_ground():
     np.testing.assert_allclose(f, -200.0 * v_t)
     assert abs(f @ n) < 1e-9  # nothing along the normal
     assert not slip_damping_force(0.05 * v_t / np.linalg.norm(v_t) + 2.0 * n, n, 0.1, 200.0).any()
+
+
+@pytest.mark.parametrize("normal", [(0.0, 0.0, 1.0), (-np.sin(0.087), 0.0, np.cos(0.087))])
+def test_a_rolling_foot_does_not_slide_and_is_not_damped(normal):
+    n = np.asarray(normal)
+    r = 0.02
+    omega = np.array([0.3, 6.0, -0.5])  # a shank turning as the leg extends
+    # Rolling without slipping: the contact point C = F - r n is at rest,
+    # v_F + ω × (-r n) = 0.
+    v_centre = r * np.cross(omega, n)
+    assert np.linalg.norm(v_centre - (v_centre @ n) * n) > 0.1  # the centre moves
+    np.testing.assert_allclose(contact_point_velocity(v_centre, omega, n, r), 0.0, atol=1e-15)
+    v_c = contact_point_velocity(v_centre, omega, n, r)
+    np.testing.assert_array_equal(slip_damping_force(v_c, n, 0.1, 400.0), np.zeros(3))
+    # A slide adds to it: the contact point moves with the slide.
+    slide = np.array([0.3, -0.1, 0.0])
+    slide -= (slide @ n) * n
+    np.testing.assert_allclose(
+        contact_point_velocity(v_centre + slide, omega, n, r), slide, atol=1e-15
+    )

@@ -196,3 +196,20 @@ def slip_damping_force(
     if float(v_t @ v_t) <= speed * speed:
         return np.zeros(3)
     return -kd * v_t
+
+
+def contact_point_velocity(
+    v_centre: np.ndarray, omega: np.ndarray, normal: np.ndarray, radius: float
+) -> np.ndarray:
+    """v_C = v_F + ω × (-r n): the velocity [m/s] of the material point of a foot sphere
+    (centre velocity `v_centre`, angular velocity `omega` [rad/s], `radius` [m]) that
+    touches ground of unit normal `normal`. A sphere that rolls moves its centre while
+    this point sticks: the centre's velocity is no measure of a slide (a leg extending
+    in its push-off turns its shank, and so its foot, at 5-7 rad/s: its centre moves
+    0.1-0.14 m/s over a contact point at rest)."""
+    w = np.asarray(omega, dtype=float)
+    n = np.asarray(normal, dtype=float)
+    w_x_n = np.array(
+        [w[1] * n[2] - w[2] * n[1], w[2] * n[0] - w[0] * n[2], w[0] * n[1] - w[1] * n[0]]
+    )
+    return np.asarray(v_centre, dtype=float) - radius * w_x_n

@@ -9,6 +9,7 @@ import numpy as np
 from drake_locomotion.control.takeoff import (
     attitude_error,
     common_landing_gap,
+    contact_point_velocity,
     energy_takeoff_velocity,
     flight_attitude_torques,
     landing_line_shift,
@@ -132,13 +133,20 @@ class FlightPhases:
         `stance_slip_speed` along the ground gets the damping force
         -`stance_slip_kd` v_t added to what the actuators put on it (the stance QP's
         forces assume a foot that sticks; one that slides turns them into its own
-        acceleration). Updates `F` (12, the feet's actuator forces) in place."""
+        acceleration). The slide is the sphere centre's velocity along the ground, or
+        with `stance_slip_at_contact` the contact point's (`contact_point_velocity`):
+        a rolling foot moves its centre over a contact point at rest. Updates `F` (12,
+        the feet's actuator forces) in place."""
         if all(self._schedule_lists.any_stance):
             return
         g = self._gains
+        v = self._plant.GetVelocities(self._context) if g.stance_slip_at_contact else None
         for leg, n in zip(legs, normals):
             rows = slice(3 * leg, 3 * leg + 3)
-            F[rows] += slip_damping_force(v_feet[rows], n, g.stance_slip_speed, g.stance_slip_kd)
+            v_f = v_feet[rows]
+            if v is not None:
+                v_f = contact_point_velocity(v_f, self._J_w[rows] @ v, n, self._foot_radius)
+            F[rows] += slip_damping_force(v_f, n, g.stance_slip_speed, g.stance_slip_kd)
 
     def _foothold_point(self, legs) -> np.ndarray:
         """The point-mass foothold of the stance feet: their contact points' midpoint

@@ -132,6 +132,11 @@ class ControllerGains:
     # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
     stance_slip_speed: float = 0.1
     stance_slip_kd: float = 400.0
+    # ... the slide measured at the contact point (1), not at the sphere centre (0),
+    # which also moves when the foot rolls: at the end of a push-off the centre moves
+    # 0.1-0.14 m/s over a contact point at rest, and its damping pushes the body forward
+    # with 50-60 N per foot beyond the stance QP's forces (benchmarks/jump_stance_budget.py).
+    stance_slip_at_contact: bool = False
     # A foot that stands alone pushes only along the line to the CoM (no moment about
     # it: a foot landing before the others would spin the torso) (1/0).
     single_foot_no_moment: bool = True
@@ -223,6 +228,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_landing_weight=gains.flight_landing_weight,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
+        stance_slip_at_contact=gains.stance_slip_at_contact,
         single_foot_no_moment=gains.single_foot_no_moment,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
