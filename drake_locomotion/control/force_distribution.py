@@ -15,8 +15,8 @@ def onto_support_line_plane_eq13(f: np.ndarray, p: np.ndarray, c: np.ndarray) ->
     the support line p_0 p_1 and c, f - (f·n / n·n) n with n = (p_0 - p_1) × (c - p_1).
     Forces at points of the line then have no moment about the line around c, the one
     moment two point feet cannot balance."""
-    a, b = p[0] - p[1], c - p[1]
-    n = np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+    (ax, ay, az), (bx, by, bz) = (p[0] - p[1]).tolist(), (c - p[1]).tolist()
+    n = np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
     nn = float(n @ n)
     if nn < 1e-12:
         return f

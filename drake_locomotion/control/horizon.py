@@ -64,23 +64,38 @@ def horizon_schedule(
     foot = np.full((n, 4, 3), np.nan)
     heading = np.zeros(n)
     last_step = 0
-    for k in range(n):
-        j = sos[k]
+    # Per step: its heading and its feet (leg, contact point), the same at each of its
+    # samples.
+    steps: dict[int, tuple] = {}
+    for k, j in enumerate(sos.tolist()):
         if j < 0:
             heading[k] = plan.headings[last_step]
             continue
         last_step = j
-        psi = float(plan.headings[j])
-        heading[k] = psi
-        layout = step_layout(plan.supports[j], (first + j) % 2, robot)
-        for leg, xy in zip((layout.front, layout.hind), layout.feet_xy(plan.footholds[j], psi)):
-            foot[k, leg] = (xy[0], xy[1], float(terrain_height(xy[0], xy[1])))
+        step = steps.get(j)
+        if step is None:
+            psi = float(plan.headings[j])
+            layout = step_layout(plan.supports[j], (first + j) % 2, robot)
+            xys = layout.feet_xy(plan.footholds[j], psi)
+            step = steps[j] = (
+                psi,
+                [
+                    (leg, (xy[0], xy[1], float(terrain_height(xy[0], xy[1]))))
+                    for leg, xy in zip((layout.front, layout.hind), xys)
+                ],
+            )
+        heading[k] = step[0]
+        for leg, point in step[1]:
+            foot[k, leg] = point
             stance[k, leg] = True
-    next_stance = np.full((n, 4), -1, dtype=int)
-    nxt = np.full(4, -1, dtype=int)
+    # The first stance sample >= k per foot, from the end.
+    rows = stance.tolist()
+    nxt = [-1, -1, -1, -1]
+    next_rows = [None] * n
     for k in range(n - 1, -1, -1):
-        nxt = np.where(stance[k], k, nxt)
-        next_stance[k] = nxt
+        nxt = [k if st else later for st, later in zip(rows[k], nxt)]
+        next_rows[k] = nxt
+    next_stance = np.array(next_rows, dtype=int).reshape(n, 4)
     c_end = np.asarray(plan.com_position[-1], dtype=float)
     psi_end = heading[-1] if n else 0.0
     final_foot = np.zeros((4, 3))
@@ -120,15 +135,22 @@ class ScheduleLists(NamedTuple):
 
 def schedule_lists(info: HorizonSchedule, step_of_sample) -> ScheduleLists:
     """The ScheduleLists of `info` (`step_of_sample`: its horizon's)."""
-    stance = info.stance
-    run_end = np.full(stance.shape, -1, dtype=int)
-    for k in range(info.n - 1, -1, -1):
-        ends_here = k + 1 >= info.n or ~stance[k + 1]
-        later = run_end[k + 1] if k + 1 < info.n else run_end[k]
-        run_end[k] = np.where(stance[k], np.where(ends_here, k, later), -1)
+    rows = info.stance.tolist()
+    n = info.n
+    run_end = [None] * n
+    after = [-1, -1, -1, -1]  # run_end at k + 1
+    for k in range(n - 1, -1, -1):
+        if k + 1 >= n:  # the horizon's last sample ends every stance run in it
+            ends = [k if st else -1 for st in rows[k]]
+        else:
+            ends = [
+                (later if nxt else k) if st else -1
+                for st, nxt, later in zip(rows[k], rows[k + 1], after)
+            ]
+        run_end[k] = after = ends
     return ScheduleLists(
-        any_stance=stance.any(axis=1).tolist(),
-        run_end=run_end.tolist(),
+        any_stance=[any(row) for row in rows],
+        run_end=run_end,
         next_stance=info.next_stance.tolist(),
         step_of_sample=np.asarray(step_of_sample, dtype=int).tolist(),
     )

@@ -115,9 +115,23 @@ def wrench_matrix(p: np.ndarray, c: np.ndarray) -> np.ndarray:
     r = np.asarray(p, dtype=float) - np.asarray(c, dtype=float)
     template, flat = _wrench_template(len(r))
     A = template.copy()
-    # [r_i]× per foot, its six nonzero entries at once.
-    A.reshape(-1)[flat] = (r[:, _MOMENT_PICK] * _MOMENT_SIGN).ravel()
+    # [r_i]× per foot, its six nonzero entries at once: entry k of foot i is
+    # r_i[_MOMENT_PICK[k]] _MOMENT_SIGN[k].
+    pick, sign = _moment_gather(len(r))
+    A.reshape(-1)[flat] = r.reshape(-1)[pick] * sign
     return A
+
+
+# Per foot count n: the flat indices into r (n, 3) of the moment entries, and their signs.
+_MOMENT_GATHER: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _moment_gather(n: int) -> tuple[np.ndarray, np.ndarray]:
+    gather = _MOMENT_GATHER.get(n)
+    if gather is None:
+        pick = (3 * np.arange(n)[:, None] + _MOMENT_PICK[None, :]).ravel()
+        gather = _MOMENT_GATHER[n] = (pick, np.tile(_MOMENT_SIGN, n))
+    return gather
 
 
 def friction_pyramid_rows(normals: np.ndarray, mu: float) -> np.ndarray:
@@ -154,6 +168,14 @@ class StanceQp:
         # The rows that depend on the normals and μ alone (pyramid and normal force),
         # with their bounds, by (normals, μ): on flat ground one entry per stance count.
         self._normal_rows: dict[tuple, tuple] = {}
+        # The normals array of the last call, its μ and its rows (an array the caller
+        # passes again unchanged skips the key).
+        self._last_normal_rows: tuple = (None, None, None)
+        # Per stance count: a wrench matrix A whose moment entries each solve rewrites
+        # (A, its flat view, `wrench_matrix`'s indices and signs), and an F-ordered
+        # array for PIQP's P.
+        self._wrench_out: dict[int, tuple] = {}
+        self._P_out: dict[int, np.ndarray] = {}
         w = self.weights
         self._W = np.concatenate([w.force_weight, w.moment_weight]).astype(float)
         # (α + β) I per variable count.
@@ -164,6 +186,9 @@ class StanceQp:
 
     def _rows_of_normals(self, normals: np.ndarray, mu: float):
         """(G, lower, upper) of the friction pyramid and the normal force bounds."""
+        last = self._last_normal_rows
+        if normals is last[0] and mu == last[1]:  # the caller's array of last time
+            return last[2]
         key = (normals.tobytes(), float(mu))
         rows = self._normal_rows.get(key)
         if rows is None:
@@ -178,6 +203,7 @@ class StanceQp:
             if len(self._normal_rows) > 64:  # a terrain whose normals vary: keep it small
                 self._normal_rows.clear()
             rows = self._normal_rows[key] = (G, lo, hi)
+        self._last_normal_rows = (normals, mu, rows)
         return rows
 
     def solve(
@@ -207,7 +233,14 @@ class StanceQp:
         normals = np.asarray(normals, dtype=float)
         n = len(p)
         nx = 3 * n
-        A = wrench_matrix(p, c)
+        work = self._wrench_out.get(n)
+        if work is None:
+            A = wrench_matrix(p, c)
+            flat, (pick, sign) = _wrench_template(n)[1], _moment_gather(n)
+            work = self._wrench_out[n] = (A, A.reshape(-1), flat, pick, sign)
+        else:  # `wrench_matrix` into the kept A: its moment entries
+            A, A_flat, flat, pick, sign = work
+            A_flat[flat] = (p - np.asarray(c, dtype=float)).reshape(-1)[pick] * sign
         wrench = np.concatenate((f_d, M_d), dtype=float)
         AW = A.T * self._W
         ridge = self._ridge.get(nx)
@@ -227,8 +260,13 @@ class StanceQp:
                 forces = x.reshape(n, 3)
                 net = A @ x
                 return StanceForces(forces, net[:3], net[3:], "solved")
+        # P = 2 H, written into an F-ordered array (what PIQP takes, without a copy).
+        P = self._P_out.get(nx)
+        if P is None:
+            P = self._P_out[nx] = np.zeros((nx, nx), order="F")
+        np.multiply(H, 2.0, out=P)
         return self._solve_piqp(
-            n, A, 2.0 * H, -2.0 * g, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback
+            n, A, P, -2.0 * g, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback
         )
 
     @staticmethod
@@ -256,19 +294,23 @@ class StanceQp:
         work = self._leg_rows.get(key)
         if work is None:
             G = np.zeros((key[1], 3 * n), order="F")
-            # Leg i's torque rows n_rows + i m + j hold -J_iᵀ[j, :] in columns 3i..3i+2.
-            i, j, col = np.meshgrid(np.arange(n), np.arange(m), np.arange(3), indexing="ij")
-            index = (n_rows + i * m + j, 3 * i + col)
-            work = self._leg_rows[key] = [G, np.empty(key[1]), np.empty(key[1]), index, None]
-        G, h_l, h_u, index, rows_of = work
+            # Leg i's torque rows n_rows + i m + j hold -J_iᵀ[j, :] in columns 3i..3i+2:
+            # J_i[col, j] goes to G[n_rows + i m + j, 3 i + col], in G's column-major
+            # memory at (3 i + col) rows + n_rows + i m + j.
+            i, col, j = np.meshgrid(np.arange(n), np.arange(3), np.arange(m), indexing="ij")
+            index = ((3 * i + col) * key[1] + n_rows + i * m + j).ravel()
+            h_l, h_u = np.empty(key[1]), np.empty(key[1])
+            tails = (h_l[n_rows:].reshape(n, m), h_u[n_rows:].reshape(n, m))
+            work = self._leg_rows[key] = [G, h_l, h_u, index, None, G.T.reshape(-1), tails]
+        G, h_l, h_u, index, rows_of, G_flat, (low, high) = work
         if rows_of is not G_n:
             G[:n_rows] = G_n
             h_l[:n_rows] = lo_n
             h_u[:n_rows] = hi_n
             work[4] = G_n
-        G[index] = -jacobians.transpose(0, 2, 1)
-        h_l[n_rows:] = (-effort - bias).ravel()
-        h_u[n_rows:] = (effort - bias).ravel()
+        G_flat[index] = -jacobians.reshape(-1)
+        np.subtract(-effort, bias, out=low)
+        np.subtract(effort, bias, out=high)
         return G, h_l, h_u
 
     def _solve_piqp(self, n, A, P, q, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback):
@@ -294,7 +336,8 @@ class StanceQp:
             h_u = np.concatenate([hi_n, e - b])
         else:
             G, h_l, h_u = np.asfortranarray(G_n), lo_n, hi_n
-        P = np.asfortranarray(P)
+        if not P.flags.f_contiguous:
+            P = np.asfortranarray(P)
         key = (n, G.shape[0])
         solver = self._solvers.get(key)
         if solver is None:

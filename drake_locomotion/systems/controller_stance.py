@@ -9,7 +9,12 @@ import math
 
 import numpy as np
 
-from drake_locomotion.control.contact_events import effective_stance, foot_in_contact
+from drake_locomotion.control.contact_events import (
+    CONTACT_GAP,
+    LIFTOFF_SPEED,
+    effective_stance,
+    foot_in_contact,
+)
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -89,16 +94,25 @@ class StancePhases:
         # The midpoint of the contact points, at the mean of the ground heights under
         # them (the MPC's Eq. 11 point; Eq. 15's pair rule, so that a pair straddling a
         # step's edge stands at half its height).
-        mid = p_feet[legs, :2].sum(axis=0) / len(legs)
-        ground = sum([self._height_at(p[0], p[1]) for p in p_feet[legs].tolist()]) / len(legs)
-        measured[:5] = (1.0, int(solution.first_step) + j, float(mid[0]), float(mid[1]), ground)
+        feet = p_feet.tolist()
+        n = len(legs)
+        mid_x = mid_y = ground = 0.0
+        for leg in legs:  # in the order numpy's sum over the rows adds them
+            x, y = feet[leg][0], feet[leg][1]
+            mid_x += x
+            mid_y += y
+            ground += self._height_at(x, y)
+        measured[:5] = (1.0, int(solution.first_step) + j, mid_x / n, mid_y / n, ground / n)
 
     def _feet_in_contact(self, p_feet: np.ndarray, v_feet: np.ndarray) -> np.ndarray:
         """Per foot, on the ground (`contact_events.foot_in_contact`), from the sphere
         centres `p_feet` (4, 3) [m] and their velocities `v_feet` (12) [m/s]."""
         if self._flat:
-            gap = p_feet[:, 2] - self._flat_height - self._foot_radius
-            speed = v_feet[2::3]
+            h, r = self._flat_height, self._foot_radius
+            z, vz = p_feet[:, 2].tolist(), v_feet[2::3].tolist()
+            return np.array(
+                [(z[i] - h) - r < CONTACT_GAP and vz[i] < LIFTOFF_SPEED for i in range(4)]
+            )
         else:
             normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
             ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
@@ -123,8 +137,10 @@ class StancePhases:
         """The feet standing at tick t: the plan's schedule corrected by the feet's
         contact (`contact_events.effective_stance`); updates the `early` flags."""
         contact = self._feet_in_contact(p_feet, v_feet)
-        phase = np.zeros(4)
-        took_off = np.zeros(4, dtype=bool)
+        # Per foot: the swing phase and whether it took off in its planned stance.
+        phase = [0.0] * 4
+        took_off = [False] * 4
+        early_of, liftoff_of = early.tolist(), liftoff_time.tolist()
         next_k = self._swing_next
         pre_flight_end = False
         self._takeoff_time = None
@@ -133,7 +149,7 @@ class StancePhases:
         run_end, next_stance = lists.run_end[k], lists.next_stance
         for leg, planned_leg in enumerate(planned.tolist()):
             if planned_leg:
-                took_off[leg] = early[leg] == 2.0
+                took_off[leg] = early_of[leg] == 2.0
                 k1 = run_end[leg]  # the last sample of this stance
                 if k1 + 1 < info.n and not lists.any_stance[k1 + 1]:
                     t_end = info.t0 + (k1 + 1) * info.dt
@@ -149,7 +165,7 @@ class StancePhases:
                 kn = next_stance[k][leg]
                 next_k[leg] = kn
                 t1 = info.t0 + kn * info.dt if kn >= 0 else info.t_end
-                phase[leg] = (t - liftoff_time[leg]) / max(t1 - liftoff_time[leg], 1e-3)
+                phase[leg] = (t - liftoff_of[leg]) / max(t1 - liftoff_of[leg], 1e-3)
         if not lists.any_stance[k]:
             landing_state[:] = 1.0  # a planned flight: every foot lands from it
         landing = landing_state != 0.0
@@ -206,15 +222,20 @@ class StancePhases:
         """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
         toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
         angular momentum L about its CoM `c` (in the controller's plant context)."""
-        cy, sy = math.cos(heading), math.sin(heading)
-        R_d = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])  # rotation_z
-        if pitch != 0.0:
-            cp, sp = np.cos(pitch), np.sin(pitch)
-            R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+        key = (heading, pitch)
+        if key == self._attitude_key:  # the heading of the last tick (a horizon sample's)
+            R_d, R_dT = self._attitude_target
+        else:
+            cy, sy = math.cos(heading), math.sin(heading)
+            R_d = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])  # rotation_z
+            if pitch != 0.0:
+                cp, sp = np.cos(pitch), np.sin(pitch)
+                R_d = R_d @ np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+            R_dT = R_d.T
+            self._attitude_key, self._attitude_target = key, (R_d, R_dT)
         E = (R_d @ R_WB.T).tolist()
         e_W = np.array([E[2][1] - E[1][2], E[0][2] - E[2][0], E[1][0] - E[0][1]])
         e_W *= 0.5
-        R_dT = R_d.T
         M = R_d @ (self._att_kp * (R_dT @ e_W) - self._att_kd * (R_dT @ w_WB))
         if self._gains.momentum_kd > 0.0:
             L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()

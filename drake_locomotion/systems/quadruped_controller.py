@@ -236,6 +236,8 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         # Per-horizon data, cached outside the Context (derived from an input only).
         self._info_key: tuple = (None, 0)
         self._info: HorizonSchedule | None = None
+        # The solution `_info` was last returned for (held: its identity is the key).
+        self._info_solution: MpcSolution | None = None
         self._schedule_lists: ScheduleLists | None = None
         self._flat_height = float(terrain.height(0.0, 0.0))
 
@@ -289,6 +291,16 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         self._eye3 = np.eye(3)
         self._all_stance = np.ones(4, dtype=bool)
         self._up = np.array([[0.0, 0.0, 1.0]] * 4)
+        # Its first n rows per n, the same arrays at every tick (the stance QP keys its
+        # rows on them).
+        self._up_rows = [self._up[:n] for n in range(5)]
+        # r n of those rows: the contact points' offset below the sphere centres [m].
+        self._up_offsets = [self._foot_radius * up for up in self._up_rows]
+        self._neg_effort = -self._effort
+        # The attitude target of the last (heading, pitch): R_d and its transpose.
+        self._attitude_key: tuple | None = None
+        self._attitude_target: tuple = ()
+        self._tau_clip = np.zeros(len(self._effort))
         # Scratch arrays: the feet's translational and angular Jacobians, their centres.
         self._J = np.zeros((12, self._nv))
         self._J_w = np.zeros((12, self._nv))
@@ -308,8 +320,9 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         # Last update's figures, for tests and logs (not part of the Context).
         self.last_grf = np.zeros((4, 3))
         self.last_net_force = np.zeros(3)
-        # The CoM position and velocity tracked at the last update [m, m/s].
-        self.last_reference = np.zeros(6)
+        # The CoM position and velocity tracked at the last update [m, m/s]
+        # (`last_reference`).
+        self._last_reference = (np.zeros(3), np.zeros(3))
         self.last_contact = np.ones(4, dtype=bool)
         # Per foot, the horizon sample a swinging foot flies to (-1: past the horizon).
         self._swing_next = np.zeros(4, dtype=int)
@@ -344,6 +357,11 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         return float(np.linalg.norm(foot - hip))
 
     @property
+    def last_reference(self) -> np.ndarray:
+        """The CoM position and velocity the last update tracked (6) [m, m/s]."""
+        return np.concatenate(self._last_reference)
+
+    @property
     def com_height_offset(self) -> float:
         """h of c = p_WCcm + h ẑ [m]."""
         return self._offset
@@ -359,9 +377,12 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
 
     # -- the horizon ------------------------------------------------------------------
     def _horizon_info(self, solution: MpcSolution) -> HorizonSchedule:
+        if solution is self._info_solution:  # the same solution as at the last tick
+            return self._info
         # The cache holds the horizon itself, so that identity cannot be reused.
         key = (solution.horizon, int(solution.first_step))
         if self._info is not None and key[0] is self._info_key[0] and key[1] == self._info_key[1]:
+            self._info_solution = solution
             return self._info
         self._info = horizon_schedule(
             solution.horizon,
@@ -371,6 +392,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         )
         self._schedule_lists = schedule_lists(self._info, solution.horizon.step_of_sample)
         self._info_key = key
+        self._info_solution = solution
         return self._info
 
     def _height_at(self, x: float, y: float) -> float:
@@ -500,10 +522,11 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
                 self._terrain_pitch(c, heading),
             )
             if self._flat:
-                normals = self._up[: len(legs)]
+                normals = self._up_rows[len(legs)]
+                p_contact = p_feet[legs] - self._up_offsets[len(legs)]
             else:
                 normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
-            p_contact = p_feet[legs] - self._foot_radius * normals
+                p_contact = p_feet[legs] - self._foot_radius * normals
 
             def split(f=f, M=M, p_contact=p_contact, normals=normals):
                 return split_net_force(
@@ -524,7 +547,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
                 if gains.qp_support_line_projection and len(legs) == 2:
                     f_qp = onto_support_line_plane_eq13(f, p_contact, c)
                 f_legs = self._solve_stance_qp(f_qp, M, legs, p_contact, normals, c, tau, split)
-                f = f_legs.sum(axis=0)
+                f = np.add.reduce(f_legs, axis=0)  # f_legs.sum(axis=0)
             else:
                 f, f_legs = split()
             if len(legs) == 1 and gains.single_foot_no_moment:
@@ -539,9 +562,14 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
             if gains.stance_slip_kd > 0.0 and info is not None:
                 self._slip_damping(F, legs, v_feet, normals)
             f_x_n = np.zeros(12)
-            f_x_n[rows] = (
-                f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
-            ).ravel()
+            if self._flat:
+                # f × ẑ = (f_y, -f_x, 0), what the general form gives on n = ẑ.
+                f_x_n[rows[0::3]] = f_legs[:, 1]
+                f_x_n[rows[1::3]] = -f_legs[:, 0]
+            else:
+                f_x_n[rows] = (
+                    f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
+                ).ravel()
             tau -= self._foot_radius * (J_w.T @ f_x_n)
 
         if swing:
@@ -601,13 +629,17 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
             self._measure_foothold(measured, info, solution, k, planned, legs, early, p_feet)
 
         tau_u = tau[self._u_v]
-        value(self._actuation_group)[:] = np.minimum(np.maximum(tau_u, -self._effort), self._effort)
+        np.minimum(
+            np.maximum(tau_u, self._neg_effort, out=self._tau_clip),
+            self._effort,
+            out=value(self._actuation_group),
+        )
         if self._force_every > 1:
             ratio = float(np.max(np.abs(tau_u) / self._effort))
             self._decision.stressed = ratio > gains.split_torque_ratio
         self.last_grf = forces
         self.last_net_force = f
-        self.last_reference = np.concatenate([c_d, v_d])
+        self._last_reference = (c_d, v_d)
 
     def _has_mpc(self, context) -> bool:
         if self._mpc_connected is None:
@@ -626,7 +658,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         r = self._foot_radius
         if info is None:
             return p0 + (0.0, 0.0, r), np.zeros(3)
-        kn = self._swing_next[leg]
+        kn = int(self._swing_next[leg])
         if kn >= 0:
             x1, y1, z1 = info.foot[kn, leg].tolist()
             t1 = info.t0 + kn * info.dt
