@@ -160,3 +160,26 @@ def test_shortcut_hands_a_violated_row_to_piqp():
     assert (qp.shortcut_solves, qp.piqp_solves) == (0, 1)
     fn = out.forces[:, 2]
     assert np.all(fn >= 20.0 - 1e-4) and np.all(fn <= 150.0 + 1e-4)
+
+
+def test_a_kept_solver_answers_as_a_new_one():
+    """One StanceQp across ticks that change the stance count, the feet and the torque
+    rows (its kept wrench matrix, P and rows rewritten in place) gives the forces a new
+    StanceQp gives for each tick alone."""
+    rng = np.random.default_rng(5)
+    kept = StanceQp()
+    for tick in range(12):
+        legs = [[0, 3], [0, 1, 2, 3], [1, 2]][tick % 3]
+        p = FEET[legs] + rng.normal(scale=0.02, size=(len(legs), 3))
+        c = COM + rng.normal(scale=0.02, size=3)
+        f_d = np.array([20.0, -5.0, MASS * G]) + rng.normal(scale=5.0, size=3)
+        M_d = rng.normal(scale=5.0, size=3)
+        jac = rng.normal(scale=0.3, size=(len(legs), 3, 3))
+        bias = rng.normal(scale=2.0, size=(len(legs), 3))
+        effort = np.full((len(legs), 3), 40.0)
+        args = (f_d, M_d, p, UP[legs], c, 0.8)
+        limits = {"jacobians": jac, "bias": bias, "effort": effort}
+        out, fresh = kept.solve(*args, **limits), StanceQp().solve(*args, **limits)
+        assert out.status == fresh.status == "solved"
+        np.testing.assert_allclose(out.forces, fresh.forces, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(out.net_force, out.forces.sum(axis=0), atol=1e-9)

@@ -59,11 +59,24 @@ class StanceForces:
 
     # Per stance foot, the force the ground puts on it (n, 3) [N].
     forces: np.ndarray
-    # Their resultant and moment about c [N, N·m].
-    net_force: np.ndarray
-    net_moment: np.ndarray
     # "solved", or PIQP's status when it failed (the forces are then the fallback's).
     status: str
+    # The contact points (n, 3) and the point c the moment is taken about [m].
+    points: np.ndarray
+    c: np.ndarray
+
+    @property
+    def net_force(self) -> np.ndarray:
+        """The forces' resultant [N] (computed when asked: the controller does not)."""
+        return self._net()[:3]
+
+    @property
+    def net_moment(self) -> np.ndarray:
+        """Their moment about c [N·m]."""
+        return self._net()[3:]
+
+    def _net(self) -> np.ndarray:
+        return wrench_matrix(self.points, self.c) @ self.forces.reshape(-1)
 
 
 def tangent_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -257,17 +270,16 @@ class StanceQp:
             _, x, info = dposv(H, g)
             if info == 0 and self._meets_rows(x, G_n, lo_n, hi_n, jacobians, bias, effort):
                 self.shortcut_solves += 1
-                forces = x.reshape(n, 3)
-                net = A @ x
-                return StanceForces(forces, net[:3], net[3:], "solved")
+                return StanceForces(x.reshape(n, 3), "solved", p, c)
         # P = 2 H, written into an F-ordered array (what PIQP takes, without a copy).
         P = self._P_out.get(nx)
         if P is None:
             P = self._P_out[nx] = np.zeros((nx, nx), order="F")
         np.multiply(H, 2.0, out=P)
-        return self._solve_piqp(
-            n, A, P, -2.0 * g, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback
+        forces, label = self._solve_piqp(
+            n, P, -2.0 * g, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback
         )
+        return StanceForces(forces, label, p, c)
 
     @staticmethod
     def _meets_rows(x, G_n, lo_n, hi_n, jacobians, bias, effort) -> bool:
@@ -313,8 +325,9 @@ class StanceQp:
         np.subtract(effort, bias, out=high)
         return G, h_l, h_u
 
-    def _solve_piqp(self, n, A, P, q, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback):
-        """The QP on PIQP's dense solver (one object per row count, updated)."""
+    def _solve_piqp(self, n, P, q, G_n, lo_n, hi_n, jacobians, bias, effort, f_d, fallback):
+        """The QP on PIQP's dense solver (one object per row count, updated): the
+        forces (n, 3) and "solved" or PIQP's status."""
         global piqp
         if piqp is None:
             import piqp
@@ -362,5 +375,4 @@ class StanceQp:
                 forces = np.asarray(fallback, dtype=float).reshape(n, 3)
             else:
                 forces = np.tile(np.asarray(f_d, dtype=float) / n, (n, 1))
-        net = A @ forces.reshape(nx)
-        return StanceForces(forces, net[:3], net[3:], label)
+        return forces, label

@@ -49,7 +49,13 @@ class StancePhases:
         cols, rows, block_cols = index
         J_F, J_w = self._J[rows, block_cols], self._J_w[rows, block_cols]
         # v_C = v_F + ω × (-r n) = v_F + r [n]× ω.
-        n_x = _SKEW_UP if self._flat else np.array([_skew(n) for n in normals])
+        if self._flat:
+            n_x = _SKEW_UP
+        elif normals is self._skews_of[0]:  # the terrain's constant normal rows
+            n_x = self._skews_of[1]
+        else:
+            n_x = np.array([_skew(n) for n in normals])
+            self._skews_of = (normals, n_x)
         jac = J_F + self._foot_radius * (n_x @ J_w)
         bias, effort = tau[cols], self._effort_v[cols]
         # The moment the QP is asked: about the true CoM, the one the torso turns about.
@@ -104,6 +110,14 @@ class StancePhases:
             ground += self._height_at(x, y)
         measured[:5] = (1.0, int(solution.first_step) + j, mid_x / n, mid_y / n, ground / n)
 
+    def _ground_normals(self, p_feet: np.ndarray, legs) -> np.ndarray:
+        """The terrain's unit normals under the sphere centres of `legs` (n, 3): the
+        same array per count on terrain whose normal is constant."""
+        if self._normal_rows is not None:
+            return self._normal_rows[len(legs)]
+        legs = list(legs)
+        return self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
+
     def _feet_in_contact(self, p_feet: np.ndarray, v_feet: np.ndarray) -> np.ndarray:
         """Per foot, on the ground (`contact_events.foot_in_contact`), from the sphere
         centres `p_feet` (4, 3) [m] and their velocities `v_feet` (12) [m/s]."""
@@ -114,8 +128,8 @@ class StancePhases:
                 [(z[i] - h) - r < CONTACT_GAP and vz[i] < LIFTOFF_SPEED for i in range(4)]
             )
         else:
-            normals = self._terrain.normal(p_feet[:, 0], p_feet[:, 1])
-            ground = np.array([float(self._terrain_height(x, y)) for x, y in p_feet[:, :2]])
+            normals = self._ground_normals(p_feet, range(4))
+            ground = np.array([self._terrain_height(x, y) for x, y in p_feet[:, :2].tolist()])
             gap = (p_feet[:, 2] - ground) * normals[:, 2] - self._foot_radius
             speed = np.einsum("ij,ij->i", v_feet.reshape(4, 3), normals)
         return foot_in_contact(gap, speed)

@@ -20,12 +20,7 @@ from drake_locomotion.control.force_distribution import (
     onto_support_line_plane_eq13,
     split_net_force,
 )
-from drake_locomotion.control.horizon import (
-    HorizonSchedule,
-    ScheduleLists,
-    horizon_schedule,
-    schedule_lists,
-)
+from drake_locomotion.control.horizon import HorizonSchedule, ScheduleLists
 from drake_locomotion.control.swing import Pillar, edge_clearance_progress, obstacle_detour
 from drake_locomotion.control.takeoff import single_foot_force
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
@@ -42,7 +37,12 @@ from drake_locomotion.systems.controller_gains import (  # noqa: F401 - re-expor
     robot_scale,
     scaled_gains,
 )
+from drake_locomotion.systems.controller_inputs import (  # noqa: F401 - re-exported
+    ControllerInputs,
+    _horizon_first_pair,
+)
 from drake_locomotion.systems.controller_stance import StancePhases
+from drake_locomotion.systems.controller_terrain import constant_normal, height_function
 from drake_locomotion.systems.controller_torque import TorqueDecision, TorqueTicks
 from drake_locomotion.terrain import TerrainModel
 
@@ -55,19 +55,7 @@ _NEXT = np.array([1, 2, 0])
 _PREV = np.array([2, 0, 1])
 
 
-def _horizon_first_pair(solution: MpcSolution) -> int:
-    """The pair parity of the first step of `solution`'s horizon, as the MPC planned it:
-    from its stepping clock (the MPC's pairs alternate from the step the long-term plan
-    starts at, `plan.metadata["from_step"]`, which after a re-plan need not be even),
-    else from the run's step count (a plan played back)."""
-    first = int(solution.first_step)
-    clock = getattr(solution, "clock", None)
-    if clock is None:
-        return first % 2
-    return (int(clock.parity) + first - int(clock.step)) % 2
-
-
-class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
+class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTicks, LeafSystem):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
@@ -173,7 +161,10 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         self._offset = resolve_com_height_offset(plant, com_height_offset)
         self._context = plant.CreateDefaultContext()
         self._terrain = terrain
-        self._terrain_height = terrain.height
+        # f_terr(x, y) as a float, and the terrain's normal rows where it is constant.
+        self._terrain_height = height_function(terrain)
+        normal = constant_normal(terrain)
+        self._normal_rows = None if normal is None else [np.tile(normal, (n, 1)) for n in range(5)]
         self._flat = terrain.kind == "flat"
         self._robot = robot
         self._mu = float(robot.friction_coefficient)
@@ -216,6 +207,10 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         g = self._gains
         self._com_kp = np.asarray(g.com_kp, dtype=float)
         self._com_kd = np.asarray(g.com_kd, dtype=float)
+        # The same per axis as floats, and g [m/s²].
+        self._com_kp_of = np.broadcast_to(self._com_kp, 3).tolist()
+        self._com_kd_of = np.broadcast_to(self._com_kd, 3).tolist()
+        self._gravity = np.asarray(GRAVITY, dtype=float).tolist()
         self._att_kp = np.asarray(g.attitude_kp, dtype=float)
         self._att_kd = np.asarray(g.attitude_kd, dtype=float)
         if g.stance_solver not in ("qp", "split"):
@@ -297,6 +292,8 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         # r n of those rows: the contact points' offset below the sphere centres [m].
         self._up_offsets = [self._foot_radius * up for up in self._up_rows]
         self._neg_effort = -self._effort
+        # The normal rows the stance QP's [n]× were last built for, and those [n]×.
+        self._skews_of: tuple = (None, None)
         # The attitude target of the last (heading, pitch): R_d and its transpose.
         self._attitude_key: tuple | None = None
         self._attitude_target: tuple = ()
@@ -374,32 +371,6 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
     @property
     def mass(self) -> float:
         return self._mass
-
-    # -- the horizon ------------------------------------------------------------------
-    def _horizon_info(self, solution: MpcSolution) -> HorizonSchedule:
-        if solution is self._info_solution:  # the same solution as at the last tick
-            return self._info
-        # The cache holds the horizon itself, so that identity cannot be reused.
-        key = (solution.horizon, int(solution.first_step))
-        if self._info is not None and key[0] is self._info_key[0] and key[1] == self._info_key[1]:
-            self._info_solution = solution
-            return self._info
-        self._info = horizon_schedule(
-            solution.horizon,
-            _horizon_first_pair(solution),
-            self._robot,
-            self._terrain_height,
-        )
-        self._schedule_lists = schedule_lists(self._info, solution.horizon.step_of_sample)
-        self._info_key = key
-        self._info_solution = solution
-        return self._info
-
-    def _height_at(self, x: float, y: float) -> float:
-        """f_terr(x, y) as a float [m] (flat ground: its height, without numpy)."""
-        if self._flat:
-            return self._flat_height
-        return float(self._terrain_height(x, y))
 
     # -- the update -------------------------------------------------------------------
     def _update(self, context, discrete_state) -> None:
@@ -502,8 +473,15 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         if self._has_desired_grf(context):
             f = np.array(self.desired_grf_input.Eval(context), dtype=float)
         elif legs:
-            f = self._mass * (
-                a_d - GRAVITY + self._com_kp * (c_d - c_pm) + self._com_kd * (v_d - c_dot)
+            # m (c̈_d - g + K_p (c_d - c) + K_d (ċ_d - ċ)), per axis in floats.
+            m, g_, kp_, kd_ = self._mass, self._gravity, self._com_kp_of, self._com_kd_of
+            cd, vd, ad = c_d.tolist(), v_d.tolist(), a_d.tolist()
+            cp, cv = c_pm.tolist(), c_dot.tolist()
+            f = np.array(
+                [
+                    m * (ad[i] - g_[i] + kp_[i] * (cd[i] - cp[i]) + kd_[i] * (vd[i] - cv[i]))
+                    for i in range(3)
+                ]
             )
         else:
             f = np.zeros(3)
@@ -525,7 +503,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
                 normals = self._up_rows[len(legs)]
                 p_contact = p_feet[legs] - self._up_offsets[len(legs)]
             else:
-                normals = self._terrain.normal(p_feet[legs, 0], p_feet[legs, 1])
+                normals = self._ground_normals(p_feet, legs)
                 p_contact = p_feet[legs] - self._foot_radius * normals
 
             def split(f=f, M=M, p_contact=p_contact, normals=normals):
@@ -640,16 +618,6 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         self.last_grf = forces
         self.last_net_force = f
         self._last_reference = (c_d, v_d)
-
-    def _has_mpc(self, context) -> bool:
-        if self._mpc_connected is None:
-            self._mpc_connected = self.mpc_solution_input.HasValue(context)
-        return self._mpc_connected
-
-    def _has_desired_grf(self, context) -> bool:
-        if self._grf_connected is None:
-            self._grf_connected = self.desired_grf_input.HasValue(context)
-        return self._grf_connected
 
     def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
         """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
