@@ -84,8 +84,8 @@ class StancePhases:
         if any_planned and not legs and np.any(early[planned] == 2.0):
             measured[5] = 1.0
             return
-        contact = self.last_contact
-        if not legs or not all(contact[leg] for leg in legs):
+        contact = self.last_contact.tolist()
+        if not legs or not all([contact[leg] for leg in legs]):
             return
         if any_planned:
             pattern, j = planned, sos[k]
@@ -95,6 +95,7 @@ class StancePhases:
                 return
             kn = min(nxt)
             pattern, j = info.stance[kn], sos[kn]
+        pattern = pattern.tolist()
         if sorted(legs) != [i for i in range(4) if pattern[i]]:
             return
         # The midpoint of the contact points, at the mean of the ground heights under
