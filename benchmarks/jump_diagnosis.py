@@ -27,6 +27,11 @@ from drake_locomotion.gait import aerial_spans
 from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import robot_in_plant
+from drake_locomotion.simulation import (
+    FALL_TILT_DEG,
+    FALL_TORSO_HEIGHT_FRACTION,
+    torso_ground,
+)
 from drake_locomotion.systems.plan_source import PlanSource
 from drake_locomotion.systems.quadruped_controller import ControllerGains
 from drake_locomotion.terrain import TerrainModel
@@ -114,6 +119,7 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
             "real",
         )
     }
+    fall_height = FALL_TORSO_HEIGHT_FRACTION * scenario.robot.nominal_com_height
     sim.Initialize()
     t = 0.0
     fell = ""
@@ -157,8 +163,13 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
         log["w"].append(plant.EvalBodySpatialVelocityInWorld(pc, parts.base).rotational())
         com = plant.CalcCenterOfMassPositionInWorld(pc)
         log["L"].append(plant.CalcSpatialMomentumInWorldAboutPoint(pc, com).rotational())
+        # The fall check of simulation.run (multibody).
         torso = X.translation()
-        if torso[2] - float(terrain.height(torso[0], torso[1])) < 0.3:
+        R = X.rotation().matrix()
+        tilt = max(abs(float(v)) for v in log["rpy"][-1][:2])
+        if torso[2] - torso_ground(
+            terrain, torso, R, scenario.robot.hip_half_length
+        ) < fall_height or tilt > np.radians(FALL_TILT_DEG):
             fell = f"fell at {t:.3f}"
             break
     out = {k: np.array(val) for k, val in log.items()}

@@ -9,7 +9,8 @@ Ends of a run:
   of `task.target` and slower than `simulation.stop_speed`; fallen when the CoM is lower
   than FALL_HEIGHT_FRACTION of `robot.com_height_min` above the terrain;
 - multibody: fallen when the torso's roll or pitch exceeds FALL_TILT_DEG or the torso is
-  lower than FALL_TORSO_HEIGHT_FRACTION of `robot.nominal_com_height` above the terrain;
+  lower than FALL_TORSO_HEIGHT_FRACTION of `robot.nominal_com_height` above the terrain
+  (under its two ends: `torso_ground`);
   reached when the CoM has stayed within max(`simulation.target_tolerance`,
   MULTIBODY_TARGET_TOLERANCE) of the target and slower than `simulation.stop_speed` for
   MULTIBODY_SETTLE_TIME (the whole-body controller does not put the real CoM within the
@@ -211,6 +212,19 @@ class _PointMassWatch:
         }
 
 
+def torso_ground(terrain, p, R, half_length: float) -> float:
+    """The ground under a torso at `p` with rotation matrix `R` [m]: the mean of
+    f_terr under its two ends, `half_length` before and behind `p` along its forward
+    axis (on a plane, f_terr under `p`). A torso across a step's edge, over both
+    levels like its legs, is measured from between them: from the top alone, the
+    robot standing on a pair that straddles the edge in step_transition read 0.27 m,
+    below FALL_TORSO_HEIGHT_FRACTION of the nominal height, with its legs loaded and
+    its torso within 9° of level."""
+    dx, dy = half_length * float(R[0, 0]), half_length * float(R[1, 0])
+    front = float(terrain.height(p[0] + dx, p[1] + dy))
+    return 0.5 * (front + float(terrain.height(p[0] - dx, p[1] - dy)))
+
+
 class _MultibodyWatch:
     """What the monitor measures of a multibody run at every plant step: the torso's
     tilt and height, the actuators' torques, the feet's gap to the obstacles, and
@@ -236,6 +250,7 @@ class _MultibodyWatch:
         self.terrain = terrain
         self._flat_height = float(terrain.height(0.0, 0.0)) if terrain.kind == "flat" else None
         self.fall_height = FALL_TORSO_HEIGHT_FRACTION * scenario.robot.nominal_com_height
+        self.hip_half_length = float(scenario.robot.hip_half_length)
         self.max_tilt = np.radians(FALL_TILT_DEG)
         self.has_obstacles = bool(scenario.obstacles)
         self.obstacles = [
@@ -287,6 +302,12 @@ class _MultibodyWatch:
             return self._flat_height
         return float(self.terrain.height(x, y))
 
+    def _torso_ground(self, p, R) -> float:
+        """`torso_ground` (flat ground without numpy)."""
+        if self._flat_height is not None:
+            return self._flat_height
+        return torso_ground(self.terrain, p, R, self.hip_half_length)
+
     def _measure(self, t: float) -> str:
         plant, ctx = self.plant, self.plant_context
         X = plant.EvalBodyPoseInWorld(ctx, self.torso)
@@ -296,7 +317,7 @@ class _MultibodyWatch:
         pitch = abs(math.asin(min(max(-float(R[2, 0]), -1.0), 1.0)))
         roll = abs(math.atan2(float(R[2, 1]), float(R[2, 2])))
         self.tilt = max(self.tilt, roll, pitch)
-        height = p[2] - self._height(p[0], p[1])
+        height = p[2] - self._torso_ground(p, R)
         self.min_height = min(self.min_height, height)
         u = self.controller.actuation_output.Eval(self.controller_context)
         np.maximum(self.peak_torque, np.abs(u), out=self.peak_torque)

@@ -41,11 +41,12 @@ JUMPS_FAIL = (
     " MPC fails every period from 2.25 s (jump_slope tilts past 20 deg at 3.6 s)"
 )
 STEP_FAILS = (
-    "the swing feet now clear the step's corner in the flight and the MPC applies the"
-    " take-off and the landing's first samples (Eq. 9 from the measured state), but"
-    " step_transition's pair lands 13 cm short of the plan with 14 deg of roll, its hind"
-    " foot slides on the lower level (no friction from Drake's lagged contact for 40 ms)"
-    " and every MPC period fails from 2.75 s (tilted 20 deg at 2.98 s)"
+    "all three planned flights are airborne now (the torso over a straddling pair is"
+    " measured from between the step's levels), but the pair lands 8 cm short of the"
+    " plan's foothold (the CoM 6.5 cm behind at take-off, the plan's steps at Eq. 10's"
+    " 0.35 m bound) and 4.5 cm low, the second take-off leaves 8 cm low and drifting"
+    " sideways, and every MPC period fails from the second landing (tilted 20 deg at"
+    " 4.72 s; 4.17-5.14 s over 3 start offsets)"
 )
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.

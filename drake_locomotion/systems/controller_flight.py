@@ -27,6 +27,9 @@ LEG_BOUND_MARGIN = 0.005
 # The landing CoP shift does not move a foot where the ground rises or falls more than
 # this per metre of shift (a step's edge) [-].
 MAX_SHIFT_SLOPE = 0.5
+# The flight attitude controller's weight of a leg whose foot is held off higher ground
+# (against 1 for a free leg) [-].
+EDGE_HELD_WEIGHT = 1e4
 
 
 class FlightPhases:
@@ -118,6 +121,10 @@ class FlightPhases:
         for leg in range(4):
             joints = self._leg_v[leg] if kn[leg] == first else self._leg_v[leg][2:]
             weights[np.isin(self._u_v, joints)] = g.flight_landing_weight
+            if self._edge_held[leg]:
+                # A foot held off a step's riser does not turn the torso: moved, it
+                # strikes the riser.
+                weights[np.isin(self._u_v, self._leg_v[leg])] = EDGE_HELD_WEIGHT
         landing = [leg for leg in range(4) if kn[leg] == first] if first >= 0 else []
         error = w_dot_d - w_dot0
         if len(landing) == 2:

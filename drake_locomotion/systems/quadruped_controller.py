@@ -315,6 +315,8 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         self._swing_next = np.zeros(4, dtype=int)
         # Per foot, landing late from a flight: its swing reaches below its foothold.
         self._reaching = np.zeros(4, dtype=bool)
+        # Per foot, its swing held off higher ground this tick (`edge_clearance_progress`).
+        self._edge_held = np.zeros(4, dtype=bool)
         # The plan's take-off time of the flight after this stance, when the tick is
         # in its take-off window [s] (None: not).
         self._takeoff_time: float | None = None
@@ -427,6 +429,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
         F = np.zeros(12)  # force the actuators put on each foot [N]
         v_feet = J @ v
         self._reaching[:] = False
+        self._edge_held[:] = False
         self._takeoff_time = None
         self._flight_next = False
         if info is None:
@@ -665,6 +668,7 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
             )
             if held < sigma:
                 x, y = x0 + held * (x1 - x0), y0 + held * (y1 - y0)
+                self._edge_held[leg] = True
         if self._reaching[leg]:
             # Late touchdown: reach down until the foot meets the ground.
             z -= self._gains.touchdown_reach
