@@ -48,7 +48,13 @@ from pydrake.multibody.plant import (
     CoulombFriction,
     ExternallyAppliedSpatialForce_,
 )
-from pydrake.multibody.tree import BodyIndex, PrismaticJoint, SpatialInertia, UnitInertia
+from pydrake.multibody.tree import (
+    BodyIndex,
+    JacobianWrtVariable,
+    PrismaticJoint,
+    SpatialInertia,
+    UnitInertia,
+)
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
@@ -66,6 +72,10 @@ APPROXIMATIONS = ("lagged", "similar", "tamsi")
 LOADED = 20.0
 # The foot sphere's mass [kg] (a light foot: the applied force is the leg's push).
 FOOT_MASS = 0.5
+# SceneGraph's default point contact parameters per geometry (DefaultProximityProperties:
+# point_stiffness [N/m], hunt_crossley_dissipation [s/m]), which every geometry of the
+# plant gets: combined k = 5e5 N/m, d = 50 s/m.
+DEFAULT_CONTACT = (1.0e6, 50.0)
 
 
 class PushOff(LeafSystem):
@@ -213,6 +223,44 @@ def summary(rows: np.ndarray) -> str:
     )
 
 
+def state_normal_velocities(plant, pc, scene_graph, index) -> tuple[np.ndarray, np.ndarray]:
+    """Per foot (`index`: foot body index -> leg), the penetration x0 and the normal
+    velocity vn0 (> 0 separating) of its deepest contact at the plant's current state,
+    the inputs of the lagged friction bound of the next step:
+    vn0 = n̂ · J_C(q_{n+1}) v_{n+1}, the contact point C's velocity with the new
+    configuration's Jacobian (Drake's DiscreteContactPair::vn0), not the velocity the
+    previous solve held (J_C(q_n) v_{n+1}, the contact results' separation speed)."""
+    depth, vn0 = np.zeros(4), np.full(4, np.nan)
+    v = plant.GetVelocities(pc)
+    inspector = scene_graph.model_inspector()
+    query = plant.get_geometry_query_input_port().Eval(pc)
+    W = plant.world_frame()
+    for pair in query.ComputePointPairPenetration():
+        bodies = [plant.GetBodyFromFrameId(inspector.GetFrameId(g)) for g in (pair.id_A, pair.id_B)]
+        legs = [index.get(b.index()) for b in bodies]
+        leg = legs[0] if legs[0] is not None else legs[1]
+        if leg is None or pair.depth <= depth[leg]:
+            continue
+        p_WC = 0.5 * (pair.p_WCa + pair.p_WCb)
+        velocity = []
+        for body in bodies:
+            p_BC = plant.EvalBodyPoseInWorld(pc, body).inverse() @ p_WC
+            J = plant.CalcJacobianTranslationalVelocity(
+                pc, JacobianWrtVariable.kV, body.body_frame(), p_BC, W, W
+            )
+            velocity.append(J @ v)
+        # n̂_BA points from B into A: A's velocity relative to B along it separates.
+        depth[leg] = pair.depth
+        vn0[leg] = float((velocity[0] - velocity[1]) @ pair.nhat_BA_W)
+    return depth, vn0
+
+
+def lagged_friction_bound(mu, stiffness, dissipation, x0, vn0):
+    """Drake's lagged bound of the friction force [N]: μ k x0 (1 - d vn0)₊ (SAP's
+    Hunt-Crossley constraint, n0 = δt fe0 (1 - d vn0)₊ with fe0 = k x0)."""
+    return mu * stiffness * x0 * np.clip(1.0 - dissipation * vn0, 0.0, None)
+
+
 def run_contacts(scenario, duration: float, contact=None) -> dict:
     """Per plant step of a scenario's closed-loop multibody run (`jump_diagnosis`'s
     loop), per foot: the number of contact pairs, the ground's force on the foot summed
@@ -226,7 +274,7 @@ def run_contacts(scenario, duration: float, contact=None) -> dict:
         set_all_contact(loop.scene_graph, plant, sim.get_mutable_context(), contact)
     index = {foot.index(): i for i, foot in enumerate(parts.feet)}
     dt = scenario.simulation.multibody_time_step
-    keys = ("t", "pairs", "f", "slip", "sep", "depth", "p")
+    keys = ("t", "pairs", "f", "slip", "sep", "depth", "p", "x0", "vn0")
     log = {k: [] for k in keys}
     log["tilted"] = []
     sim.Initialize()
@@ -251,7 +299,9 @@ def run_contacts(scenario, duration: float, contact=None) -> dict:
             sep[i] = max(sep[i], info.separation_speed())
             depth[i] = max(depth[i], info.point_pair().depth)
         p = [plant.EvalBodyPoseInWorld(pc, foot).translation() for foot in parts.feet]
-        for key, value in zip(keys, (t, pairs, f, slip, sep, depth, p)):
+        # The next step's lagged inputs per foot: x0 and vn0 from the state now.
+        state_depth, vn0 = state_normal_velocities(plant, pc, loop.scene_graph, index)
+        for key, value in zip(keys, (t, pairs, f, slip, sep, depth, p, state_depth, vn0)):
             log[key].append(value)
         X = plant.EvalBodyPoseInWorld(pc, parts.base)
         torso = X.translation()
@@ -266,7 +316,7 @@ def run_contacts(scenario, duration: float, contact=None) -> dict:
     return out
 
 
-def run_report(log: dict) -> list[str]:
+def run_report(log: dict, contact=None, mu: float = 0.8) -> list[str]:
     """Per foot, the loaded sliding episodes two ways: `jump_diagnosis.slips`'s (the
     sphere centre's speed along the ground, np.gradient of its position) and the
     plant's own slip speed at the contact point, with |f_t|/f_n and the separation
@@ -295,6 +345,41 @@ def run_report(log: dict) -> list[str]:
                     f" up to {log['slip'][r, leg].max():.2f}, separation speed"
                     f" {log['sep'][r, leg].min():.3f}..{log['sep'][r, leg].max():.3f} m/s"
                 )
+    return lines + lagged_report(log, contact, mu)
+
+
+def lagged_report(log: dict, contact, mu: float) -> list[str]:
+    """Over every loaded step whose contact point slides (plant slip speed above
+    `jump_diagnosis.SLIP_SPEED`): how many get less than 5 % of f_n as friction, how
+    many of those start from a state with vn0 >= 1/d (the lagged bound's zero), and how
+    far the friction is from the lagged bound of the state before the step (Drake's
+    lagged model gives exactly that bound to a sliding contact)."""
+    stiffness, dissipation = (
+        DEFAULT_CONTACT if contact is None else contact
+    )  # per geometry; equal on both: combined k/2, d
+    f, terrain, p = log["f"], log["terrain"], log["p"]
+    lines = [
+        f"lagged check (k = {stiffness / 2:.3g} N/m, d = {dissipation:g} s/m combined; x0 and"
+        " vn0 of the state before each step):"
+    ]
+    for leg in range(4):
+        n = np.array(terrain.normal(p[:, leg, 0], p[:, leg, 1]), dtype=float).reshape(-1, 3)
+        fn = np.einsum("ij,ij->i", f[:, leg], n)[1:]
+        ft = np.linalg.norm(f[:, leg] - np.einsum("ij,ij->i", f[:, leg], n)[:, None] * n, axis=1)[
+            1:
+        ]
+        x0, vn0 = log["x0"][:-1, leg], log["vn0"][:-1, leg]
+        sliding = (fn > LOADED) & (log["slip"][1:, leg] > jump_diagnosis.SLIP_SPEED) & (x0 > 0)
+        bound = lagged_friction_bound(mu, stiffness / 2, dissipation, x0, vn0)
+        free = sliding & (ft < 0.05 * fn)
+        drift = (log["vn0"][:, leg] - log["sep"][:, leg])[np.isfinite(log["sep"][:, leg])]
+        lines.append(
+            f"  foot {leg}: {int(sliding.sum())} loaded sliding steps, {int(free.sum())} with"
+            f" |f_t| < 0.05 f_n ({int((free & (dissipation * vn0 >= 1)).sum())} from"
+            f" vn0 >= 1/d); |f_t - lagged bound| up to"
+            f" {np.abs(ft - bound)[sliding].max(initial=0.0):.1f} N; vn0 minus the solve's"
+            f" separation speed up to {np.nanmax(drift, initial=0.0):.3f} m/s"
+        )
     return lines
 
 
@@ -328,7 +413,8 @@ def main(argv=None) -> int:
             f"{args.run} ({run.simulation.contact_approximation}), {args.duration} s:"
             " loaded feet sliding"
         )
-        print("\n".join(run_report(run_contacts(run, args.duration, contact))))
+        log = run_contacts(run, args.duration, contact)
+        print("\n".join(run_report(log, contact, float(run.robot.friction_coefficient))))
     return 0
 
 

@@ -7,6 +7,7 @@ fall time (or none) and airborne flights, and their mean.
 Examples:
   python benchmarks/jump_robustness.py --gains "stance_slip_kd=0;stance_slip_kd=400"
   python benchmarks/jump_robustness.py --offsets 0,0.002,-0.002 --duration 5
+  python benchmarks/jump_robustness.py --contact_approximation similar
 """
 
 from __future__ import annotations
@@ -22,9 +23,13 @@ from pathlib import Path
 DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
 
 
-def one_run(scenario: str, gains: str, dy: float, duration: float) -> tuple[float | None, int]:
-    """(fall time or None, airborne flights) of one jump_diagnosis run."""
-    text = "{task: {start: [0.0, " + repr(dy) + "]}}"
+def one_run(
+    scenario: str, gains: str, dy: float, duration: float, approximation: str = ""
+) -> tuple[float | None, int]:
+    """(fall time or None, airborne flights) of one jump_diagnosis run (under the
+    discrete contact `approximation`, the scenario's if empty)."""
+    contact = f", simulation: {{contact_approximation: {approximation}}}" if approximation else ""
+    text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
     out = subprocess.run(
         [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
         + ["--gains", gains, "--scenario_text", text],
@@ -47,12 +52,22 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--offsets", default="0,0.002,-0.002,0.004", help="start y offsets [m]")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument(
+        "--contact_approximation", default="", help="lagged, similar, sap or tamsi (scenario's)"
+    )
     args = parser.parse_args(argv)
     sets = args.gains.split(";")
     offsets = [float(x) for x in args.offsets.split(",")]
     cases = list(itertools.product(sets, offsets))
     with ThreadPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(lambda c: one_run(args.scenario, c[0], c[1], args.duration), cases))
+        results = list(
+            pool.map(
+                lambda c: one_run(
+                    args.scenario, c[0], c[1], args.duration, args.contact_approximation
+                ),
+                cases,
+            )
+        )
     for gains in sets:
         rows = [r for (g, _), r in zip(cases, results) if g == gains]
         times = [args.duration if t is None else t for t, _ in rows]
