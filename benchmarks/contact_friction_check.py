@@ -62,19 +62,20 @@ from drake_locomotion.multibody_world import (
     add_multibody_quadruped,
     add_terrain_geometry,
     multibody_plant_config,
+    scene_graph_config,
 )
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import FOOT_RADIUS
 from drake_locomotion.simulation import FALL_TILT_DEG
 
-APPROXIMATIONS = ("lagged", "similar", "tamsi")
+APPROXIMATIONS = ("lagged", "similar", "sap", "tamsi")
 # Loaded: the plant's normal force above this [N] (jump_diagnosis.LOADED).
 LOADED = 20.0
 # The foot sphere's mass [kg] (a light foot: the applied force is the leg's push).
 FOOT_MASS = 0.5
 # SceneGraph's default point contact parameters per geometry (DefaultProximityProperties:
 # point_stiffness [N/m], hunt_crossley_dissipation [s/m]), which every geometry of the
-# plant gets: combined k = 5e5 N/m, d = 50 s/m.
+# plant gets: combined k = 5e5 N/m, d = 50 s/m (`simulation.contact_dissipation` sets d).
 DEFAULT_CONTACT = (1.0e6, 50.0)
 
 
@@ -155,7 +156,9 @@ def press(
     sim_cfg = dataclasses.replace(scenario.simulation, contact_approximation=approximation)
     scenario = dataclasses.replace(scenario, simulation=sim_cfg)
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlant(multibody_plant_config(scenario), builder)
+    plant, scene_graph = AddMultibodyPlant(
+        multibody_plant_config(scenario), scene_graph_config(scenario), builder
+    )
     mu = float(scenario.robot.friction_coefficient)
     friction = CoulombFriction(mu, mu)
     add_terrain_geometry(plant, scenario.terrain, friction)
@@ -414,7 +417,8 @@ def main(argv=None) -> int:
             " loaded feet sliding"
         )
         log = run_contacts(run, args.duration, contact)
-        print("\n".join(run_report(log, contact, float(run.robot.friction_coefficient))))
+        used = contact or (DEFAULT_CONTACT[0], float(run.simulation.contact_dissipation))
+        print("\n".join(run_report(log, used, float(run.robot.friction_coefficient))))
     return 0
 
 

@@ -15,7 +15,15 @@ attitude feedback takes it up. Pass 0.0 for the true CoM.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder, HalfSpace, ProximityProperties, RoleAssign, SceneGraph
+from pydrake.geometry import (
+    Box,
+    Cylinder,
+    HalfSpace,
+    ProximityProperties,
+    RoleAssign,
+    SceneGraph,
+    SceneGraphConfig,
+)
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
@@ -77,7 +85,9 @@ def add_multibody_quadruped(
     two footholds can cross it: `QuadrupedController` bends the swing around it.
     `terrain`: the run's TerrainModel of `scenario.terrain` (built here if None).
     Returns (plant, scene_graph, model instance)."""
-    plant, scene_graph = AddMultibodyPlant(multibody_plant_config(scenario), builder)
+    plant, scene_graph = AddMultibodyPlant(
+        multibody_plant_config(scenario), scene_graph_config(scenario), builder
+    )
     description = load_description(scenario.robot.model)
     model = add_quadruped(plant, Parser(plant), description)
     mu = float(scenario.robot.friction_coefficient)
@@ -102,6 +112,17 @@ def multibody_plant_config(scenario: Scenario) -> MultibodyPlantConfig:
         contact_model=CONTACT_MODEL,
         discrete_contact_approximation=scenario.simulation.contact_approximation,
     )
+
+
+def scene_graph_config(scenario: Scenario) -> SceneGraphConfig:
+    """SceneGraph's config of a multibody run: its default proximity properties with the
+    Hunt-Crossley dissipation `simulation.contact_dissipation` [s/m] (every geometry
+    that sets none: all of them; SceneGraph's point stiffness 1e6 N/m stays)."""
+    config = SceneGraphConfig()
+    config.default_proximity_properties.hunt_crossley_dissipation = float(
+        scenario.simulation.contact_dissipation
+    )
+    return config
 
 
 def _set_foot_friction(plant, scene_graph, model, foot_bodies, friction: CoulombFriction) -> None:

@@ -149,6 +149,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "target_tolerance": "(0, 10] m",
         "stop_speed": "(0, 10] m/s",
         "multibody_time_step": "[1e-5, 0.01] s",
+        "contact_dissipation": "[0, 1000] s/m",
         "controller_period": "[1e-5, 0.01] s",
         "swing_height": "[0, 1] m",
         "target_realtime_rate": "[0, 1000]",

@@ -10,7 +10,7 @@ TERRAIN_KINDS = ("flat", "slope", "step", "height_map")
 OBSTACLE_KINDS = ("vertical", "horizontal")
 PLANT_KINDS = ("point_mass", "multibody")
 # Drake discrete contact approximations a multibody run can use.
-CONTACT_APPROXIMATIONS = ("lagged", "similar", "tamsi")
+CONTACT_APPROXIMATIONS = ("lagged", "similar", "sap", "tamsi")
 # Most obstacles and pushes a scenario may hold [-].
 MAX_OBSTACLES = 100
 MAX_PUSHES = 1000
@@ -436,14 +436,21 @@ class Simulation:
     # Discrete time step of the multibody plant [s].
     multibody_time_step: float = 0.001
     # Drake's discrete contact approximation of the multibody plant (point contact):
-    # lagged (convex, SAP), similar (convex) or tamsi, whose step costs about 0.2 ms
+    # lagged (convex, SAP), similar (convex), sap (convex, linear dissipation of
+    # SceneGraph's relaxation_time 0.1 s) or tamsi, whose step costs about 0.2 ms
     # less of the 1 ms plant step (the multibody loop about 1.3x faster) but changes
     # outcomes: push_recovery_3x then ends at its time limit 6 cm from the target
-    # instead of reaching it. lagged bounds friction by the previous state's
-    # Hunt-Crossley normal impulse: a loaded foot (400-700 N) can slide with no
-    # friction in the jumps; similar and tamsi keep Coulomb's law, but jump_slope then
-    # falls at its first landing (benchmarks/contact_friction_check.py, README).
+    # instead of reaching it. lagged bounds friction by μ k x0 (1 - d vn0)₊ from the
+    # step's start state, and vn0 carries the legs' J̇v·δt drift: a loaded foot whose
+    # leg turns fast (a push-off's end, a landing) gets no friction once d·vn0 >= 1;
+    # similar, sap and tamsi keep Coulomb's law (benchmarks/contact_friction_check.py,
+    # benchmarks/lagged_friction_repro.py, README).
     contact_approximation: str = "lagged"
+    # Hunt-Crossley dissipation d of every contact geometry (SceneGraph's default
+    # proximity property; two equal values combine to d) [s/m]. Under lagged, friction
+    # vanishes when the start state's normal velocity reaches 1/d (2 cm/s at 50); 5
+    # keeps jump_slope's loaded feet at Coulomb's law (and changes the impacts).
+    contact_dissipation: float = 50.0
     # Update period of the multibody whole-body controller, a whole multiple of
     # multibody_time_step; the torques are held between updates. 0.002 (500 Hz) runs
     # the multibody loop about 1.35x faster, but obstacle_dead_ahead's CoM then enters
