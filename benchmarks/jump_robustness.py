@@ -24,11 +24,12 @@ DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
 
 
 def one_run(
-    scenario: str, gains: str, dy: float, duration: float, approximation: str = ""
+    scenario: str, gains: str, dy: float, duration: float, simulation: str = ""
 ) -> tuple[float | None, int]:
-    """(fall time or None, airborne flights) of one jump_diagnosis run (under the
-    discrete contact `approximation`, the scenario's if empty)."""
-    contact = f", simulation: {{contact_approximation: {approximation}}}" if approximation else ""
+    """(fall time or None, airborne flights) of one jump_diagnosis run (`simulation`:
+    the entries of a scenario `simulation:` mapping merged over the scenario's, e.g.
+    "contact_approximation: similar")."""
+    contact = f", simulation: {{{simulation}}}" if simulation else ""
     text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
     out = subprocess.run(
         [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
@@ -55,16 +56,25 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--contact_approximation", default="", help="lagged, similar, sap or tamsi (scenario's)"
     )
+    parser.add_argument(
+        "--contact_dissipation", type=float, default=None, help="[s/m] (scenario's)"
+    )
     args = parser.parse_args(argv)
+    simulation = ", ".join(
+        f"{key}: {value}"
+        for key, value in (
+            ("contact_approximation", args.contact_approximation),
+            ("contact_dissipation", args.contact_dissipation),
+        )
+        if value not in ("", None)
+    )
     sets = args.gains.split(";")
     offsets = [float(x) for x in args.offsets.split(",")]
     cases = list(itertools.product(sets, offsets))
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(
             pool.map(
-                lambda c: one_run(
-                    args.scenario, c[0], c[1], args.duration, args.contact_approximation
-                ),
+                lambda c: one_run(args.scenario, c[0], c[1], args.duration, simulation),
                 cases,
             )
         )
