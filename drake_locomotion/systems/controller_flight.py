@@ -127,18 +127,23 @@ class FlightPhases:
             G, error = d[None, :] @ G, np.array([d @ error])
         tau[self._u_v] = u0 + flight_attitude_torques(G, error, weights)
 
-    def _slip_damping(self, F: np.ndarray, legs, v_feet: np.ndarray, normals) -> None:
+    def _slip_damping(self, F: np.ndarray, legs, v_feet: np.ndarray, normals, w_feet=None) -> None:
         """In a horizon with a flight, a stance foot sliding faster than
         `stance_slip_speed` along the ground gets the damping force
         -`stance_slip_kd` v_t added to what the actuators put on it (the stance QP's
         forces assume a foot that sticks; one that slides turns them into its own
-        acceleration). Updates `F` (12, the feet's actuator forces) in place."""
+        acceleration). With the feet's angular velocities `w_feet` (12), the slide is
+        the contact point's, v_F + r n × ω. Updates `F` (12, the feet's actuator
+        forces) in place."""
         if all(self._schedule_lists.any_stance):
             return
         g = self._gains
         for leg, n in zip(legs, normals):
             rows = slice(3 * leg, 3 * leg + 3)
-            F[rows] += slip_damping_force(v_feet[rows], n, g.stance_slip_speed, g.stance_slip_kd)
+            v = v_feet[rows]
+            if w_feet is not None:
+                v = v + self._foot_radius * np.cross(n, w_feet[rows])
+            F[rows] += slip_damping_force(v, n, g.stance_slip_speed, g.stance_slip_kd)
 
     def _foothold_point(self, legs) -> np.ndarray:
         """The point-mass foothold of the stance feet: their contact points' midpoint

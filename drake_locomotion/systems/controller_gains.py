@@ -132,6 +132,10 @@ class ControllerGains:
     # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
     stance_slip_speed: float = 0.1
     stance_slip_kd: float = 400.0
+    # ... the slide measured at the foot's contact point, v_C = v_F + r n × ω (a foot
+    # that rolls without slipping is not damped), instead of at its sphere centre v_F
+    # (which counts the rolling: up to 0.26 m/s in a push-off) (1/0).
+    stance_slip_at_contact: bool = False
     # A foot that stands alone pushes only along the line to the CoM (no moment about
     # it: a foot landing before the others would spin the torso) (1/0).
     single_foot_no_moment: bool = True
@@ -224,6 +228,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
         single_foot_no_moment=gains.single_foot_no_moment,
+        stance_slip_at_contact=gains.stance_slip_at_contact,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
     )

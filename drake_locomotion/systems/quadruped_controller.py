@@ -537,7 +537,8 @@ class QuadrupedController(StancePhases, FlightPhases, TorqueTicks, LeafSystem):
             rows = stance_rows = self._leg_rows[legs].ravel()
             F[rows] = stance_force = -f_legs.ravel()
             if gains.stance_slip_kd > 0.0 and info is not None:
-                self._slip_damping(F, legs, v_feet, normals)
+                w_feet = J_w @ v if gains.stance_slip_at_contact else None
+                self._slip_damping(F, legs, v_feet, normals, w_feet)
             f_x_n = np.zeros(12)
             f_x_n[rows] = (
                 f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
