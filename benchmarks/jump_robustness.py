@@ -25,21 +25,26 @@ DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
 
 def one_run(
     scenario: str, gains: str, dy: float, duration: float, simulation: str = ""
-) -> tuple[float | None, int]:
-    """(fall time or None, airborne flights) of one jump_diagnosis run (`simulation`:
+) -> tuple[float | None, int | None]:
+    """(fall time or None, airborne flights or None if its report failed) of one
+    jump_diagnosis run (`simulation`:
     the entries of a scenario `simulation:` mapping merged over the scenario's, e.g.
     "contact_approximation: similar")."""
     contact = f", simulation: {{{simulation}}}" if simulation else ""
     text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
-    out = subprocess.run(
+    run = subprocess.run(
         [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
         + ["--gains", gains, "--scenario_text", text],
         capture_output=True,
         text=True,
-        check=True,
-    ).stdout
+    )
+    out = run.stdout
+    # The fall line comes first: a later failure of the per-flight report keeps it.
+    if not re.match(r"(fell at|no fall)", out):
+        raise RuntimeError(f"jump_diagnosis failed (dy = {dy}): {run.stderr[-500:]}")
     fell = re.match(r"fell at ([0-9.]+)", out)
-    return (float(fell.group(1)) if fell else None), len(re.findall(r"\| run ", out))
+    flights = len(re.findall(r"\| run ", out)) if run.returncode == 0 else None
+    return (float(fell.group(1)) if fell else None), flights
 
 
 def main(argv=None) -> int:
@@ -81,7 +86,9 @@ def main(argv=None) -> int:
     for gains in sets:
         rows = [r for (g, _), r in zip(cases, results) if g == gains]
         times = [args.duration if t is None else t for t, _ in rows]
-        runs = ", ".join(f"{'none' if t is None else f'{t:.2f}'} ({n})" for t, n in rows)
+        runs = ", ".join(
+            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n in rows
+        )
         print(
             f"{gains or 'defaults'}: fell at [s] (flights) {runs};"
             f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration})"
