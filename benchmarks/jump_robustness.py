@@ -27,9 +27,8 @@ def one_run(
     scenario: str, gains: str, dy: float, duration: float, simulation: str = ""
 ) -> tuple[float | None, int | None]:
     """(fall time or None, airborne flights or None if its report failed) of one
-    jump_diagnosis run (`simulation`:
-    the entries of a scenario `simulation:` mapping merged over the scenario's, e.g.
-    "contact_approximation: similar")."""
+    jump_diagnosis run; `simulation`: entries of a scenario `simulation:` mapping
+    merged over the scenario's, e.g. "contact_approximation: similar"."""
     contact = f", simulation: {{{simulation}}}" if simulation else ""
     text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
     run = subprocess.run(
