@@ -7,6 +7,7 @@ fall time (or none) and airborne flights, and their mean.
 Examples:
   python benchmarks/jump_robustness.py --gains "stance_slip_kd=0;stance_slip_kd=400"
   python benchmarks/jump_robustness.py --offsets 0,0.002,-0.002 --duration 5
+  python benchmarks/jump_robustness.py --contact_approximation similar
 """
 
 from __future__ import annotations
@@ -22,18 +23,27 @@ from pathlib import Path
 DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
 
 
-def one_run(scenario: str, gains: str, dy: float, duration: float) -> tuple[float | None, int]:
-    """(fall time or None, airborne flights) of one jump_diagnosis run."""
-    text = "{task: {start: [0.0, " + repr(dy) + "]}}"
-    out = subprocess.run(
+def one_run(
+    scenario: str, gains: str, dy: float, duration: float, simulation: str = ""
+) -> tuple[float | None, int | None]:
+    """(fall time or None, airborne flights or None if its report failed) of one
+    jump_diagnosis run; `simulation`: entries of a scenario `simulation:` mapping
+    merged over the scenario's, e.g. "contact_approximation: similar"."""
+    contact = f", simulation: {{{simulation}}}" if simulation else ""
+    text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
+    run = subprocess.run(
         [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
         + ["--gains", gains, "--scenario_text", text],
         capture_output=True,
         text=True,
-        check=True,
-    ).stdout
+    )
+    out = run.stdout
+    # The fall line comes first: a later failure of the per-flight report keeps it.
+    if not re.match(r"(fell at|no fall)", out):
+        raise RuntimeError(f"jump_diagnosis failed (dy = {dy}): {run.stderr[-500:]}")
     fell = re.match(r"fell at ([0-9.]+)", out)
-    return (float(fell.group(1)) if fell else None), len(re.findall(r"\| run ", out))
+    flights = len(re.findall(r"\| run ", out)) if run.returncode == 0 else None
+    return (float(fell.group(1)) if fell else None), flights
 
 
 def main(argv=None) -> int:
@@ -47,16 +57,37 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--offsets", default="0,0.002,-0.002,0.004", help="start y offsets [m]")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument(
+        "--contact_approximation", default="", help="lagged, similar, sap or tamsi (scenario's)"
+    )
+    parser.add_argument(
+        "--contact_dissipation", type=float, default=None, help="[s/m] (scenario's)"
+    )
     args = parser.parse_args(argv)
+    simulation = ", ".join(
+        f"{key}: {value}"
+        for key, value in (
+            ("contact_approximation", args.contact_approximation),
+            ("contact_dissipation", args.contact_dissipation),
+        )
+        if value not in ("", None)
+    )
     sets = args.gains.split(";")
     offsets = [float(x) for x in args.offsets.split(",")]
     cases = list(itertools.product(sets, offsets))
     with ThreadPoolExecutor(args.jobs) as pool:
-        results = list(pool.map(lambda c: one_run(args.scenario, c[0], c[1], args.duration), cases))
+        results = list(
+            pool.map(
+                lambda c: one_run(args.scenario, c[0], c[1], args.duration, simulation),
+                cases,
+            )
+        )
     for gains in sets:
         rows = [r for (g, _), r in zip(cases, results) if g == gains]
         times = [args.duration if t is None else t for t, _ in rows]
-        runs = ", ".join(f"{'none' if t is None else f'{t:.2f}'} ({n})" for t, n in rows)
+        runs = ", ".join(
+            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n in rows
+        )
         print(
             f"{gains or 'defaults'}: fell at [s] (flights) {runs};"
             f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration})"
