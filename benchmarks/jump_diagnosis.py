@@ -232,8 +232,12 @@ def report(plan, log, terrain) -> list[dict]:
             row["w_to"], row["w_td"] = log["w"][i0], log["w"][j1]
             row["L_to"], row["L_td"] = log["L"][i0], log["L"][j1]
             # Largest leg extension over the push-off (0.15 s before the plan's take-off).
+            # A take-off more than 0.15 s early has no such window: NaN.
             push = (t > tp0 - 0.15) & (t <= t[i0])
-            row["max_reach_push"] = log["reach"][push].max(axis=0)
+            reach = log["reach"]
+            row["max_reach_push"] = (
+                reach[push].max(axis=0) if push.any() else np.full(reach.shape[1:], np.nan)
+            )
         rows.append(row)
     return rows
 
