@@ -54,6 +54,7 @@ class _PiqpBackend:
         tol: float,
         slacks: sp.csc_matrix | None,
         delta_init: float = 1e-3,
+        condensed: bool = False,
     ):
         import piqp
 
@@ -80,6 +81,17 @@ class _PiqpBackend:
         self.ready = False
         self.slacks = slacks
         self.elastic = slacks is not None
+        if condensed and (slacks is None or slacks.shape[1] < slacks.shape[0]):
+            # PIQP's LDLᵀ of the KKT system with the inequality rows condensed, on the
+            # hard and the soft QP of the programs that ask for it (the MPC's with
+            # obstacle rows, `SqpSolver.condensed_kkt`). Measured on MPC QPs recorded
+            # from push_recovery (51), obstacle_dead_ahead (18) and online_duck_torso
+            # (43): the same PIQP iterations in 18-22 % less time (2.05 -> 1.66,
+            # 2.16 -> 1.73, 3.8 -> 3.0 ms median), steps within 1e-8, 1e-7 and 2e-4; on
+            # the elastic QPs (slacks on every row) 7 % slower, so they keep the plain
+            # one. Not on the walking programs: a step moved by 1e-8 is enough to flip
+            # the multibody push_recovery_2x from reached to gave up.
+            st.kkt_solver = piqp.KKTSolver.sparse_ldlt_cond
         self.slack = np.zeros(0)
 
     def setup(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight) -> None:
@@ -118,7 +130,12 @@ class _ClarabelBackend:
     solver per QP). `slacks` as for PIQP."""
 
     def __init__(
-        self, structure: QpStructure, tol: float, slacks: sp.csc_matrix | None, delta_init=None
+        self,
+        structure: QpStructure,
+        tol: float,
+        slacks: sp.csc_matrix | None,
+        delta_init=None,
+        condensed: bool = False,
     ):
         self.s = structure
         self.tol = tol

@@ -83,6 +83,7 @@ class _QuadraticRows:
         self._read_row(i)
         self._split_curvature(np.array([i]))
         self._entries = None
+        self._nonzeros = None
 
     def _split_curvature(self, rows: np.ndarray) -> None:
         """Q = Q⁺ - Q⁻ with Q⁺, Q⁻ ⪰ 0 (the positive and negative parts of Q's
@@ -101,14 +102,27 @@ class _QuadraticRows:
             )
         return self._entries[1]
 
+    def _curvature_nonzeros(self):
+        """Q's nonzero entries (row r, i, j, value; the flat index r w + i of (r, i)),
+        found once per set of numbers: Q is 4-9 % dense on the MPC's rows (a bilinear
+        row of 10 variables has 12-20 entries), so the products below skip the rest."""
+        if getattr(self, "_nonzeros", None) is None:
+            r, i, j = np.nonzero(self.Q)
+            self._nonzeros = (r, i, j, self.Q[r, i, j], r * self.width + i)
+        return self._nonzeros
+
     def values(self, z):
         zs = z[self.idx] * self.mask
-        return 0.5 * np.einsum("mi,mij,mj->m", zs, self.Q, zs) + np.einsum("mi,mi->m", self.b, zs)
+        r, i, j, q, _ri = self._curvature_nonzeros()
+        quad = np.bincount(r, weights=q * zs[r, i] * zs[r, j], minlength=self.m)
+        return 0.5 * quad + np.einsum("mi,mi->m", self.b, zs)
 
     def gradients(self, z):
         """(m, w): row i's gradient over its variables (zero past its width)."""
         zs = z[self.idx] * self.mask
-        return (np.einsum("mij,mj->mi", self.Q, zs) + self.b) * self.mask
+        r, _i, j, q, ri = self._curvature_nonzeros()
+        Qz = np.bincount(ri, weights=q * zs[r, j], minlength=self.m * self.width)
+        return (Qz.reshape(self.m, self.width) + self.b) * self.mask
 
 
 class _Pattern:

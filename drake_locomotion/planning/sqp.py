@@ -97,8 +97,12 @@ class SqpSolver:
         self._needs_refresh = False
         self._soft_bindings: list = []
         self._soft: tuple | None = None
+        self._lifted_bindings: list = []
+        self._lifted: tuple | None = None
         # PIQP's initial proximal weight (`qp_solvers._PiqpBackend`) on this program.
         self.delta_init = 1e-3
+        # PIQP's KKT solver with the inequality rows condensed (`qp_solvers._PiqpBackend`).
+        self.condensed_kkt = False
 
     def set_soft_rows(self, bindings) -> None:
         """Inequality rows that may become infeasible once linearized (the MPC's
@@ -111,6 +115,28 @@ class SqpSolver:
         self._soft_bindings = list(bindings)
         self._soft = None
         self._backends = {k: v for k, v in self._backends.items() if k[2] != "soft"}
+
+    def set_lifted_rows(self, bindings) -> None:
+        """Rows that define lifted variables (the MPC's moment definitions): past the
+        first stage a real-time iterate may violate them by real_time_lifted_tolerance
+        instead of real_time_horizon_tolerance. After a full step the linear rows hold
+        and what is left on these is their linearization error (for μ = r × s, the
+        product Δr × Δs of the step), which the next periods' iterations reduce."""
+        self._lifted_bindings = list(bindings)
+        self._lifted = None
+
+    def _horizon_tolerances(self, opts: SqpOptions) -> np.ndarray | float:
+        """Per row, then bound (as `QpStructure.violation` orders them): the largest
+        violation a real-time iterate may have past the first stage."""
+        if not self._lifted_bindings:
+            return float(opts.real_time_horizon_tolerance)
+        S = self.structure
+        key = (S, float(opts.real_time_horizon_tolerance), float(opts.real_time_lifted_tolerance))
+        if self._lifted is None or self._lifted[0] != key:
+            tol = np.full(S.m + S.n, key[1])
+            tol[np.concatenate([S.rows_of(b) for b in self._lifted_bindings])] = key[2]
+            self._lifted = (key, tol)
+        return self._lifted[1]
 
     def _soft_columns(self):
         """(E, rows) of the soft rows on the current structure (E as
@@ -149,7 +175,9 @@ class SqpSolver:
                 "soft": self._soft_columns() if mode == "soft" else None,
                 "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
             }[mode]
-            self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init)
+            self._backends[key] = BACKENDS[name](
+                S, tol, slacks, self.delta_init, self.condensed_kkt
+            )
         return self._backends[key]
 
     def _relaxed_rows(self, backend) -> np.ndarray:
@@ -295,6 +323,7 @@ class SqpSolver:
         elastic_start = opts.real_time and opts.elastic_start
         start = qp_mode if qp_mode in ladder and elastic_start else "hard"
         evaluation = S.evaluate(z)
+        previous_elastic = False
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
@@ -482,7 +511,16 @@ class SqpSolver:
             # QP's multipliers, within kkt_tolerance. Never right after an elastic step
             # (tried for real-time iterates: two 3x lateral pushes of push_levels fell,
             # the iterate right after an elastic step was applied).
-            if elastic:
+            # An iterate after a soft step (obstacle rows relaxed, and no other row) is
+            # judged like any other when real_time_accept_soft: walking programs
+            # have no soft rows, so the push runs above are untouched.
+            soft_step = opts.real_time and opts.real_time_accept_soft and solved == "soft"
+            soft_step = soft_step and relaxed
+            # The second of two elastic steps in a row: the rows are infeasible once
+            # linearized at the relaxed iterate too.
+            repeated = opts.real_time and opts.real_time_accept_repeated_elastic and elastic
+            repeated, previous_elastic = repeated and previous_elastic, elastic
+            if elastic and not (soft_step and self._relaxed_are_soft()) and not repeated:
                 continue
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):
@@ -600,16 +638,18 @@ class SqpSolver:
             self._stage_cache = (S, key, mask)
         return self._stage_cache[2]
 
-    @staticmethod
-    def _real_time_acceptable(viol: np.ndarray, stage, opts: SqpOptions) -> bool:
+    def _real_time_acceptable(self, viol: np.ndarray, stage, opts: SqpOptions) -> bool:
         """A real-time iterate is applied when every row (or, with a first stage, the
         stage's rows) holds within real_time_tolerance, and with a first stage every
-        other row within real_time_horizon_tolerance."""
+        other row within real_time_horizon_tolerance (the lifted rows within
+        real_time_lifted_tolerance)."""
         if stage is None:
             return float(viol.max(initial=0.0)) <= opts.real_time_tolerance
-        return (
-            float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance
-            and float(viol[~stage].max(initial=0.0)) <= opts.real_time_horizon_tolerance
+        tol = self._horizon_tolerances(opts)
+        if not isinstance(tol, float):
+            tol = tol[~stage]
+        return float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance and bool(
+            np.all(viol[~stage] <= tol)
         )
 
     def _jacobians(self, jac):

@@ -14,6 +14,7 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.reactive.mpc_state import MpcState
 from drake_locomotion.reactive.qp_writer import (
+    LIFTED_FAMILIES,
     SOFT_FAMILIES,
     UPDATED_FAMILIES,
     _flatten,
@@ -151,7 +152,14 @@ class HorizonStructures:
             soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
             form.sqp_solver().set_soft_rows(soft)
             if soft:
-                form.sqp_solver().delta_init = OBSTACLE_DELTA_INIT
+                # Programs with obstacle rows only: the walking runs keep main's bits
+                # (the multibody push runs flip with any of these, see LIFTED_FAMILIES).
+                solver = form.sqp_solver()
+                solver.delta_init = OBSTACLE_DELTA_INIT
+                solver.condensed_kkt = True
+                solver.set_lifted_rows(
+                    _flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES])
+                )
         return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:

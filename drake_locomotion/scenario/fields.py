@@ -109,6 +109,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "elastic_weight": "[0, 1e12)",
         "real_time_tolerance": "(0, 1)",
         "real_time_horizon_tolerance": "(0, 1)",
+        "real_time_lifted_tolerance": "(0, 1)",
     },
     Planner: {"sample_interval": "[0.001, 1] s"},
     VectorField: {

@@ -257,6 +257,11 @@ class SqpOptions:
     # Largest row violation of the rows past the first stage of an accepted real-time
     # iterate (a bound on the prediction's residual, which later periods reduce) [-].
     real_time_horizon_tolerance: float = 0.1
+    # ... except on the rows a caller names as defining lifted variables
+    # (`SqpSolver.set_lifted_rows`: the MPC's moment definitions μ = (c - p) × (c̈ - g),
+    # whose residual after a full step is the linearization error Δr × Δc̈, of order
+    # 1 m²/s² after a push), held within this past the first stage [-].
+    real_time_lifted_tolerance: float = 0.3
     # Real-time mode: once an elastic QP relaxed rows that are not soft rows, start the
     # next QPs of the solve, and of the caller's next solve (the MPC's next period), at
     # the first QP with slacks instead of proving the hard one infeasible again; one
@@ -266,6 +271,16 @@ class SqpOptions:
     # alike (benchmarks/push_shift_bench.py): a flip, not a worse control. The MPC
     # leaves it off in horizons with a flight (the jumps fall earlier with it).
     elastic_start: bool = True
+    # Real-time mode: an iterate right after a step whose QP relaxed soft rows only (the
+    # soft QP, `SqpSolver.set_soft_rows`: the MPC's obstacle rows) may be accepted by the
+    # real-time test, the relaxed rows within real_time_horizon_tolerance; after any other
+    # elastic step the iterations go on.
+    real_time_accept_soft: bool = True
+    # Real-time mode: an iterate right after the second of two elastic steps in a row
+    # may be accepted by the real-time test. Off: on the point mass it halves
+    # push_recovery_3x's p99 (2 elastic QPs per period after a push instead of 6), but
+    # the multibody push runs flip with it (push_recovery_3x under full physics gave up).
+    real_time_accept_repeated_elastic: bool = False
     # Print one line per iteration.
     verbose: bool = False
 

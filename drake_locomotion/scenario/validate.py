@@ -59,6 +59,7 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         "qp_tolerance",
         "real_time_tolerance",
         "real_time_horizon_tolerance",
+        "real_time_lifted_tolerance",
     ):
         value = getattr(o, name)
         _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")

@@ -1,0 +1,153 @@
+"""The real-time acceptance test beyond the first stage: lifted rows (the MPC's moment
+definitions) within their own tolerance, and iterates after a soft step or after two
+elastic steps in a row judged by the real-time test instead of iterating on."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.solvers import MathematicalProgram
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.sqp import SqpSolver
+from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.reactive.qp_writer import LIFTED_FAMILIES, _flatten
+from drake_locomotion.scenario import SqpOptions, load_scenario
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+def _two_squares():
+    """x0² = 1 and x1² = 4: one real-time step from (1, 1.7) holds the row of x0 and
+    leaves x1's off by Newton's quadratic error, (0.3265...)² = 0.1066."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
+    second = prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
+    return prog, second
+
+
+def test_lifted_rows_hold_within_their_own_horizon_tolerance():
+    prog, second = _two_squares()
+    options = SqpOptions(max_iterations=1, real_time=True, hessian="projected")
+    z0, stage = np.array([1.0, 1.7]), np.array([0])
+    plain = SqpSolver(prog).solve(z0, options, first_stage=stage)
+    residual = plain.z[1] ** 2 - 4.0
+    assert options.real_time_horizon_tolerance < residual < options.real_time_lifted_tolerance
+    assert not plain.success  # every row past the stage within 0.1
+    lifted = SqpSolver(prog)
+    lifted.set_lifted_rows([second])
+    out = lifted.solve(z0, options, first_stage=stage)
+    assert out.success and out.status == "real-time iterate", out.status
+    np.testing.assert_array_equal(out.z, plain.z)
+    tight = lifted.solve(z0, replace(options, real_time_lifted_tolerance=0.05), first_stage=stage)
+    assert not tight.success
+    # A lifted row in the first stage holds within real_time_tolerance like any other.
+    staged = lifted.solve(z0, options, first_stage=np.array([1]))
+    assert not staged.success
+
+
+def _row_out_of_reach():
+    """min ||x||² s.t. x1 >= 1 with the bound x1 <= 0.95 (no linearization holds the
+    row; the least violation leaves it 0.05 off, within real_time_horizon_tolerance) and
+    x2² = 4, which Newton's steps from x2 = 1.9 reach to 1e-2, then 5e-6."""
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(3, "x")
+    prog.AddQuadraticCost(np.eye(3), np.zeros(3), x, is_convex=True)
+    row = prog.AddLinearConstraint(np.array([[0.0, 1.0, 0.0]]), [1.0], [np.inf], x)
+    prog.AddBoundingBoxConstraint(-3.0, 0.95, x[1:2])
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[2:])
+    return prog, row
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_an_iterate_after_relaxed_rows_is_judged_by_the_real_time_test(soft):
+    """With the row soft, the iterate after the soft QP's step is accepted at once; with
+    no soft rows and real_time_accept_repeated_elastic, after the second elastic step in
+    a row (the first proves the rows infeasible from the hard QP, the second from the
+    relaxed iterate). With the options off the iterations go on until the elastic step
+    vanishes (locally infeasible)."""
+    prog, row = _row_out_of_reach()
+    options = SqpOptions(
+        max_iterations=8,
+        real_time=True,
+        hessian="projected",
+        real_time_accept_repeated_elastic=True,  # off by default
+    )
+    z0, stage = np.array([0.5, 0.5, 1.9]), np.array([0])
+    solver = SqpSolver(prog)
+    if soft:
+        solver.set_soft_rows([row])
+    out = solver.solve(z0, options, first_stage=stage)
+    assert out.success and out.status == "real-time iterate", out.status
+    assert out.info["iterations"] == (1 if soft else 2)
+    assert out.info["relaxed_rows"] == solver.structure.rows_of(row).tolist()
+    np.testing.assert_allclose(out.z[:2], [0.0, 0.95], atol=1e-6)
+    assert abs(out.z[2] ** 2 - 4.0) < options.real_time_horizon_tolerance
+    off = replace(options, real_time_accept_soft=False, real_time_accept_repeated_elastic=False)
+    slow = solver.solve(z0, off, first_stage=stage)
+    assert slow.info["iterations"] > out.info["iterations"]
+    assert not slow.success and "locally infeasible" in slow.status
+
+
+@pytest.fixture(scope="module")
+def obstacle_mpc():
+    scenario = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml")
+    return Mpc(scenario, plan_long_term(scenario).plan)
+
+
+def test_the_mpc_names_its_moment_definitions_lifted_in_obstacle_programs(obstacle_mpc):
+    """Programs with obstacle rows: the moment definitions are lifted rows (held past
+    the first stage within real_time_lifted_tolerance); walking programs name none."""
+    scenario = obstacle_mpc.scenario
+    for form in obstacle_mpc._cache.values():
+        solver = form.sqp_solver()
+        expected = list(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
+        assert expected and solver._lifted_bindings == expected
+        tol = solver._horizon_tolerances(scenario.mpc.solver.sqp)
+        rows = np.concatenate([solver.structure.rows_of(b) for b in expected])
+        assert np.all(tol[rows] == scenario.mpc.solver.sqp.real_time_lifted_tolerance)
+        assert np.count_nonzero(tol == scenario.mpc.solver.sqp.real_time_horizon_tolerance) > 0
+    walking = load_scenario(SCENARIOS / "walk_flat.yaml")
+    mpc = Mpc(walking, plan_long_term(walking).plan)
+    form = next(iter(mpc._cache.values()))
+    assert form.sqp_solver()._lifted_bindings == []
+    assert form.sqp_solver()._horizon_tolerances(walking.mpc.solver.sqp) == 0.1
+
+
+def test_the_condensed_kkt_solver_gives_the_plain_ldlt_step(obstacle_mpc):
+    """In the programs with obstacle rows the hard QP's PIQP runs the LDLᵀ with
+    condensed inequality rows (the elastic QP the plain one); on every prebuilt
+    obstacle_dead_ahead structure, at its build-time guess, its step and multipliers are
+    the plain LDLᵀ's within 1e-6."""
+    import piqp
+
+    opts = obstacle_mpc.solver.sqp
+    compared = 0
+    for form in obstacle_mpc._cache.values():
+        solver = form.sqp_solver()
+        qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
+        d, y, z, *_ = solver._qp(opts, *qp, "hard")
+        backend = solver._backends[("piqp", 1e-8, "hard")]
+        assert backend.solver.settings.kkt_solver == piqp.KKTSolver.sparse_ldlt_cond
+        assert solver._backend("piqp", 1e-8, "elastic").solver.settings.kkt_solver == (
+            piqp.KKTSolver.sparse_ldlt
+        )
+        plain = SqpSolver(form.prog)
+        plain._backend("piqp", 1e-8, "hard").solver.settings.kkt_solver = piqp.KKTSolver.sparse_ldlt
+        plain.delta_init = solver.delta_init
+        d0, y0, z0, *_ = plain._qp(opts, *qp, "hard")
+        assert (d is None) == (d0 is None)
+        if d is None:  # this guess's linearization is infeasible: nothing to compare
+            continue
+        np.testing.assert_allclose(d, d0, atol=1e-6 * (1.0 + np.abs(d0).max()))
+        np.testing.assert_allclose(y, y0, atol=1e-6 * (1.0 + np.abs(y0).max()))
+        np.testing.assert_allclose(z, z0, atol=1e-6 * (1.0 + np.abs(z0).max()))
+        compared += 1
+    assert compared >= len(obstacle_mpc._cache) // 2
+    walking = SqpSolver(next(iter(obstacle_mpc._cache.values())).prog)
+    assert walking._backend("piqp", 1e-8, "hard").solver.settings.kkt_solver == (
+        piqp.KKTSolver.sparse_ldlt
+    )
