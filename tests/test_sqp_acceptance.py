@@ -31,7 +31,9 @@ def _two_squares():
 
 def test_lifted_rows_hold_within_their_own_horizon_tolerance():
     prog, second = _two_squares()
-    options = SqpOptions(max_iterations=1, real_time=True, hessian="projected")
+    options = SqpOptions(
+        max_iterations=1, real_time=True, hessian="projected", real_time_lifted_tolerance=0.3
+    )
     z0, stage = np.array([1.0, 1.7]), np.array([0])
     plain = SqpSolver(prog).solve(z0, options, first_stage=stage)
     residual = plain.z[1] ** 2 - 4.0
@@ -74,7 +76,8 @@ def test_an_iterate_after_relaxed_rows_is_judged_by_the_real_time_test(soft):
         max_iterations=8,
         real_time=True,
         hessian="projected",
-        real_time_accept_repeated_elastic=True,  # off by default
+        real_time_accept_soft=True,  # both off by default
+        real_time_accept_repeated_elastic=True,
     )
     z0, stage = np.array([0.5, 0.5, 1.9]), np.array([0])
     solver = SqpSolver(prog)
@@ -98,23 +101,24 @@ def obstacle_mpc():
     return Mpc(scenario, plan_long_term(scenario).plan)
 
 
-def test_the_mpc_names_its_moment_definitions_lifted_in_obstacle_programs(obstacle_mpc):
-    """Programs with obstacle rows: the moment definitions are lifted rows (held past
-    the first stage within real_time_lifted_tolerance); walking programs name none."""
-    scenario = obstacle_mpc.scenario
-    for form in obstacle_mpc._cache.values():
-        solver = form.sqp_solver()
-        expected = list(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
-        assert expected and solver._lifted_bindings == expected
-        tol = solver._horizon_tolerances(scenario.mpc.solver.sqp)
-        rows = np.concatenate([solver.structure.rows_of(b) for b in expected])
-        assert np.all(tol[rows] == scenario.mpc.solver.sqp.real_time_lifted_tolerance)
-        assert np.count_nonzero(tol == scenario.mpc.solver.sqp.real_time_horizon_tolerance) > 0
+def test_the_mpc_names_its_moment_definitions_lifted(obstacle_mpc):
+    """In every MPC program (with obstacle rows, and walking) the moment definitions are
+    lifted rows, held past the first stage within real_time_lifted_tolerance; every
+    other row keeps real_time_horizon_tolerance."""
     walking = load_scenario(SCENARIOS / "walk_flat.yaml")
-    mpc = Mpc(walking, plan_long_term(walking).plan)
-    form = next(iter(mpc._cache.values()))
-    assert form.sqp_solver()._lifted_bindings == []
-    assert form.sqp_solver()._horizon_tolerances(walking.mpc.solver.sqp) == 0.1
+    walking_mpc = Mpc(walking, plan_long_term(walking).plan)
+    for mpc in (obstacle_mpc, walking_mpc):
+        opts = replace(mpc.scenario.mpc.solver.sqp, real_time_lifted_tolerance=0.3)
+        for form in mpc._cache.values():
+            solver = form.sqp_solver()
+            expected = list(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
+            assert expected and solver._lifted_bindings == expected
+            tol = solver._horizon_tolerances(opts)
+            rows = np.concatenate([solver.structure.rows_of(b) for b in expected])
+            lifted = np.zeros(tol.size, dtype=bool)
+            lifted[rows] = True
+            assert np.all(tol[lifted] == 0.3)
+            assert np.all(tol[~lifted] == opts.real_time_horizon_tolerance)
 
 
 def test_the_condensed_kkt_solver_gives_the_plain_ldlt_step(obstacle_mpc):

@@ -151,15 +151,14 @@ class HorizonStructures:
         if self.solver.name == "sqp":
             soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
             form.sqp_solver().set_soft_rows(soft)
+            solver = form.sqp_solver()
+            solver.set_lifted_rows(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
             if soft:
-                # Programs with obstacle rows only: the walking runs keep main's bits
-                # (the multibody push runs flip with any of these, see LIFTED_FAMILIES).
-                solver = form.sqp_solver()
+                # Programs with obstacle rows only: the walking programs' QPs stay as
+                # they were (with the condensed KKT solver there, a step moved by 1e-8
+                # flipped the multibody push_recovery_2x).
                 solver.delta_init = OBSTACLE_DELTA_INIT
                 solver.condensed_kkt = True
-                solver.set_lifted_rows(
-                    _flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES])
-                )
         return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:

@@ -26,14 +26,14 @@ from drake_locomotion.planning.problem import ProblemSpec
 # steps moved by up to 2e-4 with every slack 0 (2026-12-17).
 SOFT_FAMILIES = ("obstacles_eq16_17", "torso_obstacles_eq16")
 
-# The rows that define lifted variables (`SqpSolver.set_lifted_rows`), in the programs
-# with obstacle rows: past the first stage a real-time iterate holds them within
-# real_time_lifted_tolerance (0.3), the other rows within real_time_horizon_tolerance
-# (0.1). Over the 15 reactive runs of benchmarks/mpc_bench.py every iterate refused at
-# 0.1 and accepted at 0.3 was refused on these rows alone. Named in every program it
-# also cuts big_push's p99 (3-4 QPs per period after its push, then 2), but the
-# multibody push runs flip with it (push_recovery_3x gave up), so walking programs keep
-# main's test.
+# The rows that define lifted variables (`SqpSolver.set_lifted_rows`): past the first
+# stage a real-time iterate holds them within real_time_lifted_tolerance, the other rows
+# within real_time_horizon_tolerance (both 0.1 by default). Over the 15 reactive runs
+# of benchmarks/mpc_bench.py every iterate refused at 0.1 and accepted at 0.3 was
+# refused on these rows alone; 0.3 cut big_push's point-mass p99 from 14.7 to 7.9 ms
+# (3-4 QPs per period after its push, then 2) and the multibody push runs reached, but
+# push_levels reached 71/72 (5x at 30°, 0.5 s failed; 430 failed MPC periods against
+# 359) and multibody obstacle_dead_ahead came 1.5 cm into a security radius.
 LIFTED_FAMILIES = ("moment_definition",)
 
 # The families `formulation.update_program` writes between MPC solves; the SQP's QP path

@@ -260,8 +260,11 @@ class SqpOptions:
     # ... except on the rows a caller names as defining lifted variables
     # (`SqpSolver.set_lifted_rows`: the MPC's moment definitions μ = (c - p) × (c̈ - g),
     # whose residual after a full step is the linearization error Δr × Δc̈, of order
-    # 1 m²/s² after a push), held within this past the first stage [-].
-    real_time_lifted_tolerance: float = 0.3
+    # 1 m²/s² after a push), held within this past the first stage [-]. 0.3 cut the
+    # point-mass p99 of big_push from 14.7 to 7.9 ms, but push_levels then reached 71/72
+    # and multibody obstacle_dead_ahead came 1.5 cm into an obstacle's security radius:
+    # the default is real_time_horizon_tolerance's.
+    real_time_lifted_tolerance: float = 0.1
     # Real-time mode: once an elastic QP relaxed rows that are not soft rows, start the
     # next QPs of the solve, and of the caller's next solve (the MPC's next period), at
     # the first QP with slacks instead of proving the hard one infeasible again; one
@@ -274,12 +277,14 @@ class SqpOptions:
     # Real-time mode: an iterate right after a step whose QP relaxed soft rows only (the
     # soft QP, `SqpSolver.set_soft_rows`: the MPC's obstacle rows) may be accepted by the
     # real-time test, the relaxed rows within real_time_horizon_tolerance; after any other
-    # elastic step the iterations go on.
-    real_time_accept_soft: bool = True
+    # elastic step the iterations go on. Off: with it and real_time_lifted_tolerance 0.3
+    # the point-mass obstacle_dead_ahead's p99 fell to 7.8 ms, but under full physics
+    # that run gave up 0.97 m short (tests/test_multibody_scenarios.py).
+    real_time_accept_soft: bool = False
     # Real-time mode: an iterate right after the second of two elastic steps in a row
-    # may be accepted by the real-time test. Off: on the point mass it halves
-    # push_recovery_3x's p99 (2 elastic QPs per period after a push instead of 6), but
-    # the multibody push runs flip with it (push_recovery_3x under full physics gave up).
+    # may be accepted by the real-time test. Off: with real_time_lifted_tolerance 0.3 it
+    # halved push_recovery_3x's point-mass p99 (2 elastic QPs per period after a push
+    # instead of 6), but under full physics push_recovery_2x gave up and 3x fell.
     real_time_accept_repeated_elastic: bool = False
     # Print one line per iteration.
     verbose: bool = False
