@@ -14,6 +14,7 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.reactive.mpc_state import MpcState
 from drake_locomotion.reactive.qp_writer import (
+    LIFTED_FAMILIES,
     SOFT_FAMILIES,
     UPDATED_FAMILIES,
     _flatten,
@@ -150,8 +151,14 @@ class HorizonStructures:
         if self.solver.name == "sqp":
             soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
             form.sqp_solver().set_soft_rows(soft)
+            solver = form.sqp_solver()
+            solver.set_lifted_rows(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
             if soft:
-                form.sqp_solver().delta_init = OBSTACLE_DELTA_INIT
+                # Programs with obstacle rows only: the walking programs' QPs stay as
+                # they were (with the condensed KKT solver there, a step moved by 1e-8
+                # flipped the multibody push_recovery_2x).
+                solver.delta_init = OBSTACLE_DELTA_INIT
+                solver.condensed_kkt = True
         return form
 
     def _write(self, form, spec: ProblemSpec) -> bool:
