@@ -299,14 +299,29 @@ def saturations(log) -> list[str]:
     return [line for _, line in sorted(found)]
 
 
-def main(argv=None) -> int:
+def diagnosis_parser(doc: str, duration: float) -> argparse.ArgumentParser:
+    """The arguments every jump diagnosis takes: --scenario (a case of
+    multibody_scenarios), --duration [s] (default `duration`) and --scenario_text (YAML
+    merged over the case); `doc` is the script's help text."""
     parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--scenario", default="jump_slope")
-    parser.add_argument("--duration", type=float, default=2.5)
-    parser.add_argument("--playback", action="store_true", help="the plan, no MPC")
+    parser.add_argument("--duration", type=float, default=duration)
     parser.add_argument("--scenario_text", default="{}")
+    return parser
+
+
+def gains_from_text(text: str) -> ControllerGains:
+    """ControllerGains with the overrides of `text`, "name=value,name=value" ("" for the
+    defaults)."""
+    pairs = (item.split("=") for item in text.split(",") if item)
+    return ControllerGains(**{key: float(value) for key, value in pairs})
+
+
+def main(argv=None) -> int:
+    parser = diagnosis_parser(__doc__, 2.5)
+    parser.add_argument("--playback", action="store_true", help="the plan, no MPC")
     parser.add_argument(
         "--gains", default="", help="ControllerGains overrides, e.g. takeoff_crouch=0.03,x=1"
     )
@@ -315,13 +330,7 @@ def main(argv=None) -> int:
     scenario = case_scenario(args.scenario, args.scenario_text)
     plan = plan_long_term(scenario, name=args.scenario).plan
     terrain = TerrainModel(scenario.terrain)
-    gains = ControllerGains(
-        **{
-            key: float(value)
-            for key, value in (item.split("=") for item in args.gains.split(",") if item)
-        }
-    )
-    log = record(scenario, plan, args.duration, args.playback, gains)
+    log = record(scenario, plan, args.duration, args.playback, gains_from_text(args.gains))
     print(log["fell"] or f"no fall in {args.duration} s")
     if "mpc_failures" in log:
         print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())

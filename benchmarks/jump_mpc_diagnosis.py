@@ -19,11 +19,10 @@ Examples:
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 
 import numpy as np
-from jump_diagnosis import record
+from jump_diagnosis import diagnosis_parser, record
 from multibody_scenarios import case_scenario
 
 from drake_locomotion.planning.long_term import plan_long_term
@@ -93,12 +92,7 @@ def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterati
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--scenario", default="jump_slope")
-    parser.add_argument("--duration", type=float, default=3.2)
-    parser.add_argument("--scenario_text", default="{}")
+    parser = diagnosis_parser(__doc__, 3.2)
     parser.add_argument("--probe", type=float, default=None, help="re-solve at this time [s]")
     parser.add_argument("--probe_velocity", default=None, help="vx,vy,vz for the probe")
     parser.add_argument("--probe_iterations", type=int, default=100)

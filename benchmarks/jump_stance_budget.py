@@ -25,16 +25,14 @@ Examples:
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
-from jump_diagnosis import GAP, record
+from jump_diagnosis import GAP, diagnosis_parser, gains_from_text, record
 from multibody_scenarios import case_scenario
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.systems import quadruped_controller as qc_module
 from drake_locomotion.systems.controller_stance import StancePhases
-from drake_locomotion.systems.quadruped_controller import ControllerGains, QuadrupedController
+from drake_locomotion.systems.quadruped_controller import QuadrupedController
 
 
 def record_forces(scenario, plan, duration, gains=None) -> dict:
@@ -145,12 +143,7 @@ def budget(log, mass: float, impact: float, pushoff: float) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--scenario", default="jump_slope")
-    parser.add_argument("--duration", type=float, default=4.5)
-    parser.add_argument("--scenario_text", default="{}")
+    parser = diagnosis_parser(__doc__, 4.5)
     parser.add_argument("--impact", type=float, default=0.04, help="touchdown part [s]")
     parser.add_argument("--pushoff", type=float, default=0.1, help="push-off part [s]")
     parser.add_argument(
@@ -160,9 +153,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     scenario = case_scenario(args.scenario, args.scenario_text)
     plan = plan_long_term(scenario, name=args.scenario).plan
-    gains = ControllerGains(
-        **{k: float(v) for k, v in (item.split("=") for item in args.gains.split(",") if item)}
-    )
+    gains = gains_from_text(args.gains)
     log = record_forces(scenario, plan, args.duration, gains)
     ts = log["t"]
     log["plan"] = np.array([np.concatenate(plan.sample(min(t, plan.duration))) for t in ts])

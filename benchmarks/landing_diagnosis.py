@@ -20,17 +20,14 @@ Examples:
 
 from __future__ import annotations
 
-import argparse
-
 import numpy as np
-from jump_diagnosis import simulator
+from jump_diagnosis import diagnosis_parser, gains_from_text, simulator
 from multibody_scenarios import case_scenario
 
 from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.systems import quadruped_controller as qc_module
-from drake_locomotion.systems.quadruped_controller import ControllerGains
 
 GAP = 0.004
 
@@ -162,22 +159,15 @@ def landings(plan, log, window: float) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--scenario", default="jump_slope")
-    parser.add_argument("--duration", type=float, default=3.9)
+    parser = diagnosis_parser(__doc__, 3.9)
     parser.add_argument("--window", type=float, default=0.1, help="after touchdown [s]")
-    parser.add_argument("--scenario_text", default="{}")
     parser.add_argument(
         "--gains", default="", help="ControllerGains overrides, e.g. landing_reach=0.9"
     )
     args = parser.parse_args(argv)
     scenario = case_scenario(args.scenario, args.scenario_text)
     plan = plan_long_term(scenario, name=args.scenario).plan
-    gains = ControllerGains(
-        **{k: float(v) for k, v in (item.split("=") for item in args.gains.split(",") if item)}
-    )
+    gains = gains_from_text(args.gains)
     log = record(scenario, plan, args.duration, gains)
     print(log["fell"] or f"no fall in {args.duration} s")
     print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
