@@ -43,9 +43,11 @@ PUSH_SCALES = (2.0, 3.0)
 
 
 def case_names() -> list[str]:
-    """Every case: each scenario file's stem (but SKIPPED) and the scaled pushes."""
+    """Every case: each scenario file's stem (but SKIPPED) and the scaled pushes, each
+    once (scenarios/push_recovery_3x.yaml's stem is the 3x case: `case_scenario` scales
+    push_recovery for it)."""
     stems = sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml") if p.stem not in SKIPPED)
-    return stems + [f"push_recovery_{s:g}x" for s in PUSH_SCALES]
+    return stems + [n for n in (f"push_recovery_{s:g}x" for s in PUSH_SCALES) if n not in stems]
 
 
 def case_scenario(name: str, text: str = "{}"):
