@@ -164,12 +164,15 @@ def run(
         bar.close()
         if recorder is not None:
             recorder.StopRecording()
-    result = _collect(scenario, plan, built, context, watch, wall, status.message())
-    if meshcat is not None:
-        animation = recorder.get_mutable_recording() if recorder is not None else None
-        draw_run(meshcat, result, built.planner.dt, animation=animation)
-        if recorder is not None:
-            recorder.PublishRecording()
+    try:
+        result = _collect(scenario, plan, built, context, watch, wall, status.message())
+        if meshcat is not None:
+            animation = recorder.get_mutable_recording() if recorder is not None else None
+            draw_run(meshcat, result, built.planner.dt, animation=animation)
+            if recorder is not None:
+                recorder.PublishRecording()
+    finally:
+        built.planner.mpc.release()  # else every run's Mpc stays in memory (its docstring)
     return result
 
 

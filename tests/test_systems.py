@@ -10,6 +10,8 @@ recovery from a push, and an injected MPC failure.
 from __future__ import annotations
 
 import dataclasses
+import gc
+import weakref
 from types import SimpleNamespace
 
 import numpy as np
@@ -348,6 +350,20 @@ def test_closed_loop_follows_the_plan_without_pushes(scenario, walk_flat_sqp):
     assert run.max_deviation < 0.01
     assert run.steps_taken == 5  # steps 0-4; the solve at 2.5 s is past the end
     np.testing.assert_allclose(run.footholds[:5, :2], plan.footholds[:5, :2], atol=0.05)
+
+
+def test_a_run_does_not_keep_its_mpc_alive(scenario, walk_flat_sqp):
+    """pydrake keeps a Python LeafSystem alive after its Diagram is gone; `run` drops
+    the MpcSystem's Mpc (and its horizon structures) so that a process running many
+    simulations does not keep each one's."""
+    scenario = _with_time_limit(scenario, 0.2)
+    mpc = Mpc(scenario, walk_flat_sqp.plan)
+    alive = weakref.ref(mpc)
+    run = simulate(scenario, walk_flat_sqp.plan, progress=False, mpc=mpc)
+    assert run.times[-1] > 0.1 and run.mpc_failures == 0
+    del mpc
+    gc.collect()
+    assert alive() is None
 
 
 @pytest.mark.slow

@@ -109,6 +109,16 @@ class MpcSystem(LeafSystem):
     def mpc(self) -> Mpc:
         return self._mpc
 
+    def release(self) -> None:
+        """Drops this system's Mpc and its horizon structures (about 1 GB for
+        step_transition's 314). pydrake keeps a Python LeafSystem alive after its Diagram
+        and Simulator are gone (its event callbacks are bound methods, a reference cycle
+        through C++ that Python's garbage collector does not see), so a process that
+        runs many simulations (a sweep's worker, the test suite) would otherwise keep
+        every run's Mpc. `simulation.run` calls this once the run's result is
+        collected; the system cannot update after it."""
+        self._mpc = None
+
     def get_stats(self, context) -> MpcStats:
         return context.get_abstract_state(self._stats).get_value()
 
