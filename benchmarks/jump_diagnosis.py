@@ -299,17 +299,28 @@ def saturations(log) -> list[str]:
     return [line for _, line in sorted(found)]
 
 
-def diagnosis_parser(doc: str, duration: float) -> argparse.ArgumentParser:
+def diagnosis_parser(doc: str, duration: float, gains: bool = True) -> argparse.ArgumentParser:
     """The arguments every jump diagnosis takes: --scenario (a case of
-    multibody_scenarios), --duration [s] (default `duration`) and --scenario_text (YAML
-    merged over the case); `doc` is the script's help text."""
+    multibody_scenarios), --duration [s] (default `duration`), --scenario_text (YAML
+    merged over the case) and, with `gains`, --gains (`gains_from_text`); `doc` is the
+    script's help text."""
     parser = argparse.ArgumentParser(
         description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--scenario", default="jump_slope")
     parser.add_argument("--duration", type=float, default=duration)
     parser.add_argument("--scenario_text", default="{}")
+    if gains:
+        parser.add_argument(
+            "--gains", default="", help="ControllerGains overrides, e.g. stance_slip_kd=0,x=1"
+        )
     return parser
+
+
+def diagnosis_case(args):
+    """(scenario, long-term plan) of a diagnosis's --scenario and --scenario_text."""
+    scenario = case_scenario(args.scenario, args.scenario_text)
+    return scenario, plan_long_term(scenario, name=args.scenario).plan
 
 
 def gains_from_text(text: str) -> ControllerGains:
@@ -322,13 +333,9 @@ def gains_from_text(text: str) -> ControllerGains:
 def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 2.5)
     parser.add_argument("--playback", action="store_true", help="the plan, no MPC")
-    parser.add_argument(
-        "--gains", default="", help="ControllerGains overrides, e.g. takeoff_crouch=0.03,x=1"
-    )
     parser.add_argument("--npz", default=None, help="also save the logs and the plan here")
     args = parser.parse_args(argv)
-    scenario = case_scenario(args.scenario, args.scenario_text)
-    plan = plan_long_term(scenario, name=args.scenario).plan
+    scenario, plan = diagnosis_case(args)
     terrain = TerrainModel(scenario.terrain)
     log = record(scenario, plan, args.duration, args.playback, gains_from_text(args.gains))
     print(log["fell"] or f"no fall in {args.duration} s")

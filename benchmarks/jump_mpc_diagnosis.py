@@ -22,10 +22,8 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from jump_diagnosis import diagnosis_parser, record
-from multibody_scenarios import case_scenario
+from jump_diagnosis import diagnosis_case, diagnosis_parser, record
 
-from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive import mpc as mpc_module
 
 
@@ -92,13 +90,12 @@ def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterati
 
 
 def main(argv=None) -> int:
-    parser = diagnosis_parser(__doc__, 3.2)
+    parser = diagnosis_parser(__doc__, 3.2, gains=False)
     parser.add_argument("--probe", type=float, default=None, help="re-solve at this time [s]")
     parser.add_argument("--probe_velocity", default=None, help="vx,vy,vz for the probe")
     parser.add_argument("--probe_iterations", type=int, default=100)
     args = parser.parse_args(argv)
-    scenario = case_scenario(args.scenario, args.scenario_text)
-    plan = plan_long_term(scenario, name=args.scenario).plan
+    scenario, plan = diagnosis_case(args)
     velocity = (
         None if args.probe_velocity is None else [float(v) for v in args.probe_velocity.split(",")]
     )

@@ -26,10 +26,8 @@ Examples:
 from __future__ import annotations
 
 import numpy as np
-from jump_diagnosis import GAP, diagnosis_parser, gains_from_text, record
-from multibody_scenarios import case_scenario
+from jump_diagnosis import GAP, diagnosis_case, diagnosis_parser, gains_from_text, record
 
-from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.systems import quadruped_controller as qc_module
 from drake_locomotion.systems.controller_stance import StancePhases
 from drake_locomotion.systems.quadruped_controller import QuadrupedController
@@ -146,13 +144,9 @@ def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 4.5)
     parser.add_argument("--impact", type=float, default=0.04, help="touchdown part [s]")
     parser.add_argument("--pushoff", type=float, default=0.1, help="push-off part [s]")
-    parser.add_argument(
-        "--gains", default="", help="ControllerGains overrides, e.g. stance_slip_kd=0"
-    )
     parser.add_argument("--npz", default=None, help="also save the logs here")
     args = parser.parse_args(argv)
-    scenario = case_scenario(args.scenario, args.scenario_text)
-    plan = plan_long_term(scenario, name=args.scenario).plan
+    scenario, plan = diagnosis_case(args)
     gains = gains_from_text(args.gains)
     log = record_forces(scenario, plan, args.duration, gains)
     ts = log["t"]

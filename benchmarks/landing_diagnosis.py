@@ -21,11 +21,9 @@ Examples:
 from __future__ import annotations
 
 import numpy as np
-from jump_diagnosis import diagnosis_parser, gains_from_text, simulator
-from multibody_scenarios import case_scenario
+from jump_diagnosis import diagnosis_case, diagnosis_parser, gains_from_text, simulator
 
 from drake_locomotion.gait import aerial_spans
-from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.systems import quadruped_controller as qc_module
 
@@ -161,12 +159,8 @@ def landings(plan, log, window: float) -> list[dict]:
 def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 3.9)
     parser.add_argument("--window", type=float, default=0.1, help="after touchdown [s]")
-    parser.add_argument(
-        "--gains", default="", help="ControllerGains overrides, e.g. landing_reach=0.9"
-    )
     args = parser.parse_args(argv)
-    scenario = case_scenario(args.scenario, args.scenario_text)
-    plan = plan_long_term(scenario, name=args.scenario).plan
+    scenario, plan = diagnosis_case(args)
     gains = gains_from_text(args.gains)
     log = record(scenario, plan, args.duration, gains)
     print(log["fell"] or f"no fall in {args.duration} s")

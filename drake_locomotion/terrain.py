@@ -15,6 +15,7 @@ edge, and SQP iterations chatter there).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,6 +85,29 @@ class TerrainModel:
             + g[i, j + 1] * (1 - fu) * fw
             + g[i + 1, j + 1] * fu * fw
         )
+
+    def scalar_height(self) -> Callable[[float, float], float]:
+        """f_terr(x, y) [m] for one scalar point, as a float: `height`'s numbers to the bit
+        (the same float64 operations in the same order) without numpy's cost on scalars,
+        for callers that ask many times per step (the whole-body controller at 1 kHz).
+        A height map goes through `height`."""
+        t = self.config
+        z0 = t.height
+        if self.kind in ("flat", "slope"):
+            gx, gy = (float(g) for g in self._g)
+            return lambda x, y: z0 + gx * x + gy * y
+        if self.kind == "step":
+            edge, rise = t.step_x, t.step_height
+            return lambda x, y: z0 + (rise if x > edge else 0.0) + 0 * y
+        return lambda x, y: float(self.height(x, y))
+
+    def constant_normal(self) -> np.ndarray | None:
+        """The unit normal (3) where it is the same everywhere (flat, slope, step: its two
+        levels and the edge, where `gradient` is zero), as `normal` gives it; None for a
+        height map."""
+        if self.kind not in ("flat", "slope", "step"):
+            return None
+        return self.normal(np.zeros(1), np.zeros(1))[0]
 
     def gradient(self, x, y):
         """(∂f/∂x, ∂f/∂y) [-]; zero on a step's flat pieces, undefined on its edge; zero

@@ -1,4 +1,5 @@
-"""The controller's per-tick terrain queries (`systems.controller_terrain`) give
+"""The controller's per-tick terrain queries (`TerrainModel.scalar_height`,
+`constant_normal`) give
 `TerrainModel`'s numbers to the bit: the height of one point as a float, and the
 constant normal of flat, sloped and stepped ground (a height map has none)."""
 
@@ -8,7 +9,6 @@ import numpy as np
 import pytest
 
 from drake_locomotion.scenario import Terrain
-from drake_locomotion.systems.controller_terrain import constant_normal, height_function
 from drake_locomotion.terrain import TerrainModel
 
 TERRAINS = {
@@ -31,7 +31,7 @@ def _points(n: int = 400) -> np.ndarray:
 @pytest.mark.parametrize("kind", list(TERRAINS))
 def test_height_function_is_the_models_height_to_the_bit(kind):
     model = TerrainModel(TERRAINS[kind])
-    height = height_function(model)
+    height = model.scalar_height()
     for x, y in _points().tolist():
         expected = float(model.height(x, y))
         assert height(x, y) == expected
@@ -41,7 +41,7 @@ def test_height_function_is_the_models_height_to_the_bit(kind):
 @pytest.mark.parametrize("kind", ["flat", "slope", "step"])
 def test_constant_normal_is_the_models_normal_to_the_bit(kind):
     model = TerrainModel(TERRAINS[kind])
-    normal = constant_normal(model)
+    normal = model.constant_normal()
     points = _points()
     for chunk in (points[:4], points[4:6], points[6:7], points[7:]):
         rows = model.normal(chunk[:, 0], chunk[:, 1])
@@ -52,4 +52,4 @@ def test_constant_normal_is_the_models_normal_to_the_bit(kind):
 
 
 def test_a_height_map_has_no_constant_normal():
-    assert constant_normal(TerrainModel(TERRAINS["height_map"])) is None
+    assert TerrainModel(TERRAINS["height_map"]).constant_normal() is None

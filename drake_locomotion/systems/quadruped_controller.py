@@ -42,7 +42,6 @@ from drake_locomotion.systems.controller_inputs import (  # noqa: F401 - re-expo
     _horizon_first_pair,
 )
 from drake_locomotion.systems.controller_stance import StancePhases
-from drake_locomotion.systems.controller_terrain import constant_normal, height_function
 from drake_locomotion.systems.controller_torque import TorqueDecision, TorqueTicks
 from drake_locomotion.terrain import TerrainModel
 
@@ -162,8 +161,8 @@ class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTi
         self._context = plant.CreateDefaultContext()
         self._terrain = terrain
         # f_terr(x, y) as a float, and the terrain's normal rows where it is constant.
-        self._terrain_height = height_function(terrain)
-        normal = constant_normal(terrain)
+        self._terrain_height = terrain.scalar_height()
+        normal = terrain.constant_normal()
         self._normal_rows = None if normal is None else [np.tile(normal, (n, 1)) for n in range(5)]
         self._flat = terrain.kind == "flat"
         self._robot = robot
