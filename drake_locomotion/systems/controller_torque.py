@@ -19,8 +19,8 @@ more than `ControllerGains.split_torque_ratio` of a joint's effort limit.
 Off by default (force_every = 1: every tick decides, the torques bit for bit those of
 the controller without this module). force_every = 2 makes the multibody loop of
 push_recovery about 1.2-1.3x faster over CPU time, but the runs at the edge of their
-limits change outcome: push_recovery_3x halts and gives up instead of reaching (the
-README's multibody-speed section)."""
+limits change outcome: push_recovery_3x halts and gives up instead of reaching
+(docs/notes/speed.md)."""
 
 from __future__ import annotations
 
