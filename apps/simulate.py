@@ -117,6 +117,15 @@ def main(argv=None) -> int:
             rows.append(("min_foot_obstacle_gap", result.min_foot_obstacle_gap))
             touched = result.foot_obstacle_contact_time_s
             rows.append(("foot_touched_obstacle_at_s", "never" if touched is None else touched))
+        if result.min_body_obstacle_gap is not None:
+            rows.append(
+                (
+                    "min_body_obstacle_gap",
+                    f"{result.min_body_obstacle_gap:.4f} m ({result.min_body_obstacle_gap_body})",
+                )
+            )
+            entered = result.body_obstacle_contact_time_s
+            rows.append(("body_entered_obstacle_at_s", "never" if entered is None else entered))
     print_table(f"reactive run ({result.plant}): {name}", rows)
 
     written = {}

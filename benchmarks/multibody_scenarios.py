@@ -111,6 +111,8 @@ def run_case(name: str, text: str = "{}", force_every: int | None = None) -> dic
         max_torque_joint=result.max_torque_joint,
         min_torso_height=result.min_torso_height,
         min_foot_obstacle_gap=result.min_foot_obstacle_gap,
+        min_body_obstacle_gap=result.min_body_obstacle_gap,
+        min_body_obstacle_gap_body=result.min_body_obstacle_gap_body,
         target_tolerance=result.target_tolerance,
     )
     planned = planned_flights(long_term.plan, TerrainModel(scenario.terrain))

@@ -110,6 +110,13 @@ class RunResult:
     # (None: never).
     min_foot_obstacle_gap: float | None = None
     foot_obstacle_contact_time_s: float | None = None
+    # The same for the whole robot (`body_clearance`: torso, hips, thighs, shanks and
+    # feet from their drawn geometry; the model's only collision geometry is the feet,
+    # so a body inside a cylinder passes through it): the smallest gap [m] (None without
+    # obstacles), the body it was on, and when a body first entered a cylinder [s].
+    min_body_obstacle_gap: float | None = None
+    min_body_obstacle_gap_body: str = ""
+    body_obstacle_contact_time_s: float | None = None
     # Every flight of the run, all four feet off the ground for at least
     # FLIGHT_MIN_DURATION (`simulation.flight_record`): take-off and touchdown times [s],
     # the CoM velocity at take-off [m/s], the point-mass CoM's highest point above the
@@ -120,7 +127,11 @@ class RunResult:
         """The figures of `SUMMARY_KEYS`, and for a multibody run those of
         `MULTIBODY_SUMMARY_KEYS` after them."""
         keys = SUMMARY_KEYS + (MULTIBODY_SUMMARY_KEYS if self.plant == "multibody" else ())
-        return {key: getattr(self, key) for key in keys}
+        summary = {key: getattr(self, key) for key in keys}
+        if self.min_body_obstacle_gap is not None:
+            summary["min_body_obstacle_gap"] = self.min_body_obstacle_gap
+            summary["min_body_obstacle_gap_body"] = self.min_body_obstacle_gap_body
+        return summary
 
 
 def push_sign(acceleration: np.ndarray, direction: np.ndarray) -> np.ndarray:

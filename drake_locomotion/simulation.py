@@ -34,6 +34,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
+from drake_locomotion.body_clearance import BodyClearanceMonitor
 from drake_locomotion.diagrams.multibody import MultibodyDiagram, build_multibody_diagram
 from drake_locomotion.diagrams.point_mass import PointMassDiagram, build_point_mass_diagram
 from drake_locomotion.diagrams.reactive_planner import ClosedLoop
@@ -269,6 +270,13 @@ class _MultibodyWatch:
         self.min_height = np.inf
         self.gap = np.inf
         self.contact_time: float | None = None
+        self.bodies = (
+            BodyClearanceMonitor(
+                loop.plant, loop.scene_graph, loop.model, parts.base, scenario.obstacles
+            )
+            if scenario.obstacles
+            else None
+        )
         self.fell = ""
         self.reached = False
         self.distance: float | None = None
@@ -331,6 +339,8 @@ class _MultibodyWatch:
                 self.gap = min(self.gap, math.hypot(f[0] - a, second - b) - r)
         if self.contact_time is None and self.gap <= 0.0:
             self.contact_time = t
+        if self.bodies is not None:
+            self.bodies.update(ctx, t)
         self._record_flight(t)
         if roll > self.max_tilt or pitch > self.max_tilt:
             self.fell = f"fell: torso tilted {np.degrees(max(roll, pitch)):.1f} deg"
@@ -363,6 +373,17 @@ class _MultibodyWatch:
             if flight["touchdown_time_s"] - flight["takeoff_time_s"] >= FLIGHT_MIN_DURATION:
                 self.flights.append(flight)
 
+    def _body_figures(self) -> dict:
+        """The RunResult fields of the whole body's gap to the cylinders."""
+        if self.bodies is None:
+            return {}
+        clearance = self.bodies.result
+        return {
+            "min_body_obstacle_gap": float(clearance.gap),
+            "min_body_obstacle_gap_body": clearance.body,
+            "body_obstacle_contact_time_s": clearance.contact_time,
+        }
+
     def com_state(self) -> np.ndarray:
         """(c, ċ) of the point mass, as the StateEstimator gives it [m, m/s]."""
         c = self.plant.CalcCenterOfMassPositionInWorld(self.plant_context)
@@ -387,6 +408,7 @@ class _MultibodyWatch:
             "min_torso_height": float(self.min_height),
             "min_foot_obstacle_gap": float(self.gap) if self.has_obstacles else None,
             "foot_obstacle_contact_time_s": self.contact_time,
+            **self._body_figures(),
             "flights": list(self.flights),
         }
 

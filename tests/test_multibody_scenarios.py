@@ -66,6 +66,18 @@ CASES = {
     "step_transition": (None, True),
 }
 XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
+# The CoM point and the footholds keep out of the cylinders grown by their security
+# radius (Eq. 16-17), but nothing keeps the rest of the body out, and only the feet
+# collide: the torso or a hip passes through the cylinder (`body_clearance`).
+BODY_THROUGH = {
+    name: f"the robot's {body} passes through the cylinder (only the CoM and footholds kept out)"
+    for name, body in (
+        ("duck_under", "torso"),
+        ("online_obstacle", "torso"),
+        ("obstacle_target", "hip"),
+        ("obstacle_dead_ahead", "hip"),
+    )
+}
 
 
 def _params():
@@ -110,8 +122,13 @@ def test_scenario_under_multibody(name):
             assert len(result.halt_times) >= 1
             assert result.replans >= 1
             assert result.replan_times[0] > result.halt_times[0]
-        return
-    # Cut short: close to the plan's path, and on its way along it.
+    else:
+        _assert_follows_the_plan(plan, result)
+    _assert_body_clear(name, result)
+
+
+def _assert_follows_the_plan(plan, result) -> None:
+    """A run cut short: close to the plan's path, and on its way along it."""
     path = np.asarray(plan.com_position, dtype=float)[:, :2]
     c = result.com_position[:, :2]
     distance = np.min(np.linalg.norm(c[:, None, :] - path[None, :, :], axis=2), axis=1)
@@ -122,3 +139,16 @@ def test_scenario_under_multibody(name):
     planned = float((plan.sample(t)[0][:2] - path[0]) @ direction)
     done = float((c[-1] - c[0]) @ direction)
     assert done >= MIN_PROGRESS * planned, f"{done:.2f} m of the plan's {planned:.2f} m"
+
+
+def _assert_body_clear(name, result) -> None:
+    """No body of the robot (torso, hips, legs, feet) inside a cylinder. The known
+    failures fail on the run's every other assertion first, then xfail here (strict:
+    a run whose body clears fails until it leaves BODY_THROUGH)."""
+    gap = result.min_body_obstacle_gap
+    if gap is None:
+        return
+    if name in BODY_THROUGH:
+        assert gap < 0.0, f"{name}'s body clears the cylinders now: remove it from BODY_THROUGH"
+        pytest.xfail(BODY_THROUGH[name])
+    assert gap >= 0.0, f"the {result.min_body_obstacle_gap_body} entered a cylinder by {-gap:.3f} m"
