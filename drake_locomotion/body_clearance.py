@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from pydrake.geometry import Box, Capsule, Convex, Cylinder, Mesh, Role, SceneGraph, Sphere
@@ -30,15 +31,26 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from drake_locomotion.scenario import Obstacle
 
+# Fastest any point of the robot moves [m/s], for skipping checks that cannot find a
+# smaller gap (a swing foot peaks near 5 m/s, the torso near 1 m/s).
+MAX_BODY_SPEED = 10.0
+
 
 @dataclass
 class _Shape:
     """One convex piece of a body in its body frame: points whose convex hull, grown
-    by `radius`, is the piece."""
+    by `radius`, is the piece, and the circle about its centre that holds it."""
 
     body_name: str
     points_B: np.ndarray  # (n, 3) [m]
     radius: float  # [m]
+    centre_B: np.ndarray = field(init=False)  # (3,) [m]
+    spread: float = field(init=False)  # [m]
+
+    def __post_init__(self) -> None:
+        self.centre_B = self.points_B.mean(axis=0)
+        self.spread = float(np.linalg.norm(self.points_B - self.centre_B, axis=1).max())
+        self.spread += self.radius
 
 
 @dataclass
@@ -124,18 +136,34 @@ def _segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
 
 def signed_distance_to_hull_2d(q: np.ndarray, points: np.ndarray) -> float:
     """Distance from the 2-D point `q` to the convex hull of `points`, negative inside
-    (minus the distance to the hull's boundary) [m]."""
-    hull = _hull_2d(points)
-    if len(hull) == 1:
-        return float(np.linalg.norm(q - hull[0]))
-    if len(hull) == 2:
-        return _segment_distance(q, hull[0], hull[1])
-    edges = [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
-    distance = min(_segment_distance(q, a, b) for a, b in edges)
-    inside = all(
-        (b[0] - a[0]) * (q[1] - a[1]) - (b[1] - a[1]) * (q[0] - a[0]) >= 0.0 for a, b in edges
-    )
-    return -distance if inside else distance
+    (minus the distance to the hull's boundary) [m].
+
+    Outside, the nearest point of the hull is on an edge, and every segment between two
+    of the points lies in the hull, so the distance is the least over all such
+    segments (no hull needed); `q` is inside when the points' directions from it leave
+    no angular gap of π or more."""
+    d = np.asarray(points, dtype=float) - q
+    n = len(d)
+    if n == 1:
+        return float(math.hypot(d[0, 0], d[0, 1]))
+    i, j = _pairs(n)
+    a, ab = d[i], d[j] - d[i]
+    denom = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    s = np.clip(-np.einsum("ij,ij->i", a, ab) / denom, 0.0, 1.0)
+    closest = a + s[:, None] * ab
+    distance = float(np.sqrt(np.einsum("ij,ij->i", closest, closest).min()))
+    angles = np.sort(np.arctan2(d[:, 1], d[:, 0]))
+    widest = max(float(np.diff(angles).max(initial=0.0)), angles[0] + 2 * math.pi - angles[-1])
+    if n < 3 or widest >= math.pi or distance == 0.0:
+        return distance
+    hull = _hull_2d(d)
+    edges = [(hull[k], hull[(k + 1) % len(hull)]) for k in range(len(hull))]
+    return -min(_segment_distance(np.zeros(2), e0, e1) for e0, e1 in edges)
+
+
+@lru_cache(maxsize=16)
+def _pairs(n: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.triu_indices(n, k=1)
 
 
 def cylinder_gap(obstacle: Obstacle, points_W: np.ndarray, radius: float) -> float:
@@ -165,36 +193,49 @@ class BodyClearanceMonitor:
         ]
         self.reach = max(base_points, default=0.0) + 1.0
         self.result = BodyClearance()
+        self._next_time = -math.inf
 
     def update(self, context, t: float) -> None:
-        """Updates the smallest gap from the plant's state in `context` at time `t`."""
+        """Updates the smallest gap from the plant's state in `context` at time `t`.
+
+        Skips the steps in which no body can have come nearer than the smallest gap so
+        far: no point of the robot moves faster than `MAX_BODY_SPEED`, so after a check
+        whose bounding circles stand `d` above that gap the next one is due `d` /
+        MAX_BODY_SPEED later."""
+        if t < self._next_time:
+            return
         p_base = self.plant.EvalBodyPoseInWorld(context, self.base).translation()
         near = []
         for ob in self.obstacles:
-            axes = [0, 1] if ob.kind == "vertical" else [0, 2]
-            offset = p_base[axes] - np.asarray(ob.center, dtype=float)
-            if float(np.linalg.norm(offset)) < self.reach + ob.radius:
-                near.append(ob)
+            i, j = (0, 1) if ob.kind == "vertical" else (0, 2)
+            a, b = float(ob.center[0]), float(ob.center[1])
+            distance = math.hypot(p_base[i] - a, p_base[j] - b) - self.reach - ob.radius
+            if distance < 0.0:
+                near.append((ob, i, j, a, b))
         if not near:
             return
-        poses = {
-            name: self.plant.EvalBodyPoseInWorld(context, body)
-            for name, body in self.bodies.items()
-        }
         result = self.result
+        slack = math.inf
         for shape in self.shapes:
-            X = poses[shape.body_name]
-            points_W = (X.rotation().matrix() @ shape.points_B.T).T + X.translation()
-            centre = points_W.mean(axis=0)
-            spread = float(np.linalg.norm(points_W - centre, axis=1).max()) + shape.radius
-            for ob in near:
-                axes = [0, 1] if ob.kind == "vertical" else [0, 2]
-                offset = centre[axes] - np.asarray(ob.center, dtype=float)
+            M = self.plant.EvalBodyPoseInWorld(
+                context, self.bodies[shape.body_name]
+            ).GetAsMatrix34()
+            R, p = M[:, :3], M[:, 3]
+            centre = R @ shape.centre_B + p
+            points_W = None
+            for ob, i, j, a, b in near:
+                lower = math.hypot(centre[i] - a, centre[j] - b) - shape.spread - ob.radius
                 # The shape's bounding circle is no nearer: it cannot lower the minimum.
-                if float(np.linalg.norm(offset)) - spread - ob.radius >= result.gap:
+                if lower >= result.gap:
+                    slack = min(slack, lower - result.gap)
                     continue
+                if points_W is None:
+                    points_W = shape.points_B @ R.T + p
                 gap = cylinder_gap(ob, points_W, shape.radius)
                 if gap < result.gap:
                     result.gap, result.body = gap, shape.body_name
                 if gap < 0.0 and result.contact_time is None:
                     result.contact_time = t
+                slack = min(slack, gap - result.gap)
+        if math.isfinite(slack):
+            self._next_time = t + slack / MAX_BODY_SPEED

@@ -89,3 +89,24 @@ def test_a_far_cylinder_is_not_measured():
     _, context, monitor = _standing(post)
     monitor.update(context, 0.0)
     assert monitor.result.gap == math.inf
+
+
+def test_the_hull_distance_matches_the_hull_s_edges_on_random_sets():
+    from drake_locomotion.body_clearance import _hull_2d
+
+    rng = np.random.default_rng(1)
+    for _ in range(500):
+        points = rng.normal(size=(rng.integers(3, 9), 2))
+        q = 1.5 * rng.normal(size=2)
+        hull = _hull_2d(points)
+        edges = [(hull[k], hull[(k + 1) % len(hull)]) for k in range(len(hull))]
+
+        def to_edge(a, b, q=q):
+            s = np.clip((q - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            return float(np.linalg.norm(q - (a + s * (b - a))))
+
+        inside = all(
+            (b[0] - a[0]) * (q[1] - a[1]) >= (b[1] - a[1]) * (q[0] - a[0]) for a, b in edges
+        )
+        expected = min(to_edge(a, b) for a, b in edges) * (-1.0 if inside else 1.0)
+        assert signed_distance_to_hull_2d(q, points) == pytest.approx(expected, abs=1e-12)
