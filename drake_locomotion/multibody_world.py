@@ -17,12 +17,16 @@ from __future__ import annotations
 import numpy as np
 from pydrake.geometry import (
     Box,
+    Capsule,
+    CollisionFilterDeclaration,
     Cylinder,
+    GeometrySet,
     HalfSpace,
     ProximityProperties,
     RoleAssign,
     SceneGraph,
     SceneGraphConfig,
+    Sphere,
 )
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.parsing import Parser
@@ -78,13 +82,14 @@ def add_multibody_quadruped(
     robot of `scenario.robot.model` in its standing posture and the scenario's ground
     and obstacles (collision and visual geometry; obstacles visual only when
     `obstacles_collide` is False), every contact with friction
-    `scenario.robot.friction_coefficient`. Only the feet collide (the built-in URDF gives
-    the torso and legs no collision geometry; a real robot's is replaced by foot
-    spheres, `robots.description`). The long-term planner keeps the CoM and the
-    supporting feet out of a vertical cylinder, but the straight swing path between
-    two footholds can cross it: `QuadrupedController` bends the swing around it.
-    `terrain`: the run's TerrainModel of `scenario.terrain` (built here if None).
-    Returns (plant, scene_graph, model instance)."""
+    `scenario.robot.friction_coefficient`. Only the feet touch the ground (the built-in
+    URDF gives the torso and legs no collision geometry; a real robot's is replaced by
+    foot spheres, `robots.description`); with colliding obstacles the torso and legs
+    touch the obstacles too (`add_body_obstacle_collision`). The long-term planner keeps
+    the CoM and the supporting feet out of a vertical cylinder, but the straight swing
+    path between two footholds can cross it: `QuadrupedController` bends the swing
+    around it. `terrain`: the run's TerrainModel of `scenario.terrain` (built here if
+    None). Returns (plant, scene_graph, model instance)."""
     plant, scene_graph = AddMultibodyPlant(
         multibody_plant_config(scenario), scene_graph_config(scenario), builder
     )
@@ -95,9 +100,15 @@ def add_multibody_quadruped(
     _set_foot_friction(plant, scene_graph, model, description.foot_bodies, friction)
     add_terrain_geometry(plant, scenario.terrain, friction)
     terrain = terrain or TerrainModel(scenario.terrain)
-    for i, obstacle in enumerate(scenario.obstacles):
+    obstacle_ids = [
         add_obstacle_geometry(
             plant, obstacle, terrain, friction, f"obstacle_{i}", collide=obstacles_collide
+        )
+        for i, obstacle in enumerate(scenario.obstacles)
+    ]
+    if obstacles_collide and obstacle_ids:
+        add_body_obstacle_collision(
+            plant, scene_graph, model, description.foot_bodies, obstacle_ids, friction
         )
     plant.Finalize()
     return plant, scene_graph, model
@@ -140,10 +151,64 @@ def _set_foot_friction(plant, scene_graph, model, foot_bodies, friction: Coulomb
             scene_graph.AssignRole(plant.get_source_id(), geometry_id, props, RoleAssign.kReplace)
 
 
-def _register(plant, X_WG: RigidTransform, shape, name: str, friction, color) -> None:
+def _register(plant, X_WG: RigidTransform, shape, name: str, friction, color):
+    """Registers `shape` on the world body as collision and visual geometry; returns
+    the collision geometry's id."""
     world = plant.world_body()
-    plant.RegisterCollisionGeometry(world, X_WG, shape, name, friction)
+    geometry_id = plant.RegisterCollisionGeometry(world, X_WG, shape, name, friction)
     plant.RegisterVisualGeometry(world, X_WG, shape, name, color)
+    return geometry_id
+
+
+def add_body_obstacle_collision(
+    plant: MultibodyPlant,
+    scene_graph: SceneGraph,
+    model: ModelInstanceIndex,
+    foot_bodies,
+    obstacle_ids,
+    friction: CoulombFriction,
+) -> None:
+    """Gives the robot's torso and legs collision geometry that touches the obstacle
+    cylinders and nothing else: a copy of each body's drawn box, cylinder, capsule or
+    sphere (a mesh is left out), filtered against every other geometry of the world
+    (the ground) and of the robot. The feet keep their own spheres. So a torso that
+    the plan does not keep out of a cylinder (Eq. 16 holds the CoM point only) meets
+    it, as it would on a real robot, instead of passing through."""
+    inspector = scene_graph.model_inspector()
+    feet = set(foot_bodies)
+    body_ids = []
+    for index in plant.GetBodyIndices(model):
+        body = plant.get_body(index)
+        if body.name() in feet:
+            continue
+        for k, visual in enumerate(plant.GetVisualGeometriesForBody(body)):
+            shape = inspector.GetShape(visual)
+            if not isinstance(shape, Box | Cylinder | Capsule | Sphere):
+                continue
+            body_ids.append(
+                plant.RegisterCollisionGeometry(
+                    body,
+                    inspector.GetPoseInFrame(visual),
+                    shape,
+                    f"{body.name()}_obstacle_collision_{k}",
+                    friction,
+                )
+            )
+    if not body_ids:
+        return
+    robot = [
+        g
+        for i in plant.GetBodyIndices(model)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))
+    ]
+    world = plant.GetCollisionGeometriesForBody(plant.world_body())
+    ground = [g for g in world if g not in set(obstacle_ids)]
+    # The new geometry against the robot (feet included) and the ground only: the
+    # feet's own contacts stay as they were.
+    declaration = CollisionFilterDeclaration().ExcludeBetween(
+        GeometrySet(body_ids), GeometrySet(robot + ground)
+    )
+    scene_graph.collision_filter_manager().Apply(declaration)
 
 
 def add_terrain_geometry(
@@ -197,11 +262,12 @@ def add_obstacle_geometry(
     name: str,
     *,
     collide: bool = True,
-) -> None:
+):
     """Registers a cylinder obstacle (radius r_obs, without the security radius) on the
     world body: vertical, standing on the terrain at (P^x, P^y),
     `VERTICAL_OBSTACLE_HEIGHT` tall; horizontal, its axis along y through (P^x, P^z),
-    `HORIZONTAL_OBSTACLE_LENGTH` long, centred on y = 0."""
+    `HORIZONTAL_OBSTACLE_LENGTH` long, centred on y = 0. Returns its collision
+    geometry's id (None when it does not collide)."""
     px, p2 = (float(v) for v in obstacle.center)
     if obstacle.kind == "vertical":
         base = float(terrain.height(px, p2))
@@ -211,9 +277,9 @@ def add_obstacle_geometry(
         X = RigidTransform(RotationMatrix.MakeXRotation(np.pi / 2), [px, 0.0, p2])
         shape = Cylinder(obstacle.radius, HORIZONTAL_OBSTACLE_LENGTH)
     if collide:
-        _register(plant, X, shape, name, friction, OBSTACLE_COLOR)
-    else:
-        plant.RegisterVisualGeometry(plant.world_body(), X, shape, name, OBSTACLE_COLOR)
+        return _register(plant, X, shape, name, friction, OBSTACLE_COLOR)
+    plant.RegisterVisualGeometry(plant.world_body(), X, shape, name, OBSTACLE_COLOR)
+    return None
 
 
 def standing_com_offset(plant: MultibodyPlant) -> float:

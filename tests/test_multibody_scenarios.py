@@ -65,18 +65,20 @@ CASES = {
     "jump_slope": (None, True),
     "step_transition": (None, True),
 }
-XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
 # The CoM point and the footholds keep out of the cylinders grown by their security
-# radius (Eq. 16-17), but nothing keeps the rest of the body out, and only the feet
-# collide: the torso or a hip passes through the cylinder (`body_clearance`).
-BODY_THROUGH = {
-    name: f"the robot's {body} passes through the cylinder (only the CoM and footholds kept out)"
-    for name, body in (
-        ("duck_under", "torso"),
-        ("online_obstacle", "torso"),
-        ("obstacle_target", "hip"),
-        ("obstacle_dead_ahead", "hip"),
-    )
+# radius (Eq. 16-17), but nothing keeps the rest of the body out; the torso and legs
+# collide with the obstacles (`multibody_world.add_body_obstacle_collision`).
+BODY_MEETS = (
+    "the robot's {} meets the cylinder (the plan keeps only the CoM point and the"
+    " footholds out, Eq. 16-17) and the robot {}"
+)
+XFAIL = {
+    "jump_slope": JUMPS_FAIL,
+    "step_transition": STEP_FAILS,
+    "duck_under": BODY_MEETS.format("torso", "falls"),
+    "online_obstacle": BODY_MEETS.format("torso", "stays behind it"),
+    "obstacle_target": BODY_MEETS.format("hip", "falls"),
+    "obstacle_dead_ahead": BODY_MEETS.format("torso", "falls"),
 }
 
 
@@ -124,7 +126,7 @@ def test_scenario_under_multibody(name):
             assert result.replan_times[0] > result.halt_times[0]
     else:
         _assert_follows_the_plan(plan, result)
-    _assert_body_clear(name, result)
+    _assert_body_clear(result)
 
 
 def _assert_follows_the_plan(plan, result) -> None:
@@ -141,14 +143,9 @@ def _assert_follows_the_plan(plan, result) -> None:
     assert done >= MIN_PROGRESS * planned, f"{done:.2f} m of the plan's {planned:.2f} m"
 
 
-def _assert_body_clear(name, result) -> None:
-    """No body of the robot (torso, hips, legs, feet) inside a cylinder. The known
-    failures fail on the run's every other assertion first, then xfail here (strict:
-    a run whose body clears fails until it leaves BODY_THROUGH)."""
+def _assert_body_clear(result) -> None:
+    """No body of the robot (torso, hips, legs, feet) touches a cylinder."""
     gap = result.min_body_obstacle_gap
-    if gap is None:
-        return
-    if name in BODY_THROUGH:
-        assert gap < 0.0, f"{name}'s body clears the cylinders now: remove it from BODY_THROUGH"
-        pytest.xfail(BODY_THROUGH[name])
-    assert gap >= 0.0, f"the {result.min_body_obstacle_gap_body} entered a cylinder by {-gap:.3f} m"
+    if gap is not None:
+        body = result.min_body_obstacle_gap_body
+        assert gap > 0.0, f"the robot's {body} touched a cylinder ({gap:.4f} m)"
