@@ -119,6 +119,11 @@ def loop_text(s: dict) -> str:
             f"roll/pitch ≤ {fmt(s.get('max_roll_pitch_deg'))}°",
             f"torque ≤ {fmt(s.get('max_torque_ratio'))} of its limit",
         ]
+    if s.get("min_body_obstacle_gap") is not None:
+        parts.append(
+            f"body to cylinder ≥ {fmt(s['min_body_obstacle_gap'])} m"
+            f" ({s.get('min_body_obstacle_gap_body', '')})"
+        )
     return ", ".join(parts)
 
 
