@@ -36,7 +36,7 @@ from drake_locomotion.multibody_world import (
 )
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.point_mass import GRAVITY
-from drake_locomotion.quadruped import FOOT_RADIUS
+from drake_locomotion.quadruped import FOOT_RADIUS, robot_in_plant
 from drake_locomotion.run_result import MULTIBODY_SUMMARY_KEYS, SUMMARY_KEYS
 from drake_locomotion.scenario import Push, load_scenario, scenario_names
 from drake_locomotion.simulation import run
@@ -79,8 +79,14 @@ def _loop(scenario, *, grf=None, source=None, push=(0.0, 0.0, 0.0)):
     return loop, simulator
 
 
+# Drawn pieces of the built-in model's torso and legs (torso box; hip, thigh and shank of
+# each leg) that collide with obstacles when a scenario has some.
+BODY_PIECES = 1 + 4 * 3
+
+
 def test_plant_has_scenario_geometry():
-    """Every scenario builds; feet + ground pieces + obstacles collide."""
+    """Every scenario builds; feet + ground pieces + obstacles collide, and with
+    obstacles the torso and legs too."""
     for path in sorted(SCENARIOS.glob("*.yaml")):
         for name in scenario_names(path):
             scenario = load_scenario(path, name)
@@ -91,8 +97,42 @@ def test_plant_has_scenario_geometry():
                 terrain.kind, np.size(terrain.map_heights)
             )
             expected = 4 + ground + len(scenario.obstacles)
+            expected += BODY_PIECES if scenario.obstacles else 0
             assert plant.num_collision_geometries() == expected, f"{path.name}: {name}"
             assert plant.time_step() == scenario.simulation.multibody_time_step
+
+
+def test_the_body_collides_with_obstacles_only():
+    """The torso's and legs' collision geometry meets the obstacles and nothing else;
+    the feet keep every contact they had."""
+    scenario = load_scenario(SCENARIOS / "duck_under.yaml")
+    builder = DiagramBuilder()
+    plant, scene_graph, model = add_multibody_quadruped(builder, scenario)
+    inspector = scene_graph.model_inspector()
+    feet = {
+        g
+        for name in robot_in_plant(plant).description.foot_bodies
+        for g in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name, model))
+    }
+    robot = {
+        g
+        for i in plant.GetBodyIndices(model)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(i))
+    }
+    world = plant.GetCollisionGeometriesForBody(plant.world_body())
+    obstacles = {g for g in world if inspector.GetName(g) == "obstacle_0"}
+    assert len(obstacles) == 1 and len(robot - feet) == BODY_PIECES
+    body_pairs = feet_pairs = 0
+    for a, b in inspector.GetCollisionCandidates():
+        pair = {a, b}
+        if pair & (robot - feet):
+            assert pair & obstacles, [inspector.GetName(g) for g in pair]
+            body_pairs += 1
+        elif pair & feet:
+            feet_pairs += 1
+    assert body_pairs == BODY_PIECES
+    # Each foot against the ground and the obstacle, and the feet among themselves.
+    assert feet_pairs == 4 * 2 + 6
 
 
 def test_standing_positions_center_the_com_over_the_feet():
