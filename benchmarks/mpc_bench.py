@@ -89,6 +89,11 @@ def bench(scenario_file: str, config_name: str) -> dict:
     result = run(scenario, plan, mpc=mpc, progress=False)
     wall = time.perf_counter() - t0
     cpu_run = time.process_time() - c0
+    # The timing wrapper refers to the Mpc through its bound method: a reference cycle,
+    # which left each scenario's Mpc (110-314 programs) to a later full garbage
+    # collection, 0.2-0.7 s of freeing inside whatever ran then (a later scenario's
+    # timed solve). Without the wrapper the Mpc is freed when this function returns.
+    vars(mpc).pop("solve", None)
     times = np.asarray(result.solve_times, dtype=float)
     cpu = np.asarray(cpu, dtype=float)
 

@@ -24,166 +24,27 @@ from pydrake.solvers import (
     QuadraticCost,
 )
 
-
-def _cat(arrays, dtype=float) -> np.ndarray:
-    return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
-
-
-def _variable_indices(prog: MathematicalProgram, bindings) -> list[np.ndarray]:
-    """Each binding's decision-variable indices, found in one call (one call per
-    binding cost a third of a structure's build on the MPC's programs)."""
-    variables = [b.variables() for b in bindings]
-    sizes = [len(v) for v in variables]
-    if not variables:
-        return []
-    flat = np.asarray(prog.FindDecisionVariableIndices(np.concatenate(variables)), dtype=int)
-    return np.split(flat, np.cumsum(sizes)[:-1])
-
-
-def _symmetric(Q: np.ndarray) -> np.ndarray:
-    return 0.5 * (Q + Q.T)
-
-
-class _QuadraticRows:
-    """All QuadraticConstraint rows, vectorized: g_i(z) = ½ z_Sᵀ Q_i z_S + b_iᵀ z_S."""
-
-    def __init__(self, prog: MathematicalProgram, bindings):
-        self.bindings = bindings
-        self.m = len(bindings)
-        ids = _variable_indices(prog, bindings)
-        sizes = [len(i) for i in ids]
-        self.width = max(sizes) if sizes else 0
-        w = self.width
-        self.idx = np.zeros((self.m, w), dtype=int)
-        self.mask = np.zeros((self.m, w), dtype=bool)
-        self.Q = np.zeros((self.m, w, w))
-        self.b = np.zeros((self.m, w))
-        self.lb = np.zeros(self.m)
-        self.ub = np.zeros(self.m)
-        for i, row in enumerate(ids):
-            n = len(row)
-            self.idx[i, :n] = row
-            self.mask[i, :n] = True
-        for i in range(self.m):
-            self._read_row(i)
-        self.Q_plus = np.zeros_like(self.Q)
-        self.Q_minus = np.zeros_like(self.Q)
-        if self.m:
-            self._split_curvature(np.arange(self.m))
-
-    def _read_row(self, i: int) -> None:
-        e = self.bindings[i].evaluator()
-        n = e.num_vars()
-        self.Q[i, :n, :n] = _symmetric(e.Q())
-        self.b[i, :n] = e.b()
-        self.lb[i] = e.lower_bound()[0]
-        self.ub[i] = e.upper_bound()[0]
-
-    def refresh_row(self, i: int) -> None:
-        self._read_row(i)
-        self._split_curvature(np.array([i]))
-        self._entries = None
-        self._nonzeros = None
-
-    def _split_curvature(self, rows: np.ndarray) -> None:
-        """Q = Q⁺ - Q⁻ with Q⁺, Q⁻ ⪰ 0 (the positive and negative parts of Q's
-        spectrum), once per row: the PSD part of ν Q is then max(ν, 0) Q⁺ + max(-ν, 0) Q⁻
-        for any multiplier ν, in closed form, with no eigendecomposition per iteration."""
-        vals, V = np.linalg.eigh(self.Q[rows])
-        self.Q_plus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(vals, 0.0), V)
-        self.Q_minus[rows] = np.einsum("mij,mj,mkj->mik", V, np.maximum(-vals, 0.0), V)
-
-    def entries(self, er, ei, ej):
-        """Q, Q⁺ and Q⁻ at the entries (row er, i, j), read once per set of numbers."""
-        if getattr(self, "_entries", None) is None or self._entries[0] is not er:
-            self._entries = (
-                er,
-                (self.Q[er, ei, ej], self.Q_plus[er, ei, ej], self.Q_minus[er, ei, ej]),
-            )
-        return self._entries[1]
-
-    def _curvature_nonzeros(self):
-        """Q's nonzero entries (row r, i, j, value; the flat index r w + i of (r, i)),
-        found once per set of numbers: Q is 4-9 % dense on the MPC's rows (a bilinear
-        row of 10 variables has 12-20 entries), so the products below skip the rest."""
-        if getattr(self, "_nonzeros", None) is None:
-            r, i, j = np.nonzero(self.Q)
-            self._nonzeros = (r, i, j, self.Q[r, i, j], r * self.width + i)
-        return self._nonzeros
-
-    def values(self, z):
-        zs = z[self.idx] * self.mask
-        r, i, j, q, _ri = self._curvature_nonzeros()
-        quad = np.bincount(r, weights=q * zs[r, i] * zs[r, j], minlength=self.m)
-        return 0.5 * quad + np.einsum("mi,mi->m", self.b, zs)
-
-    def gradients(self, z):
-        """(m, w): row i's gradient over its variables (zero past its width)."""
-        zs = z[self.idx] * self.mask
-        r, _i, j, q, ri = self._curvature_nonzeros()
-        Qz = np.bincount(ri, weights=q * zs[r, j], minlength=self.m * self.width)
-        return (Qz.reshape(self.m, self.width) + self.b) * self.mask
-
-
-class _Pattern:
-    """A fixed sparsity pattern assembled from contributions (row, col): `positions`
-    maps every contribution to its slot in the CSC data array (duplicates summed), one
-    extra slot at the end collects what is dropped."""
-
-    def __init__(self, rows, cols, shape, upper: bool = False):
-        rows = np.asarray(rows, dtype=np.int64)
-        cols = np.asarray(cols, dtype=np.int64)
-        keep = rows <= cols if upper else np.ones(len(rows), dtype=bool)
-        keys = cols[keep] * shape[0] + rows[keep]
-        unique, inverse = np.unique(keys, return_inverse=True)
-        self.nnz = len(unique)
-        self.positions = np.full(len(rows), self.nnz, dtype=np.int64)
-        self.positions[keep] = inverse
-        ucols, urows = np.divmod(unique, shape[0])
-        indptr = np.zeros(shape[1] + 1, dtype=np.int64)
-        np.add.at(indptr, ucols + 1, 1)
-        self.indptr = np.cumsum(indptr).astype(np.int32)
-        self.indices = urows.astype(np.int32)
-        self.shape = shape
-        # One matrix whose data is overwritten (scipy's constructor checks cost more
-        # than the numbers).
-        self._matrix = sp.csc_matrix((np.zeros(self.nnz), self.indices, self.indptr), shape=shape)
-        # Its transpose on the same arrays (CSC of A is CSR of Aᵀ), for Aᵀ y.
-        self._transposed = sp.csr_matrix(
-            (self._matrix.data, self.indices, self.indptr), shape=(shape[1], shape[0])
-        )
-
-    def assemble(self, values) -> np.ndarray:
-        return np.bincount(self.positions, weights=values, minlength=self.nnz + 1)[: self.nnz]
-
-    def matrix(self, data) -> sp.csc_matrix:
-        """The pattern's matrix with `data`; the same object each call."""
-        self._matrix.data = np.asarray(data, dtype=float)
-        self._transposed.data = self._matrix.data
-        return self._matrix
-
-    def transposed(self) -> sp.csr_matrix:
-        """The transpose of the last `matrix`, on the same data."""
-        return self._transposed
-
-
-def _row_pairs(A: sp.csr_matrix, rows: np.ndarray):
-    """For the given rows of a CSR matrix, every ordered pair (p, q) of positions in
-    A.data within one row (the entries of each row's outer product a aᵀ)."""
-    start = A.indptr[rows]
-    k = A.indptr[rows + 1] - start
-    sizes = k * k
-    owner = np.repeat(np.arange(len(rows)), sizes)
-    t = np.arange(int(sizes.sum())) - np.repeat(np.cumsum(sizes) - sizes, sizes)
-    kk = k[owner]
-    return start[owner] + t // kk, start[owner] + t % kk
+from drake_locomotion.planning.qp_patterns import (
+    _cat,
+    _Pattern,
+    _QuadraticRows,
+    _row_pairs,
+    _symmetric,
+    _variable_indices,
+)
 
 
 class QpStructure:
     """The program read once into fixed arrays: costs, rows, bounds and the patterns of
     the QP's Hessian and Jacobian (see the module docstring)."""
 
-    def __init__(self, prog: MathematicalProgram):
+    def __init__(self, prog: MathematicalProgram, like: QpStructure | None = None):
+        """`like`: the structure of a program built by the same calls with other
+        numbers (the MPC's horizons that differ only in their pairs of feet, headings
+        or terrain heights): its variable indices and patterns are taken instead of
+        being found again, once the bindings are checked to have the same kinds and
+        sizes, the same linear sparsity and the same kinds of rows; otherwise (or
+        without `like`) everything is read from the program."""
         self.prog = prog
         self.n = prog.num_vars()
         linear, boxes, quadratic, generic = [], [], [], []
@@ -198,10 +59,6 @@ class QpStructure:
             else:
                 generic.append(binding)
         self.linear, self.boxes, self.generic = linear, boxes, generic
-        self.quad = _QuadraticRows(prog, quadratic)
-        self._lin_ids = _variable_indices(prog, linear)
-        self._box_ids = _variable_indices(prog, boxes)
-        self._gen_ids = _variable_indices(prog, generic)
         costs = prog.GetAllCosts()
         for binding in costs:
             e = binding.evaluator()
@@ -209,9 +66,31 @@ class QpStructure:
                 raise ValueError(
                     f"sqp supports quadratic and linear costs only, not {type(e).__name__}"
                 )
+        self._layout = tuple(
+            tuple(b.evaluator().num_vars() for b in group)
+            for group in (linear, boxes, quadratic, generic, costs)
+        )
+        self.cloned = like is not None and like._layout == self._layout and self.n == like.n
+        if self.cloned and self._read_like(like, quadratic, costs):
+            return
+        self.cloned = False
+        self.quad = _QuadraticRows(prog, quadratic)
+        self._lin_ids = _variable_indices(prog, linear)
+        self._box_ids = _variable_indices(prog, boxes)
+        self._gen_ids = _variable_indices(prog, generic)
         self._costs = list(zip(costs, _variable_indices(prog, costs)))
+        self._index_bindings()
+        self._read_costs()
+        self._read_linear()
+        self._read_boxes()
+        self._build_rows()
+        self._build_hessian()
+
+    def _index_bindings(self) -> None:
         # Bindings are found again by their evaluator; the wrappers are kept alive so
         # that pybind11 hands out the same Python object (and id) for each evaluator.
+        linear, boxes, generic = self.linear, self.boxes, self.generic
+        quadratic = self.quad.bindings
         self._evaluators = [b.evaluator() for b in (*linear, *boxes, *quadratic, *generic)] + [
             b.evaluator() for b, _ in self._costs
         ]
@@ -221,14 +100,30 @@ class QpStructure:
         self._index.update({id(b.evaluator()): ("quad", i) for i, b in enumerate(quadratic)})
         # Generic rows are evaluated afresh at every iteration: nothing to re-read.
         self._index.update({id(b.evaluator()): ("generic", i) for i, b in enumerate(generic)})
-        self._read_costs()
+
+    def _read_like(self, like: QpStructure, quadratic, costs) -> bool:
+        """The numbers read from the program, the indices and patterns taken from
+        `like`; False when the program's linear sparsity, box equalities or row kinds
+        differ from `like`'s (the caller then builds from scratch)."""
+        self.quad = _QuadraticRows(self.prog, quadratic, like=like.quad)
+        self._lin_ids, self._box_ids, self._gen_ids = like._lin_ids, like._box_ids, like._gen_ids
+        self._costs = list(zip(costs, (ids for _b, ids in like._costs)))
+        self._index_bindings()
+        self._read_costs(like)
         self._read_linear()
+        if not (
+            self.m_lin == like.m_lin
+            and np.array_equal(self._lin_rows, like._lin_rows)
+            and np.array_equal(self._lin_cols, like._lin_cols)
+        ):
+            return False
         self._read_boxes()
-        self._build_rows()
-        self._build_hessian()
+        if not np.array_equal(self.box_eq_ids, like.box_eq_ids):
+            return False
+        return self._build_rows(like) and self._build_hessian(like)
 
     # -- reading the program, once (and again for the bindings a caller changed) -------
-    def _read_costs(self):
+    def _read_costs(self, like: QpStructure | None = None):
         self._cost_Q = []
         self._cost_rc = []
         self.q = np.zeros(self.n)
@@ -241,12 +136,25 @@ class QpStructure:
                 Q = _symmetric(e.Q())
                 k = len(ids)
                 self._cost_Q.append(Q.ravel())
-                self._cost_rc.append((np.repeat(ids, k), np.tile(ids, k)))
+                if like is None:
+                    self._cost_rc.append((np.repeat(ids, k), np.tile(ids, k)))
                 self._cost_linear.append((ids, e.b(), e.c()))
             else:
                 self._cost_Q.append(np.zeros(0))
-                self._cost_rc.append((np.zeros(0, int), np.zeros(0, int)))
+                if like is None:
+                    self._cost_rc.append((np.zeros(0, int), np.zeros(0, int)))
                 self._cost_linear.append((ids, e.a(), e.b()))
+        if like is not None:
+            self._cost_rc = like._cost_rc
+            self._lc_ids, self._lc_off = like._lc_ids, like._lc_off
+            self._sum_linear_costs()
+            self._cost_pattern = like._cost_pattern.clone()
+            self._assemble_cost_hessian()
+            if like._cost_convex_key is not None and np.array_equal(
+                self._cost_values, like._cost_values
+            ):
+                self._cost_convex_key, self._cost_convex = like._cost_convex_key, like._cost_convex
+            return
         self._sum_linear_costs()
         rows = (
             np.concatenate([rc[0] for rc in self._cost_rc]) if self._cost_rc else np.zeros(0, int)
@@ -291,14 +199,18 @@ class QpStructure:
         r = 0
         for binding, ids in zip(self.linear, self._lin_ids):
             e = binding.evaluator()
-            A = e.get_sparse_A().tocoo()
-            rows.append(A.row + r)
-            cols.append(ids[A.col])
+            # The entries of Drake's CSC matrix in its own order (what `tocoo` gives,
+            # without scipy's checks: a third of this loop).
+            A = e.get_sparse_A()
+            a_row = A.indices
+            a_col = np.repeat(np.arange(A.shape[1], dtype=a_row.dtype), np.diff(A.indptr))
+            rows.append(a_row + r)
+            cols.append(ids[a_col])
             vals.append(A.data)
             lbs.append(e.lower_bound())
             ubs.append(e.upper_bound())
             self._lin_slices.append(slice(r, r + A.shape[0]))
-            self._lin_nnz.append((A.row.copy(), A.col.copy()))
+            self._lin_nnz.append((a_row.copy(), a_col))
             r += A.shape[0]
         self.m_lin = r
         self._lin_rows, self._lin_cols = _cat(rows, int), _cat(cols, int)
@@ -462,15 +374,37 @@ class QpStructure:
             and np.array_equal(np.isfinite(self.xu), self._finite_xu)
         )
 
-    def _build_rows(self):
+    def _build_rows(self, like: QpStructure | None = None) -> bool:
         """All rows g(z) = [linear; quadratic; generic; box equalities], their
-        Jacobian's pattern and its split into equality (J_E) and inequality (J_I) rows."""
+        Jacobian's pattern and its split into equality (J_E) and inequality (J_I) rows;
+        with `like`, its patterns, when the kinds of rows are its (else False)."""
         n = self.n
         q = self.quad
         self._gen_sizes = [b.evaluator().num_constraints() for b in self.generic]
         m_gen = int(sum(self._gen_sizes))
         self.m_quad, self.m_gen = q.m, m_gen
         self.m = self.m_lin + q.m + m_gen + len(self.box_eq_ids)
+        lb, ub = self._row_bounds()
+        self.eq_mask = lb == ub
+        self._finite_lb, self._finite_ub = np.isfinite(lb), np.isfinite(ub)
+        self._finite_xl, self._finite_xu = np.isfinite(self.xl), np.isfinite(self.xu)
+        if like is not None:
+            if not (
+                self.m == like.m and self._gen_sizes == like._gen_sizes and self._row_kinds_as(like)
+            ):
+                return False
+            for name in (
+                "eq_rows",
+                "ineq_rows",
+                "_jac_is_eq",
+                "_jac_rows",
+                "_jac_cols",
+                "_n_quad_jac",
+                "_n_gen_jac",
+            ):
+                setattr(self, name, getattr(like, name))
+            self.JE, self.JI = like.JE.clone(), like.JI.clone()
+            return True
         # Jacobian entries, in data order: linear (constant), quadratic (per iteration,
         # one per masked slot), generic (dense per binding), box equalities (ones).
         qr = np.repeat(np.arange(q.m), q.width).reshape(q.m, q.width)[q.mask] + self.m_lin
@@ -486,10 +420,6 @@ class QpStructure:
         br = np.arange(len(self.box_eq_ids)) + r0
         rows = np.concatenate([self._lin_rows, qr, gr, br])
         cols = np.concatenate([self._lin_cols, qc, gc, self.box_eq_ids])
-        lb, ub = self._row_bounds()
-        self.eq_mask = lb == ub
-        self._finite_lb, self._finite_ub = np.isfinite(lb), np.isfinite(ub)
-        self._finite_xl, self._finite_xu = np.isfinite(self.xl), np.isfinite(self.xu)
         self.eq_rows = np.flatnonzero(self.eq_mask)
         self.ineq_rows = np.flatnonzero(~self.eq_mask)
         # Row numbers within J_E and J_I.
@@ -503,12 +433,29 @@ class QpStructure:
         self._jac_rows, self._jac_cols = rows, cols
         self._n_quad_jac = len(qr)
         self._n_gen_jac = len(gr)
+        return True
 
-    def _build_hessian(self):
+    def _row_kinds_as(self, like: QpStructure) -> bool:
+        """The same equality rows and finite sides (rows and bounds) as `like`."""
+        return all(
+            np.array_equal(getattr(self, a), getattr(like, a))
+            for a in ("eq_mask", "_finite_lb", "_finite_ub", "_finite_xl", "_finite_xu")
+        )
+
+    def _build_hessian(self, like: QpStructure | None = None) -> bool:
         """The pattern of H's upper triangle: the cost's blocks, each quadratic row's
         block, each equality row's a aᵀ (the augmentation), each generic binding's
-        block and the diagonal."""
+        block and the diagonal; with `like`, its pattern (the same rows, variables and
+        equality rows: checked by `_build_rows`)."""
         n, q = self.n, self.quad
+        if like is not None:
+            self._quad_entries, self._aug_pairs = like._quad_entries, like._aug_pairs
+            self._h_offsets, self._box_eq_diag = like._h_offsets, like._box_eq_diag
+            self._aug_values = None
+            self.H = like.H.clone()
+            if getattr(like, "_h_sym", None) is not None:
+                self._h_sym, self._h_sym_slots = like._h_sym.clone(), like._h_sym_slots
+            return True
         parts_r, parts_c = [self._cost_pattern_rows()], [self._cost_pattern_cols()]
         # Each quadratic row's block, over its own variables and in the upper triangle
         # only: the entries (row er, slots ei, ej).
@@ -536,6 +483,7 @@ class QpStructure:
         self.H = _Pattern(np.concatenate(parts_r), np.concatenate(parts_c), (n, n), upper=True)
         self._box_eq_diag = np.zeros(n)
         self._box_eq_diag[self.box_eq_ids] = 1.0
+        return True
 
     def _cost_pattern_rows(self):
         return (

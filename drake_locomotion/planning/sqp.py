@@ -88,10 +88,11 @@ def _options(options) -> SqpOptions:
 class SqpSolver:
     """SQP with exact (convexified) curvature on a QP path of fixed sparsity."""
 
-    def __init__(self, prog: MathematicalProgram):
+    def __init__(self, prog: MathematicalProgram, like: QpStructure | None = None):
+        """`like`: a structure of the same pattern to take indices from (`QpStructure`)."""
         self.prog = prog
         self.n = prog.num_vars()
-        self.structure = QpStructure(prog)
+        self.structure = QpStructure(prog, like=like)
         self.quad = self.structure.quad
         self._backends: dict = {}
         self._needs_refresh = False
@@ -225,6 +226,33 @@ class SqpSolver:
         modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
         for mode in modes:
             self._backend(opts.qp_solver, float(opts.qp_tolerance), mode).setup(*qp)
+
+    def prepare_acceptance(
+        self, options: SqpOptions | dict | None, first_stage, like: SqpSolver | None = None
+    ) -> None:
+        """Computes the real-time acceptance's arrays of this structure (the horizon
+        tolerances and the rows of the first stage `first_stage`) now, at the MPC's
+        prebuild, instead of in the structure's first solve (5-9 ms there on jump_slope's
+        programs, 77 of its 130 solves being first visits); taken from `like`, the
+        solver whose structure this one's was cloned from (`QpStructure`'s `like`: the
+        same rows), when its first stage is the same."""
+        opts = _options(options)
+        S = self.structure
+        stage = None if first_stage is None else tuple(int(c) for c in first_stage)
+        if like is not None and S.cloned and self._lifted_bindings:
+            tol = like._horizon_tolerances(opts)
+            key = (
+                S,
+                float(opts.real_time_horizon_tolerance),
+                float(opts.real_time_lifted_tolerance),
+            )
+            self._lifted = (key, tol)
+        if like is not None and S.cloned and stage is not None:
+            cached = getattr(like, "_stage_cache", None)
+            if cached is not None and cached[1] == stage:
+                self._stage_cache = (S, stage, cached[2])
+        self._horizon_tolerances(opts)
+        self._stage_mask(first_stage)
 
     def _first_qp(self, z0, opts: SqpOptions):
         """The QP of a first iteration at z0 with zero multipliers (projected, or

@@ -316,7 +316,7 @@ class Mpc(HorizonStructures, FallbackControl):
         form = self._cache.get(key)
         z0 = None
         if form is None:  # a structure the plan did not foresee (a step terrain region)
-            form = self._build(spec)
+            form = self._build(spec, key)
             self._cache[key] = form
         elif not self._write(form, spec):
             update_program(form, spec)

@@ -12,11 +12,13 @@ from drake_locomotion.planning.formulation import (
     build_program,
 )
 from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc_state import MpcState
 from drake_locomotion.reactive.qp_writer import (
     LIFTED_FAMILIES,
     SOFT_FAMILIES,
     UPDATED_FAMILIES,
+    _first_stage,
     _flatten,
     _QpWriter,
 )
@@ -83,7 +85,7 @@ class HorizonStructures:
         if key not in self._cache and reuse and key in reuse:
             self._cache[key] = reuse[key]
         elif key not in self._cache:
-            form = self._build(spec)
+            form = self._build(spec, key)
             if self.solver.name == "sqp":
                 # The QP solver objects of this structure set up on its first QP (not
                 # solved: a solve from the plan's state cost 4 ms more).
@@ -93,6 +95,13 @@ class HorizonStructures:
                 form.sqp_solver().prepare(
                     form.prog.GetInitialGuess(form.decision_variables), self.solver.sqp
                 )
+                if self.solver.sqp.real_time:
+                    template = getattr(form, "_pattern_of", None)
+                    form.sqp_solver().prepare_acceptance(
+                        self.solver.sqp,
+                        _first_stage(form),
+                        like=None if template is None else template.sqp_solver(),
+                    )
             self._cache[key] = form
 
     def _edge_variants(self, spec: ProblemSpec) -> list:
@@ -145,10 +154,21 @@ class HorizonStructures:
             out.append(replace(spec, guess_footholds=guess))
         return out
 
-    def _build(self, spec: ProblemSpec):
-        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft."""
+    def _build(self, spec: ProblemSpec, key=None):
+        """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft.
+        With its `key`, the QP structure takes its indices and patterns from the first
+        program built of the same pattern (`_pattern`; `QpStructure`'s `like`)."""
         form = build_program(spec)
         if self.solver.name == "sqp":
+            templates = self.__dict__.setdefault("_templates", {})
+            pattern = None if key is None else _pattern(key)
+            template = templates.get(pattern)
+            if template is not None:
+                form._sqp = SqpSolver(form.prog, like=template.sqp_solver().structure)
+                if form._sqp.structure.cloned:
+                    form._pattern_of = template
+            elif pattern is not None:
+                templates[pattern] = form
             soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
             form.sqp_solver().set_soft_rows(soft)
             solver = form.sqp_solver()
@@ -190,6 +210,10 @@ class HorizonStructures:
         knot being the first CoM knot the row involves (None for rows on footholds
         alone), cached on the form."""
         keys = getattr(form, "_quad_row_keys", None)
+        template = getattr(form, "_pattern_of", None)
+        if keys is None and template is not None:
+            # The same rows of the same families in the same order as its template's.
+            keys = form._quad_row_keys = self._quad_row_keys(template)
         if keys is None:
             # Evaluators are matched by identity: the wrappers are kept alive in
             # `alive` while the map is in use, so that pybind11 hands out the same
@@ -255,3 +279,13 @@ class HorizonStructures:
             self._regions(spec),
             tuple(float(h) for h in spec.headings),
         )
+
+
+def _pattern(key) -> tuple:
+    """The part of a structure's key (`HorizonStructures._key`) its QP's sparsity
+    depends on: the steps' layout without their pair of feet, the optional parts and the
+    terrain regions; not the pairs or the headings, which change only numbers (their
+    support lines). On jump_slope 110 keys are 55 patterns, on step_transition 314 are
+    157."""
+    steps, fixed, previous, regions, _headings = key
+    return tuple(step[:4] for step in steps), fixed, previous, regions
