@@ -222,10 +222,14 @@ def torso_ground(terrain, p, R, half_length: float) -> float:
     levels like its legs, is measured from between them: from the top alone, the
     robot standing on a pair that straddles the edge in step_transition read 0.27 m,
     below FALL_TORSO_HEIGHT_FRACTION of the nominal height, with its legs loaded and
-    its torso within 9° of level."""
+    its torso within 9° of level. The terrain under `p` itself when lower: a torso
+    before the edge whose front end reaches over the top, crouched for the jump onto
+    it (0.46 m up, as low as the plan's take-off stance less `takeoff_crouch`), read
+    0.32 m from between the levels, and its run ended as a fall."""
     dx, dy = half_length * float(R[0, 0]), half_length * float(R[1, 0])
     front = float(terrain.height(p[0] + dx, p[1] + dy))
-    return 0.5 * (front + float(terrain.height(p[0] - dx, p[1] - dy)))
+    ends = 0.5 * (front + float(terrain.height(p[0] - dx, p[1] - dy)))
+    return min(ends, float(terrain.height(p[0], p[1])))
 
 
 class _MultibodyWatch:

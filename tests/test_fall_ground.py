@@ -46,3 +46,15 @@ def test_on_a_plane_the_ground_is_the_terrain_under_the_torso():
     for p, yaw in (([0.4, 0.1, 0.6], 0.0), ([1.3, -0.2, 0.7], 0.7)):
         expected = float(watch.height(p[0], p[1]))
         assert math.isclose(_ground(watch, np.array(p), yaw), expected, abs_tol=1e-12)
+
+
+def test_a_crouched_torso_before_the_edge_is_measured_from_the_ground_under_it():
+    # step_transition's take-off stance under full physics: the torso 0.43 m up, 0.25 m
+    # before the edge, its front end over the top. Between the levels it would read
+    # below the fall height; the ground under it is the lower level.
+    watch = _watch(Terrain(kind="step", step_height=0.23, step_x=1.2))
+    fall = FALL_TORSO_HEIGHT_FRACTION * Robot().nominal_com_height
+    p = np.array([0.95, 0.0, 0.43])
+    assert p[2] - 0.115 < fall
+    assert _ground(watch, p) == 0.0
+    assert p[2] - _ground(watch, p) > fall
