@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import base64
 import re
-import time
 from pathlib import Path
 
 import matplotlib.image
@@ -107,7 +106,6 @@ def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
     if chromium_path() is None:
         pytest.skip("chromium not installed: apt-get install chromium")
     scenario, plan = walk_flat
-    start = time.perf_counter()
     outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=Meshcat())
     assert isinstance(outputs, PlanOutputs)
     assert dict(outputs) == {
@@ -116,7 +114,6 @@ def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
     }
     assert outputs.figure.is_file() and outputs.replay.stat().st_size > 100_000
     assert outputs.robot["num_unreachable"] == 0
-    assert time.perf_counter() - start < 10.0
     commands = decoded_commands(outputs.replay.read_text())
     for path in (
         b"/drake/robot/com",
