@@ -339,6 +339,9 @@ def main(argv=None) -> int:
     terrain = TerrainModel(scenario.terrain)
     log = record(scenario, plan, args.duration, args.playback, gains_from_text(args.gains))
     print(log["fell"] or f"no fall in {args.duration} s")
+    if len(log["c"]):
+        error = np.hypot(*(np.asarray(log["c"][-1])[:2] - scenario.task.target[:2]))
+        print(f"CoM to the target at the end: {error:.3f} m")
     if "mpc_failures" in log:
         print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
         print("\n".join(log["statuses"][:12]))

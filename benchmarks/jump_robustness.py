@@ -8,6 +8,8 @@ Examples:
   python benchmarks/jump_robustness.py --gains "stance_slip_kd=0;stance_slip_kd=400"
   python benchmarks/jump_robustness.py --offsets 0,0.002,-0.002 --duration 5
   python benchmarks/jump_robustness.py --contact_approximation similar
+  python benchmarks/jump_robustness.py \
+      --extra "{};mpc: {support_line: {point_feet_in_flights: true}}"
 """
 
 from __future__ import annotations
@@ -21,16 +23,22 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 DIAGNOSIS = Path(__file__).with_name("jump_diagnosis.py")
+# A run without a fall reaches the target when its CoM ends this close to it [m] (the
+# issue's 5 cm).
+REACH = 0.05
 
 
 def one_run(
-    scenario: str, gains: str, dy: float, duration: float, simulation: str = ""
-) -> tuple[float | None, int | None]:
-    """(fall time or None, airborne flights or None if its report failed) of one
+    scenario: str, gains: str, dy: float, duration: float, simulation: str = "", extra: str = ""
+) -> tuple[float | None, int | None, float | None]:
+    """(fall time or None, airborne flights or None if its report failed, the CoM's
+    distance to the target at the end [m] or None) of one
     jump_diagnosis run; `simulation`: entries of a scenario `simulation:` mapping
-    merged over the scenario's, e.g. "contact_approximation: similar"."""
+    merged over the scenario's, e.g. "contact_approximation: similar"; `extra`: more
+    top-level entries of the scenario text, e.g. "mpc: {terminal_weight: 5}"."""
     contact = f", simulation: {{{simulation}}}" if simulation else ""
-    text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + "}"
+    more = f", {extra}" if extra not in ("", "{}") else ""
+    text = "{task: {start: [0.0, " + repr(dy) + "]}" + contact + more + "}"
     run = subprocess.run(
         [sys.executable, str(DIAGNOSIS), "--scenario", scenario, "--duration", str(duration)]
         + ["--gains", gains, "--scenario_text", text],
@@ -43,7 +51,12 @@ def one_run(
         raise RuntimeError(f"jump_diagnosis failed (dy = {dy}): {run.stderr[-500:]}")
     fell = re.match(r"fell at ([0-9.]+)", out)
     flights = len(re.findall(r"\| run ", out)) if run.returncode == 0 else None
-    return (float(fell.group(1)) if fell else None), flights
+    error = re.search(r"CoM to the target at the end: ([0-9.]+)", out)
+    return (
+        (float(fell.group(1)) if fell else None),
+        flights,
+        (float(error.group(1)) if error else None),
+    )
 
 
 def main(argv=None) -> int:
@@ -63,6 +76,12 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--contact_dissipation", type=float, default=None, help="[s/m] (scenario's)"
     )
+    parser.add_argument(
+        "--extra",
+        default="",
+        help="';'-separated sets of top-level scenario entries ({} for none), each run"
+        " with every --gains set",
+    )
     args = parser.parse_args(argv)
     simulation = ", ".join(
         f"{key}: {value}"
@@ -72,25 +91,30 @@ def main(argv=None) -> int:
         )
         if value not in ("", None)
     )
-    sets = args.gains.split(";")
+    sets = list(itertools.product(args.gains.split(";"), args.extra.split(";")))
     offsets = [float(x) for x in args.offsets.split(",")]
     cases = list(itertools.product(sets, offsets))
     with ThreadPoolExecutor(args.jobs) as pool:
         results = list(
             pool.map(
-                lambda c: one_run(args.scenario, c[0], c[1], args.duration, simulation),
+                lambda c: one_run(args.scenario, c[0][0], c[1], args.duration, simulation, c[0][1]),
                 cases,
             )
         )
-    for gains in sets:
-        rows = [r for (g, _), r in zip(cases, results) if g == gains]
-        times = [args.duration if t is None else t for t, _ in rows]
+    for gains, extra in sets:
+        rows = [r for (g, _), r in zip(cases, results) if g == (gains, extra)]
+        times = [args.duration if t is None else t for t, _, _ in rows]
         runs = ", ".join(
-            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n in rows
+            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n, _ in rows
         )
+        reached = sum(t is None and e is not None and e <= REACH for t, _, e in rows)
+        label = gains or "defaults"
+        if extra not in ("", "{}"):
+            label += f" + {extra}"
         print(
-            f"{gains or 'defaults'}: fell at [s] (flights) {runs};"
-            f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration})"
+            f"{label}: fell at [s] (flights) {runs};"
+            f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration});"
+            f" {reached} of {len(rows)} end within {REACH} m of the target"
         )
     return 0
 

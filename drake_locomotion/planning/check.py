@@ -137,6 +137,24 @@ def _cop_violations(plan: Plan, spec: ProblemSpec, tau: float):
     return box, line, distance
 
 
+def _mean_line_violation(plan: Plan, spec: ProblemSpec) -> float:
+    """The largest |½ (μ_i + μ⁺_i) · r_trot| / |r_xy| beyond w̄ (c̈_z + g) over the
+    samples with a mean row (`ProblemSpec.strip_mean_half_widths`) [m²/s²], 0 without."""
+    ks, js, _, s, start = moments_within_samples(plan, 0.0)
+    end = moments_within_samples(plan, 1.0)[4]
+    widths = spec.strip_mean_half_widths(ks)
+    feet = support_feet_3d(plan.footholds, plan.support_lines, spec.terrain)
+    lines = feet[:, 0] - feet[:, 1]
+    worst = [0.0]
+    for i, j in enumerate(js):
+        n = np.linalg.norm(lines[j, :2])
+        if np.isnan(widths[i]) or n == 0:
+            continue
+        mean = abs(0.5 * (start[i] + end[i]) @ lines[j]) / n
+        worst.append(max(mean - widths[i] * s[i, 2], 0.0))
+    return _max(worst)
+
+
 def cop_line_and_box_at(plan: Plan, spec: ProblemSpec, tau: float) -> tuple[float, float]:
     """The largest CoP distance from the support line [m] and the largest CoP box
     violation [m] at the fraction `tau` of every stance sample (0: its start knot, 1: its
@@ -212,7 +230,9 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     box_start, line_start, _ = _cop_violations(plan, spec, 0.0)
     box_end, line_end, _ = _cop_violations(plan, spec, 1.0)
     out["cop_box_eq12"] = max(_max(box_start), _max(box_end))
-    out["support_line_eq13"] = max(_max(line_start), _max(line_end))
+    out["support_line_eq13"] = max(
+        _max(line_start), _max(line_end), _mean_line_violation(plan, spec)
+    )
 
     terrain = spec.terrain
     feet_xy = supporting_feet(p, plan.support_lines)[..., :2]

@@ -397,9 +397,18 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
     through its support line; the walking scenarios are then infeasible.
 
     The program's first sample may have its own w (`spec.first_sample_half_width`, the
-    MPC's current sample, see `Mpc._spec`)."""
+    MPC's current sample, see `Mpc._spec`).
+
+    Point feet (a program with a flight, `spec.flight_mean_half_width` = w̄): two point
+    feet exert no moment about their line at any instant, so the moment's mean over the
+    interval, which (μ_i + μ⁺_i) / 2 approximates, is held within w̄ (c̈_z + g) too. One
+    row per interval, so the knots need not share a plane and the CoM may cross the
+    line as the real one does; its lateral motion is then the inverted pendulum's about
+    the line, steered only by where the next pair lands."""
     lines = spec.support_lines
-    widths = spec.strip_half_widths([k for k, _ in x.moment_intervals])
+    samples = [k for k, _ in x.moment_intervals]
+    widths = spec.strip_half_widths(samples)
+    means = spec.strip_mean_half_widths(samples)
     rises = constant_rises(spec)
     out = []
     linear = _Rows()
@@ -410,6 +419,8 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
         if n == 0:
             continue
         w = float(widths[i])
+        if not np.isnan(means[i]):
+            out += _mean_moment_rows(prog, x, linear, i, k, lines[j] / n, rises[j], n, means[i])
         if rises[j] is not None:
             coeffs = np.array([lines[j][0], lines[j][1], rises[j]]) / n
             for start in (x.imu(i, 0), x.imu_end(i, 0)):
@@ -434,6 +445,37 @@ def add_support_line_eq13(prog: MathematicalProgram, x, spec):
                 b[4] = -w
                 out.append(prog.AddQuadraticConstraint(sign * Q, b, -np.inf, w * G, z))
     return linear.add_to(prog, x) + out
+
+
+def _mean_moment_rows(prog, x, linear, i, k, r_xy, rise, n, w) -> list:
+    """-w (c̈_z + g) <= ½ (μ_i + μ⁺_i) · r̂_trot <= w (c̈_z + g) of
+    `add_support_line_eq13` for interval i (sample k), r_xy the line's unit horizontal
+    direction, `rise` its constant Δz_j (or None: bilinear in μ_z, Δz_j), n = |r_xy| of
+    the unnormalized line. Linear rows go into `linear`; returns the quadratic ones."""
+    mu_cols = [x.imu(i, 0), x.imu(i, 0) + 1, x.imu(i, 0) + 2]
+    end_cols = [x.imu_end(i, 0), x.imu_end(i, 0) + 1, x.imu_end(i, 0) + 2]
+    if rise is not None:
+        half = 0.5 * np.array([r_xy[0], r_xy[1], rise / n])
+        cols = [*mu_cols, *end_cols, x.ia(k, 2)]
+        if w == 0:
+            linear.add(cols[:6], [*half, *half], 0.0, 0.0)
+            return []
+        for sign in (1.0, -1.0):
+            linear.add(cols, [*(sign * half), *(sign * half), -w], -np.inf, w * G)
+        return []
+    # Over [μ_i (3), μ⁺_i (3), Δz_j, c̈_z], the bilinear ½ (μ_z + μ⁺_z) Δz_j / n.
+    Q = np.zeros((8, 8))
+    Q[2, 6] = Q[6, 2] = Q[5, 6] = Q[6, 5] = 0.5 / n
+    base = 0.5 * np.array([r_xy[0], r_xy[1], 0.0, r_xy[0], r_xy[1], 0.0, 0.0, 0.0])
+    z = np.concatenate([x.mu[i], x.mu_end[i], [x.dz[x.moment_intervals[i][1]], x.a[k, 2]]])
+    if w == 0:
+        return [prog.AddQuadraticConstraint(Q, base, 0.0, 0.0, z)]
+    out = []
+    for sign in (1.0, -1.0):
+        b = sign * base
+        b[7] = -w
+        out.append(prog.AddQuadraticConstraint(sign * Q, b, -np.inf, w * G, z))
+    return out
 
 
 def constant_rises(spec) -> list:

@@ -80,6 +80,10 @@ class ProblemSpec:
     # for `support_line_half_width` there too [m]. The MPC widens it to the foot radius
     # (scenario.MpcSupportLine): see `reactive.mpc.Mpc._spec`.
     first_sample_half_width: float | None = None
+    # Half-width of the strip that the mean of each stance interval's two end moments,
+    # (μ_i + μ⁺_i) / 2, must keep in a program with a flight, or None for no such row
+    # [m] (constraints.add_support_line_eq13; the MPC's, scenario.MpcSupportLine).
+    flight_mean_half_width: float | None = None
     # A known extra CoM acceleration beside the contact force and gravity, (3,) or one
     # per sample (N, 3) (the MPC's estimate of a push), or None [m/s²]; it
     # enters the dynamics rows alone (constraints.add_dynamics): every contact row
@@ -96,6 +100,16 @@ class ProblemSpec:
         if self.first_sample_half_width is not None:
             w[ks == 0] = float(self.first_sample_half_width)
         return w
+
+    def strip_mean_half_widths(self, samples) -> np.ndarray:
+        """Per sample index in `samples`, the half-width of the strip of the interval's
+        mean moment (`flight_mean_half_width`), NaN where there is no such row: every
+        stance sample of a schedule with an aerial sample, none without one [m]."""
+        ks = np.asarray(samples, dtype=int)
+        w = self.flight_mean_half_width
+        if w is None or self.schedule.stance.all():
+            return np.full(ks.shape, np.nan)
+        return np.full(ks.shape, float(w))
 
     @property
     def support_lines(self) -> np.ndarray:

@@ -554,6 +554,7 @@ class Mpc(HorizonStructures, FallbackControl):
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,
             first_sample_half_width=sc.mpc.support_line.current_sample_half_width,
+            flight_mean_half_width=sc.mpc.support_line.mean_half_width(),
             external_acceleration=self._predicted_push(state, N),
             name="mpc",
         )

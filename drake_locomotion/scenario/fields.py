@@ -139,6 +139,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
     MpcSupportLine: {
         "current_sample_half_width": "[0, 0.1] m",
         "half_width": "[0, 0.1] m",
+        "flight_mean_half_width": "[0, 0.1] m",
     },
     Push: {
         "steps": "[0, 10000]",

@@ -361,6 +361,19 @@ class MpcSupportLine:
     current_sample_half_width: float = 0.025
     # Half-width of the strip on the horizon's later samples [m].
     half_width: float = 0.025
+    # In a horizon with a flight, hold each stance sample's mean moment about the line
+    # within `flight_mean_half_width` too (the feet are points: no moment about their
+    # line at any instant; planning.constraints.add_support_line_eq13). Off: over 7
+    # start offsets it does not keep jump_slope up longer beyond the runs' spread
+    # (README, multibody section).
+    point_feet_in_flights: bool = False
+    # Half-width of that mean moment's strip [m].
+    flight_mean_half_width: float = 0.0
+
+    def mean_half_width(self) -> float | None:
+        """planning.problem.ProblemSpec.flight_mean_half_width: `flight_mean_half_width`
+        with `point_feet_in_flights`, else None [m]."""
+        return float(self.flight_mean_half_width) if self.point_feet_in_flights else None
 
 
 @dataclass
