@@ -1,14 +1,16 @@
 """What the MPC plans at each touchdown of a jump under full physics, from the measured
 state: runs the scenario as benchmarks/jump_diagnosis.py does and, at the first MPC
-period of every stance after a flight, re-solves that period to convergence (SQP, not
-real-time) three ways and prints the horizon's take-off velocity (x, y at its first
-aerial knot) and its foothold of the stance:
+period of every stance after a flight whose foothold is fixed (the touchdown's, or the
+one after it), re-solves that period to convergence (SQP, not real-time) and prints the
+horizon's take-off velocity (x, y at its first aerial knot) and its foothold of the
+stance, four ways:
 
 - `fixed`: as the loop does, the foothold where the feet stand (Eq. 11);
 - `free`: the foothold a decision again, as if the feet could still land anywhere (the
   landing foothold the MPC would pick from the measured touchdown state);
 - `point feet`: fixed, with Eq. 13's mean row at w̄ = 0 in the horizon
-  (`mpc.support_line.point_feet_in_flights`, the feet's true lever).
+  (`mpc.support_line.point_feet_in_flights`, the feet's true lever);
+- `point feet, free`: both.
 
 It answers whether a stance's lost forward speed is decided at touchdown (the fixed
 foothold) or by the stance's own plan.
@@ -73,6 +75,7 @@ def run(scenario, plan, duration, iterations=100):
             ("fixed", self, clean),
             ("free", self, free),
             ("point feet", point["mpc"], clean),
+            ("point feet, free", point["mpc"], free),
         ):
             _s, probe = original(owner, s, c0, v0, dv, tau, t=t, solver=converged)
             row[label] = (
@@ -104,7 +107,7 @@ def main(argv=None) -> int:
     )
     for r in rows:
         parts = []
-        for label in ("fixed", "free", "point feet"):
+        for label in ("fixed", "free", "point feet", "point feet, free"):
             status, to, p = r[label]
             tv = "-" if to is None else f"{to[0]:+.2f}, {to[1]:+.2f}"
             dp = (
