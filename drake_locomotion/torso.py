@@ -1,17 +1,23 @@
-"""The torso box in obstacle avoidance (beyond the paper, which keeps only the CoM point
-and the footholds clear, Eq. 16-17): its size read from the robot model, and the rows
-and checks that keep it clear of the cylinders.
+"""The body envelope in obstacle avoidance (beyond the paper, which keeps only the CoM
+point and the footholds clear, Eq. 16-17): its size read from the robot model, and the
+rows and checks that keep it clear of the cylinders.
 
-The torso is a box of half-extents (a, b, h) along the body's forward, lateral and
-vertical axes, its centre at the offset o from the CoM c in the body frame, yawed to the
-heading ψ and kept level (as the IK poses it). Cut by a cylinder's cross-section plane:
+The envelope is the smallest box, in the torso frame, that holds the torso link's box
+and the four hip links (which stick out of the torso box sideways, 0.05 m in the
+built-in model): half-extents (a, b, h) along the body's forward, lateral and vertical
+axes, its centre at the offset o from the CoM c in the body frame, yawed to the heading
+ψ and kept level (as the IK poses it). It is kept r_obs + m from a cylinder's axis, m
+the envelope's own margin (`obstacle_avoidance.torso_margin`), else the cylinder's
+security radius r_sec. The legs below the hips are not in it: the footholds (Eq. 17)
+and the security radius keep them off a vertical post, and a horizontal bar is above
+them. Cut by a cylinder's cross-section plane:
 
 - horizontal cylinder (axis along y, plane x-z): the box's shadow is the rectangle of
   centre (c_x + (R(ψ) o)_x, c_z + o_z) and half-extents (a |cos ψ| + b |sin ψ|, h);
 - vertical cylinder (axis along z, plane x-y): the rectangle of centre c_xy + R(ψ) o_xy
   and half-extents (a, b), turned by ψ.
 
-The box clears a cylinder when every point of that rectangle is at least r_obs + r_sec
+The box clears a cylinder when every point of that rectangle is at least R = r_obs + m
 from the axis. The program holds this at sample points q_i = c + d_i of the rectangle
 (d_i constant per knot, since ψ is), each one Eq. (16)'s own quadratic row about the
 shifted centre P - d_i, with the radius raised to R' = sqrt(R² + (s/2)²) for the spacing
@@ -41,11 +47,16 @@ from drake_locomotion.scenario import Obstacle
 MODEL_FILE = Path(__file__).resolve().parent / "models" / "quadruped.urdf"
 # Name of the torso link in that model.
 TORSO_LINK = "torso"
+# The links fixed to the torso's shape in the body envelope: the hips, which stick out
+# of the torso box sideways and turn only about their own axis (hip_aa about x, the
+# cylinder's axis), so that their shape in the torso frame does not depend on the joint.
+HIP_SUFFIX = "_hip"
 
 
 @dataclass(frozen=True)
 class TorsoBox:
-    """The torso box of the robot model and how finely the program samples it."""
+    """The body envelope of the robot model (the torso box grown to hold the hips) and
+    how finely the program samples it, and how far it is kept from the cylinders."""
 
     # Half-extents (a, b, h) along the body's forward, lateral and vertical axes [m].
     half_extents: tuple[float, float, float]
@@ -54,34 +65,93 @@ class TorsoBox:
     # Largest distance between neighbouring sample points of the box's cross-section
     # (the rows' radius grows by the sagitta this leaves, see the module docstring) [m].
     sample_spacing: float = 0.1
+    # Margin from each cylinder's surface r_obs the box keeps [m]; None: the cylinder's
+    # security radius r_sec (the CoM point's margin, Eq. 16).
+    margin: float | None = None
+
+
+def torso_radius(torso: TorsoBox, obstacle: Obstacle) -> float:
+    """The radius about the cylinder's axis the box stays out of: r_obs + the box's
+    margin (r_sec when it has none) [m]."""
+    if torso.margin is None:
+        return clearance_radius(obstacle)
+    return obstacle.radius + float(torso.margin)
+
+
+def _rpy_matrix(rpy) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(y) Ry(p) Rx(r)."""
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (math.cos(r), math.sin(r), math.cos(p), math.sin(p),
+                              math.cos(y), math.sin(y))  # fmt: skip
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def _floats(element, name: str, default: str) -> np.ndarray:
+    text = default if element is None else element.get(name, default)
+    return np.array([float(v) for v in text.split()])
+
+
+def _aabb(link, at: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """(lower, upper) corners of the axis-aligned box holding a link's collision (else
+    visual) box, cylinder or sphere, its link frame at `at` in the torso frame."""
+    element = link.find("collision")
+    if element is None or element.find("geometry/box") is None:
+        element = link.find("visual")
+    if element is None:
+        return None
+    origin = element.find("origin")
+    centre = at + _floats(origin, "xyz", "0 0 0")
+    R = _rpy_matrix(_floats(origin, "rpy", "0 0 0"))
+    geometry = element.find("geometry")
+    if geometry.find("box") is not None:
+        half = 0.5 * _floats(geometry.find("box"), "size", "0 0 0")
+        extent = np.abs(R) @ half
+    elif geometry.find("cylinder") is not None:
+        cyl = geometry.find("cylinder")
+        r, length = float(cyl.get("radius")), float(cyl.get("length"))
+        u = np.abs(R[:, 2])
+        extent = 0.5 * length * u + r * np.sqrt(np.maximum(1.0 - u * u, 0.0))
+    elif geometry.find("sphere") is not None:
+        extent = np.full(3, float(geometry.find("sphere").get("radius")))
+    else:
+        return None
+    return centre - extent, centre + extent
 
 
 @lru_cache(maxsize=4)
 def _read_torso(model_file: str) -> tuple[tuple, tuple]:
+    """(half-extents, centre) in the torso frame of the box that holds the torso link's
+    shape and those of the hip links at their joints' origins."""
     root = ET.parse(model_file).getroot()
-    for link in root.findall("link"):
-        if link.get("name") != TORSO_LINK:
-            continue
-        collision = link.find("collision")
-        element = collision if collision is not None else link.find("visual")
-        box = element.find("geometry/box")
-        size = tuple(0.5 * float(v) for v in box.get("size").split())
-        origin = element.find("origin")
-        xyz = (
-            (0.0, 0.0, 0.0)
-            if origin is None
-            else tuple(float(v) for v in origin.get("xyz").split())
-        )
-        return size, xyz
-    raise ValueError(f"{model_file}: no link named {TORSO_LINK!r}")
+    links = {link.get("name"): link for link in root.findall("link")}
+    if TORSO_LINK not in links:
+        raise ValueError(f"{model_file}: no link named {TORSO_LINK!r}")
+    boxes = [_aabb(links[TORSO_LINK], np.zeros(3))]
+    for joint in root.findall("joint"):
+        child = joint.find("child").get("link")
+        if joint.find("parent").get("link") == TORSO_LINK and child.endswith(HIP_SUFFIX):
+            boxes.append(_aabb(links[child], _floats(joint.find("origin"), "xyz", "0 0 0")))
+    boxes = [b for b in boxes if b is not None]
+    lower = np.min([b[0] for b in boxes], axis=0)
+    upper = np.max([b[1] for b in boxes], axis=0)
+    half = tuple(float(v) for v in np.round(0.5 * (upper - lower), 12))
+    centre = tuple(float(v) for v in np.round(0.5 * (upper + lower), 12))
+    return half, centre
 
 
-def torso_box_from_model(sample_spacing: float = 0.1, model_file: Path = MODEL_FILE) -> TorsoBox:
-    """The torso's collision box (else its visual box) in the robot model: half its size
-    and its origin in the torso frame, which the plan places at the CoM (`quadruped.py`:
-    the torso at c)."""
+def torso_box_from_model(
+    sample_spacing: float = 0.1, model_file: Path = MODEL_FILE, margin: float | None = None
+) -> TorsoBox:
+    """The body envelope of the robot model: the box that holds the torso's collision
+    box (else its visual box) and the hips (the links `HIP_SUFFIX`), in the torso frame,
+    which the plan places at the CoM (`quadruped.py`: the torso at c)."""
     size, xyz = _read_torso(str(model_file))
-    return TorsoBox(half_extents=size, offset=xyz, sample_spacing=float(sample_spacing))
+    return TorsoBox(
+        half_extents=size, offset=xyz, sample_spacing=float(sample_spacing), margin=margin
+    )
 
 
 class Section(NamedTuple):
@@ -123,7 +193,7 @@ def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float) -> Sampl
     """The sample points of the box's Section at heading ψ [rad] and the radius the rows
     hold them from the axis (see the module docstring)."""
     centre, half, angle = cross_section(torso, obstacle, heading)
-    R = clearance_radius(obstacle)
+    R = torso_radius(torso, obstacle)
     s_max = float(torso.sample_spacing)
     nx = max(2, math.ceil(2 * half[0] / s_max) + 1)
     ny = max(2, math.ceil(2 * half[1] / s_max) + 1)
@@ -144,7 +214,7 @@ def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float) -> Sampl
 
 def box_clearance(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, headings) -> np.ndarray:
     """Per CoM position (K, 3) with its heading (K,): the exact distance from the
-    cylinder's axis to the box's cross-section rectangle, minus r_obs + r_sec [m];
+    cylinder's axis to the box's cross-section rectangle, minus `torso_radius` [m];
     >= 0 is clear, negative inside (minus the axis' depth in the rectangle)."""
     com = np.atleast_2d(np.asarray(com, dtype=float))
     headings = np.broadcast_to(np.asarray(headings, dtype=float), (len(com),))
@@ -159,7 +229,7 @@ def box_clearance(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, headings
         outside = np.maximum(q - half, 0.0)
         depth = min(float(np.max(q - half)), 0.0)
         out[k] = float(np.linalg.norm(outside)) + depth
-    return out - clearance_radius(obstacle)
+    return out - torso_radius(torso, obstacle)
 
 
 def duck_below(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, heading: float, margin=0.02):
@@ -169,7 +239,7 @@ def duck_below(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, heading: fl
     if obstacle.kind == "vertical":
         return None
     centre, half, _ = cross_section(torso, obstacle, heading)
-    R = clearance_radius(obstacle) + margin
+    R = torso_radius(torso, obstacle) + margin
     Px, Pz = obstacle.center
     x = float(com[0]) + centre[0]
     dx = max(abs(Px - x) - half[0], 0.0)

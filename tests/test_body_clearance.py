@@ -89,3 +89,28 @@ def test_a_far_cylinder_is_not_measured():
     _, context, monitor = _standing(post)
     monitor.update(context, 0.0)
     assert monitor.result.gap == math.inf
+
+
+@pytest.mark.parametrize("gap", [0.03, -0.02])
+def test_the_envelope_holds_the_hips_beside_a_post(gap):
+    """A post beside the front-left hip, which sticks out of the torso box sideways:
+    the envelope (torso.py, margin 0) measures the hip's gap the monitor measures, where
+    the torso box alone would leave the hip's 5 cm out."""
+    from drake_locomotion.torso import TorsoBox, box_clearance
+
+    plant, context, _ = _standing("{}")
+    X = plant.EvalBodyPoseInWorld(context, robot_in_plant(plant).base)
+    p = X.translation()
+    envelope = torso_box_from_model(margin=0.0)
+    side = envelope.half_extents[1]
+    centre = [float(p[0] + 0.3), float(p[1] + side + 0.1 + gap)]
+    text = f"{{obstacles: [{{kind: vertical, center: {centre}, radius: 0.1, security_radius: 0}}]}}"
+    plant, context, monitor = _standing(text)
+    (post,) = monitor.obstacles
+    monitor.update(context, 0.0)
+    assert monitor.result.body == "front_left_hip"
+    assert monitor.result.gap == pytest.approx(gap, abs=1e-6)
+    com = p[None, :]
+    assert box_clearance(envelope, post, com, 0.0)[0] == pytest.approx(gap, abs=1e-6)
+    torso_only = TorsoBox((0.4, 0.15, 0.075), (0.0, 0.0, 0.0), margin=0.0)
+    assert box_clearance(torso_only, post, com, 0.0)[0] == pytest.approx(gap + 0.05, abs=1e-6)

@@ -67,17 +67,11 @@ CASES = {
 }
 XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
 # The CoM point and the footholds keep out of the cylinders grown by their security
-# radius (Eq. 16-17), but nothing keeps the rest of the body out, and only the feet
-# collide: the torso or a hip passes through the cylinder (`body_clearance`).
-BODY_THROUGH = {
-    name: f"the robot's {body} passes through the cylinder (only the CoM and footholds kept out)"
-    for name, body in (
-        ("duck_under", "torso"),
-        ("online_obstacle", "torso"),
-        ("obstacle_target", "hip"),
-        ("obstacle_dead_ahead", "hip"),
-    )
-}
+# radius (Eq. 16-17), and under multibody the body envelope (torso and hips, torso.py)
+# too (obstacle_avoidance.torso: auto); only the feet collide, so a body in a cylinder
+# is measured (`body_clearance`), not felt. Cases whose body still enters one, by case:
+# why (strict xfail); none now.
+BODY_THROUGH: dict[str, str] = {}
 
 
 def _params():

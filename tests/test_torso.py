@@ -14,7 +14,7 @@ from helpers import SCENARIOS, copy_plan
 from drake_locomotion.obstacles import clearance_radius
 from drake_locomotion.planning.check import TOLERANCE, check_plan, torso_clearances
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.planning.problem import scenario_torso
+from drake_locomotion.planning.problem import body_robot, scenario_torso
 from drake_locomotion.scenario import Obstacle, load_scenario
 from drake_locomotion.torso import (
     TorsoBox,
@@ -26,27 +26,53 @@ from drake_locomotion.torso import (
 DUCK = SCENARIOS / "duck_under_torso.yaml"
 
 
-def test_torso_box_is_the_models_box_as_drake_loads_it():
-    """The model gives the torso a visual box only (only the feet collide), with its
-    origin at the torso frame's, which the plan's c is (the hips' height)."""
-    from pydrake.geometry import Box, SceneGraph
+def test_the_envelope_holds_the_torso_and_hips_as_drake_loads_them():
+    """The envelope is the smallest axis-aligned box in the torso frame that holds the
+    torso's and the hips' drawn geometry (the hips at any hip_aa angle: it turns them
+    about their own axis), as Drake loads the model (only the feet collide)."""
+    from pydrake.geometry import SceneGraph
     from pydrake.multibody.plant import MultibodyPlant
 
+    from drake_locomotion.body_clearance import robot_shapes
     from drake_locomotion.quadruped import add_quadruped
 
     plant = MultibodyPlant(0.0)
     scene_graph = SceneGraph()
     plant.RegisterAsSourceForSceneGraph(scene_graph)
-    add_quadruped(plant)
+    model = add_quadruped(plant)
     plant.Finalize()
-    inspector = scene_graph.model_inspector()
+    context = plant.CreateDefaultContext()
     torso = plant.GetBodyByName("torso")
-    (geometry,) = plant.GetVisualGeometriesForBody(torso)
-    shape = inspector.GetShape(geometry)
-    assert isinstance(shape, Box)
     box = torso_box_from_model()
-    np.testing.assert_allclose(2 * np.array(box.half_extents), shape.size())
-    np.testing.assert_allclose(box.offset, inspector.GetPoseInFrame(geometry).translation())
+    lo = np.asarray(box.offset) - box.half_extents
+    hi = np.asarray(box.offset) + box.half_extents
+    names = ("torso", "front_left_hip", "front_right_hip", "hind_left_hip", "hind_right_hip")
+    shapes = [s for s in robot_shapes(plant, scene_graph, model) if s.body_name in names]
+    assert {s.body_name for s in shapes} == set(names)
+    touched = np.zeros((2, 3), dtype=bool)
+    rng = np.random.default_rng(3)
+    for angle in (0.0, *rng.uniform(-0.6, 0.6, 3)):
+        for leg in ("front_left", "front_right", "hind_left", "hind_right"):
+            plant.GetJointByName(f"{leg}_hip_aa").set_angle(context, angle)
+        X_WT = plant.EvalBodyPoseInWorld(context, torso)
+        for s in shapes:
+            X_TB = X_WT.inverse() @ plant.EvalBodyPoseInWorld(
+                context, plant.GetBodyByName(s.body_name)
+            )
+            # The piece's extreme points along the torso axes (a cylinder's rim, not
+            # only its end centres: its radius perpendicular to its axis).
+            points = (X_TB.rotation().matrix() @ s.points_B.T).T + X_TB.translation()
+            axis = points[-1] - points[0] if len(points) == 2 else np.zeros(3)
+            n = np.linalg.norm(axis)
+            u = np.abs(axis / n) if n > 0 else np.zeros(3)
+            reach = s.radius * np.sqrt(np.maximum(1 - u * u, 0.0)) if n > 0 else s.radius
+            low, high = points.min(axis=0) - reach, points.max(axis=0) + reach
+            assert np.all(low >= lo - 1e-9) and np.all(high <= hi + 1e-9), s.body_name
+            touched |= np.stack([np.isclose(low, lo), np.isclose(high, hi)])
+    # ... and the smallest one: every face of the envelope touches a piece.
+    assert touched.all()
+    # The hips stick out of the torso box sideways: the envelope is wider than it.
+    assert box.half_extents[1] > 0.15 + 0.04
 
 
 BOX = TorsoBox(half_extents=(0.4, 0.15, 0.075), offset=(0.0, 0.0, 0.0), sample_spacing=0.1)
@@ -150,3 +176,35 @@ def test_the_mpc_keeps_the_torso_clear_in_closed_loop(stem):
     assert result.com_position[:, 2].min() < 0.505
     if not scenario.obstacles[0].known_to_planner:
         assert plan.com_position[:, 2].min() > 0.53  # the ducking is the MPC's alone
+
+
+def test_auto_keeps_the_envelope_out_under_multibody_only():
+    """obstacle_avoidance.torso auto (the default): the point mass keeps the paper's
+    CoM-point rows only, the multibody robot its body envelope too, with its own margin
+    from the cylinder's surface when torso_margin is set (else the security radius)."""
+    from drake_locomotion.scenario import ScenarioError
+    from drake_locomotion.torso import torso_radius
+
+    duck = SCENARIOS / "duck_under.yaml"
+    point_mass = load_scenario(duck)
+    assert point_mass.obstacle_avoidance.torso == "auto"
+    assert scenario_torso(point_mass) is None
+    multibody = load_scenario(duck, scenario_text="{simulation: {plant: multibody}}")
+    box = scenario_torso(multibody)
+    ob = multibody.obstacles[0]
+    avoid = multibody.obstacle_avoidance
+    assert box is not None and box.margin == avoid.torso_margin
+    # Eq. 9's r_low for the crouch under the bar: the multibody robot's only.
+    assert body_robot(multibody).leg_length_min == avoid.torso_leg_length_min
+    assert body_robot(point_mass) is point_mass.robot
+    assert torso_radius(box, ob) == pytest.approx(ob.radius + box.margin)
+    off = load_scenario(
+        duck, scenario_text="{simulation: {plant: multibody}, obstacle_avoidance: {torso: false}}"
+    )
+    assert scenario_torso(off) is None
+    no_margin = dataclasses.replace(box, margin=None)
+    assert torso_radius(no_margin, ob) == pytest.approx(clearance_radius(ob))
+    with pytest.raises(ScenarioError, match="obstacle_avoidance.torso"):
+        load_scenario(duck, scenario_text="{obstacle_avoidance: {torso: sometimes}}")
+    with pytest.raises(ScenarioError, match="obstacle_avoidance.torso_margin"):
+        load_scenario(duck, scenario_text="{obstacle_avoidance: {torso_margin: -0.1}}")

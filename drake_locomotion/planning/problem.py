@@ -238,7 +238,7 @@ def long_term_spec(
     pushed radially out of every obstacle, at the nominal height over the terrain;
     footholds at the guess's CoM at mid-stance.
     """
-    robot = scenario.robot
+    robot = body_robot(scenario)
     terrain = TerrainModel(scenario.terrain)
     gait = remaining_gait(scenario.gait, from_step) if from_step else scenario.gait
     schedule = build_schedule(gait, scenario.planner.sample_interval, first_pair=from_step % 2)
@@ -326,12 +326,23 @@ def long_term_spec(
 
 
 def scenario_torso(scenario: Scenario) -> TorsoBox | None:
-    """The torso box the programs of `scenario` keep clear of its obstacles, or None
-    (obstacle_avoidance.torso off, or no obstacles)."""
+    """The body envelope the programs of `scenario` keep clear of its obstacles, or None
+    (obstacle_avoidance.torso off, "auto" for the point-mass plant, or no obstacles)."""
     avoid = scenario.obstacle_avoidance
-    if not avoid.torso or not scenario.obstacles:
+    on = scenario.simulation.plant == "multibody" if avoid.torso == "auto" else avoid.torso
+    if not on or not scenario.obstacles:
         return None
-    return torso_box_from_model(avoid.torso_sample_spacing)
+    return torso_box_from_model(avoid.torso_sample_spacing, margin=avoid.torso_margin)
+
+
+def body_robot(scenario: Scenario) -> Robot:
+    """The robot of the programs of `scenario`: with the body envelope kept out
+    (`scenario_torso`), Eq. (9)'s r_low is obstacle_avoidance.torso_leg_length_min when
+    set (the crouch under a bar); otherwise scenario.robot itself."""
+    low = scenario.obstacle_avoidance.torso_leg_length_min
+    if low is None or scenario_torso(scenario) is None:
+        return scenario.robot
+    return replace(scenario.robot, leg_length_min=float(low))
 
 
 def duck_torso_under(guess: np.ndarray, obstacles, torso: TorsoBox | None, heading: float):

@@ -47,7 +47,7 @@ from drake_locomotion.planning.formulation import (
     update_program,
 )
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.planning.problem import ProblemSpec, scenario_torso
+from drake_locomotion.planning.problem import ProblemSpec, body_robot, scenario_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc_fallback import FallbackControl
@@ -528,7 +528,7 @@ class Mpc(HorizonStructures, FallbackControl):
         horizon_end = tau + N * self.dt
         terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
         spec = ProblemSpec(
-            robot=sc.robot,
+            robot=body_robot(sc),
             weights=sc.costs,
             terrain=self.terrain,
             schedule=schedule,

@@ -82,7 +82,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "radius": "(0, 100] m",
         "security_radius": "[0, 10] m",
     },
-    ObstacleAvoidance: {"torso_sample_spacing": "[0.01, 1] m"},
+    ObstacleAvoidance: {
+        "torso_sample_spacing": "[0.01, 1] m",
+        "torso_margin": "[0, 1] m",
+        "torso_leg_length_min": "(0, 5] m",
+    },
     Task: {
         "start": "[-1000, 1000] m",
         "target": "[-1000, 1000] m",

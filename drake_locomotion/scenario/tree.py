@@ -169,11 +169,19 @@ class Obstacle:
 class ObstacleAvoidance:
     """What the obstacle rows keep clear (beyond the paper's CoM point and footholds)."""
 
-    # True: every cylinder is also kept clear of the torso box of the robot model
-    # (drake_locomotion/torso.py), yawed to the heading, at every knot, in the long-term
-    # plan and in the MPC. Off by default: the paper's Eq. (16) keeps the CoM point
-    # clear, and the scenarios written for it (duck_under) are infeasible with the box.
-    torso: bool = False
+    # True: every cylinder is also kept clear of the body envelope of the robot model
+    # (drake_locomotion/torso.py: the torso box grown to hold the hips), yawed to the
+    # heading, at every knot, in the long-term plan and in the MPC. False: the paper's
+    # Eq. (16) keeps the CoM point clear only. "auto" (default): on when
+    # simulation.plant is multibody (a robot with a body), off for the point mass (the
+    # paper's rows and figures).
+    torso: typing.Union[bool, str] = "auto"  # noqa: UP007 (typing.Union: see StepTiming)
+    # Margin the envelope keeps from each cylinder's surface r_obs [m]; null: the
+    # cylinder's security radius r_sec (the CoM point's margin for a body around it).
+    torso_margin: typing.Optional[float] = None  # noqa: UP045
+    # Eq. (9)'s r_low while the envelope is kept out (the crouch under a bar: the point
+    # mass needs no crouch, so its rows keep robot.leg_length_min); null: the robot's [m].
+    torso_leg_length_min: typing.Optional[float] = None  # noqa: UP045
     # Largest spacing between the sample points of the torso's cross-section that the
     # rows hold clear; the rows' radius grows by the sagitta this leaves [m].
     torso_sample_spacing: float = 0.1

@@ -189,6 +189,11 @@ def validate_scenario(s: Scenario) -> None:
         len(s.obstacles) <= MAX_OBSTACLES,
         f"obstacles: {len(s.obstacles)} obstacles; at most {MAX_OBSTACLES}",
     )
+    torso = s.obstacle_avoidance.torso
+    _require(
+        isinstance(torso, bool) or torso == "auto",
+        f"obstacle_avoidance.torso: expected true, false or auto, got {torso!r}",
+    )
     for i, ob in enumerate(s.obstacles):
         p = f"obstacles[{i}]"
         _require_one_of(ob.kind, OBSTACLE_KINDS, f"{p}.kind", "obstacle")
