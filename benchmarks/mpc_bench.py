@@ -22,6 +22,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
@@ -75,9 +76,13 @@ CONFIGS = {
 TARGETS = {"median_ms": 5.0, "p99_ms": 10.0, "failures": 0, "realtime_factor": 5.0}
 
 
-def bench(scenario_file: str, config_name: str) -> dict:
+def bench(scenario_file: str, config_name: str, scenario_text: str = "{}") -> dict:
+    """One run; `scenario_text` (YAML) is merged over the scenario, the config over it."""
     config = CONFIGS[config_name]
-    text = "{}" if config is None else json.dumps({"mpc": {"solver": config}})
+    fields = yaml.safe_load(scenario_text) or {}
+    if config is not None:
+        fields.setdefault("mpc", {})["solver"] = config
+    text = json.dumps(fields)
     scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", scenario_text=text)
     plan = plan_long_term(scenario).plan
     t0 = time.perf_counter()
@@ -169,6 +174,11 @@ def main(argv=None) -> int:
         default="push_recovery,online_obstacle,big_push,walk_flat",
         help="comma-separated scenario file stems",
     )
+    parser.add_argument(
+        "--scenario_text",
+        default="{}",
+        help="YAML merged over every scenario, e.g. '{obstacle_avoidance: {torso: true}}'",
+    )
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
     args = parser.parse_args(argv)
     for config in args.configs.split(","):
@@ -177,7 +187,7 @@ def main(argv=None) -> int:
     rows = []
     for scenario_file in args.scenarios.split(","):
         for config in args.configs.split(","):
-            row = bench(scenario_file, config)
+            row = bench(scenario_file, config, args.scenario_text)
             rows.append(row)
             print(
                 f"{scenario_file} / {config}: median {row['median_ms']:.1f} ms wall,"
