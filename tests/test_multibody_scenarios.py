@@ -66,20 +66,11 @@ CASES = {
     "step_transition": (None, True),
 }
 # The CoM point and the footholds keep out of the cylinders grown by their security
-# radius (Eq. 16-17), but nothing keeps the rest of the body out; the torso and legs
-# collide with the obstacles (`multibody_world.add_body_obstacle_collision`).
-BODY_MEETS = (
-    "the robot's {} meets the cylinder (the plan keeps only the CoM point and the"
-    " footholds out, Eq. 16-17) and the robot {}"
-)
-XFAIL = {
-    "jump_slope": JUMPS_FAIL,
-    "step_transition": STEP_FAILS,
-    "duck_under": BODY_MEETS.format("torso", "falls"),
-    "online_obstacle": BODY_MEETS.format("torso", "stays behind it"),
-    "obstacle_target": BODY_MEETS.format("hip", "falls"),
-    "obstacle_dead_ahead": BODY_MEETS.format("torso", "falls"),
-}
+# radius (Eq. 16-17), and under multibody the body envelope (torso and hips, torso.py)
+# too (obstacle_avoidance.torso: auto). The torso and legs collide with the obstacles
+# (`multibody_world.add_body_obstacle_collision`), and `_assert_body_clear` asserts that
+# no body touches one (`body_clearance`).
+XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
 
 
 def _params():
