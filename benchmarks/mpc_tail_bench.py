@@ -10,6 +10,8 @@ long-term re-plans, the rest: simulation and vector field).
 Examples:
   python benchmarks/mpc_tail_bench.py --scenarios big_push,obstacle_dead_ahead
   python benchmarks/mpc_tail_bench.py --scenarios big_push --threshold 8 --json tail.json
+  python benchmarks/mpc_tail_bench.py --scenarios push_recovery_3x \
+      --scenario_text '{mpc: {solver: {sqp: {condensed_kkt: true}}}}'
 """
 
 from __future__ import annotations
@@ -243,8 +245,8 @@ def _causes(record: dict) -> list[str]:
     return causes
 
 
-def bench(scenario_file: str, threshold_ms: float, show: bool) -> dict:
-    scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml")
+def bench(scenario_file: str, threshold_ms: float, show: bool, text: str | None = None) -> dict:
+    scenario = load_scenario(ROOT / "scenarios" / f"{scenario_file}.yaml", scenario_text=text)
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)
     with _Recorder(mpc) as rec:
@@ -304,8 +306,16 @@ def main(argv=None) -> int:
     parser.add_argument("--threshold", type=float, default=10.0, help="slow period [ms CPU]")
     parser.add_argument("--quiet", action="store_true", help="no line per slow period")
     parser.add_argument("--json", default=None, help="write the results to this JSON file")
+    parser.add_argument(
+        "--scenario_text",
+        default=None,
+        help="YAML merged over each scenario: '{mpc: {solver: {sqp: {condensed_kkt: true}}}}'",
+    )
     args = parser.parse_args(argv)
-    rows = [bench(s, args.threshold, not args.quiet) for s in args.scenarios.split(",")]
+    rows = [
+        bench(s, args.threshold, not args.quiet, args.scenario_text)
+        for s in args.scenarios.split(",")
+    ]
     for r in rows:
         print(
             f"{r['scenario']}: {r['solves']} solves, {r['failures']} failed, reached"

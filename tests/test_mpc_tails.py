@@ -66,7 +66,7 @@ def test_obstacle_programs_start_piqp_at_a_larger_proximal_weight(obstacle_mpc):
         assert solver.delta_init == OBSTACLE_DELTA_INIT
         qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
         d, *_ = solver._qp(opts, *qp, "hard")
-        assert solver._backends[("piqp", 1e-8, "hard")].solver.settings.delta_init == 3e-2
+        assert solver._backends[("piqp", 1e-8, "hard", True)].solver.settings.delta_init == 3e-2
         reference = SqpSolver(form.prog)
         assert reference.delta_init == 1e-3
         d0, *_ = reference._qp(opts, *qp, "hard")
@@ -108,7 +108,7 @@ def test_infeasible_soft_rows_are_reported_as_relaxed():
     assert out.info["elastic_steps"] >= 1
     # The soft QP answered (no elastic QP on every row was needed) and named the row.
     assert out.info["relaxed_rows"] == solver.structure.rows_of(circle).tolist()
-    assert ("piqp", 1e-8, "elastic") not in solver._backends
+    assert not [k for k in solver._backends if k[:3] == ("piqp", 1e-8, "elastic")]
     assert out.info["max_violation"] > 0.5
 
 
@@ -182,7 +182,7 @@ def test_a_slack_start_that_relaxes_nothing_takes_the_regular_qps_step():
     hard = SqpSolver(prog).solve(z0, opts)
     started = SqpSolver(prog)
     out = started.solve(z0, opts, qp_mode="elastic")
-    assert ("piqp", 1e-8, "elastic") in started._backends  # it did start there
+    assert [k for k in started._backends if k[:3] == ("piqp", 1e-8, "elastic")]  # started there
     assert np.array_equal(out.z, hard.z)
     assert out.info["elastic_steps"] == 0 and out.info["qp_mode"] == "hard"
 
@@ -341,3 +341,91 @@ def test_a_horizon_with_a_flight_starts_at_the_hard_qp(monkeypatch):
     c0, v0, _ = walk_plan.sample(0.0)
     walk_mpc.solve(state, c0, v0, np.tile(v0, (walk_mpc.horizon_samples, 1)), 0.0)
     assert seen[-1] == (True, "elastic")
+
+
+@pytest.fixture(scope="module")
+def walking_mpc():
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    return Mpc(scenario, plan_long_term(scenario).plan)
+
+
+def test_walking_programs_take_the_condensed_kkt_solver_with_the_plain_ldlt_step(walking_mpc):
+    """With condensed_kkt the walking programs' hard QPs are factored with the inequality
+    rows condensed; on every prebuilt walk_flat structure, at its build-time guess, the
+    step and multipliers are the plain LDLᵀ's within 1e-6, and with condensed_kkt off
+    (the default) the plain LDLᵀ is the one used."""
+    import piqp
+
+    assert not walking_mpc.solver.sqp.condensed_kkt
+    opts = replace(walking_mpc.solver.sqp, condensed_kkt=True)
+    compared = 0
+    for form in walking_mpc._cache.values():
+        solver = form.sqp_solver()
+        assert not solver.condensed_kkt  # the program does not ask: the option does
+        qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
+        d, y, *_ = solver._qp(opts, *qp, "hard")
+        kkt = solver._backends[("piqp", 1e-8, "hard", True)].solver.settings.kkt_solver
+        assert kkt == piqp.KKTSolver.sparse_ldlt_cond
+        plain = SqpSolver(form.prog)
+        d0, y0, *_ = plain._qp(replace(opts, condensed_kkt=False), *qp, "hard")
+        kkt0 = plain._backends[("piqp", 1e-8, "hard", False)].solver.settings.kkt_solver
+        assert kkt0 == piqp.KKTSolver.sparse_ldlt
+        assert (d is None) == (d0 is None)
+        if d is None:
+            continue
+        np.testing.assert_allclose(d, d0, atol=1e-6 * (1.0 + np.abs(d0).max()))
+        np.testing.assert_allclose(y, y0, atol=1e-6 * (1.0 + np.abs(y0).max()))
+        compared += 1
+    assert compared >= 1
+
+
+def test_a_real_time_hard_qp_at_piqps_iteration_limit_goes_to_the_elastic_qp(walking_mpc):
+    """In real-time mode a hard QP that stops at PIQP's iteration limit is followed by
+    the QP with slacks, without a retry on Clarabel; in the converged mode Clarabel is
+    still the retry."""
+    form = next(iter(walking_mpc._cache.values()))
+    opts = walking_mpc.solver.sqp
+    qp = form.sqp_solver()._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
+    for real_time in (True, False):
+        solver = SqpSolver(form.prog)
+        options = replace(opts, real_time=real_time)
+        hard = solver._backend("piqp", 1e-8, "hard", options.condensed_kkt)
+        hard.solver.settings.max_iter = 1
+        d, *_, status, used = solver._qp(options, *qp, "hard")
+        clarabel = [k for k in solver._backends if k[0] == "clarabel"]
+        if real_time:
+            assert d is None and "MAX_ITER" in status.upper() and not clarabel
+        else:
+            assert clarabel and used == "clarabel" and d is not None
+
+
+@pytest.mark.parametrize("keep", [True, False])
+def test_the_warm_start_keeps_the_last_horizons_footholds_its_last_steps_too(keep):
+    """With mpc.keep_last_foothold the next period's guess takes every foothold the last
+    horizon planned, the horizon's last step's included (re-seeding that one at the
+    long-term reference put it 0.78 m off the iterate after big_push, every period);
+    without it (the default) that one is the long-term plan's, not the iterate's.
+    Periods of walk_flat along the MPC's own prediction, until a horizon plans its last
+    step's foothold."""
+    text = "{mpc: {keep_last_foothold: %s}}" % ("true" if keep else "false")
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    c, v, _ = mpc.plan.sample(0.0)
+    desired = np.tile(v, (mpc.horizon_samples, 1))
+    state, t = mpc.initial_state(), 0.0
+    checked = 0
+    for _ in range(12):
+        state, solution = mpc.solve(state, c, v, desired, t, t=t)
+        assert solution.success
+        t += mpc.dt
+        c, v, _ = solution.horizon.sample(t)
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
+        spec = mpc._spec(state, steps, c, v, desired, t, fixed)
+        last = len(steps) - 1
+        j = state.step + last - solution.first_step
+        if j == len(solution.horizon.footholds) - 1:
+            gap = np.abs(spec.guess_footholds[last] - solution.horizon.footholds[j]).max()
+            assert (gap <= 1e-12) if keep else (gap > 1e-6), gap
+            checked += 1
+    assert checked >= 1

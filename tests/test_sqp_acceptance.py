@@ -95,6 +95,34 @@ def test_an_iterate_after_relaxed_rows_is_judged_by_the_real_time_test(soft):
     assert not slow.success and "locally infeasible" in slow.status
 
 
+def test_an_iterate_after_an_elastic_step_that_left_the_violation_is_judged():
+    """With real_time_accept_stalled_elastic the iterate after an elastic step that
+    lowered the largest violation by less than a tenth (the row out of reach stays 0.05
+    off) is judged by the real-time test: accepted once x2² = 4 holds within the
+    horizon tolerance, before the iterations without the option end (the elastic step
+    vanishes: locally infeasible). An iterate that fails the test is not accepted."""
+    prog, row = _row_out_of_reach()
+    options = SqpOptions(
+        max_iterations=8,
+        real_time=True,
+        hessian="projected",
+        real_time_accept_stalled_elastic=True,
+    )
+    z0, stage = np.array([0.5, 0.5, 1.9]), np.array([0])
+    solver = SqpSolver(prog)
+    out = solver.solve(z0, options, first_stage=stage)
+    assert out.success and out.status == "real-time iterate", out.status
+    assert out.info["elastic_steps"] == out.info["iterations"] >= 2
+    assert abs(out.z[1] - 0.95) < 1e-6
+    assert abs(out.z[2] ** 2 - 4.0) < options.real_time_horizon_tolerance
+    off = solver.solve(z0, replace(options, real_time_accept_stalled_elastic=False), stage)
+    assert not off.success and "locally infeasible" in off.status
+    assert off.info["iterations"] > out.info["iterations"]
+    # Every row past the stage within 0.04: the stalled iterate (0.05 off) fails it.
+    strict = replace(options, real_time_horizon_tolerance=0.04)
+    assert not solver.solve(z0, strict, first_stage=stage).success
+
+
 @pytest.fixture(scope="module")
 def obstacle_mpc():
     scenario = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml")
@@ -134,15 +162,17 @@ def test_the_condensed_kkt_solver_gives_the_plain_ldlt_step(obstacle_mpc):
         solver = form.sqp_solver()
         qp = solver._first_qp(form.prog.GetInitialGuess(form.decision_variables), opts)
         d, y, z, *_ = solver._qp(opts, *qp, "hard")
-        backend = solver._backends[("piqp", 1e-8, "hard")]
+        backend = solver._backends[("piqp", 1e-8, "hard", True)]
         assert backend.solver.settings.kkt_solver == piqp.KKTSolver.sparse_ldlt_cond
-        assert solver._backend("piqp", 1e-8, "elastic").solver.settings.kkt_solver == (
+        assert solver._backend("piqp", 1e-8, "elastic", True).solver.settings.kkt_solver == (
             piqp.KKTSolver.sparse_ldlt
         )
         plain = SqpSolver(form.prog)
-        plain._backend("piqp", 1e-8, "hard").solver.settings.kkt_solver = piqp.KKTSolver.sparse_ldlt
         plain.delta_init = solver.delta_init
-        d0, y0, z0, *_ = plain._qp(opts, *qp, "hard")
+        d0, y0, z0, *_ = plain._qp(replace(opts, condensed_kkt=False), *qp, "hard")
+        assert plain._backends[("piqp", 1e-8, "hard", False)].solver.settings.kkt_solver == (
+            piqp.KKTSolver.sparse_ldlt
+        )
         assert (d is None) == (d0 is None)
         if d is None:  # this guess's linearization is infeasible: nothing to compare
             continue

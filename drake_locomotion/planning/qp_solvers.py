@@ -89,8 +89,8 @@ class _PiqpBackend:
             # (43): the same PIQP iterations in 18-22 % less time (2.05 -> 1.66,
             # 2.16 -> 1.73, 3.8 -> 3.0 ms median), steps within 1e-8, 1e-7 and 2e-4; on
             # the elastic QPs (slacks on every row) 7 % slower, so they keep the plain
-            # one. Not on the walking programs: a step moved by 1e-8 is enough to flip
-            # the multibody push_recovery_2x from reached to gave up.
+            # one. On the walking programs only with SqpOptions.condensed_kkt (off: with
+            # it multibody push_recovery_3x reached at 2 of 5 push phases, not 3).
             st.kkt_solver = piqp.KKTSolver.sparse_ldlt_cond
         self.slack = np.zeros(0)
 

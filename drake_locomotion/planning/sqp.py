@@ -164,10 +164,12 @@ class SqpSolver:
             self.quad = self.structure.quad
             self._backends.clear()
 
-    def _backend(self, name: str, tol: float, mode: str):
+    def _backend(self, name: str, tol: float, mode: str, condensed: bool = False):
         """The QP solver object of `mode`: hard (no slacks), soft (slacks on the soft
-        rows) or elastic (slacks on every inequality row)."""
-        key = (name, tol, mode)
+        rows) or elastic (slacks on every inequality row); `condensed`: PIQP's condensed
+        KKT solver (also when the program asks for it, `condensed_kkt`)."""
+        condensed = bool(condensed or self.condensed_kkt)
+        key = (name, tol, mode, condensed)
         if key not in self._backends:
             S = self.structure
             slacks = {
@@ -175,9 +177,7 @@ class SqpSolver:
                 "soft": self._soft_columns() if mode == "soft" else None,
                 "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
             }[mode]
-            self._backends[key] = BACKENDS[name](
-                S, tol, slacks, self.delta_init, self.condensed_kkt
-            )
+            self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init, condensed)
         return self._backends[key]
 
     def _relaxed_rows(self, backend) -> np.ndarray:
@@ -198,7 +198,7 @@ class SqpSolver:
         status = "not solved"
         self._last_relaxed = np.zeros(0, dtype=np.int64)
         for name in names:
-            backend = self._backend(name, float(opts.qp_tolerance), mode)
+            backend = self._backend(name, float(opts.qp_tolerance), mode, bool(opts.condensed_kkt))
             try:
                 d, y, z, zb, status = backend.solve(
                     P, c, JE, bE, JI, hl, hu, xl, xu, float(opts.elastic_weight)
@@ -209,6 +209,11 @@ class SqpSolver:
                 self._last_relaxed = self._relaxed_rows(backend)
                 return d, y, z, zb, status, name
             if "INFEASIBLE" in status.upper():  # infeasible is an answer, not a failure
+                break
+            if opts.real_time and mode == "hard" and "MAX_ITER" in status.upper():
+                # A real-time hard QP at PIQP's iteration limit is near-infeasible: the
+                # QP with slacks is next, not a retry on the other solver (Clarabel took
+                # 35-90 ms on these QPs of push_recovery_3x, and found them infeasible).
                 break
         return None, None, None, None, status, None
 
@@ -224,7 +229,10 @@ class SqpSolver:
         qp = (self.structure.H.matrix(data), *qp, float(opts.elastic_weight))
         modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
         for mode in modes:
-            self._backend(opts.qp_solver, float(opts.qp_tolerance), mode).setup(*qp)
+            backend = self._backend(
+                opts.qp_solver, float(opts.qp_tolerance), mode, bool(opts.condensed_kkt)
+            )
+            backend.setup(*qp)
 
     def _first_qp(self, z0, opts: SqpOptions):
         """The QP of a first iteration at z0 with zero multipliers (projected, or
@@ -420,19 +428,21 @@ class SqpSolver:
             nu_new = np.zeros(S.m)
             nu_new[eq] = y
             nu_new[ineq] = zi
-            # KKT residual at z with the QP's multipliers: stationarity of the Lagrangian
-            # and complementarity of the inequality rows and bounds.
-            kkt = self._kkt_residual(S, grad, y, zi, zb, g, lb, ub, z)
             step_inf = float(np.max(np.abs(d))) if d.size else 0.0
             viol0 = S.violation(z, g)
             maxv0 = float(viol0.max()) if viol0.size else 0.0
             scale = 1.0 + float(np.max(np.abs(z)))
             small_step = step_inf <= opts.tolerance * scale
-            if (
-                maxv0 <= opts.feasibility_tolerance
-                and not elastic
-                and (small_step or kkt <= opts.kkt_tolerance)
-            ):
+            feasible = maxv0 <= opts.feasibility_tolerance and not elastic
+            if not opts.real_time or opts.verbose or (feasible and not small_step):
+                # KKT residual at z with the QP's multipliers: stationarity of the
+                # Lagrangian and complementarity of the inequality rows and bounds. A
+                # real-time iteration evaluates it only where the convergence test reads
+                # it (0.2 ms of a 4 ms MPC solve); else info["kkt_residual"] is NaN.
+                kkt = self._kkt_residual(S, grad, y, zi, zb, g, lb, ub, z)
+            else:
+                kkt = np.nan
+            if feasible and (small_step or kkt <= opts.kkt_tolerance):
                 status, success = "converged", True
                 nu = nu_new
                 step_norm = step_inf
@@ -520,8 +530,13 @@ class SqpSolver:
             # linearized at the relaxed iterate too.
             repeated = opts.real_time and opts.real_time_accept_repeated_elastic and elastic
             repeated, previous_elastic = repeated and previous_elastic, elastic
+            # An elastic step that did not lower the largest violation by a tenth: the
+            # rows stay infeasible once linearized at the new iterate.
+            stalled = opts.real_time and opts.real_time_accept_stalled_elastic and elastic
+            stalled = stalled and maxv1 > 0.9 * maxv0
             if elastic and not (soft_step and self._relaxed_are_soft()) and not repeated:
-                continue
+                if not stalled:
+                    continue
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):
                     status, success = "real-time iterate", True

@@ -513,7 +513,9 @@ class Mpc(HorizonStructures, FallbackControl):
                 last is not None
                 and 0 <= g - last.first_step < len(last.horizon.footholds)
                 and not (
-                    i == len(steps) - 1 and g - last.first_step == len(last.horizon.footholds) - 1
+                    not sc.mpc.keep_last_foothold
+                    and i == len(steps) - 1
+                    and g - last.first_step == len(last.horizon.footholds) - 1
                 )
             ):
                 footholds[i] = last.horizon.footholds[g - last.first_step]

@@ -286,6 +286,18 @@ class SqpOptions:
     # halved push_recovery_3x's point-mass p99 (2 elastic QPs per period after a push
     # instead of 6), but under full physics push_recovery_2x gave up and 3x fell.
     real_time_accept_repeated_elastic: bool = False
+    # Real-time mode: an iterate right after an elastic step that lowered the largest
+    # row violation by less than a tenth (the linearized rows stay infeasible: more
+    # elastic steps move the iterate along the least-violation points without making
+    # the rows hold) may be accepted by the real-time test.
+    real_time_accept_stalled_elastic: bool = False
+    # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
+    # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
+    # faster there); the MPC's programs with obstacle rows use it regardless. Off: on
+    # the walking programs' QPs it is 18 % faster, but multibody push_recovery_3x then
+    # reached at 2 of 5 push phases (falling at 3) against 3 of 5 (benchmarks/
+    # push_shift_bench.py).
+    condensed_kkt: bool = False
     # Print one line per iteration.
     verbose: bool = False
 
@@ -424,6 +436,12 @@ class Mpc:
     support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
     # The push estimate in the horizon's dynamics.
     push_estimate: MpcPushEstimate = field(default_factory=MpcPushEstimate)
+    # The warm start's foothold of the horizon's last step when the last horizon ended
+    # in that step too: its own (true), or the long-term plan's, offset to the measured
+    # CoM (false). True halves point-mass big_push's slow periods (the plan's foothold
+    # was 0.78 m off the iterate's after the push: 3-4 SQP iterations per period), but
+    # multibody push_recovery_3x then reached at 1 of 5 push phases against 3.
+    keep_last_foothold: bool = False
 
 
 @dataclass
