@@ -656,3 +656,18 @@ def test_every_snopt_option_in_the_table_is_accepted_by_the_bundled_snopt(tmp_pa
     assert json.loads(result.read_text()) == ["Major bogus limit"]
     # Nothing was left in the working directory but the print file and the result.
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rejected.json", "snopt_print.txt"]
+
+
+def test_an_optional_number_takes_an_integer_and_refuses_text():
+    """An Optional[float] field (none in the tree today) reads YAML's 0 as a number, as
+    Drake's yaml_load_typed does, and still refuses text or a boolean."""
+    import typing
+
+    from drake_locomotion.scenario.fields import _check_node
+
+    schema = typing.Optional[float]  # noqa: UP045 (the loader reads typing.Union)
+    for value in (0, 2, 0.5, None):
+        _check_node(value, schema, "robot.x")
+    for value in ("0.5", True):
+        with pytest.raises(ScenarioError, match="robot.x"):
+            _check_node(value, schema, "robot.x")

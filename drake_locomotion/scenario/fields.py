@@ -231,7 +231,8 @@ def _check_node(value, schema, path: str, limit: Interval | None = None, budget=
         for arg in args:
             if arg is type(None) or (arg in (int, float) and isinstance(value, bool)):
                 continue
-            if arg in (bool, int, float, str) and not isinstance(value, arg):
+            accepted = (int, float) if arg is float else arg  # an integer is a number too
+            if arg in (bool, int, float, str) and not isinstance(value, accepted):
                 continue
             try:
                 _check_node(value, arg, path, limit, budget)
