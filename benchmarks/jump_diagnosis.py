@@ -82,6 +82,19 @@ def _contact_forces(plant, pc, feet) -> np.ndarray:
     return out
 
 
+def record_with_mpc_solve(scenario, plan, duration: float, solve) -> dict:
+    """`record` (no playback) with `Mpc.solve` replaced by `solve` for the run, and
+    restored after it."""
+    from drake_locomotion.reactive import mpc as mpc_module
+
+    original = mpc_module.Mpc.solve
+    mpc_module.Mpc.solve = solve
+    try:
+        return record(scenario, plan, duration, playback=False)
+    finally:
+        mpc_module.Mpc.solve = original
+
+
 def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     """Logs of the run at every plant step: time, point-mass CoM and velocity, per foot
     the gap to the ground, the hip-foot distance, the controller's stance, and the

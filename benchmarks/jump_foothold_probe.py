@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from jump_diagnosis import diagnosis_case, diagnosis_parser, record
+from jump_diagnosis import diagnosis_case, diagnosis_parser, record_with_mpc_solve
 
 from drake_locomotion.reactive import mpc as mpc_module
 from drake_locomotion.scenario.tree import MpcSupportLine
@@ -86,11 +86,7 @@ def run(scenario, plan, duration, iterations=100):
         rows.append(row)
         return new_state, sol
 
-    mpc_module.Mpc.solve = wrapped
-    try:
-        log = record(scenario, plan, duration, playback=False)
-    finally:
-        mpc_module.Mpc.solve = original
+    log = record_with_mpc_solve(scenario, plan, duration, wrapped)
     return rows, log
 
 

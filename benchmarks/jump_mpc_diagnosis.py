@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from jump_diagnosis import diagnosis_case, diagnosis_parser, record
+from jump_diagnosis import diagnosis_case, diagnosis_parser, record_with_mpc_solve
 
 from drake_locomotion.reactive import mpc as mpc_module
 
@@ -81,11 +81,7 @@ def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterati
                 probes.append((label, np.asarray(v), s2))
         return new_state, sol
 
-    mpc_module.Mpc.solve = wrapped
-    try:
-        log = record(scenario, plan, duration, playback=False)
-    finally:
-        mpc_module.Mpc.solve = original
+    log = record_with_mpc_solve(scenario, plan, duration, wrapped)
     return rows, probes, log
 
 
