@@ -22,6 +22,7 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
+from drake_locomotion.planning import obstacle_rows
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, guess_accelerations
 from drake_locomotion.point_mass import GRAVITY, moment_per_mass
@@ -201,8 +202,8 @@ CONSTRAINT_FAMILIES = {
     "cop_box_eq12": C.add_cop_box_eq12,
     "support_line_eq13": C.add_support_line_eq13,
     "terrain_eq15": C.add_terrain_eq15,
-    "obstacles_eq16_17": C.add_obstacles_eq16_17,
-    "torso_obstacles_eq16": C.add_torso_clearance_eq16,
+    "obstacles_eq16_17": obstacle_rows.add_obstacles_eq16_17,
+    "torso_obstacles_eq16": obstacle_rows.add_torso_clearance_eq16,
     "final_boxes_eq18_19": C.add_final_boxes_eq18_19,
     "fixed_foothold_eq11": C.add_fixed_first_foothold,
     "timing": C.add_interval_bounds,

@@ -73,7 +73,7 @@ class ProblemSpec:
     # Half-width w of the strip around the support line that the CoP must stay in at
     # both ends of every stance sample (Eq. 13, constraints.add_support_line_eq13) [m].
     support_line_half_width: float = SUPPORT_LINE_HALF_WIDTH
-    # The torso box kept clear of the obstacles too (constraints.add_torso_clearance_eq16),
+    # The torso box kept clear of the obstacles too (obstacle_rows.add_torso_clearance_eq16),
     # or None for the CoM point alone.
     torso: TorsoBox | None = None
     # The strip's half-width on the program's first sample (interval 0) alone, or None

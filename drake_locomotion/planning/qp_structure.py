@@ -527,6 +527,34 @@ class QpStructure:
         box = np.maximum(self.xl - z, 0.0) + np.maximum(z - self.xu, 0.0)
         return np.concatenate([rows, box])
 
+    def jacobians(self, jac):
+        """J_E and J_I from the Jacobian data `jac` (the patterns' matrix objects, whose
+        transposes `kkt_residual` reads)."""
+        jE = self.JE.matrix(self.JE.assemble(jac[self._jac_is_eq]))
+        jI = self.JI.matrix(self.JI.assemble(jac[~self._jac_is_eq]))
+        return jE, jI
+
+    def kkt_residual(self, grad, y, zi, zb, g, lb, ub, z) -> float:
+        """The scaled KKT residual at z (stationarity, then the complementarity of the
+        inequality rows and of the bounds, over 1 + |∇f|_∞), with the Jacobians last
+        set by `jacobians` and the multipliers y (equality rows), zi (inequality rows)
+        and zb (bounds)."""
+        stat = grad + self.JE.transposed() @ y + self.JI.transposed() @ zi + zb
+        gi = g[self.ineq_rows]
+        slack_hi = np.minimum(ub[self.ineq_rows] - gi, 1e6)
+        slack_lo = np.minimum(gi - lb[self.ineq_rows], 1e6)
+        comp = np.maximum(zi, 0) * np.abs(slack_hi) + np.maximum(-zi, 0) * np.abs(slack_lo)
+        bhi = np.minimum(self.xu - z, 1e6)
+        blo = np.minimum(z - self.xl, 1e6)
+        comp_b = np.maximum(zb, 0) * np.abs(bhi) + np.maximum(-zb, 0) * np.abs(blo)
+        scale = 1.0 + float(np.max(np.abs(grad)))
+        parts = [np.max(np.abs(stat)) / scale if stat.size else 0.0]
+        if comp.size:
+            parts.append(float(np.max(comp)) / scale)
+        if comp_b.size:
+            parts.append(float(np.max(comp_b)) / scale)
+        return float(max(parts))
+
     def _values_fast(self, z):
         return np.concatenate([self.A_lin @ z, self.quad.values(z), z[self.box_eq_ids]])
 

@@ -270,7 +270,7 @@ class SqpSolver:
         z = np.asarray(z0, dtype=float)
         g, jac, grads, G_gen = S.evaluate(z)
         lb, ub = S._row_bounds()
-        jE, jI = self._jacobians(jac)
+        jE, jI = S.jacobians(jac)
         mode = "gauss_newton" if opts.hessian == "gauss_newton" else "projected"
         zeros = (np.zeros(S.quad.m), np.zeros(S.m_gen))
         data = S.hessian_data(mode, *zeros, grads, G_gen, 0.0, float(opts.regularization))
@@ -363,7 +363,7 @@ class SqpSolver:
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
-            jE, jI = self._jacobians(jac)
+            jE, jI = S.jacobians(jac)
             bE = rhs_lo[eq]
             grad = S.P @ z + S.q
             xl, xu = S.xl - z, S.xu - z
@@ -467,7 +467,7 @@ class SqpSolver:
                 # Lagrangian and complementarity of the inequality rows and bounds. A
                 # real-time iteration evaluates it only where the convergence test reads
                 # it (0.2 ms of a 4 ms MPC solve); else info["kkt_residual"] is NaN.
-                kkt = self._kkt_residual(S, grad, y, zi, zb, g, lb, ub, z)
+                kkt = S.kkt_residual(grad, y, zi, zb, g, lb, ub, z)
             else:
                 kkt = np.nan
             if feasible and (small_step or kkt <= opts.kkt_tolerance):
@@ -571,8 +571,8 @@ class SqpSolver:
                     break
             elif maxv1 <= opts.feasibility_tolerance:
                 g1, jac1, *_ = evaluation
-                self._jacobians(jac1)
-                kkt1 = self._kkt_residual(S, S.P @ z + S.q, y, zi, zb, g1, lb, ub, z)
+                S.jacobians(jac1)
+                kkt1 = S.kkt_residual(S.P @ z + S.q, y, zi, zb, g1, lb, ub, z)
                 if kkt1 <= opts.kkt_tolerance:
                     status, success = "converged", True
                     nu, kkt = nu_new, kkt1
@@ -694,30 +694,3 @@ class SqpSolver:
         return float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance and bool(
             np.all(viol[~stage] <= tol)
         )
-
-    def _jacobians(self, jac):
-        """J_E and J_I from the Jacobian data (the patterns' matrix objects, whose
-        transposes `_kkt_residual` reads)."""
-        S = self.structure
-        jE = S.JE.matrix(S.JE.assemble(jac[S._jac_is_eq]))
-        jI = S.JI.matrix(S.JI.assemble(jac[~S._jac_is_eq]))
-        return jE, jI
-
-    @staticmethod
-    def _kkt_residual(S, grad, y, zi, zb, g, lb, ub, z) -> float:
-        """Scaled KKT residual at z with the Jacobians last set by `_jacobians`."""
-        stat = grad + S.JE.transposed() @ y + S.JI.transposed() @ zi + zb
-        gi = g[S.ineq_rows]
-        slack_hi = np.minimum(ub[S.ineq_rows] - gi, 1e6)
-        slack_lo = np.minimum(gi - lb[S.ineq_rows], 1e6)
-        comp = np.maximum(zi, 0) * np.abs(slack_hi) + np.maximum(-zi, 0) * np.abs(slack_lo)
-        bhi = np.minimum(S.xu - z, 1e6)
-        blo = np.minimum(z - S.xl, 1e6)
-        comp_b = np.maximum(zb, 0) * np.abs(bhi) + np.maximum(-zb, 0) * np.abs(blo)
-        scale = 1.0 + float(np.max(np.abs(grad)))
-        parts = [np.max(np.abs(stat)) / scale if stat.size else 0.0]
-        if comp.size:
-            parts.append(float(np.max(comp)) / scale)
-        if comp_b.size:
-            parts.append(float(np.max(comp_b)) / scale)
-        return float(max(parts))
