@@ -43,3 +43,25 @@ def flying_trot_sqp() -> LongTermResult:
         )
     )
     return plan_long_term(scenario, name="flying_trot")
+
+
+@pytest.fixture(scope="session")
+def _session_meshcat():
+    """One Meshcat server for the whole session (bound to localhost, Drake's default).
+
+    Each Meshcat starts a server thread, and one destroyed by the garbage collector while a
+    visualizer still refers to it can abort the process (drake#22028); a single instance
+    that lives until exit is never destroyed mid-session.
+    """
+    from pydrake.geometry import Meshcat
+
+    return Meshcat()
+
+
+@pytest.fixture
+def meshcat(_session_meshcat):
+    """The session's Meshcat, emptied: no paths, no recording, no controls."""
+    _session_meshcat.Delete()
+    _session_meshcat.DeleteRecording()
+    _session_meshcat.DeleteAddedControls()
+    return _session_meshcat

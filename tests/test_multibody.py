@@ -21,7 +21,6 @@ import time
 import numpy as np
 import pytest
 from helpers import ROOT, SCENARIOS, WALK_FLAT, contact_force_on_robot, foot_contact_forces
-from pydrake.geometry import Meshcat
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
@@ -360,7 +359,7 @@ def test_simulate_app_runs_the_multibody_plant(tmp_path):
 
 
 @pytest.mark.slow
-def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat_sqp):
+def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat_sqp, meshcat):
     """With a Meshcat, a short run records the robot (MeshcatVisualizer) and the contact
     force arrows (ContactVisualizer) into one animation with the reactive CoM, and keeps
     the point-mass drawing (environment, long-term plan)."""
@@ -368,7 +367,6 @@ def test_run_multibody_records_the_robot_and_contact_forces(walk_flat, walk_flat
         walk_flat,
         simulation=dataclasses.replace(walk_flat.simulation, plant="multibody", time_limit=0.6),
     )
-    meshcat = Meshcat()
     result = run(scenario, walk_flat_sqp.plan, meshcat=meshcat, progress=False)
     assert result.plant == "multibody" and not result.fell
     np.testing.assert_allclose(result.sim_time_s, 0.6)

@@ -12,7 +12,6 @@ import matplotlib.image
 import numpy as np
 import pytest
 from helpers import WALK_FLAT
-from pydrake.geometry import Meshcat
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.quadruped import LEG_NAMES
@@ -75,9 +74,8 @@ def decoded_commands(html: str) -> bytes:
     return b"".join(base64.b64decode(b) for b in blobs)
 
 
-def test_record_makes_the_meshcat_animation(walk_flat, motion):
+def test_record_makes_the_meshcat_animation(walk_flat, motion, meshcat):
     _, plan = walk_flat
-    meshcat = Meshcat()
     replay = RobotReplay(meshcat, frames_per_second=1.0 / plan.dt)
     anim = replay.record(motion.times, motion.q)
     assert anim.frames_per_second() == pytest.approx(1.0 / plan.dt)
@@ -102,11 +100,11 @@ def torso_pixels(rgb: np.ndarray) -> np.ndarray:
     return (b > 0.55) & (b - r > 0.35) & (b - g > 0.15) & (g - r > 0.25)
 
 
-def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path):
+def test_replay_html_shows_the_robot(walk_flat, tmp_path: Path, meshcat):
     if chromium_path() is None:
         pytest.skip("chromium not installed: apt-get install chromium")
     scenario, plan = walk_flat
-    outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=Meshcat())
+    outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=meshcat)
     assert isinstance(outputs, PlanOutputs)
     assert dict(outputs) == {
         "figure": tmp_path / "out" / "plan.png",

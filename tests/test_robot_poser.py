@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 from helpers import WALK_FLAT
-from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
 from drake_locomotion.diagrams.point_mass import build_point_mass_diagram
@@ -55,10 +54,9 @@ def test_stance_pair_on_the_foothold_and_swing_pair_between():
     np.testing.assert_allclose(end[HIND_LEFT], [1.0 - L, W, 0.0], atol=1e-12)
 
 
-def test_the_reactive_recording_animates_the_quadruped():
+def test_the_reactive_recording_animates_the_quadruped(meshcat):
     scenario = load_scenario(WALK_FLAT, scenario_text="{simulation: {time_limit: 0.5}}")
     plan = plan_long_term(scenario).plan
-    meshcat = Meshcat()
     built = build_point_mass_diagram(scenario, plan, TerrainModel(scenario.terrain), meshcat)
     assert built.recorder is not None
     simulator = Simulator(built.diagram)

@@ -13,7 +13,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 from helpers import SCENARIOS
-from pydrake.geometry import Meshcat, Role
+from pydrake.geometry import Role
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 from test_replay import decoded_commands
@@ -134,12 +134,12 @@ def test_scaled_walk_flat_plans_and_the_robot_follows(model):
 @needs_robots
 @pytest.mark.slow
 @pytest.mark.parametrize("model", ROBOTS)
-def test_replay_with_meshes_renders_in_chromium(model, tmp_path):
+def test_replay_with_meshes_renders_in_chromium(model, tmp_path, meshcat):
     if chromium_path() is None:
         pytest.skip("chromium not installed: apt-get install chromium")
     scenario = load_scenario(ROBOT_SCENARIOS, model)
     plan = plan_long_term(scenario).plan
-    outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=Meshcat())
+    outputs = write_plan_outputs(plan, scenario, tmp_path / "out", meshcat=meshcat)
     description = load_description(model)
     commands = decoded_commands(outputs.replay.read_text())
     base = f"/drake/robot_model/{description.model_name}/{description.base_body}"

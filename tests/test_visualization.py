@@ -137,13 +137,6 @@ def test_plot_run(tmp_path: Path) -> None:
     assert_png_figure(out)
 
 
-@pytest.fixture
-def meshcat():
-    mc = Meshcat()
-    yield mc
-    del mc
-
-
 def decoded_commands(html: str) -> bytes:
     """The msgpack commands that StaticHtml embeds as base64 data URLs, concatenated."""
     blobs = re.findall(r"data:application/octet-binary;base64,([A-Za-z0-9+/=]+)", html)
