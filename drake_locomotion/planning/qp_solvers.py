@@ -43,6 +43,71 @@ def _elastic(P, c, JE, JI, xl, xu, E: sp.csc_matrix, weight: float):
     return P, c, JE, JI, xl, xu
 
 
+def _with_columns(A: sp.csc_matrix, E: sp.csc_matrix | None, k: int, rows: int) -> sp.csc_matrix:
+    """[A, E] (or [A, 0] with k zero columns when E is None) with `rows` rows, as a CSC
+    matrix whose first A.nnz entries are A's, in A's order, and the rest E's."""
+    if E is None:
+        indptr = np.concatenate([A.indptr, np.full(k, A.indptr[-1])])
+        parts = (A.data.copy(), A.indices.copy(), indptr)
+    else:
+        indptr = np.concatenate([A.indptr, A.indptr[-1] + E.indptr[1:]])
+        parts = (np.concatenate([A.data, E.data]), np.concatenate([A.indices, E.indices]), indptr)
+    return sp.csc_matrix(parts, shape=(rows, A.shape[1] + k))
+
+
+def _same(A: sp.csc_matrix, B: sp.csc_matrix) -> bool:
+    """Whether two CSC matrices hold the same arrays (shape, pattern, values, order)."""
+    return (
+        A.shape == B.shape
+        and np.array_equal(A.indptr, B.indptr)
+        and np.array_equal(A.indices, B.indices)
+        and np.array_equal(A.data, B.data)
+    )
+
+
+class _ElasticAssembly:
+    """`_elastic`'s matrices for one slack layout, built once and then given only new
+    numbers: the QP path's P, J_E and J_I keep their pattern between iterations (the
+    same objects, `qp_patterns`), so the elastic P = diag(P, 0), [J_E, 0] and
+    [J_I, E] keep theirs, and their data are P's, J_E's and (J_I's, E's). Checked on
+    the first call against `_elastic`'s scipy construction, array for array; where they
+    differ, every call uses `_elastic` (the QP handed to the solver is `_elastic`'s
+    either way). Saves about 0.5 ms per elastic QP (scipy's block_diag and hstack)."""
+
+    def __init__(self, E: sp.csc_matrix):
+        self.E = E
+        self.key = None
+        self.exact = False
+
+    def __call__(self, P, c, JE, JI, xl, xu, weight):
+        k = self.E.shape[1]
+        key = (id(P), id(JE), id(JI), P.nnz, JE.nnz, JI.nnz, P.shape, JE.shape, JI.shape)
+        if key != self.key:
+            self.key, self._inputs = key, (P, JE, JI)  # kept: their ids stay theirs
+            reference = _elastic(P, c, JE, JI, xl, xu, self.E, weight)
+            self.P = _with_columns(P, None, k, P.shape[0] + k)
+            self.JE = _with_columns(JE, None, k, JE.shape[0])
+            self.JI = _with_columns(JI, self.E, k, JI.shape[0])
+            mine = (self.P, self.JE, self.JI)
+            self.exact = all(_same(a, reference[i]) for a, i in zip(mine, (0, 2, 3)))
+            self.price = np.full(k, weight)
+            self.weight = weight
+            self.zeros, self.inf = np.zeros(k), np.full(k, np.inf)
+            if not self.exact:
+                return reference
+        if not self.exact:
+            return _elastic(P, c, JE, JI, xl, xu, self.E, weight)
+        if weight != self.weight:
+            self.price, self.weight = np.full(k, weight), weight
+        self.P.data[:] = P.data
+        self.JE.data[:] = JE.data
+        self.JI.data[: JI.nnz] = JI.data
+        c = np.concatenate([c, self.price])
+        xl = np.concatenate([xl, self.zeros])
+        xu = np.concatenate([xu, self.inf])
+        return self.P, c, self.JE, self.JI, xl, xu
+
+
 class _PiqpBackend:
     """One PIQP SparseSolver per structure (and slack layout), set up once and then
     updated. `slacks`: the slack columns E of `slack_columns`, or None (a hard QP);
@@ -81,6 +146,7 @@ class _PiqpBackend:
         self.ready = False
         self.slacks = slacks
         self.elastic = slacks is not None
+        self._assembly = _ElasticAssembly(slacks) if self.elastic else None
         if condensed and (slacks is None or slacks.shape[1] < slacks.shape[0]):
             # PIQP's LDLᵀ of the KKT system with the inequality rows condensed, on the
             # hard and the soft QP of the programs that ask for it (the MPC's with
@@ -98,7 +164,7 @@ class _PiqpBackend:
         """Loads a QP without solving it: the first call sets the solver up (its
         symbolic work), later ones update its numbers."""
         if self.elastic:
-            P, c, JE, JI, xl, xu = _elastic(P, c, JE, JI, xl, xu, self.slacks, weight)
+            P, c, JE, JI, xl, xu = self._assembly(P, c, JE, JI, xl, xu, weight)
         if not self.ready:
             self.solver.setup(P, c, JE, bE, JI, hl, hu, xl, xu)
             self.ready = True

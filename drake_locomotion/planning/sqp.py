@@ -37,7 +37,7 @@ solved again with ℓ1-priced slacks (elastic_weight) on the soft rows a caller 
 (`set_soft_rows`: the MPC's obstacle rows, the ones a measured state can put out of
 reach), and only if that fails with slacks on every inequality row; equality rows stay
 hard. Such a step is an elastic one (the merit's weight rises to the price); the rows
-its slacks relaxed are in info["relaxed_rows"].
+its slacks relaxed are in info["relaxed_rows"] (`elastic_known_rows`: a smaller QP first).
 
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
+from drake_locomotion.planning.elastic_known_rows import known_rows_qp, remember_relaxed
 from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.scenario import SqpOptions
@@ -191,23 +192,26 @@ class SqpSolver:
         return self.structure.ineq_rows[relaxed]
 
     def _qp(self, opts: SqpOptions, data, c, JE, bE, JI, hl, hu, xl, xu, mode: str):
-        """Solves one QP with the configured solver, retrying with the other one when it
-        fails numerically. Returns (d, y, z, zb, status, solver used); the rows its
-        slacks relaxed are in `self._last_relaxed`."""
+        """Solves one QP with the configured solver, retrying with the other one when it fails
+        numerically. Returns (d, y, z, zb, status, solver used); relaxed rows: `_last_relaxed`."""
         P = self.structure.H.matrix(data)
         names = [opts.qp_solver] + [s for s in BACKENDS if s != opts.qp_solver]
         status = "not solved"
         self._last_relaxed = np.zeros(0, dtype=np.int64)
+        qp = (P, c, JE, bE, JI, hl, hu, xl, xu)
+        w, tol = float(opts.elastic_weight), float(opts.qp_tolerance)
+        known = mode == "elastic" and opts.elastic_known_rows  # `elastic_known_rows`
         for name in names:
-            backend = self._backend(name, float(opts.qp_tolerance), mode, bool(opts.condensed_kkt))
+            out = known_rows_qp(self, name, tol, qp, w) if known else None
+            backend = out[-1] if out else self._backend(name, tol, mode, opts.condensed_kkt)
             try:
-                d, y, z, zb, status = backend.solve(
-                    P, c, JE, bE, JI, hl, hu, xl, xu, float(opts.elastic_weight)
-                )
+                d, y, z, zb, status = out[:-1] if out else backend.solve(*qp, w)
             except (ValueError, RuntimeError) as e:  # a numerical failure inside the solver
                 d, status = None, f"{type(e).__name__}: {e}"
             if d is not None and np.all(np.isfinite(d)):
                 self._last_relaxed = self._relaxed_rows(backend)
+                if known:
+                    remember_relaxed(self, backend)
                 return d, y, z, zb, status, name
             if "INFEASIBLE" in status.upper():  # infeasible is an answer, not a failure
                 break

@@ -66,6 +66,7 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
 )
 from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
 from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
+from drake_locomotion.reactive.warm_footholds import reseeded_last_foothold
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 
@@ -509,16 +510,14 @@ class Mpc(HorizonStructures, FallbackControl):
             mid = (k0 + n_st / 2.0) * self.dt
             if i == 0 and fixed is not None:
                 footholds[i] = fixed
-            elif (
-                last is not None
-                and 0 <= g - last.first_step < len(last.horizon.footholds)
-                and not (
-                    not sc.mpc.keep_last_foothold
-                    and i == len(steps) - 1
-                    and g - last.first_step == len(last.horizon.footholds) - 1
-                )
-            ):
+            elif last is not None and 0 <= g - last.first_step < len(last.horizon.footholds):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
+                if i == len(steps) - 1 and g == last.first_step + len(last.horizon.footholds) - 1:
+                    if not sc.mpc.keep_last_foothold:  # `warm_footholds`
+                        p = self._reference_foothold(tau + mid)
+                        p[:2] += offset[:2]
+                        within = sc.mpc.reseed_last_foothold_within
+                        footholds[i] = reseeded_last_foothold(footholds[i], p, within)
             else:
                 p = self._reference_foothold(tau + mid)
                 p[:2] += offset[:2]

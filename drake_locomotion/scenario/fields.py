@@ -126,6 +126,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_consecutive_failures": "[1, 1000]",
         "accept_violation": "[0, 1]",
         "terminal_weight": "[0, 1e6] 1/m²",
+        "reseed_last_foothold_within": "[0, 10] m",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
     },

@@ -306,6 +306,11 @@ class SqpOptions:
     # reached at 2 of 5 push phases (falling at 3) against 3 of 5 (benchmarks/
     # push_shift_bench.py).
     condensed_kkt: bool = False
+    # The elastic QP solved first with slacks on the rows the structure's last elastic
+    # QP relaxed, kept when no other row's multiplier reaches elastic_weight (then it
+    # is the elastic QP's solution; `planning/elastic_known_rows.py`), else the elastic
+    # QP with slacks on every row.
+    elastic_known_rows: bool = False
     # Print one line per iteration.
     verbose: bool = False
 
@@ -463,6 +468,9 @@ class Mpc:
     # was 0.78 m off the iterate's after the push: 3-4 SQP iterations per period), but
     # multibody push_recovery_3x then reached at 1 of 5 push phases against 3.
     keep_last_foothold: bool = False
+    # With keep_last_foothold false: the plan's foothold moves the warm start's from
+    # the iterate's by at most this in x-y per period (None: all the way) [m].
+    reseed_last_foothold_within: typing.Optional[float] = None  # noqa: UP045
 
 
 @dataclass
