@@ -1,11 +1,11 @@
 """Why the slow MPC periods are slow: every MPC solve of a point-mass closed loop, timed
-in CPU (`time.process_time`), with what it did: SQP iterations, QPs (regular and
-elastic) with their PIQP interior-point iterations and CPU time, structure builds (a
-horizon structure the prebuild did not foresee), the first solve of a prebuilt
-structure, the slow update path (`update_program` and a binding re-read), and whether a
-re-plan (`Mpc.reset`, its prebuild) came just before. Periods above `--threshold` ms
-are listed one per line; then the run's CPU split (MPC solves, re-plan prebuilds, the
-long-term re-plans, the rest: simulation and vector field).
+in CPU (`time.process_time`), with what it did: SQP iterations, QPs (`_label`: regular,
+soft, elastic, known-rows elastic) with their PIQP interior-point iterations and CPU
+time, structure builds (a horizon structure the prebuild did not foresee), the first
+solve of a prebuilt structure, the slow update path (`update_program` and a binding
+re-read), and whether a re-plan (`Mpc.reset`, its prebuild) came just before. Periods
+above `--threshold` ms are listed one per line; then the run's CPU split (MPC solves,
+re-plan prebuilds, the long-term re-plans, the rest: simulation and vector field).
 
 Examples:
   python benchmarks/mpc_tail_bench.py --scenarios big_push,obstacle_dead_ahead
@@ -141,6 +141,9 @@ class _Recorder:
                     full = slacks is not None and slacks.shape[1] == 2 * len(self.s.ineq_rows)
                     rec.current["qps"].append(
                         {
+                            # The elastic QP with slacks on the rows the last one
+                            # relaxed (solver.sqp.elastic_known_rows).
+                            "known_rows": bool(getattr(self, "known_rows", False)),
                             "slack_rows": rows,
                             # A QP with slacks on every inequality row (the fallback),
                             # or one whose slacks on the soft rows relaxed some.
@@ -224,13 +227,28 @@ def _slack_layout(backend):
     return sp.hstack([eye, -eye], format="csc")
 
 
+def _label(qp: dict) -> str:
+    """E: the elastic QP (slacks on every inequality row); K: the elastic QP with slacks
+    on the rows the last one relaxed (solver.sqp.elastic_known_rows); S: a QP whose
+    slacks on the soft rows relaxed some; R: a regular QP."""
+    if qp["elastic"]:
+        return "E"
+    if qp.get("known_rows"):
+        return "K"
+    return "S" if qp["relaxed"] else "R"
+
+
 def _causes(record: dict) -> list[str]:
     """What a solve did beyond one regular QP."""
     causes = []
     elastic = [q for q in record["qps"] if q["elastic"]]
     if elastic:
         causes.append(f"elastic QP x{len(elastic)}")
+    known = [q for q in record["qps"] if q.get("known_rows")]
+    if known:
+        causes.append(f"known-rows elastic QP x{len(known)}")
     relaxed = [q for q in record["qps"] if q["relaxed"] and not q["elastic"]]
+    relaxed = [q for q in relaxed if not q.get("known_rows")]
     if relaxed:
         causes.append(f"soft rows relaxed x{len(relaxed)}")
     iterations = sum(s["iterations"] for s in record["sqp"])
@@ -260,7 +278,7 @@ def bench(scenario_file: str, threshold_ms: float, show: bool, text: str | None 
         print(f"{scenario_file}: {len(slow)} of {len(rec.solves)} solves above {threshold_ms} ms")
         for r in slow:
             qps = ", ".join(
-                f"{'E' if q['elastic'] else 'S' if q['relaxed'] else 'R'}"
+                f"{_label(q)}"
                 f"{q['iterations']}it/{q['cpu_ms']:.1f}ms"
                 + (f" slack on {'; '.join(q['slack_rows'])}" if q["slack_rows"] else "")
                 for q in r["qps"]

@@ -98,7 +98,7 @@ def test_the_sqp_with_known_rows_takes_the_elastic_sqps_steps():
     prog, far, _near = _box_and_two_rows()
     opts = SqpOptions(max_iterations=4, hessian="projected", real_time=True, elastic_weight=100.0)
     z0 = np.array([0.2, -0.3])
-    plain = SqpSolver(prog).solve(z0, opts)
+    plain = SqpSolver(prog).solve(z0, replace(opts, elastic_known_rows=False))
     known = SqpSolver(prog)
     out = known.solve(z0, replace(opts, elastic_known_rows=True))
     assert (

@@ -196,7 +196,14 @@ def test_after_rows_out_of_reach_the_next_qps_start_at_the_soft_qp():
     row = prog.AddLinearConstraint(np.array([[1.0, 0.0]]), [-np.inf], [10.0], x)
     solver = SqpSolver(prog)
     solver.set_soft_rows([row])
-    opts = SqpOptions(max_iterations=3, hessian="projected", real_time=True, elastic_start=True)
+    # Every elastic QP on the elastic backend (not the smaller one, elastic_known_rows).
+    opts = SqpOptions(
+        max_iterations=3,
+        hessian="projected",
+        real_time=True,
+        elastic_start=True,
+        elastic_known_rows=False,
+    )
     counts = {"hard": 0, "soft": 0, "elastic": 0}
     for mode in counts:
         backend = solver._backend("piqp", 1e-8, mode)

@@ -59,6 +59,7 @@ def known_rows_qp(solver, name: str, tol: float, qp: tuple, weight: float):
         both = np.ones(len(rows), dtype=bool)
         E = slack_columns(len(S.ineq_rows), rows, both, both)
         backend = BACKENDS[name](S, tol, E, solver.delta_init, False)
+        backend.known_rows = True  # for benchmarks/mpc_tail_bench.py's labels
         solver._backends[key] = backend
     try:
         d, y, z, zb, status = backend.solve(*qp, weight)

@@ -309,8 +309,10 @@ class SqpOptions:
     # The elastic QP solved first with slacks on the rows the structure's last elastic
     # QP relaxed, kept when no other row's multiplier reaches elastic_weight (then it
     # is the elastic QP's solution; `planning/elastic_known_rows.py`), else the elastic
-    # QP with slacks on every row.
-    elastic_known_rows: bool = False
+    # QP with slacks on every row. Point-mass push_recovery_3x: 5.0 -> 3.4 ms per such
+    # QP, p99 41 -> 37 ms; multibody push_recovery at 2x and 3x over 9 push phases
+    # (benchmarks/push_shift_bench.py) reached at 8 of 18 against 6 without it.
+    elastic_known_rows: bool = True
     # Print one line per iteration.
     verbose: bool = False
 
