@@ -12,7 +12,8 @@ farther from its hip than Eq. (9) sees. Also printed: the highest CoM (same x-y,
 level torso) at which every stance leg still reaches its foot, and the nose-up pitch
 that would bring the lowest hip down to its foot's reach at the plan's CoM, and the
 highest CoM with the torso at the controller's largest terrain pitch (a pair on two
-levels only).
+levels only). Last, the slack Eq. (10)'s step box leaves the two steps that cross the
+edge (`edge_crossing_slack`).
 
 Part 2 (`--run`, the closed loop under full physics, as `jump_diagnosis.py`): per
 control period in the stance after each planned flight, the MPC's Eq. (9) r_low for
@@ -197,6 +198,31 @@ def mpc_landing_probe(mpc, plan) -> list[str]:
     return lines
 
 
+def edge_crossing_slack(scenario, plan) -> str:
+    """How much Eq. (10)'s step box leaves the two steps that cross the edge: the last
+    pair with both feet on the ground has its foothold at most step_x - margin - h (its
+    front foot off the edge band), the first with both on the top at least
+    step_x + margin + h (h: half the pair's length along x), so the two steps from one
+    to the other (one straddling pair between) cover at least 2 (margin + h), against
+    2 l_upp; and the plan's own steps."""
+    t, r = scenario.terrain, scenario.robot
+    h = 0.5 * float(np.max(np.abs(np.asarray(plan.support_lines)[:, 0])))
+    low, high = t.step_x - t.step_edge_margin - h, t.step_x + t.step_edge_margin + h
+    steps = np.diff(np.asarray(plan.footholds)[:, 0])
+    across = [
+        f"{s:.3f}"
+        for s, a in zip(steps, np.asarray(plan.footholds)[:-1, 0])
+        if low - 0.01 < a < high - 0.01
+    ]
+    return (
+        f"edge crossing: last all-ground foothold <= {low:.3f} m, first all-top >= {high:.3f} m:"
+        f" two steps of at least {high - low:.3f} m against 2 l_upp ="
+        f" {2 * r.step_forward_max:.3f} m (slack {2 * r.step_forward_max - (high - low):+.3f} m);"
+        " the plan's steps from there:"
+        f" {', '.join(across)} m"
+    )
+
+
 def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 3.5, gains=False)
     parser.set_defaults(scenario="step_transition")
@@ -212,6 +238,7 @@ def main(argv=None) -> int:
     pitch = ControllerGains().max_terrain_pitch
     rows = plan_takeoff_reach(plan, terrain, hips_b, leg, radius, pitch)
     print_plan_rows(rows, leg, pitch)
+    print(edge_crossing_slack(scenario, plan))
     if not args.run:
         return 0
     probe: list[list[str]] = []

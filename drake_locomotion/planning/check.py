@@ -23,7 +23,8 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.obstacles import clearance_eq16
-from drake_locomotion.planning.constraints import friction_frames, supporting_feet
+from drake_locomotion.planning import leg_rows
+from drake_locomotion.planning.constraints import friction_frames, pair_pieces, supporting_feet
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
@@ -210,7 +211,9 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
         _max(_box(v[1:, :2], -r.com_speed_max, r.com_speed_max)),
         _max(_box(height, r.com_height_min, r.com_height_max)),
     )
-    legs = np.linalg.norm(c[kk] - p[jj], axis=1)
+    # From d_j below the foothold for a pair on two levels (leg_rows; 0 on one level).
+    shifts = leg_rows.pair_leg_shifts(spec, pair_pieces)
+    legs = np.linalg.norm(leg_rows.leg_vector(c[kk], p[jj], shifts[jj]), axis=1)
     out["leg_length_eq9"] = _max(_box(legs, r.leg_length_min, r.leg_length_max))
 
     step_viol = []

@@ -13,6 +13,7 @@ import numpy as np
 import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram
 
+from drake_locomotion.planning import leg_rows
 from drake_locomotion.point_mass import GRAVITY, heading_frame
 
 G = -GRAVITY[2]  # [m/s²]
@@ -248,20 +249,25 @@ def add_leg_length_eq9(prog: MathematicalProgram, x, spec):
     """Eq. (9): r_low² <= ||c_k - p^f_j||² <= r_upp² at every knot in stance on step j
     (both steps at the instant of a support exchange); on the first step in stance
     (step 0, or in a flight the landing's) r_low is `spec.first_step_leg_length_min`
-    and r_upp `spec.first_step_leg_length_max` when set."""
+    and r_upp `spec.first_step_leg_length_max` when set. For a pair on two levels (a
+    step's edge) ||c_k - p^f_j + d_j e_z|| instead (`leg_rows`; d_j = 0 on one level)."""
     lo, hi = spec.robot.leg_length_min**2, spec.robot.leg_length_max**2
     lo_first, hi_first = first_step_leg_bounds(spec)
     Q = np.zeros((6, 6))
     Q[:3, :3] = 2 * np.eye(3)
     Q[3:, 3:] = 2 * np.eye(3)
     Q[:3, 3:] = Q[3:, :3] = -2 * np.eye(3)
+    shifts = leg_rows.pair_leg_shifts(spec, pair_pieces)
     out = []
     knots = x.stance_knots()
     for k, j in knots:
         low, high = (lo_first, hi_first) if j == knots[0][1] else (lo, hi)
-        out.append(
-            prog.AddQuadraticConstraint(Q, np.zeros(6), low, high, np.concatenate([x.c[k], x.p[j]]))
-        )
+        z = np.concatenate([x.c[k], x.p[j]])
+        if shifts[j] == 0.0:
+            out.append(prog.AddQuadraticConstraint(Q, np.zeros(6), low, high, z))
+            continue
+        _Q, b, const = leg_rows.leg_row_terms(float(shifts[j]))
+        out.append(prog.AddQuadraticConstraint(Q, b, low - const, high - const, z))
     return out
 
 

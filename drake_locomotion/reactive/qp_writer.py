@@ -8,6 +8,7 @@ import numpy as np
 
 from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
+from drake_locomotion.planning import leg_rows
 from drake_locomotion.planning.problem import ProblemSpec
 
 # The families whose rows may turn infeasible once linearized, from a measured state the
@@ -82,6 +83,11 @@ class _QpWriter:
             ],
             dtype=int,
         )
+        # ... and the constant d² of a pair on two levels those rows carry (leg_rows).
+        shifts = leg_rows.pair_leg_shifts(form.spec, C.pair_pieces)
+        knots = [kj for i, kj in enumerate(form.x.stance_knots()) if i < len(legs)]
+        first = [kj for kj in knots if kj[1] == form.x.stance_knots()[0][1]]
+        self.first_leg_constants = leg_rows.row_constants(shifts, first)
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
         # The coefficients that depend on the headings and weights alone, as built.
@@ -115,8 +121,8 @@ class _QpWriter:
             S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
         if self.first_leg_rows.size:
             low, upp = C.first_step_leg_bounds(spec)
-            S.quad.lb[self.first_leg_rows] = low
-            S.quad.ub[self.first_leg_rows] = upp
+            S.quad.lb[self.first_leg_rows] = low - self.first_leg_constants
+            S.quad.ub[self.first_leg_rows] = upp - self.first_leg_constants
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_locomotion.planning.leg_rows import foothold_leg_shift, leg_vector
 from drake_locomotion.point_mass import heading_frame
 from drake_locomotion.scenario import Robot, Terrain
 
@@ -84,12 +85,14 @@ def reachable_step_guess(
 LANDING_LEG_MARGIN = 0.01
 
 
-def landing_leg_length_min(c0, v0, fixed, robot: Robot) -> float | None:
+def landing_leg_length_min(c0, v0, fixed, robot: Robot, shift: float = 0.0) -> float | None:
     """Eq. (9)'s r_low on the step the feet stand on (`fixed`, None: not standing):
     robot.leg_length_min, or less when the measured CoM (c0, v0) cannot keep it. A
     CoM falling at v_z < 0 sinks at least v_z² / (2 a_max) before the largest upward
     acceleration a_max (Eq. 8) stops it, so its leg shortens to about
     ||c0 - p|| - v_z² / (2 a_max); the bound is that less LANDING_LEG_MARGIN [m].
+    `shift`: d of a pair on two levels, the leg then measured from d below `fixed`
+    (`planning.leg_rows`) [m].
     (Under full physics a landing lower or faster than the plan's, on a pair straddling
     the step's edge in step_transition, started at 0.40 m against r_low 0.45 m, and no
     MPC solve was accepted from then on.) The MPC asks for it only in the stance
@@ -98,7 +101,7 @@ def landing_leg_length_min(c0, v0, fixed, robot: Robot) -> float | None:
     up where it reaches the target without."""
     if fixed is None:
         return None
-    reach = float(np.linalg.norm(np.asarray(c0, dtype=float) - np.asarray(fixed, dtype=float)))
+    reach = float(np.linalg.norm(leg_vector(c0, fixed, shift)))
     sink = max(0.0, -float(v0[2])) ** 2 / (2.0 * float(robot.com_acceleration_max))
     return min(float(robot.leg_length_min), reach - sink - LANDING_LEG_MARGIN)
 
@@ -130,7 +133,9 @@ TAKEOFF_LEG_EXTRA = 0.05
 TAKEOFF_LEG_SAMPLES = 2
 
 
-def takeoff_leg_length_max(c0, v0, fixed, robot: Robot, steps, dt, takeoff_vz) -> float | None:
+def takeoff_leg_length_max(
+    c0, v0, fixed, robot: Robot, steps, dt, takeoff_vz, shift: float = 0.0
+) -> float | None:
     """Eq. (9)'s r_upp in the last TAKEOFF_LEG_SAMPLES samples of a stance a flight
     follows (`steps[0]` = (stance samples left, aerial samples, ...), `fixed` the
     foothold, None: not standing): robot.leg_length_max, or more when the measured CoM
@@ -143,7 +148,8 @@ def takeoff_leg_length_max(c0, v0, fixed, robot: Robot, steps, dt, takeoff_vz) -
     against the plan's 1.62 at take-off, whose CoM the plan puts at r_upp: reaching it
     took the leg to 0.603 m against 0.60, the MPC's real-time iterations and its
     converged solve failed from then on, through the flight and the landing; relaxed to
-    0.65 m the converged solve plans the take-off at (0.47, 0.07, 1.59) m/s.)"""
+    0.65 m the converged solve plans the take-off at (0.47, 0.07, 1.59) m/s.)
+    `shift`: as in `landing_leg_length_min`."""
     n_left, n_aerial = int(steps[0][0]), int(steps[0][1])
     if fixed is None or n_aerial == 0 or not 0 < n_left <= TAKEOFF_LEG_SAMPLES:
         return None
@@ -151,7 +157,7 @@ def takeoff_leg_length_max(c0, v0, fixed, robot: Robot, steps, dt, takeoff_vz) -
     v0 = np.asarray(v0, dtype=float)
     rise = 0.5 * (max(float(v0[2]), 0.0) + float(takeoff_vz)) * tau
     c = np.asarray(c0, dtype=float) + (v0[0] * tau, v0[1] * tau, rise)
-    reach = float(np.linalg.norm(c - np.asarray(fixed, dtype=float))) + TAKEOFF_LEG_MARGIN
+    reach = float(np.linalg.norm(leg_vector(c, fixed, shift))) + TAKEOFF_LEG_MARGIN
     r_upp = float(robot.leg_length_max)
     return float(np.clip(reach, r_upp, r_upp + TAKEOFF_LEG_EXTRA))
 
@@ -166,7 +172,17 @@ def plan_takeoff_vz(plan, step: int) -> float:
 
 
 def first_stance_leg_length_min(
-    c0, v0, fixed, guess, robot: Robot, steps, dt, after_flight: bool, terrain, heading
+    c0,
+    v0,
+    fixed,
+    guess,
+    robot: Robot,
+    steps,
+    dt,
+    after_flight: bool,
+    terrain,
+    heading,
+    halves=None,
 ) -> float | None:
     """`landing_leg_length_min` for the horizon's first stance when it is a landing:
     in the stance right after a planned flight (`after_flight`) on the foothold the
@@ -178,24 +194,63 @@ def first_stance_leg_length_min(
     along `heading`). None otherwise. (Under full physics in step_transition the
     landing's first sample, its foothold not yet measured, kept r_low = 0.45 m with the
     CoM 0.49 m above the straddling foothold falling at 1.47 m/s: every solve failed
-    from the flight's last sample to the fall; relaxed, it solves.)"""
+    from the flight's last sample to the fall; relaxed, it solves.) `halves`: the
+    steps' half support lines (x, y) [m], for the leg of a pair on two levels
+    (`planning.leg_rows`; None: measured from the foothold)."""
+    state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    if state is None:
+        return None
+    c, v, p, j = state
+    return landing_leg_length_min(c, v, p, robot, _shift(terrain, p, halves, j, robot))
+
+
+def _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading):
+    """(CoM position, velocity, foothold, step index) of the landing that
+    `first_stance_leg_length_min` bounds, or None when the first stance is none."""
     c0, v0 = np.asarray(c0, dtype=float), np.asarray(v0, dtype=float)
     n_stance, n_aerial = int(steps[0][0]), int(steps[0][1])
     if n_stance == 0 and n_aerial > 0 and len(guess) > 1:
         t = n_aerial * dt
         gravity = np.array([0.0, 0.0, -9.81])
         c0, v0 = c0 + v0 * t + 0.5 * gravity * t * t, v0 + gravity * t
-        p = np.asarray(guess[1], dtype=float).copy()
+        p, j = np.asarray(guess[1], dtype=float).copy(), 1
     elif after_flight:
         if fixed is not None:
-            return landing_leg_length_min(c0, v0, fixed, robot)
-        p = np.asarray(guess[0], dtype=float).copy()
+            return c0, v0, np.asarray(fixed, dtype=float), 0
+        p, j = np.asarray(guess[0], dtype=float).copy(), 0
     else:
         return None
     e = robot.hip_half_length * np.array([np.cos(heading), np.sin(heading)])
     p[2] = 0.5 * float(terrain.height(p[0] + e[0], p[1] + e[1]))
     p[2] += 0.5 * float(terrain.height(p[0] - e[0], p[1] - e[1]))
-    return landing_leg_length_min(c0, v0, p, robot)
+    return c0, v0, p, j
+
+
+def _shift(terrain, p, halves, j: int, robot: Robot) -> float:
+    """d of `planning.leg_rows` for step j's pair at p (0 without `halves`) [m]."""
+    if halves is None:
+        return 0.0
+    return foothold_leg_shift(terrain, p, halves[j], robot.hip_half_length)
+
+
+def landing_leg_length_max(
+    c0, v0, fixed, guess, robot: Robot, steps, dt, after_flight, terrain, heading, halves
+) -> float | None:
+    """Eq. (9)'s r_upp for the horizon's first stance when it is a landing (the
+    landing of `first_stance_leg_length_min`): robot.leg_length_max, or, when the
+    CoM at touchdown is farther than that from the foothold (measured for a pair on
+    two levels from d below it, `planning.leg_rows`), that leg length plus
+    TAKEOFF_LEG_MARGIN, at most TAKEOFF_LEG_EXTRA above it; None when it is within
+    robot.leg_length_max (the bound unchanged) or the first stance is no landing."""
+    state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    if state is None:
+        return None
+    c, _v, p, j = state
+    reach = float(np.linalg.norm(leg_vector(c, p, _shift(terrain, p, halves, j, robot))))
+    r_upp = float(robot.leg_length_max)
+    if reach <= r_upp:
+        return None
+    return min(reach + TAKEOFF_LEG_MARGIN, r_upp + TAKEOFF_LEG_EXTRA)
 
 
 def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
@@ -203,13 +258,22 @@ def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
     state (the MPC's `_spec`: `mpc` the Mpc, `state` its MpcState, `steps` the
     horizon's steps, `fixed` the fixed foothold or None, `guess` the guessed
     footholds): r_low by `first_stance_leg_length_min` (a landing), r_upp by
-    `takeoff_leg_length_max` (a take-off); None where neither applies, and then the
-    robot's bounds hold (walking horizons are unchanged)."""
+    `takeoff_leg_length_max` (a take-off) or `landing_leg_length_max` (a landing
+    farther than it from its foothold); None where neither applies, and then the
+    robot's bounds hold (walking horizons are unchanged). A pair on two levels has
+    its legs measured as its rows do (`planning.leg_rows`)."""
     after_flight = state.plan_step > 0 and mpc._step_layout(state.plan_step - 1)[1] > 0
     c0, v0, robot = spec.initial_position, spec.initial_velocity, spec.robot
-    spec.first_step_leg_length_min = first_stance_leg_length_min(
-        c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain, spec.headings[0]
+    halves = 0.5 * np.asarray(spec.support_lines, dtype=float)[:, :2]
+    landing = (c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain)
+    spec.first_step_leg_length_min = first_stance_leg_length_min(*landing, spec.headings[0], halves)
+    shift = _shift(mpc.terrain, fixed, halves, 0, robot) if fixed is not None else 0.0
+    takeoff = takeoff_leg_length_max(
+        c0, v0, fixed, robot, steps, mpc.dt, plan_takeoff_vz(mpc.plan, state.plan_step), shift
     )
-    spec.first_step_leg_length_max = takeoff_leg_length_max(
-        c0, v0, fixed, robot, steps, mpc.dt, plan_takeoff_vz(mpc.plan, state.plan_step)
-    )
+    uppers = [
+        r
+        for r in (takeoff, landing_leg_length_max(*landing, spec.headings[0], halves))
+        if r is not None
+    ]
+    spec.first_step_leg_length_max = max(uppers) if uppers else None

@@ -366,6 +366,25 @@ def outside_convergence_space(eps: float, params: VectorFieldParams) -> bool:
     return abs(float(eps)) > params.convergence_distance
 
 
+def halted_may_replan(
+    speed: float,
+    halted_for: float,
+    stop_speed: float,
+    moving_after: float | None,
+    standing: bool = True,
+) -> bool:
+    """Whether a halted robot is re-planned now: once its horizontal CoM speed [m/s] is
+    below `stop_speed`, or, with `moving_after` (mpc.replan_moving_after) [s], once it
+    has been halted that long (`halted_for`) whatever its speed, while it is
+    `standing` (the MPC's step in stance, not in its last sample nor in a flight: a
+    plan starts in stance, and from a CoM rising off the ground none is feasible). The
+    paper halts and re-plans from the current state; a robot that cannot stop (between
+    flights, or with every MPC period failing) would otherwise never be re-planned."""
+    if speed < stop_speed:
+        return True
+    return moving_after is not None and halted_for >= float(moving_after) and standing
+
+
 def convergence_velocity_eq23(eps: float, params: VectorFieldParams) -> float:
     """Eq. (23): v^cov = -sign(ε) v_C min(|ε|/d, 1)^κ [m/s].
 

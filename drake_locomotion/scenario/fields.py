@@ -128,6 +128,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "terminal_weight": "[0, 1e6] 1/m²",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+        "replan_moving_after": "[0, 3600] s",
     },
     MpcTiming: {
         "max_shorten_samples": "[0, 100]",

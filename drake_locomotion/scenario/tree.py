@@ -139,6 +139,10 @@ class Terrain:
     step_x: float = 1.0
     # Footholds keep at least this distance from the step edge in the planner [m].
     step_edge_margin: float = 0.05
+    # Eq. (9) for a pair straddling the step's edge measured from below its foothold,
+    # where the lower foot's hip is (planning/leg_rows.py), in the long-term plan and
+    # the MPC; false: from the foothold, at the mean of the two levels (the paper's).
+    straddle_leg_rows: bool = False
     # Height map: grid origin (x, y) [m].
     map_origin: typing.List[float] = field(default_factory=lambda: [0.0, 0.0])
     # Height map: grid spacing [m].
@@ -450,6 +454,12 @@ class Mpc:
     # A halted robot that is still moving faster than simulation.stop_speed this long
     # after the halt cannot be stopped: the run ends [s].
     halt_timeout: float = 5.0
+    # A halted robot still faster than simulation.stop_speed this long after the halt
+    # is re-planned from its measured state anyway (the paper's rule: halt, then
+    # re-plan from the current state) [s]; None: the re-plan waits until it is slower
+    # than stop_speed. (Under full physics in step_transition
+    # the halted robot never slowed below stop_speed between its flights.)
+    replan_moving_after: typing.Optional[float] = None  # noqa: UP045
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045

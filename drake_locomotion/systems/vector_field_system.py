@@ -13,7 +13,8 @@ at time t sees the CoM at t:
 
 A periodic unrestricted update at the control period dt makes the mode persistent:
 |ε| > d switches to "halt"; halted, once the horizontal CoM speed is below
-`simulation.stop_speed`, the remaining task is re-planned (`_replan`): from the
+`simulation.stop_speed` (or `mpc.replan_moving_after` after the halt whatever the speed,
+`halted_may_replan`), the remaining task is re-planned (`_replan`): from the
 measured CoM position and velocity, over the gait's steps from the one in progress, clear
 of every obstacle including those only the MPC knew; on success the plan version is
 bumped and the mode is back to "track", on failure the robot stays halted, the failure
@@ -37,6 +38,7 @@ from drake_locomotion.reactive.vector_field import (
     ReferencePath,
     VectorFieldParams,
     desired_velocity_sequence_eq24_25,
+    halted_may_replan,
     outside_convergence_space,
 )
 from drake_locomotion.scenario import Scenario
@@ -129,6 +131,16 @@ def stance_pair_after(solution) -> int | None:
     if clock.sample_in_step + 1 >= clock.stance_samples + clock.aerial_samples:
         pair = 1 - pair
     return pair
+
+
+def standing_after(solution) -> bool:
+    """Whether the MPC's period after the one of `solution` (as `stance_pair_after`)
+    is in its step's stance, short of the stance's last sample (True without a
+    stepping clock)."""
+    clock = getattr(solution, "clock", None)
+    if clock is None:
+        return True
+    return clock.sample_in_step + 2 < clock.stance_samples
 
 
 def from_step_with_pair(scenario: Scenario, from_step: int, pair: int | None) -> int:
@@ -283,7 +295,11 @@ class VectorFieldSystem(LeafSystem):
             speed = float(np.linalg.norm(x[3:5]))
             mpc = self._scenario.mpc
             halted_for = t - (new.halt_times[-1] if new.halt_times else t)
-            if speed < self._scenario.simulation.stop_speed:
+            stop_speed = self._scenario.simulation.stop_speed
+            moving_after = mpc.replan_moving_after
+            if halted_may_replan(
+                speed, halted_for, stop_speed, moving_after, standing_after(solution)
+            ):
                 if t >= old.next_replan_time:
                     if old.replans + old.replan_failures >= mpc.max_replans:
                         new = replace(
