@@ -24,6 +24,12 @@ which leaves the upper foot's leg, the one that folds, r_low - 2d. One row per k
 for a pair on one level (d = 0: the row is the level one, the same numbers): the
 MPC's relaxations of the first step's r_low and r_upp (`step_guess`) write the same
 bounds less d², `row_constants`.
+
+Opt-in (`terrain.straddle_leg_rows`, off: the paper's row from the foothold). With it
+step_transition's straddling take-off comes within the lower leg's reach in the plan
+(c_z 0.645 against 0.695 m), but under full physics the runs fall at the first
+landing on the straddling pair (mean 3.41 s over 5 start offsets against 4.81 s;
+docs/notes/full_physics.md, round 9).
 """
 
 from __future__ import annotations
@@ -94,7 +100,6 @@ def leg_vector(c, p, d) -> np.ndarray:
     """c - p^f + d e_z (the leg of Eq. 9 for the pair, module docstring) [m]; c, p of
     shape (..., 3), d broadcast over the leading axes."""
     out = np.asarray(c, dtype=float) - np.asarray(p, dtype=float)
-    out = np.array(out, copy=True)
     out[..., 2] += d
     return out
 
