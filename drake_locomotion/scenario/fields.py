@@ -129,6 +129,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "reseed_last_foothold_within": "[0, 10] m",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
+        "replan_moving_after": "[0, 3600] s",
     },
     MpcTiming: {
         "max_shorten_samples": "[0, 100]",
