@@ -68,14 +68,18 @@ class TorsoBox:
     # Margin from each cylinder's surface r_obs the box keeps [m]; None: the cylinder's
     # security radius r_sec (the CoM point's margin, Eq. 16).
     margin: float | None = None
+    # Kept this much farther from a vertical cylinder on top of that (the long-term
+    # plan's: obstacle_avoidance.torso_plan_margin) [m].
+    post_margin: float = 0.0
 
 
 def torso_radius(torso: TorsoBox, obstacle: Obstacle) -> float:
     """The radius about the cylinder's axis the box stays out of: r_obs + the box's
-    margin (r_sec when it has none) [m]."""
+    margin (r_sec when it has none), + `post_margin` for a vertical cylinder [m]."""
+    extra = float(torso.post_margin) if obstacle.kind == "vertical" else 0.0
     if torso.margin is None:
-        return clearance_radius(obstacle)
-    return obstacle.radius + float(torso.margin)
+        return clearance_radius(obstacle) + extra
+    return obstacle.radius + float(torso.margin) + extra
 
 
 def _rpy_matrix(rpy) -> np.ndarray:

@@ -208,3 +208,35 @@ def test_auto_keeps_the_envelope_out_under_multibody_only():
         load_scenario(duck, scenario_text="{obstacle_avoidance: {torso: sometimes}}")
     with pytest.raises(ScenarioError, match="obstacle_avoidance.torso_margin"):
         load_scenario(duck, scenario_text="{obstacle_avoidance: {torso_margin: -0.1}}")
+
+
+def test_the_long_term_plan_keeps_more_margin_round_a_post_than_the_mpc():
+    """obstacle_avoidance.torso_plan_margin: the long-term program's envelope rows hold a
+    vertical cylinder that much farther (the MPC's, `scenario_torso`, do not); a
+    horizontal one is not moved (the crouch under a bar has no room for it)."""
+    from drake_locomotion.planning.problem import long_term_spec
+    from drake_locomotion.scenario import ScenarioError
+    from drake_locomotion.torso import torso_radius
+
+    text = "{simulation: {plant: multibody}}"
+    post = load_scenario(SCENARIOS / "obstacle_target.yaml", scenario_text=text)
+    extra = post.obstacle_avoidance.torso_plan_margin
+    assert extra > 0  # set in obstacle_target.yaml (default 0)
+    ob = post.obstacles[0]
+    mpc_box, plan_box = scenario_torso(post), long_term_spec(post).torso
+    assert torso_radius(mpc_box, ob) == pytest.approx(clearance_radius(ob))
+    assert torso_radius(plan_box, ob) == pytest.approx(clearance_radius(ob) + extra)
+    offsets, R_plan = sample_offsets(plan_box, ob, 0.0)
+    R = clearance_radius(ob)
+    R_mpc = sample_offsets(mpc_box, ob, 0.0)[1]
+    assert R_plan**2 - R_mpc**2 == pytest.approx((R + extra) ** 2 - R**2)
+    bar = load_scenario(SCENARIOS / "duck_under.yaml", scenario_text=text)
+    plan_bar = long_term_spec(bar).torso
+    assert torso_radius(plan_bar, bar.obstacles[0]) == torso_radius(
+        scenario_torso(bar), bar.obstacles[0]
+    )
+    with pytest.raises(ScenarioError, match="obstacle_avoidance.torso_plan_margin"):
+        load_scenario(
+            SCENARIOS / "obstacle_target.yaml",
+            scenario_text="{obstacle_avoidance: {torso_plan_margin: -0.1}}",
+        )

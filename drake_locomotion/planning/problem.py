@@ -298,6 +298,8 @@ def long_term_spec(
         j = schedule.last_step_of_sample[min(k, N - 1)]
         guess[k, 2] = max(guess[k, 2], footholds[j, 2] + robot.nominal_com_height)
     torso = scenario_torso(scenario)
+    if torso is not None:  # the plan's extra margin round a post (torso_plan_margin)
+        torso = replace(torso, post_margin=scenario.obstacle_avoidance.torso_plan_margin)
     guess = duck_torso_under(guess, obstacles, torso, heading)
 
     duration = schedule.duration

@@ -85,6 +85,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
     ObstacleAvoidance: {
         "torso_sample_spacing": "[0.01, 1] m",
         "torso_margin": "[0, 1] m",
+        "torso_plan_margin": "[0, 1] m",
         "torso_leg_length_min": "(0, 5] m",
     },
     Task: {

@@ -185,6 +185,10 @@ class ObstacleAvoidance:
     # Largest spacing between the sample points of the torso's cross-section that the
     # rows hold clear; the rows' radius grows by the sagitta this leaves [m].
     torso_sample_spacing: float = 0.1
+    # The long-term plan keeps the envelope this much farther from each vertical
+    # cylinder than the MPC does, so that a robot lagging its plan round a post meets
+    # the MPC's rows less often [m].
+    torso_plan_margin: float = 0.0
 
 
 @dataclass

@@ -23,6 +23,7 @@ from drake_locomotion.control.force_distribution import (
 from drake_locomotion.control.horizon import HorizonSchedule, ScheduleLists
 from drake_locomotion.control.swing import Pillar, edge_clearance_progress, obstacle_detour
 from drake_locomotion.control.takeoff import single_foot_force
+from drake_locomotion.control.torque_limits import limit_swing_forces
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
 from drake_locomotion.multibody_world import resolve_com_height_offset
 from drake_locomotion.point_mass import GRAVITY
@@ -590,6 +591,10 @@ class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTi
                 F[rows] = kp * (p_d - p_feet[leg]) + kd * (v_d_foot - v_feet[rows])
                 cols = self._leg_cols[leg]
                 tau[cols] -= damping * v[cols]
+            if gains.torque_limit_fraction < 1.0:
+                limit_swing_forces(
+                    F, tau, J, swing, self._leg_cols, self._effort_v, gains.torque_limit_fraction
+                )
         tau += J.T @ F
         if not legs and info is not None and gains.flight_attitude_kp > 0.0:
             self._flight_attitude(tau, v, R_WB, heading, c, info)
