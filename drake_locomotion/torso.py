@@ -24,8 +24,12 @@ shifted centre P - d_i, with the radius raised to R' = sqrt(R² + (s/2)²) for t
 s between neighbouring points: two points at least R' from P keep the whole segment
 between them at least R from P, so the sampled rows imply the exact clearance on the
 rectangle's boundary. Interior points are added only when the cylinder's clearance disk
-is small enough to fit inside the rectangle (R <= a half-extent); otherwise a clear
-boundary means a clear rectangle.
+is small enough to fit inside the rectangle (R <= m, the short half-extent); otherwise
+a clear boundary means a clear rectangle. For m / 2 < R <= m the points of the long
+axis' centre line are enough: an axis inside the rectangle is then within
+sqrt((m/2)² + (s/2)²) < R' of a point of the centre line or of a long side
+(obstacle_dead_ahead, R = m = 0.2 m: 31 points instead of the grid's 45); for
+R <= m / 2, the whole grid.
 """
 
 from __future__ import annotations
@@ -203,13 +207,19 @@ def sample_offsets(torso: TorsoBox, obstacle: Obstacle, heading: float) -> Sampl
     ny = max(2, math.ceil(2 * half[1] / s_max) + 1)
     gx, gy = _grid(nx, half[0]), _grid(ny, half[1])
     spacing = max(2 * half[0] / (nx - 1), 2 * half[1] / (ny - 1))
-    interior = R <= min(half)
+    # Interior points: none when the clearance disk cannot fit inside (R > the short
+    # half-extent m); the long axis' centre line when R > m / 2; else the whole grid.
+    short = min(half)
+    interior = R <= 0.5 * short
     points = [
         (x, y)
         for i, x in enumerate(gx)
         for j, y in enumerate(gy)
         if interior or i in (0, nx - 1) or j in (0, ny - 1)
     ]
+    if 0.5 * short < R <= short:
+        line = [(x, 0.0) for x in gx[1:-1]] if half[0] >= half[1] else [(0.0, y) for y in gy[1:-1]]
+        points += [q for q in line if q not in points]
     local = np.array(points, dtype=float)
     c, s = math.cos(angle), math.sin(angle)
     rotated = local @ np.array([[c, s], [-s, c]])

@@ -100,7 +100,7 @@ def test_box_clearance_matches_closed_forms():
 
 
 @pytest.mark.parametrize("kind", ["horizontal", "vertical"])
-@pytest.mark.parametrize("radius", [0.05, 0.2])
+@pytest.mark.parametrize("radius", [0.05, 0.12, 0.15, 0.2])
 def test_sampled_rows_imply_the_exact_clearance(kind, radius):
     """Wherever every sample point of the box is R' from the axis (what the program's
     rows hold), the whole box is R from it; and the rows do not give much away."""
@@ -121,6 +121,20 @@ def test_sampled_rows_imply_the_exact_clearance(kind, radius):
         assert np.all(exact[~rows_hold] < R_rows - radius + 1e-12)
     assert held > 500
     assert worst >= -1e-12
+
+
+def test_the_centre_line_replaces_the_interior_grid_when_the_disk_barely_fits():
+    """m / 2 < R <= m (m the short half-extent): the boundary and the long axis' centre
+    line; R <= m / 2: the whole grid; R > m: the boundary alone."""
+    counts = {}
+    for radius in (0.05, 0.12, 0.2):
+        ob = Obstacle(kind="vertical", center=[0.0, 0.0], radius=radius, security_radius=0.0)
+        offsets, _R = sample_offsets(BOX, ob, 0.0)
+        counts[radius] = len(offsets)
+        inner = np.all(np.abs(offsets) < np.array(BOX.half_extents[:2]) - 1e-9, axis=1)
+        if radius == 0.12:
+            assert np.allclose(offsets[inner, 1], 0.0) and inner.sum() == 7
+    assert counts[0.05] == 9 * 4 and counts[0.12] == 2 * 9 + 2 * 2 + 7 and counts[0.2] == 22
 
 
 @pytest.fixture(scope="module")
