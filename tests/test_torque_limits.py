@@ -1,14 +1,8 @@
-"""The joint torques kept within a fraction of their limits (`control.torque_limits`)."""
+"""A swing leg's torques kept within a fraction of their limits (`control.torque_limits`)."""
 
 import numpy as np
 
-from drake_locomotion.control.torque_limits import (
-    limit_swing_forces,
-    over_fraction,
-    stance_torques,
-    swing_force_scale,
-)
-from drake_locomotion.control.whole_body_qp import StanceQp
+from drake_locomotion.control.torque_limits import limit_swing_forces, swing_force_scale
 
 
 def test_swing_force_scale_puts_the_worst_joint_at_its_limit():
@@ -48,28 +42,3 @@ def test_limit_swing_forces_scales_only_the_swing_legs_that_pass():
     assert np.isclose(np.abs(u1).max(), 0.9 * 20.0)
     assert np.allclose(F[3:6] / before[3:6], F[3] / before[3])  # same direction
     assert np.array_equal(F[6:9], before[6:9])
-
-
-def test_stance_qp_again_within_the_smaller_limits():
-    """A stance QP whose torque rows bind at the full limit solves again at a fraction
-    of it: the forces then keep every torque within that fraction."""
-    p = np.array([[0.3, 0.15, 0.0], [-0.3, -0.15, 0.0]])
-    normals = np.tile([0.0, 0.0, 1.0], (2, 1))
-    c = np.array([0.0, 0.0, 0.5])
-    rng = np.random.default_rng(1)
-    jac = rng.normal(size=(2, 3, 3)) * 0.2
-    bias = np.zeros((2, 3))
-    f_d = np.array([0.0, 0.0, 300.0])
-    free = StanceQp().solve(f_d, np.zeros(3), p, normals, c, 0.8)
-    need = np.abs(stance_torques(free.forces, jac, bias)).max()
-    effort = np.full((2, 3), 0.9 * need)  # the unconstrained split passes the limit
-    qp = StanceQp()
-    full = qp.solve(f_d, np.zeros(3), p, normals, c, 0.8, jacobians=jac, bias=bias, effort=effort)
-    assert full.status == "solved"
-    assert over_fraction(stance_torques(full.forces, jac, bias), effort, 0.95)
-    again = qp.solve(
-        f_d, np.zeros(3), p, normals, c, 0.8, jacobians=jac, bias=bias, effort=0.95 * effort
-    )
-    assert again.status == "solved"
-    u = stance_torques(again.forces, jac, bias)
-    assert (np.abs(u) <= 0.95 * effort + 1e-4).all()

@@ -232,10 +232,10 @@ def test_the_long_term_plan_keeps_more_margin_round_a_post_than_the_mpc():
     from drake_locomotion.scenario import ScenarioError
     from drake_locomotion.torso import torso_radius
 
-    text = "{simulation: {plant: multibody}}"
+    text = "{simulation: {plant: multibody}, obstacle_avoidance: {torso_plan_margin: 0.04}}"
     post = load_scenario(SCENARIOS / "obstacle_target.yaml", scenario_text=text)
     extra = post.obstacle_avoidance.torso_plan_margin
-    assert extra > 0  # set in obstacle_target.yaml (default 0)
+    assert extra == 0.04
     ob = post.obstacles[0]
     mpc_box, plan_box = scenario_torso(post), long_term_spec(post).torso
     assert torso_radius(mpc_box, ob) == pytest.approx(clearance_radius(ob))

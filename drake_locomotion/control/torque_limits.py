@@ -1,14 +1,13 @@
-"""The joint torques kept within a fraction of their effort limits before the
-controller's clip (`QuadrupedController` step 7), so that the clip never acts:
+"""A swing leg's joint torques kept within a fraction ρ of their effort limits before
+the controller's clip (`QuadrupedController` step 7), so that the clip never cuts them:
+the leg's task-space force F (the foot's PD) is scaled by the largest α in [0, 1] with
+|b + α Jᵀ F| <= ρ u_max on each of its joints, b the leg's torque without F (gravity
+compensation and joint damping): the foot is pulled the same way, less hard.
 
-- a swing leg's task-space force F (the foot's PD) is scaled by the largest α in [0, 1]
-  with |b + α Jᵀ F| <= ρ u_max on each of its joints, b the leg's torque without F
-  (gravity compensation and joint damping): the foot is pulled the same way, less hard;
-- the stance QP (`whole_body_qp.StanceQp`), whose torque rows hold |b - J_Cᵀ f| <=
-  u_max, is solved again with the limits ρ u_max when its forces use more than that.
-
-ρ = `ControllerGains.torque_limit_fraction` (1: off). Both act only on a tick whose
-torque would pass ρ u_max; below it the torques are bit for bit those without them.
+ρ = `ControllerGains.torque_limit_fraction` (1: off). It acts only on a tick whose
+swing torque would pass ρ u_max; below it the torques are bit for bit those without it.
+The stance legs' torques are the stance QP's (`whole_body_qp.StanceQp`), whose rows hold
+them within u_max itself.
 """
 
 from __future__ import annotations
@@ -31,17 +30,6 @@ def swing_force_scale(bias: np.ndarray, torque: np.ndarray, limit: np.ndarray) -
         # b + α u reaches the limit on u's side.
         alpha = min(alpha, (np.copysign(lim, u) - b) / u)
     return float(min(max(alpha, 0.0), 1.0))
-
-
-def stance_torques(forces: np.ndarray, jacobians: np.ndarray, bias: np.ndarray) -> np.ndarray:
-    """Per stance leg (n, m): u_i = b_i - J_iᵀ f_i for forces (n, 3), Jacobians (n, 3, m)
-    and biases (n, m) [N·m]."""
-    return bias - np.einsum("ni,nij->nj", forces, jacobians)
-
-
-def over_fraction(torques: np.ndarray, effort: np.ndarray, fraction: float) -> bool:
-    """Whether a torque uses more than `fraction` of its effort limit."""
-    return bool((np.abs(torques) > fraction * effort).any())
 
 
 def limit_swing_forces(F, tau, J, swing, leg_cols, effort_v, fraction: float) -> None:

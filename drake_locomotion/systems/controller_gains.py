@@ -89,9 +89,8 @@ class ControllerGains:
     split_torque_ratio: float = 0.5
     # Largest normal force of a stance foot in the stance QP [N].
     max_normal_force: float = 1500.0
-    # Each joint's torque is kept within this fraction of its effort limit before the
-    # clip (`control.torque_limits`: a swing leg's PD force scaled down, the stance QP
-    # solved again with the smaller limits); 1: off [-].
+    # A swing leg's joint torques are kept within this fraction of their effort limits
+    # before the clip (`control.torque_limits`: its PD force scaled down); 1: off [-].
     torque_limit_fraction: float = 0.95
     # Early take-off: in this last part of a stance a flight follows, a stance foot
     # that leaves the ground takes the whole stance off with it [s].

@@ -15,7 +15,6 @@ from drake_locomotion.control.contact_events import (
     effective_stance,
     foot_in_contact,
 )
-from drake_locomotion.control.torque_limits import over_fraction, stance_torques
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -74,16 +73,6 @@ class StancePhases:
         if out.status != "solved":
             self.qp_failures += 1
             return split()[1]
-        rho = self._gains.torque_limit_fraction
-        if rho < 1.0 and over_fraction(stance_torques(out.forces, jac, bias), effort, rho):
-            # Within the limits but past ρ of one (`control.torque_limits`): again with
-            # the limits ρ u_max, kept when that QP solves.
-            again = self._stance_qp.solve(
-                f, M, p_contact, normals, c, self._mu, jacobians=jac, bias=bias,
-                effort=rho * effort,
-            )  # fmt: skip
-            if again.status == "solved":
-                return again.forces
         return out.forces
 
     def _measure_foothold(self, measured, info, solution, k, planned, legs, early, p_feet):
