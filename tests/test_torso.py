@@ -100,7 +100,7 @@ def test_box_clearance_matches_closed_forms():
 
 
 @pytest.mark.parametrize("kind", ["horizontal", "vertical"])
-@pytest.mark.parametrize("radius", [0.05, 0.2])
+@pytest.mark.parametrize("radius", [0.05, 0.12, 0.15, 0.2])
 def test_sampled_rows_imply_the_exact_clearance(kind, radius):
     """Wherever every sample point of the box is R' from the axis (what the program's
     rows hold), the whole box is R from it; and the rows do not give much away."""
@@ -121,6 +121,20 @@ def test_sampled_rows_imply_the_exact_clearance(kind, radius):
         assert np.all(exact[~rows_hold] < R_rows - radius + 1e-12)
     assert held > 500
     assert worst >= -1e-12
+
+
+def test_the_centre_line_replaces_the_interior_grid_when_the_disk_barely_fits():
+    """m / 2 < R <= m (m the short half-extent): the boundary and the long axis' centre
+    line; R <= m / 2: the whole grid; R > m: the boundary alone."""
+    counts = {}
+    for radius in (0.05, 0.12, 0.2):
+        ob = Obstacle(kind="vertical", center=[0.0, 0.0], radius=radius, security_radius=0.0)
+        offsets, _R = sample_offsets(BOX, ob, 0.0)
+        counts[radius] = len(offsets)
+        inner = np.all(np.abs(offsets) < np.array(BOX.half_extents[:2]) - 1e-9, axis=1)
+        if radius == 0.12:
+            assert np.allclose(offsets[inner, 1], 0.0) and inner.sum() == 7
+    assert counts[0.05] == 9 * 4 and counts[0.12] == 2 * 9 + 2 * 2 + 7 and counts[0.2] == 22
 
 
 @pytest.fixture(scope="module")
@@ -208,3 +222,35 @@ def test_auto_keeps_the_envelope_out_under_multibody_only():
         load_scenario(duck, scenario_text="{obstacle_avoidance: {torso: sometimes}}")
     with pytest.raises(ScenarioError, match="obstacle_avoidance.torso_margin"):
         load_scenario(duck, scenario_text="{obstacle_avoidance: {torso_margin: -0.1}}")
+
+
+def test_the_long_term_plan_keeps_more_margin_round_a_post_than_the_mpc():
+    """obstacle_avoidance.torso_plan_margin: the long-term program's envelope rows hold a
+    vertical cylinder that much farther (the MPC's, `scenario_torso`, do not); a
+    horizontal one is not moved (the crouch under a bar has no room for it)."""
+    from drake_locomotion.planning.problem import long_term_spec
+    from drake_locomotion.scenario import ScenarioError
+    from drake_locomotion.torso import torso_radius
+
+    text = "{simulation: {plant: multibody}, obstacle_avoidance: {torso_plan_margin: 0.04}}"
+    post = load_scenario(SCENARIOS / "obstacle_target.yaml", scenario_text=text)
+    extra = post.obstacle_avoidance.torso_plan_margin
+    assert extra == 0.04
+    ob = post.obstacles[0]
+    mpc_box, plan_box = scenario_torso(post), long_term_spec(post).torso
+    assert torso_radius(mpc_box, ob) == pytest.approx(clearance_radius(ob))
+    assert torso_radius(plan_box, ob) == pytest.approx(clearance_radius(ob) + extra)
+    offsets, R_plan = sample_offsets(plan_box, ob, 0.0)
+    R = clearance_radius(ob)
+    R_mpc = sample_offsets(mpc_box, ob, 0.0)[1]
+    assert R_plan**2 - R_mpc**2 == pytest.approx((R + extra) ** 2 - R**2)
+    bar = load_scenario(SCENARIOS / "duck_under.yaml", scenario_text=text)
+    plan_bar = long_term_spec(bar).torso
+    assert torso_radius(plan_bar, bar.obstacles[0]) == torso_radius(
+        scenario_torso(bar), bar.obstacles[0]
+    )
+    with pytest.raises(ScenarioError, match="obstacle_avoidance.torso_plan_margin"):
+        load_scenario(
+            SCENARIOS / "obstacle_target.yaml",
+            scenario_text="{obstacle_avoidance: {torso_plan_margin: -0.1}}",
+        )
