@@ -188,6 +188,7 @@ def record(scenario, plan, duration: float, playback: bool, gains=None) -> dict:
     out = {k: np.array(val) for k, val in log.items()}
     out["fell"] = fell
     out["statuses"] = statuses
+    out["landing_solves"] = list(getattr(ctrl, "landing_solves", []))
     if mpc is not None:
         out["mpc_failures"] = np.array(
             mpc.get_stats(mpc.GetMyContextFromRoot(context)).failure_times
@@ -358,15 +359,32 @@ def main(argv=None) -> int:
     if "mpc_failures" in log:
         print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
         print("\n".join(log["statuses"][:12]))
+    for solve in log["landing_solves"]:
+        print(
+            f"landing solve at {solve['t']:.3f} s (touchdown {solve['touchdown']:.3f}):"
+            f" line offset {100 * solve['offset']:+.2f} cm, converged {solve['converged']},"
+            f" {1e3 * solve['cpu']:.1f} ms CPU; across the line v at touchdown"
+            f" {solve['v_touchdown'] @ solve['normal']:+.2f}, target"
+            f" {solve['v_target'] @ solve['normal']:+.2f} m/s at {solve['takeoff']:.3f} s"
+            + (
+                ""
+                if solve["v_predicted"] is None
+                else f", predicted {solve['v_predicted'] @ solve['normal']:+.2f}"
+            )
+            + f", impact {solve['impact_jump']:+.3f}, n = {np.round(solve['normal'][:2], 2)}"
+        )
+    if args.npz:
+        np.save(args.npz.replace(".npz", "_landings.npy"), log["landing_solves"], allow_pickle=True)
     if args.npz:
         ts = log["t"]
         planned = np.array([np.concatenate(plan.sample(min(t, plan.duration))) for t in ts])
         np.savez(
             args.npz,
             plan=planned,
-            **{k: v for k, v in log.items() if k not in ("fell", "statuses")},
+            **{k: v for k, v in log.items() if k not in ("fell", "statuses", "landing_solves")},
         )
     log.pop("mpc_failures", None)
+    log.pop("landing_solves")
     print("loaded feet sliding (the plant's contact forces):")
     print("\n".join(slips(log, terrain)) or "  none")
     print("joints at their effort limit:")

@@ -4,7 +4,10 @@ leave the ground, and the touchdown posture of the landing feet."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_locomotion.control.takeoff import (
     attitude_error,
@@ -21,6 +24,13 @@ from drake_locomotion.control.takeoff import (
     slip_damping_force,
 )
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive.landing_foothold import (
+    ballistic_state,
+    impact_velocity_change,
+    landing_line_offset,
+    line_frame,
+    raibert_line_offset,
+)
 
 # How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
 # push-off keep the point-mass leg [m].
@@ -36,6 +46,11 @@ EDGE_HELD_WEIGHT = 1e4
 class FlightPhases:
     """Take-off and flight methods of `QuadrupedController` (its state, its gains)."""
 
+    # The flight in progress for `_landing_foothold`: [its first tick's time, the
+    # solved landing points or None before the solve, the last solve's time], None
+    # while a foot stands.
+    _landing_flight = None
+
     def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
         foot's swing target held within `landing_reach` of the leg's length from its
@@ -46,6 +61,7 @@ class FlightPhases:
             return
         reach = self._gains.landing_reach * self._leg_length
         r = self._foot_radius
+        fixed_xy = self._gains.landing_fixed_xy
         hips, grounds, gaps = {}, {}, []
         for leg in flying:
             hip = self._plant.EvalBodyPoseInWorld(self._context, self._hip_bodies[leg])
@@ -62,7 +78,13 @@ class FlightPhases:
                 p_d[2] = grounds[leg] + r + gap
                 held = True
             p_d, clamped = landing_posture(hips[leg], p_d, reach)
-            targets[leg] = (p_d, c_dot if held or clamped else v_d)
+            if held or clamped:
+                v_d = c_dot
+                if fixed_xy:
+                    # The foothold stays put: the CoM's horizontal velocity in v_d would
+                    # carry the foot (swing_kd / swing_kp) c_dot past it, about 1 cm.
+                    v_d = np.array([0.0, 0.0, c_dot[2]])
+            targets[leg] = (p_d, v_d)
 
     def _landing_cop_shift(self, info, targets: dict, flying: list) -> None:
         """Moves the flying feet of the next stance's pair (both flying, both landing
@@ -92,6 +114,148 @@ class FlightPhases:
         for leg in legs:
             p_d, v_d = targets[leg]
             targets[leg] = (p_d + shift, v_d)
+
+    def _landing_foothold(self, info, targets, flying, legs, k, t, c, c_dot, shift) -> bool:
+        """The landing pair's footholds from the point-foot stance after the flight
+        (`reactive.landing_foothold`), with `landing_pendulum` or `landing_raibert_gain`
+        on: solved at the first tick `landing_solve_delay` after the last foot left
+        the ground (and every `landing_resolve_period` after it, if > 0), from the
+        ballistic touchdown state (the measured CoM `c`, `c_dot` carried to the
+        touchdown) and the horizon's stance accelerations and take-off velocity; held
+        as the feet's absolute landing points (replacing the MPC's foothold and the
+        capture-point `shift`) until a foot stands. Updates `targets` in place; False
+        when off or no solve applies (the caller then keeps the MPC's footholds)."""
+        g = self._gains
+        if not (g.landing_pendulum or g.landing_raibert_gain > 0.0):
+            return False
+        if legs:
+            self._landing_flight = None
+            return False
+        if self._schedule_lists.any_stance[k]:
+            return False  # an early take-off: solved once the planned flight begins
+        if self._landing_flight is None:
+            self._landing_flight = [t, None, t]
+        start, solved, last = self._landing_flight
+        period = g.landing_resolve_period
+        if solved is None or (solved and period > 0.0 and t >= last + period - 1e-9):
+            if t < start + g.landing_solve_delay - 1e-9:
+                return False
+            solved = self._solve_landing(info, k, t, c, c_dot) or solved
+            self._landing_flight[1:] = [solved, t]
+        if not solved:
+            return False
+        for leg, xy in solved.items():
+            if leg not in targets:
+                continue
+            kn = int(self._swing_next[leg])
+            if kn < 0:
+                continue
+            p_d, v_d = targets[leg]
+            delta = np.zeros(3)
+            delta[:2] = xy - info.foot[kn, leg, :2] - shift[:2]
+            targets[leg] = (p_d + delta, v_d)
+        return True
+
+    def _solve_landing(self, info, k, t, c, c_dot) -> dict:
+        """{leg: landing (x, y)} of the pair landing after the flight at sample k from
+        one landing solve ({}: none applies: no landing in the horizon, or not a
+        pair). Each solve is appended to `landing_solves` (time, offset, converged,
+        CPU)."""
+        g = self._gains
+        nxt = info.next_stance[k]
+        if not np.any(nxt >= 0):
+            return {}
+        first = int(nxt[nxt >= 0].min())
+        pair = [leg for leg in range(4) if info.stance[first, leg]]
+        if len(pair) != 2:
+            return {}
+        last = first
+        while last + 1 < info.n and np.array_equal(info.stance[last + 1], info.stance[first]):
+            last += 1
+        gravity = -float(GRAVITY[2])
+        t_plan = t_td = info.t0 + first * info.dt
+        if g.landing_touchdown_gap:
+            # The feet in their touchdown posture move with the CoM: they touch when it
+            # has fallen by the pair's mean gap (20-30 ms after the plan's touchdown in
+            # jump_slope).
+            gaps = [
+                self._p_feet[leg, 2]
+                - self._foot_radius
+                - float(self._terrain_height(self._p_feet[leg, 0], self._p_feet[leg, 1]))
+                for leg in pair
+            ]
+            vz = float(c_dot[2])
+            fall = max(float(np.mean(gaps)), 0.0)
+            t_td = t + (vz + np.sqrt(vz * vz + 2.0 * gravity * fall)) / gravity
+        c_td, v_td = ballistic_state(c, c_dot, max(t_td - t, 0.0), gravity)
+        feet = info.foot[first, pair]
+        started = time.process_time()
+        jump = 0.0
+        if g.landing_impact:
+            # The impact's jump across the line, from the robot's state now carried
+            # to the touchdown (the base falls; the joints keep their rates).
+            plant, ctx = self._plant, self._context
+            v = plant.GetVelocities(ctx).copy()
+            v[self._v_torso + 5] -= gravity * max(t_td - t, 0.0)
+            rows = np.concatenate([self._leg_rows[leg] for leg in pair])
+            J_com = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+                ctx, JacobianWrtVariable.kV, self._world, self._world
+            )
+            dc = impact_velocity_change(plant.CalcMassMatrix(ctx), self._J[rows], J_com, v)
+            _, n = line_frame(feet)
+            jump = float(dc @ n)
+            v_td = v_td + jump * n
+        if g.landing_pendulum:
+            solve = landing_line_offset(
+                c_td,
+                v_td,
+                feet,
+                info.com_acceleration[first : last + 1],
+                info.dt,
+                info.com_velocity[last + 1],
+                g.landing_max_offset,
+                gravity,
+                None if self._flat else self._terrain_height,
+                skip=max(t_td - t_plan, 0.0),
+                foot_radius=self._foot_radius if g.landing_rolling_feet else 0.0,
+            )
+            offset, normal, converged = solve.offset, solve.normal, solve.converged
+            v_pred = solve.takeoff_velocity
+        else:
+            offset, normal = raibert_line_offset(
+                feet,
+                v_td,
+                info.com_velocity[last + 1],
+                (last + 1 - first) * info.dt,
+                g.landing_raibert_gain,
+                g.landing_max_offset,
+            )
+            converged, v_pred = True, None
+        cpu = time.process_time() - started
+        if not hasattr(self, "landing_solves"):
+            self.landing_solves = []
+        self.landing_solves.append(
+            {
+                "t": t,
+                "touchdown": t_td,
+                "takeoff": info.t0 + (last + 1) * info.dt,
+                "offset": offset,
+                "normal": normal,
+                "converged": converged,
+                "cpu": cpu,
+                "v_touchdown": v_td,
+                "v_target": info.com_velocity[last + 1].copy(),
+                "v_predicted": v_pred,
+                "impact_jump": jump,
+                "pair": pair,
+                "c_touchdown": c_td,
+                "accelerations": info.com_acceleration[first : last + 1].copy(),
+                "dt": info.dt,
+                "mpc_feet": feet.copy(),
+                "feet": feet + offset * normal,
+            }
+        )
+        return {leg: feet[i, :2] + offset * normal[:2] for i, leg in enumerate(pair)}
 
     def _flight_attitude(self, tau: np.ndarray, v: np.ndarray, R_WB, heading, c, info) -> None:
         """In a flight (no foot stands), the joint torques' least change

@@ -121,6 +121,33 @@ class ControllerGains:
     # strip (mpc.support_line, half-width 0.025 m) lets that CoP sit off the line, two
     # point feet cannot (the force then loses its part across the line).
     landing_cop_max_shift: float = 0.025
+    # A foot in its touchdown posture (held at the landing gap or within reach) keeps
+    # its landing point's horizontal position with zero horizontal velocity (1), not the
+    # CoM's velocity (0), which carries it (swing_kd / swing_kp) ċ past the point: 0.3-1
+    # cm across the support line in jump_slope (benchmarks/jump_diagnosis.py).
+    landing_fixed_xy: bool = False
+    # In a flight, the landing pair's line moved across itself by the offset whose
+    # point-foot stance (zero moment about the line, from the ballistic touchdown state)
+    # takes off with the horizon's velocity across the line, solved once per flight
+    # (`reactive.landing_foothold.landing_line_offset`; replaces landing_cop_max_shift
+    # and the capture-point shift of those feet) (1/0) ...
+    landing_pendulum: bool = False
+    # ... from the touchdown velocity with the impact's jump across the line (a rigid
+    # sticking impact of the pair's feet on the robot's inertia,
+    # `reactive.landing_foothold.impact_velocity_change`) (1/0) ...
+    landing_impact: bool = False
+    # ... touching down when the CoM has fallen by the pair's gap (1; 0: at the plan's
+    # touchdown), on feet that roll with the legs (1; 0: point feet) ...
+    landing_touchdown_gap: bool = False
+    landing_rolling_feet: bool = False
+    # ... or, with this gain k > 0 instead, the Raibert correction k (v - v_plan)·n̂ T/2
+    # from the velocity error at touchdown (`raibert_line_offset`) [-] ...
+    landing_raibert_gain: float = 0.0
+    # ... at most this far [m], solved this long after the last foot left the ground [s].
+    landing_max_offset: float = 0.05
+    landing_solve_delay: float = 0.0
+    # ... and solved again this often until touchdown (0: once per flight) [s].
+    landing_resolve_period: float = 0.0
     # In a flight, the torso's attitude PD toward the landing attitude, realized by
     # the legs' least torque change (`control.takeoff.flight_attitude_torques`):
     # ω̇_d = kp e - kd ω [1/s², 1/s] (kp 0: off) ...
@@ -223,6 +250,15 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         takeoff_max_acceleration=gains.takeoff_max_acceleration,
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
+        landing_fixed_xy=gains.landing_fixed_xy,
+        landing_pendulum=gains.landing_pendulum,
+        landing_impact=gains.landing_impact,
+        landing_touchdown_gap=gains.landing_touchdown_gap,
+        landing_rolling_feet=gains.landing_rolling_feet,
+        landing_raibert_gain=gains.landing_raibert_gain,
+        landing_max_offset=gains.landing_max_offset * length,
+        landing_solve_delay=gains.landing_solve_delay / f,
+        landing_resolve_period=gains.landing_resolve_period / f,
         flight_attitude_kp=gains.flight_attitude_kp * f * f,
         flight_attitude_kd=gains.flight_attitude_kd * f,
         flight_landing_weight=gains.flight_landing_weight,

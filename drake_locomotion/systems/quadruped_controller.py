@@ -580,7 +580,8 @@ class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTi
             if gains.landing_reach > 0.0 and info is not None:
                 in_flight = not self._schedule_lists.any_stance[k]
                 flying = [leg for leg in swing if in_flight or early[leg] == 2.0]
-                if getattr(solution, "success", True):  # not on a failed period's horizon
+                landed = self._landing_foothold(info, targets, flying, legs, k, t, c, c_dot, shift)
+                if not landed and getattr(solution, "success", True):  # not a failed horizon
                     self._landing_cop_shift(info, targets, flying)
                 self._touchdown_posture(targets, flying, c_dot)
             kp, kd, damping = gains.swing_kp, gains.swing_kd, gains.swing_joint_damping
