@@ -1,10 +1,15 @@
 """The landing solve of a flight (`reactive.landing_foothold`): the point-foot stance
 has no moment about the feet's line, is the inverted pendulum across it, and the
-solved line offset gives the target take-off velocity across the line."""
+solved line offset gives the target take-off velocity across the line; the impact of
+a rigid body; a swing through a flight arcs at `flight_swing_height`."""
+
+import types
 
 import numpy as np
 import pytest
+from pydrake.systems.framework import DiagramBuilder
 
+from drake_locomotion.multibody_world import add_multibody_quadruped
 from drake_locomotion.reactive.landing_foothold import (
     ballistic_state,
     impact_velocity_change,
@@ -14,6 +19,10 @@ from drake_locomotion.reactive.landing_foothold import (
     point_foot_stance,
     raibert_line_offset,
 )
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.controller_gains import ControllerGains
+from drake_locomotion.systems.quadruped_controller import QuadrupedController
+from drake_locomotion.terrain import TerrainModel
 
 G = 9.81
 
@@ -145,3 +154,25 @@ def test_late_touchdown_skips_the_start_of_the_stance():
     # Part of a sample: the stance is shorter by the skip.
     _, vs, _ = point_foot_stance(c0, v0, feet, acc, 0.05, G, step=0.005, skip=0.02)
     assert len(vs) - 1 == 4 * 10 - 4
+
+
+def _flat_controller(gains):
+    scenario = load_scenario(scenario_text="{}")
+    builder = DiagramBuilder()
+    plant, _, _ = add_multibody_quadruped(builder, scenario)
+    terrain = TerrainModel(scenario.terrain)
+    return QuadrupedController(plant, scenario.robot, terrain, gains=gains)
+
+
+def test_a_swing_through_a_flight_arcs_higher():
+    controller = _flat_controller(ControllerGains(flight_swing_height=0.14))
+    walking = np.ones((10, 4), dtype=bool)
+    walking[:, :2] = False
+    flying = walking.copy()
+    flying[4:6] = False  # a flight before the swing's touchdown at sample 8
+    for stance, expected in ((walking, controller._swing_height), (flying, 0.14)):
+        info = types.SimpleNamespace(stance=stance)
+        assert controller._swing_apex(info, 0, 8) == pytest.approx(expected)
+    # Off: the scenario's height in a flight too.
+    off = _flat_controller(ControllerGains(flight_swing_height=0.0))
+    assert off._swing_apex(types.SimpleNamespace(stance=flying), 0, 8) == off._swing_height

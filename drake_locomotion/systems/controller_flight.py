@@ -156,6 +156,20 @@ class FlightPhases:
             targets[leg] = (p_d + delta, v_d)
         return True
 
+    def _swing_apex(self, info, k: int, kn: int) -> float:
+        """The swing arc's height above the terrain [m]: `flight_swing_height` for a
+        swing with a flight before its touchdown at sample kn (a foot that does not
+        land next swings through the other pair's landing, whose impact drops the hips
+        by up to 10 cm: at the 8 cm arc the hind swing foot struck the slope 40-50 ms
+        after the touchdown, 5-7 N·s, in jump_slope), else the scenario's
+        `swing_height`."""
+        h = self._gains.flight_swing_height
+        stance = getattr(info, "stance", None)  # None: a swing without its schedule
+        if h <= 0.0 or kn < 0 or stance is None:
+            return self._swing_height
+        flight = not stance[k:kn].any(axis=1).all()
+        return max(h, self._swing_height) if flight else self._swing_height
+
     def _solve_landing(self, info, k, t, c, c_dot) -> dict:
         """{leg: landing (x, y)} of the pair landing after the flight at sample k from
         one landing solve ({}: none applies: no landing in the horizon, or not a

@@ -125,29 +125,32 @@ class ControllerGains:
     # its landing point's horizontal position with zero horizontal velocity (1), not the
     # CoM's velocity (0), which carries it (swing_kd / swing_kp) ċ past the point: 0.3-1
     # cm across the support line in jump_slope (benchmarks/jump_diagnosis.py).
-    landing_fixed_xy: bool = False
+    landing_fixed_xy: bool = True
+    # The arc height of a swing foot with a flight before its touchdown (it swings
+    # through the other pair's landing) [m] (0: the scenario's simulation.swing_height).
+    flight_swing_height: float = 0.14
     # In a flight, the landing pair's line moved across itself by the offset whose
     # point-foot stance (zero moment about the line, from the ballistic touchdown state)
     # takes off with the horizon's velocity across the line, solved once per flight
     # (`reactive.landing_foothold.landing_line_offset`; replaces landing_cop_max_shift
     # and the capture-point shift of those feet) (1/0) ...
-    landing_pendulum: bool = False
+    landing_pendulum: bool = True
     # ... from the touchdown velocity with the impact's jump across the line (a rigid
     # sticking impact of the pair's feet on the robot's inertia,
     # `reactive.landing_foothold.impact_velocity_change`) (1/0) ...
-    landing_impact: bool = False
+    landing_impact: bool = True
     # ... touching down when the CoM has fallen by the pair's gap (1; 0: at the plan's
     # touchdown), on feet that roll with the legs (1; 0: point feet) ...
-    landing_touchdown_gap: bool = False
-    landing_rolling_feet: bool = False
+    landing_touchdown_gap: bool = True
+    landing_rolling_feet: bool = True
     # ... or, with this gain k > 0 instead, the Raibert correction k (v - v_plan)·n̂ T/2
     # from the velocity error at touchdown (`raibert_line_offset`) [-] ...
     landing_raibert_gain: float = 0.0
     # ... at most this far [m], solved this long after the last foot left the ground [s].
     landing_max_offset: float = 0.05
-    landing_solve_delay: float = 0.0
+    landing_solve_delay: float = 0.2
     # ... and solved again this often until touchdown (0: once per flight) [s].
-    landing_resolve_period: float = 0.0
+    landing_resolve_period: float = 0.02
     # In a flight, the torso's attitude PD toward the landing attitude, realized by
     # the legs' least torque change (`control.takeoff.flight_attitude_torques`):
     # ω̇_d = kp e - kd ω [1/s², 1/s] (kp 0: off) ...
@@ -251,6 +254,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
         landing_fixed_xy=gains.landing_fixed_xy,
+        flight_swing_height=gains.flight_swing_height * length,
         landing_pendulum=gains.landing_pendulum,
         landing_impact=gains.landing_impact,
         landing_touchdown_gap=gains.landing_touchdown_gap,

@@ -649,7 +649,7 @@ class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTi
         if not self._flat:
             z1 = self._height_at(x1, y1)
         x0, y0, z0 = p0.tolist()
-        h = self._swing_height
+        h = self._swing_apex(info, k, kn)
         duration = max(t1 - t0, 1e-3)
         s = min(max((t - t0) / duration, 0.0), 1.0)
         # swing_point(p0, p1, s, h, f_terr) + r ẑ.
