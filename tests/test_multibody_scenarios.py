@@ -36,9 +36,10 @@ MAX_PATH_DISTANCE = 0.15
 MIN_PROGRESS = 0.5
 
 JUMPS_FAIL = (
-    "the take-off flies the plan's arc and sliding stance feet are damped now, but the"
-    " take-offs still lose forward speed, the landings roll the torso 5-10 deg and the"
-    " MPC fails every period from 2.25 s (jump_slope tilts past 20 deg at 3.6 s)"
+    "the landing foothold from the point-foot stance after each flight keeps the"
+    " take-offs at the plan's forward speed through the 5th flight, but from the 6th"
+    " the stances lose it again, 30 MPC periods fail and the torso sinks to 0.32 m"
+    " at 8.16 s (over 14 start offsets 4 reach the target, 6 fall; docs/notes round 9)"
 )
 STEP_FAILS = (
     "all three planned flights are airborne now (the torso over a straddling pair is"

@@ -246,6 +246,13 @@ class FlightPhases:
             )
             converged, v_pred = True, None
         cpu = time.process_time() - started
+        edge = False
+        if not self._flat:
+            for p in feet:
+                # Not across an edge (a step's): the MPC kept its footholds off it.
+                x, y = p[0] + offset * normal[0], p[1] + offset * normal[1]
+                rise = abs(float(self._terrain_height(x, y)) - p[2])
+                edge = edge or rise > MAX_SHIFT_SLOPE * abs(offset)
         if not hasattr(self, "landing_solves"):
             self.landing_solves = []
         self.landing_solves.append(
@@ -267,8 +274,11 @@ class FlightPhases:
                 "dt": info.dt,
                 "mpc_feet": feet.copy(),
                 "feet": feet + offset * normal,
+                "edge": edge,
             }
         )
+        if edge:
+            return {}  # the MPC's footholds (and the landing CoP shift) then
         return {leg: feet[i, :2] + offset * normal[:2] for i, leg in enumerate(pair)}
 
     def _flight_attitude(self, tau: np.ndarray, v: np.ndarray, R_WB, heading, c, info) -> None:
