@@ -319,8 +319,10 @@ class SqpOptions:
     # is the elastic QP's solution; `planning/elastic_known_rows.py`), else the elastic
     # QP with slacks on every row. Point-mass push_recovery_3x: 5.0 -> 3.4 ms per such
     # QP, p99 41 -> 37 ms; multibody push_recovery at 2x and 3x over 9 push phases
-    # (benchmarks/push_shift_bench.py) reached at 8 of 18 against 6 without it.
-    elastic_known_rows: bool = True
+    # (benchmarks/push_shift_bench.py) reached at 8 of 18 against 6 without it. Off:
+    # with it the multibody obstacle_target fell and obstacle_dead_ahead halted and gave
+    # up (both reach without it, benchmarks/multibody_scenarios.py, round 9).
+    elastic_known_rows: bool = False
     # Print one line per iteration.
     verbose: bool = False
 
