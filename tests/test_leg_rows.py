@@ -20,6 +20,14 @@ from drake_locomotion.scenario import load_scenario
 from drake_locomotion.systems.controller_gains import ControllerGains
 
 
+def _straddle_scenario():
+    """step_transition under multibody with Eq. 9 for straddling pairs on."""
+    return load_scenario(
+        SCENARIOS / "step_transition.yaml",
+        scenario_text="{simulation: {plant: multibody}, terrain: {straddle_leg_rows: true}}",
+    )
+
+
 def test_the_planner_pitch_is_the_controller_s():
     assert leg_rows.STRADDLE_TORSO_PITCH == ControllerGains().max_terrain_pitch
 
@@ -56,10 +64,7 @@ def test_pairs_on_one_level_keep_the_level_rows():
 
 @pytest.fixture(scope="module")
 def step_plan():
-    scenario = load_scenario(
-        SCENARIOS / "step_transition.yaml",
-        scenario_text="{simulation: {plant: multibody}, terrain: {straddle_leg_rows: true}}",
-    )
+    scenario = _straddle_scenario()
     result = plan_long_term(scenario)
     assert result.success
     return long_term_spec(scenario), result.plan
@@ -116,10 +121,7 @@ def test_off_by_default_every_pair_keeps_the_paper_s_row():
 def straddle_mpc():
     from drake_locomotion.reactive.mpc import Mpc
 
-    scenario = load_scenario(
-        SCENARIOS / "step_transition.yaml",
-        scenario_text="{simulation: {plant: multibody}, terrain: {straddle_leg_rows: true}}",
-    )
+    scenario = _straddle_scenario()
     return Mpc(scenario, plan_long_term(scenario).plan)
 
 
