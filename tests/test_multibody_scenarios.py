@@ -64,6 +64,7 @@ CASES = {
     "push_recovery_3x": (5.0, False),
     "big_push": (None, True),
     "jump_slope": (None, True),
+    "jump_after_push": (None, True),
     "step_transition": (None, True),
 }
 # The CoM point and the footholds keep out of the cylinders grown by their security
