@@ -38,8 +38,9 @@ MIN_PROGRESS = 0.5
 JUMPS_FAIL = (
     "the landing foothold from the point-foot stance after each flight keeps the"
     " take-offs at the plan's forward speed through the 5th flight, but from the 6th"
-    " the stances lose it again, 30 MPC periods fail and the torso sinks to 0.32 m"
-    " at 8.16 s (over 14 start offsets 4 reach the target, 6 fall; docs/notes round 9)"
+    " the stances lose it again, MPC periods fail, the robot halts and gives up 1.15 m"
+    " short at 9.05 s (over 14 start offsets 4 reach the target, 6 fall; docs/notes"
+    " round 9)"
 )
 STEP_FAILS = (
     "all three planned flights are airborne now (the torso over a straddling pair is"
