@@ -17,6 +17,12 @@ def _watch(terrain: Terrain):
     return TerrainModel(terrain)
 
 
+def _step_and_fall_height():
+    """step_transition's 0.23 m step at x = 1.2 m, and the torso height that is a fall."""
+    step = _watch(Terrain(kind="step", step_height=0.23, step_x=1.2))
+    return step, FALL_TORSO_HEIGHT_FRACTION * Robot().nominal_com_height
+
+
 def _ground(terrain, p, yaw=0.0):
     c, s = math.cos(yaw), math.sin(yaw)
     R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
@@ -27,8 +33,7 @@ def test_a_torso_across_a_steps_edge_is_measured_from_between_the_levels():
     # step_transition's straddle under full physics: torso 0.5 m up, just past the
     # 0.23 m step's edge, its legs on both levels. From the top alone it would read
     # below the fall height; between the levels it stands.
-    watch = _watch(Terrain(kind="step", step_height=0.23, step_x=1.2))
-    fall = FALL_TORSO_HEIGHT_FRACTION * Robot().nominal_com_height
+    watch, fall = _step_and_fall_height()
     p = np.array([1.21, 0.0, 0.5])
     assert p[2] - 0.23 < fall
     assert _ground(watch, p) == 0.115
@@ -52,8 +57,7 @@ def test_a_crouched_torso_before_the_edge_is_measured_from_the_ground_under_it()
     # step_transition's take-off stance under full physics: the torso 0.43 m up, 0.25 m
     # before the edge, its front end over the top. Between the levels it would read
     # below the fall height; the ground under it is the lower level.
-    watch = _watch(Terrain(kind="step", step_height=0.23, step_x=1.2))
-    fall = FALL_TORSO_HEIGHT_FRACTION * Robot().nominal_com_height
+    watch, fall = _step_and_fall_height()
     p = np.array([0.95, 0.0, 0.43])
     assert p[2] - 0.115 < fall
     assert _ground(watch, p) == 0.0

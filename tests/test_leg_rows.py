@@ -17,7 +17,6 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.problem import long_term_spec
 from drake_locomotion.reactive.vector_field import halted_may_replan
 from drake_locomotion.scenario import load_scenario
-from drake_locomotion.systems.controller_gains import ControllerGains
 
 
 def _straddle_scenario():
@@ -26,10 +25,6 @@ def _straddle_scenario():
         SCENARIOS / "step_transition.yaml",
         scenario_text="{simulation: {plant: multibody}, terrain: {straddle_leg_rows: true}}",
     )
-
-
-def test_the_planner_pitch_is_the_controller_s():
-    assert leg_rows.STRADDLE_TORSO_PITCH == ControllerGains().max_terrain_pitch
 
 
 def test_the_shift_is_half_the_rise_less_what_the_pitch_lowers_the_hip():

@@ -37,9 +37,8 @@ from __future__ import annotations
 import numpy as np
 
 # The controller's largest torso pitch toward the terrain's rise under the hips [rad]
-# (systems.controller_gains.ControllerGains.max_terrain_pitch, its default; the
-# planner does not read the controller's gains: tests/test_leg_rows.py keeps the two
-# equal).
+# (the default of systems.controller_gains.ControllerGains.max_terrain_pitch, which
+# takes it from here: the planner does not read the controller's gains).
 STRADDLE_TORSO_PITCH = 0.17
 
 

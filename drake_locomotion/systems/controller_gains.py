@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
+from drake_locomotion.planning.leg_rows import STRADDLE_TORSO_PITCH
 from drake_locomotion.quadruped import add_quadruped, robot_in_plant
 from drake_locomotion.robots.catalog import BUILTIN
 
@@ -102,8 +103,9 @@ class ControllerGains:
     # ... or once a stance leg's hip-foot distance reaches this fraction of the leg's
     # length (thigh + shank) [-].
     takeoff_reach: float = 0.93
-    # Largest torso pitch toward the terrain's rise under the hips [rad].
-    max_terrain_pitch: float = 0.17
+    # Largest torso pitch toward the terrain's rise under the hips [rad] (the straddle
+    # rows of Eq. 9 plan with the same pitch).
+    max_terrain_pitch: float = STRADDLE_TORSO_PITCH
     # A swing foot past its planned touchdown reaches this far below its foothold [m].
     touchdown_reach: float = 0.03
     # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
