@@ -2,11 +2,11 @@
 ground reaction force, swing legs fly their feet to the next footholds (the force split
 is `control.force_distribution`, the swing's way around pillars `control.swing`). Its
 stance methods are in `controller_stance`, its take-off and flight in
-`controller_flight`, its gains in `controller_gains`."""
+`controller_flight`, its swing target in `controller_swing`, its gains in
+`controller_gains`."""
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -21,7 +21,7 @@ from drake_locomotion.control.force_distribution import (
     split_net_force,
 )
 from drake_locomotion.control.horizon import HorizonSchedule, ScheduleLists
-from drake_locomotion.control.swing import Pillar, edge_clearance_progress, obstacle_detour
+from drake_locomotion.control.swing import Pillar
 from drake_locomotion.control.takeoff import single_foot_force
 from drake_locomotion.control.torque_limits import limit_swing_forces
 from drake_locomotion.control.whole_body_qp import StanceQp, StanceQpWeights
@@ -43,6 +43,7 @@ from drake_locomotion.systems.controller_inputs import (  # noqa: F401 - re-expo
     _horizon_first_pair,
 )
 from drake_locomotion.systems.controller_stance import StancePhases
+from drake_locomotion.systems.controller_swing import SwingTargets
 from drake_locomotion.systems.controller_torque import TorqueDecision, TorqueTicks
 from drake_locomotion.terrain import TerrainModel
 
@@ -55,7 +56,9 @@ _NEXT = np.array([1, 2, 0])
 _PREV = np.array([2, 0, 1])
 
 
-class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTicks, LeafSystem):
+class QuadrupedController(
+    ControllerInputs, StancePhases, FlightPhases, SwingTargets, TorqueTicks, LeafSystem
+):
     """Whole-body controller: stance legs realize the MPC's ground reaction force, swing
     legs fly their feet to the next footholds.
 
@@ -626,75 +629,3 @@ class QuadrupedController(ControllerInputs, StancePhases, FlightPhases, TorqueTi
         self.last_grf = forces
         self.last_net_force = f
         self._last_reference = (c_d, v_d)
-
-    def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
-        """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a
-        swing that left contact point p0 at time t0 (`quadruped.swing_point` and its
-        feed-forward velocity, in floats)."""
-        r = self._foot_radius
-        if info is None:
-            return p0 + (0.0, 0.0, r), np.zeros(3)
-        kn = int(self._swing_next[leg])
-        if kn >= 0:
-            x1, y1, z1 = info.foot[kn, leg].tolist()
-            t1 = info.t0 + kn * info.dt
-        else:
-            x1, y1, z1 = info.final_foot[leg].tolist()
-            t1 = info.t_end
-        x1 += shift[0]
-        y1 += shift[1]
-        for px, py, radius in self._pillars:
-            # A landing point inside a pillar (the foothold feedback's shift, or a
-            # foothold that keeps only the pair's midpoint out) is pushed out radially.
-            dx, dy = x1 - px, y1 - py
-            rr = math.hypot(dx, dy)
-            if rr < radius:
-                ux, uy = (dx / rr, dy / rr) if rr > 1e-9 else (1.0, 0.0)
-                x1, y1 = px + radius * ux, py + radius * uy
-        if not self._flat:
-            z1 = self._height_at(x1, y1)
-        x0, y0, z0 = p0.tolist()
-        h = self._swing_apex(info, k, kn)
-        duration = max(t1 - t0, 1e-3)
-        s = min(max((t - t0) / duration, 0.0), 1.0)
-        # swing_point(p0, p1, s, h, f_terr) + r ẑ.
-        sigma = s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
-        x, y = x0 + sigma * (x1 - x0), y0 + sigma * (y1 - y0)
-        z_top = max(z0, z1) + h
-        z_from = z0 if s <= 0.5 else z1
-        lift = math.sin(math.pi * s)
-        z = max(z_from + (z_top - z_from) * lift, self._height_at(x, y) + h * lift) + r
-        held = sigma
-        if not self._flat and 0.0 < s < 1.0:
-            # Held off higher ground (a step's riser) until the foot is above it.
-            clearance = self._gains.swing_edge_clearance
-            held = edge_clearance_progress(
-                x0, y0, x1, y1, sigma, z - r, clearance * lift, r + clearance, self._height_at
-            )
-            if held < sigma:
-                x, y = x0 + held * (x1 - x0), y0 + held * (y1 - y0)
-                self._edge_held[leg] = True
-        if self._reaching[leg]:
-            # Late touchdown: reach down until the foot meets the ground.
-            z -= self._gains.touchdown_reach
-        # Feed-forward velocity of the arc (its terrain clamp ignored).
-        vx = vy = vz = 0.0
-        if s < 1.0:
-            ds_dt = 1.0 / duration
-            rate = 30.0 * s * s * (1.0 - s) ** 2 * ds_dt
-            if held == sigma:
-                vx, vy = rate * (x1 - x0), rate * (y1 - y0)
-            vz = (z_top - z_from) * math.pi * math.cos(math.pi * s) * ds_dt
-        if self._pillars and 0.0 < s < 1.0:
-            p1 = np.array([x1, y1, z1])
-            bump, n = obstacle_detour(p0, p1, self._pillars, self._gains.swing_max_detour)
-            if bump > 0.0:
-                side = bump * math.sin(math.pi * s)
-                x, y = x + side * n[0], y + side * n[1]
-                rate = bump * math.pi * math.cos(math.pi * s) / duration
-                vx, vy = vx + rate * n[0], vy + rate * n[1]
-        return np.array([x, y, z]), np.array([vx, vy, vz])
-
-
-# ----------------------------------------------------------------------------------
-# Gains for a robot of another size.
