@@ -16,6 +16,8 @@ Examples:
   python apps/report.py --only walk_flat     # refresh one figure (all its runs)
   python apps/report.py --only walk_flat.plan --force   # rerun one run regardless
   python apps/report.py --only bench --jobs 2
+  python apps/report.py --scenario_file scenarios/jump_slope.yaml   # its figures' runs
+  python apps/report.py --summary_json report.json   # what ran, from the cache or failed
 """
 
 from __future__ import annotations
@@ -24,13 +26,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from drake_locomotion.cli import ArgumentParser, write_json
 from drake_locomotion.report.make import make_report
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(
@@ -40,6 +43,21 @@ def main(argv=None) -> int:
         metavar="NAME",
         help="run only this figure (e.g. walk_flat), run (walk_flat.loop) or 'bench';"
         " repeatable; the others are read from the cache",
+    )
+    parser.add_argument(
+        "--scenario_file",
+        action="append",
+        default=None,
+        metavar="PATH",
+        help="run only the runs of the figures built from this scenario file; repeatable,"
+        " adds to --only",
+    )
+    parser.add_argument(
+        "--summary_json",
+        default=None,
+        metavar="PATH",
+        help="also write what ran as JSON: the report's path and per run its status,"
+        " reason and whether it came from the cache",
     )
     parser.add_argument(
         "--force", action="store_true", help="rerun the selected runs even when cached"
@@ -69,6 +87,7 @@ def main(argv=None) -> int:
             report_dir=args.report_dir,
             cache_dir=args.cache_dir,
             only=args.only,
+            scenario_files=args.scenario_file,
             force=args.force,
             parallel=args.jobs,
             progress=not args.no_progress,
@@ -79,6 +98,24 @@ def main(argv=None) -> int:
     failed = [r for r in records if r["status"] == "failed"]
     for record in failed:
         print(f"failed: {record['job']}: {record['reason']}", file=sys.stderr)
+    if args.summary_json:
+        summary = {
+            "report": str(path),
+            "runs": len(records),
+            "failed": len(failed),
+            "cached": sum(bool(r.get("from_cache")) for r in records),
+            "records": [
+                {
+                    "job": r["job"],
+                    "status": r["status"],
+                    "reason": r.get("reason"),
+                    "from_cache": bool(r.get("from_cache")),
+                }
+                for r in records
+            ],
+        }
+        write_json(args.summary_json, summary)
+        print(f"wrote summary: {args.summary_json}")
     print(f"wrote report: {path} ({len(records)} runs, {len(failed)} failed)")
     return 1 if failed and args.strict else 0
 

@@ -36,7 +36,7 @@ import sys
 import time
 from pathlib import Path
 
-from drake_locomotion.cli import fail, print_table, write_json
+from drake_locomotion.cli import ArgumentParser, fail, print_table, write_json
 from drake_locomotion.scenario import ScenarioError, _merge, _parse_yaml
 from drake_locomotion.sweep.cases import dump_text, expand_cases, parameter_columns
 from drake_locomotion.sweep.maps import sweep_summary, write_figures
@@ -64,7 +64,7 @@ def _with_base(sweep, args):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument(

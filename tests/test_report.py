@@ -14,7 +14,13 @@ from pathlib import Path
 import pytest
 
 from drake_locomotion.report.cache import job_key
-from drake_locomotion.report.figures import FigureSpec, Job, jobs_of, merge_scenario_text
+from drake_locomotion.report.figures import (
+    FigureSpec,
+    Job,
+    jobs_of,
+    jobs_of_scenario_file,
+    merge_scenario_text,
+)
 from drake_locomotion.report.make import make_report
 from drake_locomotion.report.runner import failure_reason
 
@@ -309,3 +315,49 @@ def test_an_unknown_only_name_is_a_one_line_error(tmp_path):
     assert proc.stderr.startswith("error: --only: unknown figure or run 'no_such_figure'")
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "r").exists()
+
+
+def test_scenario_file_selects_the_runs_of_that_file_only(tmp_path):
+    jobs = [
+        Job(id="a.plan", figure="a", kind="plan", script="apps/plan.py",
+            scenario_file="scenarios/walk_flat.yaml"),
+        Job(id="a.loop", figure="a", kind="loop", script="apps/simulate.py",
+            scenario_file="scenarios/walk_flat.yaml"),
+        Job(id="b.plan", figure="b", kind="plan", script="apps/plan.py",
+            scenario_file="scenarios/jump_slope.yaml"),
+        Job(id="bench.plan", figure="bench", kind="plan_bench",
+            script="benchmarks/plan_bench.py", is_app=False),
+    ]  # fmt: skip
+    hits = jobs_of_scenario_file(jobs, ROOT / "scenarios" / "walk_flat.yaml", ROOT)
+    assert hits == {"a.plan", "a.loop"}
+    with pytest.raises(ValueError, match="no figure of the report runs this file"):
+        jobs_of_scenario_file(jobs, ROOT / "scenarios" / "walk_long.yaml", ROOT)
+    with pytest.raises(ValueError, match="no such file"):
+        jobs_of_scenario_file(jobs, tmp_path / "none.yaml", ROOT)
+
+
+def test_report_app_scenario_file_errors_and_summary_json(tmp_path):
+    def report_app(*args):
+        return subprocess.run(
+            [sys.executable, str(ROOT / "apps" / "report.py"), *args,
+             "--report_dir", str(tmp_path / "r"), "--cache_dir", str(tmp_path / "c")],
+            capture_output=True, text=True, cwd=ROOT,
+            env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+        )  # fmt: skip
+
+    for args in (["--scenario_file", "scenarios/examples.yaml"], ["--no_such_flag"]):
+        proc = report_app(*args)
+        assert proc.returncode == 2, proc.stderr
+        assert proc.stderr.startswith("error: ")
+        assert len(proc.stderr.strip().splitlines()) == 1
+        assert not (tmp_path / "r").exists()
+
+    summary = tmp_path / "s" / "report.json"
+    proc = report_app("--only", "biped_walk.plan", "--summary_json", str(summary))
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(summary.read_text())
+    by_job = {r["job"]: r for r in data["records"]}
+    assert data["runs"] == len(by_job) and data["failed"] == 0
+    assert by_job["biped_walk.plan"]["status"] == "ok"
+    assert by_job["biped_walk.plan"]["from_cache"] is False
+    assert Path(data["report"]).is_file()

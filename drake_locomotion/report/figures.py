@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import shlex
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import yaml
 
@@ -365,6 +366,28 @@ def select_jobs(jobs: list[Job], only: list[str] | None) -> set[str]:
             raise ValueError(f"--only: unknown figure or run {name!r} (known: {', '.join(known)})")
         chosen |= hits
     return chosen
+
+
+def jobs_of_scenario_file(jobs: list[Job], scenario_file: str | Path, root: Path) -> set[str]:
+    """The ids of the jobs that run `scenario_file` (`--scenario_file`: the figures built
+    from one file). Raises ValueError naming the file when it does not exist or no job
+    runs it."""
+    path = Path(scenario_file)
+    if not path.is_absolute():
+        path = Path.cwd() / path
+    if not path.is_file():
+        raise ValueError(f"{scenario_file}: --scenario_file: no such file")
+    path = path.resolve()
+    hits = {
+        job.id for job in jobs if job.scenario_file and (root / job.scenario_file).resolve() == path
+    }
+    if not hits:
+        used = sorted({job.scenario_file for job in jobs if job.scenario_file})
+        raise ValueError(
+            f"{scenario_file}: --scenario_file: no figure of the report runs this file"
+            f" (they run: {', '.join(used)})"
+        )
+    return hits
 
 
 def figure_table(figures) -> list[dict]:

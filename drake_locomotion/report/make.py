@@ -8,7 +8,13 @@ import time
 from pathlib import Path
 
 from drake_locomotion.report.export import export_report
-from drake_locomotion.report.figures import BENCHMARKS, FIGURES, all_jobs, select_jobs
+from drake_locomotion.report.figures import (
+    BENCHMARKS,
+    FIGURES,
+    all_jobs,
+    jobs_of_scenario_file,
+    select_jobs,
+)
 from drake_locomotion.report.machine import machine_info, utc_now
 from drake_locomotion.report.runner import run_jobs
 
@@ -21,20 +27,25 @@ def make_report(
     figures=FIGURES,
     benchmarks=BENCHMARKS,
     only: list[str] | None = None,
+    scenario_files: list[str] | None = None,
     force: bool = False,
     parallel: int = 1,
     progress: bool = True,
     command: str | None = None,
     python: str = sys.executable,
 ) -> tuple[Path, list[dict]]:
-    """Runs what `only` selects (every job when None) unless cached, then writes the
-    report from every job's record; returns report.md's path and the records.
-    Raises ValueError for an unknown name in `only`."""
+    """Runs what `only` and `scenario_files` select (every job when both are None) unless
+    cached, then writes the report from every job's record; returns report.md's path
+    and the records. Raises ValueError for an unknown name in `only` or a scenario file
+    no job runs."""
     t0 = time.perf_counter()
     root = Path(root).resolve()
     figures = list(figures)
     jobs = all_jobs(figures, benchmarks)
     selected = select_jobs(jobs, only) if only else None
+    for scenario_file in scenario_files or ():
+        hits = jobs_of_scenario_file(jobs, scenario_file, root)
+        selected = hits if selected is None else selected | hits
     records = run_jobs(
         jobs,
         root=root,
