@@ -53,9 +53,11 @@ def plan_long_term(
     from_step: int = 0,
     extra_obstacles=(),
     previous_foothold=None,
+    first_foothold=None,
 ) -> LongTermResult:
     """Plans the task of `scenario` with the scenario's solver unless `solver` is given:
-    the whole task by default, or the remaining one (see `long_term_spec`).
+    the whole task by default, or the remaining one (see `long_term_spec`, also for
+    `first_foothold`).
 
     With vertical cylinders near the start-target line, the initial guess detours around
     each on the side away from its center (`problem.detour_sides`), and
@@ -66,7 +68,10 @@ def plan_long_term(
     more than the other and takes the SQP several times the iterations."""
     config = solver or scenario.solver
     kwargs = dict(
-        from_step=from_step, extra_obstacles=extra_obstacles, previous_foothold=previous_foothold
+        from_step=from_step,
+        extra_obstacles=extra_obstacles,
+        previous_foothold=previous_foothold,
+        first_foothold=first_foothold,
     )
     spec = long_term_spec(scenario, start=start, start_velocity=start_velocity, **kwargs)
     sides = spec.extras["detour_sides"]

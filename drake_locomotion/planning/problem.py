@@ -239,12 +239,15 @@ def long_term_spec(
     extra_obstacles=(),
     sides=None,
     previous_foothold=None,
+    first_foothold=None,
 ) -> ProblemSpec:
     """The task of `scenario` as a ProblemSpec: the whole task from `task.start` at rest
     by default; or the remaining task, from `start` (x, y, or a measured CoM position
     x, y, z) with `start_velocity`, over the gait's steps from `from_step` on (the
     support pairs keep alternating as in the whole plan), keeping clear of the
     obstacles the planner knows and of `extra_obstacles` (e.g. those the MPC saw).
+    With `first_foothold` (x, y, z) the first step stands there (Eq. 11's fixed
+    foothold: a re-plan from a stance on its measured feet).
 
     The initial guess follows a minimum-jerk time profile along the line from start to
     target, detouring around each vertical cylinder near that line on the side `sides`
@@ -338,6 +341,9 @@ def long_term_spec(
         torso=torso,
         name="long-term",
         extras={"detour_sides": list(sides), "from_step": from_step},
+        fixed_first_foothold=None
+        if first_foothold is None
+        else np.asarray(first_foothold, dtype=float).copy(),
     )
 
 

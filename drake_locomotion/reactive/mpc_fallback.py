@@ -3,6 +3,8 @@ solution followed for a bounded number of periods, then braking."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from drake_locomotion.point_mass import GRAVITY
@@ -58,7 +60,8 @@ class FallbackControl:
             step=state.step,
             first_step=last.first_step if last is not None else state.step,
             time=t,
-            clock=last.clock
+            # The last solution's clock, at the sample of now (its own is stale).
+            clock=replace(last.clock, sample_in_step=state.sample_in_step)
             if last is not None and last.clock is not None and last.clock.step == state.step
             else self._clock(state, None),
         )

@@ -372,15 +372,19 @@ def halted_may_replan(
     stop_speed: float,
     moving_after: float | None,
     standing: bool = True,
+    landed: bool = False,
 ) -> bool:
     """Whether a halted robot is re-planned now: once its horizontal CoM speed [m/s] is
     below `stop_speed`, or, with `moving_after` (mpc.replan_moving_after) [s], once it
     has been halted that long (`halted_for`) whatever its speed, while it is
     `standing` (the MPC's step in stance, not in its last sample nor in a flight: a
-    plan starts in stance, and from a CoM rising off the ground none is feasible). The
-    paper halts and re-plans from the current state; a robot that cannot stop (between
-    flights, or with every MPC period failing) would otherwise never be re-planned."""
-    if speed < stop_speed:
+    plan starts in stance, and from a CoM rising off the ground none is feasible), or
+    whatever its speed when it has just `landed` (mpc.replan_at_landing: a gait with
+    flights cannot stop between them, so the re-plan starts from the stance after a
+    touchdown). The paper halts and re-plans from the current state; a robot that
+    cannot stop (between flights, or with every MPC period failing) would otherwise
+    never be re-planned."""
+    if speed < stop_speed or landed:
         return True
     return moving_after is not None and halted_for >= float(moving_after) and standing
 

@@ -473,6 +473,11 @@ class Mpc:
     # than stop_speed. (Under full physics in step_transition
     # the halted robot never slowed below stop_speed between its flights.)
     replan_moving_after: typing.Optional[float] = None  # noqa: UP045
+    # A halted robot whose step in progress has a flight after its stance cannot stop
+    # (the gait's flights go on while halted): re-plan it at its next touchdown, in the
+    # first samples of a stance, whatever its speed (a plan starts in stance, and from a
+    # CoM that has landed it can absorb the lag; from a rising or flying one it cannot).
+    replan_at_landing: bool = False
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045

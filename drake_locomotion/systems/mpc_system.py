@@ -158,6 +158,10 @@ class MpcSystem(LeafSystem):
             stance = self._mpc.stance_of(mpc_state)
             self._mpc.reset(guidance.plan)
             mpc_state = self._mpc.carried_state(mpc_state, stance)
+            if guidance.plan.metadata.get("stance_from_landing") and mpc_state.foothold is not None:
+                # Re-planned from the stance just landed, on its foothold: the new plan's
+                # first stance starts now (VectorFieldSystem._replan).
+                mpc_state = replace(mpc_state, sample_in_step=0)
             stats = replace(stats, plan_version=guidance.plan_version)
         if self.measured_foothold_input.HasValue(context):
             mpc_state = self._measured_contact(

@@ -32,6 +32,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
+from drake_locomotion.planning.check import is_feasible
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.reactive.vector_field import (
@@ -141,6 +142,45 @@ def standing_after(solution) -> bool:
     if clock is None:
         return True
     return clock.sample_in_step + 2 < clock.stance_samples
+
+
+# With mpc.replan_at_landing, a halted robot whose step has a flight after its stance
+# is re-planned when the MPC's next period is at most this many samples into the
+# stance (from 1: the re-plan keeps the stance in progress, `Mpc.carried_state`) [-].
+LANDING_SAMPLES = 2
+
+
+def landed_after(solution) -> bool:
+    """Whether the MPC's period after the one of `solution` (as `stance_pair_after`) is
+    in the first LANDING_SAMPLES samples of a stance that a flight follows: a robot
+    in a gait with flights that has just landed (False without a stepping clock)."""
+    clock = getattr(solution, "clock", None)
+    if clock is None or clock.aerial_samples == 0:
+        return False
+    return 1 <= clock.sample_in_step + 1 <= min(LANDING_SAMPLES, clock.stance_samples - 2)
+
+
+def _feasible_planner(planner: Callable) -> Callable:
+    """`planner` whose result also counts as a success when the solver stopped at its
+    iteration limit with every constraint family within check.TOLERANCE (a feasible
+    plan, not yet optimal): a re-plan from a landing needs a plan now, and on the
+    measured foothold the SQP often runs out of iterations short of optimality only."""
+
+    def plan(*args, **kwargs):
+        result = planner(*args, **kwargs)
+        violations = getattr(result, "violations", None)
+        if not result.success and violations and is_feasible(violations):
+            result = replace(result, success=True)
+            result.plan.metadata["success"] = True
+        return result
+
+    return plan
+
+
+def landed_foothold(solution):
+    """The foothold the MPC's `solution` stands on (measured at the touchdown), or None."""
+    foothold = getattr(solution, "current_foothold", None)
+    return None if foothold is None else np.asarray(foothold, dtype=float)
 
 
 def from_step_with_pair(scenario: Scenario, from_step: int, pair: int | None) -> int:
@@ -287,6 +327,10 @@ class VectorFieldSystem(LeafSystem):
             solution is not None
             and solution.consecutive_failures >= self._scenario.mpc.max_consecutive_failures
         )
+        if failing and self._scenario.mpc.replan_at_landing and old.replan_times:
+            # The MPC takes a re-plan up one period later: failures of a solve made on the
+            # plan before it do not halt the new one.
+            failing = solution.time > old.replan_times[-1] + 0.5 * self._dt
         if failing and old.mode == TRACK:
             guidance = replace(guidance, mode=HALT)
         if guidance.mode == HALT:
@@ -297,8 +341,9 @@ class VectorFieldSystem(LeafSystem):
             halted_for = t - (new.halt_times[-1] if new.halt_times else t)
             stop_speed = self._scenario.simulation.stop_speed
             moving_after = mpc.replan_moving_after
+            landed = mpc.replan_at_landing and landed_after(solution)
             if halted_may_replan(
-                speed, halted_for, stop_speed, moving_after, standing_after(solution)
+                speed, halted_for, stop_speed, moving_after, standing_after(solution), landed
             ):
                 if t >= old.next_replan_time:
                     if old.replans + old.replan_failures >= mpc.max_replans:
@@ -310,7 +355,12 @@ class VectorFieldSystem(LeafSystem):
                         )
                     else:
                         new = self._replan(
-                            new, x, guidance.reference_time, t, stance_pair_after(solution)
+                            new,
+                            x,
+                            guidance.reference_time,
+                            t,
+                            stance_pair_after(solution),
+                            landed_foothold(solution) if landed else None,
                         )
             elif halted_for > mpc.halt_timeout:
                 new = replace(
@@ -327,6 +377,7 @@ class VectorFieldSystem(LeafSystem):
         tau: float,
         t: float,
         pair: int | None = None,
+        foothold=None,
     ) -> VectorFieldState:
         """Re-plans the remaining task from the measured CoM state `x` (position,
         velocity) [m, m/s]: the gait's steps from the one in progress at long-term time
@@ -335,7 +386,10 @@ class VectorFieldSystem(LeafSystem):
         gait schedule is tried from the same state. With `pair` (the support pair the
         MPC stands on when it takes the new plan up), the first step is moved by one
         within its gait segment where needed so that the new plan starts on that pair
-        (`from_step_with_pair`)."""
+        (`from_step_with_pair`). With `foothold` (the measured foothold of a stance
+        just landed, `landed_after`), the new plan's first step stands there and the
+        MPC starts that stance's clock anew (plan.metadata["stance_from_landing"]):
+        the new plan's whole first stance absorbs the robot's lag."""
         from_step = from_step_with_pair(self._scenario, remaining_from_step(state.plan, tau), pair)
         unknown = [ob for ob in self._scenario.obstacles if not ob.known_to_planner]
         kwargs = dict(
@@ -343,16 +397,31 @@ class VectorFieldSystem(LeafSystem):
             start_velocity=np.asarray(x[3:6], dtype=float).copy(),
             extra_obstacles=unknown,
         )
-        result = self._planner(self._scenario, from_step=from_step, **kwargs)
+        if foothold is not None:
+            kwargs["first_foothold"] = np.asarray(foothold, dtype=float).copy()
+        planner = self._planner
+        if foothold is not None:
+            planner = _feasible_planner(planner)
+        result = planner(self._scenario, from_step=from_step, **kwargs)
         whole = from_step_with_pair(self._scenario, 0, pair)
+        if not result.success and foothold is not None and from_step - 2 > whole:
+            # From a landing, one gait cycle more (the same pair first, in the same gait
+            # segment) before the whole gait: the remaining steps may be too few to
+            # reach the target, and the whole gait too many to converge.
+            ends = np.cumsum([seg.steps for seg in self._scenario.gait.segments])
+            segment = int(np.searchsorted(ends, from_step, side="right"))
+            if segment == 0 or from_step - 2 >= int(ends[segment - 1]):
+                result = planner(self._scenario, from_step=from_step - 2, **kwargs)
         if not result.success and from_step > whole:
-            result = self._planner(self._scenario, from_step=whole, **kwargs)
+            result = planner(self._scenario, from_step=whole, **kwargs)
         if not result.success:
             return replace(
                 state,
                 replan_failures=state.replan_failures + 1,
                 next_replan_time=t + REPLAN_RETRY_INTERVAL,
             )
+        if foothold is not None:
+            result.plan.metadata["stance_from_landing"] = True
         return replace(
             state,
             plan=result.plan,
