@@ -11,14 +11,18 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import WALK_FLAT
+from helpers import WALK_FLAT, copy_plan
 
 from drake_locomotion.planning.check import check_plan
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.reactive.vector_field import halted_may_replan
 from drake_locomotion.scenario import load_scenario
-from drake_locomotion.systems.vector_field_system import LANDING_SAMPLES, landed_after
+from drake_locomotion.systems.vector_field_system import (
+    LANDING_SAMPLES,
+    VectorFieldSystem,
+    landed_after,
+)
 
 _FLYING = (
     "{gait: {segments: [{kind: flying_trot, steps: 4, stance_duration: 0.4,"
@@ -103,3 +107,56 @@ def test_a_failed_period_reports_the_clock_of_now():
     assert not failed.success
     assert failed.clock.step == state.step
     assert failed.clock.sample_in_step == state.sample_in_step
+
+
+@dataclasses.dataclass
+class _Result:
+    """What the vector field reads of a `LongTermResult`."""
+
+    success: bool
+    plan: object
+    violations: dict
+
+
+def _system(flying, planner):
+    scenario, plan = flying
+    scenario = dataclasses.replace(
+        scenario, mpc=dataclasses.replace(scenario.mpc, replan_at_landing=True)
+    )
+    system = VectorFieldSystem(scenario, plan, 12, plan.dt, planner=planner)
+    return system, system.get_state(system.CreateDefaultContext())
+
+
+def test_the_landing_replan_stands_on_the_landed_and_the_take_off_feet(flying):
+    _scenario, plan = flying
+    calls = []
+
+    def planner(scenario, **kwargs):
+        calls.append(kwargs)
+        return SimpleNamespace(success=True, plan=copy_plan(plan))
+
+    system, state = _system(flying, planner)
+    x = np.concatenate([plan.com_position[15], plan.com_velocity[15]])
+    landed, took_off = np.array([0.5, 0.02, 0.0]), np.array([0.3, -0.01, 0.0])
+    new = system._replan(state, x, 1.0, 1.0, 1, landed, took_off)
+    assert new.mode == "track" and new.replans == 1
+    np.testing.assert_array_equal(calls[0]["first_foothold"], landed)
+    np.testing.assert_array_equal(calls[0]["previous_foothold"], took_off)
+    assert new.plan.metadata["stance_from_landing"]
+    # A re-plan that is not from a landing is the paper's: no foothold is imposed.
+    system._replan(state, x, 1.0, 1.0, 1)
+    assert "first_foothold" not in calls[-1]
+
+
+@pytest.mark.parametrize("violation, taken", [(0.0, True), (1e-3, False)])
+def test_a_feasible_landing_replan_at_the_iteration_limit_is_taken(flying, violation, taken):
+    _scenario, plan = flying
+
+    def planner(scenario, **kwargs):
+        return _Result(False, copy_plan(plan), {"leg_length_eq9": violation})
+
+    system, state = _system(flying, planner)
+    x = np.concatenate([plan.com_position[15], plan.com_velocity[15]])
+    new = system._replan(state, x, 1.0, 1.0, 1, np.array([0.5, 0.0, 0.0]))
+    assert (new.replans == 1) == taken
+    assert (new.replan_failures == 1) == (not taken)

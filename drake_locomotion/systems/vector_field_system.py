@@ -177,9 +177,14 @@ def _feasible_planner(planner: Callable) -> Callable:
     return plan
 
 
-def landed_foothold(solution):
-    """The foothold the MPC's `solution` stands on (measured at the touchdown), or None."""
-    foothold = getattr(solution, "current_foothold", None)
+def landed_foothold(solution, previous: bool = False):
+    """The foothold the MPC's `solution` stands on (measured at the touchdown), or with
+    `previous` the one of the step before (its clock's), or None."""
+    if previous:
+        clock = getattr(solution, "clock", None)
+        foothold = None if clock is None else clock.previous_foothold
+    else:
+        foothold = getattr(solution, "current_foothold", None)
     return None if foothold is None else np.asarray(foothold, dtype=float)
 
 
@@ -361,6 +366,7 @@ class VectorFieldSystem(LeafSystem):
                             t,
                             stance_pair_after(solution),
                             landed_foothold(solution) if landed else None,
+                            landed_foothold(solution, previous=True) if landed else None,
                         )
             elif halted_for > mpc.halt_timeout:
                 new = replace(
@@ -378,6 +384,7 @@ class VectorFieldSystem(LeafSystem):
         t: float,
         pair: int | None = None,
         foothold=None,
+        previous_foothold=None,
     ) -> VectorFieldState:
         """Re-plans the remaining task from the measured CoM state `x` (position,
         velocity) [m, m/s]: the gait's steps from the one in progress at long-term time
@@ -389,7 +396,9 @@ class VectorFieldSystem(LeafSystem):
         (`from_step_with_pair`). With `foothold` (the measured foothold of a stance
         just landed, `landed_after`), the new plan's first step stands there and the
         MPC starts that stance's clock anew (plan.metadata["stance_from_landing"]):
-        the new plan's whole first stance absorbs the robot's lag."""
+        the new plan's whole first stance absorbs the robot's lag; its first step's
+        length is measured from `previous_foothold` (the foothold the robot took off
+        from), as the MPC's is."""
         from_step = from_step_with_pair(self._scenario, remaining_from_step(state.plan, tau), pair)
         unknown = [ob for ob in self._scenario.obstacles if not ob.known_to_planner]
         kwargs = dict(
@@ -399,6 +408,8 @@ class VectorFieldSystem(LeafSystem):
         )
         if foothold is not None:
             kwargs["first_foothold"] = np.asarray(foothold, dtype=float).copy()
+            if previous_foothold is not None:
+                kwargs["previous_foothold"] = np.asarray(previous_foothold, dtype=float).copy()
         planner = self._planner
         if foothold is not None:
             planner = _feasible_planner(planner)
