@@ -75,6 +75,23 @@ class TorsoBox:
     # Kept this much farther from a vertical cylinder on top of that (the long-term
     # plan's: obstacle_avoidance.torso_plan_margin) [m].
     post_margin: float = 0.0
+    # The MPC's tube round a vertical cylinder: the rows of the knot at prediction time
+    # t (from the horizon's first knot) keep the box min(tube_rate t, tube_max) farther
+    # than `torso_radius` (obstacle_avoidance.torso_tube_rate, torso_tube_max) [m/s], [m].
+    tube_rate: float = 0.0
+    tube_max: float = 0.0
+
+
+def tube_margins(torso: TorsoBox, obstacle: Obstacle, times) -> np.ndarray:
+    """The tube's extra margin at the knots of `times` (knot 1 first, [s]): from 0 at
+    the first, growing at `tube_rate` up to `tube_max`; zeros for a horizontal
+    cylinder [m]. A robot that drifts from the prediction by less than tube_rate times
+    a period meets, one period later, rows no tighter than those it was planned
+    against: the prediction's knot at t becomes the next horizon's knot at t - dt."""
+    t = np.asarray(times, dtype=float)
+    if t.size == 0 or obstacle.kind != "vertical" or torso.tube_max <= 0.0 or torso.tube_rate <= 0.0:
+        return np.zeros(t.shape)
+    return np.minimum(float(torso.tube_rate) * (t - t.flat[0]), float(torso.tube_max))
 
 
 def torso_radius(torso: TorsoBox, obstacle: Obstacle) -> float:

@@ -28,7 +28,7 @@ from drake_locomotion.planning.constraints import friction_frames, pair_pieces, 
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
-from drake_locomotion.torso import box_clearance
+from drake_locomotion.torso import box_clearance, tube_margins
 
 # A plan is feasible when every family is within this [family units].
 TOLERANCE = 1e-6
@@ -274,15 +274,19 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
 
 def torso_clearances(plan: Plan, spec: ProblemSpec) -> np.ndarray:
     """Per obstacle and knot k = 1..N, the exact clearance of the torso box (from the
-    cylinder's axis to the box's cross-section, minus r_obs + r_sec), with the knot's
-    heading from the plan's own steps, shape (len(obstacles), N) [m]."""
+    cylinder's axis to the box's cross-section, minus r_obs + r_sec and the MPC's
+    tube margin at the knot, `torso.tube_margins`), with the knot's heading from the
+    plan's own steps, shape (len(obstacles), N) [m]."""
     sos = np.asarray(plan.step_of_sample, dtype=int)
     last = np.maximum.accumulate(np.where(sos >= 0, sos, 0))
     headings = np.asarray(plan.headings, dtype=float)[last]
     c = plan.com_position[1:]
-    return np.array([box_clearance(spec.torso, ob, c, headings) for ob in spec.obstacles]).reshape(
-        len(spec.obstacles), len(c)
-    )
+    t = np.asarray(plan.times, dtype=float)[1:]
+    rows = [
+        box_clearance(spec.torso, ob, c, headings) - tube_margins(spec.torso, ob, t)
+        for ob in spec.obstacles
+    ]
+    return np.array(rows).reshape(len(spec.obstacles), len(c))
 
 
 def torso_violation(plan: Plan, spec: ProblemSpec) -> float:

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.obstacles import clearance_radius
-from drake_locomotion.torso import sample_offsets
+from drake_locomotion.torso import sample_offsets, torso_radius, tube_margins
 
 
 def add_obstacles_eq16_17(prog: MathematicalProgram, x, spec):
@@ -55,7 +55,9 @@ def add_torso_clearance_eq16(prog: MathematicalProgram, x, spec):
         ||c_k,plane - (P - d_i)||² >= R'²,
 
     the CoM row's own quadratic about the shifted centre P - d_i (d_i constant per
-    knot: the heading is fixed per step)."""
+    knot: the heading is fixed per step). With the MPC's tube (`torso.tube_margins`),
+    the knot at prediction time t keeps the box e(t) farther: R' is that of the
+    radius R + e(t)."""
     if spec.torso is None:
         return []
     out = []
@@ -64,14 +66,18 @@ def add_torso_clearance_eq16(prog: MathematicalProgram, x, spec):
     for ob in spec.obstacles:
         P = np.asarray(ob.center, dtype=float)
         axes = [0, 1] if ob.kind == "vertical" else [0, 2]
+        R0 = torso_radius(spec.torso, ob)
+        tube = tube_margins(spec.torso, ob, spec.schedule.times[1 : x.num_samples + 1])
         cache = {}
         for k in range(1, x.num_samples + 1):
             psi = float(headings[k - 1])
             if psi not in cache:
                 cache[psi] = sample_offsets(spec.torso, ob, psi)
             offsets, R = cache[psi]
+            # R'² = R0² + (s/2)²: the sagitta's part kept, the radius R0 grown by e.
+            R2 = R * R + (R0 + tube[k - 1]) ** 2 - R0 * R0
             for d in offsets:
-                out.append(_outside_circle(prog, Q, P - d, R * R, x.c[k, axes]))
+                out.append(_outside_circle(prog, Q, P - d, R2, x.c[k, axes]))
     return out
 
 

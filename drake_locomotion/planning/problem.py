@@ -351,6 +351,16 @@ def scenario_torso(scenario: Scenario) -> TorsoBox | None:
     return torso_box_from_model(avoid.torso_sample_spacing, margin=avoid.torso_margin)
 
 
+def mpc_torso(scenario: Scenario) -> TorsoBox | None:
+    """`scenario_torso` with the MPC's tube round the vertical cylinders
+    (obstacle_avoidance.torso_tube_rate, torso_tube_max; `torso.tube_margins`)."""
+    torso = scenario_torso(scenario)
+    if torso is None:
+        return None
+    avoid = scenario.obstacle_avoidance
+    return replace(torso, tube_rate=avoid.torso_tube_rate, tube_max=avoid.torso_tube_max)
+
+
 def body_robot(scenario: Scenario) -> Robot:
     """The robot of the programs of `scenario`: with the body envelope kept out
     (`scenario_torso`), Eq. (9)'s r_low is obstacle_avoidance.torso_leg_length_min when

@@ -47,7 +47,7 @@ from drake_locomotion.planning.formulation import (
     update_program,
 )
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.planning.problem import ProblemSpec, body_robot, scenario_torso
+from drake_locomotion.planning.problem import ProblemSpec, body_robot, mpc_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.mpc_fallback import FallbackControl
@@ -91,7 +91,7 @@ class Mpc(HorizonStructures, FallbackControl):
         # Every obstacle, including those unknown to the long-term planner.
         self.obstacles = list(scenario.obstacles)
         # The torso box kept clear of them too, or None (obstacle_avoidance.torso).
-        self.torso = scenario_torso(scenario)
+        self.torso = mpc_torso(scenario)
         self._cache: dict = {}
         self.solver = scenario.mpc.solver
         if (

@@ -86,6 +86,8 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "torso_sample_spacing": "[0.01, 1] m",
         "torso_margin": "[0, 1] m",
         "torso_plan_margin": "[0, 1] m",
+        "torso_tube_rate": "[0, 10] m/s",
+        "torso_tube_max": "[0, 1] m",
         "torso_leg_length_min": "(0, 5] m",
     },
     Task: {

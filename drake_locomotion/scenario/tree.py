@@ -193,6 +193,11 @@ class ObstacleAvoidance:
     # cylinder than the MPC does, so that a robot lagging its plan round a post meets
     # the MPC's rows less often [m].
     torso_plan_margin: float = 0.0
+    # The MPC's tube round each vertical cylinder: the envelope's rows at prediction
+    # time t (from the horizon's first knot) keep min(torso_tube_rate t, torso_tube_max)
+    # more margin, room for the robot's drift from the prediction [m/s], [m].
+    torso_tube_rate: float = 0.0
+    torso_tube_max: float = 0.0
 
 
 @dataclass
