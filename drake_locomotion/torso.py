@@ -82,6 +82,11 @@ class TorsoBox:
     tube_max: float = 0.0
 
 
+def has_tube(torso: TorsoBox | None) -> bool:
+    """Whether the box keeps the MPC's tube (both its rate and its cap positive)."""
+    return torso is not None and torso.tube_rate > 0.0 and torso.tube_max > 0.0
+
+
 def tube_margins(torso: TorsoBox, obstacle: Obstacle, times) -> np.ndarray:
     """The tube's extra margin at the knots of `times` (knot 1 first, [s]): from 0 at
     the first, growing at `tube_rate` up to `tube_max`; zeros for a horizontal
@@ -89,7 +94,7 @@ def tube_margins(torso: TorsoBox, obstacle: Obstacle, times) -> np.ndarray:
     a period meets, one period later, rows no tighter than those it was planned
     against: the prediction's knot at t becomes the next horizon's knot at t - dt."""
     t = np.asarray(times, dtype=float)
-    if t.size == 0 or obstacle.kind != "vertical" or torso.tube_max <= 0.0 or torso.tube_rate <= 0.0:
+    if t.size == 0 or obstacle.kind != "vertical" or not has_tube(torso):
         return np.zeros(t.shape)
     return np.minimum(float(torso.tube_rate) * (t - t.flat[0]), float(torso.tube_max))
 

@@ -49,7 +49,7 @@ OneOfEverything:
   obstacles:
     - {kind: vertical, center: [1.0, 0.45], radius: 0.1, security_radius: 0.05, known_to_planner: true}
     - {kind: horizontal, center: [1.5, 0.95], radius: 0.1, security_radius: 0.05, known_to_planner: false}
-  obstacle_avoidance: {torso: false, torso_margin: 0.02, torso_sample_spacing: 0.1, torso_plan_margin: 0.0}
+  obstacle_avoidance: {torso: false, torso_margin: 0.02, torso_sample_spacing: 0.1, torso_plan_margin: 0.0, torso_tube_rate: 0.1, torso_tube_max: 0.04}
   task:
     start: [0.0, 0.0]
     target: [2.0, 0.0]

@@ -17,10 +17,18 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.obstacle_rows import knot_headings
 from drake_locomotion.planning.problem import mpc_torso, scenario_torso
 from drake_locomotion.scenario import Obstacle, ScenarioError, load_scenario
-from drake_locomotion.torso import box_clearance, sample_offsets, torso_radius, tube_margins
+from drake_locomotion.torso import (
+    box_clearance,
+    sample_offsets,
+    torso_radius,
+    tube_margins,
+)
 
 POST = SCENARIOS / "obstacle_target.yaml"
-TUBE = "{simulation: {plant: multibody}, obstacle_avoidance: {torso_tube_rate: 0.1, torso_tube_max: 0.03}}"
+TUBE = (
+    "{simulation: {plant: multibody},"
+    " obstacle_avoidance: {torso_tube_rate: 0.1, torso_tube_max: 0.03}}"
+)
 
 
 def test_the_tube_grows_from_the_first_knot_to_its_cap_round_a_post_only():

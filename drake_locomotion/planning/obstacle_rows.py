@@ -75,7 +75,7 @@ def add_torso_clearance_eq16(prog: MathematicalProgram, x, spec):
                 cache[psi] = sample_offsets(spec.torso, ob, psi)
             offsets, R = cache[psi]
             # R'² = R0² + (s/2)²: the sagitta's part kept, the radius R0 grown by e.
-            R2 = R * R + (R0 + tube[k - 1]) ** 2 - R0 * R0
+            R2 = R * R + ((R0 + tube[k - 1]) ** 2 - R0 * R0 if tube[k - 1] > 0 else 0.0)
             for d in offsets:
                 out.append(_outside_circle(prog, Q, P - d, R2, x.c[k, axes]))
     return out
