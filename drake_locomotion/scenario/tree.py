@@ -195,10 +195,12 @@ class ObstacleAvoidance:
     torso_plan_margin: float = 0.0
     # The MPC's tube round each vertical cylinder: the envelope's rows at prediction
     # time t (from the horizon's first knot) keep min(torso_tube_rate t, torso_tube_max)
-    # more margin, room for the robot's drift from the prediction [m/s], [m]. Multibody
-    # obstacle_target: 18 failed MPC periods without it, 0 with it (round 10).
-    torso_tube_rate: float = 0.1
-    torso_tube_max: float = 0.04
+    # more margin, room for the robot's drift from the prediction [m/s], [m]. Off by
+    # default: at 0.1 m/s and 0.04 m multibody obstacle_target fails 0 MPC periods
+    # instead of 18, but stalls 1.5 s before the post (0.56 m of the plan's 1.57 m in
+    # 4 s, which tests/test_multibody_scenarios.py refuses; round 10).
+    torso_tube_rate: float = 0.0
+    torso_tube_max: float = 0.0
 
 
 @dataclass
