@@ -108,6 +108,7 @@ def main(argv=None) -> int:
             f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n, _ in rows
         )
         reached = sum(t is None and e is not None and e <= REACH for t, _, e in rows)
+        errors = ", ".join("?" if e is None else f"{100 * e:.1f}" for t, _, e in rows if t is None)
         label = gains or "defaults"
         if extra not in ("", "{}"):
             label += f" + {extra}"
@@ -115,6 +116,7 @@ def main(argv=None) -> int:
             f"{label}: fell at [s] (flights) {runs};"
             f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration});"
             f" {reached} of {len(rows)} end within {REACH} m of the target"
+            + (f" (no-fall runs end {errors} cm from it)" if errors else "")
         )
     return 0
 

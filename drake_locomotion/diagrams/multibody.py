@@ -36,6 +36,7 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import Scenario
+from drake_locomotion.systems.controller_gains import gains_for_plant, scenario_gains
 from drake_locomotion.systems.perturbation import MultibodyPerturbation, PushSteps
 from drake_locomotion.systems.quadruped_controller import ControllerGains, QuadrupedController
 from drake_locomotion.systems.state_estimator import StateEstimator
@@ -73,6 +74,7 @@ def add_multibody_loop(
         builder, scenario, terrain=terrain, obstacles_collide=obstacles_collide
     )
     offset = standing_com_offset(plant)
+    gains = scenario_gains(scenario, gains or gains_for_plant(plant))
     estimator = builder.AddNamedSystem(
         "state_estimator", StateEstimator(plant, com_height_offset=offset)
     )

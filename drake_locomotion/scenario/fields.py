@@ -161,6 +161,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "contact_dissipation": "[0, 1000] s/m",
         "controller_period": "[1e-5, 0.01] s",
         "swing_height": "[0, 1] m",
+        "flight_swing_height": "[0, 1] m",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
     },

@@ -543,6 +543,12 @@ class Simulation:
     controller_period: float = 0.001
     # Swing foot lift height above the terrain [m].
     swing_height: float = 0.08
+    # Multibody: the arc height of a swing foot with a flight before its touchdown (it
+    # swings through the other pair's landing) [m], 0: swing_height; None: the
+    # controller's `ControllerGains.flight_swing_height` (0.14 m, for jump_slope's
+    # slope, where the 8 cm arc struck the slope after each landing).
+    # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
+    flight_swing_height: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

@@ -3,6 +3,7 @@ built-in model to a real robot by dynamic similarity (`scaled_gains`, `gains_for
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -296,3 +297,12 @@ def _builtin_scale() -> RobotScale:
     add_quadruped(plant)
     plant.Finalize()
     return robot_scale(plant)
+
+
+def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
+    """`gains` with the controller choices a scenario makes (`simulation.
+    flight_swing_height` [m], when set, replaces `flight_swing_height`)."""
+    height = scenario.simulation.flight_swing_height
+    if height is None:
+        return gains
+    return dataclasses.replace(gains, flight_swing_height=float(height))
