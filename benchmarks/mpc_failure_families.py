@@ -31,15 +31,50 @@ from drake_locomotion.simulation import run
 REPORT_ABOVE = 1e-4
 
 
-def main() -> None:
+def failed_iterate(form, result, tol: float):
+    """For an MPC solve that is not applied (not converged, and not an iteration-limit
+    iterate within `tol`): its last iterate as a Plan and the families it violates
+    beyond REPORT_ABOVE, largest first, as [(violation, family)]; None otherwise."""
+    within = result.status.startswith("iteration limit") and (
+        result.info.get("max_violation", np.inf) <= tol
+    )
+    if result.success or within:
+        return None
+    iterate = solution_vector_to_plan(form, result.z)
+    violations = check_plan(iterate, form.spec)
+    worst = sorted(((v, k) for k, v in violations.items() if v > REPORT_ABOVE), reverse=True)
+    return iterate, worst
+
+
+def report_failures(result, failures: list[dict], describe, summary_json=None) -> None:
+    """Prints the run's end and one `describe(failure)` line per failed solve, the count
+    of each largest family, and writes them to `summary_json` when given."""
+    first = collections.Counter(next(iter(f["families"]), "none") for f in failures)
+    print(f"{result.termination}: {result.mpc_failures} MPC failures, {result.replans} re-plans")
+    for f in failures:
+        print(describe(f))
+    print("largest family per failed period:", dict(first))
+    if summary_json:
+        write_json(
+            summary_json,
+            {"termination": result.termination, "failures": failures, "largest": dict(first)},
+        )
+
+
+def failure_parser(doc: str) -> argparse.ArgumentParser:
+    """The arguments of a failure probe: the scenario and the JSON summary."""
     parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        description=doc, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--scenario_file", required=True)
     parser.add_argument("--scenario_name", default=None)
     parser.add_argument("--scenario_text", default="{}")
     parser.add_argument("--summary_json", default=None, help="write the failures as JSON")
-    args = parser.parse_args()
+    return parser
+
+
+def main() -> None:
+    args = failure_parser(__doc__).parse_args()
     scenario = load_scenario(args.scenario_file, args.scenario_name, args.scenario_text)
     plan = plan_long_term(scenario).plan
     tol = scenario.mpc.accept_violation
@@ -48,15 +83,10 @@ def main() -> None:
 
     def logged(form, config, **kwargs):
         result = real_solve(form, config, **kwargs)
-        within = result.status.startswith("iteration limit") and (
-            result.info.get("max_violation", np.inf) <= tol
-        )
-        if not (result.success or within):
+        failed = failed_iterate(form, result, tol)
+        if failed is not None:
             spec = form.spec
-            violations = check_plan(solution_vector_to_plan(form, result.z), spec)
-            worst = sorted(
-                ((v, k) for k, v in violations.items() if v > REPORT_ABOVE), reverse=True
-            )
+            worst = failed[1]
             failures.append(
                 {
                     "status": result.status,
@@ -73,20 +103,15 @@ def main() -> None:
         result = run(scenario, plan, progress=False)
     finally:
         mpc_module.solve = real_solve
-    first = collections.Counter(next(iter(f["families"]), "none") for f in failures)
-    print(f"{result.termination}: {result.mpc_failures} MPC failures, {result.replans} re-plans")
-    for f in failures:
+
+    def describe(f):
         families = ", ".join(f"{k} {v:.3g}" for k, v in f["families"].items())
-        print(
+        return (
             f"  c {f['com_position']} v {f['com_velocity']}"
             f" fixed={f['foothold_fixed']}: {families or 'none beyond ' + str(REPORT_ABOVE)}"
         )
-    print("largest family per failed period:", dict(first))
-    if args.summary_json:
-        write_json(
-            args.summary_json,
-            {"termination": result.termination, "failures": failures, "largest": dict(first)},
-        )
+
+    report_failures(result, failures, describe, args.summary_json)
 
 
 if __name__ == "__main__":

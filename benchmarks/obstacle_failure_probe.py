@@ -15,24 +15,26 @@ Examples:
 
 from __future__ import annotations
 
-import argparse
-import collections
 import dataclasses
+import sys
+from pathlib import Path
 
 import numpy as np
 
-import drake_locomotion.reactive.mpc as mpc_module
-from drake_locomotion.cli import write_json
-from drake_locomotion.planning.check import check_plan
-from drake_locomotion.planning.formulation import solution_vector_to_plan
-from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.planning.obstacle_rows import knot_headings
-from drake_locomotion.scenario import load_scenario
-from drake_locomotion.simulation import run
-from drake_locomotion.torso import box_clearance, sample_offsets
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-# Families reported as violated beyond this [-] (each row's own units).
-REPORT_ABOVE = 1e-4
+from mpc_failure_families import (  # noqa: E402
+    failed_iterate,
+    failure_parser,
+    report_failures,
+)
+
+import drake_locomotion.reactive.mpc as mpc_module  # noqa: E402
+from drake_locomotion.planning.long_term import plan_long_term  # noqa: E402
+from drake_locomotion.planning.obstacle_rows import knot_headings  # noqa: E402
+from drake_locomotion.scenario import load_scenario  # noqa: E402
+from drake_locomotion.simulation import run  # noqa: E402
+from drake_locomotion.torso import box_clearance, sample_offsets  # noqa: E402
 
 
 def envelope_row_margins(plan, spec) -> np.ndarray:
@@ -55,14 +57,8 @@ def envelope_row_margins(plan, spec) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--scenario_file", required=True)
-    parser.add_argument("--scenario_name", default=None)
-    parser.add_argument("--scenario_text", default="{}")
+    parser = failure_parser(__doc__)
     parser.add_argument("--multibody", action="store_true", help="simulation.plant multibody")
-    parser.add_argument("--summary_json", default=None, help="write the failures as JSON")
     args = parser.parse_args()
     scenario = load_scenario(args.scenario_file, args.scenario_name, args.scenario_text)
     if args.multibody:
@@ -86,16 +82,10 @@ def main() -> None:
 
     def logged(form, config, **kwargs):
         result = real_solve(form, config, **kwargs)
-        within = result.status.startswith("iteration limit") and (
-            result.info.get("max_violation", np.inf) <= tol
-        )
-        if not (result.success or within):
+        failed = failed_iterate(form, result, tol)
+        if failed is not None:
             spec = form.spec
-            it = solution_vector_to_plan(form, result.z)
-            violations = check_plan(it, spec)
-            worst = sorted(
-                ((v, k) for k, v in violations.items() if v > REPORT_ABOVE), reverse=True
-            )
+            it, worst = failed
             c0, tau = call["c0"], call["tau"]
             ref_c = call["mpc"].plan.sample(tau)[0]
             measured = {}
@@ -126,24 +116,19 @@ def main() -> None:
     finally:
         mpc_module.solve = real_solve
         mpc_module.Mpc.solve = real_mpc_solve
-    first = collections.Counter(next(iter(f["families"]), "none") for f in failures)
-    print(f"{result.termination}: {result.mpc_failures} MPC failures, {result.replans} re-plans")
-    for f in failures:
+
+    def describe(f):
         families = ", ".join(f"{k} {v:.3g}" for k, v in f["families"].items())
         rows = np.asarray(f["envelope_row_margins"])
         short = [(k + 1, round(float(m), 4)) for k, m in enumerate(rows) if m < -1e-3]
-        print(
+        return (
             f"t {f['time']:.2f} c {f['com_position']} v {f['com_velocity']}"
             f" off plan {f['off_plan_xy']:.3f} m, measured envelope clearance"
             f" {f['measured_envelope_clearance']}\n    families: {families or 'none'}"
             f"\n    short envelope knots (knot, margin m): {short}"
         )
-    print("largest family per failed period:", dict(first))
-    if args.summary_json:
-        write_json(
-            args.summary_json,
-            {"termination": result.termination, "failures": failures, "largest": dict(first)},
-        )
+
+    report_failures(result, failures, describe, args.summary_json)
 
 
 if __name__ == "__main__":
