@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 from pathlib import Path
 
@@ -27,6 +28,7 @@ import yaml
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.report.machine import machine_info, utc_now
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 
@@ -189,6 +191,10 @@ def main(argv=None) -> int:
     for config in args.configs.split(","):
         if config not in CONFIGS:
             parser.error(f"unknown config '{config}' (known: {', '.join(CONFIGS)})")
+    # The figures depend on the CPU (round 10's Xeon ran 20-90 % faster than round 11's
+    # EPYC on the same code): the table says where and when it was measured.
+    machine = machine_info(ROOT)
+    machine["start"], machine["load_start"] = utc_now(), os.getloadavg()[0]
     rows = []
     for scenario_file in args.scenarios.split(","):
         for config in args.configs.split(","):
@@ -199,9 +205,15 @@ def main(argv=None) -> int:
                 f" {row['cpu_median_ms']:.1f} ms CPU over {row['solves']} solves",
                 flush=True,
             )
+    machine["end"], machine["load_end"] = utc_now(), os.getloadavg()[0]
     print_table(rows)
+    print(
+        f"machine: {machine['cpu']}, {machine['cores']} cores, commit {machine['git_commit']};"
+        f" {machine['start']} (load {machine['load_start']:.1f}) to {machine['end']}"
+        f" (load {machine['load_end']:.1f})"
+    )
     if args.json:
-        write_json(args.json, {"rows": rows, "targets": TARGETS})
+        write_json(args.json, {"rows": rows, "targets": TARGETS, "machine": machine})
     return 0
 
 
