@@ -107,18 +107,25 @@ class _QuadraticRows:
             self._nonzeros = (r, i, j, self.Q[r, i, j], r * self.width + i)
         return self._nonzeros
 
-    def values(self, z):
-        zs = z[self.idx] * self.mask
+    def values(self, z, zs=None):
+        """g_i(z) of every row; `zs`: z gathered by `gather` (else gathered here)."""
+        zs = self.gather(z) if zs is None else zs
         r, i, j, q, _ri = self._curvature_nonzeros()
         quad = np.bincount(r, weights=q * zs[r, i] * zs[r, j], minlength=self.m)
         return 0.5 * quad + np.einsum("mi,mi->m", self.b, zs)
 
-    def gradients(self, z):
-        """(m, w): row i's gradient over its variables (zero past its width)."""
-        zs = z[self.idx] * self.mask
+    def gradients(self, z, zs=None):
+        """(m, w): row i's gradient over its variables (zero past its width); `zs` as
+        for `values`."""
+        zs = self.gather(z) if zs is None else zs
         r, _i, j, q, ri = self._curvature_nonzeros()
         Qz = np.bincount(ri, weights=q * zs[r, j], minlength=self.m * self.width)
         return (Qz.reshape(self.m, self.width) + self.b) * self.mask
+
+    def gather(self, z) -> np.ndarray:
+        """(m, w): each row's variables of z (zero past its width), which `values` and
+        `gradients` at one z share."""
+        return z[self.idx] * self.mask
 
 
 class _Pattern:

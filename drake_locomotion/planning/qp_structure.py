@@ -501,8 +501,9 @@ class QpStructure:
         the generic bindings' dense Jacobians."""
         q = self.quad
         g_lin = self.A_lin @ z
-        g_quad = q.values(z)
-        grads = q.gradients(z)
+        zs = q.gather(z)
+        g_quad = q.values(z, zs)
+        grads = q.gradients(z, zs)
         g_gen, d_gen, G_gen = [], [], []
         for binding, ids in zip(self.generic, self._gen_ids):
             ad = binding.evaluator().Eval(InitializeAutoDiff(z[ids]))
@@ -517,12 +518,12 @@ class QpStructure:
         )
         return g, jac, grads, G_gen
 
-    def violation(self, z, g=None) -> np.ndarray:
+    def violation(self, z, g=None, bounds=None) -> np.ndarray:
         """Per row and per bounded variable: how far z is outside its bounds (`g`, the
-        row values at z, when the caller has them)."""
+        row values at z, and `bounds`, `_row_bounds()`, when the caller has them)."""
         if g is None:
-            g, *_ = self.evaluate(z) if self.generic else (self._values_fast(z),)
-        lb, ub = self._row_bounds()
+            g = self.values(z)
+        lb, ub = self._row_bounds() if bounds is None else bounds
         rows = np.maximum(lb - g, 0.0) + np.maximum(g - ub, 0.0)
         box = np.maximum(self.xl - z, 0.0) + np.maximum(z - self.xu, 0.0)
         return np.concatenate([rows, box])
@@ -555,7 +556,11 @@ class QpStructure:
             parts.append(float(np.max(comp_b)) / scale)
         return float(max(parts))
 
-    def _values_fast(self, z):
+    def values(self, z) -> np.ndarray:
+        """g(z), the same numbers as `evaluate`'s first output, without the Jacobian
+        (generic rows: `evaluate`'s, whose values come with their gradients)."""
+        if self.generic:
+            return self.evaluate(z)[0]
         return np.concatenate([self.A_lin @ z, self.quad.values(z), z[self.box_eq_ids]])
 
     def cost(self, z) -> float:

@@ -51,6 +51,7 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.elastic_known_rows import known_rows_qp, remember_relaxed
+from drake_locomotion.planning.far_rows import screened_solve
 from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.planning.sqp_acceptance import SqpAcceptance, _options
@@ -173,11 +174,18 @@ class SqpSolver(SqpAcceptance):
         qp = (P, c, JE, bE, JI, hl, hu, xl, xu)
         w, tol = float(opts.elastic_weight), float(opts.qp_tolerance)
         known = mode == "elastic" and opts.elastic_known_rows  # `elastic_known_rows`
+        # The regular QP with the far soft rows screened out (`far_rows`).
+        margin = float(opts.far_row_margin) if mode == "hard" and self._soft_bindings else 0.0
         for name in names:
             out = known_rows_qp(self, name, tol, qp, w) if known else None
             backend = out[-1] if out else self._backend(name, tol, mode, opts.condensed_kkt)
             try:
-                d, y, z, zb, status = out[:-1] if out else backend.solve(*qp, w)
+                if out:
+                    d, y, z, zb, status = out[:-1]
+                elif margin > 0:
+                    d, y, z, zb, status = screened_solve(self, backend, qp, w, margin, 10 * tol)
+                else:
+                    d, y, z, zb, status = backend.solve(*qp, w)
             except (ValueError, RuntimeError) as e:  # a numerical failure inside the solver
                 d, status = None, f"{type(e).__name__}: {e}"
             if d is not None and np.all(np.isfinite(d)):
@@ -307,9 +315,16 @@ class SqpSolver(SqpAcceptance):
         # (tests/test_planner.py, plan_remaining with an obstacle the MPC had seen).
         elastic_start = opts.real_time and opts.elastic_start
         start = qp_mode if qp_mode in ladder and elastic_start else "hard"
+        bounds = (lb, ub)
+        # The rows' values, Jacobian and gradients at z; after a step only the values
+        # are computed (`QpStructure.values`, the same numbers), and the rest when
+        # another iteration needs them. `viol`: the violation at z, once computed.
         evaluation = S.evaluate(z)
+        viol = None
         previous_elastic = False
         for it in range(1, max_it + 1):
+            if evaluation is None:
+                evaluation = S.evaluate(z)
             g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
             jE, jI = S.jacobians(jac)
@@ -406,7 +421,8 @@ class SqpSolver(SqpAcceptance):
             nu_new[eq] = y
             nu_new[ineq] = zi
             step_inf = float(np.max(np.abs(d))) if d.size else 0.0
-            viol0 = S.violation(z, g)
+            viol0 = S.violation(z, g, bounds) if viol is None else viol
+            viol = viol0
             maxv0 = float(viol0.max()) if viol0.size else 0.0
             scale = 1.0 + float(np.max(np.abs(z)))
             small_step = step_inf <= opts.tolerance * scale
@@ -484,8 +500,9 @@ class SqpSolver(SqpAcceptance):
             z = zt
             nu = (1 - alpha) * nu + alpha * nu_new
             step_norm = alpha * step_inf
-            evaluation = S.evaluate(z)
-            viol1 = S.violation(z, evaluation[0])
+            evaluation = None
+            g1 = S.values(z)
+            viol = viol1 = S.violation(z, g1, bounds)
             maxv1 = float(viol1.max(initial=0.0))
             if opts.verbose:
                 print(
@@ -519,6 +536,7 @@ class SqpSolver(SqpAcceptance):
                     status, success = "real-time iterate", True
                     break
             elif maxv1 <= opts.feasibility_tolerance:
+                evaluation = S.evaluate(z)
                 g1, jac1, *_ = evaluation
                 S.jacobians(jac1)
                 kkt1 = S.kkt_residual(S.P @ z + S.q, y, zi, zb, g1, lb, ub, z)
@@ -526,7 +544,8 @@ class SqpSolver(SqpAcceptance):
                     status, success = "converged", True
                     nu, kkt = nu_new, kkt1
                     break
-        viol = S.violation(z, evaluation[0])
+        if viol is None:
+            viol = S.violation(z, evaluation[0], bounds)
         maxv = float(viol.max()) if viol.size else 0.0
         eq_viol = viol[: S.m][S.eq_mask]
         ineq_viol = np.concatenate([viol[: S.m][~S.eq_mask], viol[S.m :]])

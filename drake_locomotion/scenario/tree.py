@@ -331,6 +331,11 @@ class SqpOptions:
     # with it the multibody obstacle_target fell and obstacle_dead_ahead halted and gave
     # up (both reach without it, benchmarks/multibody_scenarios.py, round 9).
     elastic_known_rows: bool = False
+    # The regular QP first solved with the soft rows (the MPC's obstacle and torso rows)
+    # whose linearized slack exceeds this screened out, kept where its step meets those
+    # rows (then it is the regular QP's solution), else the regular QP in full
+    # (`planning/far_rows.py`); 0: off [the rows' units, m² for the obstacle rows].
+    far_row_margin: float = 0.0
     # Print one line per iteration.
     verbose: bool = False
 

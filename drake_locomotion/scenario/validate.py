@@ -67,6 +67,10 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
     _require(
+        0 <= o.far_row_margin < 100,
+        f"{where}.sqp.far_row_margin: must lie in [0, 100), got {o.far_row_margin}",
+    )
+    _require(
         1 <= o.max_iterations <= 10000,
         f"{where}.sqp.max_iterations: must lie in [1, 10000], got {o.max_iterations}",
     )
