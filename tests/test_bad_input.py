@@ -193,6 +193,10 @@ CASES = {
         walk("mpc: {solver: {name: sqp, sqp: {max_iterations: 1000000000000}}}"),
         words=["bad.yaml", "mpc.solver.sqp.max_iterations"],
     ),
+    "mpc_far_row_margin_negative": Case(
+        walk("mpc: {solver: {name: sqp, sqp: {far_row_margin: -0.1}}}"),
+        words=["bad.yaml", "mpc.solver.sqp.far_row_margin"],
+    ),
     "friction_negative": Case(
         walk("robot: {friction_coefficient: -0.5}"),
         words=["bad.yaml", "robot.friction_coefficient"],

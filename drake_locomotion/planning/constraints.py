@@ -309,6 +309,29 @@ def step_length_rows(x, spec) -> _Rows:
     return rows
 
 
+def step_length_bounds(x, spec) -> tuple[list, list]:
+    """The bounds of `step_length_rows` alone, the same numbers in the same order (what
+    the MPC writes per period: the rows' coefficients follow the headings, fixed per
+    structure)."""
+    r = spec.robot
+    bounds = ((r.step_forward_min, r.step_forward_max), (r.step_lateral_min, r.step_lateral_max))
+    lbs, ubs = [], []
+    for j in range(x.num_steps):
+        if j == 0:
+            if spec.previous_foothold is None:
+                continue
+            previous = np.asarray(spec.previous_foothold)[:2]
+            for e, (lo, hi) in zip(heading_frame(spec.headings[0]), bounds):
+                base = e @ previous
+                lbs.append(lo + base)
+                ubs.append(hi + base)
+        else:
+            for lo, hi in bounds:
+                lbs.append(lo)
+                ubs.append(hi)
+    return lbs, ubs
+
+
 def add_moment_definition(prog: MathematicalProgram, x, spec):
     """The lifted moment per unit mass at both ends of every stance interval k on step j,
     with the interval's constant acceleration:

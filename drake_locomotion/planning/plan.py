@@ -9,6 +9,7 @@ have step index -1 and NaN foothold, CoP and moment.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -97,8 +98,10 @@ class Plan:
             h = self.times[k + 1] - self.times[k]
             tau = float(np.clip(t - self.times[k], 0.0, h))
         else:
-            k = int(np.clip(np.floor(rel / self.dt), 0, self.num_samples - 1))
-            tau = float(np.clip(rel - k * self.dt, 0.0, self.dt))
+            # np.clip's numbers, in scalars (the MPC samples the plan every period).
+            k = min(max(math.floor(rel / self.dt), 0), self.num_samples - 1)
+            tau = float(rel - k * self.dt)
+            tau = 0.0 if tau < 0.0 else (self.dt if tau > self.dt else tau)
         a = self.com_acceleration[k]
         p = self.com_position[k] + self.com_velocity[k] * tau + 0.5 * a * tau**2
         v = self.com_velocity[k] + a * tau

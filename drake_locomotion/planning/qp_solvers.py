@@ -180,14 +180,9 @@ class _PiqpBackend:
         if status != piqp.PIQP_SOLVED:
             return None, None, None, None, str(status).split(".")[-1]
         r = self.solver.result
-        self.slack = r.x[n:].copy()
-        return (
-            r.x[:n].copy(),
-            r.y.copy(),
-            (r.z_u - r.z_l).copy(),
-            (r.z_bu - r.z_bl)[:n].copy(),
-            "solved",
-        )
+        x = r.x  # each read of a result field converts it anew
+        self.slack = x[n:].copy()
+        return x[:n].copy(), r.y.copy(), r.z_u - r.z_l, (r.z_bu - r.z_bl)[:n], "solved"
 
 
 class _ClarabelBackend:

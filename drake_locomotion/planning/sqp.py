@@ -292,8 +292,8 @@ class SqpSolver(SqpAcceptance):
         lb, ub = S._row_bounds()
         eq, ineq = S.eq_rows, S.ineq_rows
         m_quad = S.quad.m
-        quad_rows = np.arange(S.m_lin, S.m_lin + m_quad)
-        gen_rows = np.arange(S.m_lin + m_quad, S.m_lin + m_quad + S.m_gen)
+        quad_rows = slice(S.m_lin, S.m_lin + m_quad)
+        gen_rows = slice(S.m_lin + m_quad, S.m_lin + m_quad + S.m_gen)
         nu = np.zeros(S.m)  # row multipliers (QP convention)
         if quad_multipliers is not None:
             nu[quad_rows] = quad_multipliers

@@ -34,6 +34,7 @@ between periods is `mpc_state`'s.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 
@@ -282,7 +283,7 @@ class Mpc(HorizonStructures, FallbackControl):
     def _reference_foothold(self, t: float) -> np.ndarray:
         """The long-term foothold in use (or last used) at long-term time t."""
         plan = self.plan
-        k = int(np.clip(np.floor(t / plan.dt), 0, plan.num_samples - 1))
+        k = min(max(math.floor(t / plan.dt), 0), plan.num_samples - 1)
         sos = plan.step_of_sample
         while k > 0 and sos[k] < 0:
             k -= 1
@@ -341,10 +342,10 @@ class Mpc(HorizonStructures, FallbackControl):
             first_stage=_first_stage(form),
             qp_mode=qp_mode,
         )
-        state = replace(state, qp_mode=result.info.get("qp_mode", "hard"))
+        kept = {"qp_mode": result.info.get("qp_mode", "hard")}
         if result.quad_multipliers is not None:
-            keys = self._quad_row_keys(form)
-            state = replace(state, last_duals=(keys, result.quad_multipliers))
+            kept["last_duals"] = (self._quad_row_keys(form), result.quad_multipliers)
+        state = replace(state, **kept)
         elapsed = time.perf_counter() - t0
         # Only physical solutions are applied: a converged solve, or one stopped at its
         # iteration limit whose every row (equalities and inequalities: contact,

@@ -105,7 +105,7 @@ class _QpWriter:
             or (spec.fixed_first_foothold is None) != (self.p0 is None)
         ):
             return False
-        rows = C.step_length_rows(form.x, spec)  # same A, new bounds
+        step_lb, step_ub = C.step_length_bounds(form.x, spec)  # same A, new bounds
         # Eq. (4)'s velocity terms ½ vᵀQv + bᵀv + c with Q as built: b = -Q ṽ,
         # c = ½ ṽᵀQṽ (costs.velocity_cost_coefficients).
         ref = np.asarray(spec.reference_velocity, dtype=float)
@@ -118,7 +118,7 @@ class _QpWriter:
         if self.p0 is not None:
             S.set_box_equalities(self.p0, spec.fixed_first_foothold)
         if self.step_rows is not None:
-            S.set_row_bounds(self.step_rows, rows.lb, rows.ub)
+            S.set_row_bounds(self.step_rows, step_lb, step_ub)
         if self.first_leg_rows.size:
             low, upp = C.first_step_leg_bounds(spec)
             S.quad.lb[self.first_leg_rows] = low - self.first_leg_constants
