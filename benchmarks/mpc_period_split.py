@@ -4,7 +4,8 @@
 then the PIQP iterations (total, median), the QPs, the solves of one QP and their
 median CPU time with and without PIQP, and, with `SqpOptions.far_row_margin`, the
 regular QPs screened, the rows screened and the full QPs after a failed check
-(`planning/far_rows.py`). The timers add about 5 % to each solve.
+(`planning/far_rows.py`). The timers add about 5 % to each solve. Runs on an older
+checkout too (PYTHONPATH=/path/to/it): the parts it lacks are left out.
 
   PYTHONPATH=$PWD python benchmarks/mpc_period_split.py --scenarios walk_flat,jump_slope
   PYTHONPATH=$PWD python benchmarks/mpc_period_split.py --scenarios online_duck_torso \\
@@ -116,6 +117,8 @@ def split(scenario_file: str, text: str | None) -> dict:
         iterations.clear()
         for owner, names in PARTS:
             for name in names:
+                if not hasattr(owner, name):  # an older checkout (PYTHONPATH) lacks it
+                    continue
                 label = f"{owner.__name__.split('.')[-1]}.{name}"
                 timers.patch(owner, name, LABELS.get(label, label))
         solves = []

@@ -28,11 +28,11 @@ def moment_per_mass(leg: np.ndarray, com_acceleration: np.ndarray) -> np.ndarray
 
     [m²/s²]. Its x and y components times 1/(c̈_z - g_z) are the CoP's offset from the
     foothold across and along (Eq. 12), see `cop_offset_from_moment`."""
-    a = np.asarray(leg, dtype=float)
-    b = np.asarray(com_acceleration, dtype=float) - GRAVITY
+    a = np.asarray(leg)
+    b = np.asarray(com_acceleration) - GRAVITY
     # np.cross's products and differences, written out (its axis handling cost more
-    # than the arithmetic: 2 calls per MPC period).
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    # than the arithmetic: 2 calls per MPC period); symbolic arrays stay symbolic.
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape), dtype=np.result_type(a, b))
     out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
     out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
     out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
