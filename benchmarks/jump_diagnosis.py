@@ -356,6 +356,8 @@ def main(argv=None) -> int:
     if len(log["c"]):
         error = np.hypot(*(np.asarray(log["c"][-1])[:2] - scenario.task.target[:2]))
         print(f"CoM to the target at the end: {error:.3f} m")
+        tilt = np.degrees(np.abs(np.asarray(log["rpy"])[:, :2]).max())
+        print(f"largest roll/pitch: {tilt:.1f} deg")
     if "mpc_failures" in log:
         print("MPC failures at", np.round(log["mpc_failures"], 2).tolist())
         print("\n".join(log["statuses"][:12]))

@@ -30,9 +30,10 @@ REACH = 0.05
 
 def one_run(
     scenario: str, gains: str, dy: float, duration: float, simulation: str = "", extra: str = ""
-) -> tuple[float | None, int | None, float | None]:
+) -> tuple[float | None, int | None, float | None, float | None]:
     """(fall time or None, airborne flights or None if its report failed, the CoM's
-    distance to the target at the end [m] or None) of one
+    distance to the target at the end [m] or None, the largest roll or pitch [deg] or
+    None) of one
     jump_diagnosis run; `simulation`: entries of a scenario `simulation:` mapping
     merged over the scenario's, e.g. "contact_approximation: similar"; `extra`: more
     top-level entries of the scenario text, e.g. "mpc: {terminal_weight: 5}"."""
@@ -52,10 +53,12 @@ def one_run(
     fell = re.match(r"fell at ([0-9.]+)", out)
     flights = len(re.findall(r"\| run ", out)) if run.returncode == 0 else None
     error = re.search(r"CoM to the target at the end: ([0-9.]+)", out)
+    tilt = re.search(r"largest roll/pitch: ([0-9.]+)", out)
     return (
         (float(fell.group(1)) if fell else None),
         flights,
         (float(error.group(1)) if error else None),
+        (float(tilt.group(1)) if tilt else None),
     )
 
 
@@ -103,12 +106,16 @@ def main(argv=None) -> int:
         )
     for gains, extra in sets:
         rows = [r for (g, _), r in zip(cases, results) if g == (gains, extra)]
-        times = [args.duration if t is None else t for t, _, _ in rows]
+        times = [args.duration if t is None else t for t, _, _, _ in rows]
         runs = ", ".join(
-            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})" for t, n, _ in rows
+            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})"
+            for t, n, _, _ in rows
         )
-        reached = sum(t is None and e is not None and e <= REACH for t, _, e in rows)
-        errors = ", ".join("?" if e is None else f"{100 * e:.1f}" for t, _, e in rows if t is None)
+        reached = sum(t is None and e is not None and e <= REACH for t, _, e, _ in rows)
+        errors = ", ".join(
+            "?" if e is None else f"{100 * e:.1f}" for t, _, e, _ in rows if t is None
+        )
+        tilts = ", ".join("?" if a is None else f"{a:.1f}" for t, _, _, a in rows if t is None)
         label = gains or "defaults"
         if extra not in ("", "{}"):
             label += f" + {extra}"
@@ -116,7 +123,8 @@ def main(argv=None) -> int:
             f"{label}: fell at [s] (flights) {runs};"
             f" mean {sum(times) / len(times):.2f} s (no fall counted as {args.duration});"
             f" {reached} of {len(rows)} end within {REACH} m of the target"
-            + (f" (no-fall runs end {errors} cm from it)" if errors else "")
+            + (f" (no-fall runs end {errors} cm from it" if errors else "")
+            + (f", largest roll/pitch {tilts} deg)" if errors else "")
         )
     return 0
 

@@ -164,6 +164,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "controller_period": "[1e-5, 0.01] s",
         "swing_height": "[0, 1] m",
         "flight_swing_height": "[0, 1] m",
+        "flight_carry_free_feet": "[0, 4]",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
     },

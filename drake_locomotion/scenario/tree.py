@@ -562,6 +562,12 @@ class Simulation:
     # slope, where the 8 cm arc struck the slope after each landing).
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     flight_swing_height: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: in a flight, the feet that do not land next are carried this many
+    # times the CoM's horizontal motion [-] (their swing's lift-off point moves), so
+    # that their swing forward offsets the landing pair's sweep back under the flying
+    # body, whose reaction pitches the torso nose-up; None: the controller's
+    # `ControllerGains.flight_carry_free_feet` (0, off).
+    flight_carry_free_feet: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

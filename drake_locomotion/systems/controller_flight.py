@@ -50,6 +50,9 @@ class FlightPhases:
     # solved landing points or None before the solve, the last solve's time], None
     # while a foot stands.
     _landing_flight = None
+    # The CoM's horizontal position at the last decision tick of a flight, for
+    # `_carry_free_feet` (None outside a flight).
+    _carry_last = None
 
     def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
@@ -280,6 +283,25 @@ class FlightPhases:
         if edge:
             return {}  # the MPC's footholds (and the landing CoP shift) then
         return {leg: feet[i, :2] + offset * normal[:2] for i, leg in enumerate(pair)}
+
+    def _carry_free_feet(self, legs, swing, liftoff_position, c, k) -> None:
+        """In a planned flight (no foot stands), moves the lift-off points of the swing
+        feet that do not land next by `flight_carry_free_feet` times the CoM's
+        horizontal motion since the last decision tick: their arcs start where the
+        flying body has carried them.
+        Updates `liftoff_position` (4, 3) in place."""
+        last, self._carry_last = self._carry_last, None
+        if legs or self._schedule_lists.any_stance[k]:
+            return
+        self._carry_last = c[:2].copy()
+        if last is None:
+            return
+        kn = np.asarray(self._swing_next, dtype=int)
+        first = int(kn[kn >= 0].min()) if np.any(kn >= 0) else -1
+        step = self._gains.flight_carry_free_feet * (c[:2] - last)
+        for leg in swing:
+            if kn[leg] != first:
+                liftoff_position[leg, :2] += step
 
     def _flight_attitude(self, tau: np.ndarray, v: np.ndarray, R_WB, heading, c, info) -> None:
         """In a flight (no foot stands), the joint torques' least change

@@ -164,6 +164,11 @@ class ControllerGains:
     flight_attitude_kd: float = 20.0
     # ... in which a leg of the pair landing next weighs this much against 1 [-].
     flight_landing_weight: float = 10.0
+    # In a flight, the lift-off points of the feet that do not land next move this many
+    # times the CoM's horizontal motion [-] (0: off; 1: those feet no longer sweep back
+    # under the flying body; above 1 they swing forward, against the landing pair's
+    # backward sweep, whose reaction pitches the torso nose-up).
+    flight_carry_free_feet: float = 0.0
     # In a horizon with a flight, a stance foot sliding along the ground faster than
     # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
     stance_slip_speed: float = 0.1
@@ -272,6 +277,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_attitude_kp=gains.flight_attitude_kp * f * f,
         flight_attitude_kd=gains.flight_attitude_kd * f,
         flight_landing_weight=gains.flight_landing_weight,
+        flight_carry_free_feet=gains.flight_carry_free_feet,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
         stance_slip_at_contact=gains.stance_slip_at_contact,
@@ -301,8 +307,11 @@ def _builtin_scale() -> RobotScale:
 
 def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
-    flight_swing_height` [m], when set, replaces `flight_swing_height`)."""
-    height = scenario.simulation.flight_swing_height
-    if height is None:
-        return gains
-    return dataclasses.replace(gains, flight_swing_height=float(height))
+    flight_swing_height` [m] and `simulation.flight_carry_free_feet` [-], when set,
+    replace the gains of the same names)."""
+    chosen = {
+        name: float(value)
+        for name in ("flight_swing_height", "flight_carry_free_feet")
+        if (value := getattr(scenario.simulation, name)) is not None
+    }
+    return dataclasses.replace(gains, **chosen) if chosen else gains

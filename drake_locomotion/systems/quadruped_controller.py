@@ -573,6 +573,8 @@ class QuadrupedController(
                     sx, sy = sx * scale, sy * scale
                 shift = np.array([sx, sy, 0.0])
             targets = {}
+            if gains.flight_carry_free_feet > 0.0 and info is not None:
+                self._carry_free_feet(legs, swing, liftoff_position, c_pm, k)
             for leg in swing:
                 if was_stance[leg] != 0.0:  # lift-off
                     liftoff_time[leg] = t
