@@ -6,6 +6,13 @@ against the plan's at τ, the applied c̈ against the plan's at τ, the stance f
 relative to the CoM, and the horizon's planned take-off speed (the x velocity at the
 first aerial knot of the horizon).
 
+With `--windows W` (s), also per window of W seconds where the walk's lag comes from, in
+x: the CoM's lag behind the plan at the same clock at the window's end, and over the
+window the mean of v - v_plan(t) (what the lag grows by per second), split into
+ṽ_0 - v_plan(t) (the vector field's reference, the plan's velocity at τ, against the
+plan's at the clock) and v - ṽ_0 (the robot against its reference: the MPC's plan, which
+the stance QP tracks); and the mean of the applied c̈ against the plan's at t.
+
 With `--probe T`, the solve at time T is repeated to convergence (SQP, not real-time,
 `--probe_iterations`) from the same MPC state, and again with the measured CoM
 velocity replaced by `--probe_velocity vx,vy,vz`: what the program itself asks for
@@ -13,6 +20,8 @@ from that state, free of the real-time iteration.
 
 Examples:
   python benchmarks/jump_mpc_diagnosis.py --scenario jump_slope --duration 3.2
+  python benchmarks/jump_mpc_diagnosis.py --scenario step_transition --duration 2.5 \
+      --windows 0.25
   python benchmarks/jump_mpc_diagnosis.py --duration 2.92 --probe 2.9 \
       --probe_velocity 0.278,0.0,-0.372
 """
@@ -59,6 +68,7 @@ def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterati
                 v=np.array(v0, dtype=float),
                 plan_c=plan_c,
                 plan_v=plan_v,
+                plan_a=p.sample(min(t, p.duration))[2],
                 ref0=np.atleast_2d(dv)[0].copy(),
                 tau_v=tau_v,
                 acc=sol.acceleration.copy(),
@@ -85,11 +95,40 @@ def run(scenario, plan, duration, probe=None, probe_velocity=None, probe_iterati
     return rows, probes, log
 
 
+def lag_windows(rows, width: float) -> list[tuple]:
+    """Per window of `width` [s]: (end time, plan x - c_x at the last period, and the
+    means over its periods of v - v_plan(t), ṽ_0 - v_plan(t), v - ṽ_0 and c̈ - c̈_plan(t),
+    all in x)."""
+    out = []
+    t = np.array([r["t"] for r in rows])
+    for end in np.arange(width, t[-1] + 1e-9, width):
+        sel = [r for r, ti in zip(rows, t) if end - width - 1e-9 < ti <= end - 1e-9]
+        if not sel:
+            continue
+        last = sel[-1]
+
+        def mean(f, sel=sel):
+            return float(np.mean([f(r) for r in sel]))
+
+        out.append(
+            (
+                float(end),
+                float(last["plan_c"][0] - last["c"][0]),
+                mean(lambda r: r["v"][0] - r["plan_v"][0]),
+                mean(lambda r: r["ref0"][0] - r["plan_v"][0]),
+                mean(lambda r: r["v"][0] - r["ref0"][0]),
+                mean(lambda r: r["acc"][0] - r["plan_a"][0]),
+            )
+        )
+    return out
+
+
 def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 3.2, gains=False)
     parser.add_argument("--probe", type=float, default=None, help="re-solve at this time [s]")
     parser.add_argument("--probe_velocity", default=None, help="vx,vy,vz for the probe")
     parser.add_argument("--probe_iterations", type=int, default=100)
+    parser.add_argument("--windows", type=float, default=0.0, help="lag summary per W s")
     args = parser.parse_args(argv)
     scenario, plan = diagnosis_case(args)
     velocity = (
@@ -116,6 +155,13 @@ def main(argv=None) -> int:
             f" ({r['tau_a'][0]:+.2f}, {r['tau_a'][2]:+.2f}) |"
             f" {rel} | {to}"
         )
+    if args.windows > 0:
+        print(
+            "window end | plan x - c_x [m] | mean v - v_plan(t) | ref_0 - v_plan(t)"
+            " | v - ref_0 | a - a_plan(t) (x, m/s and m/s²)"
+        )
+        for end, lag, dv, dref, dtrack, da in lag_windows(rows, args.windows):
+            print(f"{end:.2f} | {lag:+.3f} | {dv:+.3f} | {dref:+.3f} | {dtrack:+.3f} | {da:+.2f}")
     for label, v, sol in probes:
         print(
             f"probe at {args.probe} ({label} velocity {np.round(v, 3).tolist()}): {sol.status};"

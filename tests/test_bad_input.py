@@ -174,6 +174,18 @@ CASES = {
     "horizon_huge": Case(
         walk("mpc: {horizon_steps: 1000000}"), words=["bad.yaml", "mpc.horizon_steps"]
     ),
+    "takeoff_hold_zero": Case(
+        walk("mpc: {takeoff_phase: {max_hold_samples: -1}}"),
+        words=["bad.yaml", "mpc.takeoff_phase.max_hold_samples"],
+    ),
+    "takeoff_phase_unknown_field": Case(
+        walk("mpc: {takeoff_phase: {hold_samples: 2}}"),
+        words=["bad.yaml", "mpc.takeoff_phase.hold_samples"],
+    ),
+    "takeoff_lag_text": Case(
+        walk("mpc: {takeoff_phase: {min_lag: soon}}"),
+        words=["bad.yaml", "mpc.takeoff_phase.min_lag"],
+    ),
     "simulation_time_limit_inf": Case(
         walk("simulation: {time_limit: .inf}"), words=["bad.yaml", "simulation.time_limit"]
     ),

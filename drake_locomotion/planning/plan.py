@@ -104,6 +104,15 @@ class Plan:
         v = self.com_velocity[k] + a * tau
         return p, v, a.copy()
 
+    def accelerations_at(self, t: np.ndarray) -> np.ndarray:
+        """The (piecewise-constant) CoM acceleration at each time of `t`, zero after the
+        end (as `sample`), vectorized; uniform sampling (the MPC's plans) [m/s²]."""
+        rel = np.asarray(t, dtype=float) - self.times[0]
+        k = np.clip(np.floor(rel / self.dt).astype(int), 0, self.num_samples - 1)
+        acc = self.com_acceleration[k].copy()
+        acc[rel >= self.times[-1] - self.times[0]] = 0.0
+        return acc
+
     @property
     def duration(self) -> float:
         return float(self.times[-1] - self.times[0])

@@ -50,6 +50,7 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, body_robot, mpc_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive import timing as step_timing
 from drake_locomotion.reactive.mpc_fallback import FallbackControl
 from drake_locomotion.reactive.mpc_state import (  # noqa: F401 - re-exported
     MpcSolution,
@@ -65,20 +66,9 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     _QpWriter,
 )
 from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
-from drake_locomotion.reactive.timing import keeps_candidate, timing_candidates, timing_score
 from drake_locomotion.reactive.warm_footholds import reseeded_last_foothold
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
-
-
-def _accelerations_at(plan: Plan, t: np.ndarray) -> np.ndarray:
-    """The plan's (piecewise-constant) CoM acceleration at each time of `t`, zero
-    after its end (as `Plan.sample`), vectorized [m/s²]."""
-    rel = np.asarray(t, dtype=float) - plan.times[0]
-    k = np.clip(np.floor(rel / plan.dt).astype(int), 0, plan.num_samples - 1)
-    acc = plan.com_acceleration[k].copy()
-    acc[rel >= plan.times[-1] - plan.times[0]] = 0.0
-    return acc
 
 
 class Mpc(HorizonStructures, FallbackControl):
@@ -121,6 +111,7 @@ class Mpc(HorizonStructures, FallbackControl):
         # 0.53, 0.36, 0.07), but on the point mass step_transition's loop falls with it
         # (at 3.7 s, 0.87 m short) and reaches the target 2.0 cm off without it.
         self.clock_phase_reference = scenario.simulation.plant == "multibody"
+        self.takeoff_phase = scenario.mpc.takeoff_phase  # reactive/timing.takeoff_hold
         self._set_plan(long_term)
         first = self._step_layout(0)
         self.horizon_samples = scenario.mpc.horizon_steps * (first[0] + first[1])
@@ -226,6 +217,7 @@ class Mpc(HorizonStructures, FallbackControl):
             previous_foothold=previous,
             stance_cut=state.next_cut,
             next_cut=0,
+            held=0,
         )
 
     def takeoff(self, state: MpcState) -> MpcState:
@@ -308,6 +300,7 @@ class Mpc(HorizonStructures, FallbackControl):
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
         state = replace(state, push_estimate=self._push_estimate(state, t, v0))
+        state = step_timing.takeoff_hold(self.takeoff_phase, self, state, reference_time)
         steps = self._horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
@@ -420,17 +413,17 @@ class Mpc(HorizonStructures, FallbackControl):
 
         def score(sol, cuts):
             cost = sol.horizon.metadata.get("cost", np.inf) if sol.success else np.inf
-            return timing_score(timing, cost, *cuts)
+            return step_timing.timing_score(timing, cost, *cuts)
 
         unadapted = best_score = score(solution, (state.stance_cut, state.next_cut))
         best = (new_state, solution)
-        for cand in timing_candidates(
+        for cand in step_timing.timing_candidates(
             timing, state.stance_cut, state.next_cut, state.sample_in_step, n_st, n_next
         ):
             cuts = (cand.stance_cut, cand.next_cut)
             trial = replace(state, stance_cut=cuts[0], next_cut=cuts[1])
             st, sol = self.solve(trial, *args, **kwargs)
-            if keeps_candidate(timing, score(sol, cuts), best_score, unadapted):
+            if step_timing.keeps_candidate(timing, score(sol, cuts), best_score, unadapted):
                 best, best_score = (st, sol), score(sol, cuts)
         if not best[1].success and self.solver != self.scenario.mpc.solver:
             # Every timing failed in the converged mode: the horizon as timed now in the
@@ -496,9 +489,9 @@ class Mpc(HorizonStructures, FallbackControl):
         last = state.iterate if state.iterate is not None else state.last
         offset = c0 - self.plan.sample(tau)[0]
         if last is not None:
-            acc = _accelerations_at(last.horizon, last.time + self.dt + times + 0.5 * self.dt)
+            acc = last.horizon.accelerations_at(last.time + self.dt + times + 0.5 * self.dt)
         else:
-            acc = _accelerations_at(self.plan, tau + times + 0.5 * self.dt)
+            acc = self.plan.accelerations_at(tau + times + 0.5 * self.dt)
         acc[~schedule.stance] = GRAVITY
         stance_acc = acc[schedule.stance]
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
@@ -527,6 +520,9 @@ class Mpc(HorizonStructures, FallbackControl):
         if fixed is not None:
             footholds[0] = fixed
         horizon_end = tau + N * self.dt
+        phase = self.takeoff_phase
+        if phase is not None and phase.terminal_at_clock and not schedule.stance.all():
+            horizon_end = self._clock_time(state) + N * self.dt
         terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
         spec = ProblemSpec(
             robot=body_robot(sc),
@@ -570,13 +566,12 @@ class Mpc(HorizonStructures, FallbackControl):
         moves the vector field's reference velocity (the plan's velocity at the
         projection's time τ, plus the convergence part) to the phase of the MPC's own
         contact clock, t_clock = the long-term start of the step in progress plus the
-        samples taken in it. With flights the plan's speed dips in every stance (landing
-        brakes, push-off accelerates); a robot behind the path has τ < t_clock, and
-        unshifted the reference asks for the stance dip at the push-off, so each
-        take-off is slower and the lag grows."""
+        samples taken in it, less those held (`timing.takeoff_hold`). With flights the
+        plan's speed dips in every stance (landing brakes, push-off accelerates); a
+        robot behind the path has τ < t_clock, and unshifted the reference asks for the
+        stance dip at the push-off, so each take-off is slower and the lag grows."""
         plan = self.plan
-        step = min(state.plan_step, len(self._step_starts) - 1)
-        t_clock = float(self._step_starts[step]) + state.sample_in_step * self.dt
+        t_clock = self._clock_time(state)
         t_k = (np.arange(num_samples) + 1) * self.dt
         end = plan.duration
 
@@ -584,6 +579,11 @@ class Mpc(HorizonStructures, FallbackControl):
             return np.array([plan.sample(min(max(s, 0.0), end))[1][:2] for s in times])
 
         return velocity_xy(t_clock + t_k) - velocity_xy(float(tau) + t_k)
+
+    def _clock_time(self, state: MpcState) -> float:
+        """The clock's long-term time: its stance's start plus the samples taken, less held [s]."""
+        step = min(state.plan_step, len(self._step_starts) - 1)
+        return float(self._step_starts[step]) + (state.sample_in_step - state.held) * self.dt
 
     def _regions(self, spec: ProblemSpec):
         """The terrain pieces each foot is assigned to (part of a program's structure
@@ -676,6 +676,7 @@ class Mpc(HorizonStructures, FallbackControl):
             cuts = (state.next_cut, 0)
         return replace(
             state,
+            held=state.held if step == state.step else 0,
             stance_cut=cuts[0],
             next_cut=cuts[1],
             step=step,

@@ -45,6 +45,10 @@ class MpcState:
     # (scenario.MpcTiming, reactive/timing.py) [-].
     stance_cut: int = 0
     next_cut: int = 0
+    # Samples the step in progress has been held on the plan's along-path phase
+    # (scenario.MpcTakeoffPhase, reactive/timing.takeoff_hold; each is also one sample
+    # of `stance_cut` < 0): its long-term phase is sample_in_step - held [-].
+    held: int = 0
     # The last period's time [s], measured CoM velocity [m/s] and applied c̈ [m/s²],
     # or None; and the push estimate ê (scenario.MpcPushEstimate) [m/s²].
     measured: tuple | None = None

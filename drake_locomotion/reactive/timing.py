@@ -31,9 +31,9 @@ step); when the step in progress ends the next step's cut becomes the new step's
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
-from drake_locomotion.scenario import MpcTiming
+from drake_locomotion.scenario import MpcTakeoffPhase, MpcTiming
 
 
 @dataclass(frozen=True)
@@ -96,3 +96,40 @@ def keeps_candidate(timing: MpcTiming, score: float, best: float, unadapted: flo
     is lower and below (1 - min_improvement) times the horizon as timed now
     (`unadapted`, infinite when that one failed: then any candidate that solves)."""
     return score < best and score < (1.0 - timing.min_improvement) * unadapted
+
+
+def takeoff_hold(phase: MpcTakeoffPhase | None, mpc, state, reference_time: float | None):
+    """`state` with the stance in progress held one sample longer (stance_cut - 1,
+    held + 1) when the take-off runs ahead of the CoM along the path
+    (scenario.MpcTakeoffPhase; beyond the paper, whose Eq. 2-4 durations are inputs):
+
+        t_phase - tau > min_lag,   t_phase = t_start(j) + (s - held) T
+
+    with t_start(j) the long-term start of the step's stance, s the sample within it, T
+    the sample interval and tau the long-term time of the CoM's projection on the path
+    (the vector field's reference time). Held only in a stance a flight follows, or one
+    of the `lead_stances` before it; from the stance's second sample (its foothold
+    fixed), before its last `push_samples` long-term samples, at most
+    `max_hold_samples` per stance. A held sample keeps t_phase where it is while the CoM
+    moves on, so the push-off starts once tau reaches the clock: where the plan's push
+    starts, with the plan's reference (`Mpc._clock_phase_shift_xy` reads t_phase). The
+    horizon that follows has its take-off one sample later, and the controller's
+    contact schedule, read from the horizon, with it. `state` unchanged otherwise (and
+    always with `phase` None)."""
+    if phase is None or reference_time is None or state.held >= phase.max_hold_samples:
+        return state
+    n_st, *_ = mpc._step_layout(state.step, state.plan_step)
+    flight_ahead = any(
+        mpc._step_layout(state.step + j, state.plan_step + j)[1] > 0
+        for j in range(phase.lead_stances + 1)
+    )
+    s = state.sample_in_step
+    phase_sample = s - state.held
+    if not flight_ahead or s < 1 or phase_sample >= n_st - phase.push_samples:
+        return state
+    if s >= n_st - state.stance_cut - 1:  # the stance's last sample, or a flight
+        return state
+    start = mpc._step_starts[min(state.plan_step, len(mpc._step_starts) - 1)]
+    if float(start) + phase_sample * mpc.dt - float(reference_time) <= phase.min_lag:
+        return state
+    return replace(state, stance_cut=state.stance_cut - 1, held=state.held + 1)

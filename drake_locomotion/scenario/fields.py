@@ -16,6 +16,7 @@ from drake_locomotion.scenario.tree import (
     Mpc,
     MpcPushEstimate,
     MpcSupportLine,
+    MpcTakeoffPhase,
     MpcTiming,
     Obstacle,
     ObstacleAvoidance,
@@ -139,6 +140,12 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_lengthen_samples": "[0, 100]",
         "min_improvement": "[0, 1)",
         "cut_cost": "[0, 1e6]",
+    },
+    MpcTakeoffPhase: {
+        "max_hold_samples": "[0, 20]",
+        "lead_stances": "[0, 10]",
+        "push_samples": "[0, 100]",
+        "min_lag": "[0, 10] s",
     },
     MpcPushEstimate: {
         "gain": "[0, 1]",

@@ -392,6 +392,33 @@ class MpcTiming:
 
 
 @dataclass
+class MpcTakeoffPhase:
+    """The take-off on the plan's along-path phase (beyond the paper, whose stance
+    durations are inputs; reactive/timing.takeoff_hold): a stance a flight follows
+    (or one of the `lead_stances` stances before it) is held one sample longer per
+    control period while the CoM's projection on the long-term path (the vector field's
+    reference time tau) trails the MPC's clock by more than `min_lag`, at most
+    `max_hold_samples` per stance and never in its last `push_samples` (the push-off),
+    so that the push-off starts where the plan's does. The horizon, the reference's
+    clock phase and the controller's contact schedule (read from the horizon) all take
+    the held stance."""
+
+    # Most samples one stance may be held (0: none) [-].
+    max_hold_samples: int = 4
+    # Stances before the one a flight follows that may be held too [-].
+    lead_stances: int = 0
+    # The stance's last samples (of the long-term step) that are never held [-].
+    push_samples: int = 3
+    # Lag of tau behind the clock's long-term time above which a sample is held [s].
+    min_lag: float = 0.025
+    # In a horizon with a flight, the MPC's terminal point (`Mpc.terminal_weight`) is
+    # the plan's CoM one horizon after the clock's long-term time instead of after tau:
+    # a pull along the path toward the clock (the time-tracking term; off: the pull is
+    # across the path only).
+    terminal_at_clock: bool = False
+
+
+@dataclass
 class MpcSupportLine:
     """The support-line strip of Eq. (13) in the MPC's horizon (the long-term plan keeps
     planning.problem.SUPPORT_LINE_HALF_WIDTH, half the foot radius)."""
@@ -489,6 +516,8 @@ class Mpc:
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045
+    # The take-off held on the plan's along-path phase, or None for the clock's.
+    takeoff_phase: typing.Optional[MpcTakeoffPhase] = None  # noqa: UP045
     # The support-line strip in the horizon (Eq. 13).
     support_line: MpcSupportLine = field(default_factory=MpcSupportLine)
     # The push estimate in the horizon's dynamics.
