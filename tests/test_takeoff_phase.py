@@ -100,7 +100,15 @@ def test_the_scenario_node_loads_and_bad_values_are_one_error():
     assert load_scenario().mpc.takeoff_phase is None
     s = load_scenario(scenario_text="{mpc: {takeoff_phase: {lead_stances: 3}}}")
     assert s.mpc.takeoff_phase == MpcTakeoffPhase(lead_stances=3)
-    for text in ("{max_hold_samples: -1}", "{push_samples: -1}", "{min_lag: .nan}", "{hold: 1}"):
+    bad = ("{max_hold_samples: -1}", "{push_samples: -1}", "{min_lag: .nan}", "{hold: 1}")
+    for text in (*bad, "{terminal_at_clock: 3}"):
         with pytest.raises(ScenarioError) as err:
             load_scenario(scenario_text=f"{{mpc: {{takeoff_phase: {text}}}}}")
         assert "mpc.takeoff_phase." in str(err.value) and "\n" not in str(err.value)
+
+
+def test_the_clock_time_stands_still_over_held_samples():
+    mpc = _fake_mpc()
+    start = mpc._step_starts[4]
+    assert Mpc._clock_time(mpc, _state(4, 3)) == pytest.approx(start + 3 * DT)
+    assert Mpc._clock_time(mpc, _state(4, 5, held=2)) == pytest.approx(start + 3 * DT)
