@@ -29,7 +29,7 @@ reference time (the time at the CoM's projection onto the long-term path), as th
 warm-starts from the long-term footholds. With the default real-time iteration, the
 iterate is accepted on the rows of the applied sample (`_first_stage`,
 `SqpSolver.solve`). A failed period falls back as `mpc_fallback` says; the state kept
-between periods is `mpc_state`'s.
+between periods is `mpc_state`'s, and the push estimate `push_estimate`'s.
 """
 
 from __future__ import annotations
@@ -59,6 +59,7 @@ from drake_locomotion.reactive.mpc_state import (  # noqa: F401 - re-exported
     StepClock,
 )
 from drake_locomotion.reactive.mpc_structures import HorizonStructures
+from drake_locomotion.reactive.push_estimate import PushEstimate
 from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     SOFT_FAMILIES,
     UPDATED_FAMILIES,
@@ -72,7 +73,7 @@ from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 
 
-class Mpc(HorizonStructures, FallbackControl):
+class Mpc(HorizonStructures, FallbackControl, PushEstimate):
     """Receding-horizon point-mass program, tracking the vector field."""
 
     def __init__(self, scenario: Scenario, long_term: Plan):
@@ -438,33 +439,6 @@ class Mpc(HorizonStructures, FallbackControl):
             # Every timing failed: the failure as timed now is the one counted.
             return new_state, solution
         return best
-
-    def _predicted_push(self, state: MpcState, num_samples: int) -> np.ndarray:
-        """The push estimate over the horizon's samples, fading as exp(-t_k / τ) from
-        the sample's midpoint t_k, shape (N, 3) [m/s²]."""
-        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
-        t_mid = (np.arange(num_samples) + 0.5) * self.dt
-        fade = np.exp(-t_mid / self.push_estimate.fade_time)
-        return fade[:, None] * np.asarray(estimate, dtype=float)[None, :]
-
-    def _push_estimate(self, state: MpcState, t: float, v) -> np.ndarray:
-        """ê after the measurement ċ(t) (scenario.MpcPushEstimate): the part of the
-        velocity change over the last period that the c̈ applied then does not explain,
-        horizontal, low-passed with the gain β and bounded [m/s²]. Zero before the
-        second period; held when the last period was not one control period long."""
-        config = self.push_estimate
-        estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
-        if config.gain == 0 or state.measured is None:
-            return estimate
-        t_last, v_last, applied = state.measured
-        elapsed = t - t_last
-        if not 0.5 * self.dt < elapsed < 1.5 * self.dt:
-            return estimate
-        residual = (np.asarray(v, dtype=float) - v_last) / elapsed - applied
-        residual[2] = 0.0  # pushes are horizontal; the height is the contact's to hold
-        new = estimate + config.gain * (residual - estimate)
-        limit = config.max_acceleration
-        return np.clip(new, -limit, limit)
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
