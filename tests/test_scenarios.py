@@ -92,6 +92,12 @@ BAD_INPUTS = {
         [],
         ["bad.yaml", "max_iteratons"],
     ),
+    # A negative proximal weight would make the elastic QP nonconvex.
+    "negative_elastic_proximal": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_elastic_proximal: -1.0}}}\n",
+        [],
+        ["bad.yaml", "real_time_elastic_proximal"],
+    ),
     "missing_file": ("", ["--scenario_file", "nowhere.yaml"], ["nowhere.yaml"]),
     "unknown_scenario_name": (
         None,

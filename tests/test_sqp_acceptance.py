@@ -185,3 +185,29 @@ def test_the_condensed_kkt_solver_gives_the_plain_ldlt_step(obstacle_mpc):
     assert walking._backend("piqp", 1e-8, "hard").solver.settings.kkt_solver == (
         piqp.KKTSolver.sparse_ldlt
     )
+
+
+@pytest.mark.parametrize("rho", [1.0, 10.0])
+def test_a_proximal_elastic_step_is_the_prox_point_and_is_judged(rho):
+    """With real_time_elastic_proximal ρ the elastic QP adds ½ ρ ||z + d - z₀||²: its
+    step from the warm start z₀ = (0.5, 0.5, 1.9) leaves the row out of reach at its
+    least violation (x1 at its bound 0.95), moves x0 only to the prox point of ½ x0²,
+    x0 = z₀ - z₀ / (1 + δ + ρ), and the iterate is judged by the real-time test at once
+    (x2² = 4 within the horizon tolerance after one Newton step). Without it the
+    iterations go on until the elastic step vanishes (locally infeasible)."""
+    prog, _ = _row_out_of_reach()
+    options = SqpOptions(
+        max_iterations=8, real_time=True, hessian="projected", real_time_elastic_proximal=rho
+    )
+    z0, stage = np.array([0.5, 0.5, 1.9]), np.array([0])
+    solver = SqpSolver(prog)
+    out = solver.solve(z0, options, first_stage=stage)
+    assert out.success and out.status == "real-time iterate", out.status
+    assert out.info["iterations"] == out.info["elastic_steps"] == 1
+    assert abs(out.z[1] - 0.95) < 1e-6
+    expected = 0.5 - 0.5 / (1.0 + options.regularization + rho)
+    assert abs(out.z[0] - expected) < 1e-6
+    assert abs(out.z[2] ** 2 - 4.0) < options.real_time_horizon_tolerance
+    off = solver.solve(z0, replace(options, real_time_elastic_proximal=0.0), stage)
+    assert not off.success and "locally infeasible" in off.status
+    assert off.info["iterations"] > 1

@@ -309,6 +309,9 @@ class SqpSolver(SqpAcceptance):
         start = qp_mode if qp_mode in ladder and elastic_start else "hard"
         evaluation = S.evaluate(z)
         previous_elastic = False
+        # `real_time_elastic_proximal`: ½ ρ ||z + d - z₀||² on the elastic QP (z₀: z0).
+        prox = float(opts.real_time_elastic_proximal) if opts.real_time else 0.0
+        z_start = z.copy()
         for it in range(1, max_it + 1):
             g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
@@ -354,8 +357,14 @@ class SqpSolver(SqpAcceptance):
             modes = ladder[max(ladder.index(start), 1) :]
             while d is None and modes:
                 mode = modes.pop(0)
+                qp_data, qp_c = data, c
+                if prox > 0 and mode == "elastic":
+                    qp_data = S.hessian_data(
+                        attempt, nu[quad_rows], nu[gen_rows], grads, G_gen, sigma, delta + prox
+                    )
+                    qp_c = c + prox * (z - z_start)
                 d, y, zi, zb, qp_status, used = self._qp(
-                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
+                    opts, qp_data, qp_c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
                 )
                 solved = mode
                 # A QP started at its slacks (`qp_mode`) relaxed rows only if a slack did.
@@ -511,8 +520,11 @@ class SqpSolver(SqpAcceptance):
             # rows stay infeasible once linearized at the new iterate.
             stalled = opts.real_time and opts.real_time_accept_stalled_elastic and elastic
             stalled = stalled and maxv1 > 0.9 * maxv0
+            # With a proximal weight the elastic step's iterate is judged (the prox point
+            # is unique: the next elastic steps would only approach it).
+            proximal = prox > 0 and elastic and solved == "elastic"
             if elastic and not (soft_step and self._relaxed_are_soft()) and not repeated:
-                if not stalled:
+                if not stalled and not proximal:
                     continue
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):

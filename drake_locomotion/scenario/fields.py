@@ -114,6 +114,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "regularization": "[0, 1e12)",
         "augmentation": "[0, 1e12)",
         "elastic_weight": "[0, 1e12)",
+        "real_time_elastic_proximal": "[0, 1e12)",
         "real_time_tolerance": "(0, 1)",
         "real_time_horizon_tolerance": "(0, 1)",
         "real_time_lifted_tolerance": "(0, 1)",

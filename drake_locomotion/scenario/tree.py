@@ -315,6 +315,13 @@ class SqpOptions:
     # elastic steps move the iterate along the least-violation points without making
     # the rows hold) may be accepted by the real-time test.
     real_time_accept_stalled_elastic: bool = False
+    # Real-time mode: a proximal weight ρ [-] on the elastic QP (slacks on every
+    # inequality row; not the soft QP): ½ ρ ||z + d - z₀||² added to its cost, z₀ the
+    # solve's warm start (the MPC: its previous solution shifted by a period), which
+    # makes the flat ℓ1 valley of an infeasible period strictly convex; the iterate
+    # right after such a step may then be accepted by the real-time test. 0 (the
+    # default): off.
+    real_time_elastic_proximal: float = 0.0
     # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
     # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
     # faster there); the MPC's programs with obstacle rows use it regardless. Off: on

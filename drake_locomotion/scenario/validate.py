@@ -63,7 +63,7 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
     ):
         value = getattr(o, name)
         _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")
-    for name in ("regularization", "augmentation", "elastic_weight"):
+    for name in ("regularization", "augmentation", "elastic_weight", "real_time_elastic_proximal"):
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
     _require(
