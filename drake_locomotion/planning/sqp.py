@@ -38,6 +38,8 @@ solved again with ℓ1-priced slacks (elastic_weight) on the soft rows a caller 
 reach), and only if that fails with slacks on every inequality row; equality rows stay
 hard. Such a step is an elastic one (the merit's weight rises to the price); the rows
 its slacks relaxed are in info["relaxed_rows"] (`elastic_known_rows`: a smaller QP first).
+With `real_time_elastic_proximal` ρ > 0 (real-time mode, opt-in) the elastic QP adds
+½ ρ ||z + d - z₀||² toward the solve's warm start z₀, and its iterate is judged at once.
 
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
