@@ -38,6 +38,8 @@ solved again with ℓ1-priced slacks (elastic_weight) on the soft rows a caller 
 reach), and only if that fails with slacks on every inequality row; equality rows stay
 hard. Such a step is an elastic one (the merit's weight rises to the price); the rows
 its slacks relaxed are in info["relaxed_rows"] (`elastic_known_rows`: a smaller QP first).
+With `real_time_elastic_proximal` ρ > 0 (real-time mode, opt-in) the elastic QP adds
+½ ρ ||z + d - z₀||² toward the solve's warm start z₀, and its iterate is judged at once.
 
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
@@ -322,6 +324,9 @@ class SqpSolver(SqpAcceptance):
         evaluation = S.evaluate(z)
         viol = None
         previous_elastic = False
+        # `real_time_elastic_proximal`: ½ ρ ||z + d - z₀||² on the elastic QP (z₀: z0).
+        prox = float(opts.real_time_elastic_proximal) if opts.real_time else 0.0
+        z_start = z.copy()
         for it in range(1, max_it + 1):
             if evaluation is None:
                 evaluation = S.evaluate(z)
@@ -369,8 +374,14 @@ class SqpSolver(SqpAcceptance):
             modes = ladder[max(ladder.index(start), 1) :]
             while d is None and modes:
                 mode = modes.pop(0)
+                qp_data, qp_c = data, c
+                if prox > 0 and mode == "elastic":
+                    qp_data = S.hessian_data(
+                        attempt, nu[quad_rows], nu[gen_rows], grads, G_gen, sigma, delta + prox
+                    )
+                    qp_c = c + prox * (z - z_start)
                 d, y, zi, zb, qp_status, used = self._qp(
-                    opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
+                    opts, qp_data, qp_c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, mode
                 )
                 solved = mode
                 # A QP started at its slacks (`qp_mode`) relaxed rows only if a slack did.
@@ -528,8 +539,11 @@ class SqpSolver(SqpAcceptance):
             # rows stay infeasible once linearized at the new iterate.
             stalled = opts.real_time and opts.real_time_accept_stalled_elastic and elastic
             stalled = stalled and maxv1 > 0.9 * maxv0
+            # With a proximal weight the elastic step's iterate is judged (the prox point
+            # is unique: the next elastic steps would only approach it).
+            proximal = prox > 0 and elastic and solved == "elastic"
             if elastic and not (soft_step and self._relaxed_are_soft()) and not repeated:
-                if not stalled:
+                if not stalled and not proximal:
                     continue
             if opts.real_time:
                 if self._real_time_acceptable(viol1, stage, opts):
