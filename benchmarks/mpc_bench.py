@@ -208,7 +208,8 @@ def main(argv=None) -> int:
     machine["end"], machine["load_end"] = utc_now(), os.getloadavg()[0]
     print_table(rows)
     print(
-        f"machine: {machine['cpu']}, {machine['cores']} cores, commit {machine['git_commit']};"
+        f"machine: {machine['cpu']} ({machine['simd']}), {machine['cores']} cores,"
+        f" commit {machine['git_commit']};"
         f" {machine['start']} (load {machine['load_start']:.1f}) to {machine['end']}"
         f" (load {machine['load_end']:.1f})"
     )

@@ -19,6 +19,7 @@ import pytest
 from helpers import ROOT
 
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.report.machine import simd_kernels
 from drake_locomotion.simulation import run
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -74,13 +75,33 @@ CASES = {
 # (`multibody_world.add_body_obstacle_collision`), and `_assert_body_clear` asserts that
 # no body touches one (`body_clearance`).
 XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
+# Runs at the edge of their margins end differently on CPUs whose floating-point
+# kernels differ (PIQP, OpenBLAS and numpy pick AVX-512 or AVX2 code by the CPU:
+# `report.machine.simd_kernels`): the same code gives the same program to the last bits
+# on one kind of CPU, and these runs flip on the last bits. Measured in round 11 on
+# an AMD EPYC (AVX2) against round 10's Intel Xeon (AVX-512), where both reach
+# (docs/notes/full_physics.md, round 11). Strict: a run that stops flipping shows.
+AVX2_FAILS = {
+    "duck_under": (
+        "on AVX2 kernels 22 MPC periods fail, the robot halts and gives up 1.74 m"
+        " short, tilted 17.8 deg (on AVX-512: reaches, 0.9 cm, no failed period)"
+    ),
+    "jump_after_push": (
+        "on AVX2 kernels its second flight takes off at v_z 1.25 m/s (1.41 on AVX-512),"
+        " 15 MPC periods fail and the robot falls, tilted 20.1 deg (on AVX-512: reaches,"
+        " 2.6 cm)"
+    ),
+}
+if simd_kernels() == "avx512":
+    AVX2_FAILS = {}
 
 
 def _params():
     for name in CASES:
         marks = [pytest.mark.slow]
-        if name in XFAIL:
-            marks.append(pytest.mark.xfail(reason=XFAIL[name], strict=True))
+        if name in XFAIL or name in AVX2_FAILS:
+            reason = XFAIL.get(name) or AVX2_FAILS[name]
+            marks.append(pytest.mark.xfail(reason=reason, strict=True))
         yield pytest.param(name, marks=marks, id=name)
 
 

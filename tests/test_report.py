@@ -361,3 +361,16 @@ def test_report_app_scenario_file_errors_and_summary_json(tmp_path):
     assert by_job["biped_walk.plan"]["status"] == "ok"
     assert by_job["biped_walk.plan"]["from_cache"] is False
     assert Path(data["report"]).is_file()
+
+
+def test_simd_kernels_name_the_build_piqp_loads():
+    """The machine record's "simd" is the instruction set of the PIQP build in use (the
+    kernels that decide a program's last bits)."""
+    from piqp import instruction_set
+
+    from drake_locomotion.report.machine import machine_info, simd_kernels
+
+    kernels = simd_kernels()
+    assert kernels in ("avx512", "avx2", "baseline")
+    assert (kernels == "avx512") == bool(instruction_set.avx512f)
+    assert machine_info(ROOT)["simd"] == kernels

@@ -22,6 +22,21 @@ def cpu_model(cpuinfo: str | Path = "/proc/cpuinfo") -> str:
     return platform.processor() or platform.machine()
 
 
+def simd_kernels() -> str:
+    """Which vector instructions the floating-point kernels run on: "avx512", "avx2" or
+    "baseline". PIQP loads its AVX-512 or AVX2 build by the CPU, and numpy and
+    OpenBLAS dispatch the same way, so two CPUs of different kinds solve the same
+    programs to different last bits; closed loops at the edge of their margins can
+    then end differently (docs/notes/full_physics.md, round 11)."""
+    try:
+        from piqp import instruction_set
+    except ImportError:
+        return "baseline"
+    if instruction_set.avx512f:
+        return "avx512"
+    return "avx2" if instruction_set.avx2 else "baseline"
+
+
 def git_commit(root: str | Path) -> str | None:
     """HEAD's hash, with "+dirty" when tracked files differ from it; None outside git."""
 
@@ -43,6 +58,7 @@ def machine_info(root: str | Path) -> dict:
     return {
         "cpu": cpu_model(),
         "cores": os.cpu_count(),
+        "simd": simd_kernels(),
         "drake": drake_version(),
         "python": platform.python_version(),
         "platform": platform.platform(),

@@ -333,8 +333,8 @@ def mpc_timing(records: dict[str, dict], letters) -> list[str]:
 def machines_table(records: dict[str, dict], letters) -> list[str]:
     """One row per machine and commit the runs were made on."""
     lines = [
-        "| machine | cpu | cores | drake | python | platform | git commit | runs |",
-        "|---|---|---|---|---|---|---|---|",
+        "| machine | cpu | simd | cores | drake | python | platform | git commit | runs |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     groups: dict[tuple[str, str], list[dict]] = {}
     for record in records.values():
@@ -351,6 +351,7 @@ def machines_table(records: dict[str, dict], letters) -> list[str]:
         cells = [
             letter,
             m.get("cpu"),
+            m.get("simd", "-"),
             fmt(m.get("cores")),
             m.get("drake"),
             m.get("python"),
