@@ -11,26 +11,11 @@ from helpers import ROOT
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_locomotion.diagrams.multibody import add_multibody_loop
-from drake_locomotion.scenario import ScenarioError, load_scenario
-from drake_locomotion.systems.controller_gains import ControllerGains, scenario_gains
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.controller_gains import ControllerGains
 from drake_locomotion.terrain import TerrainModel
 
-
-def test_unset_keeps_the_gain_and_a_value_replaces_it():
-    gains = ControllerGains()
-    assert gains.flight_carry_free_feet == 0.0
-    assert scenario_gains(load_scenario(), gains) is gains
-    chosen = load_scenario(scenario_text="{simulation: {flight_carry_free_feet: 2}}")
-    assert scenario_gains(chosen, gains).flight_carry_free_feet == pytest.approx(2.0)
-    assert scenario_gains(chosen, gains).flight_swing_height == gains.flight_swing_height
-
-
-@pytest.mark.parametrize("value", [-0.5, 5.0, "far"])
-def test_a_bad_value_is_one_error_naming_the_field(value):
-    with pytest.raises(ScenarioError) as err:
-        load_scenario(scenario_text=f"{{simulation: {{flight_carry_free_feet: {value}}}}}")
-    assert "flight_carry_free_feet" in str(err.value)
-    assert "\n" not in str(err.value)
+# The field's loading and its bad values: tests/test_flight_swing_height.py.
 
 
 def _controller(carry: float):

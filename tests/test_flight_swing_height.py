@@ -1,5 +1,6 @@
 """The flight swing's arc height as a scenario choice: `simulation.flight_swing_height`
-replaces `ControllerGains.flight_swing_height` in the multibody loop's controller."""
+replaces `ControllerGains.flight_swing_height` in the multibody loop's controller (and,
+in the same two tests, `simulation.flight_carry_free_feet` its gain)."""
 
 import types
 
@@ -21,19 +22,34 @@ def _flying_schedule():
     return types.SimpleNamespace(stance=stance)
 
 
-def test_unset_keeps_the_gain_and_a_value_replaces_it():
+# The controller gains a scenario's `simulation` fields replace: (field, a value, bad
+# values). Unset, the gain's own value stays and the gains object is the same.
+SIMULATION_GAINS = [
+    ("flight_swing_height", 0.05, [-0.01, 1.5, "high"]),
+    ("flight_carry_free_feet", 2.0, [-0.5, 5.0, "far"]),
+]
+
+
+@pytest.mark.parametrize("field, value, bad", SIMULATION_GAINS)
+def test_unset_keeps_the_gain_and_a_value_replaces_it(field, value, bad):
     gains = ControllerGains(flight_swing_height=0.14)
     assert scenario_gains(load_scenario(), gains) is gains
-    chosen = load_scenario(scenario_text="{simulation: {flight_swing_height: 0.05}}")
-    assert scenario_gains(chosen, gains).flight_swing_height == pytest.approx(0.05)
-    assert scenario_gains(chosen, gains).swing_kp == gains.swing_kp
+    chosen = scenario_gains(
+        load_scenario(scenario_text=f"{{simulation: {{{field}: {value}}}}}"), gains
+    )
+    assert getattr(chosen, field) == pytest.approx(value)
+    others = [f for f, *_ in SIMULATION_GAINS if f != field] + ["swing_kp"]
+    for other in others:
+        assert getattr(chosen, other) == getattr(gains, other)
 
 
-@pytest.mark.parametrize("value", [-0.01, 1.5, "high"])
-def test_a_bad_value_is_one_error_naming_the_field(value):
+@pytest.mark.parametrize(
+    "field, value", [(field, v) for field, _, bad in SIMULATION_GAINS for v in bad]
+)
+def test_a_bad_value_is_one_error_naming_the_field(field, value):
     with pytest.raises(ScenarioError) as err:
-        load_scenario(scenario_text=f"{{simulation: {{flight_swing_height: {value}}}}}")
-    assert "flight_swing_height" in str(err.value)
+        load_scenario(scenario_text=f"{{simulation: {{{field}: {value}}}}}")
+    assert field in str(err.value)
     assert "\n" not in str(err.value)
 
 
