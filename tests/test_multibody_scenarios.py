@@ -41,7 +41,7 @@ JUMPS_FAIL = (
     " take-offs at the plan's forward speed through the 5th flight, but from the 6th"
     " the stances lose it again, MPC periods fail, the robot halts and gives up 1.15 m"
     " short at 9.05 s (over 14 start offsets 4 reach the target, 6 fall; docs/notes"
-    " round 9)"
+    " round 9); on AVX2 kernels it reaches, 2.9 cm off, but tilts 16.3 deg (round 11)"
 )
 STEP_FAILS = (
     "all three planned flights are airborne now (the torso over a straddling pair is"
