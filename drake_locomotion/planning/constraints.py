@@ -291,28 +291,29 @@ def add_step_length_eq10(prog: MathematicalProgram, x, spec):
 
 
 def step_length_rows(x, spec) -> _Rows:
-    """The rows of Eq. (10) (see add_step_length_eq10)."""
-    r = spec.robot
-    bounds = ((r.step_forward_min, r.step_forward_max), (r.step_lateral_min, r.step_lateral_max))
+    """The rows of Eq. (10) (see add_step_length_eq10); their bounds are
+    `step_length_bounds`'s, row by row."""
+    lbs, ubs = step_length_bounds(x, spec)
     rows = _Rows()
+    i = 0
     for j in range(x.num_steps):
-        e_f, e_l = heading_frame(spec.headings[j])
-        for e, (lo, hi) in zip((e_f, e_l), bounds):
+        if j == 0 and spec.previous_foothold is None:
+            continue
+        for e in heading_frame(spec.headings[j]):
             if j == 0:
-                if spec.previous_foothold is None:
-                    continue
-                base = e @ np.asarray(spec.previous_foothold)[:2]
-                rows.add([x.ip(0, 0), x.ip(0, 1)], e, lo + base, hi + base)
+                rows.add([x.ip(0, 0), x.ip(0, 1)], e, lbs[i], ubs[i])
             else:
                 cols = [x.ip(j, 0), x.ip(j, 1), x.ip(j - 1, 0), x.ip(j - 1, 1)]
-                rows.add(cols, [e[0], e[1], -e[0], -e[1]], lo, hi)
+                rows.add(cols, [e[0], e[1], -e[0], -e[1]], lbs[i], ubs[i])
+            i += 1
     return rows
 
 
 def step_length_bounds(x, spec) -> tuple[list, list]:
-    """The bounds of `step_length_rows` alone, the same numbers in the same order (what
-    the MPC writes per period: the rows' coefficients follow the headings, fixed per
-    structure)."""
+    """The bounds of Eq. (10)'s rows (`step_length_rows`), in their order: the first
+    step's about the previous foothold along its heading frame, the others' the box
+    itself (what the MPC writes per period: the rows' coefficients follow the
+    headings, fixed per structure)."""
     r = spec.robot
     bounds = ((r.step_forward_min, r.step_forward_max), (r.step_lateral_min, r.step_lateral_max))
     lbs, ubs = [], []
