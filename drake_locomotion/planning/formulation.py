@@ -268,6 +268,17 @@ def update_program(form: Formulation, spec: ProblemSpec) -> None:
     form.prog.SetInitialGuessForAllVariables(initial_guess(form))
 
 
+def _moment_index(x: Variables) -> tuple[np.ndarray, np.ndarray]:
+    """The (interval k, step j) of each moment row as two index arrays, converted from
+    `x.moment_intervals` once per list (the guess reads them every MPC period)."""
+    cached = x.__dict__.get("_moment_index")
+    if cached is None or cached[0] is not x.moment_intervals:
+        ks, js = np.asarray(x.moment_intervals, dtype=int).T
+        cached = (x.moment_intervals, ks, js)
+        x.__dict__["_moment_index"] = cached
+    return cached[1], cached[2]
+
+
 def initial_guess(form: Formulation) -> np.ndarray:
     """The guess of the spec (positions and footholds) lifted to all variables, with
     velocities, accelerations and moments consistent with it."""
@@ -297,7 +308,7 @@ def initial_guess(form: Formulation) -> np.ndarray:
     mu = np.zeros((len(x.moment_intervals), 3))
     mu_end = np.zeros((len(x.moment_intervals), 3))
     if x.moment_intervals:
-        ks, js = np.asarray(x.moment_intervals, dtype=int).T
+        ks, js = _moment_index(x)
         mu = moment_per_mass(c[ks] - p[js], a[ks])
         mu_end = moment_per_mass(c[ks + 1] - p[js], a[ks])
     dz = C.support_line_rises(spec, p)

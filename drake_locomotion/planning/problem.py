@@ -113,13 +113,27 @@ class ProblemSpec:
 
     @property
     def support_lines(self) -> np.ndarray:
-        """r_trot per step (Eq. 13-14) [m]."""
-        return np.array(
-            [
-                support_line(step, self.robot, self.headings[step.index])
-                for step in self.schedule.steps
-            ]
-        ).reshape(-1, 3)
+        """r_trot per step (Eq. 13-14) [m], a new array each call. Computed once per
+        (schedule, robot, headings): an MPC period reads it 3-4 times (the guess's
+        support-line rises, the measured leg bounds, the plan read back), each a
+        Python loop over the steps."""
+        cached = self.__dict__.get("_support_lines")
+        headings = np.asarray(self.headings)
+        if (
+            cached is None
+            or cached[0] is not self.schedule
+            or cached[1] is not self.robot
+            or not np.array_equal(cached[2], headings)
+        ):
+            lines = np.array(
+                [
+                    support_line(step, self.robot, headings[step.index])
+                    for step in self.schedule.steps
+                ]
+            ).reshape(-1, 3)
+            cached = (self.schedule, self.robot, headings.copy(), lines)
+            self.__dict__["_support_lines"] = cached
+        return cached[3].copy()
 
 
 def _min_jerk(s: np.ndarray) -> np.ndarray:

@@ -576,8 +576,10 @@ class QpStructure:
             er, ei, ej = self._quad_entries
             Qe, Qe_plus, Qe_minus = q.entries(er, ei, ej)
             nu = nu_quad[er]
-            # The PSD part of ν Q in closed form: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻.
-            block = np.maximum(nu, 0.0) * Qe_plus + np.maximum(-nu, 0.0) * Qe_minus
+            # The PSD part of ν Q in closed form: max(ν, 0) Q⁺ + max(-ν, 0) Q⁻, as
+            # |ν| Q⁺ where ν > 0, else |ν| Q⁻ (one product per entry: the same numbers,
+            # the other term being a zero that H's assembly adds away).
+            block = np.abs(nu) * np.where(nu > 0.0, Qe_plus, Qe_minus)
             if mode == "augmented":
                 # Equality rows: the exact term plus the augmentation 2σ ∇g ∇gᵀ.
                 quad_eq = self.eq_mask[self.m_lin : self.m_lin + q.m][er]

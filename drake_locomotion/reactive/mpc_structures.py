@@ -253,20 +253,39 @@ class HorizonStructures:
             maps = form._dual_maps = {}
         entry = maps.get(id(before))
         if entry is None:
-            position = {key: i for i, key in enumerate(before)}
-            index = np.array(
-                [
-                    position.get((f, None if k is None else k + 1, r), -1)
-                    for f, k, r in self._quad_row_keys(form)
-                ],
-                dtype=np.int64,
-            )
+            # Row keys (family, knot, ordinal) as integers: this form's, one knot on,
+            # looked up among the last form's.
+            old_codes = self._key_codes(before)
+            new_codes, shift = self._key_codes(self._quad_row_keys(form), shifted=True)
+            new_codes = new_codes + shift
+            order = np.argsort(old_codes, kind="stable")
+            at = np.minimum(np.searchsorted(old_codes[order], new_codes), max(len(order) - 1, 0))
+            index = np.full(len(new_codes), -1, dtype=np.int64)
+            if len(order):
+                hit = old_codes[order[at]] == new_codes
+                index[hit] = order[at[hit]]
             entry = maps[id(before)] = (before, index)
         index = entry[1]
         out = np.zeros(len(index))
         found = index >= 0
         out[found] = np.asarray(values)[index[found]]
         return out
+
+    def _key_codes(self, keys, shifted: bool = False):
+        """`_quad_row_keys`' keys as integers, cached per list (kept alive in the
+        cache, so its id stays its own): family number · 2^40 + (knot + 1, 0 for
+        none) · 2^20 + ordinal; with `shifted`, also what moves each code one knot on
+        (2^20 where the row has a knot, else 0)."""
+        cache = self.__dict__.setdefault("_codes", {})
+        hit = cache.get(id(keys))
+        if hit is None:
+            families = self.__dict__.setdefault("_families", {})
+            fam = np.array([families.setdefault(f, len(families)) for f, _k, _r in keys], np.int64)
+            knot = np.array([0 if k is None else k + 1 for _f, k, _r in keys], np.int64)
+            ordinal = np.array([r for _f, _k, r in keys], np.int64)
+            codes = (fam << 40) + (knot << 20) + ordinal
+            hit = cache[id(keys)] = (keys, codes, np.where(knot > 0, 1 << 20, 0))
+        return (hit[1], hit[2]) if shifted else hit[1]
 
     def _key(self, steps, fixed, spec):
         """What a program's structure and its build-time numbers depend on: the steps'

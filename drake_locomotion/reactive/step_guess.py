@@ -267,10 +267,14 @@ def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
     halves = 0.5 * np.asarray(spec.support_lines, dtype=float)[:, :2]
     landing = (c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain)
     spec.first_step_leg_length_min = first_stance_leg_length_min(*landing, spec.headings[0], halves)
-    shift = _shift(mpc.terrain, fixed, halves, 0, robot) if fixed is not None else 0.0
-    takeoff = takeoff_leg_length_max(
-        c0, v0, fixed, robot, steps, mpc.dt, plan_takeoff_vz(mpc.plan, state.plan_step), shift
-    )
+    n_left, n_aerial = int(steps[0][0]), int(steps[0][1])
+    takeoff = None
+    if fixed is not None and n_aerial > 0 and 0 < n_left <= TAKEOFF_LEG_SAMPLES:
+        # A take-off stance (else `takeoff_leg_length_max` is None whatever its
+        # arguments, and its leg shift and the plan's take-off velocity go unread).
+        shift = _shift(mpc.terrain, fixed, halves, 0, robot)
+        vz = plan_takeoff_vz(mpc.plan, state.plan_step)
+        takeoff = takeoff_leg_length_max(c0, v0, fixed, robot, steps, mpc.dt, vz, shift)
     uppers = [
         r
         for r in (takeoff, landing_leg_length_max(*landing, spec.headings[0], halves))
