@@ -114,26 +114,29 @@ class ProblemSpec:
     @property
     def support_lines(self) -> np.ndarray:
         """r_trot per step (Eq. 13-14) [m], a new array each call. Computed once per
-        (schedule, robot, headings): an MPC period reads it 3-4 times (the guess's
-        support-line rises, the measured leg bounds, the plan read back), each a
-        Python loop over the steps."""
-        cached = self.__dict__.get("_support_lines")
+        (schedule, robot, headings) in `_SUPPORT_LINES`: an MPC period reads it 3-4
+        times (the guess's support-line rises, the measured leg bounds, the plan read
+        back), each a Python loop over the steps."""
         headings = np.asarray(self.headings)
-        if (
-            cached is None
-            or cached[0] is not self.schedule
-            or cached[1] is not self.robot
-            or not np.array_equal(cached[2], headings)
-        ):
+        key = (id(self.schedule), id(self.robot), headings.dtype.str, headings.tobytes())
+        hit = _SUPPORT_LINES.get(key)
+        if hit is None or hit[0] is not self.schedule or hit[1] is not self.robot:
             lines = np.array(
                 [
                     support_line(step, self.robot, headings[step.index])
                     for step in self.schedule.steps
                 ]
             ).reshape(-1, 3)
-            cached = (self.schedule, self.robot, headings.copy(), lines)
-            self.__dict__["_support_lines"] = cached
-        return cached[3].copy()
+            # The schedule and robot are kept with their lines, so their ids stay theirs.
+            hit = _SUPPORT_LINES[key] = (self.schedule, self.robot, lines)
+            if len(_SUPPORT_LINES) > _SUPPORT_LINES_KEPT:
+                _SUPPORT_LINES.pop(next(iter(_SUPPORT_LINES)))
+        return hit[2].copy()
+
+
+# `ProblemSpec.support_lines` of the last specs read, oldest first.
+_SUPPORT_LINES: dict = {}
+_SUPPORT_LINES_KEPT = 64
 
 
 def _min_jerk(s: np.ndarray) -> np.ndarray:
