@@ -182,6 +182,14 @@ CASES = {
         walk("mpc: {takeoff_phase: {hold_samples: 2}}"),
         words=["bad.yaml", "mpc.takeoff_phase.hold_samples"],
     ),
+    "mpc_reseed_at_predicted_com_negative": Case(
+        walk("mpc: {reseed_at_predicted_com: -0.5}"),
+        words=["bad.yaml", "mpc.reseed_at_predicted_com", "m"],
+    ),
+    "mpc_reseed_at_predicted_com_text": Case(
+        walk("mpc: {reseed_at_predicted_com: far}"),
+        words=["bad.yaml", "mpc.reseed_at_predicted_com"],
+    ),
     "takeoff_lag_text": Case(
         walk("mpc: {takeoff_phase: {min_lag: soon}}"),
         words=["bad.yaml", "mpc.takeoff_phase.min_lag"],

@@ -16,6 +16,7 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc import SOFT_FAMILIES, Mpc
 from drake_locomotion.reactive.mpc_structures import HorizonStructures
+from drake_locomotion.reactive.warm_footholds import foothold_at_predicted_com, nearer_foothold
 from drake_locomotion.scenario import SqpOptions, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -436,3 +437,69 @@ def test_the_warm_start_keeps_the_last_horizons_footholds_its_last_steps_too(kee
             assert (gap <= 1e-12) if keep else (gap > 1e-6), gap
             checked += 1
     assert checked >= 1
+
+
+def test_the_predicted_com_guess_keeps_the_plans_foothold_to_com_offset():
+    """`foothold_at_predicted_com`: the plan's foothold keeps its x-y offset from the
+    plan's CoM about the CoM the reference velocity predicts. A robot on the plan's CoM
+    path gets the plan's foothold; one whose reference is slower by Δv for k samples gets
+    it Δv k dt behind; z is the plan's."""
+    planned_foothold = np.array([1.6, 0.1, 0.02])
+    planned_com = np.array([1.4, 0.0, 0.45])
+    dt, k = 0.05, 8
+    v = np.tile([0.5, 0.0, 0.0], (12, 1))
+    start = planned_com[:2] - k * dt * v[0, :2]  # reaches the plan's CoM in k samples
+    on_path = foothold_at_predicted_com(planned_foothold, planned_com, start, v, dt, k)
+    np.testing.assert_allclose(on_path, planned_foothold, atol=1e-12)
+    slow = v - np.array([0.3, -0.1, 0.0])
+    behind = foothold_at_predicted_com(planned_foothold, planned_com, start, slow, dt, k)
+    np.testing.assert_allclose(behind[:2] - planned_foothold[:2], [-0.3 * k * dt, 0.1 * k * dt])
+    assert behind[2] == planned_foothold[2]
+    iterate = np.array([0.9, 0.1, 0.0])
+    assert np.array_equal(nearer_foothold(iterate, on_path, behind), behind)
+    assert np.array_equal(nearer_foothold(on_path, on_path, on_path), on_path)
+
+
+def test_the_predicted_com_reseed_is_never_farther_from_the_iterate():
+    """With mpc.reseed_at_predicted_com 0 the warm start's last foothold (the horizon's
+    last step, when the last horizon planned it too) is no farther from the iterate's
+    foothold than the default's guess; with a reference at half the plan's speed (a
+    robot held back, as after big_push's push) it is nearer at least once. With 10 m
+    (never farther than that) it is the default's guess to the bit. Periods of walk_flat
+    along the MPC's own prediction."""
+    text = "{mpc: {reseed_at_predicted_com: 0.0}}"
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
+    default = replace(scenario, mpc=replace(scenario.mpc, reseed_at_predicted_com=None))
+    far = replace(scenario, mpc=replace(scenario.mpc, reseed_at_predicted_com=10.0))
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    c, v, _ = mpc.plan.sample(0.0)
+    H = mpc.horizon_samples
+    state, t = mpc.initial_state(), 0.0
+    checked = nearer = 0
+    for _ in range(12):
+        # The reference: the plan's velocity over the horizon, at half its speed.
+        desired = 0.5 * np.array([mpc.plan.sample(t + k * mpc.dt)[1] for k in range(H)])
+        state, solution = mpc.solve(state, c, v, desired, t, t=t)
+        assert solution.success
+        t += mpc.dt
+        c, v, _ = solution.horizon.sample(t)
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
+        guess = mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds
+        mpc.scenario = default
+        plain = mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds
+        mpc.scenario = far
+        assert np.array_equal(
+            mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds, plain
+        )
+        mpc.scenario = scenario
+        last = len(steps) - 1
+        j = state.step + last - solution.first_step
+        if j == len(solution.horizon.footholds) - 1:
+            iterate = solution.horizon.footholds[j][:2]
+            mine = np.hypot(*(guess[last][:2] - iterate))
+            theirs = np.hypot(*(plain[last][:2] - iterate))
+            assert mine <= theirs + 1e-12
+            nearer += int(mine < theirs - 1e-9)
+            checked += 1
+    assert checked >= 1 and nearer >= 1, (checked, nearer)

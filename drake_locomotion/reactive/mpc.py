@@ -68,7 +68,12 @@ from drake_locomotion.reactive.qp_writer import (  # noqa: F401 - re-exported
     _QpWriter,
 )
 from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
-from drake_locomotion.reactive.warm_footholds import reseeded_last_foothold
+from drake_locomotion.reactive.warm_footholds import (
+    foothold_at_predicted_com,
+    nearer_foothold,
+    reseeded_last_foothold,
+)
+from drake_locomotion.reactive.warm_footholds import xy_gap as _gap
 from drake_locomotion.scenario import Scenario
 from drake_locomotion.terrain import TerrainModel
 
@@ -484,6 +489,17 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
                     if not sc.mpc.keep_last_foothold:  # `warm_footholds`
                         p = self._reference_foothold(tau + mid)
                         p[:2] += offset[:2]
+                        beyond = sc.mpc.reseed_at_predicted_com
+                        if beyond is not None and _gap(footholds[i], p) > beyond:
+                            q = foothold_at_predicted_com(
+                                self._reference_foothold(tau + mid),
+                                self.plan.sample(min(tau + mid, self.plan.duration))[0],
+                                c0,
+                                ref,
+                                self.dt,
+                                min(round(mid / self.dt), N),
+                            )
+                            p = nearer_foothold(footholds[i], p, q)
                         within = sc.mpc.reseed_last_foothold_within
                         footholds[i] = reseeded_last_foothold(footholds[i], p, within)
             else:

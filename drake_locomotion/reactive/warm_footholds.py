@@ -9,6 +9,10 @@ period for 15 periods. `mpc.reseed_last_foothold_within` D is the middle way: th
 foothold moves from the iterate's toward the plan's by at most D in x-y per period (the
 plan's itself when it is within D), so a walk, whose two stay within a few centimetres,
 warm-starts as before, and after a push the guess walks over to the plan's.
+`mpc.reseed_at_predicted_com` D offers a second guess from the plan when the first is
+more than D from the iterate's: its foothold placed about the CoM the reference velocity
+predicts at that step (`foothold_at_predicted_com`); of the two, the one nearer the
+iterate's is taken (`nearer_foothold`).
 """
 
 from __future__ import annotations
@@ -31,3 +35,31 @@ def reseeded_last_foothold(iterate, planned, within: float | None) -> np.ndarray
     out = iterate.copy()
     out[:2] += gap * (within / distance)
     return out
+
+
+def foothold_at_predicted_com(
+    planned_foothold, planned_com, com_xy, reference_velocity, dt: float, samples: int
+) -> np.ndarray:
+    """The plan's foothold placed, in x-y, where it stands relative to the plan's CoM
+    (`planned_com`, both at the step's middle), about the CoM the horizon's reference
+    velocity (Eq. 4: the vector field's, one row per sample) carries the measured CoM
+    `com_xy` to in `samples` samples of `dt`. After big_push the robot is slower than
+    the plan, and the measured-CoM offset puts the last step's foothold 0.7-0.8 m ahead
+    of where the MPC's iterate has it; this guess is 3-6 cm off it."""
+    out = np.array(planned_foothold, dtype=float)
+    v = np.asarray(reference_velocity, dtype=float)[: max(int(samples), 0), :2]
+    predicted = np.asarray(com_xy, dtype=float)[:2] + v.sum(axis=0) * dt
+    out[:2] += predicted - np.asarray(planned_com, dtype=float)[:2]
+    return out
+
+
+def xy_gap(a, b) -> float:
+    """The x-y distance between two footholds [m]."""
+    d = np.asarray(a, dtype=float)[:2] - np.asarray(b, dtype=float)[:2]
+    return float(np.hypot(d[0], d[1]))
+
+
+def nearer_foothold(iterate, *candidates) -> np.ndarray:
+    """The candidate nearest `iterate` in x-y (the first one on a tie)."""
+    gaps = [xy_gap(c, iterate) for c in candidates]
+    return np.array(candidates[int(np.argmin(gaps))], dtype=float)

@@ -543,6 +543,15 @@ class Mpc:
     # With keep_last_foothold false: the plan's foothold moves the warm start's from
     # the iterate's by at most this in x-y per period (None: all the way) [m].
     reseed_last_foothold_within: typing.Optional[float] = None  # noqa: UP045
+    # With keep_last_foothold false, when the plan's foothold (offset to the measured
+    # CoM) is more than this from the iterate's in x-y [m]: a second guess from the
+    # plan, its foothold placed about the CoM the reference velocity predicts at that
+    # step, and the one of the two nearer the iterate's is taken
+    # (`reactive/warm_footholds`); None: the first guess only. At 0.3 point-mass
+    # big_push takes 1.25 -> 1.03 QPs per solve (its 0.7-0.8 m gap becomes 2-5 cm,
+    # CPU p99 14 -> 7 ms); off because under full physics push_recovery_2x then gives
+    # up (duck_under, jump_after_push and push_recovery_3x reach with it).
+    reseed_at_predicted_com: typing.Optional[float] = None  # noqa: UP045
 
 
 @dataclass
