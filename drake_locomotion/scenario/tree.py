@@ -550,7 +550,7 @@ class Mpc:
     # (`reactive/warm_footholds`); None: the first guess only. At 0.3 point-mass
     # big_push takes 1.25 -> 1.03 QPs per solve (its 0.7-0.8 m gap becomes 2-5 cm,
     # CPU p99 14 -> 7 ms); off because under full physics push_recovery_2x then gives
-    # up (duck_under, jump_after_push and push_recovery_3x reach with it).
+    # up and push_shift_bench's 2x/3x runs fall at 4 of 10 phases against 1.
     reseed_at_predicted_com: typing.Optional[float] = None  # noqa: UP045
 
 
