@@ -3,11 +3,15 @@ benchmarks/jump_diagnosis.py does and prints, for every MPC period from `--from`
 the clock (step/sample), whether it was applied, the lag t - τ of the vector field's
 reference time, the measured CoM against the long-term plan's at t (x, lateral y, z),
 the torso's roll and pitch, and for a failed period the constraint families its last
-iterate violates (planning/check.py, largest first). A diagnosis tool: nothing is
+iterate violates (planning/check.py, largest first), then one summary line (failed
+periods per leading family, the first failed and the first halted period). Any case of
+benchmarks/multibody_scenarios.py runs (the walks too). A diagnosis tool: nothing is
 asserted.
 
 Example:
   python benchmarks/jump_failure_rows.py --scenario jump_slope --duration 5 --from 3
+  python benchmarks/jump_failure_rows.py --scenario push_recovery_3x --duration 12 --from 9.5 \
+      --scenario_text "{mpc: {soft_step_length: true}}"
 """
 
 from __future__ import annotations
@@ -94,10 +98,30 @@ def main(argv=None) -> int:
             f" {rpy[k, 0]:+.1f},{rpy[k, 1]:+.1f} | {fam or ('' if r['ok'] else r['status'][:60])}"
         )
     print("\n".join(replans) or "no re-plan")
+    print(failure_summary(rows))
     if len(log["c"]):
         error = np.hypot(*(np.asarray(log["c"][-1])[:2] - scenario.task.target[:2]))
         print(f"CoM to the target at the end: {error:.3f} m")
     return 0
+
+
+def failure_summary(rows) -> str:
+    """One line: the failed periods, how many each family leads (largest violation),
+    the first failed period and the first halted one (a halt with no failed period
+    before it came from |ε| > d, the vector field's convergence space)."""
+    failed = [r for r in rows if not r["ok"]]
+    lead: dict = {}
+    for r in failed:
+        name = r["families"][0][1] if r["families"] else r["status"][:30]
+        lead[name] = lead.get(name, 0) + 1
+    first_fail = f"{failed[0]['t']:.2f} s" if failed else "none"
+    halted = [r["t"] for r in rows if r["halt"]]
+    first_halt = f"{halted[0]:.2f} s" if halted else "none"
+    leads = ", ".join(f"{k} {v}" for k, v in sorted(lead.items(), key=lambda kv: -kv[1]))
+    return (
+        f"failed periods: {len(failed)} (leading family: {leads or '-'}); first failed"
+        f" {first_fail}, first halted {first_halt}"
+    )
 
 
 if __name__ == "__main__":

@@ -89,6 +89,8 @@ class SqpSolver(SqpAcceptance):
         self._soft: tuple | None = None
         self._lifted_bindings: list = []
         self._lifted: tuple | None = None
+        self._priced_bindings: list = []
+        self._priced: tuple | None = None
         # PIQP's initial proximal weight (`qp_solvers._PiqpBackend`) on this program.
         self.delta_init = 1e-3
         # PIQP's KKT solver with the inequality rows condensed (`qp_solvers._PiqpBackend`).
@@ -105,6 +107,15 @@ class SqpSolver(SqpAcceptance):
         self._soft_bindings = list(bindings)
         self._soft = None
         self._backends = {k: v for k, v in self._backends.items() if k[2] != "soft"}
+
+    def set_priced_rows(self, bindings) -> None:
+        """Soft rows (`set_soft_rows`, which must name them too) whose ℓ1-priced
+        relaxation is part of the solution: in real-time mode the iterate after a soft
+        step that relaxed these rows only is judged at once, and the real-time test
+        leaves these rows out (their violation is the slack the soft QP paid for; the
+        MPC's Eq. 10 rows with mpc.soft_step_length)."""
+        self._priced_bindings = list(bindings)
+        self._priced = None
 
     def set_lifted_rows(self, bindings) -> None:
         """Rows that define lifted variables (the MPC's moment definitions): past the
@@ -531,6 +542,9 @@ class SqpSolver(SqpAcceptance):
             # have no soft rows, so the push runs above are untouched.
             soft_step = opts.real_time and opts.real_time_accept_soft and solved == "soft"
             soft_step = soft_step and relaxed
+            # A soft step whose slacks relaxed priced rows only (`set_priced_rows`).
+            priced_step = opts.real_time and solved == "soft" and relaxed
+            priced_step = priced_step and self._relaxed_are_priced()
             # The second of two elastic steps in a row: the rows are infeasible once
             # linearized at the relaxed iterate too.
             repeated = opts.real_time and opts.real_time_accept_repeated_elastic and elastic
@@ -542,11 +556,12 @@ class SqpSolver(SqpAcceptance):
             # With a proximal weight the elastic step's iterate is judged (the prox point
             # is unique: the next elastic steps would only approach it).
             proximal = prox > 0 and elastic and solved == "elastic"
-            if elastic and not (soft_step and self._relaxed_are_soft()) and not repeated:
+            soft_step = soft_step and self._relaxed_are_soft()
+            if elastic and not soft_step and not repeated and not priced_step:
                 if not stalled and not proximal:
                     continue
             if opts.real_time:
-                if self._real_time_acceptable(viol1, stage, opts):
+                if self._real_time_acceptable(self._unpriced(viol1), stage, opts):
                     status, success = "real-time iterate", True
                     break
             elif maxv1 <= opts.feasibility_tolerance:
@@ -564,7 +579,7 @@ class SqpSolver(SqpAcceptance):
         eq_viol = viol[: S.m][S.eq_mask]
         ineq_viol = np.concatenate([viol[: S.m][~S.eq_mask], viol[S.m :]])
         if not success and status == "iteration limit":
-            if opts.real_time and self._real_time_acceptable(viol, stage, opts):
+            if opts.real_time and self._real_time_acceptable(self._unpriced(viol), stage, opts):
                 status, success = "real-time iterate", True
             elif maxv <= opts.feasibility_tolerance:
                 status = "iteration limit (feasible)"

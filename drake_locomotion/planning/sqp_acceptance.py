@@ -131,6 +131,32 @@ class SqpAcceptance:
         soft_rows = S.ineq_rows[E.indices]
         return bool(np.all(np.isin(self._last_relaxed, soft_rows)))
 
+    def _priced_rows(self) -> np.ndarray:
+        """The structure rows of the priced rows (`set_priced_rows`), cached per
+        structure."""
+        S = self.structure
+        bindings = getattr(self, "_priced_bindings", [])
+        if not bindings:
+            return np.zeros(0, dtype=np.int64)
+        if self._priced is None or self._priced[0] is not S:
+            self._priced = (S, np.concatenate([S.rows_of(b) for b in bindings]))
+        return self._priced[1]
+
+    def _relaxed_are_priced(self) -> bool:
+        """Whether every row the last QP's slacks relaxed is a priced row."""
+        rows = self._priced_rows()
+        return rows.size > 0 and bool(np.all(np.isin(self._last_relaxed, rows)))
+
+    def _unpriced(self, viol: np.ndarray) -> np.ndarray:
+        """`viol` with the priced rows' violation set to 0 (`viol` itself without
+        priced rows)."""
+        rows = self._priced_rows()
+        if rows.size == 0:
+            return viol
+        out = viol.copy()
+        out[rows] = 0.0
+        return out
+
     def _stage_mask(self, columns) -> np.ndarray | None:
         """Rows (then bounds, as `QpStructure.violation` orders them) that involve any
         of the variables `columns`; None without them. Cached per set of columns."""

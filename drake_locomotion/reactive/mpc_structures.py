@@ -170,8 +170,12 @@ class HorizonStructures:
             elif pattern is not None:
                 templates[pattern] = form
             soft = list(_flatten([form.bindings.get(f) or [] for f in SOFT_FAMILIES]))
-            form.sqp_solver().set_soft_rows(soft)
             solver = form.sqp_solver()
+            # mpc.soft_step_length: Eq. 10's rows soft and priced (`set_priced_rows`).
+            steps = form.bindings.get("step_length_eq10") or []
+            steps = list(steps) if self.scenario.mpc.soft_step_length else []
+            solver.set_soft_rows(soft + steps)
+            solver.set_priced_rows(steps)
             solver.set_lifted_rows(_flatten([form.bindings.get(f) or [] for f in LIFTED_FAMILIES]))
             if soft:
                 # Programs with obstacle rows only: the walking programs' QPs stay as

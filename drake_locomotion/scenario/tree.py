@@ -525,6 +525,12 @@ class Mpc:
     # first samples of a stance, whatever its speed (a plan starts in stance, and from a
     # CoM that has landed it can absorb the lag; from a rising or flying one it cannot).
     replan_at_landing: bool = False
+    # Eq. 10's rows (step length in the heading frame) elastic in the MPC: when the
+    # measured state puts them out of reach (a lateral push or drift faster than the
+    # lateral box lets the footholds follow), the QP relaxes them alone, ℓ1-priced at
+    # solver.sqp.elastic_weight, and that iterate is applied (Eq. 9's leg length, the
+    # reach, stays hard). Off: the period fails and falls back.
+    soft_step_length: bool = False
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045
