@@ -529,7 +529,9 @@ class Mpc:
     # measured state puts them out of reach (a lateral push or drift faster than the
     # lateral box lets the footholds follow), the QP relaxes them alone, ℓ1-priced at
     # solver.sqp.elastic_weight, and that iterate is applied (Eq. 9's leg length, the
-    # reach, stays hard). Off: the period fails and falls back.
+    # reach, stays hard). Off: the period fails and falls back. Under full physics the
+    # wider steps collapse the legs (push_recovery_2x and duck_under fall, 4-9 failed
+    # periods instead of 9-22; docs/notes/full_physics.md, round 12).
     soft_step_length: bool = False
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
