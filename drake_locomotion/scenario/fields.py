@@ -174,6 +174,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "swing_height": "[0, 1] m",
         "flight_swing_height": "[0, 1] m",
         "flight_carry_free_feet": "[0, 4]",
+        "takeoff_pitch_momentum": "[0, 5] rad/m",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
     },

@@ -609,6 +609,11 @@ class Simulation:
     # body, whose reaction pitches the torso nose-up; None: the controller's
     # `ControllerGains.flight_carry_free_feet` (0, off).
     flight_carry_free_feet: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: the take-off's angular momentum about the CoM that pre-compensates
+    # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
+    # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the
+    # controller's `ControllerGains.takeoff_pitch_momentum` (0, off).
+    takeoff_pitch_momentum: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

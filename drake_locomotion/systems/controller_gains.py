@@ -169,6 +169,13 @@ class ControllerGains:
     # under the flying body; above 1 they swing forward, against the landing pair's
     # backward sweep, whose reaction pitches the torso nose-up).
     flight_carry_free_feet: float = 0.0
+    # In the take-off window, the stance aims the whole robot's angular momentum about
+    # its CoM at I_yy κ v_to about the heading's y axis (nose-down for a forward
+    # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
+    # legs' sweep back under the flying body turns the torso nose-up by about κ per
+    # metre of flight travel, and this momentum turns it back by the same (0: off, the
+    # momentum damped toward 0).
+    takeoff_pitch_momentum: float = 0.0
     # In a horizon with a flight, a stance foot sliding along the ground faster than
     # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
     stance_slip_speed: float = 0.1
@@ -278,6 +285,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_attitude_kd=gains.flight_attitude_kd * f,
         flight_landing_weight=gains.flight_landing_weight,
         flight_carry_free_feet=gains.flight_carry_free_feet,
+        takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
         stance_slip_at_contact=gains.stance_slip_at_contact,
@@ -307,11 +315,12 @@ def _builtin_scale() -> RobotScale:
 
 def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
-    flight_swing_height` [m] and `simulation.flight_carry_free_feet` [-], when set,
-    replace the gains of the same names)."""
+    flight_swing_height` [m], `simulation.flight_carry_free_feet` [-] and
+    `simulation.takeoff_pitch_momentum` [rad/m], when set, replace the gains of the same
+    names)."""
     chosen = {
         name: float(value)
-        for name in ("flight_swing_height", "flight_carry_free_feet")
+        for name in ("flight_swing_height", "flight_carry_free_feet", "takeoff_pitch_momentum")
         if (value := getattr(scenario.simulation, name)) is not None
     }
     return dataclasses.replace(gains, **chosen) if chosen else gains

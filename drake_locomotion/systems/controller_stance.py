@@ -233,10 +233,12 @@ class StancePhases:
         w_WB: np.ndarray,
         c: np.ndarray,
         pitch: float = 0.0,
+        momentum_target: np.ndarray | None = None,
     ) -> np.ndarray:
-        """M = K_R e_R - K_ω ω - K_L L [N·m]: the attitude PD in the heading frame
+        """M = K_R e_R - K_ω ω - K_L (L - L_d) [N·m]: the attitude PD in the heading frame
         toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
-        angular momentum L about its CoM `c` (in the controller's plant context)."""
+        angular momentum L about its CoM `c` (in the controller's plant context) toward
+        `momentum_target` L_d (None: 0)."""
         key = (heading, pitch)
         if key == self._attitude_key:  # the heading of the last tick (a horizon sample's)
             R_d, R_dT = self._attitude_target
@@ -254,5 +256,25 @@ class StancePhases:
         M = R_d @ (self._att_kp * (R_dT @ e_W) - self._att_kd * (R_dT @ w_WB))
         if self._gains.momentum_kd > 0.0:
             L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
+            if momentum_target is not None:
+                L = L - momentum_target
             M -= self._gains.momentum_kd * L
         return M
+
+    def _takeoff_momentum_target(self, heading: float) -> np.ndarray | None:
+        """In the take-off window, the angular momentum about the CoM the stance leaves
+        with (`takeoff_pitch_momentum` κ): L_d = I_yy κ v_to ŷ_h, ŷ_h the heading's y
+        axis, v_to the plan's take-off velocity along the heading. Through a flight of
+        duration T the legs, held over the ground while the body travels v_to T,
+        sweep back against the hips and turn the torso nose-up by about κ v_to T; with
+        L conserved the whole robot turns nose-down by L_d T / I_yy = κ v_to T, the
+        same (the conservation of angular momentum about the CoM in flight, the
+        centroidal dynamics' k̇ = Σ (p_i - c) × f_i = 0 with no contact). None: off,
+        or not in a take-off window."""
+        kappa = self._gains.takeoff_pitch_momentum
+        if kappa <= 0.0 or self._takeoff_time is None:
+            return None
+        ch, sh = math.cos(heading), math.sin(heading)
+        v = self._takeoff_velocity
+        v_to = float(v[0]) * ch + float(v[1]) * sh
+        return (self._inertia_yy * kappa * v_to) * np.array([-sh, ch, 0.0])

@@ -185,6 +185,10 @@ class QuadrupedController(
         ]
         model = parts.model
         self._mass = float(plant.CalcTotalMass(self._context, [model]))
+        # The whole robot's pitch inertia about its CoM, standing [kg·m²].
+        self._inertia_yy = (
+            robot_scale(plant).inertia[1] if self._gains.takeoff_pitch_momentum > 0.0 else 0.0
+        )
         self._nq = plant.num_positions()
         self._nv = plant.num_velocities()
         torso = parts.base
@@ -504,6 +508,7 @@ class QuadrupedController(
                 v[self._v_torso : self._v_torso + 3],
                 c,
                 self._terrain_pitch(c, heading),
+                self._takeoff_momentum_target(heading) if info is not None else None,
             )
             if self._flat:
                 normals = self._up_rows[len(legs)]
