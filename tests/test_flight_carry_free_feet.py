@@ -79,7 +79,9 @@ def test_carried_free_feet_turn_the_flying_torso_less_at_the_same_momentum():
     terrain = TerrainModel(scenario.terrain)
     turns = {}
     for carry in (0.0, 2.0):
-        log = record(scenario, plan, 0.8, False, ControllerGains(flight_carry_free_feet=carry))
+        # The take-off's pitch momentum off: the carry's own turn.
+        gains = ControllerGains(flight_carry_free_feet=carry, takeoff_pitch_momentum=0.0)
+        log = record(scenario, plan, 0.8, False, gains)
         row = flight_rows(plan, log, terrain)[0]
         assert abs(row["L_td"][1] - row["L_to"][1]) < 0.05  # L_y [N m s] conserved
         turns[carry] = row["rpy_td"][1] - row["rpy_to"][1]

@@ -36,13 +36,6 @@ MAX_PATH_DISTANCE = 0.15
 # the time it stopped [-].
 MIN_PROGRESS = 0.5
 
-JUMPS_FAIL = (
-    "the landing foothold from the point-foot stance after each flight keeps the"
-    " take-offs at the plan's forward speed through the 5th flight, but from the 6th"
-    " the stances lose it again, MPC periods fail, the robot halts and gives up 1.15 m"
-    " short at 9.05 s (over 14 start offsets 4 reach the target, 6 fall; docs/notes"
-    " round 9); on AVX2 kernels it reaches, 2.9 cm off, but tilts 16.3 deg (round 11)"
-)
 STEP_FAILS = (
     "all three planned flights are airborne now (the torso over a straddling pair is"
     " measured from between the step's levels), but the pair lands 8 cm short of the"
@@ -74,7 +67,7 @@ CASES = {
 # too (obstacle_avoidance.torso: auto). The torso and legs collide with the obstacles
 # (`multibody_world.add_body_obstacle_collision`), and `_assert_body_clear` asserts that
 # no body touches one (`body_clearance`).
-XFAIL = {"jump_slope": JUMPS_FAIL, "step_transition": STEP_FAILS}
+XFAIL = {"step_transition": STEP_FAILS}
 # Runs at the edge of their margins end differently on CPUs whose floating-point
 # kernels differ (PIQP, OpenBLAS and numpy pick AVX-512 or AVX2 code by the CPU:
 # `report.machine.simd_kernels`): the same code gives the same program to the last bits
@@ -85,11 +78,6 @@ AVX2_FAILS = {
     "duck_under": (
         "on AVX2 kernels 22 MPC periods fail, the robot halts and gives up 1.74 m"
         " short, tilted 17.8 deg (on AVX-512: reaches, 0.9 cm, no failed period)"
-    ),
-    "jump_after_push": (
-        "on AVX2 kernels its second flight takes off at v_z 1.25 m/s (1.41 on AVX-512),"
-        " 15 MPC periods fail and the robot falls, tilted 20.1 deg (on AVX-512: reaches,"
-        " 2.6 cm)"
     ),
 }
 if simd_kernels() == "avx512":

@@ -612,7 +612,7 @@ class Simulation:
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the
-    # controller's `ControllerGains.takeoff_pitch_momentum` (0, off).
+    # controller's `ControllerGains.takeoff_pitch_momentum` (0.3; 0: off).
     takeoff_pitch_momentum: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
