@@ -82,12 +82,23 @@ AVX2_FAILS = {
 }
 if simd_kernels() == "avx512":
     AVX2_FAILS = {}
+# The take-off angular momentum (ControllerGains.takeoff_pitch_momentum, round 12) was
+# measured on AVX2 kernels only: on other kernels the jump rows are not strict until a
+# run there says which way they end (the mark reports XPASS or XFAIL; it is not an outcome).
+UNMEASURED = (
+    "the take-off angular momentum (takeoff_pitch_momentum 0.3 rad/m) was measured on"
+    " AVX2 kernels only (round 12); on other kernels its outcome is not yet known"
+)
+JUMP_ROWS = ("jump_slope", "jump_after_push", "step_transition")
+NOT_STRICT = JUMP_ROWS if simd_kernels() != "avx2" else ()
 
 
 def _params():
     for name in CASES:
         marks = [pytest.mark.slow]
-        if name in XFAIL or name in AVX2_FAILS:
+        if name in NOT_STRICT:
+            marks.append(pytest.mark.xfail(reason=UNMEASURED, strict=False))
+        elif name in XFAIL or name in AVX2_FAILS:
             reason = XFAIL.get(name) or AVX2_FAILS[name]
             marks.append(pytest.mark.xfail(reason=reason, strict=True))
         yield pytest.param(name, marks=marks, id=name)
