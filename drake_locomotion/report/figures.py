@@ -188,6 +188,8 @@ PAPER_FIGURES = (
         paper="aerial phases with c̈ = g; spring-like (SLIP) CoM motion",
         scenario_file="scenarios/jump_slope.yaml",
         highlights=(("c̈ = g in flight, violation", "plan", "max_violation.acceleration_eq8"),),
+        # Under full physics since round 12 (the take-off angular momentum): reaches.
+        runs=("plan", "loop", "multibody"),
     ),
     FigureSpec(
         name="step_transition",
