@@ -22,7 +22,7 @@ import numpy as np
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive import mpc as mpc_module
-from drake_locomotion.reactive.warm_footholds import foothold_at_predicted_com, xy_gap
+from drake_locomotion.reactive.warm_footholds import xy_gap
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 
@@ -64,14 +64,7 @@ def main(argv=None) -> int:
         d = np.atleast_2d(np.asarray(desired, dtype=float))[:N]
         ref[: len(d), : d.shape[1]] = d
         ref[len(d) :] = ref[len(d) - 1] if len(d) else 0.0
-        guess = foothold_at_predicted_com(
-            mpc._reference_foothold(tau + mid),
-            mpc.plan.sample(min(tau + mid, mpc.plan.duration))[0],
-            c0,
-            ref,
-            mpc.dt,
-            min(round(mid / mpc.dt), N),
-        )
+        guess = mpc.predicted_com_foothold(tau + mid, c0, ref, mid, N)
         c = time.process_time()
         out = inner(state, c0, v0, desired, tau, t, **kwargs)
         cpu = 1e3 * (time.process_time() - c)

@@ -278,6 +278,16 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         here, there = self._step_starts[state.plan_step], self._step_starts[nxt]
         return nxt if abs(there - tau) <= abs(tau - here) else state.plan_step
 
+    def predicted_com_foothold(self, t: float, c0, ref, mid: float, n: int) -> np.ndarray:
+        """The long-term foothold in use at long-term time t, kept at its offset from the
+        plan's CoM about the CoM that `ref` (n samples) predicts `mid` seconds from c0
+        (`warm_footholds.foothold_at_predicted_com`; mpc.reseed_at_predicted_com)."""
+        planned_com = self.plan.sample(min(t, self.plan.duration))[0]
+        k = min(round(mid / self.dt), n)
+        return foothold_at_predicted_com(
+            self._reference_foothold(t), planned_com, c0, ref, self.dt, k
+        )
+
     def _reference_foothold(self, t: float) -> np.ndarray:
         """The long-term foothold in use (or last used) at long-term time t."""
         plan = self.plan
@@ -491,14 +501,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
                         p[:2] += offset[:2]
                         beyond = sc.mpc.reseed_at_predicted_com
                         if beyond is not None and _gap(footholds[i], p) > beyond:
-                            q = foothold_at_predicted_com(
-                                self._reference_foothold(tau + mid),
-                                self.plan.sample(min(tau + mid, self.plan.duration))[0],
-                                c0,
-                                ref,
-                                self.dt,
-                                min(round(mid / self.dt), N),
-                            )
+                            q = self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
                             p = nearer_foothold(footholds[i], p, q)
                         within = sc.mpc.reseed_last_foothold_within
                         footholds[i] = reseeded_last_foothold(footholds[i], p, within)
