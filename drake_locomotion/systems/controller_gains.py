@@ -174,8 +174,8 @@ class ControllerGains:
     # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
     # legs' sweep back under the flying body turns the torso nose-up by about κ per
     # metre of flight travel, and this momentum turns it back by the same (0: off, the
-    # momentum damped toward 0). 0.3: jump_slope reaches from 14 of 14 start offsets,
-    # tilted at most 13.3 deg (off: 6 of 14, 14.8-17.0 deg; docs/notes round 12).
+    # momentum damped toward 0). 0.3: jump_slope reaches from 20 of 21 start offsets,
+    # tilted at most 14.4 deg (off: 7 of 21; AVX2 kernels, docs/notes round 12).
     takeoff_pitch_momentum: float = 0.3
     # In a horizon with a flight, a stance foot sliding along the ground faster than
     # stance_slip_speed [m/s] is damped by stance_slip_kd [N·s/m] (0: off).
