@@ -4,6 +4,8 @@ conftest.py)."""
 from __future__ import annotations
 
 import copy
+import functools
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +14,25 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 WALK_FLAT = SCENARIOS / "walk_flat.yaml"
 WALK_LONG = SCENARIOS / "walk_long.yaml"
+
+
+@functools.cache
+def jump_slope_first_flight(**gains) -> dict:
+    """jump_slope's first flight under full physics (the run's first 0.8 s) with
+    `ControllerGains(**gains)`: its row of `landing_pitch_probe.flight_rows` (take-off
+    and touchdown attitude and angular momentum). Cached, so the tests that compare
+    gains run the settings they share once."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from jump_diagnosis import diagnosis_case, diagnosis_parser, record
+    from landing_pitch_probe import flight_rows
+
+    from drake_locomotion.systems.controller_gains import ControllerGains
+    from drake_locomotion.terrain import TerrainModel
+
+    args = diagnosis_parser("", 0.8).parse_args(["--scenario", "jump_slope"])
+    scenario, plan = diagnosis_case(args)
+    log = record(scenario, plan, 0.8, False, ControllerGains(**gains))
+    return flight_rows(plan, log, TerrainModel(scenario.terrain))[0]
 
 
 def copy_plan(plan):

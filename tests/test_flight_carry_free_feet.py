@@ -2,17 +2,15 @@
 gain `ControllerGains.flight_carry_free_feet`) moves the lift-off points of the feet
 that do not land next with the flying CoM, and leaves the landing pair's alone."""
 
-import sys
 import types
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import jump_slope_first_flight
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_locomotion.diagrams.multibody import add_multibody_loop
 from drake_locomotion.scenario import load_scenario
-from drake_locomotion.systems.controller_gains import ControllerGains
 from drake_locomotion.terrain import TerrainModel
 
 # The field's loading and its bad values: tests/test_flight_swing_height.py.
@@ -70,19 +68,10 @@ def test_carried_free_feet_turn_the_flying_torso_less_at_the_same_momentum():
     the torso turns only against the legs; with the free pair carried twice the CoM's
     motion, its forward swing offsets the landing pair's sweep back, and the torso's
     nose-up turn in the flight is less than half of the one without."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from jump_diagnosis import diagnosis_case, diagnosis_parser, record
-    from landing_pitch_probe import flight_rows
-
-    args = diagnosis_parser("", 0.8).parse_args(["--scenario", "jump_slope"])
-    scenario, plan = diagnosis_case(args)
-    terrain = TerrainModel(scenario.terrain)
     turns = {}
     for carry in (0.0, 2.0):
         # The take-off's pitch momentum off: the carry's own turn.
-        gains = ControllerGains(flight_carry_free_feet=carry, takeoff_pitch_momentum=0.0)
-        log = record(scenario, plan, 0.8, False, gains)
-        row = flight_rows(plan, log, terrain)[0]
+        row = jump_slope_first_flight(flight_carry_free_feet=carry, takeoff_pitch_momentum=0.0)
         assert abs(row["L_td"][1] - row["L_to"][1]) < 0.05  # L_y [N m s] conserved
         turns[carry] = row["rpy_td"][1] - row["rpy_to"][1]
     assert turns[0.0] < np.radians(-5.0)  # nose-up without the carry

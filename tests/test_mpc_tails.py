@@ -407,6 +407,24 @@ def test_a_real_time_hard_qp_at_piqps_iteration_limit_goes_to_the_elastic_qp(wal
             assert clarabel and used == "clarabel" and d is not None
 
 
+def _periods(mpc, desired_at, periods: int = 12):
+    """`periods` MPC periods from the plan's start, each from the state the last
+    horizon predicts, with the reference `desired_at(t)`; yields, after each, its
+    solution and the next period's `Mpc._spec` arguments (state, steps, c, v, desired,
+    t, fixed), the reference the one just solved with."""
+    c, v, _ = mpc.plan.sample(0.0)
+    state, t = mpc.initial_state(), 0.0
+    for _ in range(periods):
+        desired = desired_at(t)
+        state, solution = mpc.solve(state, c, v, desired, t, t=t)
+        assert solution.success
+        t += mpc.dt
+        c, v, _ = solution.horizon.sample(t)
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
+        yield solution, (state, steps, c, v, desired, t, fixed)
+
+
 @pytest.mark.parametrize("keep", [True, False])
 def test_the_warm_start_keeps_the_last_horizons_footholds_its_last_steps_too(keep):
     """With mpc.keep_last_foothold the next period's guess takes every foothold the last
@@ -418,18 +436,11 @@ def test_the_warm_start_keeps_the_last_horizons_footholds_its_last_steps_too(kee
     text = "{mpc: {keep_last_foothold: %s}}" % ("true" if keep else "false")
     scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
     mpc = Mpc(scenario, plan_long_term(scenario).plan)
-    c, v, _ = mpc.plan.sample(0.0)
-    desired = np.tile(v, (mpc.horizon_samples, 1))
-    state, t = mpc.initial_state(), 0.0
+    v0 = mpc.plan.sample(0.0)[1]
     checked = 0
-    for _ in range(12):
-        state, solution = mpc.solve(state, c, v, desired, t, t=t)
-        assert solution.success
-        t += mpc.dt
-        c, v, _ = solution.horizon.sample(t)
-        steps = mpc._horizon_steps(state)
-        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
-        spec = mpc._spec(state, steps, c, v, desired, t, fixed)
+    for solution, args in _periods(mpc, lambda t: np.tile(v0, (mpc.horizon_samples, 1))):
+        state, steps = args[0], args[1]
+        spec = mpc._spec(*args)
         last = len(steps) - 1
         j = state.step + last - solution.first_step
         if j == len(solution.horizon.footholds) - 1:
@@ -472,26 +483,20 @@ def test_the_predicted_com_reseed_is_never_farther_from_the_iterate():
     default = replace(scenario, mpc=replace(scenario.mpc, reseed_at_predicted_com=None))
     far = replace(scenario, mpc=replace(scenario.mpc, reseed_at_predicted_com=10.0))
     mpc = Mpc(scenario, plan_long_term(scenario).plan)
-    c, v, _ = mpc.plan.sample(0.0)
     H = mpc.horizon_samples
-    state, t = mpc.initial_state(), 0.0
+
+    def half_speed(t):
+        """The reference: the plan's velocity over the horizon, at half its speed."""
+        return 0.5 * np.array([mpc.plan.sample(t + k * mpc.dt)[1] for k in range(H)])
+
     checked = nearer = 0
-    for _ in range(12):
-        # The reference: the plan's velocity over the horizon, at half its speed.
-        desired = 0.5 * np.array([mpc.plan.sample(t + k * mpc.dt)[1] for k in range(H)])
-        state, solution = mpc.solve(state, c, v, desired, t, t=t)
-        assert solution.success
-        t += mpc.dt
-        c, v, _ = solution.horizon.sample(t)
-        steps = mpc._horizon_steps(state)
-        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
-        guess = mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds
+    for solution, args in _periods(mpc, half_speed):
+        state, steps = args[0], args[1]
+        guess = mpc._spec(*args).guess_footholds
         mpc.scenario = default
-        plain = mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds
+        plain = mpc._spec(*args).guess_footholds
         mpc.scenario = far
-        assert np.array_equal(
-            mpc._spec(state, steps, c, v, desired, t, fixed).guess_footholds, plain
-        )
+        assert np.array_equal(mpc._spec(*args).guess_footholds, plain)
         mpc.scenario = scenario
         last = len(steps) - 1
         j = state.step + last - solution.first_step

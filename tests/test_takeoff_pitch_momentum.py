@@ -5,16 +5,15 @@ window at L_d = I_yy κ v_to about the heading's y axis (nose-down for a forward
 """
 
 import math
-import sys
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import jump_slope_first_flight
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_locomotion.diagrams.multibody import add_multibody_loop
 from drake_locomotion.scenario import load_scenario
-from drake_locomotion.systems.controller_gains import ControllerGains, robot_scale
+from drake_locomotion.systems.controller_gains import robot_scale
 from drake_locomotion.terrain import TerrainModel
 
 # The field's loading and its bad values: tests/test_flight_swing_height.py.
@@ -66,17 +65,11 @@ def test_the_take_off_momentum_lands_jump_slope_first_flight_less_nose_up():
     leaves with more nose-down angular momentum about the CoM than without (which
     holds through the flight: only gravity acts), and the torso touches down less
     nose-up."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    from jump_diagnosis import diagnosis_case, diagnosis_parser, record
-    from landing_pitch_probe import flight_rows
-
-    args = diagnosis_parser("", 0.8).parse_args(["--scenario", "jump_slope"])
-    scenario, plan = diagnosis_case(args)
-    terrain = TerrainModel(scenario.terrain)
     rows = {}
     for kappa in (0.0, 0.3):
-        gains = ControllerGains(takeoff_pitch_momentum=kappa)
-        rows[kappa] = row = flight_rows(plan, record(scenario, plan, 0.8, False, gains), terrain)[0]
+        # With the carry at 0 too, κ = 0 is the carry test's run without the carry.
+        row = jump_slope_first_flight(flight_carry_free_feet=0.0, takeoff_pitch_momentum=kappa)
+        rows[kappa] = row
         assert abs(row["L_td"][1] - row["L_to"][1]) < 0.05  # L_y [N m s] conserved
     assert rows[0.3]["L_to"][1] > rows[0.0]["L_to"][1] + 0.2
     assert rows[0.0]["rpy_td"][1] < np.radians(-10.0)  # nose-up without it
