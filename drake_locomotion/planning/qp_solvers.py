@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from drake_locomotion.planning.qp_scaling import DiagonalScaling
 from drake_locomotion.planning.qp_structure import QpStructure
 
 
@@ -111,7 +112,8 @@ class _ElasticAssembly:
 class _PiqpBackend:
     """One PIQP SparseSolver per structure (and slack layout), set up once and then
     updated. `slacks`: the slack columns E of `slack_columns`, or None (a hard QP);
-    `slack` holds the last solution's slack values."""
+    `slack` holds the last solution's slack values. `scaled`: a hard QP is handed to
+    PIQP in the units of `qp_scaling` (`SqpOptions.qp_scaling`)."""
 
     def __init__(
         self,
@@ -120,6 +122,7 @@ class _PiqpBackend:
         slacks: sp.csc_matrix | None,
         delta_init: float = 1e-3,
         condensed: bool = False,
+        scaled: bool = False,
     ):
         import piqp
 
@@ -147,6 +150,7 @@ class _PiqpBackend:
         self.slacks = slacks
         self.elastic = slacks is not None
         self._assembly = _ElasticAssembly(slacks) if self.elastic else None
+        self._scaling = DiagonalScaling() if scaled and not self.elastic else None
         if condensed and (slacks is None or slacks.shape[1] < slacks.shape[0]):
             # PIQP's LDLᵀ of the KKT system with the inequality rows condensed, on the
             # hard and the soft QP of the programs that ask for it (the MPC's with
@@ -165,6 +169,8 @@ class _PiqpBackend:
         symbolic work), later ones update its numbers."""
         if self.elastic:
             P, c, JE, JI, xl, xu = self._assembly(P, c, JE, JI, xl, xu, weight)
+        if self._scaling is not None:
+            P, c, JE, bE, JI, hl, hu, xl, xu = self._scaling.scale(P, c, JE, bE, JI, hl, hu, xl, xu)
         if not self.ready:
             self.solver.setup(P, c, JE, bE, JI, hl, hu, xl, xu)
             self.ready = True
@@ -182,6 +188,8 @@ class _PiqpBackend:
         r = self.solver.result
         x = r.x  # each read of a result field converts it anew
         self.slack = x[n:].copy()
+        if self._scaling is not None:
+            return (*self._scaling.unscale(x, r.y, r.z_u - r.z_l, r.z_bu - r.z_bl), "solved")
         return x[:n].copy(), r.y.copy(), r.z_u - r.z_l, (r.z_bu - r.z_bl)[:n], "solved"
 
 
@@ -197,6 +205,7 @@ class _ClarabelBackend:
         slacks: sp.csc_matrix | None,
         delta_init=None,
         condensed: bool = False,
+        scaled: bool = False,
     ):
         self.s = structure
         self.tol = tol

@@ -152,12 +152,16 @@ class SqpSolver(SqpAcceptance):
             self.quad = self.structure.quad
             self._backends.clear()
 
-    def _backend(self, name: str, tol: float, mode: str, condensed: bool = False):
+    def _backend(
+        self, name: str, tol: float, mode: str, condensed: bool = False, scaled: bool = False
+    ):
         """The QP solver object of `mode`: hard (no slacks), soft (slacks on the soft
         rows) or elastic (slacks on every inequality row); `condensed`: PIQP's condensed
-        KKT solver (also when the program asks for it, `condensed_kkt`)."""
+        KKT solver (also when the program asks for it, `condensed_kkt`); `scaled`: the
+        hard QP in `qp_scaling`'s units (`SqpOptions.qp_scaling`)."""
         condensed = bool(condensed or self.condensed_kkt)
-        key = (name, tol, mode, condensed)
+        scaled = bool(scaled) and mode == "hard"
+        key = (name, tol, mode, condensed) + (("scaled",) if scaled else ())
         if key not in self._backends:
             S = self.structure
             slacks = {
@@ -165,7 +169,9 @@ class SqpSolver(SqpAcceptance):
                 "soft": self._soft_columns() if mode == "soft" else None,
                 "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
             }[mode]
-            self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init, condensed)
+            self._backends[key] = BACKENDS[name](
+                S, tol, slacks, self.delta_init, condensed, scaled
+            )
         return self._backends[key]
 
     def _relaxed_rows(self, backend) -> np.ndarray:
@@ -187,11 +193,12 @@ class SqpSolver(SqpAcceptance):
         qp = (P, c, JE, bE, JI, hl, hu, xl, xu)
         w, tol = float(opts.elastic_weight), float(opts.qp_tolerance)
         known = mode == "elastic" and opts.elastic_known_rows  # `elastic_known_rows`
+        flags = (opts.condensed_kkt, opts.qp_scaling)  # the backend kind's
         # The regular QP with the far soft rows screened out (`far_rows`).
         margin = float(opts.far_row_margin) if mode == "hard" and self._soft_bindings else 0.0
         for name in names:
             out = known_rows_qp(self, name, tol, qp, w) if known else None
-            backend = out[-1] if out else self._backend(name, tol, mode, opts.condensed_kkt)
+            backend = out[-1] if out else self._backend(name, tol, mode, *flags)
             try:
                 if out:
                     d, y, z, zb, status = out[:-1]
@@ -228,7 +235,11 @@ class SqpSolver(SqpAcceptance):
         modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
         for mode in modes:
             backend = self._backend(
-                opts.qp_solver, float(opts.qp_tolerance), mode, bool(opts.condensed_kkt)
+                opts.qp_solver,
+                float(opts.qp_tolerance),
+                mode,
+                bool(opts.condensed_kkt),
+                bool(opts.qp_scaling),
             )
             backend.setup(*qp)
 

@@ -343,6 +343,12 @@ class SqpOptions:
     # rows (then it is the regular QP's solution), else the regular QP in full
     # (`planning/far_rows.py`); 0: off [the rows' units, m² for the obstacle rows].
     far_row_margin: float = 0.0
+    # The regular (hard) QP handed to PIQP in scaled units: the variables by the
+    # Hessian's diagonal, each row to a largest entry of one, the cost by 10
+    # (`planning/qp_scaling.py`). Off: fewer PIQP iterations (jump_slope 13 -> 8 at
+    # the median), but the steps are the QP's optimum to PIQP's tolerance in the scaled
+    # units, not the unscaled run's to the bit.
+    qp_scaling: bool = False
     # Print one line per iteration.
     verbose: bool = False
 
