@@ -8,6 +8,11 @@ Examples (the same scenario with two checkouts of the package):
       --scenario jump_slope --output /tmp/main.npz
   python benchmarks/mpc_applied_controls.py --scenario jump_slope --output /tmp/new.npz
   python benchmarks/mpc_applied_controls.py --compare /tmp/main.npz /tmp/new.npz
+  python benchmarks/mpc_applied_controls.py --scenario jump_slope --output /tmp/scaled.npz \
+      --scenario_text '{mpc: {solver: {sqp: {qp_scaling: true}}}}'
+
+`--scenario_text` (YAML) is merged over the scenario (an opt-in option against the
+defaults); the line printed after a run gives its target error too.
 """
 
 from __future__ import annotations
@@ -22,13 +27,13 @@ ROOT = Path(__file__).resolve().parents[1]
 FIELDS = ("applied_acceleration", "com_position", "com_velocity", "footholds")
 
 
-def record(scenario_file: Path, output: str) -> None:
+def record(scenario_file: Path, output: str, scenario_text: str | None = None) -> None:
     from drake_locomotion.planning.long_term import plan_long_term
     from drake_locomotion.reactive.mpc import Mpc
     from drake_locomotion.scenario import load_scenario
     from drake_locomotion.simulation import run
 
-    scenario = load_scenario(scenario_file)
+    scenario = load_scenario(scenario_file, scenario_text=scenario_text)
     plan = plan_long_term(scenario).plan
     c0 = time.process_time()
     mpc = Mpc(scenario, plan)
@@ -55,7 +60,8 @@ def record(scenario_file: Path, output: str) -> None:
     tmp.replace(output)
     print(
         f"{scenario_file.stem}: {len(mpc._cache)} structures built in {build:.2f} s of CPU,"
-        f" {len(applied)} solves, {result.termination}, {result.mpc_failures} failed periods"
+        f" {len(applied)} solves, {result.termination}, {result.mpc_failures} failed periods,"
+        f" final error {result.final_position_error:.6g} m"
     )
 
 
@@ -80,6 +86,7 @@ def main(argv=None) -> int:
     parser.add_argument("--output", help="the .npz to write")
     parser.add_argument("--compare", nargs=2, metavar=("A", "B"), help="two .npz to compare")
     parser.add_argument("--tolerance", type=float, default=0.0)
+    parser.add_argument("--scenario_text", default=None, help="YAML merged over the scenario")
     args = parser.parse_args(argv)
     if args.compare:
         return compare(*args.compare, args.tolerance)
@@ -88,7 +95,7 @@ def main(argv=None) -> int:
     scenario_file = ROOT / "scenarios" / f"{args.scenario}.yaml"
     if not scenario_file.is_file():
         parser.error(f"no scenario file {scenario_file}")
-    record(scenario_file, args.output)
+    record(scenario_file, args.output, args.scenario_text)
     return 0
 
 

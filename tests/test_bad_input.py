@@ -217,6 +217,10 @@ CASES = {
         walk("mpc: {solver: {name: sqp, sqp: {far_row_margin: -0.1}}}"),
         words=["bad.yaml", "mpc.solver.sqp.far_row_margin"],
     ),
+    "mpc_qp_scaling_not_a_bool": Case(
+        walk("mpc: {solver: {name: sqp, sqp: {qp_scaling: 10}}}"),
+        words=["bad.yaml", "mpc.solver.sqp.qp_scaling"],
+    ),
     "friction_negative": Case(
         walk("robot: {friction_coefficient: -0.5}"),
         words=["bad.yaml", "robot.friction_coefficient"],

@@ -169,9 +169,7 @@ class SqpSolver(SqpAcceptance):
                 "soft": self._soft_columns() if mode == "soft" else None,
                 "elastic": slack_columns(len(S.ineq_rows)) if mode == "elastic" else None,
             }[mode]
-            self._backends[key] = BACKENDS[name](
-                S, tol, slacks, self.delta_init, condensed, scaled
-            )
+            self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init, condensed, scaled)
         return self._backends[key]
 
     def _relaxed_rows(self, backend) -> np.ndarray:
