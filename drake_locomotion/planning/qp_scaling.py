@@ -15,8 +15,10 @@ unscaled run's to the bit.
 
 Measured on the regular QPs recorded from point-mass runs (`benchmarks/qp_scaling_bench.py`,
 a fresh PIQP per QP): jump_slope 13 -> 8 interior-point iterations at the median
-(2.8 -> 1.8 ms per QP), online_duck_torso 15 -> 11, objectives within 3e-8 of the
-unscaled QP's.
+(2.8 -> 1.8 ms per QP), online_duck_torso 15 -> 11, walk_flat 11 -> 7,
+obstacle_dead_ahead 12 -> 8; objectives within 5e-8 of the unscaled QP's, steps up to
+7e-4 apart (PIQP's own Ruiz scaling moves them by 4e-4). Opt-in: under full physics it
+flips rows that flip on last bits (docs/notes/speed.md, round 13).
 """
 
 from __future__ import annotations

@@ -345,9 +345,11 @@ class SqpOptions:
     far_row_margin: float = 0.0
     # The regular (hard) QP handed to PIQP in scaled units: the variables by the
     # Hessian's diagonal, each row to a largest entry of one, the cost by 10
-    # (`planning/qp_scaling.py`). Off: fewer PIQP iterations (jump_slope 13 -> 8 at
-    # the median), but the steps are the QP's optimum to PIQP's tolerance in the scaled
-    # units, not the unscaled run's to the bit.
+    # (`planning/qp_scaling.py`). PIQP iterations per point-mass run: jump_slope 2184
+    # -> 1338, online_duck_torso 1986 -> 1449. Off: the steps are the QP's optimum to
+    # PIQP's tolerance in the scaled units, not the unscaled run's to the bit, and on
+    # the AVX2 multibody table jump_slope and push_recovery_2x fell with it (both reach
+    # without it; push_recovery_3x reached, duck_under fell where it gives up; round 13).
     qp_scaling: bool = False
     # Print one line per iteration.
     verbose: bool = False
