@@ -242,10 +242,10 @@ def test_a_replan_takes_over_the_structures_it_shares():
     assert mpc._cache.keys() == before.keys()
     assert all(mpc._cache[k] is before[k] for k in before)
     turned = copy.deepcopy(plan)
-    turned.headings = plan.headings + 0.1  # another heading: other programs
-    mpc.reset(turned)
+    turned.headings = plan.headings + 0.1  # another heading: the programs' numbers
+    mpc.reset(turned)  # written (`heading_rows`; tests/test_heading_rows.py)
     assert len(mpc._cache) == len(before)
-    assert not any(form is old for form in mpc._cache.values() for old in before.values())
+    assert {id(f) for f in mpc._cache.values()} == {id(f) for f in before.values()}
     assert all(np.allclose(f.spec.headings, plan.headings[0] + 0.1) for f in mpc._cache.values())
 
 

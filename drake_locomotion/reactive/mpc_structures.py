@@ -11,6 +11,7 @@ import numpy as np
 from drake_locomotion.planning.formulation import (
     build_program,
 )
+from drake_locomotion.planning.heading_rows import write_heading_numbers
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc_state import MpcState
@@ -40,7 +41,10 @@ class HorizonStructures:
         step the robot repeats (`progress_step`); on a step terrain also with the
         guessed foothold of the step entering the horizon a plan step back
         (`_edge_variants`). A structure found in `reuse` (key to built program) is
-        taken from there. Returns how many."""
+        taken from there; failing that, one found there under the same key but other
+        headings (a re-plan that turned the heading) is taken over with the new
+        headings' numbers written (`_retarget`). Returns how many."""
+        todo: dict = {}
         S = len(self.plan.footholds)
         state0 = self.initial_state()
         layouts = {self._step_layout(j)[:4] for j in range(S)}
@@ -76,8 +80,35 @@ class HorizonStructures:
                     state, steps, c0, v0, np.tile(v0, (self.horizon_samples, 1)), tau, fixed
                 )
                 for variant in (spec, *self._edge_variants(spec)):
-                    self._prebuild_one(self._key(steps, fixed, variant), variant, reuse)
+                    todo.setdefault(self._key(steps, fixed, variant), variant)
+        # Every exact reuse first, so that no program another key takes as it is gets
+        # its headings rewritten for a new key.
+        spare: dict = {}
+        for key, form in (reuse or {}).items():
+            if key not in todo:
+                spare.setdefault(key[:4], []).append(form)
+        for key, spec in todo.items():
+            if key not in self._cache and not (reuse and key in reuse):
+                form = self._retarget(spare.get(key[:4]), spec)
+                if form is not None:
+                    self._cache[key] = form
+                    continue
+            self._prebuild_one(key, spec, reuse)
         return len(self._cache)
+
+    def _retarget(self, spare: list | None, spec: ProblemSpec):
+        """A program of `spare` (built for `spec`'s key with other headings) with `spec`'s
+        heading numbers written (`heading_rows.write_heading_numbers`) and its QP
+        structure's numbers re-read, its QP writer made again; taken out of `spare`.
+        None when there is none, or another solver, or the numbers change more than
+        the rows' values (`QpStructure.refresh`): the structure is then built."""
+        while spare and self.solver.name == "sqp":
+            form = spare.pop()
+            wrote = write_heading_numbers(form, spec)
+            if wrote is not None and form.sqp_solver().structure.refresh(wrote):
+                form._qp_writer = _QpWriter(form)
+                return form
+        return None
 
     def _prebuild_one(self, key, spec: ProblemSpec, reuse: dict | None) -> None:
         """The program of `spec` under `key`, taken from `reuse` or built, unless the
