@@ -10,7 +10,9 @@ median / p99 / max per solve, solves above 10 ms, QPs.
 `--qp_variants`: every elastic QP (or, with `--hard`, every regular QP) of one
 point-mass run, recorded as handed to PIQP and solved again by a fresh PIQP solver per
 variant: PIQP settings (`name=setting:value`), its KKT solvers (`kkt:<name>`) and the
-ℓ1 price of the slacks (`price:<w>`). Per variant: PIQP iterations, CPU per QP
+ℓ1 price of the slacks (`price:<w>`) and their unit (`scale:<σ>`: s = σ s', the same
+QP in exact arithmetic). A QP with slacks on the soft (obstacle) rows only counts as
+elastic here (obstacle_dead_ahead's three). Per variant: PIQP iterations, CPU per QP
 (`time.process_time`, the solve alone) and the largest step difference from the
 recorded one (0 for the defaults: the recording reproduces the run).
 
@@ -22,6 +24,9 @@ recorded one (0 for the defaults: the recording reproduces the run).
       --qp_variants 'pre10=preconditioner_iter:10' 'rho1e-8=rho_init:1e-8' \\
       'tau999=tau:0.999' 'delta1e-2=delta_init:1e-2' 'cond=kkt:sparse_ldlt_cond' \\
       'multistage=kkt:sparse_multistage' 'w1e3=price:1e3' 'w1e2=price:1e2'
+  PYTHONPATH=$PWD python benchmarks/mpc_levers_bench.py --scenarios obstacle_dead_ahead \
+      --qp_variants 'nogap=check_duality_gap:0' 'gaprel5e-9=eps_duality_gap_rel:5e-9' \
+      'w1e3=price:1e3' 's1e-2=scale:1e-2' 's1e-4=scale:1e-4'
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.sparse as sp
 
 from drake_locomotion.planning import qp_solvers, sqp
 from drake_locomotion.planning.long_term import plan_long_term
@@ -156,6 +162,12 @@ def solve_variant(record: dict, changes: dict) -> tuple[int, float, np.ndarray]:
     if price is not None:
         c = c.copy()
         c[record["n"] :] = float(price)
+    scale = changes.pop("scale", None)
+    if scale is not None:
+        # The slacks in units of `scale` (s = scale s'): their columns and price times
+        # scale, the same QP in exact arithmetic (s' >= 0 still).
+        D = sp.diags(np.concatenate([np.ones(record["n"]), np.full(len(c) - record["n"], scale)]))
+        c, JE, JI = c * D.diagonal(), (JE @ D).tocsc(), (JI @ D).tocsc()
     solver = piqp.SparseSolver()
     st = solver.settings
     st.eps_abs = st.eps_rel = 1e-8
@@ -218,6 +230,7 @@ def main(argv=None) -> int:
                 f"  {label:14s} PIQP iterations median {np.median(its):.0f} max {max(its)};"
                 f" CPU per QP median {1e3 * np.median(cpus):.2f} ms; step difference max"
                 f" {max(gaps):.1e}, median {np.median(gaps):.1e}"
+                + (f"; per QP {its}" if len(its) <= 5 else "")
             )
     return 0
 
