@@ -38,16 +38,18 @@ from drake_locomotion.planning.formulation import (
 )
 from drake_locomotion.planning.problem import ProblemSpec
 
-# The families whose numbers depend on the headings (the module docstring).
+# The families whose numbers depend on the headings (the module docstring); the
+# obstacle and torso rows first: their bounds or count move with the heading (a program
+# with them is declined), so a decline builds nothing else.
 HEADING_FAMILIES = (
+    "obstacles_eq16_17",
+    "torso_obstacles_eq16",
     "friction",
     "step_length_eq10",
     "support_line_rise",
     "cop_box_eq12",
     "support_line_eq13",
     "terrain_eq15",
-    "obstacles_eq16_17",
-    "torso_obstacles_eq16",
 )
 HEADING_COSTS = ("velocity_eq4", "acceleration_eq4")
 

@@ -101,14 +101,16 @@ class HorizonStructures:
         heading numbers written (`heading_rows.write_heading_numbers`) and its QP
         structure's numbers re-read, its QP writer made again; taken out of `spare`.
         None when there is none, or another solver, or the numbers change more than
-        the rows' values (`QpStructure.refresh`): the structure is then built."""
-        while spare and self.solver.name == "sqp":
-            form = spare.pop()
-            wrote = write_heading_numbers(form, spec)
-            if wrote is not None and form.sqp_solver().structure.refresh(wrote):
-                form._qp_writer = _QpWriter(form)
-                return form
-        return None
+        the rows' values (`QpStructure.refresh`): the structure is then built (one
+        attempt per key: the others of the same layout would be declined alike)."""
+        if not spare or self.solver.name != "sqp":
+            return None
+        form = spare.pop()
+        wrote = write_heading_numbers(form, spec)
+        if wrote is None or not form.sqp_solver().structure.refresh(wrote):
+            return None
+        form._qp_writer = _QpWriter(form)
+        return form
 
     def _prebuild_one(self, key, spec: ProblemSpec, reuse: dict | None) -> None:
         """The program of `spec` under `key`, taken from `reuse` or built, unless the
