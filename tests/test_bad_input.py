@@ -190,6 +190,10 @@ CASES = {
         walk("mpc: {reseed_at_predicted_com: far}"),
         words=["bad.yaml", "mpc.reseed_at_predicted_com"],
     ),
+    "mpc_step_pieces_from_plan_text": Case(
+        walk("mpc: {step_pieces_from_plan: sometimes}"),
+        words=["bad.yaml", "mpc.step_pieces_from_plan"],
+    ),
     "takeoff_lag_text": Case(
         walk("mpc: {takeoff_phase: {min_lag: soon}}"),
         words=["bad.yaml", "mpc.takeoff_phase.min_lag"],

@@ -23,6 +23,7 @@ from drake_locomotion.reactive.step_guess import (
     LANDING_LEG_MARGIN,
     TAKEOFF_LEG_EXTRA,
     landing_leg_length_min,
+    plan_pieces_guess,
     plan_takeoff_vz,
     reachable_step_guess,
     takeoff_leg_length_max,
@@ -72,6 +73,38 @@ def test_a_guess_beyond_the_step_box_is_moved_into_it():
     halves = np.array([[0.3, 0.15, 0.0], [0.3, -0.15, 0.0]])
     out = reachable_step_guess(guess, halves, None, np.zeros(2), robot, STEP, True)
     np.testing.assert_allclose(out[1, :2], [robot.step_forward_max, robot.step_lateral_max])
+
+
+def test_a_guess_takes_the_plans_terrain_pieces_where_the_step_box_reaches_them():
+    robot = Robot()
+    # step_transition under full physics, the stance after the second landing: the pair
+    # stands straddling the edge at 1.334 m, the warm start guesses the next landing
+    # straddling at 1.45 m (hind foot below the edge) where the plan's pair stands on the
+    # top (1.782 m); and one more step the plan puts on the top out of the box's reach.
+    fixed = np.array([1.334, 0.0, 0.115])
+    guess = np.array([fixed, [1.45, 0.0, 0.115], [1.60, 0.0, 0.23], [1.2, 0.0, 0.115]])
+    planned = np.array([[1.2, 0.0, 0.115], [1.782, 0.0, 0.23], [1.6, 0.0, 0.23], [1.99, 0, 0.23]])
+    halves = np.tile([0.3, 0.0, 0.0], (4, 1))
+    out = plan_pieces_guess(guess, planned, halves, None, np.zeros(4), robot, STEP, True)
+    np.testing.assert_array_equal(out[0], fixed)  # the feet stand there
+    # Both feet of the landing on the top, margin off the edge: the least move of x.
+    feet = _feet_x(out[1:2], halves[1:2])
+    assert np.all(feet >= STEP.step_x + STEP.step_edge_margin)
+    assert out[1, 0] - guess[1, 0] < 0.12
+    assert _in_box(robot, out[1:2], out[0])
+    # A guess already on the plan's pieces is left where it is.
+    np.testing.assert_array_equal(out[2], guess[2])
+    # A straddling guess behind the one before it, the plan's on the top: moved onto
+    # the top, in the box of the step before (0.049 m back from 1.60 m).
+    assert out[3, 0] - halves[3, 0] >= STEP.step_x + STEP.step_edge_margin
+    assert _in_box(robot, out[3:], out[2])
+    # Where the top is beyond the step box (0.15 m here: 1.484 m from 1.334), the
+    # guess keeps its own pieces.
+    far = np.array([fixed, [1.45, 0.0, 0.115]])
+    far_plan = np.array([[1.2, 0.0, 0.115], [1.782, 0.0, 0.23]])
+    short = replace(robot, step_forward_max=0.15)
+    kept = plan_pieces_guess(far, far_plan, halves[:2], None, np.zeros(2), short, STEP, True)
+    np.testing.assert_array_equal(kept, far)
 
 
 def test_the_landing_leg_bound_is_what_a_falling_com_can_keep():

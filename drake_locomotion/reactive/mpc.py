@@ -552,7 +552,8 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         # Eq. (9) from the measured state at a take-off or a landing (walking: unchanged).
         measured_leg_bounds(spec, self, state, steps, fixed, footholds)
         if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
-            spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold)
+            planned = (self.plan, state.plan_step) if sc.mpc.step_pieces_from_plan else None
+            spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold, planned)
         return spec
 
     def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:

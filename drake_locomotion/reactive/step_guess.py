@@ -106,12 +106,77 @@ def landing_leg_length_min(c0, v0, fixed, robot: Robot, shift: float = 0.0) -> f
     return min(float(robot.leg_length_min), reach - sink - LANDING_LEG_MARGIN)
 
 
-def step_spec_guess(spec, fixed, previous) -> np.ndarray:
+def plan_step_footholds(plan, step: int, count: int) -> np.ndarray:
+    """The long-term plan's footholds of its steps `step` .. `step` + `count` - 1, the
+    last one repeated past the plan's end (count x 3) [m]."""
+    footholds = np.asarray(plan.footholds, dtype=float)
+    return footholds[np.clip(np.arange(step, step + count), 0, len(footholds) - 1)]
+
+
+def _pieces(x: float, half_x: float, edge: float) -> tuple[bool, bool]:
+    """Whether each foot of a pair at x ± half_x stands above the step's edge."""
+    return (x + half_x > edge, x - half_x > edge)
+
+
+def plan_pieces_guess(footholds, planned, halves, previous, headings, robot, terrain, first_fixed):
+    """`footholds` (steps x 3) [m] with each guess whose pair stands on other terrain
+    pieces than the long-term plan's foothold of the same step (`planned`, steps x 3)
+    moved the least along x that puts both feet on the plan's pieces, `step_edge_margin`
+    off the edge, when that stays in Eq. (10)'s step box of the step before (the
+    guess's own pieces kept otherwise). Eq. (15)'s pieces follow the guess
+    (`constraints.pair_pieces`), and the MPC's warm start keeps its own footholds: a
+    pair that straddled the edge in one solve is guessed straddling in the next, and
+    no solve can put it on the top, however far the step box reaches (step_transition
+    under full physics: the third flight planned 1.55 -> 1.78 m landed at 1.43, its
+    hind feet still below the edge). Arguments as in `reachable_step_guess`."""
+    out = np.array(footholds, dtype=float)
+    edge = float(terrain.step_x)
+    band = float(terrain.step_edge_margin) + 1e-3
+    for j in range(len(out)):
+        if j == 0 and first_fixed:
+            continue
+        half = float(halves[j, 0])
+        want = _pieces(float(planned[j, 0]), half, edge)
+        if _pieces(float(out[j, 0]), half, edge) == want:
+            continue
+        lo, hi = -np.inf, np.inf
+        for foot_x, top in zip((out[j, 0] + half, out[j, 0] - half), want):
+            if top:
+                lo = max(lo, edge + band - foot_x)
+            else:
+                hi = min(hi, edge - band - foot_x)
+        if lo > hi:
+            continue
+        q = out[j, :2] + (float(np.clip(0.0, lo, hi)), 0.0)
+        base = out[j - 1, :2] if j > 0 else previous
+        if base is None or _in_step_box_eq10(
+            q, np.asarray(base, dtype=float)[:2], headings[j], robot
+        ):
+            out[j, :2] = q
+    return out
+
+
+def step_spec_guess(spec, fixed, previous, planned=None) -> np.ndarray:
     """`spec.guess_footholds` moved by `reachable_step_guess` (the MPC's horizon on a
     step terrain): `fixed` the measured first foothold or None, `previous` the foothold
-    before the first step; z on the terrain, the fixed foothold kept as it is [m]."""
+    before the first step; z on the terrain, the fixed foothold kept as it is [m].
+    `planned`: (the long-term plan, its step the horizon's first step takes), whose
+    footholds' terrain pieces the guesses take first where reachable
+    (`plan_pieces_guess`, `scenario.Mpc.step_pieces_from_plan`); None: not."""
+    guess = spec.guess_footholds
+    if planned is not None:
+        guess = plan_pieces_guess(
+            guess,
+            plan_step_footholds(*planned, len(guess)),
+            0.5 * spec.support_lines,
+            fixed if fixed is not None else previous,
+            spec.headings,
+            spec.robot,
+            spec.terrain.config,
+            fixed is not None,
+        )
     p = reachable_step_guess(
-        spec.guess_footholds,
+        guess,
         0.5 * spec.support_lines,
         fixed if fixed is not None else previous,
         spec.headings,

@@ -560,6 +560,11 @@ class Mpc:
     # CPU p99 14 -> 7 ms); off because under full physics push_recovery_2x then gives
     # up and push_shift_bench's 2x/3x runs fall at 4 of 10 phases against 1.
     reseed_at_predicted_com: typing.Optional[float] = None  # noqa: UP045
+    # On a step terrain, each guessed foothold of the horizon moved onto the terrain
+    # pieces (below / above the edge, per foot) of the long-term plan's same step when
+    # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
+    # start's own pieces (a pair that straddled the edge once is guessed straddling).
+    step_pieces_from_plan: bool = False
 
 
 @dataclass
