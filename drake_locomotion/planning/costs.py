@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
-from drake_locomotion.point_mass import heading_frame
+from drake_locomotion.point_mass import GRAVITY, heading_frame
 
 
 def velocity_tracking_hessian(spec, k: int) -> np.ndarray:
@@ -101,6 +101,39 @@ def terminal_cost_coefficients(spec):
     w = spec.terminal_weight
     p = np.asarray(spec.terminal_position, dtype=float)[:2]
     return 2 * w * np.eye(2), -2 * w * p, w * p @ p
+
+
+def add_capture_cost_eq4(prog: MathematicalProgram, x, spec):
+    """MPC only (beyond the paper), an extension of Eq. (4)'s lateral velocity term to
+    the horizon's end: ω_ξ (e_lᵀ (ξ_N - p^f_S))², the lateral part (e_l across the
+    heading of the last step) of the divergent component of motion
+    ξ_N = c_N + ċ_N / ω, ω = sqrt(g / r̃^z), against the horizon's last foothold.
+
+    A CoM whose ξ lies on the support's line of the last step comes to rest over it (the
+    linear inverted pendulum); one whose ξ lies beyond it keeps diverging sideways,
+    which the 3-step horizon can otherwise leave to the steps after it, planning a
+    lateral drift on that Eq. (10)'s lateral box does not let the footholds follow.
+    Like the terminal pull, a weight on the end state, not integrated over time. Fixed
+    numbers per structure (the heading, ω), so nothing is written per period. None with
+    a zero weight, or without footholds."""
+    w = spec.capture_weight
+    if w == 0 or x.num_steps == 0:
+        return []
+    omega = np.sqrt(-GRAVITY[2] / spec.robot.nominal_com_height)
+    _e_f, e_l = heading_frame(spec.headings[-1])
+    a = np.concatenate([e_l, e_l / omega, -e_l])
+    Q = 2 * w * np.outer(a, a)
+    vars_ = np.concatenate([x.c[-1, :2], x.v[-1, :2], x.p[-1, :2]])
+    return [prog.AddQuadraticCost(Q, np.zeros(6), 0.0, vars_, is_convex=True)]
+
+
+def capture_offset_eq4(plan, heading: float, com_height: float) -> float:
+    """e_lᵀ (ξ_N - p^f_S) of `add_capture_cost_eq4` on a solved horizon `plan`, across
+    `heading` [rad], with ω from the nominal CoM height `com_height` [m] -> [m]."""
+    omega = np.sqrt(-GRAVITY[2] / com_height)
+    _e_f, e_l = heading_frame(heading)
+    xi = plan.com_position[-1, :2] + plan.com_velocity[-1, :2] / omega
+    return float(e_l @ (xi - plan.footholds[-1, :2]))
 
 
 def add_acceleration_cost_eq4(prog: MathematicalProgram, x, spec):

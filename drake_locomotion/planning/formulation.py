@@ -215,6 +215,7 @@ COST_TERMS = {
     "cop_eq5": J.add_cop_cost_eq5,
     "com_height_eq6": J.add_height_cost_eq6,
     "terminal": J.add_terminal_cost,
+    "capture_eq4": J.add_capture_cost_eq4,
     "duration": J.add_duration_cost,
 }
 

@@ -64,6 +64,9 @@ class ProblemSpec:
     # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
     terminal_position: np.ndarray | None = None
     terminal_weight: float = 0.0
+    # MPC only: weight of the lateral capture term at the horizon's end
+    # (costs.add_capture_cost_eq4) [1/m²]; 0: none (the paper's program).
+    capture_weight: float = 0.0
     # Initial guess: per-knot CoM positions (N+1, 3) and per-step footholds (S, 3).
     guess_positions: np.ndarray | None = None
     guess_footholds: np.ndarray | None = None

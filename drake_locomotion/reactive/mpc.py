@@ -541,6 +541,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             guess_footholds=footholds,
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,
+            capture_weight=sc.mpc.capture_weight,
             torso=self.torso,
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,

@@ -132,6 +132,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "max_consecutive_failures": "[1, 1000]",
         "accept_violation": "[0, 1]",
         "terminal_weight": "[0, 1e6] 1/m²",
+        "capture_weight": "[0, 1e6] 1/m²",
         "reseed_last_foothold_within": "[0, 10] m",
         "reseed_at_predicted_com": "[0, 10] m",
         "max_replans": "[0, 1000]",

@@ -533,6 +533,11 @@ class Mpc:
     # wider steps collapse the legs (push_recovery_2x and duck_under fall, 4-9 failed
     # periods instead of 9-22; docs/notes/full_physics.md, round 12).
     soft_step_length: bool = False
+    # Weight of the lateral capture term at the horizon's end [1/m²]: the lateral
+    # divergent component of motion ξ = c + ċ/ω against the last foothold
+    # (planning/costs.add_capture_cost_eq4), so that a horizon stops a sideways drift
+    # instead of planning it on; 0: off (the paper's program).
+    capture_weight: float = 0.0
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045
