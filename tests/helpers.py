@@ -68,3 +68,32 @@ def contact_force_on_robot(plant, context, model) -> np.ndarray:
     """Sum of the contact forces the plant applies on the robot's bodies, world frame
     [N]."""
     return _contact_forces(plant, context, dict.fromkeys(plant.GetBodyIndices(model), 0))[0]
+
+
+def walk_flat_lateral_drift_period(scenario_text: str, lateral_speed: float):
+    """walk_flat's MPC (the scenario with `scenario_text` merged) in step 3, sample 2,
+    on the plan but with `lateral_speed` [m/s] added to the measured CoM velocity:
+    (scenario, mpc, solution) of that one period."""
+    from dataclasses import replace
+
+    from drake_locomotion.planning.long_term import plan_long_term
+    from drake_locomotion.reactive.mpc import Mpc
+    from drake_locomotion.scenario import load_scenario
+
+    scenario = load_scenario(WALK_FLAT, scenario_text=scenario_text)
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    step, sample = 3, 2
+    tau = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]]) + sample * mpc.dt
+    state = replace(
+        mpc.initial_state(),
+        step=step,
+        plan_step=step,
+        sample_in_step=sample,
+        foothold=plan.footholds[step].copy(),
+        previous_foothold=plan.footholds[step - 1].copy(),
+    )
+    c0, v0, _ = plan.sample(tau)
+    desired = np.tile(v0, (mpc.horizon_samples, 1))
+    _, solution = mpc.solve(state, c0, v0 + [0.0, lateral_speed, 0.0], desired, tau, t=tau)
+    return scenario, mpc, solution

@@ -2,15 +2,13 @@
 `costs.add_capture_cost_eq4`): the horizon's lateral divergent component of motion
 ξ = c + ċ/ω against its last foothold."""
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import walk_flat_lateral_drift_period
 
 from drake_locomotion.planning.costs import capture_offset_eq4
-from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import ScenarioError, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -24,22 +22,7 @@ def _drift_period(weight: float, lateral_speed: float):
         f"{{mpc: {{capture_weight: {weight}, solver: {{sqp: {{real_time: false,"
         " max_iterations: 30, hessian: augmented}}}}"
     )
-    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
-    plan = plan_long_term(scenario).plan
-    mpc = Mpc(scenario, plan)
-    step, sample = 3, 2
-    tau = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]]) + sample * mpc.dt
-    state = replace(
-        mpc.initial_state(),
-        step=step,
-        plan_step=step,
-        sample_in_step=sample,
-        foothold=plan.footholds[step].copy(),
-        previous_foothold=plan.footholds[step - 1].copy(),
-    )
-    c0, v0, _ = plan.sample(tau)
-    desired = np.tile(v0, (mpc.horizon_samples, 1))
-    _, solution = mpc.solve(state, c0, v0 + [0.0, lateral_speed, 0.0], desired, tau, t=tau)
+    _, mpc, solution = walk_flat_lateral_drift_period(text, lateral_speed)
     return mpc, solution
 
 

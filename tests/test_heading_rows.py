@@ -18,7 +18,7 @@ from pydrake.solvers import (
     QuadraticCost,
 )
 
-from drake_locomotion.planning.formulation import build_program
+from drake_locomotion.planning.formulation import build_program, flatten_bindings
 from drake_locomotion.planning.heading_rows import (
     HEADING_COSTS,
     HEADING_FAMILIES,
@@ -50,20 +50,13 @@ def _numbers(binding) -> list:
     raise TypeError(type(e).__name__)
 
 
-def _flat(bindings):
-    for b in bindings:
-        if isinstance(b, (list, tuple)):
-            yield from _flat(b)
-        else:
-            yield b
-
-
 def _differing_families(a, b) -> set:
     """The families of programs `a`, `b` (built by the same calls) whose bindings'
     numbers or counts differ."""
     out = set()
     for family in a.bindings:
-        x, y = list(_flat(a.bindings[family])), list(_flat(b.bindings[family]))
+        x = list(flatten_bindings(a.bindings[family]))
+        y = list(flatten_bindings(b.bindings[family]))
         if len(x) != len(y) or any(
             u.shape != v.shape or not np.array_equal(u, v)
             for bx, by in zip(x, y)
@@ -81,7 +74,7 @@ def _quadratic_bounds_differ(a, b) -> bool:
             and np.array_equal(x.evaluator().upper_bound(), y.evaluator().upper_bound())
         )
         for family in HEADING_FAMILIES
-        for x, y in zip(_flat(a.bindings[family]), _flat(b.bindings[family]))
+        for x, y in zip(flatten_bindings(a.bindings[family]), flatten_bindings(b.bindings[family]))
     )
 
 

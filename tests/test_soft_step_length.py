@@ -2,16 +2,14 @@
 (`SqpSolver.set_priced_rows`), whose relaxation by the soft QP is applied, and an MPC
 period whose measured lateral speed the lateral step box cannot follow."""
 
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import walk_flat_lateral_drift_period
 from pydrake.solvers import MathematicalProgram
 
-from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.planning.sqp import SqpSolver
-from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import ScenarioError, SqpOptions, load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
@@ -53,22 +51,7 @@ def _lateral_drift_solve(soft: bool, lateral_speed: float):
     """walk_flat's MPC in step 3, sample 2, on the plan but with `lateral_speed` [m/s]
     added to the measured CoM velocity."""
     text = f"{{mpc: {{soft_step_length: {str(soft).lower()}}}}}"
-    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
-    plan = plan_long_term(scenario).plan
-    mpc = Mpc(scenario, plan)
-    step, sample = 3, 2
-    tau = float(plan.times[np.flatnonzero(plan.step_of_sample == step)[0]]) + sample * mpc.dt
-    state = replace(
-        mpc.initial_state(),
-        step=step,
-        plan_step=step,
-        sample_in_step=sample,
-        foothold=plan.footholds[step].copy(),
-        previous_foothold=plan.footholds[step - 1].copy(),
-    )
-    c0, v0, _ = plan.sample(tau)
-    desired = np.tile(v0, (mpc.horizon_samples, 1))
-    _, solution = mpc.solve(state, c0, v0 + [0.0, lateral_speed, 0.0], desired, tau, t=tau)
+    scenario, _, solution = walk_flat_lateral_drift_period(text, lateral_speed)
     return scenario, solution
 
 

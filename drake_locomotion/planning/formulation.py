@@ -220,6 +220,16 @@ COST_TERMS = {
 }
 
 
+def flatten_bindings(bindings):
+    """Every binding of `bindings`, a family's list that may nest lists or tuples (a
+    family's `Formulation.bindings` entry), in order."""
+    for b in bindings:
+        if isinstance(b, (list, tuple)):
+            yield from flatten_bindings(b)
+        else:
+            yield b
+
+
 def build_program(spec: ProblemSpec) -> Formulation:
     """Assembles the program of Eq. (21) for `spec`, with its initial guess set."""
     prog = MathematicalProgram()

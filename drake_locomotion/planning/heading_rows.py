@@ -34,6 +34,7 @@ from drake_locomotion.planning.formulation import (
     COST_TERMS,
     Formulation,
     _new_variables,
+    flatten_bindings,
     initial_guess,
 )
 from drake_locomotion.planning.problem import ProblemSpec
@@ -64,14 +65,6 @@ _KINDS = (
 )
 
 
-def _flat(bindings):
-    for b in bindings:
-        if isinstance(b, (list, tuple)):
-            yield from _flat(b)
-        else:
-            yield b
-
-
 def write_heading_numbers(form: Formulation, spec: ProblemSpec) -> list | None:
     """Writes the heading-dependent numbers of `spec` (the families of HEADING_FAMILIES
     and HEADING_COSTS: friction, Eq. 4, 10, 12, 13, 15, 16-17) into `form`'s program
@@ -93,8 +86,8 @@ def write_heading_numbers(form: Formulation, spec: ProblemSpec) -> list | None:
     adders = [(f, CONSTRAINT_FAMILIES[f]) for f in HEADING_FAMILIES]
     adders += [(f, COST_TERMS[f]) for f in HEADING_COSTS]
     for family, add in adders:
-        old = list(_flat(form.bindings.get(family) or []))
-        new = list(_flat(add(scratch, x, spec) or []))
+        old = list(flatten_bindings(form.bindings.get(family) or []))
+        new = list(flatten_bindings(add(scratch, x, spec) or []))
         if len(old) != len(new):
             return None
         for b_old, b_new in zip(old, new):

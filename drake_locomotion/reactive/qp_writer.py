@@ -9,6 +9,9 @@ import numpy as np
 from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
 from drake_locomotion.planning import leg_rows
+from drake_locomotion.planning.formulation import (  # noqa: F401 - re-exported
+    flatten_bindings as _flatten,
+)
 from drake_locomotion.planning.problem import ProblemSpec
 
 # The families whose rows may turn infeasible once linearized, from a measured state the
@@ -144,11 +147,3 @@ def _first_stage(form) -> np.ndarray:
             cols += [x.imu(0, i) for i in range(3)] + [x.imu_end(0, i) for i in range(3)]
         cols = form._first_stage = np.array(cols, dtype=int)
     return cols
-
-
-def _flatten(bindings):
-    for b in bindings:
-        if isinstance(b, (list, tuple)):
-            yield from _flatten(b)
-        else:
-            yield b
