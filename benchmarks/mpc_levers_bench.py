@@ -151,10 +151,25 @@ def recorded_qps(scenario_file: str, hard: bool, text: str | None) -> list[dict]
     return records
 
 
+def recorded_run_solver(record: dict, kkt: str):
+    """A fresh PIQP SparseSolver with the settings the run's QP path gave the recorded
+    QP (`qp_solvers._PiqpBackend`), on the KKT solver `kkt`."""
+    import piqp
+
+    solver = piqp.SparseSolver()
+    st = solver.settings
+    st.eps_abs = st.eps_rel = 1e-8
+    st.max_iter = 200
+    st.preconditioner_iter = 0
+    st.delta_init = record["delta_init"]
+    st.verbose = False
+    st.kkt_solver = getattr(piqp.KKTSolver, kkt)
+    return solver
+
+
 def solve_variant(record: dict, changes: dict) -> tuple[int, float, np.ndarray]:
     """A fresh PIQP solver on the recorded QP with the run's settings and `changes`:
     (PIQP iterations, CPU of the solve [s], the step)."""
-    import piqp
 
     P, c, JE, bE, JI, hl, hu, xl, xu = record["qp"]
     changes = dict(changes)
@@ -168,14 +183,8 @@ def solve_variant(record: dict, changes: dict) -> tuple[int, float, np.ndarray]:
         # scale, the same QP in exact arithmetic (s' >= 0 still).
         D = sp.diags(np.concatenate([np.ones(record["n"]), np.full(len(c) - record["n"], scale)]))
         c, JE, JI = c * D.diagonal(), (JE @ D).tocsc(), (JI @ D).tocsc()
-    solver = piqp.SparseSolver()
+    solver = recorded_run_solver(record, changes.pop("kkt", record["kkt"]))
     st = solver.settings
-    st.eps_abs = st.eps_rel = 1e-8
-    st.max_iter = 200
-    st.preconditioner_iter = 0
-    st.delta_init = record["delta_init"]
-    st.verbose = False
-    st.kkt_solver = getattr(piqp.KKTSolver, changes.pop("kkt", record["kkt"]))
     for name, value in changes.items():
         setattr(st, name, type(getattr(st, name))(value))
     solver.setup(P, c, JE, bE, JI, hl, hu, xl, xu)

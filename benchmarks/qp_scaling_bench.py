@@ -24,7 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mpc_levers_bench import recorded_qps  # noqa: E402
+from mpc_levers_bench import recorded_qps, recorded_run_solver  # noqa: E402
 
 from drake_locomotion.planning import qp_scaling  # noqa: E402
 
@@ -47,7 +47,6 @@ def _scaling(qp, variables: bool, rows: bool, cost: float):
 def solve(record: dict, scaling=None, settings=None):
     """A fresh PIQP on the recorded QP, scaled by (D, E, F, σ) when given: (iterations,
     CPU [s], step, primal violation, objective), all in the unscaled units."""
-    import piqp
 
     qp = record["qp"]
     P, c, JE, bE, JI, hl, hu, xl, xu = qp
@@ -58,14 +57,8 @@ def solve(record: dict, scaling=None, settings=None):
         c, bE = sigma * D * c, E * bE
         JE, JI = (sp.diags(E) @ JE @ Dm).tocsc(), (sp.diags(F) @ JI @ Dm).tocsc()
         hl, hu, xl, xu = F * hl, F * hu, xl / D, xu / D
-    solver = piqp.SparseSolver()
+    solver = recorded_run_solver(record, record["kkt"])
     st = solver.settings
-    st.eps_abs = st.eps_rel = 1e-8
-    st.max_iter = 200
-    st.preconditioner_iter = 0
-    st.delta_init = record["delta_init"]
-    st.verbose = False
-    st.kkt_solver = getattr(piqp.KKTSolver, record["kkt"])
     for name, value in (settings or {}).items():
         setattr(st, name, value)
     solver.setup(P, c, JE, bE, JI, hl, hu, xl, xu)

@@ -164,19 +164,8 @@ def step_spec_guess(spec, fixed, previous, planned=None) -> np.ndarray:
     footholds' terrain pieces the guesses take first where reachable
     (`plan_pieces_guess`, `scenario.Mpc.step_pieces_from_plan`); None: not."""
     guess = spec.guess_footholds
-    if planned is not None:
-        guess = plan_pieces_guess(
-            guess,
-            plan_step_footholds(*planned, len(guess)),
-            0.5 * spec.support_lines,
-            fixed if fixed is not None else previous,
-            spec.headings,
-            spec.robot,
-            spec.terrain.config,
-            fixed is not None,
-        )
-    p = reachable_step_guess(
-        guess,
+    # The step box's and the terrain's arguments both moves take.
+    reach = (
         0.5 * spec.support_lines,
         fixed if fixed is not None else previous,
         spec.headings,
@@ -184,6 +173,9 @@ def step_spec_guess(spec, fixed, previous, planned=None) -> np.ndarray:
         spec.terrain.config,
         fixed is not None,
     )
+    if planned is not None:
+        guess = plan_pieces_guess(guess, plan_step_footholds(*planned, len(guess)), *reach)
+    p = reachable_step_guess(guess, *reach)
     p[:, 2] = spec.terrain.height(p[:, 0], p[:, 1])
     if fixed is not None:
         p[0] = fixed
