@@ -115,16 +115,46 @@ def add_capture_cost_eq4(prog: MathematicalProgram, x, spec):
     lateral drift on that Eq. (10)'s lateral box does not let the footholds follow.
     Like the terminal pull, a weight on the end state, not integrated over time. Fixed
     numbers per structure (the heading, ω), so nothing is written per period. None with
-    a zero weight, or without footholds."""
+    a zero weight, or without footholds.
+
+    With a dead band b = spec.capture_dead_band > 0, ω_ξ s² on the slack s = x.s of
+    the rows s >= d - b, s >= -d - b, s >= 0 (d = e_lᵀ (ξ_N - p^f_S)), so at the optimum
+    s = max(0, |d| - b): an offset the step after the horizon can still catch costs
+    nothing. Returns the cost and, with a dead band, the rows' binding."""
     w = spec.capture_weight
     if w == 0 or x.num_steps == 0:
         return []
+    a = _capture_row(spec)
+    vars_ = np.concatenate([x.c[-1, :2], x.v[-1, :2], x.p[-1, :2]])
+    if not x.s.size:
+        Q = 2 * w * np.outer(a, a)
+        return [prog.AddQuadraticCost(Q, np.zeros(6), 0.0, vars_, is_convex=True)]
+    b = spec.capture_dead_band
+    A = np.zeros((3, 7))
+    A[0, :6], A[1, :6], A[:, 6] = a, -a, [-1.0, -1.0, 1.0]
+    rows = prog.AddLinearConstraint(A, [-np.inf, -np.inf, 0.0], [b, b, np.inf], [*vars_, x.s[0]])
+    cost = prog.AddQuadraticCost(2 * w * np.eye(1), np.zeros(1), 0.0, x.s, is_convex=True)
+    return [cost, rows]
+
+
+def capture_has_dead_band(spec, num_steps: int) -> bool:
+    """Whether `add_capture_cost_eq4` needs its slack variable (formulation.Variables.s)."""
+    return spec.capture_weight > 0 and spec.capture_dead_band > 0 and num_steps > 0
+
+
+def _capture_row(spec) -> np.ndarray:
+    """a with d = aᵀ (c_N,xy, ċ_N,xy, p^f_S,xy) = e_lᵀ (ξ_N - p^f_S) of Eq. (4)'s capture
+    extension, e_l across the last step's heading, ω = sqrt(g / r̃^z)."""
     omega = np.sqrt(-GRAVITY[2] / spec.robot.nominal_com_height)
     _e_f, e_l = heading_frame(spec.headings[-1])
-    a = np.concatenate([e_l, e_l / omega, -e_l])
-    Q = 2 * w * np.outer(a, a)
-    vars_ = np.concatenate([x.c[-1, :2], x.v[-1, :2], x.p[-1, :2]])
-    return [prog.AddQuadraticCost(Q, np.zeros(6), 0.0, vars_, is_convex=True)]
+    return np.concatenate([e_l, e_l / omega, -e_l])
+
+
+def capture_slack_guess(spec, c_end, v_end, p_last) -> float:
+    """max(0, |d| - b) of `add_capture_cost_eq4` at a guessed end state and last
+    foothold: the slack's value at the guess (feasible for its rows)."""
+    d = _capture_row(spec) @ np.concatenate([c_end[:2], v_end[:2], p_last[:2]])
+    return max(0.0, abs(float(d)) - spec.capture_dead_band)
 
 
 def capture_offset_eq4(plan, heading: float, com_height: float) -> float:

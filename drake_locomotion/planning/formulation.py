@@ -32,7 +32,8 @@ from drake_locomotion.point_mass import GRAVITY, moment_per_mass
 class Variables:
     """The decision variables, in the order they were created (so index arithmetic is
     exact): c (N+1, 3), ċ (N+1, 3), c̈ (N, 3), p^f (S, 3), μ (M, 3), μ⁺ (M, 3), Δz (S,),
-    h (F,) (empty with fixed timing)."""
+    h (F,) (empty with fixed timing), s (1,) (the capture term's dead-band slack, empty
+    without one)."""
 
     c: np.ndarray
     v: np.ndarray
@@ -50,6 +51,8 @@ class Variables:
     knots_in_stance: list
     # Sample interval of each free phase (Schedule.free_phases) [s].
     h: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
+    # The lateral capture offset beyond its dead band (costs.add_capture_cost_eq4) [m].
+    s: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=object))
 
     @property
     def num_samples(self) -> int:
@@ -72,6 +75,7 @@ class Variables:
                 self.dz,
             ]
             + ([self.h] if self.h.size else [])
+            + ([self.s] if self.s.size else [])
         )
 
     @property
@@ -84,6 +88,7 @@ class Variables:
             + 2 * self.mu.size
             + self.dz.size
             + self.h.size
+            + self.s.size
         )
 
     def ic(self, k: int, i: int) -> int:
@@ -168,6 +173,11 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
         if sched.is_timed
         else np.zeros(0, dtype=object)
     )
+    s = (
+        prog.NewContinuousVariables(1, "s")
+        if J.capture_has_dead_band(spec, S)
+        else np.zeros(0, dtype=object)
+    )
     return Variables(
         c,
         v,
@@ -179,6 +189,7 @@ def _new_variables(prog: MathematicalProgram, spec: ProblemSpec) -> Variables:
         moment_intervals,
         sched.stance_knots(),
         h,
+        s,
     )
 
 
@@ -327,6 +338,8 @@ def initial_guess(form: Formulation) -> np.ndarray:
     parts = [c.ravel(), v.ravel(), a.ravel(), p.ravel(), mu.ravel(), mu_end.ravel(), dz]
     if spec.schedule.is_timed:
         parts.append(np.array([f.interval_guess for f in spec.schedule.free_phases]))
+    if x.s.size:
+        parts.append([J.capture_slack_guess(spec, c[-1], v[-1], p[-1])])
     return np.concatenate(parts)
 
 

@@ -4,8 +4,9 @@ The headings enter a program only through the numbers of a few families: the hea
 frames of the friction pyramid, of Eq. (10)'s step-length rows and of Eq. (12)'s CoP
 box, the support lines r_trot (fixed per step by the heading) of Eq. (13)'s rows, of the
 support line's rise and of Eq. (15)'s pairs of feet, the obstacle rows Eq. (16-17) and
-the torso's (the torso box turns with the heading), and the heading-frame weights of
-Eq. (4). `write_heading_numbers` builds those families alone for the new spec on a
+the torso's (the torso box turns with the heading), the heading-frame weights of
+Eq. (4) and the lateral axis of its capture extension (with its dead band's rows).
+`write_heading_numbers` builds those families alone for the new spec on a
 scratch program of the same variables and copies their numbers into the built program's
 bindings; every other family's numbers do not depend on the headings
 (`tests/test_heading_rows.py` checks both on the reactive scenarios' programs: the
@@ -52,7 +53,7 @@ HEADING_FAMILIES = (
     "support_line_eq13",
     "terrain_eq15",
 )
-HEADING_COSTS = ("velocity_eq4", "acceleration_eq4")
+HEADING_COSTS = ("velocity_eq4", "acceleration_eq4", "capture_eq4")
 
 # The evaluator kinds `_copy_numbers` writes (a generic row, the height map's, is not).
 _KINDS = (

@@ -67,6 +67,9 @@ class ProblemSpec:
     # MPC only: weight of the lateral capture term at the horizon's end
     # (costs.add_capture_cost_eq4) [1/m²]; 0: none (the paper's program).
     capture_weight: float = 0.0
+    # Its dead band [m]: only |e_lᵀ(ξ_N - p_S)| beyond it is penalized (a slack
+    # variable, formulation.Variables.s); 0: the whole offset.
+    capture_dead_band: float = 0.0
     # Initial guess: per-knot CoM positions (N+1, 3) and per-step footholds (S, 3).
     guess_positions: np.ndarray | None = None
     guess_footholds: np.ndarray | None = None

@@ -542,6 +542,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             terminal_position=terminal,
             terminal_weight=sc.mpc.terminal_weight,
             capture_weight=sc.mpc.capture_weight,
+            capture_dead_band=sc.mpc.capture_dead_band,
             torso=self.torso,
             # The strip of Eq. (13) is the foot's (scenario.MpcSupportLine).
             support_line_half_width=sc.mpc.support_line.half_width,

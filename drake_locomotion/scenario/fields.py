@@ -133,6 +133,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "accept_violation": "[0, 1]",
         "terminal_weight": "[0, 1e6] 1/m²",
         "capture_weight": "[0, 1e6] 1/m²",
+        "capture_dead_band": "[0, 1] m",
         "reseed_last_foothold_within": "[0, 10] m",
         "reseed_at_predicted_com": "[0, 10] m",
         "max_replans": "[0, 1000]",

@@ -546,6 +546,10 @@ class Mpc:
     # (planning/costs.add_capture_cost_eq4), so that a horizon stops a sideways drift
     # instead of planning it on; 0: off (the paper's program).
     capture_weight: float = 0.0
+    # Dead band of that term [m]: only the part of |e_lᵀ(ξ_N - p_S)| beyond it is
+    # penalized (one slack per horizon), so that offsets the next step can still catch
+    # (about robot.step_lateral_max) leave the horizon as it is; 0: the whole offset.
+    capture_dead_band: float = 0.0
     # Online timing adaptation of the step in progress, or None for the plan's timing.
     # (typing.Optional: _check_node and yaml_load_typed read typing.Union.)
     timing: typing.Optional[MpcTiming] = None  # noqa: UP045
