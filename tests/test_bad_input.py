@@ -221,6 +221,14 @@ CASES = {
         walk("mpc: {solver: {name: sqp, sqp: {far_row_margin: -0.1}}}"),
         words=["bad.yaml", "mpc.solver.sqp.far_row_margin"],
     ),
+    "mpc_soft_lifted_tolerance_one": Case(
+        walk("mpc: {solver: {name: sqp, sqp: {real_time_soft_lifted_tolerance: 1.0}}}"),
+        words=["bad.yaml", "mpc.solver.sqp.real_time_soft_lifted_tolerance"],
+    ),
+    "mpc_soft_lifted_tolerance_text": Case(
+        walk("mpc: {solver: {name: sqp, sqp: {real_time_soft_lifted_tolerance: wide}}}"),
+        words=["bad.yaml", "mpc.solver.sqp.real_time_soft_lifted_tolerance"],
+    ),
     "mpc_qp_scaling_not_a_bool": Case(
         walk("mpc: {solver: {name: sqp, sqp: {qp_scaling: 10}}}"),
         words=["bad.yaml", "mpc.solver.sqp.qp_scaling"],

@@ -95,6 +95,47 @@ def test_an_iterate_after_relaxed_rows_is_judged_by_the_real_time_test(soft):
     assert not slow.success and "locally infeasible" in slow.status
 
 
+def test_after_a_soft_step_the_lifted_rows_hold_within_the_soft_lifted_tolerance():
+    """real_time_soft_lifted_tolerance: the iterate right after a soft step (the row
+    out of reach relaxed) is accepted with the lifted row x2² = 4 past the first stage
+    left at Newton's error from x2 = 1.7, 0.1066 (above real_time_lifted_tolerance 0.1,
+    below 0.3); at 0.05 it is refused and the next step's iterate (x2² = 4 within 1e-3)
+    taken. Neither a lifted row in the first stage, nor the iterate after a regular
+    step, gets the wider tolerance."""
+    prog, row = _row_out_of_reach()
+    lifted_row = prog.quadratic_constraints()[0]
+    options = SqpOptions(
+        max_iterations=8, real_time=True, hessian="projected", real_time_soft_lifted_tolerance=0.3
+    )
+    z0, stage = np.array([0.5, 0.5, 1.7]), np.array([0])
+    solver = SqpSolver(prog)
+    solver.set_soft_rows([row])
+    solver.set_lifted_rows([lifted_row])
+    out = solver.solve(z0, options, first_stage=stage)
+    assert out.success and out.status == "real-time iterate", out.status
+    assert out.info["iterations"] == 1
+    assert out.info["relaxed_rows"] == solver.structure.rows_of(row).tolist()
+    residual = out.z[2] ** 2 - 4.0
+    assert options.real_time_lifted_tolerance < residual < 0.3
+    np.testing.assert_allclose(out.z[:2], [0.0, 0.95], atol=1e-6)
+    tight = replace(options, real_time_soft_lifted_tolerance=0.05)
+    tight = solver.solve(z0, tight, first_stage=stage)
+    assert tight.success and tight.info["iterations"] == 2
+    assert abs(tight.z[2] ** 2 - 4.0) < options.real_time_tolerance
+    # The lifted row in the first stage: within real_time_tolerance, as any stage row.
+    staged = solver.solve(z0, options, first_stage=np.array([2]))
+    assert staged.info["iterations"] >= 2
+    assert abs(staged.z[2] ** 2 - 4.0) <= options.real_time_tolerance
+    # A regular step (no row out of reach) leaves the same residual and is refused.
+    squares, second = _two_squares()
+    regular = SqpSolver(squares)
+    regular.set_lifted_rows([second])
+    one = replace(options, max_iterations=1)
+    plain = regular.solve(np.array([1.0, 1.7]), one, first_stage=np.array([0]))
+    assert plain.z[1] ** 2 - 4.0 > options.real_time_lifted_tolerance
+    assert not plain.success
+
+
 def test_an_iterate_after_an_elastic_step_that_left_the_violation_is_judged():
     """With real_time_accept_stalled_elastic the iterate after an elastic step that
     lowered the largest violation by less than a tenth (the row out of reach stays 0.05

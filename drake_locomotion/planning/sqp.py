@@ -47,7 +47,7 @@ where the upper bound of row i is active.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.solvers import MathematicalProgram
@@ -549,8 +549,9 @@ class SqpSolver(SqpAcceptance):
             # An iterate after a soft step (obstacle rows relaxed, and no other row) is
             # judged like any other when real_time_accept_soft: walking programs
             # have no soft rows, so the push runs above are untouched.
-            soft_step = opts.real_time and opts.real_time_accept_soft and solved == "soft"
-            soft_step = soft_step and relaxed
+            soft_lifted = opts.real_time_soft_lifted_tolerance
+            soft_step = opts.real_time_accept_soft or soft_lifted is not None
+            soft_step = opts.real_time and soft_step and solved == "soft" and relaxed
             # A soft step whose slacks relaxed priced rows only (`set_priced_rows`).
             priced_step = opts.real_time and solved == "soft" and relaxed
             priced_step = priced_step and self._relaxed_are_priced()
@@ -570,7 +571,10 @@ class SqpSolver(SqpAcceptance):
                 if not stalled and not proximal:
                     continue
             if opts.real_time:
-                if self._real_time_acceptable(self._unpriced(viol1), stage, opts):
+                judged = opts
+                if soft_step and soft_lifted is not None:
+                    judged = replace(opts, real_time_lifted_tolerance=float(soft_lifted))
+                if self._real_time_acceptable(self._unpriced(viol1), stage, judged):
                     status, success = "real-time iterate", True
                     break
             elif maxv1 <= opts.feasibility_tolerance:

@@ -119,6 +119,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "real_time_tolerance": "(0, 1)",
         "real_time_horizon_tolerance": "(0, 1)",
         "real_time_lifted_tolerance": "(0, 1)",
+        "real_time_soft_lifted_tolerance": "(0, 1)",
         "far_row_margin": "[0, 100)",
     },
     Planner: {"sample_interval": "[0.001, 1] s"},

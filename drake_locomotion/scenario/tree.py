@@ -305,6 +305,14 @@ class SqpOptions:
     # the point-mass obstacle_dead_ahead's p99 fell to 7.8 ms, but under full physics
     # that run gave up 0.97 m short (tests/test_multibody_scenarios.py).
     real_time_accept_soft: bool = False
+    # Real-time mode: the iterate right after a soft step (as for real_time_accept_soft,
+    # which this implies) is judged with the lifted rows past the first stage held within
+    # this instead of real_time_lifted_tolerance; the first stage's rows, the obstacle
+    # rows among them, stay within real_time_tolerance. None: no such iterate is judged
+    # unless real_time_accept_soft. After a soft step only the lifted rows' linearization
+    # error past the first stage refuses it (0.13-0.20 on point-mass obstacle_dead_ahead,
+    # benchmarks/mpc_soft_iterates.py), and the next QP only re-linearizes them [-].
+    real_time_soft_lifted_tolerance: typing.Optional[float] = None  # noqa: UP045
     # Real-time mode: an iterate right after the second of two elastic steps in a row
     # may be accepted by the real-time test. Off: with real_time_lifted_tolerance 0.3 it
     # halved push_recovery_3x's point-mass p99 (2 elastic QPs per period after a push

@@ -63,6 +63,11 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
     ):
         value = getattr(o, name)
         _require(0 < value < 1, f"{where}.sqp.{name}: must lie in (0, 1), got {value}")
+    soft = o.real_time_soft_lifted_tolerance
+    _require(
+        soft is None or 0 < soft < 1,
+        f"{where}.sqp.real_time_soft_lifted_tolerance: must lie in (0, 1), got {soft}",
+    )
     for name in ("regularization", "augmentation", "elastic_weight", "real_time_elastic_proximal"):
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
