@@ -311,8 +311,8 @@ class SqpOptions:
     # rows among them, stay within real_time_tolerance. None: no such iterate is judged
     # unless real_time_accept_soft. After a soft step only the lifted rows' linearization
     # error past the first stage refuses it (0.13-0.20 on point-mass obstacle_dead_ahead,
-    # benchmarks/mpc_soft_iterates.py). Off: at 0.25 that run's p99 fell from 10.3-12.0
-    # to 7.6-8.3 ms, but under full physics obstacle_target fell (main reaches) [-].
+    # benchmarks/mpc_soft_iterates.py). Off: at 0.25 that run's p99 fell from 10.9-12.0
+    # to 7.6-8.6 ms, but under full physics obstacle_target fell (main reaches) [-].
     real_time_soft_lifted_tolerance: typing.Optional[float] = None  # noqa: UP045
     # Real-time mode: an iterate right after the second of two elastic steps in a row
     # may be accepted by the real-time test. Off: with real_time_lifted_tolerance 0.3 it
