@@ -156,7 +156,9 @@ def test_an_iterate_after_an_elastic_step_that_left_the_violation_is_judged():
     assert out.info["elastic_steps"] == out.info["iterations"] >= 2
     assert abs(out.z[1] - 0.95) < 1e-6
     assert abs(out.z[2] ** 2 - 4.0) < options.real_time_horizon_tolerance
-    off = solver.solve(z0, replace(options, real_time_accept_stalled_elastic=False), stage)
+    off = solver.solve(
+        z0, replace(options, real_time_accept_stalled_elastic=False), first_stage=stage
+    )
     assert not off.success and "locally infeasible" in off.status
     assert off.info["iterations"] > out.info["iterations"]
     # Every row past the stage within 0.04: the stalled iterate (0.05 off) fails it.
@@ -249,6 +251,6 @@ def test_a_proximal_elastic_step_is_the_prox_point_and_is_judged(rho):
     expected = 0.5 - 0.5 / (1.0 + options.regularization + rho)
     assert abs(out.z[0] - expected) < 1e-6
     assert abs(out.z[2] ** 2 - 4.0) < options.real_time_horizon_tolerance
-    off = solver.solve(z0, replace(options, real_time_elastic_proximal=0.0), stage)
+    off = solver.solve(z0, replace(options, real_time_elastic_proximal=0.0), first_stage=stage)
     assert not off.success and "locally infeasible" in off.status
     assert off.info["iterations"] > 1
