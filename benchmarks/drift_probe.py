@@ -20,7 +20,8 @@ from __future__ import annotations
 import numpy as np
 from jump_diagnosis import diagnosis_case, diagnosis_parser, record_with_mpc_solve
 
-from drake_locomotion.point_mass import GRAVITY, heading_frame
+from drake_locomotion.planning.costs import capture_offset_eq4
+from drake_locomotion.point_mass import heading_frame
 from drake_locomotion.reactive import mpc as mpc_module
 
 
@@ -29,7 +30,7 @@ def main(argv=None) -> int:
     parser.add_argument("--from", dest="start", type=float, default=0.0)
     args = parser.parse_args(argv)
     scenario, plan = diagnosis_case(args)
-    omega = float(np.sqrt(-GRAVITY[2] / scenario.robot.nominal_com_height))
+    com_height = scenario.robot.nominal_com_height
     rows = []
     original = mpc_module.Mpc.solve
 
@@ -53,11 +54,10 @@ def main(argv=None) -> int:
         if sol.success and sol.horizon is not None:
             h = sol.horizon
             ve = float(e_l @ h.com_velocity[-1, :2])
-            xi = float(e_l @ (h.com_position[-1, :2] + h.com_velocity[-1, :2] / omega))
             p = h.footholds
             row.update(
                 vend=ve,
-                xi=xi - float(e_l @ p[-1, :2]),
+                xi=capture_offset_eq4(h, heading, com_height),
                 steps=[float(e_l @ (p[i + 1, :2] - p[i, :2])) for i in range(len(p) - 1)],
             )
         rows.append(row)

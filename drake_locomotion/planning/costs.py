@@ -142,12 +142,17 @@ def capture_has_dead_band(spec, num_steps: int) -> bool:
     return spec.capture_weight > 0 and spec.capture_dead_band > 0 and num_steps > 0
 
 
-def _capture_row(spec) -> np.ndarray:
+def _capture_row_of(heading: float, com_height: float) -> np.ndarray:
     """a with d = aᵀ (c_N,xy, ċ_N,xy, p^f_S,xy) = e_lᵀ (ξ_N - p^f_S) of Eq. (4)'s capture
-    extension, e_l across the last step's heading, ω = sqrt(g / r̃^z)."""
-    omega = np.sqrt(-GRAVITY[2] / spec.robot.nominal_com_height)
-    _e_f, e_l = heading_frame(spec.headings[-1])
+    extension, e_l across `heading` [rad], ω = sqrt(g / `com_height`)."""
+    omega = np.sqrt(-GRAVITY[2] / com_height)
+    _e_f, e_l = heading_frame(heading)
     return np.concatenate([e_l, e_l / omega, -e_l])
+
+
+def _capture_row(spec) -> np.ndarray:
+    """`_capture_row_of` across the last step's heading at the nominal CoM height r̃^z."""
+    return _capture_row_of(spec.headings[-1], spec.robot.nominal_com_height)
 
 
 def capture_slack_guess(spec, c_end, v_end, p_last) -> float:
@@ -160,10 +165,8 @@ def capture_slack_guess(spec, c_end, v_end, p_last) -> float:
 def capture_offset_eq4(plan, heading: float, com_height: float) -> float:
     """e_lᵀ (ξ_N - p^f_S) of `add_capture_cost_eq4` on a solved horizon `plan`, across
     `heading` [rad], with ω from the nominal CoM height `com_height` [m] -> [m]."""
-    omega = np.sqrt(-GRAVITY[2] / com_height)
-    _e_f, e_l = heading_frame(heading)
-    xi = plan.com_position[-1, :2] + plan.com_velocity[-1, :2] / omega
-    return float(e_l @ (xi - plan.footholds[-1, :2]))
+    end = (plan.com_position[-1, :2], plan.com_velocity[-1, :2], plan.footholds[-1, :2])
+    return float(_capture_row_of(heading, com_height) @ np.concatenate(end))
 
 
 def add_acceleration_cost_eq4(prog: MathematicalProgram, x, spec):
