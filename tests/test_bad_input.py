@@ -194,6 +194,14 @@ CASES = {
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],
     ),
+    "mpc_halt_foothold_at_com_text": Case(
+        walk("mpc: {halt_foothold_at_com: always}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com"],
+    ),
+    "mpc_halt_foothold_at_com_number": Case(
+        walk("mpc: {halt_foothold_at_com: 0.3}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com"],
+    ),
     "takeoff_lag_text": Case(
         walk("mpc: {takeoff_phase: {min_lag: soon}}"),
         words=["bad.yaml", "mpc.takeoff_phase.min_lag"],

@@ -34,7 +34,6 @@ between periods is `mpc_state`'s, and the push estimate `push_estimate`'s.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -71,6 +70,7 @@ from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_
 from drake_locomotion.reactive.warm_footholds import (
     foothold_at_predicted_com,
     nearer_foothold,
+    reference_foothold,
     reseeded_last_foothold,
 )
 from drake_locomotion.reactive.warm_footholds import xy_gap as _gap
@@ -285,17 +285,8 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         planned_com = self.plan.sample(min(t, self.plan.duration))[0]
         k = min(round(mid / self.dt), n)
         return foothold_at_predicted_com(
-            self._reference_foothold(t), planned_com, c0, ref, self.dt, k
+            reference_foothold(self.plan, t), planned_com, c0, ref, self.dt, k
         )
-
-    def _reference_foothold(self, t: float) -> np.ndarray:
-        """The long-term foothold in use (or last used) at long-term time t."""
-        plan = self.plan
-        k = min(max(math.floor(t / plan.dt), 0), plan.num_samples - 1)
-        sos = plan.step_of_sample
-        while k > 0 and sos[k] < 0:
-            k -= 1
-        return plan.footholds[max(sos[k], 0)].copy()
 
     # -- one solve -------------------------------------------------------------------
     def solve(
@@ -320,7 +311,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         state = step_timing.takeoff_hold(self.takeoff_phase, self, state, reference_time)
         steps = self._horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
-        spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
+        spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed, halt)
         if halt:
             spec.terminal_position = c0[:2].copy()
         key = self._key(steps, fixed, spec)
@@ -455,7 +446,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             return new_state, solution
         return best
 
-    def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
+    def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed, halt=False) -> ProblemSpec:
         sc = self.scenario
         schedule = schedule_from_steps(steps, self.dt)
         N = schedule.num_samples
@@ -487,6 +478,17 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
         acc[schedule.stance] = stance_acc
         footholds = np.zeros((len(steps), 3))
+
+        def planned(mid):
+            """The plan's foothold as the guess takes it (`warm_footholds`): offset to the
+            measured CoM, or halting with mpc.halt_foothold_at_com, about the CoM the
+            horizon's reference predicts at the step's middle."""
+            if halt and sc.mpc.halt_foothold_at_com:
+                return self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
+            p = reference_foothold(self.plan, tau + mid)
+            p[:2] += offset[:2]
+            return p
+
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
             g = state.step + i
@@ -497,8 +499,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
                 if i == len(steps) - 1 and g == last.first_step + len(last.horizon.footholds) - 1:
                     if not sc.mpc.keep_last_foothold:  # `warm_footholds`
-                        p = self._reference_foothold(tau + mid)
-                        p[:2] += offset[:2]
+                        p = planned(mid)
                         beyond = sc.mpc.reseed_at_predicted_com
                         if beyond is not None and _gap(footholds[i], p) > beyond:
                             q = self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
@@ -506,9 +507,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
                         within = sc.mpc.reseed_last_foothold_within
                         footholds[i] = reseeded_last_foothold(footholds[i], p, within)
             else:
-                p = self._reference_foothold(tau + mid)
-                p[:2] += offset[:2]
-                footholds[i] = p
+                footholds[i] = planned(mid)
             k0 += n_st + n_ae
         footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
         if fixed is not None:

@@ -17,6 +17,8 @@ iterate's is taken (`nearer_foothold`).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -51,6 +53,15 @@ def foothold_at_predicted_com(
     predicted = np.asarray(com_xy, dtype=float)[:2] + v.sum(axis=0) * dt
     out[:2] += predicted - np.asarray(planned_com, dtype=float)[:2]
     return out
+
+
+def reference_foothold(plan, t: float) -> np.ndarray:
+    """The long-term foothold in use (or last used) at long-term time t [s] of `plan`."""
+    k = min(max(math.floor(t / plan.dt), 0), plan.num_samples - 1)
+    sos = plan.step_of_sample
+    while k > 0 and sos[k] < 0:
+        k -= 1
+    return plan.footholds[max(sos[k], 0)].copy()
 
 
 def xy_gap(a, b) -> float:

@@ -586,6 +586,13 @@ class Mpc:
     # CPU p99 14 -> 7 ms); off because under full physics push_recovery_2x then gives
     # up and push_shift_bench's 2x/3x runs fall at 4 of 10 phases against 1.
     reseed_at_predicted_com: typing.Optional[float] = None  # noqa: UP045
+    # While the MPC halts (the vector field's halt: zero desired velocity, the terminal
+    # pull at the measured CoM), the warm start's footholds that come from the plan (the
+    # horizon's last step, re-seeded, and any step entering the horizon) are the plan's
+    # footholds placed about the CoM the horizon's reference predicts at each step's
+    # middle (`warm_footholds.foothold_at_predicted_com`), not offset to the measured CoM
+    # at the reference time: the plan's speed from there on is not the halting horizon's.
+    halt_foothold_at_com: bool = False
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm

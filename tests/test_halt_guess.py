@@ -1,0 +1,117 @@
+"""The warm start of a halting MPC (`mpc.halt_foothold_at_com`): while the vector field
+halts the robot (zero desired velocity, the terminal pull at the measured CoM), the
+footholds the guess takes from the long-term plan keep the plan's foothold-to-CoM offset
+about the CoM the horizon's reference predicts, instead of assuming the plan's speed
+from the reference time on; outside a halt, and with the option off, the guess is
+main's to the bit."""
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.reactive.mpc import Mpc
+from drake_locomotion.reactive.warm_footholds import reference_foothold, xy_gap
+from drake_locomotion.scenario import load_scenario
+from drake_locomotion.simulation import run
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+ON = "{mpc: {halt_foothold_at_com: true}}"
+
+
+def _switched(scenario, on: bool):
+    return replace(scenario, mpc=replace(scenario.mpc, halt_foothold_at_com=on))
+
+
+def test_a_halting_guess_keeps_the_plans_foothold_to_com_offset_about_the_measured_com():
+    """walk_flat along the MPC's own prediction, then each period's warm start formed as
+    a halt forms it (zero desired velocity): the plan-made footholds (the horizon's last
+    step, and none of the footholds the last horizon planned before it) stand where the
+    plan's foothold stands relative to the plan's CoM at that step's middle, about the
+    measured CoM (a halted reference predicts no motion); not halting, or with the option
+    off, the guess is the default's to the bit."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=ON)
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    H = mpc.horizon_samples
+    c, v, _ = mpc.plan.sample(0.0)
+    state, t = mpc.initial_state(), 0.0
+    checked = 0
+    for _ in range(12):
+        state, solution = mpc.solve(state, c, v, np.tile(v, (H, 1)), t, t=t)
+        assert solution.success
+        t += mpc.dt
+        c, v, _ = solution.horizon.sample(t)
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
+        still = np.zeros((H, 3))
+        args = (state, steps, c, v, still, t, fixed)
+        halting = mpc._spec(*args, True).guess_footholds
+        moving = mpc._spec(*args, False).guess_footholds
+        mpc.scenario = _switched(scenario, False)
+        off_halting = mpc._spec(*args, True).guess_footholds
+        off_moving = mpc._spec(*args, False).guess_footholds
+        mpc.scenario = scenario
+        assert np.array_equal(moving, off_moving) and np.array_equal(off_halting, off_moving)
+        last = len(steps) - 1
+        mid = (sum(n_st + n_ae for n_st, n_ae, *_ in steps[:last]) + steps[last][0] / 2) * mpc.dt
+        planned = reference_foothold(mpc.plan, t + mid)
+        planned_com = mpc.plan.sample(t + mid)[0]
+        np.testing.assert_allclose(
+            halting[last][:2] - c[:2], planned[:2] - planned_com[:2], atol=1e-12
+        )
+        # The footholds the last horizon planned before its last one are its own.
+        np.testing.assert_array_equal(halting[:last], moving[:last])
+        checked += 1
+    assert checked == 12
+
+
+@pytest.mark.parametrize("on", [True, False])
+def test_big_push_halting_guesses_land_near_the_solved_footholds(on):
+    """Point-mass big_push: the push drives the CoM out of the convergence space and the
+    robot halts for 0.75 s. In every halting period whose horizon's last foothold comes
+    from the plan, the default guess (the plan's foothold offset to the measured CoM at
+    the reference time: the plan's speed from there on) is 0.6-0.8 m from the foothold
+    the MPC solves for; the halting guess lands within 0.15 m of it, and nearer than the
+    default's in every such period but the first (whose other footholds are still the
+    tracking horizon's)."""
+    scenario = load_scenario(SCENARIOS / "big_push.yaml", scenario_text=ON if on else None)
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    spec_of, solve = mpc._spec, mpc.solve
+    seen: list = []
+    current: dict = {}
+
+    def spec(*args):
+        out = spec_of(*args)
+        if len(args) == 8 and args[7]:
+            current["guess"] = np.array(out.guess_footholds)
+            mpc.scenario = _switched(scenario, not on)
+            current["other"] = np.array(spec_of(*args).guess_footholds)
+            mpc.scenario = scenario
+        return out
+
+    def solved(*args, **kwargs):
+        current.clear()
+        state, solution = solve(*args, **kwargs)
+        if "guess" in current:
+            assert solution.success
+            seen.append((current["guess"], current["other"], solution.horizon.footholds))
+        return state, solution
+
+    mpc._spec, mpc.solve = spec, solved
+    result = run(scenario, plan, mpc=mpc, progress=False)
+    assert result.success
+    assert len(seen) >= 10
+    for k, (guess, other, feet) in enumerate(seen):
+        mine, default = (guess, other) if on else (other, guess)
+        if len(mine) != len(feet):
+            continue
+        near, far = xy_gap(mine[-1], feet[-1]), xy_gap(default[-1], feet[-1])
+        if on:
+            assert near <= 0.15, (k, near)
+            if k > 0:
+                assert near < far, (k, near, far)
+        else:
+            assert far >= 0.5, (k, far)
