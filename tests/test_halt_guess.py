@@ -67,6 +67,7 @@ def test_a_halting_guess_keeps_the_plans_foothold_to_com_offset_about_the_measur
     assert checked == 12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("on", [True, False])
 def test_big_push_halting_guesses_land_near_the_solved_footholds(on):
     """Point-mass big_push: the push drives the CoM out of the convergence space and the

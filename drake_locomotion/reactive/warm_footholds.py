@@ -12,7 +12,11 @@ warm-starts as before, and after a push the guess walks over to the plan's.
 `mpc.reseed_at_predicted_com` D offers a second guess from the plan when the first is
 more than D from the iterate's: its foothold placed about the CoM the reference velocity
 predicts at that step (`foothold_at_predicted_com`); of the two, the one nearer the
-iterate's is taken (`nearer_foothold`).
+iterate's is taken (`nearer_foothold`). `mpc.halt_foothold_at_com`: while the MPC
+halts (zero desired velocity, the terminal pull at the measured CoM) every foothold the
+guess takes from the plan is that predicted-CoM one (about the measured CoM, since a
+halted reference predicts no motion): after big_push's push the robot halts for 0.75 s
+and the default guess is 0.7-0.8 m ahead of the solved foothold in each of those periods.
 """
 
 from __future__ import annotations

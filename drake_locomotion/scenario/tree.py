@@ -592,6 +592,8 @@ class Mpc:
     # footholds placed about the CoM the horizon's reference predicts at each step's
     # middle (`warm_footholds.foothold_at_predicted_com`), not offset to the measured CoM
     # at the reference time: the plan's speed from there on is not the halting horizon's.
+    # Point-mass big_push 1.25 -> 1.01 QPs per solve (CPU p99 13 -> 4 ms), the rest bit
+    # for bit; off because push_shift_bench then reaches 5 of 10 with 4 falls (main 6, 1).
     halt_foothold_at_com: bool = False
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
