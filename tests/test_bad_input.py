@@ -190,6 +190,14 @@ CASES = {
         walk("mpc: {reseed_at_predicted_com: far}"),
         words=["bad.yaml", "mpc.reseed_at_predicted_com"],
     ),
+    "planner_step_forward_max_above_robot": Case(
+        walk("planner: {step_forward_max: 0.5}"),
+        words=["bad.yaml", "planner.step_forward_max"],
+    ),
+    "planner_step_forward_max_text": Case(
+        walk("planner: {step_forward_max: long}"),
+        words=["bad.yaml", "planner.step_forward_max"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

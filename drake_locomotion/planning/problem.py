@@ -276,9 +276,11 @@ def long_term_spec(
     target, detouring around each vertical cylinder near that line on the side `sides`
     gives (per known obstacle, +1 left, -1 right; `detour_sides` by default), then
     pushed radially out of every obstacle, at the nominal height over the terrain;
-    footholds at the guess's CoM at mid-stance.
+    footholds at the guess's CoM at mid-stance. With planner.step_forward_max on a step
+    terrain, the footholds are then spaced within that bound (`plan_step_box_guess`) and
+    the CoM guess re-timed through them (`_com_through_footholds`).
     """
-    robot = body_robot(scenario)
+    robot = plan_robot(scenario)
     terrain = TerrainModel(scenario.terrain)
     gait = remaining_gait(scenario.gait, from_step) if from_step else scenario.gait
     schedule = build_schedule(gait, scenario.planner.sample_interval, first_pair=from_step % 2)
@@ -318,6 +320,11 @@ def long_term_spec(
         p = np.array([guess[k, 0], guess[k, 1], 0.0])
         footholds.append(p)
     footholds = push_out_of_obstacles(np.array(footholds).reshape(-1, 3), obstacles)
+    if scenario.planner.step_forward_max is not None and scenario.terrain.kind == "step":
+        start_foothold = start_xy if previous_foothold is None else previous_foothold
+        footholds = plan_step_box_guess(footholds, start_foothold, heading, robot)
+        guess[:, :2] = _com_through_footholds(guess[:, :2], times, schedule, footholds)
+        guess[:, 2] = terrain.height(guess[:, 0], guess[:, 1]) + robot.nominal_com_height
     footholds[:, 2] = terrain.height(footholds[:, 0], footholds[:, 1])
     # CoM guess height over the footholds actually used.
     for k in range(N + 1):
@@ -388,6 +395,50 @@ def mpc_torso(scenario: Scenario) -> TorsoBox | None:
         return None
     avoid = scenario.obstacle_avoidance
     return replace(torso, tube_rate=avoid.torso_tube_rate, tube_max=avoid.torso_tube_max)
+
+
+def plan_step_box_guess(footholds, previous, heading: float, robot: Robot) -> np.ndarray:
+    """The guessed footholds (steps x 3) [m] spaced within Eq. (10)'s forward bound
+    l_upp = robot.step_forward_max along `heading`: first each one pulled up to at least
+    l_upp behind the next (from the last, which stays), then each one held to at most
+    l_upp ahead of the one before (from `previous`, the foothold before the first). On a
+    step terrain the pieces of Eq. (15) follow the guess (`constraints.pair_pieces`): a
+    guess crossing the edge in steps within the bound gives the plan pieces it can reach
+    within it. Lateral offsets and z are left as they are."""
+    e = np.array([np.cos(heading), np.sin(heading)])
+    out = np.array(footholds, dtype=float)
+    ahead = out[:, :2] @ e
+    bound = float(robot.step_forward_max)
+    for j in range(len(ahead) - 2, -1, -1):
+        ahead[j] = max(ahead[j], ahead[j + 1] - bound)
+    base = float(np.asarray(previous, dtype=float)[:2] @ e)
+    for j in range(len(ahead)):
+        ahead[j] = min(ahead[j], base + bound)
+        base = ahead[j]
+    out[:, :2] += np.outer(ahead - out[:, :2] @ e, e)
+    return out
+
+
+def _com_through_footholds(xy, times, schedule, footholds) -> np.ndarray:
+    """The CoM guess (samples x 2) [m] re-timed to pass over each guessed foothold at its
+    stance's middle sample (piecewise linear in time between them), from the guess's
+    first sample to its last."""
+    mids = [times[(st.stance_begin + st.stance_end) // 2] for st in schedule.steps]
+    knots_t = np.concatenate([[times[0]], mids, [times[-1]]])
+    out = np.empty_like(xy)
+    for i in range(2):
+        knots = np.concatenate([[xy[0, i]], footholds[:, i], [xy[-1, i]]])
+        out[:, i] = np.interp(times, knots_t, knots)
+    return out
+
+
+def plan_robot(scenario: Scenario) -> Robot:
+    """The robot of the long-term plan: `body_robot`'s, with Eq. (10)'s forward bound
+    planner.step_forward_max when that is set (the MPC keeps robot.step_forward_max)."""
+    robot = body_robot(scenario)
+    if scenario.planner.step_forward_max is None:
+        return robot
+    return replace(robot, step_forward_max=float(scenario.planner.step_forward_max))
 
 
 def body_robot(scenario: Scenario) -> Robot:

@@ -122,7 +122,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "real_time_soft_lifted_tolerance": "(0, 1)",
         "far_row_margin": "[0, 100)",
     },
-    Planner: {"sample_interval": "[0.001, 1] s"},
+    Planner: {"sample_interval": "[0.001, 1] s", "step_forward_max": "(0, 5] m"},
     VectorField: {
         "convergence_speed": "(0, 10] m/s",
         "convergence_ratio": "[1, 100]",

@@ -383,6 +383,12 @@ class Planner:
 
     # Sampling interval T of the CoM trajectory (Eq. 20) [s].
     sample_interval: float = 0.05
+    # The long-term plan's own upper forward step of Eq. (10) [m], at most
+    # robot.step_forward_max (which the MPC keeps), or None for robot.step_forward_max.
+    # A tighter plan leaves the MPC the difference as slack for a foothold short of the
+    # plan's; on a step terrain the plan's guessed footholds are spaced within it too
+    # (`problem.plan_step_box_guess`), so its pieces can be reached.
+    step_forward_max: typing.Optional[float] = None  # noqa: UP045
 
 
 @dataclass

@@ -152,6 +152,12 @@ def validate_scenario(s: Scenario) -> None:
             _require(
                 seg.aerial_duration > 0, f"{p}.aerial_duration: a flying_trot needs an aerial phase"
             )
+    if s.planner.step_forward_max is not None:
+        _require(
+            r.step_forward_min < s.planner.step_forward_max <= r.step_forward_max,
+            "planner.step_forward_max: must lie in (robot.step_forward_min, "
+            "robot.step_forward_max]",
+        )
     T = s.planner.sample_interval
     _require(T > 0, "planner.sample_interval: must be positive")
     for i, seg in enumerate(s.gait.segments):
@@ -285,10 +291,13 @@ def validate_scenario(s: Scenario) -> None:
     dy = s.task.target[1] - s.task.start[1]
     distance = math.hypot(dx, dy)
     steps = sum(seg.steps for seg in s.gait.segments)
-    reach = (steps + 1) * r.step_forward_max
+    longest = (
+        r.step_forward_max if s.planner.step_forward_max is None else s.planner.step_forward_max
+    )
+    reach = (steps + 1) * longest
     _require(
         distance <= reach,
         f"task.target: {s.task.target} is {distance:.2f} m away but {steps} steps of at "
-        f"most {r.step_forward_max} m reach {reach:.2f} m (add steps or lengthen "
-        "robot.step_forward_max)",
+        f"most {longest} m reach {reach:.2f} m (add steps or lengthen "
+        "robot.step_forward_max or planner.step_forward_max)",
     )
