@@ -98,6 +98,18 @@ BAD_INPUTS = {
         [],
         ["bad.yaml", "real_time_elastic_proximal"],
     ),
+    # A settled slack is one that moved by a fraction of itself: 1.5 would settle any.
+    "elastic_settled_out_of_range": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_elastic_settled: 1.5}}}\n",
+        [],
+        ["bad.yaml", "real_time_elastic_settled"],
+    ),
+    # PIQP's own limit is 200: a larger one would never stop a QP sooner.
+    "hard_qp_iterations_out_of_range": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_hard_qp_iterations: 0}}}\n",
+        [],
+        ["bad.yaml", "real_time_hard_qp_iterations"],
+    ),
     "missing_file": ("", ["--scenario_file", "nowhere.yaml"], ["nowhere.yaml"]),
     "unknown_scenario_name": (
         None,

@@ -14,6 +14,10 @@ import scipy.sparse as sp
 from drake_locomotion.planning.qp_scaling import DiagonalScaling
 from drake_locomotion.planning.qp_structure import QpStructure
 
+# PIQP's interior-point iteration limit, unless a solve asks for fewer
+# (`SqpOptions.real_time_hard_qp_iterations`) [-].
+PIQP_MAX_ITERATIONS = 200
+
 
 def slack_columns(num_rows: int, rows=None, lower=None, upper=None) -> sp.csc_matrix:
     """The slacks' columns in the inequality rows h_l <= J_I d + E s <= h_u, s >= 0:
@@ -131,7 +135,7 @@ class _PiqpBackend:
         st = self.solver.settings
         st.eps_abs = tol
         st.eps_rel = tol
-        st.max_iter = 200
+        st.max_iter = PIQP_MAX_ITERATIONS
         st.preconditioner_iter = 0
         # Initial proximal weight of the equality rows (PIQP's default 1e-4). Measured
         # on the MPC's QPs near the end of obstacle_dead_ahead: 60 interior-point
@@ -177,6 +181,11 @@ class _PiqpBackend:
         else:
             self.solver.update(P=P, c=c, A=JE, b=bE, G=JI, h_l=hl, h_u=hu, x_l=xl, x_u=xu)
 
+    def set_max_iterations(self, limit: int) -> None:
+        """PIQP's iteration limit for the next solves."""
+        if self.solver.settings.max_iter != limit:
+            self.solver.settings.max_iter = limit
+
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         n = P.shape[0]
         self.setup(P, c, JE, bE, JI, hl, hu, xl, xu, weight)
@@ -216,6 +225,9 @@ class _ClarabelBackend:
 
     def setup(self, *qp) -> None:
         """Nothing to set up ahead: a new Clarabel solver per QP."""
+
+    def set_max_iterations(self, limit: int) -> None:
+        """Clarabel keeps its own limit (it is the retry, not the real-time QP)."""
 
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         import clarabel

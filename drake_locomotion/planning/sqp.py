@@ -40,6 +40,13 @@ hard. Such a step is an elastic one (the merit's weight rises to the price); the
 its slacks relaxed are in info["relaxed_rows"] (`elastic_known_rows`: a smaller QP first).
 With `real_time_elastic_proximal` ρ > 0 (real-time mode, opt-in) the elastic QP adds
 ½ ρ ||z + d - z₀||² toward the solve's warm start z₀, and its iterate is judged at once.
+With `real_time_elastic_settled` f > 0 (real-time, opt-in) an elastic step that relaxed
+the previous elastic step's rows, each by its slack there within the fraction f, has
+settled the infeasibility (MPC: Eq. 10's step-length rows after a push): its iterate is
+judged by the real-time test, as is the iterate where an elastic step vanished (the
+elastic problem's least-violation point), instead of a failure (info["elastic_settled"]).
+`real_time_hard_qp_iterations` caps PIQP on the real-time hard QP: one stopped there is
+treated as near-infeasible, and the QP with slacks follows.
 
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
@@ -54,7 +61,7 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.elastic_known_rows import known_rows_qp, remember_relaxed
 from drake_locomotion.planning.far_rows import screened_solve
-from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
+from drake_locomotion.planning.qp_solvers import BACKENDS, PIQP_MAX_ITERATIONS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.planning.sqp_acceptance import SqpAcceptance, _options
 from drake_locomotion.scenario import SqpOptions
@@ -174,12 +181,25 @@ class SqpSolver(SqpAcceptance):
 
     def _relaxed_rows(self, backend) -> np.ndarray:
         """The structure rows whose slack in `backend`'s last solution exceeds
-        _SLACK_TOLERANCE (none for a hard QP)."""
+        _SLACK_TOLERANCE (none for a hard QP), in increasing order; each row's slack
+        (s⁺ + s⁻) in `_last_slack`, in the same order."""
+        self._last_slack = np.zeros(0)
         if backend.slacks is None or backend.slack.size == 0:
             return np.zeros(0, dtype=np.int64)
         columns = backend.slacks.indices  # one entry per slack column: its J_I row
-        relaxed = np.unique(columns[backend.slack > _SLACK_TOLERANCE])
+        big = backend.slack > _SLACK_TOLERANCE
+        relaxed, where = np.unique(columns[big], return_inverse=True)
+        self._last_slack = np.bincount(where, backend.slack[big], minlength=relaxed.size)
         return self.structure.ineq_rows[relaxed]
+
+    def _settled_elastic(self, last, fraction: float) -> tuple[bool, tuple]:
+        """Whether the last QP's slacks relaxed the rows of `last` (the previous elastic
+        step's (rows, slacks), or None), each by its slack there within `fraction` of
+        it (`SqpOptions.real_time_elastic_settled`); and this step's (rows, slacks)."""
+        now = (self._last_relaxed.copy(), self._last_slack.copy())
+        if last is None or not np.array_equal(now[0], last[0]) or now[0].size == 0:
+            return False, now
+        return bool(np.all(np.abs(now[1] - last[1]) <= fraction * last[1])), now
 
     def _qp(self, opts: SqpOptions, data, c, JE, bE, JI, hl, hu, xl, xu, mode: str):
         """Solves one QP with the configured solver, retrying with the other one when it fails
@@ -188,15 +208,21 @@ class SqpSolver(SqpAcceptance):
         names = [opts.qp_solver] + [s for s in BACKENDS if s != opts.qp_solver]
         status = "not solved"
         self._last_relaxed = np.zeros(0, dtype=np.int64)
+        self._last_slack = np.zeros(0)
         qp = (P, c, JE, bE, JI, hl, hu, xl, xu)
         w, tol = float(opts.elastic_weight), float(opts.qp_tolerance)
         known = mode == "elastic" and opts.elastic_known_rows  # `elastic_known_rows`
         flags = (opts.condensed_kkt, opts.qp_scaling)  # the backend kind's
         # The regular QP with the far soft rows screened out (`far_rows`).
         margin = float(opts.far_row_margin) if mode == "hard" and self._soft_bindings else 0.0
+        # `real_time_hard_qp_iterations`: the real-time hard QP's PIQP iteration limit.
+        limit = PIQP_MAX_ITERATIONS
+        if opts.real_time and mode == "hard":
+            limit = int(opts.real_time_hard_qp_iterations)
         for name in names:
             out = known_rows_qp(self, name, tol, qp, w) if known else None
             backend = out[-1] if out else self._backend(name, tol, mode, *flags)
+            backend.set_max_iterations(limit if mode == "hard" else PIQP_MAX_ITERATIONS)
             try:
                 if out:
                     d, y, z, zb, status = out[:-1]
@@ -347,6 +373,10 @@ class SqpSolver(SqpAcceptance):
         # `real_time_elastic_proximal`: ½ ρ ||z + d - z₀||² on the elastic QP (z₀: z0).
         prox = float(opts.real_time_elastic_proximal) if opts.real_time else 0.0
         z_start = z.copy()
+        # `real_time_elastic_settled`: the last elastic step's (rows, slacks), while the
+        # elastic steps follow each other.
+        settle = float(opts.real_time_elastic_settled) if opts.real_time else 0.0
+        last_elastic = None
         for it in range(1, max_it + 1):
             if evaluation is None:
                 evaluation = S.evaluate(z)
@@ -439,10 +469,15 @@ class SqpSolver(SqpAcceptance):
                 start = ladder[1]
             elif d is not None:
                 start = "hard"
+            settled = False
             if elastic:
                 info["elastic_steps"] += 1
                 info["relaxed_rows"] = self._last_relaxed.tolist()
                 rho = max(rho, float(opts.elastic_weight))
+            if settle > 0 and elastic and solved == "elastic":
+                settled, last_elastic = self._settled_elastic(last_elastic, settle)
+            elif not elastic:
+                last_elastic = None
             if d is None:
                 status = (
                     f"QP failed ({qp_status}): linearized rows infeasible or numerically unsolvable"
@@ -471,6 +506,14 @@ class SqpSolver(SqpAcceptance):
                 nu = nu_new
                 step_norm = step_inf
                 break
+            if settle > 0 and elastic and small_step and maxv0 > opts.feasibility_tolerance:
+                # The elastic step vanished: z is the elastic problem's solution (its
+                # least violation of the rows), judged as a real-time iterate.
+                if self._real_time_acceptable(self._unpriced(viol0), stage, opts):
+                    status, success = "real-time iterate", True
+                    nu, step_norm = nu_new, step_inf
+                    info["elastic_settled"] = "vanished"
+                    break
             if elastic and small_step and maxv0 > opts.feasibility_tolerance:
                 status = (
                     "locally infeasible: the elastic step vanished with rows violated by"
@@ -568,7 +611,7 @@ class SqpSolver(SqpAcceptance):
             proximal = prox > 0 and elastic and solved == "elastic"
             soft_step = soft_step and self._relaxed_are_soft()
             if elastic and not soft_step and not repeated and not priced_step:
-                if not stalled and not proximal:
+                if not stalled and not proximal and not settled:
                     continue
             if opts.real_time:
                 judged = opts
@@ -576,6 +619,8 @@ class SqpSolver(SqpAcceptance):
                     judged = replace(opts, real_time_lifted_tolerance=float(soft_lifted))
                 if self._real_time_acceptable(self._unpriced(viol1), stage, judged):
                     status, success = "real-time iterate", True
+                    if settled:
+                        info["elastic_settled"] = "settled"
                     break
             elif maxv1 <= opts.feasibility_tolerance:
                 evaluation = S.evaluate(z)

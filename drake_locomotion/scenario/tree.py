@@ -331,6 +331,14 @@ class SqpOptions:
     # right after such a step may then be accepted by the real-time test. 0 (the
     # default): off.
     real_time_elastic_proximal: float = 0.0
+    # Real-time mode: an elastic step whose QP relaxed the rows the previous elastic
+    # step of the solve relaxed, each by the same slack within this fraction, has
+    # settled the rows' infeasibility: its iterate is judged by the real-time test (and
+    # a vanished elastic step's, instead of a failure). 0 (the default): off [-].
+    real_time_elastic_settled: float = 0.0
+    # Real-time mode: PIQP's iteration limit on the regular (hard) QP; one stopped there
+    # is near-infeasible and the QP with slacks follows (PIQP's own limit: 200) [-].
+    real_time_hard_qp_iterations: int = 200
     # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
     # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
     # faster there); the MPC's programs with obstacle rows use it regardless. Off: on

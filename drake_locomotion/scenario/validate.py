@@ -72,6 +72,16 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         value = getattr(o, name)
         _require(0 <= value < 1e12, f"{where}.sqp.{name}: must lie in [0, 1e12), got {value}")
     _require(
+        0 <= o.real_time_elastic_settled < 1,
+        f"{where}.sqp.real_time_elastic_settled: must lie in [0, 1),"
+        f" got {o.real_time_elastic_settled}",
+    )
+    _require(
+        1 <= o.real_time_hard_qp_iterations <= 200,
+        f"{where}.sqp.real_time_hard_qp_iterations: must lie in [1, 200],"
+        f" got {o.real_time_hard_qp_iterations}",
+    )
+    _require(
         0 <= o.far_row_margin < 100,
         f"{where}.sqp.far_row_margin: must lie in [0, 100), got {o.far_row_margin}",
     )
