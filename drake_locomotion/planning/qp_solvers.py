@@ -182,9 +182,10 @@ class _PiqpBackend:
             self.solver.update(P=P, c=c, A=JE, b=bE, G=JI, h_l=hl, h_u=hu, x_l=xl, x_u=xu)
 
     def set_max_iterations(self, limit: int) -> None:
-        """PIQP's iteration limit for the next solves."""
-        if self.solver.settings.max_iter != limit:
-            self.solver.settings.max_iter = limit
+        """PIQP's iteration limit for the next solves; written only when it differs from
+        the one this method last set (PIQP_MAX_ITERATIONS at first)."""
+        if getattr(self, "_limit", PIQP_MAX_ITERATIONS) != limit:
+            self.solver.settings.max_iter = self._limit = limit
 
     def solve(self, P, c, JE, bE, JI, hl, hu, xl, xu, weight):
         n = P.shape[0]

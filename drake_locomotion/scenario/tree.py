@@ -331,13 +331,15 @@ class SqpOptions:
     # right after such a step may then be accepted by the real-time test. 0 (the
     # default): off.
     real_time_elastic_proximal: float = 0.0
-    # Real-time mode: an elastic step whose QP relaxed the rows the previous elastic
-    # step of the solve relaxed, each by the same slack within this fraction, has
-    # settled the rows' infeasibility: its iterate is judged by the real-time test (and
-    # a vanished elastic step's, instead of a failure). 0 (the default): off [-].
+    # Real-time mode: an elastic step whose QP relaxed the previous elastic step's rows,
+    # each by its slack there within this fraction, settled the infeasibility: its
+    # iterate is judged by the real-time test (and a vanished elastic step's, instead of
+    # a failure). 0: off. 0.1 cut point-mass push_recovery_3x's p99 40 -> 32 ms, but
+    # multibody push_recovery_2x fell and the push phases reached 4 of 10 (main 6) [-].
     real_time_elastic_settled: float = 0.0
-    # Real-time mode: PIQP's iteration limit on the regular (hard) QP; one stopped there
-    # is near-infeasible and the QP with slacks follows (PIQP's own limit: 200) [-].
+    # Real-time mode: PIQP's iteration limit on the regular QP; one stopped there is
+    # near-infeasible and the QP with slacks follows. 30 with the settled stop: that p99
+    # 23 ms, max 24; but push phases 3 of 10 (alone), push_recovery_2x fell [-].
     real_time_hard_qp_iterations: int = 200
     # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
     # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
