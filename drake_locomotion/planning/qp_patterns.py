@@ -99,28 +99,36 @@ class _QuadraticRows:
         return self._entries[1]
 
     def _curvature_nonzeros(self):
-        """Q's nonzero entries (row r, i, j, value; the flat index r w + i of (r, i)),
+        """Q's nonzero entries (row r, value; the flat index r w + i of (r, i); the
+        variables z_i, z_j of the entry, whose values `gather` puts at (r, i) and (r, j)),
         found once per set of numbers: Q is 4-9 % dense on the MPC's rows (a bilinear
         row of 10 variables has 12-20 entries), so the products below skip the rest."""
         if getattr(self, "_nonzeros", None) is None:
             r, i, j = np.nonzero(self.Q)
-            self._nonzeros = (r, i, j, self.Q[r, i, j], r * self.width + i)
+            q, flat = self.Q[r, i, j], r * self.width + i
+            self._nonzeros = (r, q, flat, self.idx[r, i], self.idx[r, j])
         return self._nonzeros
 
     def values(self, z, zs=None):
         """g_i(z) of every row; `zs`: z gathered by `gather` (else gathered here)."""
         zs = self.gather(z) if zs is None else zs
-        r, i, j, q, _ri = self._curvature_nonzeros()
-        quad = np.bincount(r, weights=q * zs[r, i] * zs[r, j], minlength=self.m)
+        r, q, _ri, zi, zj = self._curvature_nonzeros()
+        quad = np.bincount(r, weights=q * z[zi] * z[zj], minlength=self.m)
         return 0.5 * quad + np.einsum("mi,mi->m", self.b, zs)
 
     def gradients(self, z, zs=None):
         """(m, w): row i's gradient over its variables (zero past its width); `zs` as
-        for `values`."""
-        zs = self.gather(z) if zs is None else zs
-        r, _i, j, q, ri = self._curvature_nonzeros()
-        Qz = np.bincount(ri, weights=q * zs[r, j], minlength=self.m * self.width)
+        for `values` (unused: the entries read z directly)."""
+        r, q, ri, _zi, zj = self._curvature_nonzeros()
+        Qz = np.bincount(ri, weights=q * z[zj], minlength=self.m * self.width)
         return (Qz.reshape(self.m, self.width) + self.b) * self.mask
+
+    def masked(self) -> np.ndarray:
+        """The flat (r w + i) index of every slot within a row's width, in row order
+        (what `a[mask]` reads of an (m, w) array `a`)."""
+        if getattr(self, "_masked", None) is None:
+            self._masked = np.flatnonzero(self.mask)
+        return self._masked
 
     def gather(self, z) -> np.ndarray:
         """(m, w): each row's variables of z (zero past its width), which `values` and

@@ -24,6 +24,7 @@ from pydrake.solvers import (
     QuadraticCost,
 )
 
+from drake_locomotion.planning.qp_nonzeros import JacobianGather, ProjectedHessian
 from drake_locomotion.planning.qp_patterns import (
     _cat,
     _Pattern,
@@ -514,7 +515,7 @@ class QpStructure:
             G_gen.append(G)
         g = np.concatenate([g_lin, g_quad, _cat(g_gen), z[self.box_eq_ids]])
         jac = np.concatenate(
-            [self._lin_vals, grads[q.mask], _cat(d_gen), np.ones(len(self.box_eq_ids))]
+            [self._lin_vals, grads.ravel()[q.masked()], _cat(d_gen), np.ones(len(self.box_eq_ids))]
         )
         return g, jac, grads, G_gen
 
@@ -531,6 +532,12 @@ class QpStructure:
     def jacobians(self, jac):
         """J_E and J_I from the Jacobian data `jac` (the patterns' matrix objects, whose
         transposes `kkt_residual` reads)."""
+        gather = self.__dict__.get("_jacobian_gather", False)
+        if gather is False:
+            gather = self._jacobian_gather = JacobianGather.make(self)
+        if gather is not None:  # one contribution per slot: the same numbers gathered
+            data_E, data_I = gather.data(jac)
+            return self.JE.matrix(data_E), self.JI.matrix(data_I)
         jE = self.JE.matrix(self.JE.assemble(jac[self._jac_is_eq]))
         jI = self.JI.matrix(self.JI.assemble(jac[~self._jac_is_eq]))
         return jE, jI
@@ -569,6 +576,13 @@ class QpStructure:
     def hessian_data(self, mode: str, nu_quad, nu_gen, grads, G_gen, sigma: float, delta: float):
         """H's upper-triangle data for `mode` (see the module docstring)."""
         q = self.quad
+        if mode == "projected" and q.m and not self.generic and np.isfinite(nu_quad).all():
+            # The same sums on the nonzero contributions only (`qp_nonzeros`).
+            entries = q.entries(*self._quad_entries)
+            fast = self.__dict__.get("_projected")
+            if fast is None or not fast.current(self, entries):
+                fast = self._projected = ProjectedHessian(self, entries)
+            return fast.data(nu_quad, delta)
         o = self._h_offsets
         values = np.zeros(o[-1])
         values[o[0] : o[1]] = self._cost_values

@@ -40,7 +40,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from drake_locomotion.gait import schedule_from_steps
 from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.formulation import (
     initial_guess,
@@ -48,7 +47,7 @@ from drake_locomotion.planning.formulation import (
     update_program,
 )
 from drake_locomotion.planning.plan import Plan
-from drake_locomotion.planning.problem import ProblemSpec, body_robot, mpc_torso
+from drake_locomotion.planning.problem import ProblemSpec, mpc_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive import timing as step_timing
@@ -137,6 +136,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
     def _set_plan(self, long_term: Plan) -> None:
         self.plan = long_term
         self._cache.clear()
+        self._layouts, self._horizons = {}, {}  # `_step_layout`, `_kept_horizon_steps`
         sos = long_term.step_of_sample
         S = len(long_term.footholds)
         self._n_stance = np.array([np.count_nonzero(sos == j) for j in range(S)])
@@ -189,7 +189,14 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
     # -- the horizon's structure ------------------------------------------------------
     def _step_layout(self, j: int, plan_step: int | None = None):
         """(stance samples, aerial samples, gait kind, support, pair) of the run's step
-        `j` taking the layout of long-term step `plan_step` (default j)."""
+        `j` taking the layout of long-term step `plan_step` (default j), kept until
+        the plan changes (`_set_plan`)."""
+        hit = self._layouts.get((j, plan_step))
+        if hit is None:
+            hit = self._layouts[(j, plan_step)] = self._new_step_layout(j, plan_step)
+        return hit
+
+    def _new_step_layout(self, j: int, plan_step: int | None):
         S = len(self.plan.footholds)
         p = j if plan_step is None else plan_step
         i = min(p, S - 1)
@@ -318,7 +325,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         v0 = np.asarray(com_velocity, dtype=float)
         state = replace(state, push_estimate=self._push_estimate(state, t, v0))
         state = step_timing.takeoff_hold(self.takeoff_phase, self, state, reference_time)
-        steps = self._horizon_steps(state)
+        steps = self._kept_horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
         spec = self._spec(state, steps, c0, v0, desired_velocity, reference_time, fixed)
         if halt:
@@ -342,7 +349,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             # A horizon with a flight starts its QPs at the hard rows: with the elastic
             # start, jump_slope under full physics falls at 2.8 s on average over 7
             # start offsets, without it at 5.3 s (benchmarks/jump_robustness.py).
-            solver, qp_mode = replace(solver, sqp=replace(solver.sqp, elastic_start=False)), "hard"
+            solver, qp_mode = self._without_elastic_start(solver), "hard"
         result = solve(
             form,
             solver,
@@ -457,7 +464,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
 
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
-        schedule = schedule_from_steps(steps, self.dt)
+        schedule = self._schedule_of(steps)
         N = schedule.num_samples
         headings = np.full(
             len(steps),
@@ -519,7 +526,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             horizon_end = self._clock_time(state) + N * self.dt
         terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
         spec = ProblemSpec(
-            robot=body_robot(sc),
+            robot=self._body_robot(),
             weights=sc.costs,
             terrain=self.terrain,
             schedule=schedule,
@@ -559,23 +566,10 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         return spec
 
     def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:
-        """Per horizon sample, v_plan(t_clock + t_k) - v_plan(τ + t_k) in x-y [m/s]: what
-        moves the vector field's reference velocity (the plan's velocity at the
-        projection's time τ, plus the convergence part) to the phase of the MPC's own
-        contact clock, t_clock = the long-term start of the step in progress plus the
-        samples taken in it, less those held (`timing.takeoff_hold`). With flights the
-        plan's speed dips in every stance (landing brakes, push-off accelerates); a
-        robot behind the path has τ < t_clock, and unshifted the reference asks for the
-        stance dip at the push-off, so each take-off is slower and the lag grows."""
-        plan = self.plan
-        t_clock = self._clock_time(state)
-        t_k = (np.arange(num_samples) + 1) * self.dt
-        end = plan.duration
-
-        def velocity_xy(times):
-            return np.array([plan.sample(min(max(s, 0.0), end))[1][:2] for s in times])
-
-        return velocity_xy(t_clock + t_k) - velocity_xy(float(tau) + t_k)
+        """`timing.clock_phase_shift_xy` at this MPC's plan and clock time."""
+        return step_timing.clock_phase_shift_xy(
+            self.plan, self._clock_time(state), tau, num_samples, self.dt
+        )
 
     def _clock_time(self, state: MpcState) -> float:
         """The clock's long-term time: its stance's start plus the samples taken, less held [s]."""

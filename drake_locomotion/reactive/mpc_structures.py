@@ -8,11 +8,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from drake_locomotion.gait import Schedule, schedule_from_steps
 from drake_locomotion.planning.formulation import (
     build_program,
 )
 from drake_locomotion.planning.heading_rows import write_heading_numbers
-from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.planning.problem import ProblemSpec, body_robot
 from drake_locomotion.planning.sqp import SqpSolver
 from drake_locomotion.reactive.mpc_state import MpcState
 from drake_locomotion.reactive.qp_writer import (
@@ -122,7 +123,7 @@ class HorizonStructures:
             if self.solver.name == "sqp":
                 # The QP solver objects of this structure set up on its first QP (not
                 # solved: a solve from the plan's state cost 4 ms more).
-                self._quad_row_keys(form)
+                self._key_codes(self._quad_row_keys(form))
                 self._updated_bindings(form)
                 form._qp_writer = _QpWriter(form)
                 form.sqp_solver().prepare(
@@ -218,6 +219,44 @@ class HorizonStructures:
                 solver.condensed_kkt = True
         return form
 
+    def _kept_horizon_steps(self, state: MpcState) -> list:
+        """`_horizon_steps(state)`, kept per clock (step, plan step, sample within the
+        step, cuts) until the plan changes (`_set_plan` empties `_horizons`)."""
+        key = (state.step, state.plan_step, state.sample_in_step, state.stance_cut, state.next_cut)
+        hit = self._horizons.get(key)
+        if hit is None:
+            hit = self._horizons[key] = tuple(self._horizon_steps(state))
+        return list(hit)
+
+    def _schedule_of(self, steps) -> Schedule:
+        """`schedule_from_steps(steps, dt)`, one per layout of steps (its arrays read-only):
+        a spec's schedule is never changed, and the same object keeps the support lines
+        `ProblemSpec.support_lines` computed for it."""
+        schedules = self.__dict__.setdefault("_schedules", {})
+        key = tuple(steps)
+        hit = schedules.get(key)
+        if hit is None:
+            hit = schedules[key] = schedule_from_steps(steps, self.dt)
+            hit.step_of_sample.setflags(write=False)
+            hit.last_step_of_sample.setflags(write=False)
+        return hit
+
+    def _body_robot(self):
+        """`problem.body_robot` of the scenario, made once per scenario (one object, so
+        the support lines it keys stay kept, `ProblemSpec.support_lines`)."""
+        kept = self.__dict__.get("_robot_of")
+        if kept is None or kept[0] is not self.scenario:
+            kept = self._robot_of = (self.scenario, body_robot(self.scenario))
+        return kept[1]
+
+    def _without_elastic_start(self, solver):
+        """`solver` (an MpcSolver) with sqp.elastic_start off, made once per solver."""
+        made = self.__dict__.setdefault("_hard_start", {})
+        if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
+            sqp = replace(solver.sqp, elastic_start=False)
+            made[id(solver)] = (solver, replace(solver, sqp=sqp))
+        return made[id(solver)][1]
+
     def _write(self, form, spec: ProblemSpec) -> bool:
         """The period's numbers straight into the sqp solver's QP structure
         (`_QpWriter`); False when the slow path (`update_program`) must run: another
@@ -292,11 +331,10 @@ class HorizonStructures:
         if entry is None:
             # Row keys (family, knot, ordinal) as integers: this form's, one knot on,
             # looked up among the last form's.
-            old_codes = self._key_codes(before)
+            old_codes, order, old_sorted = self._key_codes(before, ordered=True)
             new_codes, shift = self._key_codes(self._quad_row_keys(form), shifted=True)
             new_codes = new_codes + shift
-            order = np.argsort(old_codes, kind="stable")
-            at = np.minimum(np.searchsorted(old_codes[order], new_codes), max(len(order) - 1, 0))
+            at = np.minimum(np.searchsorted(old_sorted, new_codes), max(len(order) - 1, 0))
             index = np.full(len(new_codes), -1, dtype=np.int64)
             if len(order):
                 hit = old_codes[order[at]] == new_codes
@@ -308,11 +346,12 @@ class HorizonStructures:
         out[found] = np.asarray(values)[index[found]]
         return out
 
-    def _key_codes(self, keys, shifted: bool = False):
+    def _key_codes(self, keys, shifted: bool = False, ordered: bool = False):
         """`_quad_row_keys`' keys as integers, cached per list (kept alive in the
-        cache, so its id stays its own): family number · 2^40 + (knot + 1, 0 for
-        none) · 2^20 + ordinal; with `shifted`, also what moves each code one knot on
-        (2^20 where the row has a knot, else 0)."""
+        cache, so its id stays its own; computed at the prebuild): family number · 2^40
+        + (knot + 1, 0 for none) · 2^20 + ordinal; with `shifted`, also what moves each
+        code one knot on (2^20 where the row has a knot, else 0); with `ordered`, also
+        their stable sort order and the codes in it."""
         cache = self.__dict__.setdefault("_codes", {})
         hit = cache.get(id(keys))
         if hit is None:
@@ -321,7 +360,11 @@ class HorizonStructures:
             knot = np.array([0 if k is None else k + 1 for _f, k, _r in keys], np.int64)
             ordinal = np.array([r for _f, _k, r in keys], np.int64)
             codes = (fam << 40) + (knot << 20) + ordinal
-            hit = cache[id(keys)] = (keys, codes, np.where(knot > 0, 1 << 20, 0))
+            order = np.argsort(codes, kind="stable")
+            shift = np.where(knot > 0, 1 << 20, 0)
+            hit = cache[id(keys)] = (keys, codes, shift, order, codes[order])
+        if ordered:
+            return hit[1], hit[3], hit[4]
         return (hit[1], hit[2]) if shifted else hit[1]
 
     def _key(self, steps, fixed, spec):

@@ -33,6 +33,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from drake_locomotion.scenario import MpcTakeoffPhase, MpcTiming
 
 
@@ -112,7 +114,7 @@ def takeoff_hold(phase: MpcTakeoffPhase | None, mpc, state, reference_time: floa
     fixed), before its last `push_samples` long-term samples, at most
     `max_hold_samples` per stance. A held sample keeps t_phase where it is while the CoM
     moves on, so the push-off starts once tau reaches the clock: where the plan's push
-    starts, with the plan's reference (`Mpc._clock_phase_shift_xy` reads t_phase). The
+    starts, with the plan's reference (`clock_phase_shift_xy` reads t_phase). The
     horizon that follows has its take-off one sample later, and the controller's
     contact schedule, read from the horizon, with it. `state` unchanged otherwise (and
     always with `phase` None)."""
@@ -133,3 +135,22 @@ def takeoff_hold(phase: MpcTakeoffPhase | None, mpc, state, reference_time: floa
     if float(start) + phase_sample * mpc.dt - float(reference_time) <= phase.min_lag:
         return state
     return replace(state, stance_cut=state.stance_cut - 1, held=state.held + 1)
+
+
+def clock_phase_shift_xy(plan, t_clock: float, tau: float, num_samples: int, dt: float):
+    """Per horizon sample, v_plan(t_clock + t_k) - v_plan(τ + t_k) in x-y [m/s]: what
+    moves the vector field's reference velocity (the plan's velocity at the
+    projection's time τ, plus the convergence part) to the phase of the MPC's own
+    contact clock, t_clock = the long-term start of the step in progress plus the
+    samples taken in it, less those held (`takeoff_hold`). With flights the plan's
+    speed dips in every stance (landing brakes, push-off accelerates); a robot behind
+    the path has τ < t_clock, and unshifted the reference asks for the stance dip at the
+    push-off, so each take-off is slower and the lag grows. (`Mpc._clock_phase_shift_xy`;
+    t_k = (k + 1) dt, the horizon's knots after the first.)"""
+    t_k = (np.arange(num_samples) + 1) * dt
+    end = plan.duration
+
+    def velocity_xy(times):
+        return np.array([plan.sample(min(max(s, 0.0), end))[1][:2] for s in times])
+
+    return velocity_xy(t_clock + t_k) - velocity_xy(float(tau) + t_k)
