@@ -7,6 +7,32 @@ import numpy as np
 import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram
 
+try:  # scipy's own kernels of `A @ x` for CSR and CSC matrices (`matvec`)
+    from scipy.sparse._sparsetools import csc_matvec, csr_matvec
+
+    _MATVEC = {"csr": csr_matvec, "csc": csc_matvec}
+except ImportError:  # another scipy layout: `@` itself
+    _MATVEC = {}
+
+
+def matvec(A, x) -> np.ndarray:
+    """A @ x for a CSR or CSC matrix A and a vector x of floats: the kernel scipy's `@`
+    runs (the same sums, so the same bits), without its dispatch (5-10 µs a call, 4-6
+    calls an MPC period); `@` itself for anything else."""
+    kernel = _MATVEC.get(A.format)
+    if (
+        kernel is None
+        or A.dtype != np.float64
+        or not isinstance(x, np.ndarray)
+        or x.dtype != np.float64
+        or x.shape != (A.shape[1],)
+        or not x.flags.c_contiguous
+    ):
+        return A @ x
+    out = np.zeros(A.shape[0])
+    kernel(A.shape[0], A.shape[1], A.indptr, A.indices, A.data, x, out)
+    return out
+
 
 def _cat(arrays, dtype=float) -> np.ndarray:
     return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)

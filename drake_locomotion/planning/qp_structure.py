@@ -32,6 +32,7 @@ from drake_locomotion.planning.qp_patterns import (
     _row_pairs,
     _symmetric,
     _variable_indices,
+    matvec,
 )
 
 
@@ -497,11 +498,16 @@ class QpStructure:
         )
 
     # -- per iteration: numbers only ------------------------------------------------
-    def evaluate(self, z):
+    def evaluate(self, z, g=None):
         """Row values g(z) and Jacobian data (linear, quadratic, generic, box) at z, and
-        the generic bindings' dense Jacobians."""
+        the generic bindings' dense Jacobians. `g`: g(z) when the caller has it (`values`
+        at this z), then not computed again (programs without generic rows)."""
         q = self.quad
-        g_lin = self.A_lin @ z
+        if g is not None and not self.generic:
+            grads = q.gradients(z)
+            ones = np.ones(len(self.box_eq_ids))
+            return g, np.concatenate([self._lin_vals, grads.ravel()[q.masked()], ones]), grads, []
+        g_lin = matvec(self.A_lin, z)
         zs = q.gather(z)
         g_quad = q.values(z, zs)
         grads = q.gradients(z, zs)
@@ -547,7 +553,7 @@ class QpStructure:
         inequality rows and of the bounds, over 1 + |∇f|_∞), with the Jacobians last
         set by `jacobians` and the multipliers y (equality rows), zi (inequality rows)
         and zb (bounds)."""
-        stat = grad + self.JE.transposed() @ y + self.JI.transposed() @ zi + zb
+        stat = grad + matvec(self.JE.transposed(), y) + matvec(self.JI.transposed(), zi) + zb
         gi = g[self.ineq_rows]
         slack_hi = np.minimum(ub[self.ineq_rows] - gi, 1e6)
         slack_lo = np.minimum(gi - lb[self.ineq_rows], 1e6)
@@ -568,10 +574,10 @@ class QpStructure:
         (generic rows: `evaluate`'s, whose values come with their gradients)."""
         if self.generic:
             return self.evaluate(z)[0]
-        return np.concatenate([self.A_lin @ z, self.quad.values(z), z[self.box_eq_ids]])
+        return np.concatenate([matvec(self.A_lin, z), self.quad.values(z), z[self.box_eq_ids]])
 
     def cost(self, z) -> float:
-        return float(0.5 * z @ (self.P @ z) + self.q @ z + self.const)
+        return float(0.5 * z @ matvec(self.P, z) + self.q @ z + self.const)
 
     def hessian_data(self, mode: str, nu_quad, nu_gen, grads, G_gen, sigma: float, delta: float):
         """H's upper-triangle data for `mode` (see the module docstring)."""

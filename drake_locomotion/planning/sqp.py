@@ -54,6 +54,7 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.elastic_known_rows import known_rows_qp, remember_relaxed
 from drake_locomotion.planning.far_rows import screened_solve
+from drake_locomotion.planning.qp_patterns import matvec
 from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.planning.sqp_acceptance import SqpAcceptance, _options
@@ -342,6 +343,7 @@ class SqpSolver(SqpAcceptance):
         # are computed (`QpStructure.values`, the same numbers), and the rest when
         # another iteration needs them. `viol`: the violation at z, once computed.
         evaluation = S.evaluate(z)
+        g1 = None  # g at z after a step (`values`), which `evaluate` then reuses
         viol = None
         previous_elastic = False
         # `real_time_elastic_proximal`: ½ ρ ||z + d - z₀||² on the elastic QP (z₀: z0).
@@ -349,12 +351,12 @@ class SqpSolver(SqpAcceptance):
         z_start = z.copy()
         for it in range(1, max_it + 1):
             if evaluation is None:
-                evaluation = S.evaluate(z)
+                evaluation = S.evaluate(z, g1)
             g, jac, grads, G_gen = evaluation
             rhs_lo, rhs_hi = lb - g, ub - g
             jE, jI = S.jacobians(jac)
             bE = rhs_lo[eq]
-            grad = S.P @ z + S.q
+            grad = matvec(S.P, z) + S.q
             xl, xu = S.xl - z, S.xu - z
             d = None
             for attempt in [hessian, "projected"] if hessian == "augmented" else [hessian]:

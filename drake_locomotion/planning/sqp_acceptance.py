@@ -163,14 +163,17 @@ class SqpAcceptance:
         if columns is None:
             return None
         S = self.structure
-        key = tuple(int(c) for c in columns)
         cached = getattr(self, "_stage_cache", None)
+        if cached is not None and cached[0] is S and cached[-1] is columns:
+            return cached[2]  # the same array of columns as last time (the form's)
+        key = tuple(int(c) for c in columns)
         if cached is None or cached[0] is not S or cached[1] != key:
             cols = np.asarray(columns, dtype=np.int64)
             mask = np.zeros(S.m + S.n, dtype=bool)
             mask[np.unique(S._jac_rows[np.isin(S._jac_cols, cols)])] = True
             mask[S.m + cols] = True
             self._stage_cache = (S, key, mask)
+        self._stage_cache = (*self._stage_cache[:3], columns)
         return self._stage_cache[2]
 
     def _real_time_acceptable(self, viol: np.ndarray, stage, opts: SqpOptions) -> bool:

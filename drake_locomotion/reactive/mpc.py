@@ -465,7 +465,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
     def _spec(self, state, steps, c0, v0, desired_velocity, tau, fixed) -> ProblemSpec:
         sc = self.scenario
         schedule = self._schedule_of(steps)
-        N = schedule.num_samples
+        N, stance = schedule.num_samples, schedule.stance
         headings = np.full(
             len(steps),
             float(self.plan.headings[min(state.plan_step, len(self.plan.headings) - 1)]),
@@ -476,7 +476,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         ref[:m, : dv.shape[1]] = dv[:m]
         if m < N:
             ref[m:] = ref[m - 1] if m else 0.0
-        if self.clock_phase_reference and not schedule.stance.all():
+        if self.clock_phase_reference and not stance.all():
             ref[:, :2] += self._clock_phase_shift_xy(state, tau, N)
         # Warm start: previous solution shifted by one period; else the long-term plan at
         # the reference time, offset to the measured CoM.
@@ -489,10 +489,10 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             acc = last.horizon.accelerations_at(last.time + self.dt + times + 0.5 * self.dt)
         else:
             acc = self.plan.accelerations_at(tau + times + 0.5 * self.dt)
-        acc[~schedule.stance] = GRAVITY
-        stance_acc = acc[schedule.stance]
+        acc[~stance] = GRAVITY
+        stance_acc = acc[stance]
         stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
-        acc[schedule.stance] = stance_acc
+        acc[stance] = stance_acc
         footholds = np.zeros((len(steps), 3))
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
@@ -522,7 +522,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             footholds[0] = fixed
         horizon_end = tau + N * self.dt
         phase = self.takeoff_phase
-        if phase is not None and phase.terminal_at_clock and not schedule.stance.all():
+        if phase is not None and phase.terminal_at_clock and not stance.all():
             horizon_end = self._clock_time(state) + N * self.dt
         terminal = self.plan.sample(min(horizon_end, self.plan.duration))[0][:2]
         spec = ProblemSpec(
