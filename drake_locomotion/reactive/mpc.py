@@ -323,7 +323,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         t0 = time.perf_counter()
         c0 = np.asarray(com_position, dtype=float)
         v0 = np.asarray(com_velocity, dtype=float)
-        state = replace(state, push_estimate=self._push_estimate(state, t, v0))
+        state = state.replaced(push_estimate=self._push_estimate(state, t, v0))
         state = step_timing.takeoff_hold(self.takeoff_phase, self, state, reference_time)
         steps = self._kept_horizon_steps(state)
         fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
@@ -361,7 +361,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         kept = {"qp_mode": result.info.get("qp_mode", "hard")}
         if result.quad_multipliers is not None:
             kept["last_duals"] = (self._quad_row_keys(form), result.quad_multipliers)
-        state = replace(state, **kept)
+        state = state.replaced(**kept)
         elapsed = time.perf_counter() - t0
         # Only physical solutions are applied: a converged solve, or one stopped at its
         # iteration limit whose every row (equalities and inequalities: contact,
@@ -665,8 +665,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             foothold = None
             measured = False
             cuts = (state.next_cut, 0)
-        return replace(
-            state,
+        return state.replaced(
             held=state.held if step == state.step else 0,
             stance_cut=cuts[0],
             next_cut=cuts[1],

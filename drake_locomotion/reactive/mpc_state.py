@@ -58,6 +58,17 @@ class MpcState:
     # rows: `SqpSolver.solve`'s qp_mode).
     qp_mode: str = "hard"
 
+    def replaced(self, **changes) -> MpcState:
+        """`dataclasses.replace(self, **changes)` without its __init__ (5-6 µs a call,
+        3 calls an MPC period): the fields copied, then `changes` set."""
+        unknown = changes.keys() - self.__dataclass_fields__.keys()
+        if unknown:
+            raise TypeError(f"MpcState has no field(s) {', '.join(sorted(unknown))}")
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.__dict__.update(changes)
+        return new
+
     def __deepcopy__(self, memo):
         # Immutable: Drake clones abstract state with deepcopy at every update (a copy
         # of the duals and the last solution cost more than the MPC's own numbers).
