@@ -136,3 +136,26 @@ def test_kept_horizons_and_schedules_are_the_ones_made_again(walk):
     assert layouts and horizons
     mpc.reset(plan)  # a new plan: its layouts and horizons made again
     assert mpc._layouts is not layouts and mpc._horizons is not horizons
+
+
+def test_a_partial_refresh_keeps_the_written_linear_costs(walk):
+    """`set_linear_costs` writes the velocity references without touching the program;
+    a later `refresh` of another cost binding sums the linear costs again, from the
+    written numbers (not the program's)."""
+    scenario, plan, _S, _z = walk
+    mpc = Mpc(scenario, plan)
+    form = next(iter(mpc._cache.values()))
+    S, writer = form.sqp_solver().structure, form._qp_writer
+    spec = form.spec
+    moved = replace(spec, reference_velocity=spec.reference_velocity * 1.3 + 0.01)
+    built_q = S.q.copy()
+    assert mpc._write(form, moved)
+    written_q = S.q.copy()
+    assert not np.array_equal(written_q, built_q)
+    other = next(
+        b
+        for i, (b, _ids) in enumerate(S._costs)
+        if i not in set(writer.velocity) | set(writer.terminal)
+    )
+    assert S.refresh([other])
+    np.testing.assert_array_equal(S.q, written_q)

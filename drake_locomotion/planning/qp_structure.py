@@ -131,6 +131,7 @@ class QpStructure:
         self.q = np.zeros(self.n)
         self.const = 0.0
         self._cost_linear = []
+        self._costs_written = []  # `set_linear_costs` since, for `_cost_linear_written`
         self._lc_off = None
         for binding, ids in self._costs:
             e = binding.evaluator()
@@ -253,6 +254,7 @@ class QpStructure:
             for i in range(self.quad.m):
                 self.quad.refresh_row(i)
             return self._same_row_kinds()
+        self._cost_linear_written()
         costs = linear = boxes = False
         for binding in bindings:
             kind, i = self._index.get(id(binding.evaluator()), (None, None))
@@ -347,9 +349,19 @@ class QpStructure:
             slots = self._lc_off[costs][:, None] + np.arange(b.shape[1])
             self._lc_vals[slots] = b
             self._lc_const[costs] = c
-            for k, i in enumerate(costs):  # what a later full re-read starts from
-                self._cost_linear[i] = (self._cost_linear[i][0], b[k], c[k])
+            self._costs_written.append(costs)
         self._sum_flat_linear_costs()
+
+    def _cost_linear_written(self) -> None:
+        """The numbers `set_linear_costs` wrote, put into `_cost_linear` (what a partial
+        `refresh` sums the linear costs from) when one is about to read it, instead of
+        at every write (43-53 cost bindings an MPC period)."""
+        off = self._lc_off
+        for costs in self._costs_written:
+            for i in costs:
+                b = self._lc_vals[off[i] : off[i + 1]].copy()
+                self._cost_linear[i] = (self._cost_linear[i][0], b, self._lc_const[i])
+        self._costs_written = []
 
     # -- the fixed patterns ---------------------------------------------------------
     def _row_bounds(self):
