@@ -7,6 +7,32 @@ import numpy as np
 import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram
 
+try:  # scipy's own kernels of `A @ x` for CSR and CSC matrices (`matvec`)
+    from scipy.sparse._sparsetools import csc_matvec, csr_matvec
+
+    _MATVEC = {"csr": csr_matvec, "csc": csc_matvec}
+except ImportError:  # another scipy layout: `@` itself
+    _MATVEC = {}
+
+
+def matvec(A, x) -> np.ndarray:
+    """A @ x for a CSR or CSC matrix A and a vector x of floats: the kernel scipy's `@`
+    runs (the same sums, so the same bits), without its dispatch (5-10 µs a call, 4-6
+    calls an MPC period); `@` itself for anything else."""
+    kernel = _MATVEC.get(A.format)
+    if (
+        kernel is None
+        or A.dtype != np.float64
+        or not isinstance(x, np.ndarray)
+        or x.dtype != np.float64
+        or x.shape != (A.shape[1],)
+        or not x.flags.c_contiguous
+    ):
+        return A @ x
+    out = np.zeros(A.shape[0])
+    kernel(A.shape[0], A.shape[1], A.indptr, A.indices, A.data, x, out)
+    return out
+
 
 def _cat(arrays, dtype=float) -> np.ndarray:
     return np.concatenate(arrays) if arrays else np.zeros(0, dtype=dtype)
@@ -99,28 +125,36 @@ class _QuadraticRows:
         return self._entries[1]
 
     def _curvature_nonzeros(self):
-        """Q's nonzero entries (row r, i, j, value; the flat index r w + i of (r, i)),
+        """Q's nonzero entries (row r, value; the flat index r w + i of (r, i); the
+        variables z_i, z_j of the entry, whose values `gather` puts at (r, i) and (r, j)),
         found once per set of numbers: Q is 4-9 % dense on the MPC's rows (a bilinear
         row of 10 variables has 12-20 entries), so the products below skip the rest."""
         if getattr(self, "_nonzeros", None) is None:
             r, i, j = np.nonzero(self.Q)
-            self._nonzeros = (r, i, j, self.Q[r, i, j], r * self.width + i)
+            q, flat = self.Q[r, i, j], r * self.width + i
+            self._nonzeros = (r, q, flat, self.idx[r, i], self.idx[r, j])
         return self._nonzeros
 
     def values(self, z, zs=None):
         """g_i(z) of every row; `zs`: z gathered by `gather` (else gathered here)."""
         zs = self.gather(z) if zs is None else zs
-        r, i, j, q, _ri = self._curvature_nonzeros()
-        quad = np.bincount(r, weights=q * zs[r, i] * zs[r, j], minlength=self.m)
+        r, q, _ri, zi, zj = self._curvature_nonzeros()
+        quad = np.bincount(r, weights=q * z[zi] * z[zj], minlength=self.m)
         return 0.5 * quad + np.einsum("mi,mi->m", self.b, zs)
 
     def gradients(self, z, zs=None):
         """(m, w): row i's gradient over its variables (zero past its width); `zs` as
-        for `values`."""
-        zs = self.gather(z) if zs is None else zs
-        r, _i, j, q, ri = self._curvature_nonzeros()
-        Qz = np.bincount(ri, weights=q * zs[r, j], minlength=self.m * self.width)
+        for `values` (unused: the entries read z directly)."""
+        r, q, ri, _zi, zj = self._curvature_nonzeros()
+        Qz = np.bincount(ri, weights=q * z[zj], minlength=self.m * self.width)
         return (Qz.reshape(self.m, self.width) + self.b) * self.mask
+
+    def masked(self) -> np.ndarray:
+        """The flat (r w + i) index of every slot within a row's width, in row order
+        (what `a[mask]` reads of an (m, w) array `a`)."""
+        if getattr(self, "_masked", None) is None:
+            self._masked = np.flatnonzero(self.mask)
+        return self._masked
 
     def gather(self, z) -> np.ndarray:
         """(m, w): each row's variables of z (zero past its width), which `values` and

@@ -24,6 +24,7 @@ from pydrake.solvers import (
     QuadraticCost,
 )
 
+from drake_locomotion.planning.qp_nonzeros import JacobianGather, ProjectedHessian
 from drake_locomotion.planning.qp_patterns import (
     _cat,
     _Pattern,
@@ -31,6 +32,7 @@ from drake_locomotion.planning.qp_patterns import (
     _row_pairs,
     _symmetric,
     _variable_indices,
+    matvec,
 )
 
 
@@ -129,6 +131,7 @@ class QpStructure:
         self.q = np.zeros(self.n)
         self.const = 0.0
         self._cost_linear = []
+        self._costs_written = []  # `set_linear_costs` since, for `_cost_linear_written`
         self._lc_off = None
         for binding, ids in self._costs:
             e = binding.evaluator()
@@ -251,6 +254,7 @@ class QpStructure:
             for i in range(self.quad.m):
                 self.quad.refresh_row(i)
             return self._same_row_kinds()
+        self._cost_linear_written()
         costs = linear = boxes = False
         for binding in bindings:
             kind, i = self._index.get(id(binding.evaluator()), (None, None))
@@ -345,9 +349,19 @@ class QpStructure:
             slots = self._lc_off[costs][:, None] + np.arange(b.shape[1])
             self._lc_vals[slots] = b
             self._lc_const[costs] = c
-            for k, i in enumerate(costs):  # what a later full re-read starts from
-                self._cost_linear[i] = (self._cost_linear[i][0], b[k], c[k])
+            self._costs_written.append(costs)
         self._sum_flat_linear_costs()
+
+    def _cost_linear_written(self) -> None:
+        """The numbers `set_linear_costs` wrote, put into `_cost_linear` (what a partial
+        `refresh` sums the linear costs from) when one is about to read it, instead of
+        at every write (43-53 cost bindings an MPC period)."""
+        off = self._lc_off
+        for costs in self._costs_written:
+            for i in costs:
+                b = self._lc_vals[off[i] : off[i + 1]].copy()
+                self._cost_linear[i] = (self._cost_linear[i][0], b, self._lc_const[i])
+        self._costs_written = []
 
     # -- the fixed patterns ---------------------------------------------------------
     def _row_bounds(self):
@@ -496,11 +510,16 @@ class QpStructure:
         )
 
     # -- per iteration: numbers only ------------------------------------------------
-    def evaluate(self, z):
+    def evaluate(self, z, g=None):
         """Row values g(z) and Jacobian data (linear, quadratic, generic, box) at z, and
-        the generic bindings' dense Jacobians."""
+        the generic bindings' dense Jacobians. `g`: g(z) when the caller has it (`values`
+        at this z), then not computed again (programs without generic rows)."""
         q = self.quad
-        g_lin = self.A_lin @ z
+        if g is not None and not self.generic:
+            grads = q.gradients(z)
+            ones = np.ones(len(self.box_eq_ids))
+            return g, np.concatenate([self._lin_vals, grads.ravel()[q.masked()], ones]), grads, []
+        g_lin = matvec(self.A_lin, z)
         zs = q.gather(z)
         g_quad = q.values(z, zs)
         grads = q.gradients(z, zs)
@@ -514,7 +533,7 @@ class QpStructure:
             G_gen.append(G)
         g = np.concatenate([g_lin, g_quad, _cat(g_gen), z[self.box_eq_ids]])
         jac = np.concatenate(
-            [self._lin_vals, grads[q.mask], _cat(d_gen), np.ones(len(self.box_eq_ids))]
+            [self._lin_vals, grads.ravel()[q.masked()], _cat(d_gen), np.ones(len(self.box_eq_ids))]
         )
         return g, jac, grads, G_gen
 
@@ -531,6 +550,12 @@ class QpStructure:
     def jacobians(self, jac):
         """J_E and J_I from the Jacobian data `jac` (the patterns' matrix objects, whose
         transposes `kkt_residual` reads)."""
+        gather = self.__dict__.get("_jacobian_gather", False)
+        if gather is False:
+            gather = self._jacobian_gather = JacobianGather.make(self)
+        if gather is not None:  # one contribution per slot: the same numbers gathered
+            data_E, data_I = gather.data(jac)
+            return self.JE.matrix(data_E), self.JI.matrix(data_I)
         jE = self.JE.matrix(self.JE.assemble(jac[self._jac_is_eq]))
         jI = self.JI.matrix(self.JI.assemble(jac[~self._jac_is_eq]))
         return jE, jI
@@ -540,7 +565,7 @@ class QpStructure:
         inequality rows and of the bounds, over 1 + |∇f|_∞), with the Jacobians last
         set by `jacobians` and the multipliers y (equality rows), zi (inequality rows)
         and zb (bounds)."""
-        stat = grad + self.JE.transposed() @ y + self.JI.transposed() @ zi + zb
+        stat = grad + matvec(self.JE.transposed(), y) + matvec(self.JI.transposed(), zi) + zb
         gi = g[self.ineq_rows]
         slack_hi = np.minimum(ub[self.ineq_rows] - gi, 1e6)
         slack_lo = np.minimum(gi - lb[self.ineq_rows], 1e6)
@@ -561,14 +586,21 @@ class QpStructure:
         (generic rows: `evaluate`'s, whose values come with their gradients)."""
         if self.generic:
             return self.evaluate(z)[0]
-        return np.concatenate([self.A_lin @ z, self.quad.values(z), z[self.box_eq_ids]])
+        return np.concatenate([matvec(self.A_lin, z), self.quad.values(z), z[self.box_eq_ids]])
 
     def cost(self, z) -> float:
-        return float(0.5 * z @ (self.P @ z) + self.q @ z + self.const)
+        return float(0.5 * z @ matvec(self.P, z) + self.q @ z + self.const)
 
     def hessian_data(self, mode: str, nu_quad, nu_gen, grads, G_gen, sigma: float, delta: float):
         """H's upper-triangle data for `mode` (see the module docstring)."""
         q = self.quad
+        if mode == "projected" and q.m and not self.generic and np.isfinite(nu_quad).all():
+            # The same sums on the nonzero contributions only (`qp_nonzeros`).
+            entries = q.entries(*self._quad_entries)
+            fast = self.__dict__.get("_projected")
+            if fast is None or not fast.current(self, entries):
+                fast = self._projected = ProjectedHessian(self, entries)
+            return fast.data(nu_quad, delta)
         o = self._h_offsets
         values = np.zeros(o[-1])
         values[o[0] : o[1]] = self._cost_values
