@@ -167,15 +167,16 @@ def landing_line_offset(
     terrain_height: Callable | None = None,
     skip: float = 0.0,
     foot_radius: float = 0.0,
+    step: float = STANCE_STEP,
 ) -> LandingSolve:
     """The offset e of the landing pair's line across itself (both feet `feet` (2, 3),
     the MPC's contact points, moved by e n̂) whose point-foot stance
     (`point_foot_stance` from the touchdown state, with the plan's stance
     accelerations (m, 3) in samples of `dt` [s], starting `skip` into the first, on
-    feet of `foot_radius`) takes off with the target's velocity across the line,
-    (ċ(T) - v_target)·n̂ = 0; |e| <= `max_offset` [m]. The shifted feet stand on
-    `terrain_height(x, y)` when given. A secant iteration from e = 0 (the MPC's
-    footholds)."""
+    feet of `foot_radius`, in integration steps of at most `step` [s]) takes off with
+    the target's velocity across the line, (ċ(T) - v_target)·n̂ = 0; |e| <=
+    `max_offset` [m]. The shifted feet stand on `terrain_height(x, y)` when given. A
+    secant iteration from e = 0 (the MPC's footholds)."""
     feet = np.asarray(feet, dtype=float)
     _, n = line_frame(feet)
     target = float(np.asarray(v_target, dtype=float) @ n)
@@ -189,6 +190,7 @@ def landing_line_offset(
             accelerations,
             dt,
             g,
+            step=step,
             skip=skip,
             foot_radius=foot_radius,
         )

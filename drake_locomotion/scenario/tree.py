@@ -662,6 +662,12 @@ class Simulation:
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the
     # controller's `ControllerGains.takeoff_pitch_momentum` (0.3; 0: off).
     takeoff_pitch_momentum: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: in a walking swing from a pair to a pair, the landing line moves
+    # across itself, at most this far [m], so that its point-foot stance leaves with
+    # the horizon's velocity across the line (the MPC's Eq. 13 strip and its point
+    # mass at the torso's height promise lateral force two point feet do not give);
+    # None: the controller's `ControllerGains.walk_line_max_offset` (0, off).
+    walk_line_max_offset: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

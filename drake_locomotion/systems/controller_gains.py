@@ -189,6 +189,14 @@ class ControllerGains:
     # A foot that stands alone pushes only along the line to the CoM (no moment about
     # it: a foot landing before the others would spin the torso) (1/0).
     single_foot_no_moment: bool = True
+    # In a walking swing from a pair to a pair, the landing pair's line moves across
+    # itself by the offset whose point-foot stance leaves with the horizon's velocity
+    # across the line, from the touchdown state the standing pair's point-foot stance
+    # carries the measured CoM to, at most this far [m] (the flight's landing_pendulum
+    # on a walk; `controller_swing._walking_line_offset`): the MPC's Eq. (13) strip
+    # and its point mass at the torso's height promise a lateral force two point feet
+    # under the true CoM do not give (0: off).
+    walk_line_max_offset: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -291,6 +299,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         stance_slip_kd=gains.stance_slip_kd * leg * f,
         stance_slip_at_contact=gains.stance_slip_at_contact,
         single_foot_no_moment=gains.single_foot_no_moment,
+        walk_line_max_offset=gains.walk_line_max_offset * length,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
         torque_limit_fraction=gains.torque_limit_fraction,
@@ -316,12 +325,17 @@ def _builtin_scale() -> RobotScale:
 
 def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
-    flight_swing_height` [m], `simulation.flight_carry_free_feet` [-] and
-    `simulation.takeoff_pitch_momentum` [rad/m], when set, replace the gains of the same
-    names)."""
+    flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
+    `simulation.takeoff_pitch_momentum` [rad/m] and `simulation.walk_line_max_offset`
+    [m], when set, replace the gains of the same names)."""
     chosen = {
         name: float(value)
-        for name in ("flight_swing_height", "flight_carry_free_feet", "takeoff_pitch_momentum")
+        for name in (
+            "flight_swing_height",
+            "flight_carry_free_feet",
+            "takeoff_pitch_momentum",
+            "walk_line_max_offset",
+        )
         if (value := getattr(scenario.simulation, name)) is not None
     }
     return dataclasses.replace(gains, **chosen) if chosen else gains

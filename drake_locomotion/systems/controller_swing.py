@@ -9,11 +9,73 @@ import math
 import numpy as np
 
 from drake_locomotion.control.swing import edge_clearance_progress, obstacle_detour
+from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive.landing_foothold import landing_line_offset, point_foot_stance
+
+# The walking line offset's integration step of the point-foot stances [s] (the
+# pendulum's ω ≈ 5.5 1/s crouched: ω h ≈ 0.05).
+WALK_STANCE_STEP = 0.01
 
 
 class SwingTargets:
     """`QuadrupedController`'s swing-foot target (a mixin: it reads the controller's
     foot radius, pillars, terrain and gains)."""
+
+    def _walking_line_offset(self, info, k, t, swing, legs, c, c_dot, p_feet):
+        """With `walk_line_max_offset` > 0, the offset e n̂ [m] of a walking pair's
+        landing line across itself whose point-foot stance leaves with the horizon's
+        velocity across the line (`reactive.landing_foothold.landing_line_offset`, the
+        flight's landing pendulum on a walk): the feet standing now (a pair) carry the
+        true CoM `c`, `c_dot` to the pair's touchdown as two point feet do (Eq. 13 with
+        no strip: `point_foot_stance` on the horizon's accelerations along their line
+        and vertically), and the swing pair's stance from there is integrated the same
+        way on its line moved by e. Solved once per horizon and swing pair; None: off,
+        or not a pair-to-pair swing."""
+        max_offset = self._gains.walk_line_max_offset
+        if max_offset <= 0.0 or len(swing) != 2 or len(legs) != 2:
+            return None
+        cached = self._walk_line
+        if cached is not None and cached[0] is info and cached[1] == swing:
+            return cached[2]
+        kn = {int(self._swing_next[leg]) for leg in swing}
+        out = None
+        k0 = kn.pop() if len(kn) == 1 else -1
+        if k0 > k and [leg for leg in range(4) if info.stance[k0, leg]] == sorted(swing):
+            k1 = int(self._schedule_lists.run_end[k0][swing[0]])
+            if k1 >= k0 and all(info.stance[j, leg] for j in range(k, k0) for leg in legs):
+                g = -float(GRAVITY[2])
+                radius = self._foot_radius if self._gains.landing_rolling_feet else 0.0
+                stance = np.array(
+                    [(p[0], p[1], float(self._height_at(p[0], p[1]))) for p in p_feet[legs]]
+                )
+                cs, vs, _ = point_foot_stance(
+                    c,
+                    c_dot,
+                    stance,
+                    info.com_acceleration[k:k0],
+                    info.dt,
+                    g,
+                    step=WALK_STANCE_STEP,
+                    skip=t - (info.t0 + k * info.dt),
+                    foot_radius=radius,
+                )
+                solve = landing_line_offset(
+                    cs[-1],
+                    vs[-1],
+                    info.foot[k0, sorted(swing)],
+                    info.com_acceleration[k0 : k1 + 1],
+                    info.dt,
+                    info.com_velocity[k1 + 1],
+                    max_offset,
+                    g,
+                    None if self._flat else self._terrain_height,
+                    foot_radius=radius,
+                    step=WALK_STANCE_STEP,
+                )
+                out = solve.offset * solve.normal
+                self.walk_line_solves.append((t, solve.offset, solve.converged))
+        self._walk_line = (info, list(swing), out)
+        return out
 
     def _swing_target(self, info, k, leg, t, t0, p0, shift) -> tuple[np.ndarray, np.ndarray]:
         """Desired position and velocity of a swing foot's sphere centre [m, m/s], for a

@@ -334,6 +334,11 @@ class QuadrupedController(
         self._reaching = np.zeros(4, dtype=bool)
         # Per foot, its swing held off higher ground this tick (`edge_clearance_progress`).
         self._edge_held = np.zeros(4, dtype=bool)
+        # The walking line offset of the last horizon (`_walking_line_offset`): (the
+        # HorizonSchedule it was solved on, the swing legs, its shift or None), and
+        # every solve's (time, offset, converged).
+        self._walk_line: tuple | None = None
+        self.walk_line_solves: list = []
         # The plan's take-off time of the flight after this stance, when the tick is
         # in its take-off window [s] (None: not).
         self._takeoff_time: float | None = None
@@ -580,6 +585,13 @@ class QuadrupedController(
             targets = {}
             if gains.flight_carry_free_feet > 0.0 and info is not None:
                 self._carry_free_feet(legs, swing, liftoff_position, c_pm, k)
+            if gains.walk_line_max_offset > 0.0 and info is not None:
+                line = self._walking_line_offset(info, k, t, swing, legs, c, c_dot, p_feet)
+                size = 0.0 if line is None else float(np.hypot(line[0], line[1]))
+                if size > 0.0:
+                    # The line's offset replaces the foothold feedback across the line.
+                    n = line / size
+                    shift = shift - (shift @ n) * n + line
             for leg in swing:
                 if was_stance[leg] != 0.0:  # lift-off
                     liftoff_time[leg] = t
