@@ -131,9 +131,7 @@ def record(scenario, plan, duration: float, start: float, gains=None) -> dict:
             # The contact point's velocity: v_F + ω × (-r ẑ).
             slip = v_feet + np.cross(w_feet, np.array([0.0, 0.0, -r]))
             h_xyz = np.array([plant.EvalBodyPoseInWorld(pc, h).translation() for h in hips])
-            gap = np.array(
-                [p[2] - r - float(terrain.height(p[0], p[1])) for p in p_feet.tolist()]
-            )
+            gap = np.array([p[2] - r - float(terrain.height(p[0], p[1])) for p in p_feet.tolist()])
             knee = np.array([j.get_angle(pc) for j in knees])
             u = np.abs(ctrl.actuation_output.Eval(cc)) / limits
             X = plant.EvalBodyPoseInWorld(pc, parts.base)
@@ -165,8 +163,7 @@ def record(scenario, plan, duration: float, start: float, gains=None) -> dict:
                 knee=float(knee.min()),
                 reach=float(
                     np.max(
-                        np.linalg.norm(p_feet[stance] - h_xyz[stance], axis=1)
-                        / ctrl._leg_length,
+                        np.linalg.norm(p_feet[stance] - h_xyz[stance], axis=1) / ctrl._leg_length,
                         initial=0.0,
                     )
                 ),

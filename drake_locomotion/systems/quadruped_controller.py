@@ -122,7 +122,10 @@ class QuadrupedController(
        solves): u = J_Fᵀ (K_s (p_d - p) + D_s (ṗ_d - ṗ)) - τ_g - d q̇. Around a vertical
        cylinder obstacle the landing point is pushed out of it and the path bent
        sideways by D sin(π s) (`swing.obstacle_detour`), so that the foot sphere keeps
-       `swing_obstacle_margin` from its surface. In a flight the feet take the
+       `swing_obstacle_margin` from its surface. With `walk_line_max_offset` a
+       walking pair's landing line moves across itself so that its point-foot stance
+       leaves with the horizon's velocity (`controller_swing._walking_line_offset`;
+       off by default). In a flight the feet take the
        touchdown posture (`landing_reach`, `control.takeoff.landing_posture`): within
        reach of their hips, at a common gap above their own ground.
     7. Clip each joint's torque to its effort limit.
