@@ -15,6 +15,13 @@ from drake_locomotion.reactive.landing_foothold import landing_line_offset, poin
 # The walking line offset's integration step of the point-foot stances [s] (the
 # pendulum's ω ≈ 5.5 1/s crouched: ω h ≈ 0.05).
 WALK_STANCE_STEP = 0.01
+# ... solved only when the touchdown is at most this fraction of the landing stance's
+# duration away (the swing's later part: earlier, the prediction runs through more
+# than a stance of the unstable pendulum) [-].
+WALK_LINE_FROM = 0.5
+# The trot's diagonal pairs (FL + HR, FR + HL): a pace's side pairs get no line offset
+# (pace_walk ran 21-31 cm off its path with one, or fell; docs/notes round 14).
+_DIAGONALS = ([0, 3], [1, 2])
 
 
 class SwingTargets:
@@ -29,10 +36,11 @@ class SwingTargets:
         true CoM `c`, `c_dot` to the pair's touchdown as two point feet do (Eq. 13 with
         no strip: `point_foot_stance` on the horizon's accelerations along their line
         and vertically), and the swing pair's stance from there is integrated the same
-        way on its line moved by e. Solved once per horizon and swing pair; None: off,
-        or not a pair-to-pair swing."""
+        way on its line moved by e. Solved once per horizon and swing pair, in the
+        swing's later part (`WALK_LINE_FROM`); None: off, not a swing from a diagonal
+        pair to the other, or too early in the swing."""
         max_offset = self._gains.walk_line_max_offset
-        if max_offset <= 0.0 or len(swing) != 2 or len(legs) != 2:
+        if max_offset <= 0.0 or sorted(swing) not in _DIAGONALS or sorted(legs) not in _DIAGONALS:
             return None
         cached = self._walk_line
         if cached is not None and cached[0] is info and cached[1] == swing:
@@ -42,7 +50,8 @@ class SwingTargets:
         k0 = kn.pop() if len(kn) == 1 else -1
         if k0 > k and [leg for leg in range(4) if info.stance[k0, leg]] == sorted(swing):
             k1 = int(self._schedule_lists.run_end[k0][swing[0]])
-            if k1 >= k0 and all(info.stance[j, leg] for j in range(k, k0) for leg in legs):
+            late = (info.t0 + k0 * info.dt - t) <= WALK_LINE_FROM * (k1 + 1 - k0) * info.dt
+            if late and k1 >= k0 and all(info.stance[j, leg] for j in range(k, k0) for leg in legs):
                 g = -float(GRAVITY[2])
                 radius = self._foot_radius if self._gains.landing_rolling_feet else 0.0
                 stance = np.array(
