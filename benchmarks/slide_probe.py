@@ -167,7 +167,7 @@ def record(scenario, plan, duration: float, start: float, gains=None) -> dict:
                         initial=0.0,
                     )
                 ),
-                swing_gap=float(gap[~stance].min(initial=np.nan)),
+                swing_gap=float(gap[~stance].min(initial=np.inf)),
                 contact=(fn > 1.0),
                 dy=float(c_pm[1] - c_d[1]),
                 vy=float(v[1] - v_d[1]),
@@ -229,6 +229,10 @@ def main(argv=None) -> int:
             vals = [row[key] for row in b if key in row]
             return float(np.nanmax(vals)) if vals else float("nan")
 
+        def swing_gap(b=b):
+            gaps = [row["swing_gap"] for row in b if np.isfinite(row["swing_gap"])]
+            return 1e3 * min(gaps) if gaps else float("nan")
+
         feet = "".join(
             "".join("1" if s else "0" for s in row["stance"]) + " " for row in (b[0], b[-1])
         )
@@ -244,7 +248,7 @@ def main(argv=None) -> int:
             f" {1e3 * avg('cop_wanted'):+.0f} {1e3 * avg('cop_asked'):+.0f}"
             f" {1e3 * avg('cop_ff_pm'):+.0f} {avg('h'):.3f} |"
             f" {min(row['knee'] for row in b):.2f} | {peak('reach'):.2f} |"
-            f" {1e3 * min((row['swing_gap'] for row in b), default=np.nan):+.0f}"
+            f" {swing_gap(b):+.0f}"
         )
     return 0
 
