@@ -74,14 +74,10 @@ XFAIL = {"step_transition": STEP_FAILS}
 # on one kind of CPU, and these runs flip on the last bits. Measured in round 11 on
 # an AMD EPYC (AVX2) against round 10's Intel Xeon (AVX-512), where both reach
 # (docs/notes/full_physics.md, round 11). Strict: a run that stops flipping shows.
-AVX2_FAILS = {
-    "duck_under": (
-        "on AVX2 kernels 22 MPC periods fail, the robot halts and gives up 1.74 m"
-        " short, tilted 17.8 deg (on AVX-512: reaches, 0.9 cm, no failed period)"
-    ),
-}
-if simd_kernels() == "avx512":
-    AVX2_FAILS = {}
+# Round 12-13's duck_under on AVX2 (it gave up 1.74 m short, tilted 17.8 deg) reaches
+# since the walking landing line (ControllerGains.walk_line_max_offset, round 14), so no
+# row is known to flip now; a run that does is added here, strict.
+AVX2_FAILS: dict[str, str] = {}
 # The take-off angular momentum (ControllerGains.takeoff_pitch_momentum, round 12) was
 # measured on AVX2 kernels only: on other kernels the jump rows are not strict until a
 # run there says which way they end (the mark reports XPASS or XFAIL; it is not an outcome).

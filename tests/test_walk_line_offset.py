@@ -160,14 +160,18 @@ def test_no_offset_in_the_swing_s_first_half():
     assert _offset(_controller(0.05), info, c, c_dot, t=0.1) is not None
 
 
-def test_the_default_gain_is_off_and_the_scenario_field_replaces_it():
+def test_the_default_gain_is_on_and_the_scenario_field_replaces_it():
     gains = ControllerGains()
-    assert gains.walk_line_max_offset == 0.0
+    assert gains.walk_line_max_offset == pytest.approx(0.05)
     assert scenario_gains(load_scenario(), gains) is gains
     chosen = scenario_gains(
         load_scenario(scenario_text="{simulation: {walk_line_max_offset: 0.04}}"), gains
     )
     assert chosen.walk_line_max_offset == pytest.approx(0.04)
+    off = scenario_gains(
+        load_scenario(scenario_text="{simulation: {walk_line_max_offset: 0}}"), gains
+    )
+    assert off.walk_line_max_offset == 0.0
 
 
 @pytest.mark.parametrize("value", [-0.01, 0.5, "wide"])

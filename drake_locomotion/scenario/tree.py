@@ -557,7 +557,7 @@ class Simulation:
     # across itself, at most this far [m], so that its point-foot stance leaves with
     # the horizon's velocity across the line (the MPC's Eq. 13 strip and its point
     # mass at the torso's height promise lateral force two point feet do not give);
-    # None: the controller's `ControllerGains.walk_line_max_offset` (0, off).
+    # None: the controller's `ControllerGains.walk_line_max_offset` (0.05; 0: off).
     walk_line_max_offset: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].

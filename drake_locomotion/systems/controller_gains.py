@@ -195,8 +195,11 @@ class ControllerGains:
     # carries the measured CoM to, at most this far [m] (the flight's landing_pendulum
     # on a walk; `controller_swing._walking_line_offset`): the MPC's Eq. (13) strip
     # and its point mass at the torso's height promise a lateral force two point feet
-    # under the true CoM do not give (0: off).
-    walk_line_max_offset: float = 0.0
+    # under the true CoM do not give (0: off). On since round 14: on the AVX2 table
+    # duck_under and push_recovery_3x reach with it (they gave up without), every row
+    # that reached still reaches, and the failed MPC periods fall (obstacle_target 40
+    # -> 5, push_recovery_2x 9 -> 0); docs/notes/full_physics.md, round 14.
+    walk_line_max_offset: float = 0.05
 
 
 @dataclass(frozen=True)

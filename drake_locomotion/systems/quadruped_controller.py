@@ -125,7 +125,7 @@ class QuadrupedController(
        `swing_obstacle_margin` from its surface. With `walk_line_max_offset` a
        walking pair's landing line moves across itself so that its point-foot stance
        leaves with the horizon's velocity (`controller_swing._walking_line_offset`;
-       off by default). In a flight the feet take the
+       on by default, 0.05 m). In a flight the feet take the
        touchdown posture (`landing_reach`, `control.takeoff.landing_posture`): within
        reach of their hips, at a common gap above their own ground.
     7. Clip each joint's torque to its effort limit.
