@@ -31,28 +31,19 @@ Example:
 from __future__ import annotations
 
 import numpy as np
-from jump_diagnosis import diagnosis_case, diagnosis_parser, gains_from_text, simulator
+from jump_diagnosis import (
+    _contact_forces,
+    diagnosis_case,
+    diagnosis_parser,
+    gains_from_text,
+    simulator,
+)
 
 from drake_locomotion.control import horizon as horizon_module
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.systems import quadruped_controller as qc_module
 
 GAP = 0.004
-
-
-def _contact_forces(plant, pc, feet) -> np.ndarray:
-    """The ground's force on each foot (4, 3) from the plant's contact results [N]."""
-    out = np.zeros((4, 3))
-    index = {foot.index(): i for i, foot in enumerate(feet)}
-    results = plant.get_contact_results_output_port().Eval(pc)
-    for k in range(results.num_point_pair_contacts()):
-        info = results.point_pair_contact_info(k)
-        f = info.contact_force()
-        if info.bodyB_index() in index:
-            out[index[info.bodyB_index()]] += f
-        elif info.bodyA_index() in index:
-            out[index[info.bodyA_index()]] -= f
-    return out
 
 
 def _line_offset(p: np.ndarray, point: np.ndarray) -> float:
