@@ -30,6 +30,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from mpc_soft_iterates import row_families, run_patched
 
 import drake_locomotion.planning.sqp as sqp
 import drake_locomotion.reactive.mpc as mpc_module
@@ -39,19 +40,6 @@ from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _row_families(mpc: Mpc, solver):
-    """Per row of `solver`'s structure (then per bound): family name and CoM knot."""
-    S = solver.structure
-    form = next(f for f in mpc._cache.values() if f.sqp_solver() is solver)
-    keys = mpc._quad_row_keys(form)
-    names = ["linear"] * S.m_lin + [f for f, _k, _r in keys]
-    knots = [-1] * S.m_lin + [(-1 if k is None else k) for _f, k, _r in keys]
-    extra = S.m_gen + len(S.box_eq_ids)
-    names += ["generic"] * S.m_gen + ["box equality"] * len(S.box_eq_ids) + ["bound"] * S.n
-    knots += [-1] * (extra + S.n)
-    return np.array(names), np.array(knots), form
 
 
 def converged_gaps(scenario_file: str, text: str | None) -> None:
@@ -107,7 +95,7 @@ def probe(scenario_file: str, text: str | None, start: float, end: float) -> lis
         if not current or stage is None:
             return ok
         z = inspect.currentframe().f_back.f_locals.get("z")
-        names, knots, form = _row_families(mpc, self)
+        names, knots, form = row_families(mpc, self)
         tol = self._horizon_tolerances(opts)
         tol = np.full(viol.shape, tol) if isinstance(tol, float) else tol
         rows = []
@@ -170,13 +158,7 @@ def probe(scenario_file: str, text: str | None, start: float, end: float) -> lis
         current.clear()
         return new_state, solution
 
-    sqp.SqpSolver._real_time_acceptable = acceptable
-    Mpc.solve = timed
-    try:
-        run(scenario, plan, mpc=mpc, progress=False)
-    finally:
-        sqp.SqpSolver._real_time_acceptable = original
-        Mpc.solve = solve
+    run_patched(scenario, plan, mpc, acceptable, timed)
     return periods
 
 

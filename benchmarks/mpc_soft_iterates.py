@@ -31,13 +31,29 @@ ROOT = Path(__file__).resolve().parents[1]
 SOFT = "{mpc: {solver: {sqp: {real_time_accept_soft: true}}}}"
 
 
-def _row_families(mpc: Mpc, solver) -> np.ndarray:
-    """Per row of `solver`'s structure (then per bound): its family name."""
+def row_families(mpc: Mpc, solver):
+    """Per row of `solver`'s structure (then per bound): its family name and CoM knot
+    (-1 where none), and the program `solver` belongs to."""
     S = solver.structure
     form = next(f for f in mpc._cache.values() if f.sqp_solver() is solver)
-    names = ["linear"] * S.m_lin + [f for f, _k, _r in mpc._quad_row_keys(form)]
-    names += ["generic"] * S.m_gen + ["box equality"] * len(S.box_eq_ids)
-    return np.array(names + ["bound"] * S.n)
+    keys = mpc._quad_row_keys(form)
+    names = ["linear"] * S.m_lin + [f for f, _k, _r in keys]
+    knots = [-1] * S.m_lin + [(-1 if k is None else k) for _f, k, _r in keys]
+    extra = S.m_gen + len(S.box_eq_ids)
+    names += ["generic"] * S.m_gen + ["box equality"] * len(S.box_eq_ids) + ["bound"] * S.n
+    knots += [-1] * (extra + S.n)
+    return np.array(names), np.array(knots), form
+
+
+def run_patched(scenario, plan, mpc: Mpc, acceptable, solve) -> None:
+    """One closed-loop run with `SqpSolver._real_time_acceptable` and `Mpc.solve`
+    replaced by `acceptable` and `solve`, both restored after it."""
+    original, inner = sqp.SqpSolver._real_time_acceptable, Mpc.solve
+    sqp.SqpSolver._real_time_acceptable, Mpc.solve = acceptable, solve
+    try:
+        run(scenario, plan, mpc=mpc, progress=False)
+    finally:
+        sqp.SqpSolver._real_time_acceptable, Mpc.solve = original, inner
 
 
 def soft_iterates(scenario_file: str, text: str) -> list[dict]:
@@ -51,7 +67,7 @@ def soft_iterates(scenario_file: str, text: str) -> list[dict]:
         ok = original(self, viol, stage, opts)
         if stage is None or self._last_relaxed.size == 0:
             return ok
-        names = _row_families(mpc, self)
+        names, _knots, _form = row_families(mpc, self)
         tol = self._horizon_tolerances(opts)
         tol = np.full(viol.shape, tol) if isinstance(tol, float) else tol
         bad_stage = stage & (viol > opts.real_time_tolerance)
@@ -94,13 +110,7 @@ def soft_iterates(scenario_file: str, text: str) -> list[dict]:
         mpc_time[0] = kwargs.get("t", args[5] if len(args) > 5 else 0.0)
         return solve(self, *args, **kwargs)
 
-    sqp.SqpSolver._real_time_acceptable = acceptable
-    Mpc.solve = timed
-    try:
-        run(scenario, plan, mpc=mpc, progress=False)
-    finally:
-        sqp.SqpSolver._real_time_acceptable = original
-        Mpc.solve = solve
+    run_patched(scenario, plan, mpc, acceptable, timed)
     return records
 
 
