@@ -174,8 +174,12 @@ def test_every_number_in_the_report_comes_from_a_summary_file(report):
 def test_the_number_check_catches_a_typed_number(report):
     report_dir = report[0]
     markdown = (report_dir / "report.md").read_text()
-    typed = markdown + "\n| walk_flat | 0.107 s by hand |\n"
-    assert untraced(typed, report_dir / "summaries") == ["0.107"]
+    # A number no summary holds (a fixed one such as 0.107 can match a run's timing).
+    values, tokens = summary_pool(report_dir / "summaries")
+    number = f"{7.0 * max(abs(v) for v in values) + 1.2345:.4f}"
+    assert number not in tokens
+    typed = markdown + f"\n| walk_flat | {number} s by hand |\n"
+    assert untraced(typed, report_dir / "summaries") == [number]
 
 
 def test_a_failed_run_shows_as_failed_with_its_reason(report):
