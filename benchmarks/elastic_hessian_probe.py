@@ -24,6 +24,8 @@ first push), which is solved again from its warm start:
    itself: the last elastic QP's active set fixed, the exact Hessian, one KKT solve each
    (its reduced Hessian is positive definite there): the step lengths, c̈_0's distance
    from the long run's and the largest violation of the rows outside the active set.
+5. The elastic QPs with a proximal term ½ ρ ||z + d - z₀||² on the variables past the
+   first stage only (`--prox`): the step lengths and c̈_0's distance from the long run's.
 
   PYTHONPATH=$PWD python benchmarks/elastic_hessian_probe.py --solve 97
   PYTHONPATH=$PWD python benchmarks/elastic_hessian_probe.py --solve 98 --long 200 \\
@@ -39,10 +41,12 @@ from pathlib import Path
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from drake_locomotion.planning import sqp
 from drake_locomotion.planning.formulation import solution_vector_to_plan
 from drake_locomotion.planning.long_term import plan_long_term
+from drake_locomotion.planning.qp_solvers import BACKENDS, slack_columns
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
@@ -248,6 +252,48 @@ def _newton_steps(solver, call, form, K: int, long: int) -> None:
         )
 
 
+def _tail_proximal(solver, call, form, long: int, rhos) -> None:
+    """The elastic QPs with ½ ρ ||z + d - z₀||² on the variables past the first stage
+    (z₀ the warm start; Clarabel on the same arrays), 20 iterations per ρ."""
+    S, (z0, _opts, _mult, stage, _mode) = solver.structure, call
+    accel = lambda z: solution_vector_to_plan(form, z, {}).com_acceleration[0]  # noqa: E731
+    reference = accel(_recorded_solve(solver, call, long)[0].z)
+    tail = np.ones(S.n)
+    tail[np.asarray(stage, dtype=np.int64)] = 0.0
+    print(f"5. a proximal term on the variables past the first stage (against the {long}th):")
+    for rho in rhos:
+        at = {"z": np.array(z0, dtype=float)}
+        values = S.values
+
+        def record(z, values=values, at=at):
+            at["z"] = np.array(z, dtype=float)
+            return values(z)
+
+        def hook(o, data, c, JE, bE, JI, hl, hu, xl, xu, mode, rho=rho, at=at):
+            if mode != "elastic":
+                return None
+            P = sp.triu(S.H.matrix(data) + sp.diags(rho * tail), format="csc")
+            backend = BACKENDS["clarabel"](S, float(o.qp_tolerance), slack_columns(len(hl)))
+            w = float(o.elastic_weight)
+            out = backend.solve(P, c + rho * tail * (at["z"] - z0), JE, bE, JI, hl, hu, xl, xu, w)
+            if out[0] is None:
+                return None
+            solver._last_relaxed = solver._relaxed_rows(backend)
+            return (*out, "clarabel")
+
+        S.values = record
+        try:
+            out, qps, iterates = _recorded_solve(solver, call, 20, hook)
+        finally:
+            S.__dict__.pop("values", None)
+        steps = " ".join(f"{np.abs(q[1]).max():.0e}" for q in qps)
+        errors = " ".join(f"{np.abs(accel(z) - reference).max():.0e}" for z in iterates[:12])
+        print(
+            f"   rho={rho:g}: slack {out.info['max_violation']:.3e}, |d| per QP {steps};"
+            f" |c̈_0 - the {long}th's| per iterate {errors}"
+        )
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -258,6 +304,7 @@ def main(argv=None) -> int:
     parser.add_argument("--long", type=int, default=1000)
     parser.add_argument("--splits", default="1,30,1000")
     parser.add_argument("--newton_from", type=int, default=4, help="QPs before section 4")
+    parser.add_argument("--prox", default="0.1,1,10", help="section 5's weights ρ")
     args = parser.parse_args(argv)
     import elastic_sqp_probe as labels  # the row families, as that probe names them
 
@@ -281,6 +328,8 @@ def main(argv=None) -> int:
                 splits = [float(t) for t in args.splits.split(",")]
                 _split_runs(self, call, form, 2 * args.iterations, args.long, splits)
                 _newton_steps(self, call, form, args.newton_from, args.long)
+                rhos = [float(r) for r in args.prox.split(",")] if args.prox else []
+                _tail_proximal(self, call, form, args.long, rhos)
             except Exception:  # the MPC would count it as a failed solve and go on
                 traceback.print_exc()
             raise _Done
