@@ -113,38 +113,49 @@ def point_foot_stance(
     (K+1, 3) and accelerations (K, 3) at the integration steps."""
     feet = np.asarray(feet, dtype=float)
     u, n = line_frame(feet)
-    c = np.asarray(c0, dtype=float).copy()
-    v = np.asarray(v0, dtype=float).copy()
-    p0 = feet[1]
+    c = np.asarray(c0, dtype=float)
     roll = foot_radius / max(float(c[2] - feet[:, 2].mean()), 1e-3)
-    gz = np.array([0.0, 0.0, g])
+    # In floats: numpy's elementwise arithmetic, its cross product and its dot product of
+    # 3-vectors (a left-to-right sum) give these numbers to the bit, at a tenth the cost.
+    ux, uy, uz = u.tolist()
+    nx, ny, nz = n.tolist()
+    px0, py0, pz = feet[1].tolist()
+    cx0, cy0, _ = c.tolist()
     segments = []
-    for i, a_plan in enumerate(np.asarray(accelerations, dtype=float)):
+    for i, a_plan in enumerate(np.asarray(accelerations, dtype=float).tolist()):
         length = min(dt, (i + 1) * dt - skip)
         if length > 1e-9:
             sub = max(1, int(np.ceil(length / step - 1e-9)))
             # The plan's acceleration less its part across the line.
-            segments.append((a_plan - (a_plan @ n) * n, length / sub, sub))
-    count = sum(sub for _, _, sub in segments)
-    cs = np.empty((count + 1, 3))
-    vs = np.empty((count + 1, 3))
-    acc = np.empty((count, 3))
-    cs[0], vs[0] = c, v
-    j = 0
-    for a0, h, sub in segments:
+            along = a_plan[0] * nx + a_plan[1] * ny + a_plan[2] * nz
+            a0 = (a_plan[0] - along * nx, a_plan[1] - along * ny, a_plan[2] - along * nz)
+            segments.append((a0, length / sub, sub))
+    cx, cy, cz = c.tolist()
+    vx, vy, vz = np.asarray(v0, dtype=float).tolist()
+    cs = [(cx, cy, cz)]
+    vs = [(vx, vy, vz)]
+    acc = []
+    for (ax0, ay0, az0), h, sub in segments:
+        # a0 + g ẑ.
+        wx, wy, wz = ax0 + 0.0, ay0 + 0.0, az0 + g
         for _ in range(sub):
-            p = p0.copy()
-            p[:2] += roll * (c[:2] - cs[0, :2])
-            q = np.cross(u, c - p)
-            qn = float(n @ q)
-            alpha = -float((a0 + gz) @ q) / qn if abs(qn) > 1e-12 else 0.0
-            a = a0 + alpha * n
-            v = v + h * a
-            c = c + h * v
-            acc[j] = a
-            j += 1
-            cs[j], vs[j] = c, v
-    return cs, vs, acc
+            # c - p, p the rolled contact point.
+            dx = cx - (px0 + roll * (cx - cx0))
+            dy = cy - (py0 + roll * (cy - cy0))
+            dz = cz - pz
+            # q = û × (c - p).
+            qx = uy * dz - uz * dy
+            qy = uz * dx - ux * dz
+            qz = ux * dy - uy * dx
+            qn = nx * qx + ny * qy + nz * qz
+            alpha = -(wx * qx + wy * qy + wz * qz) / qn if abs(qn) > 1e-12 else 0.0
+            ax, ay, az = ax0 + alpha * nx, ay0 + alpha * ny, az0 + alpha * nz
+            vx, vy, vz = vx + h * ax, vy + h * ay, vz + h * az
+            cx, cy, cz = cx + h * vx, cy + h * vy, cz + h * vz
+            acc.append((ax, ay, az))
+            cs.append((cx, cy, cz))
+            vs.append((vx, vy, vz))
+    return np.array(cs), np.array(vs), np.array(acc).reshape(-1, 3)
 
 
 def _shifted(feet: np.ndarray, shift: np.ndarray, terrain_height: Callable | None) -> np.ndarray:
