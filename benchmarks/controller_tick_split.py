@@ -33,7 +33,9 @@ from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.systems import quadruped_controller
 from drake_locomotion.systems.mpc_system import MpcSystem
+from drake_locomotion.systems.perturbation import MultibodyPerturbation
 from drake_locomotion.systems.quadruped_controller import QuadrupedController
+from drake_locomotion.systems.state_estimator import StateEstimator
 from drake_locomotion.systems.vector_field_system import VectorFieldSystem
 from drake_locomotion.terrain import TerrainModel
 
@@ -54,6 +56,12 @@ TIMED = (
     (quadruped_controller, "limit_swing_forces", "controller: swing torque limit"),
     (whole_body_qp.StanceQp, "_solve_piqp", "controller: stance QP (PIQP set-up and solve)"),
     (MpcSystem, "_update", "MPC update"),
+    (MpcSystem, "_calc_force", "MPC force output"),
+    (StateEstimator, "_calc_com_state", "state estimator: CoM state"),
+    (StateEstimator, "_calc_torso_pose", "state estimator: torso pose"),
+    (MultibodyPerturbation, "_calc_force", "push force output"),
+    (VectorFieldSystem, "_update", "vector field update"),
+    (VectorFieldSystem, "_calc_deviation", "vector field deviation"),
     (VectorFieldSystem, "_calc_guidance", "vector field guidance"),
 )
 

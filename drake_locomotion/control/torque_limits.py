@@ -18,11 +18,12 @@ import numpy as np
 def swing_force_scale(bias: np.ndarray, torque: np.ndarray, limit: np.ndarray) -> float:
     """The largest α in [0, 1] with |bias + α torque| <= limit on every joint (0 when
     the bias alone passes a limit), all per joint of one leg [N·m]."""
-    total = bias + torque
-    if (np.abs(total) <= limit).all():
+    bias, torque, limit = bias.tolist(), torque.tolist(), limit.tolist()
+    # In floats (numpy's elementwise sum and abs, to the bit).
+    if all(abs(b + u) <= lim for b, u, lim in zip(bias, torque, limit)):
         return 1.0
     alpha = 1.0
-    for b, u, lim in zip(bias.tolist(), torque.tolist(), limit.tolist()):
+    for b, u, lim in zip(bias, torque, limit):
         if abs(b + u) <= lim:
             continue
         if abs(b) >= lim or u == 0.0:

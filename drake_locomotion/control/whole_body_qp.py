@@ -191,6 +191,7 @@ class StanceQp:
         self._P_out: dict[int, np.ndarray] = {}
         w = self.weights
         self._W = np.concatenate([w.force_weight, w.moment_weight]).astype(float)
+        self._wrench = np.zeros(6)
         # (α + β) I per variable count.
         self._ridge: dict[int, np.ndarray] = {}
         # Solves answered by the shortcut and by PIQP [-].
@@ -254,7 +255,9 @@ class StanceQp:
         else:  # `wrench_matrix` into the kept A: its moment entries
             A, A_flat, flat, pick, sign = work
             A_flat[flat] = (p - np.asarray(c, dtype=float)).reshape(-1)[pick] * sign
-        wrench = np.concatenate((f_d, M_d), dtype=float)
+        wrench = self._wrench  # (f_d, M_d), written into the kept array
+        wrench[:3] = f_d
+        wrench[3:] = M_d
         AW = A.T * self._W
         ridge = self._ridge.get(nx)
         if ridge is None:

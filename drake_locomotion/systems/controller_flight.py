@@ -170,7 +170,11 @@ class FlightPhases:
         stance = getattr(info, "stance", None)  # None: a swing without its schedule
         if h <= 0.0 or kn < 0 or stance is None:
             return self._swing_height
-        flight = not stance[k:kn].any(axis=1).all()
+        lists = self._schedule_lists
+        if info is self._info and lists is not None:  # the tick's horizon: its lists
+            flight = not all(lists.any_stance[k:kn])
+        else:
+            flight = not stance[k:kn].any(axis=1).all()
         return max(h, self._swing_height) if flight else self._swing_height
 
     def _solve_landing(self, info, k, t, c, c_dot) -> dict:
