@@ -54,23 +54,31 @@ def effective_stance(
     began; `pre_flight_end`: the tick is in the last part of a stance a flight follows;
     `landing`: the feet coming down from a flight (default: all)."""
     planned = np.asarray(planned, dtype=bool)
-    was = np.asarray(was, dtype=bool)
     contact = np.asarray(contact, dtype=bool)
     early = np.asarray(early, dtype=bool) & ~planned
-    landing = np.ones(4, dtype=bool) if landing is None else np.asarray(landing, dtype=bool)
-    stance = np.zeros(4, dtype=bool)
+    # The per-foot rules on Python bools (a numpy element read costs more than the rule).
+    planned_of, was_of, contact_of = (
+        planned.tolist(),
+        np.asarray(was, dtype=bool).tolist(),
+        contact.tolist(),
+    )
+    early_of = early.tolist()
+    landing_of = [True] * 4 if landing is None else np.asarray(landing, dtype=bool).tolist()
+    stance_of = [False] * 4
     for i in range(4):
-        if planned[i]:
-            if was[i]:
-                stance[i] = True
+        if planned_of[i]:
+            if was_of[i]:
+                stance_of[i] = True
             elif not took_off_in_stance[i]:
                 # Touchdown: on the clock, or out of a flight on contact (late).
-                stance[i] = bool(contact[i]) or not landing[i]
-        elif early[i] and was[i]:
-            stance[i] = True  # an early touchdown holds
-        elif not was[i] and contact[i] and swing_phase[i] > touchdown_phase:
-            stance[i] = True
-            early[i] = True
+                stance_of[i] = contact_of[i] or not landing_of[i]
+        elif early_of[i] and was_of[i]:
+            stance_of[i] = True  # an early touchdown holds
+        elif not was_of[i] and contact_of[i] and swing_phase[i] > touchdown_phase:
+            stance_of[i] = True
+            early_of[i] = True
+    stance = np.array(stance_of)
+    early = np.array(early_of)
     if pre_flight_end and np.any(stance & planned & ~contact):
         stance &= ~planned
     return stance, early

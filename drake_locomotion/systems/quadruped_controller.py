@@ -315,7 +315,9 @@ class QuadrupedController(
         # Each foot's rows in those (4, 3), each leg's joint columns (a slice where
         # they are contiguous, as in the built-in model).
         self._leg_rows = np.arange(12).reshape(4, 3)
-        # Per tuple of stance legs: the stance QP's gather indices (`_solve_stance_qp`).
+        # Per tuple of stance legs: the stance QP's gather indices (`_solve_stance_qp`),
+        # and the legs' index array with their rows in F (and those rows' x and y).
+        self._legs_index: dict[tuple, tuple] = {}
         self._stance_index: dict[tuple, tuple] = {}
         self._leg_cols = [
             slice(int(ix[0]), int(ix[-1]) + 1) if np.all(np.diff(ix) == 1) else ix
@@ -460,6 +462,14 @@ class QuadrupedController(
         stance_list = stance.tolist()
         legs = [i for i in range(4) if stance_list[i]]
         swing = [i for i in range(4) if not stance_list[i]]
+        # The stance legs' index array and their rows in F (12) (kept per tuple of legs:
+        # an index array gathers faster than a list, the same elements).
+        legs_index = self._legs_index.get(tuple(legs))
+        if legs_index is None:
+            ix = np.array(legs, dtype=np.intp)
+            rows_of = self._leg_rows[ix].ravel()
+            legs_index = self._legs_index[tuple(legs)] = (ix, rows_of, rows_of[0::3], rows_of[1::3])
+        legs_ix = legs_index[0]
 
         # Net force and the attitude target.
         if info is None:
@@ -520,10 +530,10 @@ class QuadrupedController(
             )
             if self._flat:
                 normals = self._up_rows[len(legs)]
-                p_contact = p_feet[legs] - self._up_offsets[len(legs)]
+                p_contact = p_feet[legs_ix] - self._up_offsets[len(legs)]
             else:
                 normals = self._ground_normals(p_feet, legs)
-                p_contact = p_feet[legs] - self._foot_radius * normals
+                p_contact = p_feet[legs_ix] - self._foot_radius * normals
 
             def split(f=f, M=M, p_contact=p_contact, normals=normals):
                 return split_net_force(
@@ -550,19 +560,19 @@ class QuadrupedController(
             if len(legs) == 1 and gains.single_foot_no_moment:
                 f_legs = single_foot_force(f_legs[0], p_contact[0], c)[None, :]
                 f = f_legs[0]
-            forces[legs] = f_legs
+            forces[legs_ix] = f_legs
             # The leg pushes the ground with -f at the contact point C = F - r n:
             # v_C = v_F + r [n]× ω, so J_Cᵀ(-f) = -J_Fᵀ f - r J_ωᵀ ([n]×ᵀ f), with
             # [n]×ᵀ f = f × n.
-            rows = stance_rows = self._leg_rows[legs].ravel()
+            rows = stance_rows = legs_index[1]
             F[rows] = stance_force = -f_legs.ravel()
             if gains.stance_slip_kd > 0.0 and info is not None:
                 self._slip_damping(F, legs, v_feet, normals)
             f_x_n = np.zeros(12)
             if self._flat:
                 # f × ẑ = (f_y, -f_x, 0), what the general form gives on n = ẑ.
-                f_x_n[rows[0::3]] = f_legs[:, 1]
-                f_x_n[rows[1::3]] = -f_legs[:, 0]
+                f_x_n[legs_index[2]] = f_legs[:, 1]
+                f_x_n[legs_index[3]] = -f_legs[:, 0]
             else:
                 f_x_n[rows] = (
                     f_legs[:, _NEXT] * normals[:, _PREV] - f_legs[:, _PREV] * normals[:, _NEXT]
