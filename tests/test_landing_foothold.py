@@ -52,6 +52,22 @@ def test_stance_has_zero_moment_about_a_sloped_line():
     np.testing.assert_allclose(a @ along, planned @ along, atol=1e-12)
 
 
+def test_stance_steps_are_semi_implicit_euler():
+    # The returned states are the integration's: v_{j+1} = v_j + h a_j, then
+    # c_{j+1} = c_j + h v_{j+1}, with h the sample's length over its steps; no
+    # acceleration gives no step (shapes (1, 3), (1, 3), (0, 3)).
+    feet = np.array([[0.25, 0.15, 0.0], [-0.15, -0.15, 0.0]])
+    acc = np.array([[0.3, -0.2, 1.0], [0.0, 0.4, -2.0]])
+    c0, v0 = np.array([0.05, 0.02, 0.5]), np.array([0.4, 0.1, -0.3])
+    cs, vs, a = point_foot_stance(c0, v0, feet, acc, 0.05, G, step=0.01, foot_radius=0.02)
+    assert cs.shape == vs.shape == (11, 3) and a.shape == (10, 3)
+    np.testing.assert_allclose(vs[1:], vs[:-1] + 0.01 * a, atol=1e-15)
+    np.testing.assert_allclose(cs[1:], cs[:-1] + 0.01 * vs[1:], atol=1e-15)
+    np.testing.assert_array_equal(cs[0], c0)
+    cs, vs, a = point_foot_stance(c0, v0, feet, np.zeros((0, 3)), 0.05, G)
+    assert cs.shape == vs.shape == (1, 3) and a.shape == (0, 3)
+
+
 def lip_offset(d_dot0, v_target, height, duration):
     """The distance d0 of the CoM from a level line at touchdown (constant height h)
     whose pendulum d'' = g d / h leaves with d'(T) = v_target."""
