@@ -27,6 +27,7 @@ from pathlib import Path
 
 from pydrake.systems.analysis import Simulator
 
+import drake_locomotion
 from drake_locomotion.control import whole_body_qp
 from drake_locomotion.diagrams.multibody import build_multibody_diagram
 from drake_locomotion.planning.long_term import plan_long_term
@@ -39,7 +40,9 @@ from drake_locomotion.systems.state_estimator import StateEstimator
 from drake_locomotion.systems.vector_field_system import VectorFieldSystem
 from drake_locomotion.terrain import TerrainModel
 
-ROOT = Path(__file__).resolve().parents[1]
+# The scenarios of the tree whose package runs (a copy of this script can time another
+# tree's code).
+ROOT = Path(drake_locomotion.__file__).resolve().parents[1]
 # The timed methods: (owner, name, label).
 TIMED = (
     (QuadrupedController, "_update", "controller: the rest of the update (Python glue)"),
