@@ -16,11 +16,15 @@ def onto_support_line_plane_eq13(f: np.ndarray, p: np.ndarray, c: np.ndarray) ->
     Forces at points of the line then have no moment about the line around c, the one
     moment two point feet cannot balance."""
     (ax, ay, az), (bx, by, bz) = (p[0] - p[1]).tolist(), (c - p[1]).tolist()
-    n = np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
-    nn = float(n @ n)
+    # In floats: numpy's cross and 1-D dot products of 3-vectors (left-to-right sums),
+    # to the bit.
+    nx, ny, nz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    nn = nx * nx + ny * ny + nz * nz
     if nn < 1e-12:
         return f
-    return f - (f @ n) / nn * n
+    fx, fy, fz = np.asarray(f, dtype=float).tolist()
+    s = (fx * nx + fy * ny + fz * nz) / nn
+    return np.array([fx - s * nx, fy - s * ny, fz - s * nz])
 
 
 def zero_moment_point(f: np.ndarray, p: np.ndarray, c: np.ndarray) -> np.ndarray:
