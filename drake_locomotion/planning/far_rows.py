@@ -12,6 +12,14 @@ regular QP's solution (the QP is strictly convex), and the screened rows' multip
 zero; else the regular QP is solved as it stands. The exactness check reads the true
 J_I, so what the SQP takes is the regular QP's optimum either way (to the QP tolerance,
 not to the bit: PIQP's path differs).
+
+What is found once per structure and J_I object (`_Screen`): the soft rows' positions
+among the inequality rows, the slots of J_I's data that lie in them (and each slot's
+row and column), and the arrays the screened QP is written into. Per QP only those are
+touched: the soft rows' bounds read, J_I's data copied into the kept array and the far
+rows' slots zeroed, the bounds copied and the far rows' sides written, and the check
+summed over the far rows' slots alone (round 15: 0.085 -> 0.03 ms per QP on
+online_duck_torso's 1184 rows, glue alone).
 """
 
 from __future__ import annotations
@@ -19,26 +27,76 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from drake_locomotion.planning.qp_patterns import matvec
 
-def _soft_positions(solver) -> np.ndarray:
-    """The soft rows' positions among the structure's inequality rows, read off the
-    soft QP's slack columns (`SqpSolver._soft_columns`, found at the MPC's prebuild)."""
-    S = solver.structure
-    cached = getattr(solver, "_far_rows_cache", None)
-    if cached is None or cached[0] is not S:
+
+class _Screen:
+    """The screening's index arrays and output arrays for one structure `S` and one J_I
+    object `JI` (a CSC matrix whose pattern the structure keeps; its data change)."""
+
+    def __init__(self, solver, JI: sp.csc_matrix):
+        self.S, self.source = solver.structure, JI
         positions = np.unique(solver._soft_columns().indices).astype(np.int64)
-        cached = solver._far_rows_cache = (S, positions, {})
-    return cached[1]
+        where = np.full(JI.shape[0], -1, dtype=np.int64)
+        where[positions] = np.arange(positions.size)
+        self.positions = positions
+        self.slots = np.flatnonzero(where[JI.indices] >= 0)
+        self.slot_row = where[JI.indices[self.slots]]  # index into `positions`
+        columns = np.repeat(np.arange(JI.shape[1]), np.diff(JI.indptr))
+        self.slot_col = columns[self.slots]
+        # The soft rows alone as a CSR matrix (row i: positions[i]) on J_I's slots.
+        order = np.lexsort((self.slot_col, self.slot_row))
+        self.soft_slots = self.slots[order]
+        indptr = np.concatenate(
+            [[0], np.cumsum(np.bincount(self.slot_row, minlength=positions.size))]
+        )
+        self.soft = sp.csr_matrix(
+            (JI.data[self.soft_slots], self.slot_col[order], indptr),
+            shape=(positions.size, JI.shape[1]),
+        )
+        self.data = JI.data.copy()
+        self.M = sp.csc_matrix((self.data, JI.indices, JI.indptr), shape=JI.shape)
+        self.hl = np.empty(JI.shape[0])
+        self.hu = np.empty(JI.shape[0])
+
+    def far(self, hl: np.ndarray, hu: np.ndarray, margin: float) -> np.ndarray:
+        """Which soft rows (a mask over `positions`) have a slack at d = 0 above
+        `margin`: min(-h_l, h_u) > margin. Keeps the soft rows' sides for `rows_hold`."""
+        p = self.positions
+        self.lo, self.hi = hl[p], hu[p]
+        return np.minimum(-self.lo, self.hi) > margin
+
+    def screened(self, JI, hl, hu, far: np.ndarray):
+        """(J_I, h_l, h_u) with the `far` soft rows written as 0 · d in [∓1] (their
+        infinite sides kept infinite), in the kept arrays."""
+        np.copyto(self.data, JI.data)
+        self.data[self.slots[far[self.slot_row]]] = 0.0
+        rows = self.positions[far]
+        np.copyto(self.hl, hl)
+        np.copyto(self.hu, hu)
+        self.hl[rows] = np.where(self.lo[far] > -np.inf, -1.0, -np.inf)
+        self.hu[rows] = np.where(self.hi[far] < np.inf, 1.0, np.inf)
+        return self.M, self.hl, self.hu
+
+    def rows_hold(self, JI, far: np.ndarray, d: np.ndarray, tol: float) -> bool:
+        """Whether d meets every `far` row's true linearization, h_l <= J_I d <= h_u,
+        within `tol` relative to 1 + |side| (J_I d over the soft rows alone; the sides
+        those `far` read)."""
+        np.take(JI.data, self.soft_slots, out=self.soft.data)
+        v = matvec(self.soft, d)
+        lo, hi = self.lo, self.hi
+        bad = (lo - v > tol * (1.0 + np.abs(lo))) | (v - hi > tol * (1.0 + np.abs(hi)))
+        return not (bad & far).any()
 
 
-def _screened_matrix(solver, JI: sp.csc_matrix) -> sp.csc_matrix:
-    """A CSC matrix on J_I's pattern arrays whose data the screening writes (J_I's own
-    object is the structure's, read again by the KKT residual); one per J_I object."""
-    store = solver._far_rows_cache[2]
-    if store.get("source") is not JI:
-        store["source"] = JI
-        store["JI"] = sp.csc_matrix((JI.data.copy(), JI.indices, JI.indptr), shape=JI.shape)
-    return store["JI"]
+def screen_of(solver, JI: sp.csc_matrix) -> _Screen:
+    """The solver's `_Screen` of its current structure and this J_I object (made at the
+    MPC's prebuild, `SqpSolver.prepare`, so that a first visit of a structure in the
+    loop does not pay for it: 20 of duck_under's 115 QPs were first visits)."""
+    screen = getattr(solver, "_far_rows_screen", None)
+    if screen is None or screen.S is not solver.structure or screen.source is not JI:
+        screen = solver._far_rows_screen = _Screen(solver, JI)
+    return screen
 
 
 def screened_solve(solver, backend, qp, weight: float, margin: float, tol: float):
@@ -49,31 +107,18 @@ def screened_solve(solver, backend, qp, weight: float, margin: float, tol: float
     the backend's (d, y, z, z_b, status); `solver.far_row_counts` counts the screened
     solves, the rows screened and the full solves after a failed check."""
     P, c, JE, bE, JI, hl, hu, xl, xu = qp
-    positions = _soft_positions(solver)
-    slack = np.minimum(-hl[positions], hu[positions])
-    far = positions[slack > margin]
+    screen = screen_of(solver, JI)
+    far = screen.far(hl, hu, margin)
     counts = solver.__dict__.setdefault("far_row_counts", {"qps": 0, "rows": 0, "full": 0})
-    if far.size == 0:
+    if not far.any():
         return backend.solve(*qp, weight)
-    row_far = np.zeros(JI.shape[0], dtype=bool)
-    row_far[far] = True
-    M = _screened_matrix(solver, JI)
-    M.data[:] = JI.data
-    M.data[row_far[M.indices]] = 0.0
-    hl_s, hu_s = hl.copy(), hu.copy()
-    hl_s[far] = np.where(np.isfinite(hl[far]), -1.0, -np.inf)
-    hu_s[far] = np.where(np.isfinite(hu[far]), 1.0, np.inf)
+    M, hl_s, hu_s = screen.screened(JI, hl, hu, far)
     d, y, z, zb, status = backend.solve(P, c, JE, bE, M, hl_s, hu_s, xl, xu, weight)
     counts["qps"] += 1
-    counts["rows"] += int(far.size)
-    if d is not None and np.all(np.isfinite(d)):
-        v = (JI @ d)[far]
-        lo, hi = hl[far], hu[far]
-        below = lo - v > tol * (1.0 + np.abs(lo))
-        above = v - hi > tol * (1.0 + np.abs(hi))
-        if not (np.any(below) or np.any(above)):
-            z = z.copy()
-            z[far] = 0.0
-            return d, y, z, zb, status
+    counts["rows"] += int(far.sum())
+    if d is not None and np.all(np.isfinite(d)) and screen.rows_hold(JI, far, d, tol):
+        z = np.array(z, dtype=float)
+        z[screen.positions[far]] = 0.0
+        return d, y, z, zb, status
     counts["full"] += 1
     return backend.solve(*qp, weight)
