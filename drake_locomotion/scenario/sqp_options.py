@@ -128,6 +128,9 @@ class SqpOptions:
     # whose linearized slack exceeds this screened out, kept where its step meets those
     # rows (then it is the regular QP's solution), else the regular QP in full
     # (`planning/far_rows.py`); 0: off [the rows' units, m² for the obstacle rows].
+    # The MPC's default is 0.1 (`scenario/tree.py`; round 15: PIQP iterations 15 -> 11
+    # on online_duck_torso, every row of the AVX2 multibody table as before, the 12
+    # without soft rows to the bit); programs without soft rows never screen.
     far_row_margin: float = 0.0
     # The regular (hard) QP handed to PIQP in scaled units: the variables by the
     # Hessian's diagonal, each row to a largest entry of one, the cost by 10

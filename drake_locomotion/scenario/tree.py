@@ -390,10 +390,17 @@ class Mpc:
     # take one), stopping at the first iterate whose applied sample's rows hold within
     # real_time_tolerance, on the convex-by-construction projected Hessian, the
     # iterate carried into the next period. The converged mode is
-    # {sqp: {real_time: false, hessian: augmented, max_iterations: 5}}.
+    # {sqp: {real_time: false, hessian: augmented, max_iterations: 5}}. The far soft
+    # rows (slack above 0.1 m²) are screened out of the regular QP (`far_rows`).
     solver: Solver = field(
         default_factory=lambda: Solver(
-            sqp=SqpOptions(max_iterations=6, tolerance=1e-4, real_time=True, hessian="projected")
+            sqp=SqpOptions(
+                max_iterations=6,
+                tolerance=1e-4,
+                real_time=True,
+                hessian="projected",
+                far_row_margin=0.1,
+            )
         )
     )
     # Consecutive failed solves after which the robot halts and re-plans [-]; the
