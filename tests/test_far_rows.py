@@ -72,3 +72,59 @@ def test_a_screened_row_the_step_would_cross_brings_the_full_qp_back():
     (row,) = _linearized_rows(centers, radius, z0, out.z)
     assert abs(row) <= 1e-6  # the post's row is active: the step stops at it
     assert out.z[0] < 1.0  # short of the post's linearized edge at x = 2/3
+
+
+class _SoftSolver:
+    """What `far_rows._Screen` reads off an SqpSolver: its structure and the soft
+    rows' slack columns (one entry per slack, in the soft row)."""
+
+    def __init__(self, soft_rows):
+        import scipy.sparse as sp
+
+        self.structure = object()
+        rows = np.asarray(soft_rows)
+        self._columns = sp.csc_matrix(
+            (np.ones(rows.size), (rows, np.arange(rows.size))), shape=(12, rows.size)
+        )
+
+    def _soft_columns(self):
+        return self._columns
+
+
+def test_the_screen_zeroes_the_far_soft_rows_only_and_checks_their_true_rows():
+    """On a random J_I (12 rows, 7 soft of them, one- and two-sided): the screened
+    matrix is J_I with exactly the far soft rows zeroed, their sides ∓1 (infinite ones
+    kept), every other row and side untouched; the check finds a step that crosses a
+    far row's true linearization and passes one that keeps to them."""
+    import scipy.sparse as sp
+
+    from drake_locomotion.planning.far_rows import screen_of
+
+    rng = np.random.default_rng(5)
+    dense = rng.normal(size=(12, 6)) * (rng.random((12, 6)) < 0.7)
+    JI = sp.csc_matrix(dense)
+    soft = [1, 2, 4, 6, 7, 9, 11]
+    hl = np.array([-1.0, -5.0, -0.01, -np.inf, -3.0, -0.2, -4.0, -np.inf, -2.0, -6.0, 0.0, -3.0])
+    hu = np.array([1.0, np.inf, np.inf, 2.0, 4.0, 0.2, np.inf, 5.0, np.inf, 0.05, 1.0, np.inf])
+    solver = _SoftSolver(soft)
+    screen = screen_of(solver, JI)
+    far = screen.far(hl, hu, 0.1)
+    far_rows = [r for r in soft if min(-hl[r], hu[r]) > 0.1]
+    assert sorted(screen.positions[far]) == far_rows == [1, 4, 6, 7, 11]
+    M, hl_s, hu_s = screen.screened(JI, hl, hu, far)
+    expected = dense.copy()
+    expected[far_rows] = 0.0
+    np.testing.assert_array_equal(M.toarray(), expected)
+    others = [r for r in range(12) if r not in far_rows]
+    np.testing.assert_array_equal(hl_s[others], hl[others])
+    np.testing.assert_array_equal(hu_s[others], hu[others])
+    np.testing.assert_array_equal(hl_s[far_rows], [-1.0, -1.0, -1.0, -np.inf, -1.0])
+    np.testing.assert_array_equal(hu_s[far_rows], [np.inf, 1.0, np.inf, 1.0, np.inf])
+    assert screen_of(solver, JI) is screen  # kept for the structure and J_I object
+    # A step on which every far row holds, then one scaled until a far row breaks.
+    d = rng.normal(size=6) * 1e-3
+    assert np.all((dense @ d)[far_rows] >= hl[far_rows]) and screen.rows_hold(JI, far, d, 1e-9)
+    v = dense @ d
+    row = 4
+    scale = (hu[row] * 1.5) / v[row] if v[row] > 0 else (hl[row] * 1.5) / v[row]
+    assert not screen.rows_hold(JI, far, d * scale, 1e-9)
