@@ -1,7 +1,8 @@
 """The regular QP with the far soft rows screened out (`SqpOptions.far_row_margin`).
 
 The soft rows (`SqpSolver.set_soft_rows`: the MPC's obstacle rows, Eq. 16-17, and the
-torso envelope's, `torso.py`) are mostly far from binding: a cylinder behind the robot,
+torso envelope's, `torso.py`; not the priced step-length rows of mpc.soft_step_length)
+are mostly far from binding: a cylinder behind the robot,
 or the envelope's points on the far side of one. A linearized row whose slack at the
 current iterate exceeds the margin (in the row's units: m² for ||z - P||² >= R²) is
 handed to PIQP as the row 0 · d >= -1 (its Jacobian entries zero, its finite sides at
@@ -37,6 +38,12 @@ class _Screen:
     def __init__(self, solver, JI: sp.csc_matrix):
         self.S, self.source = solver.structure, JI
         positions = np.unique(solver._soft_columns().indices).astype(np.int64)
+        # The priced rows (`SqpSolver.set_priced_rows`: the step-length rows of
+        # mpc.soft_step_length, Eq. 10, soft for their price) are not screened.
+        priced = getattr(solver, "_priced_rows", lambda: np.zeros(0, dtype=np.int64))()
+        if len(priced):
+            ineq = solver.structure.ineq_rows
+            positions = np.setdiff1d(positions, np.searchsorted(ineq, priced))
         where = np.full(JI.shape[0], -1, dtype=np.int64)
         where[positions] = np.arange(positions.size)
         self.positions = positions
