@@ -128,6 +128,9 @@ class SqpOptions:
     # whose linearized slack exceeds this screened out, kept where its step meets those
     # rows (then it is the regular QP's solution), else the regular QP in full
     # (`planning/far_rows.py`); 0: off [the rows' units, m² for the obstacle rows].
+    # The MPC's default is 0.1 (`scenario/tree.py`; round 15: PIQP iterations 15 -> 11
+    # on online_duck_torso, every row of the AVX2 multibody table as before, the 12
+    # without soft rows to the bit); programs without soft rows never screen.
     far_row_margin: float = 0.0
     # The regular (hard) QP handed to PIQP in scaled units: the variables by the
     # Hessian's diagonal, each row to a largest entry of one, the cost by 10
@@ -137,5 +140,11 @@ class SqpOptions:
     # the AVX2 multibody table jump_slope and push_recovery_2x fell with it (both reach
     # without it; push_recovery_3x reached, duck_under fell where it gives up; round 13).
     qp_scaling: bool = False
+    # The regular (hard) QP handed to PIQP with its fixed variables eliminated (each
+    # column that a single-entry equality row fixes: the initial state, a fixed
+    # foothold, a flight's fixed variables), their values substituted and the rows'
+    # multipliers recovered from stationarity (`planning/fixed_columns.py`); not with
+    # qp_scaling. Off: the steps are the full QP's to PIQP's tolerance, not to the bit.
+    eliminate_fixed: bool = False
     # Print one line per iteration.
     verbose: bool = False
