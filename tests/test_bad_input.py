@@ -245,10 +245,6 @@ CASES = {
         walk("mpc: {solver: {name: sqp, sqp: {real_time_soft_lifted_tolerance: wide}}}"),
         words=["bad.yaml", "mpc.solver.sqp.real_time_soft_lifted_tolerance"],
     ),
-    "mpc_eliminate_fixed_not_a_bool": Case(
-        walk("mpc: {solver: {name: sqp, sqp: {eliminate_fixed: 10}}}"),
-        words=["bad.yaml", "mpc.solver.sqp.eliminate_fixed"],
-    ),
     "mpc_far_row_margin_text": Case(
         walk("mpc: {solver: {name: sqp, sqp: {far_row_margin: far}}}"),
         words=["bad.yaml", "mpc.solver.sqp.far_row_margin"],

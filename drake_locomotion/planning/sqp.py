@@ -61,7 +61,6 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.elastic_known_rows import known_rows_qp, remember_relaxed
 from drake_locomotion.planning.far_rows import screen_of, screened_solve
-from drake_locomotion.planning.fixed_columns import FixedEliminated
 from drake_locomotion.planning.qp_patterns import matvec
 from drake_locomotion.planning.qp_solvers import BACKENDS, PIQP_MAX_ITERATIONS, slack_columns
 from drake_locomotion.planning.qp_structure import QpStructure
@@ -181,17 +180,6 @@ class SqpSolver(SqpAcceptance):
             self._backends[key] = BACKENDS[name](S, tol, slacks, self.delta_init, condensed, scaled)
         return self._backends[key]
 
-    def _eliminated_backend(self, name: str, tol: float, condensed: bool):
-        """The hard QP's solver with the fixed variables eliminated (`fixed_columns`,
-        `SqpOptions.eliminate_fixed`): a solver object for the reduced QP and the hard
-        QP's for the QPs it hands back in full."""
-        key = ("eliminated", name, tol, bool(condensed or self.condensed_kkt))
-        if key not in self._backends:
-            S, full = self.structure, self._backend(name, tol, "hard", condensed)
-            inner = BACKENDS[name](S, tol, None, self.delta_init, key[-1], False)
-            self._backends[key] = FixedEliminated(inner, full)
-        return self._backends[key]
-
     def _relaxed_rows(self, backend) -> np.ndarray:
         """The structure rows whose slack in `backend`'s last solution exceeds
         _SLACK_TOLERANCE (none for a hard QP), in increasing order; each row's slack
@@ -234,12 +222,7 @@ class SqpSolver(SqpAcceptance):
             limit = int(opts.real_time_hard_qp_iterations)
         for name in names:
             out = known_rows_qp(self, name, tol, qp, w) if known else None
-            if out:
-                backend = out[-1]
-            elif mode == "hard" and opts.eliminate_fixed and not opts.qp_scaling:
-                backend = self._eliminated_backend(name, tol, opts.condensed_kkt)
-            else:
-                backend = self._backend(name, tol, mode, *flags)
+            backend = out[-1] if out else self._backend(name, tol, mode, *flags)
             backend.set_max_iterations(limit if mode == "hard" else PIQP_MAX_ITERATIONS)
             try:
                 if out:
@@ -285,9 +268,6 @@ class SqpSolver(SqpAcceptance):
                 bool(opts.condensed_kkt),
                 bool(opts.qp_scaling),
             )
-            if mode == "hard" and opts.eliminate_fixed and not opts.qp_scaling:
-                tol, condensed = float(opts.qp_tolerance), opts.condensed_kkt
-                backend = self._eliminated_backend(opts.qp_solver, tol, condensed)
             backend.setup(*qp)
 
     def _first_qp(self, z0, opts: SqpOptions):

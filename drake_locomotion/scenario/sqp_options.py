@@ -140,11 +140,5 @@ class SqpOptions:
     # the AVX2 multibody table jump_slope and push_recovery_2x fell with it (both reach
     # without it; push_recovery_3x reached, duck_under fell where it gives up; round 13).
     qp_scaling: bool = False
-    # The regular (hard) QP handed to PIQP with its fixed variables eliminated (each
-    # column that a single-entry equality row fixes: the initial state, a fixed
-    # foothold, a flight's fixed variables), their values substituted and the rows'
-    # multipliers recovered from stationarity (`planning/fixed_columns.py`); not with
-    # qp_scaling. Off: the steps are the full QP's to PIQP's tolerance, not to the bit.
-    eliminate_fixed: bool = False
     # Print one line per iteration.
     verbose: bool = False
