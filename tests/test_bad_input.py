@@ -198,6 +198,14 @@ CASES = {
         walk("planner: {step_forward_max: long}"),
         words=["bad.yaml", "planner.step_forward_max"],
     ),
+    "mpc_landing_height_min_text": Case(
+        walk("mpc: {landing_height_min: sometimes}"),
+        words=["bad.yaml", "mpc.landing_height_min"],
+    ),
+    "mpc_landing_height_min_number": Case(
+        walk("mpc: {landing_height_min: 0.3}"),
+        words=["bad.yaml", "mpc.landing_height_min"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

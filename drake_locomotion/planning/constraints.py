@@ -231,18 +231,23 @@ def support_normals(spec) -> np.ndarray:
 
 def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
     """Eq. (8) on the CoM state: |ċ_x|, |ċ_y| <= v_max at every knot, and the CoM height
-    above the supporting foothold within [h_min, h_max] at every stance knot."""
+    above the supporting foothold within [h_min, h_max] at every stance knot; on the first
+    step in stance h_min is at most `spec.first_step_height_min` when set."""
     vmax = spec.robot.com_speed_max
     out = [prog.AddBoundingBoxConstraint(-vmax, vmax, x.v[1:, :2].ravel())]
     rows = _Rows()
-    for k, j in x.stance_knots():
-        rows.add(
-            [x.ic(k, 2), x.ip(j, 2)],
-            [1.0, -1.0],
-            spec.robot.com_height_min,
-            spec.robot.com_height_max,
-        )
+    knots = x.stance_knots()
+    for k, j in knots:
+        low = first_step_height_min(spec) if j == knots[0][1] else spec.robot.com_height_min
+        rows.add([x.ic(k, 2), x.ip(j, 2)], [1.0, -1.0], low, spec.robot.com_height_max)
     return out + rows.add_to(prog, x)
+
+
+def first_step_height_min(spec) -> float:
+    """Eq. (8)'s h_min at the knots of the first step in stance [m]: the smaller of
+    robot.com_height_min and `spec.first_step_height_min` (None: the robot's)."""
+    low = float(spec.robot.com_height_min)
+    return low if spec.first_step_height_min is None else min(low, spec.first_step_height_min)
 
 
 def add_leg_length_eq9(prog: MathematicalProgram, x, spec):

@@ -61,6 +61,10 @@ class ProblemSpec:
     # Eq. (9)'s r_upp at the knots of step 0 (the MPC: what the take-off from the
     # measured state needs), or None for robot.leg_length_max [m].
     first_step_leg_length_max: float | None = None
+    # Eq. (8)'s lower CoM height above the foothold at the knots of step 0 (the MPC:
+    # what a landing's measured sink can still keep, scenario.Mpc.landing_height_min),
+    # or None for robot.com_height_min [m].
+    first_step_height_min: float | None = None
     # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
     terminal_position: np.ndarray | None = None
     terminal_weight: float = 0.0

@@ -344,6 +344,7 @@ class SqpSolver(SqpAcceptance):
         quad_rows = slice(S.m_lin, S.m_lin + m_quad)
         gen_rows = slice(S.m_lin + m_quad, S.m_lin + m_quad + S.m_gen)
         nu = np.zeros(S.m)  # row multipliers (QP convention)
+        zb = None  # the last QP's bound multipliers
         if quad_multipliers is not None:
             nu[quad_rows] = quad_multipliers
         rho = 10.0
@@ -653,6 +654,10 @@ class SqpSolver(SqpAcceptance):
             last_step=float(step_norm),
             kkt_residual=float(kkt),
             qp_mode=start,
+            # Every row's multiplier and the last QP's bound multipliers (QP convention),
+            # for diagnosis (benchmarks/landing_sink_probe.py).
+            multipliers=nu,
+            bound_multipliers=zb,
         )
         return SqpOutput(
             z=z,

@@ -91,6 +91,15 @@ class _QpWriter:
         knots = [kj for i, kj in enumerate(form.x.stance_knots()) if i < len(legs)]
         first = [kj for kj in knots if kj[1] == form.x.stance_knots()[0][1]]
         self.first_leg_constants = leg_rows.row_constants(shifts, first)
+        # Eq. (8)'s CoM height rows at the knots of step 0 (`first_step_height_min`).
+        heights = b["com_bounds_eq8"][1:]
+        self.first_height_rows = (
+            np.arange(S.linear_rows(heights[0]).start, S.linear_rows(heights[0]).stop)[
+                [kj[1] == form.x.stance_knots()[0][1] for kj in form.x.stance_knots()]
+            ]
+            if heights
+            else np.zeros(0, dtype=int)
+        )
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
         # The coefficients that depend on the headings and weights alone, as built.
@@ -126,6 +135,8 @@ class _QpWriter:
             low, upp = C.first_step_leg_bounds(spec)
             S.quad.lb[self.first_leg_rows] = low - self.first_leg_constants
             S.quad.ub[self.first_leg_rows] = upp - self.first_leg_constants
+        if self.first_height_rows.size:
+            S.lin_lb[self.first_height_rows] = C.first_step_height_min(spec)
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)

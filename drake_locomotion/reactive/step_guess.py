@@ -261,6 +261,27 @@ def first_stance_leg_length_min(
     return landing_leg_length_min(c, v, p, robot, _shift(terrain, p, halves, j, robot))
 
 
+def first_stance_height_min(
+    c0, v0, fixed, guess, robot: Robot, steps, dt, after_flight: bool, terrain, heading
+) -> float | None:
+    """Eq. (8)'s lower CoM height above the foothold, c_z - p_z >= h_min, on the
+    horizon's first stance when it is a landing (the state `first_stance_leg_length_min`
+    reads): robot.com_height_min, or less when the measured CoM cannot keep it. Falling
+    at v_z < 0 it sinks at least v_z² / (2 a_max) before Eq. (8)'s largest upward c̈
+    stops it; the bound is c_z - p_z less that sink and LANDING_LEG_MARGIN. None
+    otherwise. (Under full physics in step_transition the first landing, on the pair
+    straddling the edge, came 0.444 m above its foothold falling at 1.33 m/s: its
+    least height 0.385 m is below h_min = 0.40 with r_low already relaxed, and every MPC
+    period failed from that touchdown to the fall; benchmarks/landing_sink_probe.py.)"""
+    state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    if state is None:
+        return None
+    c, v, p, _j = state
+    sink = max(0.0, -float(v[2])) ** 2 / (2.0 * float(robot.com_acceleration_max))
+    height = float(c[2]) - float(p[2]) - sink - LANDING_LEG_MARGIN
+    return min(float(robot.com_height_min), height)
+
+
 def _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading):
     """(CoM position, velocity, foothold, step index) of the landing that
     `first_stance_leg_length_min` bounds, or None when the first stance is none."""
@@ -324,6 +345,8 @@ def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
     halves = 0.5 * np.asarray(spec.support_lines, dtype=float)[:, :2]
     landing = (c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain)
     spec.first_step_leg_length_min = first_stance_leg_length_min(*landing, spec.headings[0], halves)
+    if mpc.scenario.mpc.landing_height_min:
+        spec.first_step_height_min = first_stance_height_min(*landing, spec.headings[0])
     n_left, n_aerial = int(steps[0][0]), int(steps[0][1])
     takeoff = None
     if fixed is not None and n_aerial > 0 and 0 < n_left <= TAKEOFF_LEG_SAMPLES:

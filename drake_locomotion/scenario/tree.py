@@ -482,6 +482,10 @@ class Mpc:
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
     # start's own pieces (a pair that straddled the edge once is guessed straddling).
     step_pieces_from_plan: bool = False
+    # In the stance right after a planned flight, Eq. (8)'s lower CoM height above the
+    # foothold relaxed to what the measured landing can keep, as Eq. (9)'s r_low is
+    # (`step_guess.first_stance_height_min`); off: robot.com_height_min there too.
+    landing_height_min: bool = False
 
 
 @dataclass
