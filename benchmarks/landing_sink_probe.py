@@ -18,9 +18,9 @@ measured state, once per variant:
 
 Per variant it prints the status, the largest row violation, the horizon's take-off
 velocity (x, z at its first aerial knot) and sink (the least c_z - p_z of the landing
-stance), then the multipliers by family (the sum of |ν| over the family's rows and the
-knots of its three largest), with Eq. (8)'s c̈ and ċ bounds by knot (the bound
-multipliers of the c̈_z and ċ_x variables).
+stance), then the multipliers by family (`SqpSolver.last_multipliers`: the sum of |ν|
+over the family's rows and the knots of its three largest), with Eq. (8)'s c̈ and ċ
+bounds by knot (the bound multipliers of the c̈_z and ċ_x variables).
 
   PYTHONPATH=$PWD python benchmarks/landing_sink_probe.py --scenario step_transition \
       --duration 2.8 --sink_factors 0.75,0.5 --acceleration_max 25 --leg_min 0.35
@@ -87,10 +87,11 @@ def _flatten(bindings):
             yield b
 
 
-def family_table(form, info) -> list[str]:
-    """Lines: per family the sum of |ν| and its three largest knots; then Eq. (8)'s
-    bound multipliers on c̈_z and ċ_x by knot."""
-    nu = info.get("multipliers")
+def family_table(form) -> list[str]:
+    """Lines: per family the sum of |ν| of the last SQP solve of `form` (its solver's
+    `last_multipliers`) and its three largest knots; then Eq. (8)'s bound multipliers on
+    c̈_z and ċ_x by knot."""
+    nu, zb = getattr(form.sqp_solver(), "last_multipliers", (None, None))
     if nu is None:
         return ["  (no multipliers)"]
     names, knots = row_labels(form)
@@ -107,7 +108,6 @@ def family_table(form, info) -> list[str]:
             f"  {n}: sum |nu| {total:.3g}; largest "
             + ", ".join(f"knot {k} {v:.3g}" for v, k in top)
         )
-    zb = info.get("bound_multipliers")
     if zb is not None:
         x = form.x
         az = [zb[x.ia(k, 2)] for k in range(x.num_samples)]
@@ -237,7 +237,7 @@ def main(argv=None) -> int:
         print("  " + horizon_summary(form, res.z))
         if form.spec.first_step_leg_length_min is not None:
             print(f"  landing r_low {form.spec.first_step_leg_length_min:.3f} m")
-        print("\n".join(family_table(form, info)))
+        print("\n".join(family_table(form)))
     return 0
 
 

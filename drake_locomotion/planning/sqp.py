@@ -654,11 +654,10 @@ class SqpSolver(SqpAcceptance):
             last_step=float(step_norm),
             kkt_residual=float(kkt),
             qp_mode=start,
-            # Every row's multiplier and the last QP's bound multipliers (QP convention),
-            # for diagnosis (benchmarks/landing_sink_probe.py).
-            multipliers=nu,
-            bound_multipliers=zb,
         )
+        # Every row's multiplier and the last QP's bound multipliers (QP convention), for
+        # diagnosis (benchmarks/landing_sink_probe.py); references, not copies.
+        self.last_multipliers = (nu, zb)
         return SqpOutput(
             z=z,
             success=success,
