@@ -346,6 +346,7 @@ class SqpSolver(SqpAcceptance):
         quad_rows = slice(S.m_lin, S.m_lin + m_quad)
         gen_rows = slice(S.m_lin + m_quad, S.m_lin + m_quad + S.m_gen)
         nu = np.zeros(S.m)  # row multipliers (QP convention)
+        zb = None  # the last QP's bound multipliers
         if quad_multipliers is not None:
             nu[quad_rows] = quad_multipliers
         rho = 10.0
@@ -656,6 +657,9 @@ class SqpSolver(SqpAcceptance):
             kkt_residual=float(kkt),
             qp_mode=start,
         )
+        # Every row's multiplier and the last QP's bound multipliers (QP convention), for
+        # diagnosis (benchmarks/landing_sink_probe.py); references, not copies.
+        self.last_multipliers = (nu, zb)
         return SqpOutput(
             z=z,
             success=success,
