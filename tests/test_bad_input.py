@@ -210,6 +210,14 @@ CASES = {
         walk("mpc: {halt_foothold_at_com: 0.3}"),
         words=["bad.yaml", "mpc.halt_foothold_at_com"],
     ),
+    "mpc_last_step_guess_full_middle_text": Case(
+        walk("mpc: {last_step_guess_full_middle: whole}"),
+        words=["bad.yaml", "mpc.last_step_guess_full_middle"],
+    ),
+    "mpc_last_step_guess_full_middle_number": Case(
+        walk("mpc: {last_step_guess_full_middle: 1}"),
+        words=["bad.yaml", "mpc.last_step_guess_full_middle"],
+    ),
     "takeoff_lag_text": Case(
         walk("mpc: {takeoff_phase: {min_lag: soon}}"),
         words=["bad.yaml", "mpc.takeoff_phase.min_lag"],

@@ -477,6 +477,14 @@ class Mpc:
     # Point-mass big_push 1.25 -> 1.01 QPs per solve (CPU p99 13 -> 4 ms), the rest bit
     # for bit; off because push_shift_bench then reaches 5 of 10 with 4 falls (main 6, 1).
     halt_foothold_at_com: bool = False
+    # The warm start's foothold of the horizon's last step, when the plan gives it
+    # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
+    # the middle of the whole step (its layout's stance), not of the part the horizon
+    # holds (false). A step entering with one sample has its middle half a sample in,
+    # which the reference time's lag puts in the plan's step before: the guess then
+    # repeats the previous foothold (point-mass obstacle_dead_ahead: 0.2-0.25 m off
+    # the solved one, a foot of the pair inside the obstacle, the hard QP infeasible).
+    last_step_guess_full_middle: bool = False
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
