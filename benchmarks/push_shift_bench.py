@@ -10,15 +10,19 @@ offsets is a worse control. No assertion on anything.
   PYTHONPATH=$PWD python benchmarks/push_shift_bench.py --scale 2 \\
       --offsets=-0.1,-0.05,0,0.05,0.1 --jobs 2 \\
       --variants 'default={}' 'elastic_start_off={mpc: {solver: {sqp: {elastic_start: false}}}}'
+
+`--scales 2,3` runs several scales in one pool; `--jsonl F` appends each run to F as it
+finishes (a run cut short keeps what finished), and a line per run is printed then.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +60,7 @@ def run_one(job) -> dict:
     s = result.summary()
     return {
         "variant": label,
+        "scale": scale,
         "offset_s": offset,
         "success": bool(s["success"]),
         "fell": bool(s["fell"]),
@@ -72,26 +77,43 @@ def main(argv=None) -> int:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--scale", type=float, default=2.0, help="push magnitude factor [-]")
+    parser.add_argument("--scales", default=None, help="several factors, e.g. 2,3 (over --scale)")
     parser.add_argument("--offsets", default="-0.1,-0.05,0,0.05,0.1", help="[s]")
     parser.add_argument("--variants", nargs="+", default=["main={}"], help="label=YAML")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--json", default=None)
+    parser.add_argument("--jsonl", default=None, help="append each run here as it finishes")
     args = parser.parse_args(argv)
     offsets = [float(o) for o in args.offsets.split(",")]
+    scales = [float(s) for s in args.scales.split(",")] if args.scales else [args.scale]
     variants = [v.split("=", 1) for v in args.variants]
-    jobs = [(label, text, args.scale, o) for o in offsets for label, text in variants]
+    jobs = [(label, text, s, o) for o in offsets for s in scales for label, text in variants]
     print(f"load {os.getloadavg()[0]:.2f}; {len(jobs)} runs, {args.jobs} at once")
+    rows = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(run_one, jobs))
-    print("| offset [s] | " + " | ".join(label for label, _ in variants) + " |")
-    print("|---|" + "---|" * len(variants))
-    for o in offsets:
-        cells = []
-        for label, _ in variants:
-            r = next(r for r in rows if r["variant"] == label and r["offset_s"] == o)
+        for done in as_completed([pool.submit(run_one, job) for job in jobs]):
+            r = done.result()
+            rows.append(r)
             word = "fell" if r["fell"] else ("reached" if r["success"] else r["termination"])
-            cells.append(f"{word} {100 * r['final_position_error']:.1f} cm")
-        print(f"| {o:+.3f} | " + " | ".join(cells) + " |")
+            print(f"  {r['variant']} {r['scale']:g}x {r['offset_s']:+.3f} s: {word}", flush=True)
+            if args.jsonl:
+                with open(args.jsonl, "a") as f:
+                    f.write(json.dumps(r) + "\n")
+    for scale in scales:
+        print(f"scale {scale:g}")
+        print("| offset [s] | " + " | ".join(label for label, _ in variants) + " |")
+        print("|---|" + "---|" * len(variants))
+        for o in offsets:
+            cells = []
+            for label, _ in variants:
+                r = next(
+                    r
+                    for r in rows
+                    if r["variant"] == label and r["offset_s"] == o and r["scale"] == scale
+                )
+                word = "fell" if r["fell"] else ("reached" if r["success"] else r["termination"])
+                cells.append(f"{word} {100 * r['final_position_error']:.1f} cm")
+            print(f"| {o:+.3f} | " + " | ".join(cells) + " |")
     if args.json:
         print(f"wrote {write_json(args.json, {'rows': rows})}")
     return 0
