@@ -499,7 +499,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
             g = state.step + i
-            mid = (k0 + self._guessed_stance(state, i, len(steps), n_st) / 2.0) * self.dt
+            mid = (k0 + self._guessed_stance(state, i, steps) / 2.0) * self.dt
             if i == 0 and fixed is not None:
                 footholds[i] = fixed
             elif last is not None and 0 <= g - last.first_step < len(last.horizon.footholds):
@@ -564,16 +564,16 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold, planned)
         return spec
 
-    def _guessed_stance(self, state: MpcState, i: int, count: int, n_st: int) -> int:
-        """The stance samples of horizon step i (of `count`) at whose middle the guess
-        takes the plan's foothold: the horizon's `n_st`, or with
-        mpc.last_step_guess_full_middle, for the last step, the whole step's."""
-        if not self.scenario.mpc.last_step_guess_full_middle or i == 0 or i != count - 1:
+    def _guessed_stance(self, state: MpcState, i: int, steps) -> int:
+        """The stance samples of horizon step i at whose middle the guess takes the
+        plan's foothold: the horizon's, or with mpc.last_step_guess_full_middle, for the
+        last step of a horizon without a flight, the whole step's (jump_slope fell)."""
+        n_st = steps[i][0]
+        walking = all(n_ae == 0 for _n, n_ae, *_ in steps)
+        if not (self.scenario.mpc.last_step_guess_full_middle and walking and i == len(steps) - 1):
             return n_st
         full = self._step_layout(state.step + i, state.plan_step + i)[0]
-        if i == 1:
-            full -= state.next_cut
-        return max(n_st, full)
+        return max(n_st, full - (state.next_cut if i == 1 else 0)) if i > 0 else n_st
 
     def _clock_phase_shift_xy(self, state: MpcState, tau: float, num_samples: int) -> np.ndarray:
         """`timing.clock_phase_shift_xy` at this MPC's plan and clock time."""

@@ -484,6 +484,7 @@ class Mpc:
     # which the reference time's lag puts in the plan's step before: the guess then
     # repeats the previous foothold (point-mass obstacle_dead_ahead: 0.2-0.25 m off
     # the solved one, a foot of the pair inside the obstacle, the hard QP infeasible).
+    # Horizons with a flight keep the default (with them multibody jump_slope fell).
     last_step_guess_full_middle: bool = False
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
