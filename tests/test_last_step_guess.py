@@ -88,3 +88,35 @@ def test_an_entering_step_is_guessed_at_the_plans_next_foothold_clear_of_the_obs
     assert min(clear_on) >= -0.01, min(clear_on)
     assert min(ahead_off) < 0.05 and min(clear_off) < -0.10, (min(ahead_off), min(clear_off))
     assert not soft
+
+
+def test_without_a_vertical_cylinder_the_default_guess_is_the_horizons():
+    """The option is on by default but acts only among vertical cylinders (Eq. 17's
+    feet rows): over point-mass walk_flat's closed loop, every guessed stance is the
+    horizon's own stance samples, also where the horizon holds only part of its last
+    step (where the option would take the whole step's); with the post of
+    obstacle_dead_ahead known to the MPC, those same horizons take the whole step's."""
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    assert scenario.mpc.last_step_guess_full_middle
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    post = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml").obstacles[0]
+    guessed = Mpc._guessed_stance
+    calls: list = []
+
+    def spy(self, state, i, steps):
+        out = guessed(self, state, i, steps)
+        self.obstacles = [post]
+        with_post = guessed(self, state, i, steps)
+        self.obstacles = []
+        calls.append((out, steps[i][0], with_post))
+        return out
+
+    Mpc._guessed_stance = spy
+    try:
+        result = run(scenario, plan, mpc=mpc, progress=False)
+    finally:
+        Mpc._guessed_stance = guessed
+    assert result.success
+    assert all(out == horizon for out, horizon, _ in calls)
+    assert sum(with_post > horizon for _, horizon, with_post in calls) > 10

@@ -491,8 +491,10 @@ class Mpc:
     # which the reference time's lag puts in the plan's step before: the guess then
     # repeats the previous foothold (point-mass obstacle_dead_ahead: 0.2-0.25 m off
     # the solved one, a foot of the pair inside the obstacle, the hard QP infeasible).
-    # Horizons with a flight keep the default (with them multibody jump_slope fell).
-    last_step_guess_full_middle: bool = False
+    # Horizons with a flight keep the horizon's middle (with them multibody jump_slope
+    # fell), and so do programs without a vertical cylinder, where the repeated
+    # foothold costs SQP iterations only (round 15: on the push sweep it flipped 3x runs).
+    last_step_guess_full_middle: bool = True
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
