@@ -91,13 +91,12 @@ def test_an_entering_step_is_guessed_at_the_plans_next_foothold_clear_of_the_obs
 
 
 def test_without_a_vertical_cylinder_the_default_guess_is_the_horizons():
-    """The option is on by default but acts only among vertical cylinders (Eq. 17's
-    feet rows): over point-mass walk_flat's closed loop, every guessed stance is the
+    """The option acts only among vertical cylinders (Eq. 17's feet rows): over
+    point-mass walk_flat's closed loop with it on, every guessed stance is the
     horizon's own stance samples, also where the horizon holds only part of its last
     step (where the option would take the whole step's); with the post of
     obstacle_dead_ahead known to the MPC, those same horizons take the whole step's."""
-    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
-    assert scenario.mpc.last_step_guess_full_middle
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=ON)
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)
     post = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml").obstacles[0]

@@ -494,7 +494,9 @@ class Mpc:
     # Horizons with a flight keep the horizon's middle (with them multibody jump_slope
     # fell), and so do programs without a vertical cylinder, where the repeated
     # foothold costs SQP iterations only (round 15: on the push sweep it flipped 3x runs).
-    last_step_guess_full_middle: bool = True
+    # Off: with the far rows screened (the MPC's default), multibody obstacle_target
+    # gave up 2.6 m short with it (13 failed periods; it reaches without it).
+    last_step_guess_full_middle: bool = False
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
