@@ -17,21 +17,13 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_locomotion.obstacles import clearance_eq16
+from drake_locomotion.obstacles import pair_clearance_eq17
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def feet_margin_eq17(obstacles, foothold, line) -> float:
-    """Smallest |q - P| - (r_obs + r_sec) over the foothold and its pair's feet [m]."""
-    p, half = np.asarray(foothold)[:2], 0.5 * np.asarray(line)[:2]
-    points = np.array([p, p + half, p - half])
-    margins = [clearance_eq16(ob, points).min() for ob in obstacles if ob.kind == "vertical"]
-    return float(min(margins, default=np.inf))
 
 
 def main(argv=None) -> int:
@@ -68,7 +60,7 @@ def main(argv=None) -> int:
                 got = solution.horizon.footholds[-1]
                 gap = float(np.hypot(*(got[:2] - guess[:2])))
                 line += f" solved=({got[0]:.3f}, {got[1]:.3f}) gap={gap:.3f}"
-            margin = feet_margin_eq17(scenario.obstacles, guess, s.support_lines[-1])
+            margin = pair_clearance_eq17(scenario.obstacles, guess, s.support_lines[-1])
             print(line + f" feet margin {margin:+.3f} m")
         return state, solution
 

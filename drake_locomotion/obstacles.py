@@ -35,6 +35,15 @@ def clearance_eq16(obstacle: Obstacle, points: np.ndarray) -> np.ndarray:
     return d - clearance_radius(obstacle)
 
 
+def pair_clearance_eq17(obstacles, foothold, line) -> float:
+    """Eq. (17) as the smallest signed margin [m] of a foothold p and its pair's feet
+    p ± line / 2 (x-y) over the vertical cylinders; inf with none."""
+    p, half = np.asarray(foothold, dtype=float)[:2], 0.5 * np.asarray(line, dtype=float)[:2]
+    points = np.array([p, p + half, p - half])
+    margins = [float(clearance_eq16(ob, points).min()) for ob in obstacles if ob.kind == "vertical"]
+    return min(margins, default=float("inf"))
+
+
 def push_out_of_obstacles(points: np.ndarray, obstacles, margin: float = 0.05) -> np.ndarray:
     """Moves 3D points radially out of every obstacle's clearance radius plus `margin`
     (for initial guesses)."""

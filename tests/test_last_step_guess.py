@@ -8,10 +8,8 @@ inside the obstacle (Eq. 17), and the hard QP linearized there is infeasible."""
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 import drake_locomotion.planning.sqp as sqp
-from drake_locomotion.obstacles import clearance_eq16
+from drake_locomotion.obstacles import pair_clearance_eq17
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.point_mass import heading_frame
 from drake_locomotion.reactive.mpc import Mpc
@@ -20,18 +18,6 @@ from drake_locomotion.simulation import run
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 ON = "{mpc: {last_step_guess_full_middle: true}}"
-
-
-def _feet_clearance_eq17(scenario, foothold, line) -> float:
-    """The smallest Eq. (17) margin [m] of a foothold and its pair's feet (p ± line/2)
-    over the scenario's vertical obstacles."""
-    p, half = np.asarray(foothold)[:2], 0.5 * np.asarray(line)[:2]
-    points = np.array([p, p + half, p - half])
-    return min(
-        float(clearance_eq16(ob, points).min())
-        for ob in scenario.obstacles
-        if ob.kind == "vertical"
-    )
 
 
 def test_an_entering_step_is_guessed_at_the_plans_next_foothold_clear_of_the_obstacle():
@@ -83,7 +69,7 @@ def test_an_entering_step_is_guessed_at_the_plans_next_foothold_clear_of_the_obs
             (other, ahead_off, clear_off),
         ):
             ahead.append(float(forward @ (guess[-1][:2] - guess[-2][:2])))
-            clear.append(_feet_clearance_eq17(scenario, guess[-1], lines[-1]))
+            clear.append(pair_clearance_eq17(scenario.obstacles, guess[-1], lines[-1]))
     assert min(ahead_on) >= 0.10, min(ahead_on)
     assert min(clear_on) >= -0.01, min(clear_on)
     assert min(ahead_off) < 0.05 and min(clear_off) < -0.10, (min(ahead_off), min(clear_off))

@@ -120,7 +120,8 @@ def point_foot_stance(
     ux, uy, uz = u.tolist()
     nx, ny, nz = n.tolist()
     px0, py0, pz = feet[1].tolist()
-    cx0, cy0, _ = c.tolist()
+    cx, cy, cz = c.tolist()
+    cx0, cy0 = cx, cy
     segments = []
     for i, a_plan in enumerate(np.asarray(accelerations, dtype=float).tolist()):
         length = min(dt, (i + 1) * dt - skip)
@@ -130,7 +131,6 @@ def point_foot_stance(
             along = a_plan[0] * nx + a_plan[1] * ny + a_plan[2] * nz
             a0 = (a_plan[0] - along * nx, a_plan[1] - along * ny, a_plan[2] - along * nz)
             segments.append((a0, length / sub, sub))
-    cx, cy, cz = c.tolist()
     vx, vy, vz = np.asarray(v0, dtype=float).tolist()
     cs = [(cx, cy, cz)]
     vs = [(vx, vy, vz)]

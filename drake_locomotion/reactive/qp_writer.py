@@ -93,13 +93,11 @@ class _QpWriter:
         self.first_leg_constants = leg_rows.row_constants(shifts, first)
         # Eq. (8)'s CoM height rows at the knots of step 0 (`first_step_height_min`).
         heights = b["com_bounds_eq8"][1:]
-        self.first_height_rows = (
-            np.arange(S.linear_rows(heights[0]).start, S.linear_rows(heights[0]).stop)[
-                [kj[1] == form.x.stance_knots()[0][1] for kj in form.x.stance_knots()]
-            ]
-            if heights
-            else np.zeros(0, dtype=int)
-        )
+        self.first_height_rows = np.zeros(0, dtype=int)
+        if heights:
+            rows, all_knots = S.linear_rows(heights[0]), form.x.stance_knots()
+            on_first = [kj[1] == all_knots[0][1] for kj in all_knots]
+            self.first_height_rows = np.arange(rows.start, rows.stop)[on_first]
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
         # The coefficients that depend on the headings and weights alone, as built.
