@@ -21,6 +21,7 @@ Sign conventions (used throughout):
 
 from __future__ import annotations
 
+import bisect
 import math
 import typing
 from dataclasses import dataclass
@@ -173,6 +174,17 @@ class ReferencePath:
             self._arc_lengths,
         ):
             array.setflags(write=False)
+        # `velocity_and_normal`'s tables as Python floats: the knot times and
+        # velocities, and per segment the left normal `sample` gives there.
+        self._times_of = self._times.tolist()
+        self._velocities_of = self._velocities.tolist()
+        self._normal_of = []
+        for segment in range(count - 1):
+            tangent_segment = self._next_moving(segment)
+            if tangent_segment is None:
+                tangent_segment = self._previous_moving(segment)
+            tx, ty = self._tangents[tangent_segment].tolist()
+            self._normal_of.append((-ty, tx))
 
     @property
     def times(self) -> np.ndarray:
@@ -234,6 +246,18 @@ class ReferencePath:
             normal=_left_normal(tangent),
             arc_length=float(self._arc_lengths[segment] + fraction * self._lengths[segment]),
         )
+
+    def velocity_and_normal(self, time: float) -> tuple[float, float, float, float]:
+        """`sample(time)`'s velocity and normal as floats (vx, vy, nx, ny), the same
+        numbers (numpy's elementwise arithmetic on the knots, in floats) [m/s, -]."""
+        times = self._times_of
+        t = min(max(float(time), times[0]), times[-1])
+        segment = bisect.bisect_right(times, t) - 1
+        segment = min(max(segment, 0), len(times) - 2)
+        fraction = (t - times[segment]) / (times[segment + 1] - times[segment])
+        (vx0, vy0), (vx1, vy1) = self._velocities_of[segment], self._velocities_of[segment + 1]
+        nx, ny = self._normal_of[segment]
+        return vx0 + fraction * (vx1 - vx0), vy0 + fraction * (vy1 - vy0), nx, ny
 
     def project(
         self,
@@ -464,7 +488,7 @@ def desired_velocity_sequence_eq24_25(
             next_eps = 0.0
         eps = next_eps
         v_cov = convergence_velocity_eq23(eps, params)
-        reference = path.sample(projection.time + i * dt)
+        vx, vy, nx, ny = path.velocity_and_normal(projection.time + i * dt)
         eps_sequence[i - 1] = eps
-        velocities[i - 1] = reference.velocity + v_cov * reference.normal
+        velocities[i - 1] = (vx + v_cov * nx, vy + v_cov * ny)
     return velocities, eps_sequence, projection
