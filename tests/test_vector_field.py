@@ -1,5 +1,7 @@
 """The vector field guidance of Eq. (22-25) against hand-computed values."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -315,3 +317,22 @@ def test_bad_inputs():
         make_path([[0.0, 0.0], [1.0, 0.0]], [0.0, 0.0], [[0.0, 0.0], [0.0, 0.0]])
     with pytest.raises(ValueError, match="dt"):
         desired_velocity_sequence_eq24_25(straight_path(), [0.0, 0.0], 3, 0.0, PARAMS)
+
+
+def test_velocity_and_normal_is_sample_velocity_and_normal():
+    """Eq. (25)'s per-sample reference (`velocity_and_normal`, floats) is `sample`'s
+    velocity and left normal on a random turning path with a standing knot, at times
+    inside, on the knots and outside the path's span."""
+    rng = np.random.default_rng(7)
+    times = np.cumsum(np.r_[0.0, rng.uniform(0.1, 0.6, 11)])
+    points = np.cumsum(rng.normal(0.0, 0.2, (12, 2)), axis=0)
+    points[5] = points[4]  # a standing segment: its normal is a neighbour's
+    velocities = rng.normal(0.0, 0.4, (12, 2))
+    path = make_path(points, times, velocities)
+    queries = np.r_[rng.uniform(times[0] - 0.5, times[-1] + 0.5, 400), times]
+    for t in queries:
+        reference = path.sample(t)
+        vx, vy, nx, ny = path.velocity_and_normal(t)
+        assert (vx, vy) == tuple(reference.velocity[:2])
+        assert (nx, ny) == tuple(reference.normal[:2])
+        assert abs(math.hypot(nx, ny) - 1.0) < 1e-12
