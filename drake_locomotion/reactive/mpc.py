@@ -50,6 +50,7 @@ from drake_locomotion.planning.problem import ProblemSpec, mpc_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive import timing as step_timing
+from drake_locomotion.reactive.flight_guess import landing_accelerations_eq1
 from drake_locomotion.reactive.mpc_fallback import FallbackControl
 from drake_locomotion.reactive.mpc_state import (  # noqa: F401 - re-exported
     MpcSolution,
@@ -470,9 +471,8 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         if self.clock_phase_reference and not stance.all():
             ref[:, :2] += self._clock_phase_shift_xy(state, tau, N)
         # Warm start: previous solution shifted by one period; else the long-term plan at
-        # the reference time, offset to the measured CoM.
-        # Accelerations integrated from the measured state, so the guess satisfies the
-        # dynamics rows; stance/aerial as the schedule says.
+        # the reference time, offset to the measured CoM. Accelerations integrated from
+        # the measured state (the guess satisfies the dynamics rows), g in flight.
         times = np.arange(N) * self.dt
         last = state.iterate if state.iterate is not None else state.last
         offset = c0 - self.plan.sample(tau)[0]
@@ -480,11 +480,11 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             acc = last.horizon.accelerations_at(last.time + self.dt + times + 0.5 * self.dt)
         else:
             acc = self.plan.accelerations_at(tau + times + 0.5 * self.dt)
+        if (flight := sc.mpc.flight_warm_start and not stance.all()) and last is not None:
+            acc = landing_accelerations_eq1(acc, last, state.step, steps, self.dt)  # Eq. 1
         acc[~stance] = GRAVITY
-        stance_acc = acc[stance]
-        stance_acc[:, 2] = np.maximum(stance_acc[:, 2], GRAVITY[2] + 0.5)
-        acc[stance] = stance_acc
-        footholds = np.zeros((len(steps), 3))
+        acc[stance, 2] = np.maximum(acc[stance, 2], GRAVITY[2] + 0.5)
+        footholds, on_steps = np.zeros((len(steps), 3)), self.terrain.kind == "step"
 
         def planned(mid):
             """The plan's foothold as the guess takes it (`warm_footholds`): offset to the
@@ -505,7 +505,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             elif last is not None and 0 <= g - last.first_step < len(last.horizon.footholds):
                 footholds[i] = last.horizon.footholds[g - last.first_step]
                 if i == len(steps) - 1 and g == last.first_step + len(last.horizon.footholds) - 1:
-                    if not sc.mpc.keep_last_foothold:  # `warm_footholds`
+                    if not (sc.mpc.keep_last_foothold or flight and not on_steps):
                         p = planned(mid)
                         beyond = sc.mpc.reseed_at_predicted_com
                         if beyond is not None and _gap(footholds[i], p) > beyond:

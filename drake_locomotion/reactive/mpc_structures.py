@@ -339,6 +339,12 @@ class HorizonStructures:
             if len(order):
                 hit = old_codes[order[at]] == new_codes
                 index[hit] = order[at[hit]]
+                if self.scenario.mpc.flight_warm_start and not form.spec.schedule.stance.all():
+                    # A row with none one knot on: the one at its knot (`flight_guess`).
+                    held = new_codes - shift
+                    at = np.minimum(np.searchsorted(old_sorted, held), len(order) - 1)
+                    hit = (index < 0) & (old_codes[order[at]] == held)
+                    index[hit] = order[at[hit]]
             entry = maps[id(before)] = (before, index)
         index = entry[1]
         out = np.zeros(len(index))

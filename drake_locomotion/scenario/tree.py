@@ -484,6 +484,13 @@ class Mpc:
     # Point-mass big_push 1.25 -> 1.01 QPs per solve (CPU p99 13 -> 4 ms), the rest bit
     # for bit; off because push_shift_bench then reaches 5 of 10 with 4 falls (main 6, 1).
     halt_foothold_at_com: bool = False
+    # In a horizon with a flight (walking horizons are left as they are): the last
+    # step's foothold as keep_last_foothold (not on a step terrain: there point-mass
+    # step_transition then repeats a flying step, 146 periods against 133), the c̈ of
+    # the samples past the last horizon's end by phase, and the multipliers of the rows
+    # at knots it did not reach from its rows at the same knot (`reactive/flight_guess`).
+    # Point-mass jump_slope 1.30 -> 1.05 QPs per solve (the landing entering the end).
+    flight_warm_start: bool = False
     # The warm start's foothold of the horizon's last step, when the plan gives it
     # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
     # the middle of the whole step (its layout's stance), not of the part the horizon
