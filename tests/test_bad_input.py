@@ -210,6 +210,14 @@ CASES = {
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],
     ),
+    "mpc_flight_warm_start_text": Case(
+        walk("mpc: {flight_warm_start: landing}"),
+        words=["bad.yaml", "mpc.flight_warm_start"],
+    ),
+    "mpc_flight_warm_start_number": Case(
+        walk("mpc: {flight_warm_start: 1.0}"),
+        words=["bad.yaml", "mpc.flight_warm_start"],
+    ),
     "mpc_halt_foothold_at_com_text": Case(
         walk("mpc: {halt_foothold_at_com: always}"),
         words=["bad.yaml", "mpc.halt_foothold_at_com"],
