@@ -198,6 +198,14 @@ CASES = {
         walk("planner: {step_forward_max: long}"),
         words=["bad.yaml", "planner.step_forward_max"],
     ),
+    "failed_foothold_max_shift_range": Case(
+        walk("simulation: {failed_foothold_max_shift: 0.5}"),
+        words=["bad.yaml", "simulation.failed_foothold_max_shift"],
+    ),
+    "failed_foothold_max_shift_text": Case(
+        walk("simulation: {failed_foothold_max_shift: far}"),
+        words=["bad.yaml", "simulation.failed_foothold_max_shift"],
+    ),
     "mpc_landing_height_min_text": Case(
         walk("mpc: {landing_height_min: sometimes}"),
         words=["bad.yaml", "mpc.landing_height_min"],

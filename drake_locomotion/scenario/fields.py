@@ -182,6 +182,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "flight_carry_free_feet": "[0, 4]",
         "takeoff_pitch_momentum": "[0, 5] rad/m",
         "walk_line_max_offset": "[0, 0.2] m",
+        "failed_foothold_max_shift": "[0, 0.4] m",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
     },

@@ -583,6 +583,10 @@ class Simulation:
     # mass at the torso's height promise lateral force two point feet do not give);
     # None: the controller's `ControllerGains.walk_line_max_offset` (0.05; 0: off).
     walk_line_max_offset: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: while the MPC's period failed, the swing's foothold feedback may shift
+    # the landing this far [m] (instead of 0.15 m) and the walking landing line is not
+    # used; None: the controller's `ControllerGains.failed_foothold_max_shift` (0, off).
+    failed_foothold_max_shift: typing.Optional[float] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

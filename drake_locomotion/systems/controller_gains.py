@@ -200,6 +200,13 @@ class ControllerGains:
     # that reached still reaches, and the failed MPC periods fall (obstacle_target 40
     # -> 5, push_recovery_2x 9 -> 0); docs/notes/full_physics.md, round 14.
     walk_line_max_offset: float = 0.05
+    # While the MPC's period failed (the controller follows the last accepted horizon,
+    # made from a state the robot has left), the foothold feedback's shift may be this
+    # long instead of foothold_max_shift, and the walking landing line (which integrates
+    # that horizon's accelerations) is not used: the swing lands on the measured
+    # capture point error, the LIP's stepping rule (0: off, foothold_max_shift applies).
+    # docs/notes/full_physics.md, round 16 (helper push3x).
+    failed_foothold_max_shift: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -303,6 +310,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         stance_slip_at_contact=gains.stance_slip_at_contact,
         single_foot_no_moment=gains.single_foot_no_moment,
         walk_line_max_offset=gains.walk_line_max_offset * length,
+        failed_foothold_max_shift=gains.failed_foothold_max_shift * length,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
         torque_limit_fraction=gains.torque_limit_fraction,
@@ -329,8 +337,9 @@ def _builtin_scale() -> RobotScale:
 def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
-    `simulation.takeoff_pitch_momentum` [rad/m] and `simulation.walk_line_max_offset`
-    [m], when set, replace the gains of the same names)."""
+    `simulation.takeoff_pitch_momentum` [rad/m], `simulation.walk_line_max_offset` [m]
+    and `simulation.failed_foothold_max_shift` [m], when set, replace the gains of the
+    same names)."""
     chosen = {
         name: float(value)
         for name in (
@@ -338,6 +347,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "flight_carry_free_feet",
             "takeoff_pitch_momentum",
             "walk_line_max_offset",
+            "failed_foothold_max_shift",
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }

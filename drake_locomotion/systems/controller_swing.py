@@ -28,6 +28,22 @@ class SwingTargets:
     """`QuadrupedController`'s swing-foot target (a mixin: it reads the controller's
     foot radius, pillars, terrain and gains)."""
 
+    def _foothold_feedback_shift(self, c_pm, c_d, c_dot, v_d, failed: bool) -> np.ndarray:
+        """The capture-point feedback on the landing points (x, y, 0) [m]: K_c (c - c_d)
+        + K_v (ċ - ċ_d), at most foothold_max_shift long, or failed_foothold_max_shift
+        while the MPC's period `failed` (the horizon followed was made from a state the
+        robot has left; the linear inverted pendulum's stepping rule: a landing short
+        of the capture point c + ċ/ω does not stop the CoM, one past it does)."""
+        gains = self._gains
+        sx = gains.foothold_kp * (c_pm[0] - c_d[0]) + gains.foothold_kv * (c_dot[0] - v_d[0])
+        sy = gains.foothold_kp * (c_pm[1] - c_d[1]) + gains.foothold_kv * (c_dot[1] - v_d[1])
+        max_shift = gains.failed_foothold_max_shift if failed else gains.foothold_max_shift
+        norm = float(np.sqrt(sx * sx + sy * sy))
+        if norm > max_shift:
+            scale = max_shift / norm
+            sx, sy = sx * scale, sy * scale
+        return np.array([sx, sy, 0.0])
+
     def _walking_line_offset(self, info, k, t, swing, legs, c, c_dot, p_feet):
         """With `walk_line_max_offset` > 0, the offset e n̂ [m] of a walking pair's
         landing line across itself whose point-foot stance leaves with the horizon's

@@ -581,24 +581,17 @@ class QuadrupedController(
 
         if swing:
             shift = self._zero3
+            # A failed period's horizon (gains.failed_foothold_max_shift > 0): the
+            # feedback may shift further and the walking landing line is not used.
+            failed = gains.failed_foothold_max_shift > 0.0 and not getattr(
+                solution, "success", True
+            )
             if info is not None:
-                # The capture-point feedback on the landing points, at most
-                # foothold_max_shift long.
-                sx = gains.foothold_kp * (c_pm[0] - c_d[0]) + gains.foothold_kv * (
-                    c_dot[0] - v_d[0]
-                )
-                sy = gains.foothold_kp * (c_pm[1] - c_d[1]) + gains.foothold_kv * (
-                    c_dot[1] - v_d[1]
-                )
-                norm = float(np.sqrt(sx * sx + sy * sy))
-                if norm > gains.foothold_max_shift:
-                    scale = gains.foothold_max_shift / norm
-                    sx, sy = sx * scale, sy * scale
-                shift = np.array([sx, sy, 0.0])
+                shift = self._foothold_feedback_shift(c_pm, c_d, c_dot, v_d, failed)
             targets = {}
             if gains.flight_carry_free_feet > 0.0 and info is not None:
                 self._carry_free_feet(legs, swing, liftoff_position, c_pm, k)
-            if gains.walk_line_max_offset > 0.0 and info is not None:
+            if gains.walk_line_max_offset > 0.0 and info is not None and not failed:
                 line = self._walking_line_offset(info, k, t, swing, legs, c, c_dot, p_feet)
                 size = 0.0 if line is None else float(np.hypot(line[0], line[1]))
                 if size > 0.0:
