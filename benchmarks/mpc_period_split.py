@@ -141,7 +141,7 @@ def split(scenario_file: str, text: str | None) -> dict:
     counts = {"qps": 0, "rows": 0, "full": 0}
     for form in mpc._cache.values():
         for key, value in getattr(form.sqp_solver(), "far_row_counts", {}).items():
-            counts[key] += value
+            counts[key] = counts.get(key, 0) + value
     s = np.array(solves)
     one = s[:, 1] == 1
     return {

@@ -1,7 +1,9 @@
 """The regular QP with the far soft rows screened out (`SqpOptions.far_row_margin`,
 `planning/far_rows.py`) gives the regular QP's step: where the screened QP's step keeps
-clear of every screened row it is taken, and where it would cross one the regular QP is
-solved in full; either way every row of the step's linearization holds."""
+clear of every screened row it is taken, where it would cross some the QP is solved again
+with those rows restored, and where the screened QP is infeasible so is the regular QP (the
+QP with slacks follows, no full QP); either way every row of the step's linearization
+holds."""
 
 from dataclasses import replace
 
@@ -51,27 +53,45 @@ def test_a_far_post_is_screened_and_the_step_is_the_regular_qps():
     z0 = np.zeros(2)
     plain, reference = _solve(*_walk_past_posts(centers, radius), z0, 0.0)
     screened, out = _solve(*_walk_past_posts(centers, radius), z0, 0.1)
-    assert screened.far_row_counts == {"qps": 1, "rows": 1, "full": 0}
+    counts = screened.far_row_counts
+    assert (counts["qps"], counts["rows"], counts["restored"], counts["full"]) == (1, 1, 0, 0)
     np.testing.assert_allclose(out.z, reference.z, atol=1e-6)
     near, far = _linearized_rows(centers, radius, z0, out.z)
     assert abs(near) <= 1e-6 and far > 1.0
     assert 0.0 < out.z[0] < 3.0
 
 
-def test_a_screened_row_the_step_would_cross_brings_the_full_qp_back():
-    """A post on the path, far from the start (slack 2 m² against a margin of 0.1): the
-    screened QP's step runs through its linearized row, so the regular QP is solved in
-    full, and its step stops at the row."""
-    centers, radius = [(1.5, 0.0)], 0.5
+def test_a_screened_row_the_step_would_cross_is_restored_and_the_others_stay_screened():
+    """A post on the path, far from the start (slack 2 m² against a margin of 0.1), and
+    one far behind: the screened QP's step runs through the first post's linearized row,
+    so the QP is solved again with that row restored (the post behind still screened,
+    no full QP), and its step stops at the row: the regular QP's step."""
+    centers, radius = [(1.5, 0.0), (-5.0, 0.0)], 0.5
     z0 = np.zeros(2)
     plain, reference = _solve(*_walk_past_posts(centers, radius), z0, 0.0)
     screened, out = _solve(*_walk_past_posts(centers, radius), z0, 0.1)
-    assert screened.far_row_counts["rows"] == 1
-    assert screened.far_row_counts["full"] == 1
+    counts = screened.far_row_counts
+    assert (counts["rows"], counts["restored"], counts["full"]) == (2, 1, 0)
     np.testing.assert_allclose(out.z, reference.z, atol=1e-6)
-    (row,) = _linearized_rows(centers, radius, z0, out.z)
+    row, behind = _linearized_rows(centers, radius, z0, out.z)
     assert abs(row) <= 1e-6  # the post's row is active: the step stops at it
+    assert behind > 1.0
     assert out.z[0] < 1.0  # short of the post's linearized edge at x = 2/3
+
+
+def test_an_infeasible_screened_qp_goes_to_the_soft_qp_without_a_full_qp():
+    """The start inside two posts whose linearized rows contradict each other (x <= -0.11
+    and x >= 0.11), and a far post: the screened QP is infeasible, so the regular QP
+    (whose rows include the screened QP's) is too; no full QP is solved and the QP with
+    slacks gives the step the unscreened SQP takes."""
+    centers, radius = [(0.5, 0.0), (-0.5, 0.0), (5.0, 5.0)], 0.6
+    z0 = np.zeros(2)
+    plain, reference = _solve(*_walk_past_posts(centers, radius), z0, 0.0)
+    screened, out = _solve(*_walk_past_posts(centers, radius), z0, 0.1)
+    counts = screened.far_row_counts
+    assert (counts["rows"], counts["infeasible"], counts["full"]) == (1, 1, 0)
+    np.testing.assert_allclose(out.z, reference.z, atol=1e-9)
+    assert np.all(np.isfinite(out.z))
 
 
 class _SoftSolver:
@@ -123,8 +143,10 @@ def test_the_screen_zeroes_the_far_soft_rows_only_and_checks_their_true_rows():
     assert screen_of(solver, JI) is screen  # kept for the structure and J_I object
     # A step on which every far row holds, then one scaled until a far row breaks.
     d = rng.normal(size=6) * 1e-3
-    assert np.all((dense @ d)[far_rows] >= hl[far_rows]) and screen.rows_hold(JI, far, d, 1e-9)
+    assert np.all((dense @ d)[far_rows] >= hl[far_rows])
+    assert not screen.crossed(JI, far, d, 1e-9).any()
     v = dense @ d
     row = 4
     scale = (hu[row] * 1.5) / v[row] if v[row] > 0 else (hl[row] * 1.5) / v[row]
-    assert not screen.rows_hold(JI, far, d * scale, 1e-9)
+    crossed = screen.crossed(JI, far, d * scale, 1e-9)
+    assert crossed[list(screen.positions).index(row)] and not (crossed & ~far).any()

@@ -10,9 +10,15 @@ handed to PIQP as the row 0 · d >= -1 (its Jacobian entries zero, its finite si
 contains the regular QP's, so where its solution d meets every screened row's
 linearization, lb_I - g_I <= J_I d <= ub_I - g_I, within the QP tolerance, d is the
 regular QP's solution (the QP is strictly convex), and the screened rows' multipliers are
-zero; else the regular QP is solved as it stands. The exactness check reads the true
-J_I, so what the SQP takes is the regular QP's optimum either way (to the QP tolerance,
-not to the bit: PIQP's path differs).
+zero; else the screened rows d crosses are restored (their true rows put back, the rest
+still screened) and the QP solved again, up to RESTORE_ROUNDS times, and only then the
+regular QP as it stands (round 16: point-mass obstacle_dead_ahead's one crossing was
+settled by one re-solve). A screened QP PIQP finds infeasible is the answer for the regular QP
+too (its feasible set holds the regular QP's): no full QP is solved for it, and the SQP
+goes on to its QP with slacks (round 15 solved the infeasible hard QP a second time in
+full in each of obstacle_dead_ahead's three slowest periods). The exactness check reads
+the true J_I, so what the SQP takes is the regular QP's optimum either way (to the QP
+tolerance, not to the bit: PIQP's path differs).
 
 What is found once per structure and J_I object (`_Screen`): the soft rows' positions
 among the inequality rows, the slots of J_I's data that lie in them (and each slot's
@@ -29,6 +35,9 @@ import numpy as np
 import scipy.sparse as sp
 
 from drake_locomotion.planning.qp_patterns import matvec
+
+# Re-solves with the crossed far rows restored before the full QP (0: the full QP at once).
+RESTORE_ROUNDS = 2
 
 
 class _Screen:
@@ -85,15 +94,15 @@ class _Screen:
         self.hu[rows] = np.where(self.hi[far] < np.inf, 1.0, np.inf)
         return self.M, self.hl, self.hu
 
-    def rows_hold(self, JI, far: np.ndarray, d: np.ndarray, tol: float) -> bool:
-        """Whether d meets every `far` row's true linearization, h_l <= J_I d <= h_u,
-        within `tol` relative to 1 + |side| (J_I d over the soft rows alone; the sides
-        those `far` read)."""
+    def crossed(self, JI, far: np.ndarray, d: np.ndarray, tol: float) -> np.ndarray:
+        """Which `far` rows (a mask over `positions`) d does not meet within `tol`
+        relative to 1 + |side|, h_l <= J_I d <= h_u on their true linearization (J_I d
+        over the soft rows alone; the sides those `far` read)."""
         np.take(JI.data, self.soft_slots, out=self.soft.data)
         v = matvec(self.soft, d)
         lo, hi = self.lo, self.hi
         bad = (lo - v > tol * (1.0 + np.abs(lo))) | (v - hi > tol * (1.0 + np.abs(hi)))
-        return not (bad & far).any()
+        return bad & far
 
 
 def screen_of(solver, JI: sp.csc_matrix) -> _Screen:
@@ -110,22 +119,38 @@ def screened_solve(solver, backend, qp, weight: float, margin: float, tol: float
     """The regular QP `qp` (P, c, J_E, b_E, J_I, h_l, h_u, x_l, x_u) solved on `backend`
     with the soft rows whose slack at d = 0 exceeds `margin` screened out (module
     docstring), checked against those rows' linearization with tolerance `tol`
-    (relative to 1 + |bound|), and solved again in full where the check fails. Returns
-    the backend's (d, y, z, z_b, status); `solver.far_row_counts` counts the screened
-    solves, the rows screened and the full solves after a failed check."""
+    (relative to 1 + |bound|); where the check fails, solved again with the crossed rows
+    restored (the others still screened, up to RESTORE_ROUNDS times), then in full; an
+    infeasible screened QP is returned as the regular QP's answer. Returns the
+    backend's (d, y, z, z_b, status); `solver.far_row_counts` counts the screened
+    solves, the rows screened, the infeasible screened QPs, the re-solves with crossed
+    rows restored and the full solves after failed checks."""
     P, c, JE, bE, JI, hl, hu, xl, xu = qp
     screen = screen_of(solver, JI)
     far = screen.far(hl, hu, margin)
-    counts = solver.__dict__.setdefault("far_row_counts", {"qps": 0, "rows": 0, "full": 0})
+    counts = solver.__dict__.setdefault(
+        "far_row_counts", {"qps": 0, "rows": 0, "infeasible": 0, "restored": 0, "full": 0}
+    )
     if not far.any():
         return backend.solve(*qp, weight)
-    M, hl_s, hu_s = screen.screened(JI, hl, hu, far)
-    d, y, z, zb, status = backend.solve(P, c, JE, bE, M, hl_s, hu_s, xl, xu, weight)
     counts["qps"] += 1
     counts["rows"] += int(far.sum())
-    if d is not None and np.all(np.isfinite(d)) and screen.rows_hold(JI, far, d, tol):
-        z = np.array(z, dtype=float)
-        z[screen.positions[far]] = 0.0
-        return d, y, z, zb, status
+    for attempt in range(RESTORE_ROUNDS + 1):
+        M, hl_s, hu_s = screen.screened(JI, hl, hu, far)
+        d, y, z, zb, status = backend.solve(P, c, JE, bE, M, hl_s, hu_s, xl, xu, weight)
+        if d is None or not np.all(np.isfinite(d)):
+            if "INFEASIBLE" in str(status).upper():  # so is the regular QP (a subset)
+                counts["infeasible"] += 1
+                return d, y, z, zb, status
+            break
+        crossed = screen.crossed(JI, far, d, tol)
+        if not crossed.any():
+            z = np.array(z, dtype=float)
+            z[screen.positions[far]] = 0.0
+            return d, y, z, zb, status
+        if attempt == RESTORE_ROUNDS:
+            break
+        counts["restored"] += 1
+        far = far & ~crossed
     counts["full"] += 1
     return backend.solve(*qp, weight)
