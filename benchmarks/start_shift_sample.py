@@ -7,7 +7,7 @@ No assertion on anything.
 
   PYTHONPATH=$PWD python benchmarks/start_shift_sample.py \\
       --cases obstacle_target,obstacle_dead_ahead --jobs 2 \\
-      --shifts 0,0:1e-8,0:-1e-8,0:1e-3,0:-1e-3,0 \\
+      --shifts 0:0,1e-8:0,-1e-8:0,1e-3:0,-1e-3:0,0:1e-8 \\
       --variants 'main={}' 'guess={mpc: {last_step_guess_full_middle: true}}' \\
       --jsonl /tmp/sample.jsonl
 
