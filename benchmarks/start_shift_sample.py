@@ -11,7 +11,8 @@ No assertion on anything.
       --variants 'main={}' 'guess={mpc: {last_step_guess_full_middle: true}}' \\
       --jsonl /tmp/sample.jsonl
 
-`--shifts` takes dx:dy pairs [m] separated by commas. Prints a line per run as it
+`--shifts` takes dx:dy pairs [m] separated by commas (`--shifts=-1e-8:0` when the
+first is negative). Prints a line per run as it
 finishes (case, variant, shift, reached / fell / gave up, final error [cm], failed
 periods, largest deviation from the plan's path [cm], smallest obstacle clearance [cm],
 re-plans) and at the end a table per case with a column per variant; `--jsonl F`
