@@ -69,12 +69,13 @@ def _key(r: dict) -> tuple:
 def line(r: dict) -> str:
     if "error" in r:
         return f"{r['case']} {r['variant']} ({r['dx']:g}, {r['dy']:g}): {r['error']}"
+    clearance = r["smallest_obstacle_clearance"]  # None: the case has no obstacle
+    clearance = "none" if clearance is None else f"{100 * clearance:.1f} cm"
     return (
         f"{r['case']} {r['variant']} ({r['dx']:g}, {r['dy']:g}): {r['outcome']} "
         f"{100 * r['final_position_error']:.2f} cm, {r['mpc_failures']} failed, "
-        f"dev {100 * r['max_deviation']:.1f} cm, clearance "
-        f"{100 * r['smallest_obstacle_clearance']:.1f} cm, {r['replans']} re-plans, "
-        f"{r['max_roll_pitch_deg']:.1f} deg"
+        f"dev {100 * r['max_deviation']:.1f} cm, clearance {clearance}, "
+        f"{r['replans']} re-plans, {r['max_roll_pitch_deg']:.1f} deg"
     )
 
 
@@ -107,10 +108,10 @@ def main(argv=None) -> int:
         for future in as_completed([pool.submit(run_job, j) for j in jobs]):
             r = future.result()
             rows.append(r)
-            print(f"[{time.time() - t0:5.0f} s] {line(r)}", flush=True)
-            if args.jsonl:
+            if args.jsonl:  # kept first: a run is not lost to its printing
                 with open(args.jsonl, "a") as f:
                     f.write(json.dumps({k: v for k, v in r.items() if k != "flights"}) + "\n")
+            print(f"[{time.time() - t0:5.0f} s] {line(r)}", flush=True)
     for case in cases:
         print(f"\n{case}: outcome, final error [cm], failed periods, max deviation [cm]")
         print("| shift (dx, dy) [m] | " + " | ".join(lab for lab, _ in variants) + " |")
