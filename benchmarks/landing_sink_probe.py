@@ -14,7 +14,11 @@ measured state, once per variant:
 - `h_min H`: Eq. (8)'s CoM height bound above the foothold (robot.com_height_min) H
   (`--height_min`);
 - `real-time N iterations`: the MPC's own real-time SQP with N iterations at most
-  (`--real_time`).
+  (`--real_time`);
+- `mpc F`: scenario.Mpc's boolean options F (comma-separated) turned on at that period
+  alone (`--flags`, ';' between variants), converged and with each `--real_time` limit
+  (with `--reseed` also warm-started from the plan offset to the measured CoM, as a
+  period without a last solution is, instead of the last horizon shifted).
 
 Per variant it prints the status, the largest row violation, the horizon's take-off
 velocity (x, z at its first aerial knot) and sink (the least c_z - p_z of the landing
@@ -24,6 +28,10 @@ bounds by knot (the bound multipliers of the c̈_z and ċ_x variables).
 
   PYTHONPATH=$PWD python benchmarks/landing_sink_probe.py --scenario step_transition \
       --duration 2.8 --sink_factors 0.75,0.5 --acceleration_max 25 --leg_min 0.35
+  PYTHONPATH=$PWD python benchmarks/landing_sink_probe.py --scenario step_transition \
+      --duration 2.78 --probe 2.75 --sink_factors "" --acceleration_max "" --leg_min "" \
+      --real_time 6,10 \
+      --flags "landing_height_min;landing_height_min,predicted_landing_height_min"
 """
 
 from __future__ import annotations
@@ -151,6 +159,14 @@ def variants(args) -> list[tuple[str, dict]]:
         out.append((f"r_low {r}", {"leg_min": r}))
     for n in [int(s) for s in args.real_time.split(",") if s]:
         out.append((f"real-time {n} iterations", {"real_time": n}))
+    for flags in [f for f in args.flags.split(";") if f]:
+        on = {name: True for name in flags.split(",")}
+        out.append((f"mpc {flags}", {"flags": on}))
+        for n in [int(s) for s in args.real_time.split(",") if s]:
+            out.append((f"mpc {flags}, real-time {n}", {"flags": on, "real_time": n}))
+            if args.reseed:
+                seeded = {"flags": on, "real_time": n, "reseed": True}
+                out.append((f"mpc {flags}, real-time {n}, plan seed", seeded))
     return out
 
 
@@ -202,10 +218,18 @@ def probe(args, scenario, plan):
                 chosen = dataclasses.replace(self.solver, sqp=rt)
             self._spec, self._cache = spec, {}
             mpc_module.solve = capturing
+            scenario_of = self.scenario
+            if "flags" in change:  # scenario.Mpc's boolean options, this period only
+                mpc = dataclasses.replace(scenario_of.mpc, **change["flags"])
+                self.scenario = dataclasses.replace(scenario_of, mpc=mpc)
+            start = state
+            if "reseed" in change:  # the warm start from the plan, offset to the measured CoM
+                start = dataclasses.replace(state, last=None, iterate=None, last_duals=None)
             try:
-                _s, s2 = original(self, state, c0, v, dv, tau, t=t, solver=chosen)
+                _s, s2 = original(self, start, c0, v, dv, tau, t=t, solver=chosen)
             finally:
                 self._spec, self._cache, mpc_module.solve = spec_of, cache, inner_solve
+                self.scenario = scenario_of
             form, res = captured["form"], captured["result"]
             results.append((t, label, v, s2, form, res))
         return new_state, sol
@@ -223,6 +247,17 @@ def main(argv=None) -> int:
     parser.add_argument("--height_min", default="")
     parser.add_argument("--leg_min", default="0.35")
     parser.add_argument("--real_time", default="", help="real-time iteration limits, e.g. 6,20")
+    parser.add_argument(
+        "--reseed",
+        action="store_true",
+        help="also each --flags variant's real-time solves warm-started from the plan",
+    )
+    parser.add_argument(
+        "--flags",
+        default="",
+        help="scenario.Mpc options turned on at the probed period, ';' between variants, e.g."
+        " landing_height_min;landing_height_min,predicted_landing_height_min",
+    )
     args = parser.parse_args(argv)
     scenario, plan = diagnosis_case(args)
     results, log = probe(args, scenario, plan)

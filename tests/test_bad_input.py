@@ -206,6 +206,18 @@ CASES = {
         walk("mpc: {landing_height_min: 0.3}"),
         words=["bad.yaml", "mpc.landing_height_min"],
     ),
+    "mpc_predicted_landing_height_min_text": Case(
+        walk("mpc: {predicted_landing_height_min: sometimes}"),
+        words=["bad.yaml", "mpc.predicted_landing_height_min"],
+    ),
+    "mpc_landing_sqp_iterations_zero": Case(
+        walk("mpc: {landing_sqp_iterations: 0}"),
+        words=["bad.yaml", "mpc.landing_sqp_iterations"],
+    ),
+    "mpc_landing_sqp_iterations_text": Case(
+        walk("mpc: {landing_sqp_iterations: many}"),
+        words=["bad.yaml", "mpc.landing_sqp_iterations"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

@@ -16,8 +16,8 @@ import scipy.sparse as sp
 from helpers import SCENARIOS
 from scipy.optimize import linprog
 
-from drake_locomotion.planning.constraints import first_step_height_min
 from drake_locomotion.planning.formulation import build_program
+from drake_locomotion.planning.height_rows import first_step_height_min
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive.mpc import Mpc
 from drake_locomotion.reactive.mpc_structures import _QpWriter

@@ -14,6 +14,7 @@ import scipy.sparse as sp
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning import leg_rows
+from drake_locomotion.planning.height_rows import height_mins_eq8
 from drake_locomotion.point_mass import GRAVITY, heading_frame
 
 G = -GRAVITY[2]  # [m/s²]
@@ -232,22 +233,16 @@ def support_normals(spec) -> np.ndarray:
 def add_com_bounds_eq8(prog: MathematicalProgram, x, spec):
     """Eq. (8) on the CoM state: |ċ_x|, |ċ_y| <= v_max at every knot, and the CoM height
     above the supporting foothold within [h_min, h_max] at every stance knot; on the first
-    step in stance h_min is at most `spec.first_step_height_min` when set."""
+    step in stance h_min is at most `spec.first_step_height_min` when set, and on step j
+    at most `spec.step_height_mins[j]` when set (`height_mins_eq8`)."""
     vmax = spec.robot.com_speed_max
     out = [prog.AddBoundingBoxConstraint(-vmax, vmax, x.v[1:, :2].ravel())]
     rows = _Rows()
     knots = x.stance_knots()
-    for k, j in knots:
-        low = first_step_height_min(spec) if j == knots[0][1] else spec.robot.com_height_min
+    lows = height_mins_eq8(spec, [j for _k, j in knots])
+    for (k, j), low in zip(knots, lows, strict=True):
         rows.add([x.ic(k, 2), x.ip(j, 2)], [1.0, -1.0], low, spec.robot.com_height_max)
     return out + rows.add_to(prog, x)
-
-
-def first_step_height_min(spec) -> float:
-    """Eq. (8)'s h_min at the knots of the first step in stance [m]: the smaller of
-    robot.com_height_min and `spec.first_step_height_min` (None: the robot's)."""
-    low = float(spec.robot.com_height_min)
-    return low if spec.first_step_height_min is None else min(low, spec.first_step_height_min)
 
 
 def add_leg_length_eq9(prog: MathematicalProgram, x, spec):

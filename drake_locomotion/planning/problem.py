@@ -65,6 +65,10 @@ class ProblemSpec:
     # what a landing's measured sink can still keep, scenario.Mpc.landing_height_min),
     # or None for robot.com_height_min [m].
     first_step_height_min: float | None = None
+    # The same bound per step (S,) on the stances after the horizon's own flights (the
+    # MPC: what each predicted landing's sink can keep, scenario.Mpc.
+    # predicted_landing_height_min; NaN: robot.com_height_min), or None [m].
+    step_height_mins: np.ndarray | None = None
     # MPC terminal cost target (x, y) and weight (costs.add_terminal_cost), or None.
     terminal_position: np.ndarray | None = None
     terminal_weight: float = 0.0

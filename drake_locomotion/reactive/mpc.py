@@ -49,6 +49,7 @@ from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, mpc_torso
 from drake_locomotion.planning.solve import solve
 from drake_locomotion.point_mass import GRAVITY
+from drake_locomotion.reactive import landing
 from drake_locomotion.reactive import timing as step_timing
 from drake_locomotion.reactive.mpc_fallback import FallbackControl
 from drake_locomotion.reactive.mpc_state import (  # noqa: F401 - re-exported
@@ -335,7 +336,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             form.spec = spec
             z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
-        solver, qp_mode = solver or self.solver, state.qp_mode
+        solver, qp_mode = landing.landing_solver(self, state, solver or self.solver), state.qp_mode
         if solver.sqp.elastic_start and any(n_ae > 0 for _n_st, n_ae, *_ in steps):
             # A horizon with a flight starts its QPs at the hard rows: with the elastic
             # start, jump_slope under full physics falls at 2.8 s on average over 7
@@ -469,10 +470,9 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
             ref[m:] = ref[m - 1] if m else 0.0
         if self.clock_phase_reference and not stance.all():
             ref[:, :2] += self._clock_phase_shift_xy(state, tau, N)
-        # Warm start: previous solution shifted by one period; else the long-term plan at
-        # the reference time, offset to the measured CoM.
-        # Accelerations integrated from the measured state, so the guess satisfies the
-        # dynamics rows; stance/aerial as the schedule says.
+        # Warm start: previous solution shifted by one period; else the long-term plan at the
+        # reference time, offset to the measured CoM. Accelerations integrated from the
+        # measured state, so the guess satisfies the dynamics rows; stance/aerial as scheduled.
         times = np.arange(N) * self.dt
         last = state.iterate if state.iterate is not None else state.last
         offset = c0 - self.plan.sample(tau)[0]
@@ -562,7 +562,7 @@ class Mpc(HorizonStructures, FallbackControl, PushEstimate):
         if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
             planned = (self.plan, state.plan_step) if sc.mpc.step_pieces_from_plan else None
             spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold, planned)
-        return spec
+        return landing.with_predicted_landings(spec, self, state, steps)  # Eq. (8) on those
 
     def _guessed_stance(self, state: MpcState, i: int, steps) -> int:
         """The stance samples of horizon step i at whose middle the guess takes the

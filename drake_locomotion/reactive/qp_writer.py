@@ -12,6 +12,7 @@ from drake_locomotion.planning import leg_rows
 from drake_locomotion.planning.formulation import (  # noqa: F401 - re-exported
     flatten_bindings as _flatten,
 )
+from drake_locomotion.planning.height_rows import first_step_height_min, height_mins_eq8
 from drake_locomotion.planning.problem import ProblemSpec
 
 # The families whose rows may turn infeasible once linearized, from a measured state the
@@ -94,10 +95,14 @@ class _QpWriter:
         # Eq. (8)'s CoM height rows at the knots of step 0 (`first_step_height_min`).
         heights = b["com_bounds_eq8"][1:]
         self.first_height_rows = np.zeros(0, dtype=int)
+        self.height_rows = self.height_steps = np.zeros(0, dtype=int)
         if heights:
             rows, all_knots = S.linear_rows(heights[0]), form.x.stance_knots()
             on_first = [kj[1] == all_knots[0][1] for kj in all_knots]
             self.first_height_rows = np.arange(rows.start, rows.stop)[on_first]
+            # ... and every stance knot's with its step (`step_height_mins`).
+            self.height_rows = np.arange(rows.start, rows.stop)
+            self.height_steps = np.array([j for _k, j in all_knots], dtype=int)
         self.velocity = np.array([S.cost_index(v) for v in b["velocity_eq4"]], dtype=int)
         self.terminal = np.array([S.cost_index(t) for t in b["terminal"]], dtype=int)
         # The coefficients that depend on the headings and weights alone, as built.
@@ -133,8 +138,10 @@ class _QpWriter:
             low, upp = C.first_step_leg_bounds(spec)
             S.quad.lb[self.first_leg_rows] = low - self.first_leg_constants
             S.quad.ub[self.first_leg_rows] = upp - self.first_leg_constants
-        if self.first_height_rows.size:
-            S.lin_lb[self.first_height_rows] = C.first_step_height_min(spec)
+        if spec.step_height_mins is not None and self.height_rows.size:
+            S.lin_lb[self.height_rows] = height_mins_eq8(spec, self.height_steps)
+        elif self.first_height_rows.size:
+            S.lin_lb[self.first_height_rows] = first_step_height_min(spec)
         groups = [(self.velocity, lin, const)]
         if self.terminal.size:
             _Q, b_t, c_t = J.terminal_cost_coefficients(spec)

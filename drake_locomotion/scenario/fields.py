@@ -139,6 +139,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "capture_dead_band": "[0, 1] m",
         "reseed_last_foothold_within": "[0, 10] m",
         "reseed_at_predicted_com": "[0, 10] m",
+        "landing_sqp_iterations": "[1, 10000]",
         "max_replans": "[0, 1000]",
         "halt_timeout": "(0, 3600] s",
         "replan_moving_after": "[0, 3600] s",
