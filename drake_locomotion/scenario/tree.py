@@ -506,9 +506,9 @@ class Mpc:
     # foothold relaxed to what the measured landing can keep, as Eq. (9)'s r_low is
     # (`step_guess.first_stance_height_min`); off: robot.com_height_min there too.
     landing_height_min: bool = False
-    # Eq. (8)'s h_min relaxed the same way on every stance that begins with a touchdown
-    # the horizon predicts (after a flight of the horizon), from the warm start's CoM
-    # state there (`landing.predicted_landing_height_mins`); off: robot.com_height_min.
+    # Eq. (8)'s h_min less the stopping distance v_z² / (2 a_max) of the long-term plan's
+    # touchdown on every stance that begins with a touchdown the horizon predicts (after
+    # one of its flights; `landing.predicted_landing_height_mins`); off: com_height_min.
     predicted_landing_height_min: bool = False
     # SQP iterations at most in a landing's first periods (the stance after a planned
     # flight, its foothold measured, `landing.landing_solver`), or None for the solver's.
