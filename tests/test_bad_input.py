@@ -206,6 +206,14 @@ CASES = {
         walk("mpc: {landing_height_min: 0.3}"),
         words=["bad.yaml", "mpc.landing_height_min"],
     ),
+    "simulation_landing_gap_pair_only_text": Case(
+        walk("simulation: {landing_gap_pair_only: sometimes}"),
+        words=["bad.yaml", "simulation.landing_gap_pair_only"],
+    ),
+    "simulation_landing_gap_pair_only_number": Case(
+        walk("simulation: {landing_gap_pair_only: 0.5}"),
+        words=["bad.yaml", "simulation.landing_gap_pair_only"],
+    ),
     "mpc_predicted_landing_height_min_text": Case(
         walk("mpc: {predicted_landing_height_min: sometimes}"),
         words=["bad.yaml", "mpc.predicted_landing_height_min"],

@@ -579,6 +579,12 @@ class Simulation:
     # body, whose reaction pitches the torso nose-up; None: the controller's
     # `ControllerGains.flight_carry_free_feet` (0, off).
     flight_carry_free_feet: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: in a flight, the feet of the pair that lands next are held above
+    # their ground by the gap their own reach needs (false: by the largest reach gap
+    # of every flying foot, which a foot swinging on through the landing can set:
+    # step_transition's landing pair was 8-9 cm up at the plan's touchdown); true sets
+    # `ControllerGains.landing_gap_pair_only`.
+    landing_gap_pair_only: bool = False
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the

@@ -58,7 +58,10 @@ class FlightPhases:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
         foot's swing target held within `landing_reach` of the leg's length from its
         hip, and at least the common landing gap above its own ground (the feet of a
-        landing touch down together, on a step's two levels too). Updates `targets`
+        landing touch down together, on a step's two levels too); with
+        `landing_gap_pair_only` the gap is the landing pair's alone (a foot that swings
+        on through the landing held both 8-9 cm up at step_transition's planned
+        touchdown, `benchmarks/flight_swing_probe.py`). Updates `targets`
         (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
         if not flying:
             return
@@ -66,12 +69,14 @@ class FlightPhases:
         r = self._foot_radius
         fixed_xy = self._gains.landing_fixed_xy
         hips, grounds, gaps = {}, {}, []
+        landing = self._landing_pair(flying) if self._gains.landing_gap_pair_only else flying
         for leg in flying:
             hip = self._plant.EvalBodyPoseInWorld(self._context, self._hip_bodies[leg])
             hips[leg] = hip.translation()
             p_d = targets[leg][0]
             grounds[leg] = float(self._terrain_height(p_d[0], p_d[1]))
-            gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
+            if leg in landing:
+                gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
         gap = common_landing_gap(gaps)
         for leg in flying:
             p_d, v_d = targets[leg]
@@ -88,6 +93,14 @@ class FlightPhases:
                     # carry the foot (swing_kd / swing_kp) c_dot past it, about 1 cm.
                     v_d = np.array([0.0, 0.0, c_dot[2]])
             targets[leg] = (p_d, v_d)
+
+    def _landing_pair(self, flying: list) -> list:
+        """The flying legs that land first (the earliest next-stance sample among
+        them): the feet whose reach sets the common landing gap with
+        `landing_gap_pair_only` (the others swing on through that landing)."""
+        kn = [int(self._swing_next[leg]) for leg in flying]
+        first = min((k for k in kn if k >= 0), default=-1)
+        return [leg for leg, k in zip(flying, kn) if k == first] if first >= 0 else flying
 
     def _landing_cop_shift(self, info, targets: dict, flying: list) -> None:
         """Moves the flying feet of the next stance's pair (both flying, both landing

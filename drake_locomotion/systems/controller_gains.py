@@ -169,6 +169,10 @@ class ControllerGains:
     # under the flying body; above 1 they swing forward, against the landing pair's
     # backward sweep, whose reaction pitches the torso nose-up).
     flight_carry_free_feet: float = 0.0
+    # In a flight, the common landing gap of the touchdown posture is the lowest reach
+    # of the pair that lands next alone (False: of every flying foot, also those that
+    # swing on through that landing, whose hips can hold the landing pair up).
+    landing_gap_pair_only: bool = False
     # In the take-off window, the stance aims the whole robot's angular momentum about
     # its CoM at I_yy κ v_to about the heading's y axis (nose-down for a forward
     # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
@@ -297,6 +301,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_attitude_kd=gains.flight_attitude_kd * f,
         flight_landing_weight=gains.flight_landing_weight,
         flight_carry_free_feet=gains.flight_carry_free_feet,
+        landing_gap_pair_only=gains.landing_gap_pair_only,
         takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
@@ -330,7 +335,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m] and `simulation.walk_line_max_offset`
-    [m], when set, replace the gains of the same names)."""
+    [m], when set, replace the gains of the same names; `simulation.
+    landing_gap_pair_only` true sets its gain)."""
     chosen = {
         name: float(value)
         for name in (
@@ -341,4 +347,6 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
+    if scenario.simulation.landing_gap_pair_only:
+        chosen["landing_gap_pair_only"] = True
     return dataclasses.replace(gains, **chosen) if chosen else gains
