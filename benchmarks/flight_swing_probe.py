@@ -35,9 +35,9 @@ def main(argv=None) -> int:
         now[0] = t
         return original_target(self, info, k, leg, t, t0, p0, shift)
 
-    def posture(self, targets, flying, c_dot):
+    def posture(self, targets, flying, c_dot, *rest):
         before = {leg: targets[leg][0].copy() for leg in flying}
-        original(self, targets, flying, c_dot)
+        original(self, targets, flying, c_dot, *rest)
         info = self._info
         reach = self._gains.landing_reach * self._leg_length
         r = self._foot_radius

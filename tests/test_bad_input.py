@@ -214,6 +214,10 @@ CASES = {
         walk("simulation: {landing_gap_pair_only: 0.5}"),
         words=["bad.yaml", "simulation.landing_gap_pair_only"],
     ),
+    "simulation_landing_gap_timed_text": Case(
+        walk("simulation: {landing_gap_timed: often}"),
+        words=["bad.yaml", "simulation.landing_gap_timed"],
+    ),
     "mpc_predicted_landing_height_min_text": Case(
         walk("mpc: {predicted_landing_height_min: sometimes}"),
         words=["bad.yaml", "mpc.predicted_landing_height_min"],

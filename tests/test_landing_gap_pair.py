@@ -8,10 +8,11 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, jump_slope_first_flight
 
 from drake_locomotion.control.horizon import horizon_schedule
 from drake_locomotion.scenario import load_scenario
+from drake_locomotion.systems.controller_flight import touchdown_fall
 from drake_locomotion.systems.controller_gains import ControllerGains, scenario_gains
 from drake_locomotion.terrain import TerrainModel
 
@@ -22,7 +23,9 @@ def test_the_scenario_flag_sets_the_gain():
     assert scenario_gains(load_scenario(), gains) is gains
     on = load_scenario(scenario_text="{simulation: {landing_gap_pair_only: true}}")
     chosen = scenario_gains(on, gains)
-    assert chosen.landing_gap_pair_only
+    assert chosen.landing_gap_pair_only and not chosen.landing_gap_timed
+    both = "{simulation: {landing_gap_pair_only: true, landing_gap_timed: true}}"
+    assert scenario_gains(load_scenario(scenario_text=both), gains).landing_gap_timed
     assert chosen.swing_kp == gains.swing_kp
 
 
@@ -57,3 +60,32 @@ def test_the_landing_pair_reaches_its_ground_by_the_planned_touchdown():
     assert np.all(on < 0.03), on
     # Held by the free pair's reach, both are higher by more than that lag.
     assert np.all(off > on + 0.03), (off, on)
+
+
+@pytest.mark.parametrize("v_z, T", [(-1.3, 0.05), (0.5, 0.2), (1.6, 0.3), (-0.2, 0.0)])
+def test_the_touchdown_fall_is_the_ballistic_drop(v_z, T):
+    g = 9.81
+    # Eq. (8)'s flight, integrated: the CoM's drop over T, never a rise.
+    steps = 2000
+    z, v = 0.0, v_z
+    for _ in range(steps):
+        v -= g * T / steps
+        z += v * T / steps
+    assert touchdown_fall(v_z, T, g) == pytest.approx(max(0.0, -z), abs=1e-3)
+    assert touchdown_fall(v_z, -T, g) == 0.0
+
+
+@pytest.mark.slow
+def test_timed_gap_lands_the_flying_trot_at_the_planned_touchdown():
+    # jump_slope's first flight: held by the free pair's reach the pair lands 20-30 ms
+    # early on the slope; held by its own reach (pair only) lower, so earlier still;
+    # with the timed gap no earlier than the plan's touchdown less the tracking lag.
+    off = jump_slope_first_flight()
+    pair = jump_slope_first_flight(landing_gap_pair_only=True)
+    timed = jump_slope_first_flight(landing_gap_pair_only=True, landing_gap_timed=True)
+    early = {
+        name: row["plan_touchdown_t"] - row["touchdown_t"]
+        for name, row in (("off", off), ("pair", pair), ("timed", timed))
+    }
+    assert early["timed"] < 0.01, early
+    assert early["pair"] > early["timed"] + 0.01, early

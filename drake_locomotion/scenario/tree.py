@@ -585,6 +585,10 @@ class Simulation:
     # step_transition's landing pair was 8-9 cm up at the plan's touchdown); true sets
     # `ControllerGains.landing_gap_pair_only`.
     landing_gap_pair_only: bool = False
+    # Multibody: ... and at least the CoM's ballistic fall until the pair's planned
+    # touchdown (they touch then, not before); true sets
+    # `ControllerGains.landing_gap_timed`.
+    landing_gap_timed: bool = False
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the

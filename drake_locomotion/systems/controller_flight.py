@@ -43,6 +43,13 @@ MAX_SHIFT_SLOPE = 0.5
 EDGE_HELD_WEIGHT = 1e4
 
 
+def touchdown_fall(v_z: float, time_left: float, g: float) -> float:
+    """How far a ballistic CoM falling at v_z [m/s] drops in `time_left` [s] (the
+    flight phase of Eq. (8): c̈ = -g ẑ), -v_z T + g T²/2, at least 0 [m]."""
+    T = max(time_left, 0.0)
+    return max(0.0, -v_z * T + 0.5 * g * T * T)
+
+
 class FlightPhases:
     """Take-off and flight methods of `QuadrupedController` (its state, its gains)."""
 
@@ -54,14 +61,19 @@ class FlightPhases:
     # `_carry_free_feet` (None outside a flight).
     _carry_last = None
 
-    def _touchdown_posture(self, targets: dict, flying: list, c_dot: np.ndarray) -> None:
+    def _touchdown_posture(
+        self, targets: dict, flying: list, c_dot: np.ndarray, t: float = 0.0, info=None
+    ) -> None:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
         foot's swing target held within `landing_reach` of the leg's length from its
         hip, and at least the common landing gap above its own ground (the feet of a
         landing touch down together, on a step's two levels too); with
         `landing_gap_pair_only` the gap is the landing pair's alone (a foot that swings
         on through the landing held both 8-9 cm up at step_transition's planned
-        touchdown, `benchmarks/flight_swing_probe.py`). Updates `targets`
+        touchdown, `benchmarks/flight_swing_probe.py`), and with `landing_gap_timed` at
+        least the CoM's ballistic fall from tick t to the pair's planned touchdown
+        (`touchdown_fall`: the held feet, moving with the CoM, touch then and not
+        before). Updates `targets`
         (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
         if not flying:
             return
@@ -78,6 +90,11 @@ class FlightPhases:
             if leg in landing:
                 gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
         gap = common_landing_gap(gaps)
+        if self._gains.landing_gap_timed and info is not None:
+            kn = [int(self._swing_next[leg]) for leg in landing]
+            if kn and min(kn) >= 0:
+                t_td = info.t0 + min(kn) * info.dt
+                gap = max(gap, touchdown_fall(float(c_dot[2]), t_td - t, -float(GRAVITY[2])))
         for leg in flying:
             p_d, v_d = targets[leg]
             p_d = p_d.copy()

@@ -173,6 +173,9 @@ class ControllerGains:
     # of the pair that lands next alone (False: of every flying foot, also those that
     # swing on through that landing, whose hips can hold the landing pair up).
     landing_gap_pair_only: bool = False
+    # ... and at least the CoM's ballistic fall until that pair's planned touchdown
+    # (the feet then touch at the plan's touchdown, not before).
+    landing_gap_timed: bool = False
     # In the take-off window, the stance aims the whole robot's angular momentum about
     # its CoM at I_yy κ v_to about the heading's y axis (nose-down for a forward
     # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
@@ -302,6 +305,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_landing_weight=gains.flight_landing_weight,
         flight_carry_free_feet=gains.flight_carry_free_feet,
         landing_gap_pair_only=gains.landing_gap_pair_only,
+        landing_gap_timed=gains.landing_gap_timed,
         takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
@@ -336,7 +340,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m] and `simulation.walk_line_max_offset`
     [m], when set, replace the gains of the same names; `simulation.
-    landing_gap_pair_only` true sets its gain)."""
+    landing_gap_pair_only` and `simulation.landing_gap_timed` true set theirs)."""
     chosen = {
         name: float(value)
         for name in (
@@ -347,6 +351,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
-    if scenario.simulation.landing_gap_pair_only:
-        chosen["landing_gap_pair_only"] = True
+    for name in ("landing_gap_pair_only", "landing_gap_timed"):
+        if getattr(scenario.simulation, name):
+            chosen[name] = True
     return dataclasses.replace(gains, **chosen) if chosen else gains
