@@ -214,6 +214,30 @@ CASES = {
         walk("mpc: {landing_height_min: 0.3}"),
         words=["bad.yaml", "mpc.landing_height_min"],
     ),
+    "simulation_landing_gap_pair_only_text": Case(
+        walk("simulation: {landing_gap_pair_only: sometimes}"),
+        words=["bad.yaml", "simulation.landing_gap_pair_only"],
+    ),
+    "simulation_landing_gap_pair_only_number": Case(
+        walk("simulation: {landing_gap_pair_only: 0.5}"),
+        words=["bad.yaml", "simulation.landing_gap_pair_only"],
+    ),
+    "simulation_landing_gap_timed_text": Case(
+        walk("simulation: {landing_gap_timed: often}"),
+        words=["bad.yaml", "simulation.landing_gap_timed"],
+    ),
+    "mpc_predicted_landing_height_min_text": Case(
+        walk("mpc: {predicted_landing_height_min: sometimes}"),
+        words=["bad.yaml", "mpc.predicted_landing_height_min"],
+    ),
+    "mpc_landing_sqp_iterations_zero": Case(
+        walk("mpc: {landing_sqp_iterations: 0}"),
+        words=["bad.yaml", "mpc.landing_sqp_iterations"],
+    ),
+    "mpc_landing_sqp_iterations_text": Case(
+        walk("mpc: {landing_sqp_iterations: many}"),
+        words=["bad.yaml", "mpc.landing_sqp_iterations"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

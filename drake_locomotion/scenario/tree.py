@@ -513,6 +513,13 @@ class Mpc:
     # foothold relaxed to what the measured landing can keep, as Eq. (9)'s r_low is
     # (`step_guess.first_stance_height_min`); off: robot.com_height_min there too.
     landing_height_min: bool = False
+    # Eq. (8)'s h_min less the stopping distance v_z² / (2 a_max) of the long-term plan's
+    # touchdown on every stance that begins with a touchdown the horizon predicts (after
+    # one of its flights; `landing.predicted_landing_height_mins`); off: com_height_min.
+    predicted_landing_height_min: bool = False
+    # SQP iterations at most in a landing's first periods (the stance after a planned
+    # flight, its foothold measured, `landing.landing_solver`), or None for the solver's.
+    landing_sqp_iterations: typing.Optional[int] = None  # noqa: UP045
 
 
 @dataclass
@@ -579,6 +586,16 @@ class Simulation:
     # body, whose reaction pitches the torso nose-up; None: the controller's
     # `ControllerGains.flight_carry_free_feet` (0, off).
     flight_carry_free_feet: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: in a flight, the feet of the pair that lands next are held above
+    # their ground by the gap their own reach needs (false: by the largest reach gap
+    # of every flying foot, which a foot swinging on through the landing can set:
+    # step_transition's landing pair was 8-9 cm up at the plan's touchdown); true sets
+    # `ControllerGains.landing_gap_pair_only`.
+    landing_gap_pair_only: bool = False
+    # Multibody: ... and at least the CoM's ballistic fall until the pair's planned
+    # touchdown (they touch then, not before); true sets
+    # `ControllerGains.landing_gap_timed`.
+    landing_gap_timed: bool = False
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the
