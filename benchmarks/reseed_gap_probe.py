@@ -22,6 +22,7 @@ import numpy as np
 
 from drake_locomotion.planning.long_term import plan_long_term
 from drake_locomotion.reactive import mpc as mpc_module
+from drake_locomotion.reactive import mpc_spec
 from drake_locomotion.reactive.warm_footholds import xy_gap
 from drake_locomotion.scenario import load_scenario
 from drake_locomotion.simulation import run
@@ -44,7 +45,7 @@ def main(argv=None) -> int:
     plan = plan_long_term(scenario).plan
     mpc = mpc_module.Mpc(scenario, plan)
     seen: dict = {}
-    reseed = mpc_module.reseeded_last_foothold
+    reseed = mpc_spec.reseeded_last_foothold
 
     def recorded(iterate, planned, within):
         seen["iterate"], seen["planned"] = np.array(iterate), np.array(planned)
@@ -77,11 +78,11 @@ def main(argv=None) -> int:
         return out
 
     mpc.solve = solve
-    mpc_module.reseeded_last_foothold = recorded
+    mpc_spec.reseeded_last_foothold = recorded
     try:
         run(scenario, plan, mpc=mpc, progress=False)
     finally:
-        mpc_module.reseeded_last_foothold = reseed
+        mpc_spec.reseeded_last_foothold = reseed
     return 0
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from jump_diagnosis import diagnosis_case, diagnosis_parser, record
 
-from drake_locomotion.reactive import mpc as mpc_module
+from drake_locomotion.reactive import mpc_spec
 
 
 def main(argv=None) -> int:
@@ -25,7 +25,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     scenario, plan = diagnosis_case(args)
     rows = []
-    original = mpc_module.step_spec_guess
+    original = mpc_spec.step_spec_guess
 
     def wrapped(spec, fixed, previous, planned=None):
         out = original(spec, fixed, previous, planned)
@@ -40,11 +40,11 @@ def main(argv=None) -> int:
         )
         return out
 
-    mpc_module.step_spec_guess = wrapped
+    mpc_spec.step_spec_guess = wrapped
     try:
         log = record(scenario, plan, args.duration, playback=False)
     finally:
-        mpc_module.step_spec_guess = original
+        mpc_spec.step_spec_guess = original
     print("plan footholds x", np.round(np.asarray(plan.footholds)[:, 0], 3).tolist())
     print(log["fell"] or f"no fall in {args.duration} s")
     # The run's own specs: after the last restart from the start (a CoM jump back).
