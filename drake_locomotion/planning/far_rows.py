@@ -139,7 +139,8 @@ def screened_solve(solver, backend, qp, weight: float, margin: float, tol: float
         M, hl_s, hu_s = screen.screened(JI, hl, hu, far)
         d, y, z, zb, status = backend.solve(P, c, JE, bE, M, hl_s, hu_s, xl, xu, weight)
         if d is None or not np.all(np.isfinite(d)):
-            if "INFEASIBLE" in str(status).upper():  # so is the regular QP (a subset)
+            name = str(status).upper()  # PIQP's PIQP_PRIMAL_INFEASIBLE, Clarabel's PrimalInfeasible
+            if "PRIMAL" in name and "INFEASIBLE" in name:  # so is the regular QP (a subset)
                 counts["infeasible"] += 1
                 return d, y, z, zb, status
             break
