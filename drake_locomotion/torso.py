@@ -282,3 +282,16 @@ def duck_below(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, heading: fl
     if dx >= R:
         return None
     return Pz - math.sqrt(R * R - dx * dx) - half[1] - centre[1]
+
+
+def row_clearance(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, heading: float) -> float:
+    """How far the CoM position `com` (x, y[, z]) at heading ψ [rad] meets the
+    program's own rows of the box round `obstacle` (`obstacle_rows.add_torso_clearance_eq16`,
+    no tube): the smallest distance of a sample point c + d_i from the cylinder's axis
+    minus the rows' radius R' [m]; >= 0 where every row holds. Stricter than
+    `box_clearance` by up to the sagitta the rows' radius holds (R' - R)."""
+    offsets, radius = sample_offsets(torso, obstacle, heading)
+    axes = [0, 1] if obstacle.kind == "vertical" else [0, 2]
+    point = np.asarray(com, dtype=float)[axes]
+    P = np.asarray(obstacle.center, dtype=float)
+    return float(np.min(np.linalg.norm(P - offsets - point, axis=1)) - radius)

@@ -229,9 +229,14 @@ def test_guidance_outside_the_convergence_space_halts(scenario):
 def test_halt_then_replan_from_the_current_position(scenario):
     calls = []
 
-    def planner(scenario_, *, start, start_velocity, from_step, extra_obstacles):
+    def planner(scenario_, *, start, start_velocity, from_step, extra_obstacles, start_heading):
         calls.append(
-            dict(start=np.array(start), velocity=np.array(start_velocity), from_step=from_step)
+            dict(
+                start=np.array(start),
+                velocity=np.array(start_velocity),
+                from_step=from_step,
+                heading=start_heading,
+            )
         )
         return SimpleNamespace(plan=straight_plan(start=tuple(start[:2])), success=True)
 
@@ -251,6 +256,8 @@ def test_halt_then_replan_from_the_current_position(scenario):
     np.testing.assert_allclose(calls[0]["start"], [0.4, 0.5, 0.54])
     np.testing.assert_allclose(calls[0]["velocity"], [0.01, 0.0, 0.0])
     assert calls[0]["from_step"] >= 0
+    # The robot's yaw: the heading of the old plan's step (straight_plan's, along x).
+    assert calls[0]["heading"] == 0.0
     assert state.mode == TRACK and state.plan_version == 1 and state.replans == 1
     np.testing.assert_allclose(state.replan_times, [0.05])
     g = system.GetOutputPort("guidance").Eval(simulator.get_context())

@@ -54,10 +54,11 @@ def plan_long_term(
     extra_obstacles=(),
     previous_foothold=None,
     first_foothold=None,
+    start_heading=None,
 ) -> LongTermResult:
     """Plans the task of `scenario` with the scenario's solver unless `solver` is given:
     the whole task by default, or the remaining one (see `long_term_spec`, also for
-    `first_foothold`).
+    `first_foothold` and `start_heading`).
 
     With vertical cylinders near the start-target line, the initial guess detours around
     each on the side away from its center (`problem.detour_sides`), and
@@ -72,6 +73,7 @@ def plan_long_term(
         extra_obstacles=extra_obstacles,
         previous_foothold=previous_foothold,
         first_foothold=first_foothold,
+        start_heading=start_heading,
     )
     spec = long_term_spec(scenario, start=start, start_velocity=start_velocity, **kwargs)
     sides = spec.extras["detour_sides"]
@@ -148,6 +150,7 @@ def plan_remaining(
     previous_foothold=None,
     solver: Solver | None = None,
     name: str = "",
+    start_heading=None,
 ) -> LongTermResult:
     """A re-plan of the remaining task: from the measured CoM position (x, y, z) and
     velocity, over the gait's steps from `from_step` on (a walk -> jump -> walk schedule
@@ -155,7 +158,9 @@ def plan_remaining(
     support pairs keep alternating as in the whole plan), clear of the obstacles the
     planner knows and of `extra_obstacles` (e.g. the ones the MPC has seen). The first
     step's length is measured from `previous_foothold` (by default the ground under the
-    CoM). Step indices of the result count from 0 at `from_step`."""
+    CoM). With `start_heading` (the robot's yaw now [rad]) the plan's heading turns
+    toward it where the body would start inside a post's rows (`long_term_spec`).
+    Step indices of the result count from 0 at `from_step`."""
     return plan_long_term(
         scenario,
         solver=solver,
@@ -165,6 +170,7 @@ def plan_remaining(
         from_step=from_step,
         extra_obstacles=extra_obstacles,
         previous_foothold=previous_foothold,
+        start_heading=start_heading,
     )
 
 

@@ -16,7 +16,7 @@ from drake_locomotion.obstacles import clearance_radius, push_out_of_obstacles
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.scenario import CostWeights, Gait, Obstacle, Robot, Scenario
 from drake_locomotion.terrain import TerrainModel
-from drake_locomotion.torso import TorsoBox, duck_below, torso_box_from_model
+from drake_locomotion.torso import TorsoBox, duck_below, row_clearance, torso_box_from_model
 
 # The CoP may sit this far from the line between the two supporting feet, at both ends
 # of every stance sample [m]: half the model's foot-sphere radius (0.025 m). Exactly on
@@ -261,6 +261,54 @@ def remaining_gait(gait: Gait, from_step: int) -> Gait:
     return Gait(segments=segments)
 
 
+# A re-plan's heading keeps the halted robot's body envelope this far outside the
+# rows of Eq. (16) round a vertical cylinder at its start (`start_clear_heading_eq16`)
+# [m]: from a start 0.4 mm inside them every re-plan of obstacle_target's halt hit the
+# SQP's iteration limit, from 0.8-4 mm outside they converged in 5-6 iterations.
+START_ROW_MARGIN = 0.005
+# Headings tried between the direction to the target and the robot's own [-].
+START_HEADING_TRIES = 8
+
+
+def start_clear_heading_eq16(
+    torso: TorsoBox | None,
+    obstacles,
+    start,
+    start_velocity,
+    dt: float,
+    direction: float,
+    robot_heading: float | None,
+) -> float:
+    """The heading [rad] of a re-plan from the measured CoM `start` (x, y, z) and
+    `start_velocity`: the `direction` to the target, unless the robot's body envelope
+    turned to it meets the torso rows of Eq. (16) round a vertical cylinder (within
+    START_ROW_MARGIN, `torso.row_clearance`) at the start or where the start velocity
+    carries the CoM in one sample interval `dt` [s]. The CoM cannot move out of them in
+    one sample, so such a program is infeasible from its first knot (a robot halted
+    beside a post, whose yaw is the old plan's `robot_heading`, turned to the target
+    swings its side into the post). Then the first of START_HEADING_TRIES headings from
+    `direction` toward `robot_heading` whose envelope clears the rows by the margin, or
+    if none does the clearest of them and `direction`. Without a torso box, vertical
+    cylinders or `robot_heading`: `direction`."""
+    posts = [ob for ob in obstacles if ob.kind == "vertical"]
+    if torso is None or not posts or robot_heading is None:
+        return direction
+    c0 = np.asarray(start, dtype=float)[:2]
+    points = (c0, c0 + dt * np.asarray(start_velocity, dtype=float)[:2])
+
+    def clearance(psi: float) -> float:
+        return min(row_clearance(torso, ob, q, psi) for ob in posts for q in points)
+
+    if clearance(direction) >= START_ROW_MARGIN:
+        return direction
+    turn = (float(robot_heading) - direction + np.pi) % (2 * np.pi) - np.pi
+    tries = [direction + turn * i / START_HEADING_TRIES for i in range(1, START_HEADING_TRIES + 1)]
+    for psi in tries:
+        if clearance(psi) >= START_ROW_MARGIN:
+            return float(psi)
+    return float(max([direction, *tries], key=clearance))
+
+
 def long_term_spec(
     scenario: Scenario,
     start=None,
@@ -271,6 +319,7 @@ def long_term_spec(
     sides=None,
     previous_foothold=None,
     first_foothold=None,
+    start_heading=None,
 ) -> ProblemSpec:
     """The task of `scenario` as a ProblemSpec: the whole task from `task.start` at rest
     by default; or the remaining task, from `start` (x, y, or a measured CoM position
@@ -278,7 +327,10 @@ def long_term_spec(
     support pairs keep alternating as in the whole plan), keeping clear of the
     obstacles the planner knows and of `extra_obstacles` (e.g. those the MPC saw).
     With `first_foothold` (x, y, z) the first step stands there (Eq. 11's fixed
-    foothold: a re-plan from a stance on its measured feet).
+    foothold: a re-plan from a stance on its measured feet). With `start_heading` (the
+    robot's yaw at a re-plan's `start` [rad]) the plan's heading is turned from the
+    direction to the target toward it where the body envelope at the start would meet
+    a post's rows (`start_clear_heading_eq16`).
 
     The initial guess follows a minimum-jerk time profile along the line from start to
     target, detouring around each vertical cylinder near that line on the side `sides`
@@ -298,12 +350,26 @@ def long_term_spec(
     d = target_xy - start_xy
     # The heading of a long-term plan: the direction from start to target (the robot
     # faces the target for the whole plan; every step shares it); along x if they meet.
-    heading = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
-    headings = np.full(len(schedule.steps), heading)
+    direction = float(np.arctan2(d[1], d[0])) if np.linalg.norm(d) > 1e-9 else 0.0
     obstacles = [ob for ob in scenario.obstacles if ob.known_to_planner]
     for ob in extra_obstacles:
         if not any(_same_obstacle(ob, known) for known in obstacles):
             obstacles.append(ob)
+    torso = scenario_torso(scenario)
+    if torso is not None:  # the plan's extra margin round a post (torso_plan_margin)
+        torso = replace(torso, post_margin=scenario.obstacle_avoidance.torso_plan_margin)
+    heading = direction
+    if start_heading is not None and start is not None:
+        heading = start_clear_heading_eq16(
+            torso,
+            obstacles,
+            raw_start,
+            np.zeros(3) if start_velocity is None else start_velocity,
+            scenario.planner.sample_interval,
+            direction,
+            start_heading,
+        )
+    headings = np.full(len(schedule.steps), heading)
 
     N = schedule.num_samples
     times = schedule.times
@@ -338,16 +404,14 @@ def long_term_spec(
     for k in range(N + 1):
         j = schedule.last_step_of_sample[min(k, N - 1)]
         guess[k, 2] = max(guess[k, 2], footholds[j, 2] + robot.nominal_com_height)
-    torso = scenario_torso(scenario)
-    if torso is not None:  # the plan's extra margin round a post (torso_plan_margin)
-        torso = replace(torso, post_margin=scenario.obstacle_avoidance.torso_plan_margin)
     guess = duck_torso_under(guess, obstacles, torso, heading)
 
     duration = schedule.duration
     speed = scenario.task.desired_speed
     if speed <= 0:
         speed = np.linalg.norm(d) / duration
-    forward = np.array([np.cos(heading), np.sin(heading), 0.0])
+    # Toward the target (along the heading unless a re-plan turned it).
+    forward = np.array([np.cos(direction), np.sin(direction), 0.0])
     reference = np.tile(speed * forward, (N, 1))
     if start_velocity is None:
         start_velocity = np.zeros(3)

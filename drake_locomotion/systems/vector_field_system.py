@@ -120,6 +120,16 @@ def remaining_from_step(plan: Plan, tau: float) -> int:
     return int(plan.metadata.get("from_step", 0)) + max(int(sos[k]), 0)
 
 
+def heading_at(plan: Plan, tau: float) -> float:
+    """The heading of `plan`'s step in progress at its time `tau` [s] (the last step's
+    in flight) [rad]: the yaw the whole-body controller holds the torso to there."""
+    sos = plan.step_of_sample
+    k = int(np.clip(np.floor(tau / plan.dt), 0, len(sos) - 1))
+    while k > 0 and sos[k] < 0:
+        k -= 1
+    return float(np.asarray(plan.headings, dtype=float)[max(int(sos[k]), 0)])
+
+
 def stance_pair_after(solution) -> int | None:
     """The support pair (parity 0/1) the MPC stands on at its period after the one of
     `solution` (an MpcSolution, read by the vector field's update, whose re-plan the MPC
@@ -225,8 +235,9 @@ class VectorFieldSystem(LeafSystem):
         planner: Callable = plan_long_term,
     ) -> None:
         """`horizon_samples` n and `dt` T [s]: the MPC's horizon and control period;
-        `planner(scenario, *, start, start_velocity, from_step, extra_obstacles)` (as
-        `plan_long_term`) returns an object with `.plan` and `.success`."""
+        `planner(scenario, *, start, start_velocity, from_step, extra_obstacles,
+        start_heading)` (as `plan_long_term`) returns an object with `.plan` and
+        `.success`."""
         super().__init__()
         self._scenario = scenario
         self._params = VectorFieldParams.from_config(scenario.vector_field)
@@ -398,13 +409,16 @@ class VectorFieldSystem(LeafSystem):
         MPC starts that stance's clock anew (plan.metadata["stance_from_landing"]):
         the new plan's whole first stance absorbs the robot's lag; its first step's
         length is measured from `previous_foothold` (the foothold the robot took off
-        from), as the MPC's is."""
+        from), as the MPC's is. The robot's yaw (the old plan's heading at `tau`) is
+        the planner's `start_heading`: a halted robot beside a post is not re-planned
+        turned into it (`problem.start_clear_heading_eq16`)."""
         from_step = from_step_with_pair(self._scenario, remaining_from_step(state.plan, tau), pair)
         unknown = [ob for ob in self._scenario.obstacles if not ob.known_to_planner]
         kwargs = dict(
             start=np.asarray(x[:3], dtype=float).copy(),
             start_velocity=np.asarray(x[3:6], dtype=float).copy(),
             extra_obstacles=unknown,
+            start_heading=heading_at(state.plan, tau),
         )
         if foothold is not None:
             kwargs["first_foothold"] = np.asarray(foothold, dtype=float).copy()
