@@ -288,8 +288,8 @@ def row_clearance(torso: TorsoBox, obstacle: Obstacle, com: np.ndarray, heading:
     """How far the CoM position `com` (x, y[, z]) at heading ψ [rad] meets the
     program's own rows of the box round `obstacle` (`obstacle_rows.add_torso_clearance_eq16`,
     no tube): the smallest distance of a sample point c + d_i from the cylinder's axis
-    minus the rows' radius R' [m]; >= 0 where every row holds. Stricter than
-    `box_clearance` by up to the sagitta the rows' radius holds (R' - R)."""
+    minus the rows' radius R' [m]; >= 0 where every row holds, and then the whole box
+    is clear (`box_clearance` >= 0, the module docstring)."""
     offsets, radius = sample_offsets(torso, obstacle, heading)
     axes = [0, 1] if obstacle.kind == "vertical" else [0, 2]
     point = np.asarray(com, dtype=float)[axes]
