@@ -250,6 +250,14 @@ CASES = {
         walk("mpc: {flight_warm_start: 1.0}"),
         words=["bad.yaml", "mpc.flight_warm_start"],
     ),
+    "mpc_flight_condensed_kkt_text": Case(
+        walk("mpc: {flight_condensed_kkt: condensed}"),
+        words=["bad.yaml", "mpc.flight_condensed_kkt"],
+    ),
+    "mpc_flight_condensed_kkt_number": Case(
+        walk("mpc: {flight_condensed_kkt: 1.0}"),
+        words=["bad.yaml", "mpc.flight_condensed_kkt"],
+    ),
     "mpc_halt_foothold_at_com_text": Case(
         walk("mpc: {halt_foothold_at_com: always}"),
         words=["bad.yaml", "mpc.halt_foothold_at_com"],

@@ -217,6 +217,8 @@ class HorizonStructures:
                 # flipped the multibody push_recovery_2x).
                 solver.delta_init = OBSTACLE_DELTA_INIT
                 solver.condensed_kkt = True
+            elif self.scenario.mpc.flight_condensed_kkt and not form.spec.schedule.stance.all():
+                solver.condensed_kkt = True  # mpc.flight_condensed_kkt
         return form
 
     def _kept_horizon_steps(self, state: MpcState) -> list:

@@ -491,6 +491,11 @@ class Mpc:
     # at knots it did not reach from its rows at the same knot (`reactive/flight_guess`).
     # Point-mass jump_slope 1.30 -> 1.05 QPs per solve (the landing entering the end).
     flight_warm_start: bool = False
+    # In a horizon with a flight (walking horizons are left as they are): PIQP's KKT
+    # solver with the inequality rows condensed (as the programs with obstacle rows
+    # take it). The same QP; point-mass jump_slope's flight QPs about 6 % faster in
+    # PIQP, its steps within PIQP's tolerance of the plain solver's (round 17).
+    flight_condensed_kkt: bool = False
     # The warm start's foothold of the horizon's last step, when the plan gives it
     # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
     # the middle of the whole step (its layout's stance), not of the part the horizon
