@@ -15,7 +15,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 from drake_locomotion.diagrams.multibody import add_multibody_loop
 from drake_locomotion.multibody_world import standing_positions_for_plan
 from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.scenario import load_scenario
+from drake_locomotion.scenario import ScenarioError, load_scenario
 from drake_locomotion.systems.plan_source import PlanSource
 from drake_locomotion.systems.quadruped_controller import ControllerGains
 from drake_locomotion.terrain import TerrainModel
@@ -113,3 +113,26 @@ def test_force_every_below_one_is_refused(walk_flat):
     scenario, plan = walk_flat
     with pytest.raises(ValueError, match="force_every"):
         _played_back(scenario, plan, ControllerGains(force_every=0))
+
+
+def test_the_scenario_field_sets_the_split_rate(walk_flat):
+    """`simulation.force_every: 2` reaches the controller of a built loop (no gains
+    passed): about half of its ticks decide; unset, every tick decides."""
+    _, plan = walk_flat
+    split = load_scenario(WALK_FLAT, scenario_text="{simulation: {force_every: 2}}")
+    loop, simulator = _played_back(split, plan, None)
+    simulator.AdvanceTo(0.3)
+    ticks = round(0.3 / loop.controller._period)  # the ticks at 0, ..., 0.299 s
+    assert loop.controller._force_every == 2
+    assert ticks // 2 <= loop.controller.decisions < 0.75 * ticks
+    loop, simulator = _played_back(load_scenario(WALK_FLAT), plan, None)
+    simulator.AdvanceTo(0.3)
+    assert loop.controller.decisions == ticks
+
+
+@pytest.mark.parametrize("value", [0, 11, 1.5, "two", True])
+def test_a_bad_force_every_is_one_error_naming_the_field(value):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario_text=f"{{simulation: {{force_every: {value}}}}}")
+    assert "simulation.force_every" in str(err.value)
+    assert "\n" not in str(err.value)

@@ -184,6 +184,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "takeoff_pitch_momentum": "[0, 5] rad/m",
         "walk_line_max_offset": "[0, 0.2] m",
         "failed_foothold_max_shift": "[0, 0.4] m",
+        "force_every": "[1, 10]",
         "target_realtime_rate": "[0, 1000]",
         "visualizer_publish_period": "[0.001, 1] s",
     },

@@ -611,6 +611,11 @@ class Simulation:
     # the landing this far [m] (instead of 0.15 m) and the walking landing line is not
     # used; None: the controller's `ControllerGains.failed_foothold_max_shift` (0, off).
     failed_foothold_max_shift: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: the whole-body controller decides every this many ticks and turns the
+    # last decision into torques at the ticks between (the split rate,
+    # `systems/controller_torque.py`); None: the controller's
+    # `ControllerGains.force_every` (1: every tick decides).
+    force_every: typing.Optional[int] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

@@ -347,9 +347,9 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.walk_line_max_offset` [m]
-    and `simulation.failed_foothold_max_shift` [m], when set, replace the gains of the
-    same names; `simulation.landing_gap_pair_only` and `simulation.landing_gap_timed`
-    true set theirs)."""
+    and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
+    when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
+    and `simulation.landing_gap_timed` true set theirs)."""
     chosen = {
         name: float(value)
         for name in (
@@ -364,4 +364,6 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     for name in ("landing_gap_pair_only", "landing_gap_timed"):
         if getattr(scenario.simulation, name):
             chosen[name] = True
+    if scenario.simulation.force_every is not None:
+        chosen["force_every"] = int(scenario.simulation.force_every)
     return dataclasses.replace(gains, **chosen) if chosen else gains
