@@ -206,6 +206,14 @@ CASES = {
         walk("simulation: {failed_foothold_max_shift: far}"),
         words=["bad.yaml", "simulation.failed_foothold_max_shift"],
     ),
+    "force_every_range": Case(
+        walk("simulation: {force_every: 0}"),
+        words=["bad.yaml", "simulation.force_every"],
+    ),
+    "force_every_fraction": Case(
+        walk("simulation: {force_every: 1.5}"),
+        words=["bad.yaml", "simulation.force_every"],
+    ),
     "mpc_landing_height_min_text": Case(
         walk("mpc: {landing_height_min: sometimes}"),
         words=["bad.yaml", "mpc.landing_height_min"],
