@@ -206,6 +206,14 @@ CASES = {
         walk("simulation: {failed_foothold_max_shift: far}"),
         words=["bad.yaml", "simulation.failed_foothold_max_shift"],
     ),
+    "failed_period_lip_text": Case(
+        walk("simulation: {failed_period_lip: sometimes}"),
+        words=["bad.yaml", "simulation.failed_period_lip"],
+    ),
+    "accept_elastic_step_length_number": Case(
+        walk("mpc: {accept_elastic_step_length: 2}"),
+        words=["bad.yaml", "mpc.accept_elastic_step_length"],
+    ),
     "mpc_landing_height_min_text": Case(
         walk("mpc: {landing_height_min: sometimes}"),
         words=["bad.yaml", "mpc.landing_height_min"],

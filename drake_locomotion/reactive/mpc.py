@@ -360,6 +360,8 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
         ok = result.success or (
             result.status.startswith("iteration limit") and info.get("max_violation", np.inf) <= tol
         )
+        elastic_eq10 = not ok and self._elastic_step_length_holds(form, result, tol)
+        ok = ok or elastic_eq10
         if (
             not ok
             and result.status.startswith("iteration limit")
@@ -391,7 +393,9 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
             horizon.times = horizon.times + t
             solution = MpcSolution(
                 success=True,
-                status=("within accept_violation: " if within_tolerance else "") + result.status,
+                status=("elastic Eq. 10: " if elastic_eq10 else "")
+                + ("within accept_violation: " if within_tolerance else "")
+                + result.status,
                 solve_time_s=elapsed,
                 acceleration=horizon.com_acceleration[0].copy(),
                 horizon=horizon,
@@ -408,6 +412,25 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
         return self.failure(
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
+
+    def _elastic_step_length_holds(self, form, result, tol: float) -> bool:
+        """`mpc.accept_elastic_step_length`: whether a solve stopped at its iteration
+        limit after elastic steps (its linearized rows infeasible, the ℓ1 QP taken) left
+        every row but Eq. (10)'s step-length rows within `tol` (equalities, Eq. 8-9,
+        12-13, bounds: the elastic iterate is a physical horizon whose only excess is a
+        wider step than Eq. 10's box)."""
+        if not self.scenario.mpc.accept_elastic_step_length or self.solver.name != "sqp":
+            return False
+        info = result.info
+        if not result.status.startswith("iteration limit") or info.get("elastic_steps", 0) == 0:
+            return False
+        bindings = list(form.bindings.get("step_length_eq10") or [])
+        if not bindings:
+            return False
+        S = form.sqp_solver().structure
+        viol = S.violation(result.z).copy()
+        viol[np.concatenate([S.rows_of(b) for b in bindings])] = 0.0
+        return float(viol.max(initial=0.0)) <= tol
 
     def solve_adapting_timing(
         self, state: MpcState, *args, **kwargs

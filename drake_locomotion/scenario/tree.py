@@ -439,6 +439,13 @@ class Mpc:
     # wider steps collapse the legs (push_recovery_2x and duck_under fall, 4-9 failed
     # periods instead of 9-22; docs/notes/full_physics.md, round 12).
     soft_step_length: bool = False
+    # A period whose regular QP was infeasible (the SQP went elastic) and that stopped at
+    # its iteration limit is applied when its last iterate violates no row by more than
+    # accept_violation but Eq. 10's (step length in the heading frame): the elastic
+    # solution takes the wider step that a lateral drift beyond the box needs, only when
+    # the measured state leaves no step within the box (Eq. 9's reach and every other
+    # row stay hard). Off: the period fails and falls back.
+    accept_elastic_step_length: bool = False
     # Weight of the lateral capture term at the horizon's end [1/m²]: the lateral
     # divergent component of motion ξ = c + ċ/ω against the last foothold
     # (planning/costs.add_capture_cost_eq4), so that a horizon stops a sideways drift
@@ -611,6 +618,11 @@ class Simulation:
     # the landing this far [m] (instead of 0.15 m) and the walking landing line is not
     # used; None: the controller's `ControllerGains.failed_foothold_max_shift` (0, off).
     failed_foothold_max_shift: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: while the MPC's period failed, a walking stance tracks the braking
+    # linear inverted pendulum from the measured state (c̈_z = 0, the CoP nearest the
+    # capture point) instead of the last accepted horizon; true sets
+    # `ControllerGains.failed_period_lip`.
+    failed_period_lip: bool = False
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0
