@@ -1,7 +1,8 @@
 """A period whose regular QP is infeasible, applied when only Eq. 10 is exceeded
 (`mpc.accept_elastic_step_length`): the elastic SQP's iterate, stopped at its iteration
 limit, takes the wider step a lateral drift beyond Eq. 10's box needs, while every other
-row (Eq. 9's reach, the CoP and support-line rows, the dynamics) holds."""
+row passes the real-time test of any applied iterate (Eq. 9's reach, the CoP and
+support-line rows, the dynamics)."""
 
 import numpy as np
 import pytest
@@ -19,7 +20,7 @@ def _period(on: bool, lateral_speed: float):
 def test_a_drift_past_the_step_box_is_applied_with_only_eq10_exceeded():
     """0.3 m/s sideways: off, the period fails (the elastic SQP stops at its iteration
     limit with Eq. 10 violated); on, that iterate is applied: its step is wider than the
-    box toward the drift, and Eq. 9 (leg length) holds within accept_violation."""
+    box toward the drift, and Eq. 9 (leg length) holds at every later stance knot."""
     _, _, off = _period(False, -0.3)
     assert not off.success and off.status.startswith("iteration limit"), off.status
     scenario, _, on = _period(True, -0.3)

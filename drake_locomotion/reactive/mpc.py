@@ -360,7 +360,7 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
         ok = result.success or (
             result.status.startswith("iteration limit") and info.get("max_violation", np.inf) <= tol
         )
-        elastic_eq10 = not ok and self._elastic_step_length_holds(form, result, tol)
+        elastic_eq10 = not ok and self._elastic_step_length_holds(form, result)
         ok = ok or elastic_eq10
         if (
             not ok
@@ -413,24 +413,26 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
             state, result.status, elapsed, reference_time, t, com_velocity=v0, com_position=c0
         )
 
-    def _elastic_step_length_holds(self, form, result, tol: float) -> bool:
-        """`mpc.accept_elastic_step_length`: whether a solve stopped at its iteration
-        limit after elastic steps (its linearized rows infeasible, the ℓ1 QP taken) left
-        every row but Eq. (10)'s step-length rows within `tol` (equalities, Eq. 8-9,
-        12-13, bounds: the elastic iterate is a physical horizon whose only excess is a
-        wider step than Eq. 10's box)."""
+    def _elastic_step_length_holds(self, form, result) -> bool:
+        """`mpc.accept_elastic_step_length`: whether a real-time solve stopped at its
+        iteration limit after elastic steps (its linearized rows infeasible, the ℓ1 QP
+        taken) passes the real-time test of any applied iterate (`SqpSolver.
+        _real_time_acceptable`: the first stage's rows within real_time_tolerance, the
+        rest within the horizon's tolerances) with Eq. (10)'s step-length rows left out:
+        a physical horizon whose only excess is a step wider than Eq. 10's box."""
         if not self.scenario.mpc.accept_elastic_step_length or self.solver.name != "sqp":
             return False
-        info = result.info
-        if not result.status.startswith("iteration limit") or info.get("elastic_steps", 0) == 0:
+        info, opts = result.info, self.solver.sqp
+        if not opts.real_time or not result.status.startswith("iteration limit"):
             return False
         bindings = list(form.bindings.get("step_length_eq10") or [])
-        if not bindings:
+        if info.get("elastic_steps", 0) == 0 or not bindings:
             return False
-        S = form.sqp_solver().structure
+        sqp = form.sqp_solver()
+        S = sqp.structure
         viol = S.violation(result.z).copy()
         viol[np.concatenate([S.rows_of(b) for b in bindings])] = 0.0
-        return float(viol.max(initial=0.0)) <= tol
+        return bool(sqp._real_time_acceptable(viol, sqp._stage_mask(_first_stage(form)), opts))
 
     def solve_adapting_timing(
         self, state: MpcState, *args, **kwargs

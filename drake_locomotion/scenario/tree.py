@@ -439,12 +439,12 @@ class Mpc:
     # wider steps collapse the legs (push_recovery_2x and duck_under fall, 4-9 failed
     # periods instead of 9-22; docs/notes/full_physics.md, round 12).
     soft_step_length: bool = False
-    # A period whose regular QP was infeasible (the SQP went elastic) and that stopped at
-    # its iteration limit is applied when its last iterate violates no row by more than
-    # accept_violation but Eq. 10's (step length in the heading frame): the elastic
-    # solution takes the wider step that a lateral drift beyond the box needs, only when
-    # the measured state leaves no step within the box (Eq. 9's reach and every other
-    # row stay hard). Off: the period fails and falls back.
+    # A real-time period whose regular QP was infeasible (the SQP went elastic) and that
+    # stopped at its iteration limit is applied when its last iterate passes the SQP's
+    # real-time test with Eq. 10's rows (step length in the heading frame) left out: the
+    # elastic solution takes the wider step that a lateral drift beyond the box needs,
+    # only when the measured state leaves no step within the box (Eq. 9's reach and
+    # every other row as for any applied iterate). Off: the period fails and falls back.
     accept_elastic_step_length: bool = False
     # Weight of the lateral capture term at the horizon's end [1/m²]: the lateral
     # divergent component of motion ξ = c + ċ/ω against the last foothold
