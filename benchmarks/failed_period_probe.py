@@ -42,7 +42,7 @@ def _row_families(form, S) -> dict:
         for b in _flatten(items):
             try:
                 rows = S.rows_of(b)
-            except (AttributeError, TypeError):
+            except (AttributeError, TypeError, ValueError):
                 continue
             if rows is None:
                 continue
