@@ -258,6 +258,14 @@ CASES = {
         walk("mpc: {halt_foothold_at_com: 0.3}"),
         words=["bad.yaml", "mpc.halt_foothold_at_com"],
     ),
+    "mpc_halt_foothold_at_com_after_first_text": Case(
+        walk("mpc: {halt_foothold_at_com_after_first: second}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com_after_first"],
+    ),
+    "mpc_halt_foothold_at_com_after_first_number": Case(
+        walk("mpc: {halt_foothold_at_com_after_first: 2}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com_after_first"],
+    ),
     "mpc_last_step_guess_full_middle_text": Case(
         walk("mpc: {last_step_guess_full_middle: whole}"),
         words=["bad.yaml", "mpc.last_step_guess_full_middle"],

@@ -116,3 +116,105 @@ def test_big_push_halting_guesses_land_near_the_solved_footholds(on):
                 assert near < far, (k, near, far)
         else:
             assert far >= 0.5, (k, far)
+
+
+def _recorded_big_push(text):
+    """Point-mass big_push with `text` merged over it: per solve the halting flag, the
+    applied c̈, and in halting periods the warm start's footholds with the option as
+    given and with both halt options off, and the solved footholds."""
+    scenario = load_scenario(SCENARIOS / "big_push.yaml", scenario_text=text)
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    spec_of, solve = mpc._spec, mpc.solve
+    off = replace(scenario.mpc, halt_foothold_at_com=False, halt_foothold_at_com_after_first=False)
+    periods: list = []
+    current: dict = {}
+
+    def spec(*args):
+        out = spec_of(*args)
+        if len(args) == 8 and args[7]:
+            current["guess"] = np.array(out.guess_footholds)
+            mpc.scenario = replace(scenario, mpc=off)
+            current["default"] = np.array(spec_of(*args).guess_footholds)
+            mpc.scenario = scenario
+        return out
+
+    def solved(*args, halt=False, **kwargs):
+        current.clear()
+        state, solution = solve(*args, halt=halt, **kwargs)
+        assert solution.success
+        periods.append((halt, solution.acceleration.copy(), dict(current), solution))
+        return state, solution
+
+    mpc._spec, mpc.solve = spec, solved
+    result = run(scenario, plan, mpc=mpc, progress=False)
+    return result, periods
+
+
+@pytest.mark.slow
+def test_after_first_halting_period_the_guess_stands_about_the_measured_com():
+    """`mpc.halt_foothold_at_com_after_first` on point-mass big_push (the push drives the
+    CoM out of the convergence space; the robot halts for 0.75 s): the run reaches the
+    target; every solve up to and including the halt's first period applies the
+    default's c̈ to the bit and that period's guess is the default's (the warm start is
+    the tracking horizon's); in every later halting period whose last foothold the plan
+    gives, the guess of that foothold lands within 0.15 m of the solved one and nearer
+    than the default's guess (0.6-0.8 m off)."""
+    result, periods = _recorded_big_push("{mpc: {halt_foothold_at_com_after_first: true}}")
+    default, base = _recorded_big_push(None)
+    assert result.success and default.success
+    halting = [k for k, p in enumerate(periods) if p[0]]
+    assert len(halting) >= 10 and halting[0] == [k for k, p in enumerate(base) if p[0]][0]
+    first = halting[0]
+    for k in range(first + 1):
+        np.testing.assert_array_equal(periods[k][1], base[k][1])
+    np.testing.assert_array_equal(periods[first][2]["guess"], periods[first][2]["default"])
+    checked = 0
+    for k in halting[1:]:
+        guess, other = periods[k][2]["guess"], periods[k][2]["default"]
+        feet = periods[k][3].horizon.footholds
+        if len(guess) != len(feet) or np.array_equal(guess[-1], other[-1]):
+            continue
+        near, far = xy_gap(guess[-1], feet[-1]), xy_gap(other[-1], feet[-1])
+        assert near <= 0.15 and near < far, (k, near, far)
+        checked += 1
+    assert checked >= 5
+
+
+def _halting_end_speeds(text):
+    """Point-mass big_push with `text` merged over it: per halting period after the
+    halt's first, the measured CoM speed |v0| and the solved horizon's end speed |v_N|
+    (xy) [m/s]; and whether the run reached its target."""
+    scenario = load_scenario(SCENARIOS / "big_push.yaml", scenario_text=text)
+    plan = plan_long_term(scenario).plan
+    mpc = Mpc(scenario, plan)
+    solve, out, previous = mpc.solve, [], [False]
+
+    def solved(state, c0, v0, *args, halt=False, **kwargs):
+        state, solution = solve(state, c0, v0, *args, halt=halt, **kwargs)
+        if halt and previous[0]:
+            assert solution.success
+            end = np.linalg.norm(solution.horizon.com_velocity[-1, :2])
+            out.append((float(np.linalg.norm(np.asarray(v0)[:2])), float(end)))
+        previous[0] = halt
+        return state, solution
+
+    mpc.solve = solved
+    return run(scenario, plan, mpc=mpc, progress=False).success, out
+
+
+@pytest.mark.slow
+def test_with_the_com_guess_after_the_first_every_halting_horizon_stops_the_com():
+    """`mpc.halt_foothold_at_com_after_first` on point-mass big_push: every halting
+    period after the halt's first applies a horizon that brings the CoM to rest within
+    it from the measured state (end speed at most 0.3 of the measured speed; 0.18-0.27
+    measured); the default's accepted iterates, whose last foothold is still being
+    pulled back from the plan's 0.7-0.8 m ahead, do not in every period (up to 1.7 of
+    the measured speed at the halt's end). Both runs reach."""
+    reached, on = _halting_end_speeds("{mpc: {halt_foothold_at_com_after_first: true}}")
+    reached_main, off = _halting_end_speeds(None)
+    assert reached and reached_main
+    assert len(on) >= 10 and len(off) == len(on)
+    for k, (v0, end) in enumerate(on):
+        assert end <= 0.3 * v0, (k, v0, end)
+    assert any(end > 0.3 * v0 for v0, end in off)

@@ -367,7 +367,8 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
         ):
             # Not applied, but carried: the next period's warm start continues from this
             # iterate (real-time iteration), not from an older solution.
-            carried = solution_vector_to_plan(form, result.z, {"status": result.status})
+            meta = {"status": result.status, "halt": halt}  # `halt` for the next warm start
+            carried = solution_vector_to_plan(form, result.z, meta)
             carried.times = carried.times + t
             state = replace(
                 state,
@@ -386,7 +387,7 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
             )
         if ok:
             horizon = solution_vector_to_plan(
-                form, result.z, {"status": result.status, "cost": result.cost}
+                form, result.z, {"status": result.status, "cost": result.cost, "halt": halt}
             )
             horizon.times = horizon.times + t
             solution = MpcSolution(

@@ -15,6 +15,7 @@ from drake_locomotion.reactive.flight_guess import landing_accelerations_eq1
 from drake_locomotion.reactive.mpc_state import MpcState
 from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
 from drake_locomotion.reactive.warm_footholds import (
+    at_predicted_com_when_halting,
     nearer_foothold,
     reference_foothold,
     reseeded_last_foothold,
@@ -57,11 +58,13 @@ class HorizonSpec:
         acc[stance, 2] = np.maximum(acc[stance, 2], GRAVITY[2] + 0.5)
         footholds, on_steps = np.zeros((len(steps), 3)), self.terrain.kind == "step"
 
+        at_com = halt and at_predicted_com_when_halting(sc.mpc, last)
+
         def planned(mid):
             """The plan's foothold as the guess takes it (`warm_footholds`): offset to the
-            measured CoM, or halting with mpc.halt_foothold_at_com, about the CoM the
-            horizon's reference predicts at the step's middle."""
-            if halt and sc.mpc.halt_foothold_at_com:
+            measured CoM, or halting with mpc.halt_foothold_at_com(_after_first), about
+            the CoM the horizon's reference predicts at the step's middle."""
+            if at_com:
                 return self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
             p = reference_foothold(self.plan, tau + mid)
             p[:2] += offset[:2]

@@ -17,6 +17,10 @@ halts (zero desired velocity, the terminal pull at the measured CoM) every footh
 guess takes from the plan is that predicted-CoM one (about the measured CoM, since a
 halted reference predicts no motion): after big_push's push the robot halts for 0.75 s
 and the default guess is 0.7-0.8 m ahead of the solved foothold in each of those periods.
+`mpc.halt_foothold_at_com_after_first` gives that guess from a halt's second period on
+only: the first halting period's guess is the tracking horizon's, which the default
+solves in one or two QPs, and there the applied sample is weakly determined (round 14:
+the option moved it by 0.41 m/s²); later periods start from the halting horizon.
 """
 
 from __future__ import annotations
@@ -57,6 +61,20 @@ def foothold_at_predicted_com(
     predicted = np.asarray(com_xy, dtype=float)[:2] + v.sum(axis=0) * dt
     out[:2] += predicted - np.asarray(planned_com, dtype=float)[:2]
     return out
+
+
+def at_predicted_com_when_halting(options, last) -> bool:
+    """Whether a halting period's plan-made footholds take the predicted-CoM guess of
+    `foothold_at_predicted_com` (the warm start of the Eq. 22-25 horizon): with
+    `options.halt_foothold_at_com` always; with `halt_foothold_at_com_after_first` when
+    `last` (the solution or iterate the warm start shifts) was itself a halting one."""
+    if options.halt_foothold_at_com:
+        return True
+    return bool(
+        options.halt_foothold_at_com_after_first
+        and last is not None
+        and last.horizon.metadata.get("halt", False)
+    )
 
 
 def reference_foothold(plan, t: float) -> np.ndarray:

@@ -491,6 +491,11 @@ class Mpc:
     # at knots it did not reach from its rows at the same knot (`reactive/flight_guess`).
     # Point-mass jump_slope 1.30 -> 1.05 QPs per solve (the landing entering the end).
     flight_warm_start: bool = False
+    # halt_foothold_at_com's guess only in halting periods whose warm start shifts a
+    # halting solution (a halt's second period on); the first keeps the default guess,
+    # so the applied sample there is main's. Point-mass big_push: CPU p99 13.7 -> 6.6 ms,
+    # applied c̈ within 0.06 m/s² of main's (halt_foothold_at_com: 0.41).
+    halt_foothold_at_com_after_first: bool = False
     # The warm start's foothold of the horizon's last step, when the plan gives it
     # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
     # the middle of the whole step (its layout's stance), not of the part the horizon
