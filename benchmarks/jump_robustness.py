@@ -2,11 +2,14 @@
 multibody runs of `jump_diagnosis.py` from start points shifted sideways by a few
 millimetres (the plan is almost the same, the closed loop is chaotic: one run's fall
 time says little), per set of `ControllerGains` overrides. Prints, per set, each run's
-fall time (or none) and airborne flights, and their mean.
+fall time (or none) and airborne flights, and their mean; with `--takeoff N` each
+run's v_z at its flight N's take-off.
 
 Examples:
   python benchmarks/jump_robustness.py --gains "stance_slip_kd=0;stance_slip_kd=400"
   python benchmarks/jump_robustness.py --offsets 0,0.002,-0.002 --duration 5
+  python benchmarks/jump_robustness.py --scenario step_transition --takeoff 1 \
+      --extra "simulation: {landing_gap_pair_only: true, landing_gap_timed: true}"
   python benchmarks/jump_robustness.py --contact_approximation similar
   python benchmarks/jump_robustness.py \
       --extra "{};mpc: {support_line: {point_feet_in_flights: true}}"
@@ -54,12 +57,20 @@ def one_run(
     flights = len(re.findall(r"\| run ", out)) if run.returncode == 0 else None
     error = re.search(r"CoM to the target at the end: ([0-9.]+)", out)
     tilt = re.search(r"largest roll/pitch: ([0-9.]+)", out)
+    # Per planned flight the run's take-off v_z (jump_diagnosis's "| run t v=(x,y,z)").
+    TAKEOFF_VZ[(scenario, gains, dy, extra)] = [
+        float(v) for v in re.findall(r"\| run [0-9.]+ v=\([-0-9.]+,[-0-9.]+,([-0-9.]+)\)", out)
+    ]
     return (
         (float(fell.group(1)) if fell else None),
         flights,
         (float(error.group(1)) if error else None),
         (float(tilt.group(1)) if tilt else None),
     )
+
+
+# (scenario, gains, dy, extra) -> the run's take-off v_z per flight [m/s] (`one_run`).
+TAKEOFF_VZ: dict = {}
 
 
 def main(argv=None) -> int:
@@ -73,6 +84,9 @@ def main(argv=None) -> int:
     )
     parser.add_argument("--offsets", default="0,0.002,-0.002,0.004", help="start y offsets [m]")
     parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument(
+        "--takeoff", type=int, default=None, help="also print each run's v_z at this flight"
+    )
     parser.add_argument(
         "--contact_approximation", default="", help="lagged, similar, sap or tamsi (scenario's)"
     )
@@ -126,6 +140,16 @@ def main(argv=None) -> int:
             + (f" (no-fall runs end {errors} cm from it" if errors else "")
             + (f", largest roll/pitch {tilts} deg)" if errors else "")
         )
+        if args.takeoff is not None:
+            vz = [
+                TAKEOFF_VZ.get((args.scenario, gains, dy, extra), [])
+                for (g, dy) in cases
+                if g == (gains, extra)
+            ]
+            print(
+                f"  take-off {args.takeoff} v_z [m/s]: "
+                + ", ".join(f"{v[args.takeoff]:.2f}" if len(v) > args.takeoff else "-" for v in vz)
+            )
     return 0
 
 

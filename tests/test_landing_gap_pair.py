@@ -89,3 +89,52 @@ def test_timed_gap_lands_the_flying_trot_at_the_planned_touchdown():
     }
     assert early["timed"] < 0.01, early
     assert early["pair"] > early["timed"] + 0.01, early
+
+
+def _flying_target_margins(keep_airborne: bool) -> np.ndarray:
+    """step_transition with both landing-gap flags to just past its second take-off
+    (from the pair straddling the step's edge, which leaves early on the hind foot's
+    reach): per tick with no foot standing, the lowest flying foot's target above its
+    own ground less the foot radius after the touchdown posture [m]. Without
+    `keep_airborne` the swing legs are not passed (the timed gap then runs to the
+    early pair's own touchdown, a stance later)."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from jump_diagnosis import diagnosis_case, diagnosis_parser, record
+
+    from drake_locomotion.systems.controller_flight import FlightPhases
+
+    text = "{simulation: {landing_gap_pair_only: true, landing_gap_timed: true}}"
+    args = diagnosis_parser("", 3.06, gains=False).parse_args(
+        ["--scenario", "step_transition", "--scenario_text", text]
+    )
+    scenario, plan = diagnosis_case(args)
+    original, margins = FlightPhases._touchdown_posture, []
+
+    def posture(self, targets, flying, c_dot, t=0.0, info=None, airborne=None):
+        original(self, targets, flying, c_dot, t, info, airborne if keep_airborne else None)
+        if airborne is not None and len(airborne) == 4 and t > 2.9:
+            r = self._foot_radius
+            margins.append(
+                min(
+                    targets[leg][0][2] - r - float(self._terrain_height(*targets[leg][0][:2]))
+                    for leg in flying
+                )
+            )
+
+    FlightPhases._touchdown_posture = posture
+    try:
+        record(scenario, plan, args.duration, False)
+    finally:
+        FlightPhases._touchdown_posture = original
+    assert margins, "no tick in the air after the second take-off"
+    return np.array(margins)
+
+
+@pytest.mark.slow
+def test_the_timed_gap_never_puts_a_flying_foot_under_its_ground():
+    # The timed gap's fall ends at the first touchdown of any foot in the air: the
+    # held targets stay above their ground (on the step's top too).
+    assert _flying_target_margins(True).min() >= -1e-9
+    # Timed to the early pair's own touchdown a stance later, the fall is metres and the
+    # reach clamp put the front foot's target 0.2 m under the step's top.
+    assert _flying_target_margins(False).min() < -0.1

@@ -62,7 +62,13 @@ class FlightPhases:
     _carry_last = None
 
     def _touchdown_posture(
-        self, targets: dict, flying: list, c_dot: np.ndarray, t: float = 0.0, info=None
+        self,
+        targets: dict,
+        flying: list,
+        c_dot: np.ndarray,
+        t: float = 0.0,
+        info=None,
+        airborne: list | None = None,
     ) -> None:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
         foot's swing target held within `landing_reach` of the leg's length from its
@@ -73,8 +79,13 @@ class FlightPhases:
         touchdown, `benchmarks/flight_swing_probe.py`), and with `landing_gap_timed` at
         least the CoM's ballistic fall from tick t to the pair's planned touchdown
         (`touchdown_fall`: the held feet, moving with the CoM, touch then and not
-        before). Updates `targets`
-        (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
+        before). That fall ends at the first planned touchdown of any foot in the air
+        (`airborne`, the swing legs; None: the landing pair's own), the end of the
+        ballistic phase: the feet that leave a stance early (`takeoff_reach`) fly
+        through the next landing, and their own touchdown one stance later gave a fall
+        of metres, a target far above the hip that `landing_posture` put on its reach
+        sphere's lowest point, under the ground (benchmarks/straddle_capacity_probe.py).
+        Updates `targets` (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
         if not flying:
             return
         reach = self._gains.landing_reach * self._leg_length
@@ -91,7 +102,9 @@ class FlightPhases:
                 gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
         gap = common_landing_gap(gaps)
         if self._gains.landing_gap_timed and info is not None:
-            kn = [int(self._swing_next[leg]) for leg in landing]
+            first = landing if airborne is None else airborne
+            kn = [int(self._swing_next[leg]) for leg in first]
+            kn = [k for k in kn if k >= 0] if airborne is not None else kn
             if kn and min(kn) >= 0:
                 t_td = info.t0 + min(kn) * info.dt
                 gap = max(gap, touchdown_fall(float(c_dot[2]), t_td - t, -float(GRAVITY[2])))
