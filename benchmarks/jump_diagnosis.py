@@ -30,6 +30,7 @@ from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.simulation import (
     FALL_TILT_DEG,
     FALL_TORSO_HEIGHT_FRACTION,
+    closed_loop_timing,
     torso_ground,
 )
 from drake_locomotion.systems.plan_source import PlanSource
@@ -332,9 +333,15 @@ def diagnosis_parser(doc: str, duration: float, gains: bool = True) -> argparse.
 
 
 def diagnosis_case(args):
-    """(scenario, long-term plan) of a diagnosis's --scenario and --scenario_text."""
+    """(scenario, long-term plan) of a diagnosis's --scenario and --scenario_text, as
+    the closed loop runs them (`simulation.closed_loop_timing`): a plan whose step
+    durations were decisions (step_emergent) runs at its solved durations rounded to
+    the MPC's samples, as `simulation.run` (the table's runs) does."""
     scenario = case_scenario(args.scenario, args.scenario_text)
-    return scenario, plan_long_term(scenario, name=args.scenario).plan
+    scenario, plan = closed_loop_timing(scenario, plan_long_term(scenario, name=args.scenario).plan)
+    if plan is None:
+        raise SystemExit(f"{args.scenario}: the plan at its solved durations did not solve")
+    return scenario, plan
 
 
 def gains_from_text(text: str) -> ControllerGains:
