@@ -47,6 +47,11 @@ def one_run(
         text=True,
     )
     out = run.stdout
+    if "did not solve" in run.stderr[-500:]:
+        # A start whose closed-loop plan (`simulation.closed_loop_timing`) does not
+        # solve: `simulation.run` raises there too. NaN: no run, left out of the mean.
+        print(f"dy = {dy}: the plan at its solved durations did not solve", file=sys.stderr)
+        return float("nan"), None, None, None
     # The fall line comes first: a later failure of the per-flight report keeps it.
     if not re.match(r"(fell at|no fall)", out):
         raise RuntimeError(f"jump_diagnosis failed (dy = {dy}): {run.stderr[-500:]}")
@@ -105,11 +110,14 @@ def main(argv=None) -> int:
             )
         )
     for gains, extra in sets:
-        rows = [r for (g, _), r in zip(cases, results) if g == (gains, extra)]
-        times = [args.duration if t is None else t for t, _, _, _ in rows]
+        every = [r for (g, _), r in zip(cases, results) if g == (gains, extra)]
+        rows = [r for r in every if not (r[0] is not None and r[0] != r[0])]
+        times = [args.duration if t is None else t for t, _, _, _ in rows] or [float("nan")]
         runs = ", ".join(
-            f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})"
-            for t, n, _, _ in rows
+            "no plan"
+            if t is not None and t != t
+            else f"{'none' if t is None else f'{t:.2f}'} ({'?' if n is None else n})"
+            for t, n, _, _ in every
         )
         reached = sum(t is None and e is not None and e <= REACH for t, _, e, _ in rows)
         errors = ", ".join(
