@@ -24,8 +24,8 @@ def test_an_entering_step_is_guessed_at_the_plans_next_foothold_clear_of_the_obs
     """Point-mass obstacle_dead_ahead in closed loop with the option, every period's
     guess formed both ways, over the plan's steps. With the option, the last step's
     guessed foothold is at least 10 cm ahead of the step before it (the plan walks 18-21
-    cm a step) and its pair's feet keep Eq. (17) within 1 cm, in every period; the
-    default's guess repeats the previous foothold (under 5 cm ahead) with a foot over 10
+    cm a step) and its pair's feet keep Eq. (17) within 1 cm, in every period; without it
+    the guess repeats the previous foothold (under 5 cm ahead) with a foot over 10
     cm inside the grown obstacle in some period. And no period's hard QP is infeasible:
     no soft QP runs."""
     scenario = load_scenario(SCENARIOS / "obstacle_dead_ahead.yaml", scenario_text=ON)

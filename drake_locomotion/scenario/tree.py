@@ -445,7 +445,10 @@ class Mpc:
     # elastic solution takes the wider step that a lateral drift beyond the box needs,
     # only when the measured state leaves no step within the box (Eq. 9's reach and
     # every other row as for any applied iterate). Off: the period fails and falls back.
-    accept_elastic_step_length: bool = False
+    # On by default since round 17: it acts only where a period would fail (the point
+    # mass and 14 of the 18 multibody rows are bit for bit as without it); the 3x push
+    # sweep reaches 9 of 9 phases (null 8 of 9) against 6 and 5 without it.
+    accept_elastic_step_length: bool = True
     # Weight of the lateral capture term at the horizon's end [1/m²]: the lateral
     # divergent component of motion ξ = c + ċ/ω against the last foothold
     # (planning/costs.add_capture_cost_eq4), so that a horizon stops a sideways drift
@@ -518,9 +521,13 @@ class Mpc:
     # Horizons with a flight keep the horizon's middle (with them multibody jump_slope
     # fell), and so do programs without a vertical cylinder, where the repeated
     # foothold costs SQP iterations only (round 15: on the push sweep it flipped 3x runs).
-    # Off: with the far rows screened (the MPC's default), multibody obstacle_target
-    # gave up 2.6 m short with it (13 failed periods; it reaches without it).
-    last_step_guess_full_middle: bool = False
+    # On by default since round 17: round 16's one loss with it (multibody
+    # obstacle_target gave up 2.6 m short: every re-plan from its halt beside the post
+    # was infeasible at the first knot) was the re-plan's heading, fixed
+    # (`problem.start_clear_heading_eq16`); over 14 start shifts of obstacle_target and
+    # obstacle_dead_ahead it reaches all, and point-mass obstacle_dead_ahead's p99
+    # meets 10 ms.
+    last_step_guess_full_middle: bool = True
     # On a step terrain, each guessed foothold of the horizon moved onto the terrain
     # pieces (below / above the edge, per foot) of the long-term plan's same step when
     # Eq. 10's step box reaches them (`step_guess.plan_pieces_guess`); off: the warm
