@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_locomotion.body_clearance import convex_hull_2d
 from drake_locomotion.point_mass import GRAVITY
 
 
@@ -28,7 +29,7 @@ def nearest_support_point(point_xy, feet_xy) -> np.ndarray:
     if len(feet) == 1:
         return feet[0].copy()
     if len(feet) >= 3:
-        hull = _convex_hull(feet)
+        hull = convex_hull_2d(feet)
         if len(hull) >= 3 and _inside(q, hull):
             return q.copy()
         edges = [(hull[i], hull[(i + 1) % len(hull)]) for i in range(len(hull))]
@@ -48,27 +49,6 @@ def _nearest_on_segment(q, a, b) -> np.ndarray:
     den = float(ab @ ab)
     s = 0.0 if den <= 0.0 else float(np.clip((q - a) @ ab / den, 0.0, 1.0))
     return a + s * ab
-
-
-def _convex_hull(points) -> np.ndarray:
-    """Counter-clockwise hull (monotone chain) of a few 2-D points."""
-    pts = sorted({(float(x), float(y)) for x, y in points})
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower, upper = [], []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def _inside(q, hull) -> bool:
