@@ -106,7 +106,7 @@ def robot_shapes(plant: MultibodyPlant, scene_graph: SceneGraph, model) -> list[
     return shapes
 
 
-def convex_hull_2d(points: np.ndarray) -> np.ndarray:
+def _hull_2d(points: np.ndarray) -> np.ndarray:
     """The convex hull of 2-D points, counter-clockwise (Andrew's monotone chain)."""
     pts = sorted(set(map(tuple, np.round(points, 12))))
     if len(pts) <= 2:
@@ -156,7 +156,7 @@ def signed_distance_to_hull_2d(q: np.ndarray, points: np.ndarray) -> float:
     widest = max(float(np.diff(angles).max(initial=0.0)), angles[0] + 2 * math.pi - angles[-1])
     if n < 3 or widest >= math.pi or distance == 0.0:
         return distance
-    hull = convex_hull_2d(d)
+    hull = _hull_2d(d)
     edges = [(hull[k], hull[(k + 1) % len(hull)]) for k in range(len(hull))]
     return -min(_segment_distance(np.zeros(2), e0, e1) for e0, e1 in edges)
 

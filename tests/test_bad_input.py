@@ -214,10 +214,6 @@ CASES = {
         walk("simulation: {force_every: 1.5}"),
         words=["bad.yaml", "simulation.force_every"],
     ),
-    "failed_period_lip_text": Case(
-        walk("simulation: {failed_period_lip: sometimes}"),
-        words=["bad.yaml", "simulation.failed_period_lip"],
-    ),
     "accept_elastic_step_length_number": Case(
         walk("mpc: {accept_elastic_step_length: 2}"),
         words=["bad.yaml", "mpc.accept_elastic_step_length"],

@@ -92,13 +92,13 @@ def test_a_far_cylinder_is_not_measured():
 
 
 def test_the_hull_distance_matches_the_hull_s_edges_on_random_sets():
-    from drake_locomotion.body_clearance import convex_hull_2d
+    from drake_locomotion.body_clearance import _hull_2d
 
     rng = np.random.default_rng(1)
     for _ in range(500):
         points = rng.normal(size=(rng.integers(3, 9), 2))
         q = 1.5 * rng.normal(size=2)
-        hull = convex_hull_2d(points)
+        hull = _hull_2d(points)
         edges = [(hull[k], hull[(k + 1) % len(hull)]) for k in range(len(hull))]
 
         def to_edge(a, b, q=q):

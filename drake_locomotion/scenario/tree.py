@@ -640,11 +640,6 @@ class Simulation:
     # `systems/controller_torque.py`); None: the controller's
     # `ControllerGains.force_every` (1: every tick decides).
     force_every: typing.Optional[int] = None  # noqa: UP045
-    # Multibody: while the MPC's period failed, a walking stance tracks the braking
-    # linear inverted pendulum from the measured state (c̈_z = 0, the CoP nearest the
-    # capture point) instead of the last accepted horizon; true sets
-    # `ControllerGains.failed_period_lip`.
-    failed_period_lip: bool = False
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

@@ -214,12 +214,6 @@ class ControllerGains:
     # capture point error, the LIP's stepping rule (0: off, foothold_max_shift applies).
     # docs/notes/full_physics.md, round 16 (helper push3x).
     failed_foothold_max_shift: float = 0.0
-    # While the MPC's period failed, a walking stance tracks the braking linear inverted
-    # pendulum from the measured state (`controller_fallback.lip_braking_eq12`: c̈_z = 0
-    # at the nominal height, c̈_xy = ω² (c - p) with the CoP p in the stance feet's hull
-    # nearest the capture point) instead of the last accepted horizon, and the walking
-    # landing line is not used (off: main's following of that horizon).
-    failed_period_lip: bool = False
 
 
 @dataclass(frozen=True)
@@ -326,7 +320,6 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         single_foot_no_moment=gains.single_foot_no_moment,
         walk_line_max_offset=gains.walk_line_max_offset * length,
         failed_foothold_max_shift=gains.failed_foothold_max_shift * length,
-        failed_period_lip=gains.failed_period_lip,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
         torque_limit_fraction=gains.torque_limit_fraction,
@@ -355,8 +348,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.walk_line_max_offset` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
-    when set, replace the gains of the same names; `simulation.landing_gap_pair_only`,
-    `simulation.landing_gap_timed` and `simulation.failed_period_lip` true set theirs)."""
+    when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
+    and `simulation.landing_gap_timed` true set theirs)."""
     chosen = {
         name: float(value)
         for name in (
@@ -368,7 +361,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
-    for name in ("landing_gap_pair_only", "landing_gap_timed", "failed_period_lip"):
+    for name in ("landing_gap_pair_only", "landing_gap_timed"):
         if getattr(scenario.simulation, name):
             chosen[name] = True
     if scenario.simulation.force_every is not None:

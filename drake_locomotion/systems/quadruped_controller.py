@@ -30,7 +30,6 @@ from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.quadruped import robot_in_plant
 from drake_locomotion.reactive.mpc import MpcSolution
 from drake_locomotion.scenario import Obstacle, Robot
-from drake_locomotion.systems.controller_fallback import lip_braking_eq12
 from drake_locomotion.systems.controller_flight import FlightPhases
 from drake_locomotion.systems.controller_gains import (  # noqa: F401 - re-exported
     ControllerGains,
@@ -499,15 +498,6 @@ class QuadrupedController(
                 nxt = info.next_stance[k][info.next_stance[k] >= 0]
                 if nxt.size:
                     a_d = info.com_acceleration[int(nxt.min())]
-        c_h, v_h = c_d, v_d  # the horizon's, for the swing's foothold feedback
-        lip = gains.failed_period_lip and info is not None and bool(legs)
-        lip = lip and not getattr(solution, "success", True) and self._takeoff_time is None
-        lip = lip and not self._flight_next and bool(self._schedule_lists.any_stance[k])
-        if lip:
-            # A failed period in a walking stance: the braking pendulum from the
-            # measured state (`controller_fallback.lip_braking_eq12`).
-            feet = p_feet[legs_ix] - (0.0, 0.0, self._foot_radius)
-            c_d, v_d, a_d = lip_braking_eq12(c_pm, c_dot, feet, self._robot.nominal_com_height)
         if self._has_desired_grf(context):
             f = np.array(self.desired_grf_input.Eval(context), dtype=float)
         elif legs:
@@ -597,8 +587,7 @@ class QuadrupedController(
                 solution, "success", True
             )
             if info is not None:
-                shift = self._foothold_feedback_shift(c_pm, c_h, c_dot, v_h, failed)
-            failed = failed or lip
+                shift = self._foothold_feedback_shift(c_pm, c_d, c_dot, v_d, failed)
             targets = {}
             if gains.flight_carry_free_feet > 0.0 and info is not None:
                 self._carry_free_feet(legs, swing, liftoff_position, c_pm, k)
