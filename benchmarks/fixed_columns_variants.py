@@ -117,13 +117,9 @@ class _Pattern:
         return all(a is b for a, b in zip(k, self.key))
 
 
-class FixedEliminated:
-    """A hard-QP backend (`qp_solvers`' PIQP or Clarabel object, `inner`, set up on the
-    reduced QP) that solves the regular QP with its fixed variables eliminated (module
-    docstring); the same `solve` signature and answers as `inner` on the full QP.
-    `counts`: the QPs solved reduced, the columns eliminated, and the QPs solved in
-    full (`full_backend`) because a fixed value left its bounds or a coefficient
-    vanished."""
+class _ReducedBackend:
+    """What both backends below share: the backend `inner` solving the changed QP, the
+    `full_backend` for the QPs it cannot take, and their counts."""
 
     def __init__(self, inner, full_backend):
         self.inner, self.full = inner, full_backend
@@ -134,6 +130,15 @@ class FixedEliminated:
     def set_max_iterations(self, limit: int) -> None:
         self.inner.set_max_iterations(limit)
         self.full.set_max_iterations(limit)
+
+
+class FixedEliminated(_ReducedBackend):
+    """A hard-QP backend (`qp_solvers`' PIQP or Clarabel object, `inner`, set up on the
+    reduced QP) that solves the regular QP with its fixed variables eliminated (module
+    docstring); the same `solve` signature and answers as `inner` on the full QP.
+    `counts`: the QPs solved reduced, the columns eliminated, and the QPs solved in
+    full (`full_backend`) because a fixed value left its bounds or a coefficient
+    vanished."""
 
     def _reduced_qp(self, P, c, JE, bE, JI, hl, hu, xl, xu):
         """(pattern, a, d with d_f set, the reduced QP), or None where the QP is to be
@@ -217,23 +222,13 @@ class _BoundsPattern:
         return JE.indices is self.key[0] and JE.indptr is self.key[1]
 
 
-class FixedAsBounds:
+class FixedAsBounds(_ReducedBackend):
     """A hard-QP backend (`inner`, set up on the QP below) that hands PIQP the regular QP
     with each single-entry equality row a d_j = b turned into the bound b / a <= d_j <=
     b / a on its column (the row left out of J_E): the same feasible set and solution.
     The row's multiplier is the bound's, y_s = z_b,j / a, and z_b,j = 0 on the full QP.
     A column with a finite bound of its own, or a coefficient below 1e-12 in size, sends
     the QP to `full_backend`."""
-
-    def __init__(self, inner, full_backend):
-        self.inner, self.full = inner, full_backend
-        self.slacks, self.slack = None, np.zeros(0)
-        self._pattern = None
-        self.counts = {"qps": 0, "columns": 0, "full": 0}
-
-    def set_max_iterations(self, limit: int) -> None:
-        self.inner.set_max_iterations(limit)
-        self.full.set_max_iterations(limit)
 
     def _bounded_qp(self, P, c, JE, bE, JI, hl, hu, xl, xu):
         p = self._pattern
