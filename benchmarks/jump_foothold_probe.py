@@ -27,7 +27,7 @@ import numpy as np
 from jump_diagnosis import diagnosis_case, diagnosis_parser, record_with_mpc_solve
 
 from drake_locomotion.reactive import mpc as mpc_module
-from drake_locomotion.scenario.tree import MpcSupportLine
+from drake_locomotion.scenario.mpc_options import MpcSupportLine
 
 
 def _takeoff(solution) -> np.ndarray | None:

@@ -28,6 +28,14 @@ from drake_locomotion.scenario.loader import (
     resolve_scenario_name,
     scenario_names,
 )
+from drake_locomotion.scenario.mpc_options import (
+    Mpc,
+    MpcPushEstimate,
+    MpcSupportLine,
+    MpcTakeoffPhase,
+    MpcTiming,
+)
+from drake_locomotion.scenario.sqp_options import Solver, SqpOptions
 from drake_locomotion.scenario.tree import (
     CONTACT_APPROXIMATIONS,
     GAIT_KINDS,
@@ -40,11 +48,6 @@ from drake_locomotion.scenario.tree import (
     CostWeights,
     Gait,
     GaitSegment,
-    Mpc,
-    MpcPushEstimate,
-    MpcSupportLine,
-    MpcTakeoffPhase,
-    MpcTiming,
     Obstacle,
     ObstacleAvoidance,
     Planner,
@@ -53,8 +56,6 @@ from drake_locomotion.scenario.tree import (
     Scenario,
     ScenarioError,
     Simulation,
-    Solver,
-    SqpOptions,
     StepTiming,
     Task,
     Terrain,

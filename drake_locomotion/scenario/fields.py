@@ -10,14 +10,17 @@ from drake_locomotion.planning.solver_options import (
     Interval,
     check_number,
 )
-from drake_locomotion.scenario.tree import (
-    CostWeights,
-    GaitSegment,
+from drake_locomotion.scenario.mpc_options import (
     Mpc,
     MpcPushEstimate,
     MpcSupportLine,
     MpcTakeoffPhase,
     MpcTiming,
+)
+from drake_locomotion.scenario.sqp_options import SqpOptions
+from drake_locomotion.scenario.tree import (
+    CostWeights,
+    GaitSegment,
     Obstacle,
     ObstacleAvoidance,
     Planner,
@@ -25,7 +28,6 @@ from drake_locomotion.scenario.tree import (
     Robot,
     ScenarioError,
     Simulation,
-    SqpOptions,
     StepTiming,
     Task,
     Terrain,

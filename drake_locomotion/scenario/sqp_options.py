@@ -1,8 +1,9 @@
-"""The scenario tree's SQP options (`solver.sqp`, `mpc.solver.sqp`): one dataclass, kept
-apart from `tree.py` for its size; `tree.py` imports it, so it is read like the rest."""
+"""The scenario tree's solver nodes (`solver`, `mpc.solver`) and their SQP options
+(`solver.sqp`, `mpc.solver.sqp`), kept apart from `tree.py` for their size; `tree.py`
+imports them, so they are read like the rest."""
 
 import typing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 
 @dataclass
@@ -142,3 +143,16 @@ class SqpOptions:
     qp_scaling: bool = False
     # Print one line per iteration.
     verbose: bool = False
+
+
+@dataclass
+class Solver:
+    """The nonlinear programming solver; the solver is data."""
+
+    # sqp (this package's SQP, exact curvature), snopt or ipopt (Drake's).
+    name: str = "sqp"
+    # The sqp solver's options (used when name is sqp).
+    sqp: SqpOptions = field(default_factory=SqpOptions)
+    # Options handed to snopt or ipopt as Drake SolverOptions, over the defaults in
+    # planning/solve.py (used when name is snopt or ipopt).
+    options: typing.Dict[str, typing.Union[bool, int, float, str]] = field(default_factory=dict)

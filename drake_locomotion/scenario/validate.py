@@ -8,6 +8,7 @@ import re
 from drake_locomotion.planning.solver_options import SolverOptionError, normalize_solver_options
 from drake_locomotion.robots.catalog import ROBOT_MODELS
 from drake_locomotion.scenario.fields import _check_node, _require, _require_one_of
+from drake_locomotion.scenario.sqp_options import Solver, SqpOptions
 from drake_locomotion.scenario.tree import (
     CONTACT_APPROXIMATIONS,
     GAIT_KINDS,
@@ -20,8 +21,6 @@ from drake_locomotion.scenario.tree import (
     GaitSegment,
     Scenario,
     ScenarioError,
-    Solver,
-    SqpOptions,
 )
 
 
