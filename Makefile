@@ -15,9 +15,11 @@ $(VENV)/.installed: pyproject.toml
 demo: $(VENV)/.installed
 	$(PY) apps/plan.py --scenario_file scenarios/walk_flat.yaml --summary_json outputs/walk_flat/summary.json
 
-# Every test, the closed-loop runs marked `slow` included (`-m "not slow"` skips them).
+# Every test, the closed-loop runs marked `slow` included (`-m "not slow"` skips them),
+# spread over one pytest-xdist worker per core (TEST_JOBS=1 runs them in one process).
+TEST_JOBS ?= auto
 test: $(VENV)/.installed
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_JOBS)
 
 bench: $(VENV)/.installed
 	$(PY) benchmarks/plan_bench.py
