@@ -526,7 +526,8 @@ class SqpSolver(SqpAcceptance):
                 )
                 step_norm = step_inf
                 break
-            rho = max(rho, 1.1 * float(np.max(np.abs(nu_new))) if nu_new.size else rho)
+            if not opts.real_time or opts.verbose:  # ρ is read by the line search only
+                rho = max(rho, 1.1 * float(np.max(np.abs(nu_new))) if nu_new.size else rho)
             if opts.real_time:
                 # Real-time iteration: the full step, as RTI schemes take it; the next
                 # control period continues from this iterate.

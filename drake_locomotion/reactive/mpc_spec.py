@@ -143,9 +143,11 @@ class HorizonSpec:
         plan's foothold: the horizon's, or with mpc.last_step_guess_full_middle, for the
         last step of a flightless horizon among vertical cylinders (Eq. 17), the whole step's."""
         n_st, last = steps[i][0], i == len(steps) - 1
+        if not (self.scenario.mpc.last_step_guess_full_middle and last):
+            return n_st  # (the option's test first: the steps' and obstacles' go unread)
         walking = all(n_ae == 0 for _n, n_ae, *_ in steps)
         vertical = any(ob.kind == "vertical" for ob in self.obstacles)
-        if not (self.scenario.mpc.last_step_guess_full_middle and last and walking and vertical):
+        if not (walking and vertical):
             return n_st
         full = self._step_layout(state.step + i, state.plan_step + i)[0]
         return max(n_st, full - (state.next_cut if i == 1 else 0)) if i > 0 else n_st

@@ -17,9 +17,20 @@ class PushEstimate:
         """The push estimate over the horizon's samples, fading as exp(-t_k / τ) from
         the sample's midpoint t_k, shape (N, 3) [m/s²]."""
         estimate = np.zeros(3) if state.push_estimate is None else state.push_estimate
-        t_mid = (np.arange(num_samples) + 0.5) * self.dt
-        fade = np.exp(-t_mid / self.push_estimate.fade_time)
-        return fade[:, None] * np.asarray(estimate, dtype=float)[None, :]
+        return self._push_fade(num_samples) * np.asarray(estimate, dtype=float)[None, :]
+
+    def _push_fade(self, num_samples: int) -> np.ndarray:
+        """exp(-t_k / τ) at the midpoints t_k of `num_samples` samples, shape (N, 1),
+        kept per (N, dt, τ) (the same numbers every period; read-only)."""
+        key = (num_samples, self.dt, self.push_estimate.fade_time)
+        kept = self.__dict__.setdefault("_push_fades", {})
+        fade = kept.get(key)
+        if fade is None:
+            t_mid = (np.arange(num_samples) + 0.5) * self.dt
+            fade = np.exp(-t_mid / self.push_estimate.fade_time)[:, None]
+            fade.flags.writeable = False
+            kept[key] = fade
+        return fade
 
     def _push_estimate(self, state: MpcState, t: float, v) -> np.ndarray:
         """ê after the measurement ċ(t) (scenario.MpcPushEstimate): the part of the

@@ -116,7 +116,7 @@ class _QpWriter:
         S = self.structure
         if (
             not np.array_equal(spec.headings, self.headings)
-            or spec.weights != self.weights
+            or (spec.weights is not self.weights and spec.weights != self.weights)
             or (spec.fixed_first_foothold is None) != (self.p0 is None)
         ):
             return False

@@ -255,6 +255,11 @@ def first_stance_leg_length_min(
     steps' half support lines (x, y) [m], for the leg of a pair on two levels
     (`planning.leg_rows`; None: measured from the foothold)."""
     state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    return _leg_length_min_at(state, robot, terrain, halves)
+
+
+def _leg_length_min_at(state, robot: Robot, terrain, halves) -> float | None:
+    """`first_stance_leg_length_min` at the landing `state` of `_landing_state`."""
     if state is None:
         return None
     c, v, p, j = state
@@ -274,6 +279,11 @@ def first_stance_height_min(
     least height 0.385 m is below h_min = 0.40 with r_low already relaxed, and every MPC
     period failed from that touchdown to the fall; benchmarks/landing_sink_probe.py.)"""
     state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    return _height_min_at(state, robot)
+
+
+def _height_min_at(state, robot: Robot) -> float | None:
+    """`first_stance_height_min` at the landing `state` of `_landing_state`."""
     if state is None:
         return None
     c, v, p, _j = state
@@ -321,6 +331,11 @@ def landing_leg_length_max(
     TAKEOFF_LEG_MARGIN, at most TAKEOFF_LEG_EXTRA above it; None when it is within
     robot.leg_length_max (the bound unchanged) or the first stance is no landing."""
     state = _landing_state(c0, v0, fixed, guess, robot, steps, dt, after_flight, terrain, heading)
+    return _leg_length_max_at(state, robot, terrain, halves)
+
+
+def _leg_length_max_at(state, robot: Robot, terrain, halves) -> float | None:
+    """`landing_leg_length_max` at the landing `state` of `_landing_state`."""
     if state is None:
         return None
     c, _v, p, j = state
@@ -341,23 +356,28 @@ def measured_leg_bounds(spec, mpc, state, steps, fixed, guess) -> None:
     robot's bounds hold (walking horizons are unchanged). A pair on two levels has
     its legs measured as its rows do (`planning.leg_rows`)."""
     after_flight = state.plan_step > 0 and mpc._step_layout(state.plan_step - 1)[1] > 0
-    c0, v0, robot = spec.initial_position, spec.initial_velocity, spec.robot
-    halves = 0.5 * np.asarray(spec.support_lines, dtype=float)[:, :2]
-    landing = (c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, mpc.terrain)
-    spec.first_step_leg_length_min = first_stance_leg_length_min(*landing, spec.headings[0], halves)
-    if mpc.scenario.mpc.landing_height_min:
-        spec.first_step_height_min = first_stance_height_min(*landing, spec.headings[0])
+    c0, v0, robot, terrain = spec.initial_position, spec.initial_velocity, spec.robot, mpc.terrain
+    # The landing's state, found once for the three bounds that read it (the same
+    # numbers as each bound's own `_landing_state`); None: the first stance is no landing.
+    landing = _landing_state(
+        c0, v0, fixed, guess, robot, steps, mpc.dt, after_flight, terrain, spec.headings[0]
+    )
     n_left, n_aerial = int(steps[0][0]), int(steps[0][1])
+    # A take-off stance (else `takeoff_leg_length_max` is None whatever its arguments,
+    # and its leg shift and the plan's take-off velocity go unread).
+    taking_off = fixed is not None and n_aerial > 0 and 0 < n_left <= TAKEOFF_LEG_SAMPLES
+    # The half support lines only where a bound reads them (a landing or a take-off).
+    halves = None
+    if landing is not None or taking_off:
+        halves = 0.5 * np.asarray(spec.support_lines, dtype=float)[:, :2]
+    spec.first_step_leg_length_min = _leg_length_min_at(landing, robot, terrain, halves)
+    if mpc.scenario.mpc.landing_height_min:
+        spec.first_step_height_min = _height_min_at(landing, robot)
     takeoff = None
-    if fixed is not None and n_aerial > 0 and 0 < n_left <= TAKEOFF_LEG_SAMPLES:
-        # A take-off stance (else `takeoff_leg_length_max` is None whatever its
-        # arguments, and its leg shift and the plan's take-off velocity go unread).
-        shift = _shift(mpc.terrain, fixed, halves, 0, robot)
+    if taking_off:
+        shift = _shift(terrain, fixed, halves, 0, robot)
         vz = plan_takeoff_vz(mpc.plan, state.plan_step)
         takeoff = takeoff_leg_length_max(c0, v0, fixed, robot, steps, mpc.dt, vz, shift)
-    uppers = [
-        r
-        for r in (takeoff, landing_leg_length_max(*landing, spec.headings[0], halves))
-        if r is not None
-    ]
+    landed = _leg_length_max_at(landing, robot, terrain, halves)
+    uppers = [r for r in (takeoff, landed) if r is not None]
     spec.first_step_leg_length_max = max(uppers) if uppers else None
