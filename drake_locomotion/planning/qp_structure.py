@@ -341,13 +341,25 @@ class QpStructure:
         self.lin_lb[rows] = lb
         self.lin_ub[rows] = ub
 
+    def _cost_slots(self, costs: np.ndarray, width: int) -> np.ndarray:
+        """The slots in `_lc_vals` of the linear coefficients of the cost bindings
+        `costs` (k, width), kept per array object `costs` (the MPC's writer passes the
+        same index arrays each period)."""
+        kept = self.__dict__.setdefault("_cost_slots_kept", {})
+        hit = kept.get(id(costs))
+        if hit is None or hit[0] is not costs or hit[1] != width or hit[2] is not self._lc_off:
+            if len(kept) > 8:  # not the writer's arrays: keep none
+                kept.clear()
+            slots = self._lc_off[costs][:, None] + np.arange(width)
+            hit = kept[id(costs)] = (costs, width, self._lc_off, slots)
+        return hit[3]
+
     def set_linear_costs(self, *groups) -> None:
         """Per group (costs, b, c): the linear coefficients b (k, w) and constants c (k,)
         of the quadratic or linear cost bindings `costs` (indices from `cost_index`,
         each of width w)."""
         for costs, b, c in groups:
-            slots = self._lc_off[costs][:, None] + np.arange(b.shape[1])
-            self._lc_vals[slots] = b
+            self._lc_vals[self._cost_slots(costs, b.shape[1])] = b
             self._lc_const[costs] = c
             self._costs_written.append(costs)
         self._sum_flat_linear_costs()

@@ -183,9 +183,32 @@ class SqpAcceptance:
         real_time_lifted_tolerance)."""
         if stage is None:
             return float(viol.max(initial=0.0)) <= opts.real_time_tolerance
-        tol = self._horizon_tolerances(opts)
-        if not isinstance(tol, float):
-            tol = tol[~stage]
+        rest, tol = self._past_stage(stage, self._horizon_tolerances(opts))
         return float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance and bool(
-            np.all(viol[~stage] <= tol)
+            np.all(viol[rest] <= tol)
         )
+
+    def _past_stage(self, stage: np.ndarray, tol) -> tuple:
+        """(~stage, the tolerances `tol` there) for `_real_time_acceptable`, kept while
+        the stage mask and the tolerance array are the same objects (both are kept per
+        structure, `_stage_mask` and `_horizon_tolerances`; a float `tol` is compared by
+        value)."""
+        kept = self.__dict__.get("_past_stage_kept")
+        if (
+            kept is None
+            or kept[0] is not stage
+            or not (kept[1] is tol or isinstance(tol, float) and _same_float(kept[1], tol))
+        ):
+            rest = ~stage
+            kept = self._past_stage_kept = (
+                stage,
+                tol,
+                rest,
+                tol if isinstance(tol, float) else tol[rest],
+            )
+        return kept[2], kept[3]
+
+
+def _same_float(kept, tol: float) -> bool:
+    """Whether a kept tolerance `kept` (an array or a float) is the float `tol`."""
+    return isinstance(kept, float) and kept == tol
