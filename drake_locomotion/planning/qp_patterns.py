@@ -20,17 +20,20 @@ def matvec(A, x) -> np.ndarray:
     runs (the same sums, so the same bits), without its dispatch (5-10 µs a call, 4-6
     calls an MPC period); `@` itself for anything else."""
     kernel = _MATVEC.get(A.format)
+    if kernel is None:
+        return A @ x
+    m, n = A.shape  # (scipy's shape property, read once)
+    data = A.data
     if (
-        kernel is None
-        or A.dtype != np.float64
+        data.dtype != np.float64
         or not isinstance(x, np.ndarray)
         or x.dtype != np.float64
-        or x.shape != (A.shape[1],)
+        or x.shape != (n,)
         or not x.flags.c_contiguous
     ):
         return A @ x
-    out = np.zeros(A.shape[0])
-    kernel(A.shape[0], A.shape[1], A.indptr, A.indices, A.data, x, out)
+    out = np.zeros(m)
+    kernel(m, n, A.indptr, A.indices, data, x, out)
     return out
 
 
