@@ -361,6 +361,10 @@ class Simulation:
     # `systems/controller_torque.py`); None: the controller's
     # `ControllerGains.force_every` (1: every tick decides).
     force_every: typing.Optional[int] = None  # noqa: UP045
+    # Multibody, with force_every > 1: a tick between decisions decides too at the first
+    # tick of a new MPC solution, while the MPC's period failed, and in the 10 ms after
+    # a planned contact change (`ControllerGains.split_adaptive`) [-].
+    force_every_adaptive: bool = False
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

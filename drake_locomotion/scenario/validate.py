@@ -258,6 +258,11 @@ def validate_scenario(s: Scenario) -> None:
         f"simulation.controller_period: {s.simulation.controller_period} s is not a whole"
         f" multiple of simulation.multibody_time_step {s.simulation.multibody_time_step} s",
     )
+    _require(
+        not s.simulation.force_every_adaptive or (s.simulation.force_every or 1) > 1,
+        "simulation.force_every_adaptive: needs simulation.force_every >= 2 (the split rate"
+        " whose ticks between decisions it makes decide)",
+    )
     limit = s.simulation.time_limit
     _require(
         len(s.simulation.pushes) <= MAX_PUSHES,

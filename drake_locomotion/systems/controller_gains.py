@@ -89,6 +89,12 @@ class ControllerGains:
     # ... except after a tick whose torques used more than this fraction of a joint's
     # effort limit (a hard push): the next tick decides [-].
     split_torque_ratio: float = 0.5
+    # ... and (with force_every > 1) at the first tick of a new MPC solution, while the
+    # solution is a failed period's, and within `split_step_window` after a planned
+    # contact change of the horizon (`controller_torque`'s adaptive triggers) [-].
+    split_adaptive: bool = False
+    # The window after a planned contact change in which every tick decides [s].
+    split_step_window: float = 0.01
     # Largest normal force of a stance foot in the stance QP [N].
     max_normal_force: float = 1500.0
     # A swing leg's joint torques are kept within this fraction of their effort limits
@@ -322,6 +328,8 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         failed_foothold_max_shift=gains.failed_foothold_max_shift * length,
         force_every=gains.force_every,
         split_torque_ratio=gains.split_torque_ratio,
+        split_adaptive=gains.split_adaptive,
+        split_step_window=gains.split_step_window / f,
         torque_limit_fraction=gains.torque_limit_fraction,
     )
 
@@ -349,7 +357,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.walk_line_max_offset` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
-    and `simulation.landing_gap_timed` true set theirs)."""
+    and `simulation.landing_gap_timed` true set theirs, `simulation.force_every_adaptive`
+    true sets `split_adaptive`)."""
     chosen = {
         name: float(value)
         for name in (
@@ -366,4 +375,6 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             chosen[name] = True
     if scenario.simulation.force_every is not None:
         chosen["force_every"] = int(scenario.simulation.force_every)
+    if scenario.simulation.force_every_adaptive:
+        chosen["split_adaptive"] = True
     return dataclasses.replace(gains, **chosen) if chosen else gains

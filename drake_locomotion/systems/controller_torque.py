@@ -16,6 +16,15 @@ foot's contact (`contact_events.foot_in_contact`) changed since the last decisio
 contact events keep the every-tick timing), or when the last decision's torques used
 more than `ControllerGains.split_torque_ratio` of a joint's effort limit.
 
+With `ControllerGains.split_adaptive` a tick between decisions also decides (round 18's
+diagnosis, docs/notes/speed.md: 80 % of the torque ticks' squared torque error against
+the decision the tick would have made fell at the first tick that sees a new MPC
+solution, 15 % in the first 10 ms after a planned contact change):
+- at the first tick whose MPC solution is not the decision's (a new period);
+- while the decision's MPC solution is a failed period's;
+- within `ControllerGains.split_step_window` after a planned contact change of the
+  horizon's schedule (any foot's planned stance switching), and at the next one.
+
 Off by default (force_every = 1: every tick decides, the torques bit for bit those of
 the controller without this module). force_every = 2 makes the multibody loop of
 push_recovery about 1.2-1.3x faster over CPU time, but the runs at the edge of their
@@ -24,6 +33,7 @@ limits change outcome: push_recovery_3x halts and gives up instead of reaching
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,15 +59,22 @@ class TorqueDecision:
     # The feet on the ground at the decision tick (None: not checked, no horizon); a
     # tick at which one of them touches down or leaves decides.
     contact: np.ndarray | None = None
+    # `split_adaptive`: the MPC solution the decision read (None: none), whether it is a
+    # failed period's, and the planned contact changes around the decision tick: the
+    # last one at or before it and the next one after it [s] (-inf / inf: none).
+    solution: object = None
+    failed: bool = False
+    switches: tuple = (-np.inf, np.inf)
 
 
 class TorqueTicks:
     """Torque ticks of `QuadrupedController` (its plant, state and gains)."""
 
-    def _decision_due(self, t: float) -> bool:
+    def _decision_due(self, context, t: float) -> bool:
         """Whether the tick at t decides (see the module docstring): every
-        `force_every`-th tick of the period grid, and any tick with no decision of the
-        last `force_every` - 1 ticks to carry."""
+        `force_every`-th tick of the period grid, any tick with no decision of the
+        last `force_every` - 1 ticks to carry, and with `split_adaptive` the ticks of
+        its triggers."""
         every = self._force_every
         if every <= 1:
             return True
@@ -66,7 +83,42 @@ class TorqueTicks:
             return True
         if not 0.0 < t - decision.t < (every - 0.5) * self._period:
             return True
+        if self._split_adaptive and self._adaptive_due(context, t, decision):
+            return True
         return round(t / self._period) % every == 0
+
+    def _adaptive_due(self, context, t: float, decision: TorqueDecision) -> bool:
+        """`split_adaptive`'s triggers (the module docstring): a new MPC solution, a
+        failed period's, or t within `split_step_window` after a planned contact change
+        (or at or past the next one)."""
+        if decision.failed:
+            return True
+        solution = self.mpc_solution_input.Eval(context) if self._has_mpc(context) else None
+        if solution is not decision.solution:
+            return True
+        last, following = decision.switches
+        return t - last < self._split_step_window or t >= following - 1e-9
+
+    def _planned_switches(self, info, k: int) -> tuple:
+        """(last, next): the times of the planned contact changes of the horizon's
+        schedule at or before sample k and after it [s] (-inf / inf: none). A horizon
+        starts at its period's sample, so a change at its first sample is seen against
+        the planned stance of the decision before (kept); the changes' sample indices
+        are kept per horizon."""
+        if self._switch_info is not info:
+            changed = (info.stance[1:] != info.stance[:-1]).any(axis=1)
+            self._switch_samples = (np.flatnonzero(changed) + 1).tolist()
+            self._switch_info = info
+        planned = info.stance[k].tolist()
+        if planned != self._switch_planned:
+            if self._switch_planned is not None:
+                self._switch_last = info.t0 + k * info.dt
+            self._switch_planned = planned
+        samples = self._switch_samples
+        i = bisect.bisect_right(samples, k)
+        last = info.t0 + samples[i - 1] * info.dt if i > 0 else -np.inf
+        following = info.t0 + samples[i] * info.dt if i < len(samples) else np.inf
+        return max(last, self._switch_last), following
 
     def _torque_tick(self, context, discrete_state, t: float) -> bool:
         """The actuation of a tick between decisions (the module docstring's u); False

@@ -288,6 +288,15 @@ class QuadrupedController(
         if self._force_every < 1:
             raise ValueError(f"force_every: expected >= 1, got {self._force_every}")
         self._decision: TorqueDecision | None = None
+        # Its adaptive triggers (`controller_torque`), and the horizon whose planned
+        # contact changes' samples are kept.
+        self._split_adaptive = bool(self._gains.split_adaptive)
+        self._split_step_window = float(self._gains.split_step_window)
+        self._switch_info = None
+        self._switch_samples: list = []
+        # The planned stance of the last decision's sample and the time it began [s].
+        self._switch_planned: list | None = None
+        self._switch_last = -np.inf
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self._period, offset_sec=0.0, update=self._update
         )
@@ -394,7 +403,7 @@ class QuadrupedController(
     # -- the update -------------------------------------------------------------------
     def _update(self, context, discrete_state) -> None:
         t = context.get_time()
-        if not self._decision_due(t) and self._torque_tick(context, discrete_state, t):
+        if not self._decision_due(context, t) and self._torque_tick(context, discrete_state, t):
             return
         self.decisions += 1
         plant, ctx = self._plant, self._context
@@ -636,6 +645,12 @@ class QuadrupedController(
                 [(leg, *targets[leg]) for leg in swing] if swing else [],
                 contact=None if info is None else self.last_contact.copy(),
             )
+            if self._split_adaptive:
+                decision = self._decision
+                decision.solution = solution
+                decision.failed = solution is not None and not getattr(solution, "success", True)
+                if info is not None:
+                    decision.switches = self._planned_switches(info, k)
         was_stance[:] = stance
         measured = value(self._foothold_group)
         measured[:] = 0.0
