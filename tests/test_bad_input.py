@@ -214,6 +214,14 @@ CASES = {
         walk("simulation: {force_every: 1.5}"),
         words=["bad.yaml", "simulation.force_every"],
     ),
+    "force_every_adaptive_alone": Case(
+        walk("simulation: {force_every_adaptive: true}"),
+        words=["bad.yaml", "simulation.force_every_adaptive", "force_every >= 2"],
+    ),
+    "force_every_adaptive_number": Case(
+        walk("simulation: {force_every: 2, force_every_adaptive: 1}"),
+        words=["bad.yaml", "simulation.force_every_adaptive"],
+    ),
     "accept_elastic_step_length_number": Case(
         walk("mpc: {accept_elastic_step_length: 2}"),
         words=["bad.yaml", "mpc.accept_elastic_step_length"],

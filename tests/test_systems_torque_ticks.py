@@ -136,3 +136,108 @@ def test_a_bad_force_every_is_one_error_naming_the_field(value):
         load_scenario(scenario_text=f"{{simulation: {{force_every: {value}}}}}")
     assert "simulation.force_every" in str(err.value)
     assert "\n" not in str(err.value)
+
+
+def _tick_log(scenario, plan, gains, until, monkeypatch):
+    """Per controller tick of the plan played back: (t, decided, the MPC solution it
+    read), and the loop."""
+    from drake_locomotion.systems.quadruped_controller import QuadrupedController
+
+    ticks = []
+    update = QuadrupedController._update
+
+    def logged(self, context, discrete_state):
+        before = self.decisions
+        update(self, context, discrete_state)
+        solution = self.mpc_solution_input.Eval(context)
+        ticks.append((context.get_time(), self.decisions > before, solution))
+
+    # The controller binds its update when it is built.
+    monkeypatch.setattr(QuadrupedController, "_update", logged)
+    loop, simulator = _played_back(scenario, plan, gains)
+    simulator.AdvanceTo(until)
+    return loop, simulator, ticks
+
+
+def _trigger_ticks(controller, ticks, window):
+    """Per tick: whether one of `split_adaptive`'s triggers covers it (a new solution,
+    or within `window` after a planned contact change of the played-back plan)."""
+    info = controller._info
+    changed = np.flatnonzero((info.stance[1:] != info.stance[:-1]).any(axis=1)) + 1
+    switches = info.t0 + changed * info.dt
+    covered = []
+    for i, (t, _, solution) in enumerate(ticks):
+        new = i > 0 and solution is not ticks[i - 1][2]
+        near = bool(np.any((t >= switches - 1e-9) & (t < switches + window - 1e-9)))
+        covered.append(new or near)
+    return np.array(covered)
+
+
+@pytest.mark.parametrize("adaptive", [True, False])
+def test_adaptive_split_decides_at_every_trigger_tick_and_every_other_tick_elsewhere(
+    walk_flat, monkeypatch, adaptive
+):
+    """With `split_adaptive` every tick that sees a new solution, and every tick of the
+    10 ms after a planned contact change, decides; the ticks outside those windows
+    (contact changes and stressed ticks aside) decide about every other tick, and the
+    robot walks the plan. Without it some of those ticks do not decide."""
+    scenario, plan = walk_flat
+    gains = ControllerGains(force_every=2, split_adaptive=adaptive)
+    loop, _, ticks = _tick_log(scenario, plan, gains, 1.5, monkeypatch)
+    covered = _trigger_ticks(loop.controller, ticks, gains.split_step_window)
+    decided = np.array([d for _, d, _ in ticks])
+    assert covered.sum() >= 40  # both triggers fire in 1.5 s of trot
+    if adaptive:
+        assert decided[covered].all()
+        assert decided[~covered].mean() < 0.6
+    else:
+        assert not decided[covered].all()
+
+
+def test_a_failed_period_decides_every_tick(walk_flat, monkeypatch):
+    """While the decision's solution is a failed period's, every tick decides; with the
+    same decision not failed, a tick off the period grid and outside the windows does
+    not."""
+    scenario, plan = walk_flat
+    gains = ControllerGains(force_every=2, split_adaptive=True)
+    loop, simulator, _ = _tick_log(scenario, plan, gains, 0.7, monkeypatch)
+    controller = loop.controller
+    decision = controller._decision
+    context = controller.GetMyContextFromRoot(simulator.get_context())
+    # An odd tick after an even tick's decision.
+    period = controller._period
+    decision.t = 2 * (round(decision.t / period) // 2) * period
+    t = decision.t + period
+    decision.switches = (-np.inf, np.inf)
+    decision.solution = controller.mpc_solution_input.Eval(context)
+    decision.stressed = False
+    assert not controller._decision_due(context, t)
+    decision.failed = True
+    assert controller._decision_due(context, t)
+
+
+def test_the_adaptive_field_reaches_the_controller(walk_flat):
+    """`simulation.force_every_adaptive: true` (with force_every 2) sets the built
+    loop's controller's adaptive triggers; unset, they are off."""
+    _, plan = walk_flat
+    text = "{simulation: {force_every: 2, force_every_adaptive: true}}"
+    loop, _ = _played_back(load_scenario(WALK_FLAT, scenario_text=text), plan, None)
+    assert loop.controller._split_adaptive
+    loop, _ = _played_back(load_scenario(WALK_FLAT), plan, None)
+    assert not loop.controller._split_adaptive
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "{simulation: {force_every_adaptive: true}}",
+        "{simulation: {force_every: 1, force_every_adaptive: true}}",
+        "{simulation: {force_every: 2, force_every_adaptive: 2}}",
+        "{simulation: {force_every: 2, force_every_adaptive: yes please}}",
+    ],
+)
+def test_a_bad_force_every_adaptive_is_one_error_naming_the_field(text):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario_text=text)
+    assert "simulation.force_every_adaptive" in str(err.value)
+    assert "\n" not in str(err.value)
