@@ -28,8 +28,10 @@ solution, 15 % in the first 10 ms after a planned contact change):
 Off by default (force_every = 1: every tick decides, the torques bit for bit those of
 the controller without this module). force_every = 2 makes the multibody loop of
 push_recovery about 1.2-1.3x faster over CPU time, but the runs at the edge of their
-limits change outcome: push_recovery_3x halts and gives up instead of reaching
-(docs/notes/speed.md)."""
+limits change outcome: push_recovery_3x halts and gives up instead of reaching, or
+fails 12-45 MPC periods where main fails none; with `split_adaptive` it reached with 0
+failed periods at 5 start shifts, for ~2 % more decided ticks (docs/notes/speed.md,
+round 18)."""
 
 from __future__ import annotations
 
