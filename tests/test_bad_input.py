@@ -198,6 +198,26 @@ CASES = {
         walk("planner: {step_forward_max: long}"),
         words=["bad.yaml", "planner.step_forward_max"],
     ),
+    "takeoff_rows_reach_range": Case(
+        walk("planner: {takeoff_rows: {reach: 0}}"),
+        words=["bad.yaml", "planner.takeoff_rows.reach"],
+    ),
+    "takeoff_rows_pitch_range": Case(
+        walk("planner: {takeoff_rows: {torso_pitch_deg: 60}}"),
+        words=["bad.yaml", "planner.takeoff_rows.torso_pitch_deg"],
+    ),
+    "takeoff_rows_acceleration_text": Case(
+        walk("planner: {takeoff_rows: {acceleration: strong}}"),
+        words=["bad.yaml", "planner.takeoff_rows.acceleration"],
+    ),
+    "takeoff_rows_straddle_only_number": Case(
+        walk("planner: {takeoff_rows: {straddle_only: 1}}"),
+        words=["bad.yaml", "planner.takeoff_rows.straddle_only"],
+    ),
+    "takeoff_rows_not_a_mapping": Case(
+        walk("planner: {takeoff_rows: true}"),
+        words=["bad.yaml", "planner.takeoff_rows"],
+    ),
     "failed_foothold_max_shift_range": Case(
         walk("simulation: {failed_foothold_max_shift: 0.5}"),
         words=["bad.yaml", "simulation.failed_foothold_max_shift"],

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.obstacles import clearance_eq16
-from drake_locomotion.planning import leg_rows
+from drake_locomotion.planning import leg_rows, takeoff_rows
 from drake_locomotion.planning.constraints import friction_frames, pair_pieces, supporting_feet
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
@@ -215,6 +215,8 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     shifts = leg_rows.pair_leg_shifts(spec, pair_pieces)
     legs = np.linalg.norm(leg_rows.leg_vector(c[kk], p[jj], shifts[jj]), axis=1)
     out["leg_length_eq9"] = _max(_box(legs, r.leg_length_min, r.leg_length_max))
+    if spec.takeoff_rows is not None:
+        out.update(takeoff_rows.takeoff_violations(plan, spec))
 
     step_viol = []
     prev = spec.previous_foothold

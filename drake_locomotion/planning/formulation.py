@@ -22,7 +22,7 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
-from drake_locomotion.planning import obstacle_rows
+from drake_locomotion.planning import obstacle_rows, takeoff_rows
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, guess_accelerations
 from drake_locomotion.point_mass import GRAVITY, moment_per_mass
@@ -207,6 +207,9 @@ CONSTRAINT_FAMILIES = {
     "friction": C.add_friction_pyramid,
     "com_bounds_eq8": C.add_com_bounds_eq8,
     "leg_length_eq9": C.add_leg_length_eq9,
+    # planner.takeoff_rows (no rows without it).
+    "takeoff_reach_eq9": takeoff_rows.add_takeoff_reach_eq9,
+    "takeoff_energy": takeoff_rows.add_takeoff_energy,
     "step_length_eq10": C.add_step_length_eq10,
     "moment_definition": C.add_moment_definition,
     "support_line_rise": C.add_support_line_rise,

@@ -103,6 +103,9 @@ class ProblemSpec:
     # enters the dynamics rows alone (constraints.add_dynamics): every contact row
     # (friction, CoP, support line, unilateral contact) is on c̈ = f/m + g.
     external_acceleration: np.ndarray | None = None
+    # The take-off rows (a scenario.TakeoffRows, planning/takeoff_rows.py), or None:
+    # the long-term plan's with planner.takeoff_rows, never the MPC's.
+    takeoff_rows: object | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
@@ -441,6 +444,7 @@ def long_term_spec(
         guess_positions=guess,
         guess_footholds=footholds,
         torso=torso,
+        takeoff_rows=scenario.planner.takeoff_rows,
         name="long-term",
         extras={"detour_sides": list(sides), "from_step": from_step},
         fixed_first_foothold=None

@@ -29,6 +29,7 @@ from drake_locomotion.scenario.tree import (
     ScenarioError,
     Simulation,
     StepTiming,
+    TakeoffRows,
     Task,
     Terrain,
     VectorField,
@@ -127,6 +128,11 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "far_row_margin": "[0, 100)",
     },
     Planner: {"sample_interval": "[0.001, 1] s", "step_forward_max": "(0, 5] m"},
+    TakeoffRows: {
+        "reach": "(0, 5] m",
+        "torso_pitch_deg": "[0, 45] deg",
+        "acceleration": "(0, 500] m/s²",
+    },
     VectorField: {
         "convergence_speed": "(0, 10] m/s",
         "convergence_ratio": "[1, 100]",

@@ -242,6 +242,28 @@ class CostWeights:
 
 
 @dataclass
+class TakeoffRows:
+    """Rows that keep each take-off of the long-term plan within what its stance legs
+    can give (planning/takeoff_rows.py): Eq. (9) at the take-off knot for each stance
+    leg from its own hip, and the take-off energy row. Beyond the paper."""
+
+    # Largest hip-to-foot distance of a stance leg at the take-off knot, to the foot's
+    # point on the ground [m]: the controller's takeoff_reach (0.93) of the built-in
+    # leg (0.60 m hip to foot centre) plus the foot radius (0.025 m).
+    reach: float = 0.58
+    # Torso pitch nose-up toward the rise that the hips are placed with on a pair
+    # across two levels (at most atan(rise / 2 hip_half_length)) [deg]; under full
+    # physics the straddling take-off held 1.9-7.5° (the controller aims at 9.7°).
+    torso_pitch_deg: float = 2.0
+    # a_leg: the upward CoM acceleration the stance legs give at the push [m/s²] (the
+    # torque limits through the legs' Jacobians on step_transition's straddle: 27-36).
+    acceleration: float = 29.0
+    # True: only the stances whose pair stands on two levels (a step's edge); false:
+    # every stance that ends in a flight.
+    straddle_only: bool = True
+
+
+@dataclass
 class Planner:
     """The long-term program's discretization."""
 
@@ -253,6 +275,9 @@ class Planner:
     # plan's; on a step terrain the plan's guessed footholds are spaced within it too
     # (`problem.plan_step_box_guess`), so its pieces can be reached.
     step_forward_max: typing.Optional[float] = None  # noqa: UP045
+    # The take-off rows of the long-term plan (TakeoffRows; {} for its defaults), or
+    # None: the paper's rows only. The MPC does not get them.
+    takeoff_rows: typing.Optional[TakeoffRows] = None  # noqa: UP045
 
 
 @dataclass
