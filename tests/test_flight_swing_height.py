@@ -28,6 +28,7 @@ SIMULATION_GAINS = [
     ("flight_swing_height", 0.05, [-0.01, 1.5, "high"]),
     ("flight_carry_free_feet", 2.0, [-0.5, 5.0, "far"]),
     ("takeoff_pitch_momentum", 0.6, [-0.1, 6.0, "nose"]),
+    ("straddle_pitch_time", 0.2, [-0.1, 3.0, "soon"]),
 ]
 
 

@@ -107,6 +107,13 @@ class ControllerGains:
     # Largest torso pitch toward the terrain's rise under the hips [rad] (the straddle
     # rows of Eq. 9 plan with the same pitch).
     max_terrain_pitch: float = STRADDLE_TORSO_PITCH
+    # With this time T > 0, a stance whose terrain pitch is not level follows a quintic
+    # pitch reference reaching it within T (from the torso's pitch and rate at the
+    # stance's start), with the reference's rate and acceleration fed forward and the
+    # torso's pitch rate damped instead of the whole robot's momentum about the
+    # heading's y axis (`controller_stance._stance_pitch`; outside a take-off window)
+    # [s] (0: off, the terrain pitch as a set point).
+    straddle_pitch_time: float = 0.0
     # A swing foot past its planned touchdown reaches this far below its foothold [m].
     touchdown_reach: float = 0.03
     # A stance a flight follows tracks the plan's CoM this much lower, so that its legs
@@ -314,6 +321,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         landing_gap_pair_only=gains.landing_gap_pair_only,
         landing_gap_timed=gains.landing_gap_timed,
         takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
+        straddle_pitch_time=gains.straddle_pitch_time / f,
         stance_slip_speed=gains.stance_slip_speed * length * f,
         stance_slip_kd=gains.stance_slip_kd * leg * f,
         stance_slip_at_contact=gains.stance_slip_at_contact,
@@ -346,7 +354,8 @@ def _builtin_scale() -> RobotScale:
 def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
-    `simulation.takeoff_pitch_momentum` [rad/m], `simulation.walk_line_max_offset` [m]
+    `simulation.takeoff_pitch_momentum` [rad/m], `simulation.straddle_pitch_time` [s],
+    `simulation.walk_line_max_offset` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
     and `simulation.landing_gap_timed` true set theirs)."""
@@ -356,6 +365,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "flight_swing_height",
             "flight_carry_free_feet",
             "takeoff_pitch_momentum",
+            "straddle_pitch_time",
             "walk_line_max_offset",
             "failed_foothold_max_shift",
         )

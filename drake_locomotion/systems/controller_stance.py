@@ -15,6 +15,7 @@ from drake_locomotion.control.contact_events import (
     effective_stance,
     foot_in_contact,
 )
+from drake_locomotion.control.pitch_reference import PitchRamp
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -27,6 +28,11 @@ _SKEW_UP = _skew(np.array([0.0, 0.0, 1.0]))
 
 class StancePhases:
     """Stance methods of `QuadrupedController` (its state, its gains)."""
+
+    # The stance's pitch reference toward a terrain pitch (`_stance_pitch`), and the
+    # time of the last decision that read it [s] (None: none yet).
+    _pitch_ramp: PitchRamp | None = None
+    _pitch_time: float | None = None
 
     def _solve_stance_qp(self, f, M, legs, p_contact, normals, c, tau, split):
         """The stance feet's forces from the whole-body stance QP (`StanceQp`): the net
@@ -226,6 +232,41 @@ class StancePhases:
         limit = self._gains.max_terrain_pitch
         return float(np.clip(-np.arctan2(rise, 2.0 * L), -limit, limit))
 
+    def _stance_pitch(
+        self, t: float, c: np.ndarray, heading: float, R_WB: np.ndarray, w_WB: np.ndarray, legs
+    ) -> tuple[float, tuple | None]:
+        """The stance's pitch target [rad] and its feed-forward (θ̇_d [rad/s], θ̈_d
+        [rad/s²], the unit direction of the line through two stance feet or None) or
+        None: the terrain pitch (`_terrain_pitch`) and None, or with
+        `straddle_pitch_time` T > 0 and a terrain pitch not level, a quintic reference
+        (`control.pitch_reference.PitchRamp`) reaching it within T: from the torso's
+        measured pitch and pitch rate about the heading's y axis at a stance's first
+        decision, from the reference's own state when the target changes within it."""
+        target = self._terrain_pitch(c, heading)
+        T = self._gains.straddle_pitch_time
+        if T <= 0.0:
+            return target, None
+        last, self._pitch_time = self._pitch_time, t
+        if last is None or t - last > 1.5 * self._period * self._force_every:
+            self._pitch_ramp = None  # a new stance (after a flight)
+        ramp = self._pitch_ramp
+        if ramp is None and target == 0.0:
+            return target, None
+        if ramp is None:
+            ch, sh = math.cos(heading), math.sin(heading)
+            theta = math.atan2(-R_WB[2, 0], R_WB[0, 0] * ch + R_WB[1, 0] * sh)
+            rate = float(w_WB[1]) * ch - float(w_WB[0]) * sh
+            ramp = self._pitch_ramp = PitchRamp(t, T, theta, rate, target)
+        elif target != ramp.theta1:
+            theta, rate, _ = ramp.sample(t)
+            ramp = self._pitch_ramp = PitchRamp(t, T, theta, rate, target)
+        theta, rate, acceleration = ramp.sample(t)
+        line = None
+        if len(legs) == 2:
+            line = self._p_feet[legs[0]] - self._p_feet[legs[1]]
+            line = line / max(float(np.linalg.norm(line)), 1e-9)
+        return theta, (rate, acceleration, line)
+
     def _attitude_moment(
         self,
         R_WB: np.ndarray,
@@ -234,11 +275,21 @@ class StancePhases:
         c: np.ndarray,
         pitch: float = 0.0,
         momentum_target: np.ndarray | None = None,
+        pitch_track: tuple | None = None,
     ) -> np.ndarray:
         """M = K_R e_R - K_ω ω - K_L (L - L_d) [N·m]: the attitude PD in the heading frame
-        toward roll = pitch = 0, yaw = `heading`, and the damping of the whole robot's
-        angular momentum L about its CoM `c` (in the controller's plant context) toward
-        `momentum_target` L_d (None: 0)."""
+        toward roll = 0, pitch = `pitch`, yaw = `heading`, and the damping of the whole
+        robot's angular momentum L about its CoM `c` (in the controller's plant
+        context) toward `momentum_target` L_d (None: 0). With `pitch_track` (θ̇_d,
+        θ̈_d, d) the part about the heading's y axis ŷ is the torso's,
+
+            M_ŷ = I_yy (θ̈_d - K_L (ω·ŷ - θ̇_d)) (ŷ - (ŷ·d) d),
+
+        its pitch rate error damped instead of L·ŷ (the legs' own momentum, -0.6
+        N·m·s in step_transition's straddling stance with the torso at rest, held it 6°
+        off its target) and the reference's acceleration given; on two feet d is their
+        line's unit direction (else 0): a moment along it is one they cannot give, and
+        the stance QP would trade it for a sideways force."""
         key = (heading, pitch)
         if key == self._attitude_key:  # the heading of the last tick (a horizon sample's)
             R_d, R_dT = self._attitude_target
@@ -258,6 +309,14 @@ class StancePhases:
             L = self._plant.CalcSpatialMomentumInWorldAboutPoint(self._context, c).rotational()
             if momentum_target is not None:
                 L = L - momentum_target
+            if pitch_track is not None:
+                rate, acceleration, line = pitch_track
+                y = R_d[:, 1]
+                L = L - (L @ y) * y
+                pitch = self._inertia_yy * (
+                    acceleration - self._gains.momentum_kd * (float(w_WB @ y) - rate)
+                )
+                M = M + pitch * (y if line is None else y - (y @ line) * line)
             M -= self._gains.momentum_kd * L
         return M
 

@@ -190,7 +190,9 @@ class QuadrupedController(
         self._mass = float(plant.CalcTotalMass(self._context, [model]))
         # The whole robot's pitch inertia about its CoM, standing [kg·m²].
         self._inertia_yy = (
-            robot_scale(plant).inertia[1] if self._gains.takeoff_pitch_momentum > 0.0 else 0.0
+            robot_scale(plant).inertia[1]
+            if self._gains.takeoff_pitch_momentum > 0.0 or self._gains.straddle_pitch_time > 0.0
+            else 0.0
         )
         self._nq = plant.num_positions()
         self._nv = plant.num_velocities()
@@ -520,13 +522,11 @@ class QuadrupedController(
         forces = np.zeros((4, 3))
         stance_rows = stance_force = f_x_n = None
         if legs:
+            w_WB = v[self._v_torso : self._v_torso + 3]
+            pitch, track = self._stance_pitch(t, c, heading, R_WB, w_WB, legs)
+            momentum = self._takeoff_momentum_target(heading) if info is not None else None
             M = self._attitude_moment(
-                R_WB,
-                heading,
-                v[self._v_torso : self._v_torso + 3],
-                c,
-                self._terrain_pitch(c, heading),
-                self._takeoff_momentum_target(heading) if info is not None else None,
+                R_WB, heading, w_WB, c, pitch, momentum, track if momentum is None else None
             )
             if self._flat:
                 normals = self._up_rows[len(legs)]
