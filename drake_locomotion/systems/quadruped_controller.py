@@ -525,6 +525,9 @@ class QuadrupedController(
             w_WB = v[self._v_torso : self._v_torso + 3]
             pitch, track = self._stance_pitch(t, c, heading, R_WB, w_WB, legs)
             momentum = self._takeoff_momentum_target(heading) if info is not None else None
+            # In a take-off window the whole robot's momentum is damped toward the
+            # flight's (the pitch target held): the torso's rate alone let the swing
+            # legs' nose-up momentum into the flight (-1.9 N·m·s, 19° by the apex).
             M = self._attitude_moment(
                 R_WB, heading, w_WB, c, pitch, momentum, track if momentum is None else None
             )
