@@ -19,7 +19,8 @@ cross axis. Printed per window: the plan's and the MPC's c̈ (x, z), the QP's as
 given Σf_z and the plant's, the capacity a_z,max with both rows ("split"), with the
 moment free ("free"), and with the split rows but only friction or only the torque
 limits, the front/hind f_z at the split optimum and the stance joints within 1 % of
-their limit there, the stance legs' reach (|hip - foot| / L) and knee angles. "needs"
+their limit there, the stance legs' reach (|hip - foot| / L) and knee angles, the roll
+and the torso's pitch (nose-up < 0; `straddle_pitch_time`'s target -9.7°). "needs"
 marks a window whose plan c̈_z is beyond the split capacity.
 
   PYTHONPATH=$PWD python benchmarks/straddle_capacity_probe.py --scenario \
@@ -249,7 +250,7 @@ def main(argv=None) -> int:
     print(
         "window [s] | legs | plan c̈ x,z | MPC c̈ x,z | QP asked / gave / plant Σf_z [N] |"
         " a_z,max split / free / friction only / torque only (plan c̈_xy) | split, MPC c̈_xy |"
-        " f_z legs at split | joints at limit | reach | knee [rad] | roll, ω_x"
+        " f_z legs at split | joints at limit | reach | knee [rad] | roll, ω_x | pitch [deg]"
     )
     previous_run = run[args.flight - 1][1] if args.flight > 0 else 0
     for w in range(args.windows, 0, -1):
@@ -301,7 +302,8 @@ def main(argv=None) -> int:
             f" {cap['split']:.1f} / {cap['free']:.1f} / {cap['fric']:.1f} / {cap['torq']:.1f} |"
             f" {cap['mpc']:.1f} | {fz} | {', '.join(limited) or '-'} |"
             f" {' '.join(f'{r:.2f}' for r in reach)} | {' '.join(f'{k:.2f}' for k in knees)} |"
-            f" {np.degrees(log['rpy'][i][0]):+.1f}, {np.degrees(log['w'][i][0]):+.0f}{flag}"
+            f" {np.degrees(log['rpy'][i][0]):+.1f}, {np.degrees(log['w'][i][0]):+.0f} |"
+            f" {np.degrees(log['rpy'][i][1]):+.1f}{flag}"
         )
     if args.ticks > 0.0:
         _print_ticks(log, ticks, t, i0, args.ticks)

@@ -110,7 +110,8 @@ class QuadrupedController(
        With `stance_solver: qp` this split is the fallback of the stance QP, which
        gets f and M (about the true CoM) and the legs' torque limits. On sloped
        ground the attitude target pitches the torso with the terrain under the hips
-       (`max_terrain_pitch`).
+       (`max_terrain_pitch`), with `straddle_pitch_time` along a fed-forward pitch
+       reference (`controller_stance._stance_pitch`).
     5. Stance torque. The ground pushes the foot with f_i, so the leg must push the
        ground with -f_i: in statics u + J_Ciᵀ f_i + τ_g = 0 on the leg's joints, so
        u = -J_Ciᵀ f_i - τ_g, J_Ci the translational Jacobian (w.r.t. v) of the contact
