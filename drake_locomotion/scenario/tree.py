@@ -346,10 +346,11 @@ class Simulation:
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the
     # controller's `ControllerGains.takeoff_pitch_momentum` (0.3; 0: off).
     takeoff_pitch_momentum: typing.Optional[float] = None  # noqa: UP045
-    # Multibody: a stance whose terrain pitch is not level (a pair straddling a step's
-    # edge) follows a quintic pitch reference to it, reached within this time [s], with
-    # its rate and acceleration fed forward and the torso's pitch rate damped instead
-    # of the whole robot's momentum about the heading's y axis, so that the straddle
+    # Multibody: a stance whose terrain pitch is not level on a terrain that is not a
+    # plane (a pair straddling a step's edge; not a slope) follows a quintic pitch
+    # reference to it, reached within this time [s], with its rate and acceleration
+    # fed forward and the torso's pitch rate damped instead of the whole robot's
+    # momentum about the heading's y axis, so that the straddle
     # holds the nose-up pitch the plan's straddle rows assume; None: the controller's
     # `ControllerGains.straddle_pitch_time` (0: off, the terrain pitch as a set point).
     straddle_pitch_time: typing.Optional[float] = None  # noqa: UP045

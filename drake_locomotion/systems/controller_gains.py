@@ -107,12 +107,13 @@ class ControllerGains:
     # Largest torso pitch toward the terrain's rise under the hips [rad] (the straddle
     # rows of Eq. 9 plan with the same pitch).
     max_terrain_pitch: float = STRADDLE_TORSO_PITCH
-    # With this time T > 0, a stance whose terrain pitch is not level follows a quintic
-    # pitch reference reaching it within T (from the torso's pitch and rate at the
-    # stance's start), with the reference's rate and acceleration fed forward and the
-    # torso's pitch rate damped instead of the whole robot's momentum about the
-    # heading's y axis (`controller_stance._stance_pitch`; outside a take-off window)
-    # [s] (0: off, the terrain pitch as a set point).
+    # With this time T > 0, a stance whose terrain pitch is not level on a terrain that
+    # is not a plane (a step's edge under the hips; on a slope it stays a set point)
+    # follows a quintic pitch reference reaching it within T (from the torso's pitch
+    # and rate at the stance's start), with the reference's rate and acceleration fed
+    # forward and the torso's pitch rate damped instead of the whole robot's momentum
+    # about the heading's y axis (`controller_stance._stance_pitch`; outside a take-off
+    # window) [s] (0: off, the terrain pitch as a set point).
     straddle_pitch_time: float = 0.0
     # A swing foot past its planned touchdown reaches this far below its foothold [m].
     touchdown_reach: float = 0.03

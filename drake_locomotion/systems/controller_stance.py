@@ -238,13 +238,17 @@ class StancePhases:
         """The stance's pitch target [rad] and its feed-forward (θ̇_d [rad/s], θ̈_d
         [rad/s²], the unit direction of the line through two stance feet or None) or
         None: the terrain pitch (`_terrain_pitch`) and None, or with
-        `straddle_pitch_time` T > 0 and a terrain pitch not level, a quintic reference
+        `straddle_pitch_time` T > 0 on a terrain that is not a plane (a step's edge
+        under the hips) and a terrain pitch not level, a quintic reference
         (`control.pitch_reference.PitchRamp`) reaching it within T: from the torso's
         measured pitch and pitch rate about the heading's y axis at a stance's first
         decision, from the reference's own state when the target changes within it."""
         target = self._terrain_pitch(c, heading)
         T = self._gains.straddle_pitch_time
-        if T <= 0.0:
+        if T <= 0.0 or self._terrain.is_affine:
+            # Off, or a plane (flat or a slope): its constant pitch stays a set point
+            # (on jump_slope the reference in every stance fell at the first flights,
+            # 1.28 and 1.33 s, where the set point runs 5 s).
             return target, None
         last, self._pitch_time = self._pitch_time, t
         if last is None or t - last > 1.5 * self._period * self._force_every:
