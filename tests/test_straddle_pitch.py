@@ -78,3 +78,51 @@ def test_the_straddle_holds_its_pitch_and_the_hind_leg_leaves_higher():
     # The hind hip sits lower by about L sin θ: the take-off (on the hind leg's reach)
     # leaves from a CoM at least 1.5 cm higher.
     assert on["c_z"] > off["c_z"] + 0.015, (on["c_z"], off["c_z"])
+
+
+def _stub(affine: bool, target: float):
+    """The state `StancePhases._stance_pitch` reads, on a terrain that is (not) a plane
+    with a constant terrain pitch `target` [rad]."""
+    import types
+
+    from drake_locomotion.systems.controller_gains import ControllerGains
+
+    return types.SimpleNamespace(
+        _terrain_pitch=lambda c, heading: target,
+        _gains=ControllerGains(straddle_pitch_time=0.2),
+        _terrain=types.SimpleNamespace(is_affine=affine),
+        _pitch_time=None,
+        _pitch_ramp=None,
+        _period=0.001,
+        _force_every=1,
+        _p_feet=np.array(
+            [[0.3, 0.15, 0.0], [0.3, -0.15, 0.0], [-0.3, 0.15, 0.0], [-0.3, -0.15, 0.0]]
+        ),
+    )
+
+
+def test_the_reference_starts_at_the_measured_pitch_off_a_plane_only():
+    from drake_locomotion.systems.controller_stance import StancePhases
+
+    target = -0.17
+    # The torso pitched 0.05 rad nose-down (R_y), turning nose-up at 0.3 rad/s.
+    cp, sp = np.cos(0.05), np.sin(0.05)
+    R = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    w = np.array([0.0, -0.3, 0.0])
+    step = _stub(False, target)
+    pitch, track = StancePhases._stance_pitch(step, 1.0, np.zeros(3), 0.0, R, w, [0, 3])
+    assert pitch == pytest.approx(0.05) and track[0] == pytest.approx(-0.3)
+    # The two feet's line (front-left to hind-right) as the projection's direction.
+    np.testing.assert_allclose(track[2], np.array([0.6, 0.3, 0.0]) / np.hypot(0.6, 0.3))
+    # At the ramp's end (the stance's ticks in between) the target, at rest.
+    step._pitch_time = 1.2 - 0.001
+    pitch, track = StancePhases._stance_pitch(step, 1.2, np.zeros(3), 0.0, R, w, [0, 3])
+    assert pitch == pytest.approx(target) and track[:2] == (0.0, 0.0)
+    # After a gap (a flight) the next stance starts again from the measured pitch.
+    pitch, _ = StancePhases._stance_pitch(step, 1.5, np.zeros(3), 0.0, R, w, [0, 3])
+    assert pitch == pytest.approx(0.05)
+    # On a plane (a slope's constant pitch) the target stays a set point.
+    assert StancePhases._stance_pitch(_stub(True, target), 1.0, np.zeros(3), 0.0, R, w, [0, 3]) == (
+        target,
+        None,
+    )
