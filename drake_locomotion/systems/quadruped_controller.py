@@ -110,7 +110,8 @@ class QuadrupedController(
        With `stance_solver: qp` this split is the fallback of the stance QP, which
        gets f and M (about the true CoM) and the legs' torque limits. On sloped
        ground the attitude target pitches the torso with the terrain under the hips
-       (`max_terrain_pitch`).
+       (`max_terrain_pitch`), with `straddle_pitch_time` along a fed-forward pitch
+       reference (`controller_stance._stance_pitch`).
     5. Stance torque. The ground pushes the foot with f_i, so the leg must push the
        ground with -f_i: in statics u + J_Ciᵀ f_i + τ_g = 0 on the leg's joints, so
        u = -J_Ciᵀ f_i - τ_g, J_Ci the translational Jacobian (w.r.t. v) of the contact
@@ -190,7 +191,9 @@ class QuadrupedController(
         self._mass = float(plant.CalcTotalMass(self._context, [model]))
         # The whole robot's pitch inertia about its CoM, standing [kg·m²].
         self._inertia_yy = (
-            robot_scale(plant).inertia[1] if self._gains.takeoff_pitch_momentum > 0.0 else 0.0
+            robot_scale(plant).inertia[1]
+            if self._gains.takeoff_pitch_momentum > 0.0 or self._gains.straddle_pitch_time > 0.0
+            else 0.0
         )
         self._nq = plant.num_positions()
         self._nv = plant.num_velocities()
@@ -529,13 +532,14 @@ class QuadrupedController(
         forces = np.zeros((4, 3))
         stance_rows = stance_force = f_x_n = None
         if legs:
+            w_WB = v[self._v_torso : self._v_torso + 3]
+            pitch, track = self._stance_pitch(t, c, heading, R_WB, w_WB, legs)
+            momentum = self._takeoff_momentum_target(heading) if info is not None else None
+            # In a take-off window the whole robot's momentum is damped toward the
+            # flight's (the pitch target held): the torso's rate alone let the swing
+            # legs' nose-up momentum into the flight (-1.9 N·m·s, 19° by the apex).
             M = self._attitude_moment(
-                R_WB,
-                heading,
-                v[self._v_torso : self._v_torso + 3],
-                c,
-                self._terrain_pitch(c, heading),
-                self._takeoff_momentum_target(heading) if info is not None else None,
+                R_WB, heading, w_WB, c, pitch, momentum, track if momentum is None else None
             )
             if self._flat:
                 normals = self._up_rows[len(legs)]
