@@ -45,8 +45,6 @@ the previous elastic step's rows, each by its slack there within the fraction f,
 settled the infeasibility (MPC: Eq. 10's step-length rows after a push): its iterate is
 judged by the real-time test, as is the iterate where an elastic step vanished (the
 elastic problem's least-violation point), instead of a failure (info["elastic_settled"]).
-`real_time_elastic_iterations` N > 0 (real-time, opt-in) ends a solve after its N-th
-elastic step as at the iteration limit (its iterate judged there).
 `real_time_hard_qp_iterations` caps PIQP on the real-time hard QP: one stopped there is
 treated as near-infeasible, and the QP with slacks follows.
 
@@ -250,16 +248,18 @@ class SqpSolver(SqpAcceptance):
         return None, None, None, None, status, None
 
     def prepare(self, z0: np.ndarray, options: SqpOptions | dict | None = None) -> None:
-        """Sets up the QP solver objects of this structure (the hard QP's, and with soft
-        rows the soft QP's) on the first QP at z0, without solving it, and checks the
-        cost's convexity: the work a first solve would otherwise do (the MPC's
-        prebuild)."""
+        """Sets up the QP solver objects of this structure (the hard QP's, with soft
+        rows the soft QP's, with `prebuild_elastic` the elastic QP's) on the first QP
+        at z0, without solving it, and checks the cost's convexity: the work a first
+        solve would otherwise do (the MPC's prebuild)."""
         opts = _options(options)
         if not self.structure.cost_is_convex(float(opts.regularization)):
             return
         data, *qp = self._first_qp(z0, opts)
         qp = (self.structure.H.matrix(data), *qp, float(opts.elastic_weight))
         modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
+        if opts.prebuild_elastic and float(opts.elastic_weight) > 0:
+            modes.append("elastic")  # `prebuild_elastic`: the elastic QP's solver too
         if float(opts.far_row_margin) > 0 and self._soft_bindings:
             screen_of(self, qp[4])  # the far rows' index arrays (`far_rows`)
         for mode in modes:
@@ -384,9 +384,6 @@ class SqpSolver(SqpAcceptance):
         # elastic steps follow each other.
         settle = float(opts.real_time_elastic_settled) if opts.real_time else 0.0
         last_elastic = None
-        # `real_time_elastic_iterations`: elastic steps left before the solve stops as at
-        # its iteration limit (0: no such stop).
-        budget = int(opts.real_time_elastic_iterations) if opts.real_time else 0
         for it in range(1, max_it + 1):
             if evaluation is None:
                 evaluation = S.evaluate(z, g1)
@@ -622,11 +619,6 @@ class SqpSolver(SqpAcceptance):
             soft_step = soft_step and self._relaxed_are_soft()
             if elastic and not soft_step and not repeated and not priced_step:
                 if not stalled and not proximal and not settled:
-                    if budget and solved == "elastic":
-                        budget -= 1
-                        if budget == 0:  # `real_time_elastic_iterations` spent
-                            info["elastic_budget_spent"] = True
-                            break
                     continue
             if opts.real_time:
                 judged = opts

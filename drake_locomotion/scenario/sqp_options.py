@@ -105,12 +105,10 @@ class SqpOptions:
     # a failure). 0: off. 0.1 cut point-mass push_recovery_3x's p99 40 -> 32 ms, but
     # multibody push_recovery_2x fell and the push phases reached 4 of 10 (main 6) [-].
     real_time_elastic_settled: float = 0.0
-    # Real-time mode: the elastic QPs (slacks on every inequality row) a solve may take;
-    # after that many elastic steps the iterations stop as at max_iterations: the last
-    # iterate is judged by the real-time test at the limit (and by the MPC's
-    # accept_elastic_step_length with Eq. 10's rows left out), else the period falls
-    # back. 0: off (max_iterations alone) [-].
-    real_time_elastic_iterations: int = 0
+    # `SqpSolver.prepare` (the MPC's prebuild) also sets up the elastic QP's solver
+    # (slacks on every inequality row: its symbolic factorization, about 3 ms per
+    # structure at load 10), which the first elastic QP of a structure pays otherwise.
+    prebuild_elastic: bool = False
     # Real-time mode: PIQP's iteration limit on the regular QP; one stopped there is
     # near-infeasible and the QP with slacks follows. 30 with the settled stop: that p99
     # 23 ms, max 24; but push phases 3 of 10 (alone), push_recovery_2x fell [-].

@@ -81,11 +81,6 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         f" got {o.real_time_hard_qp_iterations}",
     )
     _require(
-        0 <= o.real_time_elastic_iterations <= 10000,
-        f"{where}.sqp.real_time_elastic_iterations: must lie in [0, 10000],"
-        f" got {o.real_time_elastic_iterations}",
-    )
-    _require(
         0 <= o.far_row_margin < 100,
         f"{where}.sqp.far_row_margin: must lie in [0, 100), got {o.far_row_margin}",
     )
