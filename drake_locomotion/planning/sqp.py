@@ -248,16 +248,18 @@ class SqpSolver(SqpAcceptance):
         return None, None, None, None, status, None
 
     def prepare(self, z0: np.ndarray, options: SqpOptions | dict | None = None) -> None:
-        """Sets up the QP solver objects of this structure (the hard QP's, and with soft
-        rows the soft QP's) on the first QP at z0, without solving it, and checks the
-        cost's convexity: the work a first solve would otherwise do (the MPC's
-        prebuild)."""
+        """Sets up the QP solver objects of this structure (the hard QP's, with soft
+        rows the soft QP's, with `prebuild_elastic` the elastic QP's) on the first QP
+        at z0, without solving it, and checks the cost's convexity: the work a first
+        solve would otherwise do (the MPC's prebuild)."""
         opts = _options(options)
         if not self.structure.cost_is_convex(float(opts.regularization)):
             return
         data, *qp = self._first_qp(z0, opts)
         qp = (self.structure.H.matrix(data), *qp, float(opts.elastic_weight))
         modes = ["hard"] + (["soft"] if self._soft_columns() is not None else [])
+        if opts.prebuild_elastic and float(opts.elastic_weight) > 0:
+            modes.append("elastic")  # `prebuild_elastic`: the elastic QP's solver too
         if float(opts.far_row_margin) > 0 and self._soft_bindings:
             screen_of(self, qp[4])  # the far rows' index arrays (`far_rows`)
         for mode in modes:

@@ -105,6 +105,10 @@ class SqpOptions:
     # a failure). 0: off. 0.1 cut point-mass push_recovery_3x's p99 40 -> 32 ms, but
     # multibody push_recovery_2x fell and the push phases reached 4 of 10 (main 6) [-].
     real_time_elastic_settled: float = 0.0
+    # `SqpSolver.prepare` (the MPC's prebuild) also sets up the elastic QP's solver
+    # (slacks on every inequality row: its symbolic factorization, about 3 ms per
+    # structure at load 10), which the first elastic QP of a structure pays otherwise.
+    prebuild_elastic: bool = False
     # Real-time mode: PIQP's iteration limit on the regular QP; one stopped there is
     # near-infeasible and the QP with slacks follows. 30 with the settled stop: that p99
     # 23 ms, max 24; but push phases 3 of 10 (alone), push_recovery_2x fell [-].
