@@ -235,7 +235,7 @@ CASES = {
         words=["bad.yaml", "simulation.force_every"],
     ),
     "force_every_adaptive_alone": Case(
-        walk("simulation: {force_every_adaptive: true}"),
+        walk("simulation: {force_every: 1, force_every_adaptive: true}"),
         words=["bad.yaml", "simulation.force_every_adaptive", "force_every >= 2"],
     ),
     "force_every_adaptive_number": Case(

@@ -105,7 +105,7 @@ def test_a_stressed_tick_makes_the_next_decide(walk_flat):
     scenario, plan = walk_flat
     gains = ControllerGains(force_every=2, split_torque_ratio=0.0)
     _, _, split = _actuation_log(scenario, plan, gains, 0.3)
-    _, _, every = _actuation_log(scenario, plan, ControllerGains(), 0.3)
+    _, _, every = _actuation_log(scenario, plan, ControllerGains(force_every=1), 0.3)
     np.testing.assert_array_equal(split, every)
 
 
@@ -116,16 +116,19 @@ def test_force_every_below_one_is_refused(walk_flat):
 
 
 def test_the_scenario_field_sets_the_split_rate(walk_flat):
-    """`simulation.force_every: 2` reaches the controller of a built loop (no gains
-    passed): about half of its ticks decide; unset, every tick decides."""
+    """`simulation.force_every` reaches the controller of a built loop (no gains
+    passed): at 2 (also the default, unset) about half of its ticks decide; at 1 every
+    tick decides."""
     _, plan = walk_flat
-    split = load_scenario(WALK_FLAT, scenario_text="{simulation: {force_every: 2}}")
-    loop, simulator = _played_back(split, plan, None)
-    simulator.AdvanceTo(0.3)
-    ticks = round(0.3 / loop.controller._period)  # the ticks at 0, ..., 0.299 s
-    assert loop.controller._force_every == 2
-    assert ticks // 2 <= loop.controller.decisions < 0.75 * ticks
-    loop, simulator = _played_back(load_scenario(WALK_FLAT), plan, None)
+    for text in ("{simulation: {force_every: 2}}", "{}"):
+        split = load_scenario(WALK_FLAT, scenario_text=text)
+        loop, simulator = _played_back(split, plan, None)
+        simulator.AdvanceTo(0.3)
+        ticks = round(0.3 / loop.controller._period)  # the ticks at 0, ..., 0.299 s
+        assert loop.controller._force_every == 2
+        assert ticks // 2 <= loop.controller.decisions < 0.75 * ticks
+    every = load_scenario(WALK_FLAT, scenario_text="{simulation: {force_every: 1}}")
+    loop, simulator = _played_back(every, plan, None)
     simulator.AdvanceTo(0.3)
     assert loop.controller.decisions == ticks
 
@@ -217,20 +220,22 @@ def test_a_failed_period_decides_every_tick(walk_flat, monkeypatch):
 
 
 def test_the_adaptive_field_reaches_the_controller(walk_flat):
-    """`simulation.force_every_adaptive: true` (with force_every 2) sets the built
-    loop's controller's adaptive triggers; unset, they are off."""
+    """`simulation.force_every_adaptive` sets the built loop's controller's adaptive
+    triggers: true or unset (the default), on; false, off."""
     _, plan = walk_flat
     text = "{simulation: {force_every: 2, force_every_adaptive: true}}"
     loop, _ = _played_back(load_scenario(WALK_FLAT, scenario_text=text), plan, None)
     assert loop.controller._split_adaptive
     loop, _ = _played_back(load_scenario(WALK_FLAT), plan, None)
+    assert loop.controller._split_adaptive
+    text = "{simulation: {force_every_adaptive: false}}"
+    loop, _ = _played_back(load_scenario(WALK_FLAT, scenario_text=text), plan, None)
     assert not loop.controller._split_adaptive
 
 
 @pytest.mark.parametrize(
     "text",
     [
-        "{simulation: {force_every_adaptive: true}}",
         "{simulation: {force_every: 1, force_every_adaptive: true}}",
         "{simulation: {force_every: 2, force_every_adaptive: 2}}",
         "{simulation: {force_every: 2, force_every_adaptive: yes please}}",

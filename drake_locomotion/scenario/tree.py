@@ -392,12 +392,13 @@ class Simulation:
     # Multibody: the whole-body controller decides every this many ticks and turns the
     # last decision into torques at the ticks between (the split rate,
     # `systems/controller_torque.py`); None: the controller's
-    # `ControllerGains.force_every` (1: every tick decides).
+    # `ControllerGains.force_every` (2; 1: every tick decides).
     force_every: typing.Optional[int] = None  # noqa: UP045
     # Multibody, with force_every > 1: a tick between decisions decides too at the first
     # tick of a new MPC solution, while the MPC's period failed, and in the 10 ms after
-    # a planned contact change (`ControllerGains.split_adaptive`) [-].
-    force_every_adaptive: bool = False
+    # a planned contact change; None: the controller's `ControllerGains.split_adaptive`
+    # (true) [-].
+    force_every_adaptive: typing.Optional[bool] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

@@ -259,9 +259,9 @@ def validate_scenario(s: Scenario) -> None:
         f" multiple of simulation.multibody_time_step {s.simulation.multibody_time_step} s",
     )
     _require(
-        not s.simulation.force_every_adaptive or (s.simulation.force_every or 1) > 1,
+        not (s.simulation.force_every_adaptive and s.simulation.force_every == 1),
         "simulation.force_every_adaptive: needs simulation.force_every >= 2 (the split rate"
-        " whose ticks between decisions it makes decide)",
+        " whose ticks between decisions it makes decide), not 1",
     )
     limit = s.simulation.time_limit
     _require(

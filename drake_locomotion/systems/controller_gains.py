@@ -85,14 +85,16 @@ class ControllerGains:
     # The controller decides (contact events, net force, attitude, stance QP, swing
     # targets) every this many ticks and turns the last decision into torques with
     # fresh kinematics at the others (`controller_torque`) [-]; 1: every tick decides.
-    force_every: int = 1
+    # 2 with `split_adaptive` (round 18): the 18-row table and 9 push phases at 3x reach
+    # as with 1, and the multibody loop runs faster (docs/notes/speed.md, README).
+    force_every: int = 2
     # ... except after a tick whose torques used more than this fraction of a joint's
     # effort limit (a hard push): the next tick decides [-].
     split_torque_ratio: float = 0.5
     # ... and (with force_every > 1) at the first tick of a new MPC solution, while the
     # solution is a failed period's, and within `split_step_window` after a planned
     # contact change of the horizon (`controller_torque`'s adaptive triggers) [-].
-    split_adaptive: bool = False
+    split_adaptive: bool = True
     # The window after a planned contact change in which every tick decides [s].
     split_step_window: float = 0.01
     # Largest normal force of a stance foot in the stance QP [N].
@@ -386,6 +388,6 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             chosen[name] = True
     if scenario.simulation.force_every is not None:
         chosen["force_every"] = int(scenario.simulation.force_every)
-    if scenario.simulation.force_every_adaptive:
-        chosen["split_adaptive"] = True
+    if scenario.simulation.force_every_adaptive is not None:
+        chosen["split_adaptive"] = bool(scenario.simulation.force_every_adaptive)
     return dataclasses.replace(gains, **chosen) if chosen else gains
