@@ -39,6 +39,28 @@ ROOT = Path(drake_locomotion.__file__).resolve().parents[1]
 FIELDS = ("time", "actuation", "foothold", "plant_state")
 
 
+def multibody_case(name: str, scenario_text: str = "{}"):
+    """(scenario, long-term plan) of scenarios/`name`.yaml with `scenario_text` merged
+    over it, under full physics (`simulation.plant: multibody`)."""
+    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml", scenario_text=scenario_text)
+    scenario = dataclasses.replace(
+        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
+    )
+    return scenario, plan_long_term(scenario, name=name).plan
+
+
+def advance_multibody(scenario, plan, duration: float):
+    """(the built multibody diagram, the CPU time [s] of its simulation to `duration`):
+    apps/simulate.py's diagram, simulated as fast as it can."""
+    built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain))
+    simulator = Simulator(built.diagram)
+    simulator.set_target_realtime_rate(0.0)
+    simulator.Initialize()
+    start = time.process_time()
+    simulator.AdvanceTo(duration)
+    return built, time.process_time() - start
+
+
 def record(scenario_name: str, duration: float, scenario_text: str = "{}") -> dict:
     """Every controller tick's (time, actuation, measured foothold, plant state read)."""
     rows: dict[str, list] = {name: [] for name in FIELDS}
@@ -51,23 +73,11 @@ def record(scenario_name: str, duration: float, scenario_text: str = "{}") -> di
         rows["foothold"].append(discrete_state.get_value(self._foothold_group).copy())
         rows["plant_state"].append(np.array(self.plant_state_input.Eval(context)))
 
-    scenario = load_scenario(
-        ROOT / "scenarios" / f"{scenario_name}.yaml", scenario_text=scenario_text
-    )
-    scenario = dataclasses.replace(
-        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
-    )
-    plan = plan_long_term(scenario, name=scenario_name).plan
+    scenario, plan = multibody_case(scenario_name, scenario_text)
     # The controller binds its update when it is built: patched before the build.
     QuadrupedController._update = recorded
     try:
-        built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain))
-        simulator = Simulator(built.diagram)
-        simulator.set_target_realtime_rate(0.0)
-        simulator.Initialize()
-        start = time.process_time()
-        simulator.AdvanceTo(duration)
-        cpu = time.process_time() - start
+        _built, cpu = advance_multibody(scenario, plan, duration)
     finally:
         QuadrupedController._update = update
     out = {name: np.array(rows[name]) for name in FIELDS}

@@ -21,20 +21,14 @@ Examples:
 from __future__ import annotations
 
 import argparse
-import dataclasses
-import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
+from multibody_torques import advance_multibody, multibody_case
 
 import drake_locomotion
-from drake_locomotion.diagrams.multibody import build_multibody_diagram
-from drake_locomotion.planning.long_term import plan_long_term
-from drake_locomotion.scenario import load_scenario
 from drake_locomotion.systems.mpc_system import MpcSystem
 from drake_locomotion.systems.quadruped_controller import QuadrupedController
-from drake_locomotion.terrain import TerrainModel
 
 ROOT = Path(drake_locomotion.__file__).resolve().parents[1]
 
@@ -112,21 +106,11 @@ def record(name: str, duration: float, text: str, shadow: bool) -> dict:
         solution = state.get_abstract_state(self._solution).get_value()
         periods.append((context.get_time(), float(solution.success)))
 
-    scenario = load_scenario(ROOT / "scenarios" / f"{name}.yaml", scenario_text=text)
-    scenario = dataclasses.replace(
-        scenario, simulation=dataclasses.replace(scenario.simulation, plant="multibody")
-    )
-    plan = plan_long_term(scenario, name=name).plan
+    scenario, plan = multibody_case(name, text)
     QuadrupedController._update = recorded
     MpcSystem._update = mpc_recorded
     try:
-        built = build_multibody_diagram(scenario, plan, TerrainModel(scenario.terrain))
-        simulator = Simulator(built.diagram)
-        simulator.set_target_realtime_rate(0.0)
-        simulator.Initialize()
-        start = time.process_time()
-        simulator.AdvanceTo(duration)
-        cpu = time.process_time() - start
+        built, cpu = advance_multibody(scenario, plan, duration)
     finally:
         QuadrupedController._update = update
         MpcSystem._update = mpc_update
@@ -191,7 +175,7 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=20.0)
     parser.add_argument("--scenario_text", default="{}")
     parser.add_argument("--shadow", action="store_true", help="record the shadow decisions")
-    parser.add_argument("--output", default=None)
+    parser.add_argument("--output", default=None, help="also write the per-tick record here (.npz)")
     parser.add_argument("--summary", default=None)
     parser.add_argument("--check", nargs=2, metavar=("A", "B"))
     args = parser.parse_args(argv)
@@ -205,7 +189,8 @@ def main(argv=None) -> int:
         print(f"{n} ticks: actuation {'equal to the bit' if same else 'differs'}")
         return 0 if same else 1
     out = record(args.scenario, args.duration, args.scenario_text, args.shadow)
-    np.savez(args.output, **out)
+    if args.output is not None:
+        np.savez(args.output, **out)
     summary(out)
     return 0
 
