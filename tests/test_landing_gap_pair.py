@@ -35,7 +35,10 @@ def _landing_pair_gaps(pair_only: bool) -> np.ndarray:
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from jump_diagnosis import diagnosis_case, diagnosis_parser, planned_flights, record
 
-    text = f"{{simulation: {{landing_gap_pair_only: {str(pair_only).lower()}}}}}"
+    # On the every-tick controller the option was measured on (round 16): under the
+    # split rate (the default since round 18) the swing's tracking lag at this landing
+    # is 3.9-4.2 cm, not 2 (README, "Full physics").
+    text = f"{{simulation: {{landing_gap_pair_only: {str(pair_only).lower()}, force_every: 1}}}}"
     args = diagnosis_parser("", 3.0, gains=False).parse_args(
         ["--scenario", "step_transition", "--scenario_text", text]
     )

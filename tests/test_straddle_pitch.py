@@ -45,7 +45,9 @@ def _straddle_takeoff(pitch_time: float) -> dict:
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from jump_diagnosis import GAP, diagnosis_case, diagnosis_parser, planned_flights, record
 
-    text = f"{{simulation: {{{GAPS}, straddle_pitch_time: {pitch_time}}}}}"
+    # On the every-tick controller the option was measured on (round 18's helper pitch):
+    # under the split rate (the default) this run falls before its straddle take-off.
+    text = f"{{simulation: {{{GAPS}, straddle_pitch_time: {pitch_time}, force_every: 1}}}}"
     args = diagnosis_parser("", 3.06, gains=False).parse_args(
         ["--scenario", "step_transition", "--scenario_text", text]
     )
