@@ -202,6 +202,16 @@ def planned_flights(plan) -> list[tuple[int, int]]:
     return aerial_spans(plan.step_of_sample)
 
 
+def flown_flights(log) -> list[tuple[int, int]]:
+    """(first, one past the last) index into `log["t"]` of each flight of the run: the
+    runs of more than 5 records with every foot off the ground (gap >= GAP)."""
+    idx = np.flatnonzero(~(log["gap"] < GAP).any(axis=1))
+    if idx.size == 0:
+        return []
+    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
+    return [(int(r[0]), int(r[-1]) + 1) for r in runs if r.size > 5]
+
+
 def report(plan, log, terrain) -> list[dict]:
     t = log["t"]
     on = log["gap"] < GAP

@@ -32,7 +32,13 @@ from __future__ import annotations
 
 import jump_diagnosis
 import numpy as np
-from jump_diagnosis import GAP, diagnosis_case, diagnosis_parser
+from jump_diagnosis import (
+    GAP,
+    diagnosis_case,
+    diagnosis_parser,
+    flown_flights,
+    planned_flights,
+)
 from scipy.optimize import linprog
 
 from drake_locomotion.point_mass import GRAVITY
@@ -203,24 +209,6 @@ def _applied_at(applied, t: float) -> np.ndarray:
     return applied[i][1] if i >= 0 else np.full(3, np.nan)
 
 
-def _flights(plan, log):
-    sos = np.asarray(plan.step_of_sample)
-    planned, k = [], 0
-    while k < len(sos):
-        if sos[k] < 0:
-            k1 = k
-            while k1 < len(sos) and sos[k1] < 0:
-                k1 += 1
-            planned.append((k, k1))
-            k = k1
-        k += 1
-    airborne = ~(log["gap"] < GAP).any(axis=1)
-    idx = np.flatnonzero(airborne)
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1) if idx.size else []
-    run = [(int(r[0]), int(r[-1]) + 1) for r in runs if r.size > 5]
-    return planned, run
-
-
 def main(argv=None) -> int:
     parser = diagnosis_parser(__doc__, 3.2, gains=False)
     parser.add_argument("--flight", type=int, default=1, help="the take-off to check")
@@ -233,7 +221,7 @@ def main(argv=None) -> int:
     scenario, plan = diagnosis_case(args)
     log, ticks, applied = _record(scenario, plan, args.duration)
     print(log["fell"] or f"no fall in {args.duration} s")
-    planned, run = _flights(plan, log)
+    planned, run = planned_flights(plan), flown_flights(log)
     if len(run) <= args.flight or len(planned) <= args.flight:
         print(f"flight {args.flight} not flown in {args.duration} s")
         return 1

@@ -27,7 +27,14 @@ contact's (plant below the QP).
 from __future__ import annotations
 
 import numpy as np
-from jump_diagnosis import GAP, diagnosis_case, diagnosis_parser, record_with_mpc_solve
+from jump_diagnosis import (
+    GAP,
+    diagnosis_case,
+    diagnosis_parser,
+    flown_flights,
+    planned_flights,
+    record_with_mpc_solve,
+)
 
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive import mpc as mpc_module
@@ -35,29 +42,6 @@ from drake_locomotion.terrain import TerrainModel
 
 WINDOW = 0.05  # [s], one MPC sample
 WINDOWS = 3
-
-
-def _plan_flights(plan):
-    sos = np.asarray(plan.step_of_sample)
-    out, k = [], 0
-    while k < len(sos):
-        if sos[k] < 0:
-            k1 = k
-            while k1 < len(sos) and sos[k1] < 0:
-                k1 += 1
-            out.append((k, k1))
-            k = k1
-        k += 1
-    return out
-
-
-def _run_flights(log):
-    airborne = ~(log["gap"] < GAP).any(axis=1)
-    idx = np.flatnonzero(airborne)
-    if idx.size == 0:
-        return []
-    runs = np.split(idx, np.flatnonzero(np.diff(idx) > 1) + 1)
-    return [(int(r[0]), int(r[-1]) + 1) for r in runs if r.size > 5]
 
 
 def _applied_at(applied, t: float) -> float:
@@ -84,7 +68,7 @@ def main(argv=None) -> int:
     g, mu = GRAVITY[2], scenario.robot.friction_coefficient
     t, c, v = log["t"], log["c"], log["v"]
     on = log["gap"] < GAP
-    for n, ((k0, k1), (i0, i1)) in enumerate(zip(_plan_flights(plan), _run_flights(log))):
+    for n, ((k0, k1), (i0, i1)) in enumerate(zip(planned_flights(plan), flown_flights(log))):
         tp0, tp1 = float(plan.times[k0]), float(plan.times[min(k1, len(plan.times) - 1)])
         pc0, pv0 = np.asarray(plan.com_position[k0]), np.asarray(plan.com_velocity[k0])
         t_apex_p = pv0[2] / -g
