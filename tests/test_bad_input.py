@@ -242,6 +242,10 @@ CASES = {
         walk("simulation: {force_every: 2, force_every_adaptive: 1}"),
         words=["bad.yaml", "simulation.force_every_adaptive"],
     ),
+    "swing_edge_measured_number": Case(
+        walk("simulation: {swing_edge_measured: 1}"),
+        words=["bad.yaml", "simulation.swing_edge_measured", "bool"],
+    ),
     "accept_elastic_step_length_number": Case(
         walk("mpc: {accept_elastic_step_length: 2}"),
         words=["bad.yaml", "mpc.accept_elastic_step_length"],

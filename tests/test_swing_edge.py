@@ -76,3 +76,53 @@ def test_swing_off_a_step_and_on_a_slope_are_not_held():
     slope = TerrainModel(Terrain(kind="slope", slope_angle_deg=5.0))
     up = _held_path(slope, 0.0, 0.0, 0.4, 0.4 * math.tan(math.radians(5.0)))
     np.testing.assert_array_equal(up[:, 2], up[:, 1])
+
+
+def _controller_target(measured: bool, foot_z: float, s: float) -> np.ndarray:
+    """`SwingTargets._swing_target` of front-right (leg 1) on step_walk's edge, lifted
+    off 5 cm before the riser toward a foothold on the top, at swing phase s, with its
+    measured sphere centre at height `foot_z` [m] (the arc's lag under full physics)."""
+    import types
+
+    from drake_locomotion.systems.controller_swing import SwingTargets
+
+    terrain = TerrainModel(Terrain(kind="step", step_height=TOP, step_x=EDGE))
+    x0, x1 = EDGE - 0.05, EDGE + 0.5
+    feet = np.zeros((4, 3))
+    feet[1] = (x0, 0.0, foot_z)
+    stub = types.SimpleNamespace(
+        _foot_radius=FOOT_RADIUS,
+        _swing_next=np.array([-1, 0, -1, -1]),
+        _pillars=[],
+        _flat=False,
+        _height_at=lambda x, y: float(terrain.height(x, y)),
+        _swing_apex=lambda info, k, kn: SWING_HEIGHT,
+        _gains=ControllerGains(swing_edge_measured=measured),
+        _edge_held=np.zeros(4, dtype=bool),
+        _reaching=np.zeros(4, dtype=bool),
+        _p_feet=feet,
+    )
+    foot = np.zeros((1, 4, 3))
+    foot[0, 1] = (x1, 0.0, TOP)
+    info = types.SimpleNamespace(foot=foot, t0=0.5, dt=0.05, final_foot=foot[0], t_end=0.5)
+    target, _ = SwingTargets._swing_target(
+        stub, info, 0, 1, s * 0.5, 0.0, np.array([x0, 0.0, 0.0]), np.zeros(2)
+    )
+    return target
+
+
+def test_the_measured_foot_holds_the_swing_off_the_riser():
+    # At phase 0.27 the arc's bottom is above the top by the hold's clearance, but the
+    # foot under full physics lags 9 cm below its arc (step_walk's front-right swing,
+    # round 19): on its arc alone the target moves past the riser while the sphere is
+    # below the top; on the measured sphere it stays held off the riser.
+    s = 0.27
+    arc = _controller_target(False, 0.1, s)
+    z_arc = arc[2] - FOOT_RADIUS
+    assert z_arc > TOP + 0.04 * math.sin(math.pi * s) - EDGE_TOLERANCE, "the arc is not released"
+    assert arc[0] + FOOT_RADIUS > EDGE
+    held = _controller_target(True, 0.1, s)
+    assert held[0] + FOOT_RADIUS < EDGE and held[0] < arc[0], held[0]
+    assert held[2] == arc[2]  # the height is the arc's either way
+    # Once the measured sphere is above the top too, the target is the arc's.
+    np.testing.assert_array_equal(_controller_target(True, arc[2], s), arc)

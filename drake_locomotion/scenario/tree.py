@@ -399,6 +399,10 @@ class Simulation:
     # a planned contact change; None: the controller's `ControllerGains.split_adaptive`
     # (true) [-].
     force_every_adaptive: typing.Optional[bool] = None  # noqa: UP045
+    # Multibody: a swing foot up a step's edge is held off the riser until its measured
+    # sphere (not only the arc's) is above the top by the hold's clearance; None: the
+    # controller's `ControllerGains.swing_edge_measured` (false: the arc's height).
+    swing_edge_measured: typing.Optional[bool] = None  # noqa: UP045
     # Simulated time per wall time the simulator paces itself to; 0 runs as fast as it
     # can [-].
     target_realtime_rate: float = 0.0

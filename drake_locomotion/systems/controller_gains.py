@@ -58,6 +58,10 @@ class ControllerGains:
     # is this much above it (times the arc's sin(π s)), and this much plus its radius
     # away from it horizontally (`swing.edge_clearance_progress`) [m].
     swing_edge_clearance: float = 0.04
+    # True: that hold reads the lower of the arc's bottom and the measured sphere's (the
+    # swing PD lags the arc's rise by up to 9 cm at step_walk's edge, so a hold released
+    # on the arc alone drove the foot into the riser's corner; round 19). False: the arc's.
+    swing_edge_measured: bool = False
     # Smallest normal force of a stance foot [N].
     min_normal_force: float = 5.0
     # Fraction of μ the tangential force of a stance foot may use [-].
@@ -306,6 +310,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         swing_obstacle_margin=gains.swing_obstacle_margin * length,
         swing_max_detour=gains.swing_max_detour * length,
         swing_edge_clearance=gains.swing_edge_clearance * length,
+        swing_edge_measured=gains.swing_edge_measured,
         min_normal_force=gains.min_normal_force * robot.mass / ref.mass,
         friction_margin=gains.friction_margin,
         force_regularization=gains.force_regularization * length**2,
@@ -370,7 +375,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
     and `simulation.landing_gap_timed` true set theirs, `simulation.force_every_adaptive`
-    true sets `split_adaptive`)."""
+    true sets `split_adaptive`, `simulation.swing_edge_measured` sets its own)."""
     chosen = {
         name: float(value)
         for name in (
@@ -388,6 +393,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             chosen[name] = True
     if scenario.simulation.force_every is not None:
         chosen["force_every"] = int(scenario.simulation.force_every)
+    if scenario.simulation.swing_edge_measured is not None:
+        chosen["swing_edge_measured"] = bool(scenario.simulation.swing_edge_measured)
     if scenario.simulation.force_every_adaptive is not None:
         chosen["split_adaptive"] = bool(scenario.simulation.force_every_adaptive)
     return dataclasses.replace(gains, **chosen) if chosen else gains

@@ -143,8 +143,11 @@ class SwingTargets:
         if not self._flat and 0.0 < s < 1.0:
             # Held off higher ground (a step's riser) until the foot is above it.
             clearance = self._gains.swing_edge_clearance
+            bottom = z - r
+            if self._gains.swing_edge_measured:
+                bottom = min(bottom, float(self._p_feet[leg, 2]) - r)
             held = edge_clearance_progress(
-                x0, y0, x1, y1, sigma, z - r, clearance * lift, r + clearance, self._height_at
+                x0, y0, x1, y1, sigma, bottom, clearance * lift, r + clearance, self._height_at
             )
             if held < sigma:
                 x, y = x0 + held * (x1 - x0), y0 + held * (y1 - y0)
