@@ -314,6 +314,14 @@ CASES = {
         walk("mpc: {halt_foothold_at_com_after_first: 2}"),
         words=["bad.yaml", "mpc.halt_foothold_at_com_after_first"],
     ),
+    "mpc_halt_foothold_at_com_after_applied_text": Case(
+        walk("mpc: {halt_foothold_at_com_after_applied: applied}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com_after_applied"],
+    ),
+    "mpc_halt_foothold_at_com_after_applied_number": Case(
+        walk("mpc: {halt_foothold_at_com_after_applied: 1}"),
+        words=["bad.yaml", "mpc.halt_foothold_at_com_after_applied"],
+    ),
     "mpc_last_step_guess_full_middle_text": Case(
         walk("mpc: {last_step_guess_full_middle: whole}"),
         words=["bad.yaml", "mpc.last_step_guess_full_middle"],

@@ -58,7 +58,7 @@ class HorizonSpec:
         acc[stance, 2] = np.maximum(acc[stance, 2], GRAVITY[2] + 0.5)
         footholds, on_steps = np.zeros((len(steps), 3)), self.terrain.kind == "step"
 
-        at_com = halt and at_predicted_com_when_halting(sc.mpc, last)
+        at_com = halt and at_predicted_com_when_halting(sc.mpc, last, state)
 
         def planned(mid):
             """The plan's foothold as the guess takes it (`warm_footholds`): offset to the

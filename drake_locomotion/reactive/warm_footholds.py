@@ -21,6 +21,9 @@ and the default guess is 0.7-0.8 m ahead of the solved foothold in each of those
 only: the first halting period's guess is the tracking horizon's, which the default
 solves in one or two QPs, and there the applied sample is weakly determined (round 14:
 the option moved it by 0.41 m/s²); later periods start from the halting horizon.
+`mpc.halt_foothold_at_com_after_applied` narrows that to periods after an applied
+halting solve: after a failed period (a carried iterate or an older solution) the guess
+is the default one again.
 """
 
 from __future__ import annotations
@@ -63,17 +66,24 @@ def foothold_at_predicted_com(
     return out
 
 
-def at_predicted_com_when_halting(options, last) -> bool:
+def at_predicted_com_when_halting(options, last, state=None) -> bool:
     """Whether a halting period's plan-made footholds take the predicted-CoM guess of
     `foothold_at_predicted_com` (the warm start of the Eq. 22-25 horizon): with
     `options.halt_foothold_at_com` always; with `halt_foothold_at_com_after_first` when
-    `last` (the solution or iterate the warm start shifts) was itself a halting one."""
+    `last` (the solution or iterate the warm start shifts) was itself a halting one;
+    with `halt_foothold_at_com_after_applied` when it was moreover the last period's
+    applied solution (`state`, the MPC's: no failure and no carried iterate since)."""
     if options.halt_foothold_at_com:
         return True
+    halting = last is not None and last.horizon.metadata.get("halt", False)
+    if options.halt_foothold_at_com_after_first:
+        return bool(halting)
     return bool(
-        options.halt_foothold_at_com_after_first
-        and last is not None
-        and last.horizon.metadata.get("halt", False)
+        options.halt_foothold_at_com_after_applied
+        and halting
+        and state is not None
+        and state.iterate is None
+        and state.consecutive_failures == 0
     )
 
 

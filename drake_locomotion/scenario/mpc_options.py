@@ -240,6 +240,10 @@ class Mpc:
     # so the applied sample there is main's. Point-mass big_push: CPU p99 13.7 -> 6.6 ms,
     # applied c̈ within 0.06 m/s² of main's (halt_foothold_at_com: 0.41).
     halt_foothold_at_com_after_first: bool = False
+    # halt_foothold_at_com_after_first's guess only while the halt's solves are applied:
+    # the warm start shifts the last period's own applied halting solution (no failed
+    # period, no carried iterate since); after a failed period the default guess again.
+    halt_foothold_at_com_after_applied: bool = False
     # The warm start's foothold of the horizon's last step, when the plan gives it
     # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
     # the middle of the whole step (its layout's stance), not of the part the horizon
