@@ -218,3 +218,57 @@ def test_with_the_com_guess_after_the_first_every_halting_horizon_stops_the_com(
     for k, (v0, end) in enumerate(on):
         assert end <= 0.3 * v0, (k, v0, end)
     assert any(end > 0.3 * v0 for v0, end in off)
+
+
+def test_after_a_failed_halting_period_the_guess_is_the_default_again():
+    """`mpc.halt_foothold_at_com_after_applied` on walk_flat halted (zero desired
+    velocity) after a few tracking periods: while each halting solve is applied, the
+    next halting guess is `halt_foothold_at_com_after_first`'s (its last foothold about
+    the measured CoM, with the plan's foothold-to-CoM offset); once a period counts as
+    failed (or carries an unapplied iterate), the guess is the default's to the bit."""
+    text = "{mpc: {halt_foothold_at_com_after_applied: true}}"
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml", scenario_text=text)
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    H = mpc.horizon_samples
+    c, v, _ = mpc.plan.sample(0.0)
+    state, t = mpc.initial_state(), 0.0
+    first = replace(scenario.mpc, halt_foothold_at_com_after_applied=False)
+    options = {
+        "after_first": replace(first, halt_foothold_at_com_after_first=True),
+        "default": first,
+    }
+    still = np.zeros((H, 3))
+    moved = 0
+    for k in range(14):
+        halting = k >= 6
+        desired = still if halting else np.tile(v, (H, 1))
+        state, solution = mpc.solve(state, c, v, desired, t, t=t, halt=halting)
+        assert solution.success
+        t += mpc.dt
+        c, v, _ = solution.horizon.sample(t)
+        if not halting:
+            continue
+        steps = mpc._horizon_steps(state)
+        fixed = state.foothold if state.sample_in_step > 0 or state.foothold_measured else None
+        failed = replace(state, consecutive_failures=1)
+        guesses = {}
+        for name, opts in [("applied", scenario.mpc), *options.items()]:
+            mpc.scenario = replace(scenario, mpc=opts)
+            for which, s in [("ok", state), ("failed", failed)]:
+                spec = mpc._spec(s, steps, c, v, still, t, fixed, True)
+                guesses[name, which] = spec.guess_footholds
+        mpc.scenario = scenario
+        np.testing.assert_array_equal(guesses["applied", "ok"], guesses["after_first", "ok"])
+        np.testing.assert_array_equal(guesses["applied", "failed"], guesses["default", "ok"])
+        last = len(steps) - 1
+        if not np.array_equal(guesses["applied", "ok"][last], guesses["default", "ok"][last]):
+            mid = (sum(n + a for n, a, *_ in steps[:last]) + steps[last][0] / 2) * mpc.dt
+            planned = reference_foothold(mpc.plan, t + mid)
+            planned_com = mpc.plan.sample(t + mid)[0]
+            np.testing.assert_allclose(
+                guesses["applied", "ok"][last][:2] - c[:2],
+                planned[:2] - planned_com[:2],
+                atol=1e-12,
+            )
+            moved += 1
+    assert moved >= 3
