@@ -19,10 +19,15 @@ from drake_locomotion.simulation import run
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 ON = "{mpc: {halt_foothold_at_com: true}}"
+# The plain guess: every halting guess option off (`halt_foothold_at_com_after_applied`
+# is the default since round 19).
+OFF = "{mpc: {halt_foothold_at_com_after_applied: false}}"
 
 
 def _switched(scenario, on: bool):
-    return replace(scenario, mpc=replace(scenario.mpc, halt_foothold_at_com=on))
+    """`scenario` with `halt_foothold_at_com` set to `on` and the narrower options off."""
+    mpc = replace(scenario.mpc, halt_foothold_at_com=on, halt_foothold_at_com_after_applied=False)
+    return replace(scenario, mpc=mpc)
 
 
 def test_a_halting_guess_keeps_the_plans_foothold_to_com_offset_about_the_measured_com():
@@ -77,7 +82,7 @@ def test_big_push_halting_guesses_land_near_the_solved_footholds(on):
     the MPC solves for; the halting guess lands within 0.15 m of it, and nearer than the
     default's in every such period but the first (whose other footholds are still the
     tracking horizon's)."""
-    scenario = load_scenario(SCENARIOS / "big_push.yaml", scenario_text=ON if on else None)
+    scenario = load_scenario(SCENARIOS / "big_push.yaml", scenario_text=ON if on else OFF)
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)
     spec_of, solve = mpc._spec, mpc.solve
@@ -126,7 +131,12 @@ def _recorded_big_push(text):
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)
     spec_of, solve = mpc._spec, mpc.solve
-    off = replace(scenario.mpc, halt_foothold_at_com=False, halt_foothold_at_com_after_first=False)
+    off = replace(
+        scenario.mpc,
+        halt_foothold_at_com=False,
+        halt_foothold_at_com_after_first=False,
+        halt_foothold_at_com_after_applied=False,
+    )
     periods: list = []
     current: dict = {}
 
@@ -156,12 +166,12 @@ def test_after_first_halting_period_the_guess_stands_about_the_measured_com():
     """`mpc.halt_foothold_at_com_after_first` on point-mass big_push (the push drives the
     CoM out of the convergence space; the robot halts for 0.75 s): the run reaches the
     target; every solve up to and including the halt's first period applies the
-    default's c̈ to the bit and that period's guess is the default's (the warm start is
-    the tracking horizon's); in every later halting period whose last foothold the plan
-    gives, the guess of that foothold lands within 0.15 m of the solved one and nearer
-    than the default's guess (0.6-0.8 m off)."""
+    plain guess's c̈ to the bit (every halting guess option off) and that period's guess
+    is the plain one (the warm start is the tracking horizon's); in every later halting
+    period whose last foothold the plan gives, the guess of that foothold lands within
+    0.15 m of the solved one and nearer than the plain guess (0.6-0.8 m off)."""
     result, periods = _recorded_big_push("{mpc: {halt_foothold_at_com_after_first: true}}")
-    default, base = _recorded_big_push(None)
+    default, base = _recorded_big_push(OFF)
     assert result.success and default.success
     halting = [k for k, p in enumerate(periods) if p[0]]
     assert len(halting) >= 10 and halting[0] == [k for k, p in enumerate(base) if p[0]][0]
@@ -208,11 +218,11 @@ def test_with_the_com_guess_after_the_first_every_halting_horizon_stops_the_com(
     """`mpc.halt_foothold_at_com_after_first` on point-mass big_push: every halting
     period after the halt's first applies a horizon that brings the CoM to rest within
     it from the measured state (end speed at most 0.3 of the measured speed; 0.18-0.27
-    measured); the default's accepted iterates, whose last foothold is still being
+    measured); the plain guess's accepted iterates, whose last foothold is still being
     pulled back from the plan's 0.7-0.8 m ahead, do not in every period (up to 1.7 of
     the measured speed at the halt's end). Both runs reach."""
     reached, on = _halting_end_speeds("{mpc: {halt_foothold_at_com_after_first: true}}")
-    reached_main, off = _halting_end_speeds(None)
+    reached_main, off = _halting_end_speeds(OFF)
     assert reached and reached_main
     assert len(on) >= 10 and len(off) == len(on)
     for k, (v0, end) in enumerate(on):

@@ -243,7 +243,10 @@ class Mpc:
     # halt_foothold_at_com_after_first's guess only while the halt's solves are applied:
     # the warm start shifts the last period's own applied halting solution (no failed
     # period, no carried iterate since); after a failed period the default guess again.
-    halt_foothold_at_com_after_applied: bool = False
+    # The default since round 19: point-mass big_push CPU p99 12.7-13.3 -> 4.3-4.9 ms
+    # (1.247 -> 1.006 QPs per solve), the 3x and 2x push phases 9 of 9 each, the
+    # full-physics table's rows as before (docs/notes/speed.md, helper halt19).
+    halt_foothold_at_com_after_applied: bool = True
     # The warm start's foothold of the horizon's last step, when the plan gives it
     # (a step entering the horizon, or the last one re-seeded): the plan's foothold at
     # the middle of the whole step (its layout's stance), not of the part the horizon
