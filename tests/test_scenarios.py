@@ -110,6 +110,12 @@ BAD_INPUTS = {
         [],
         ["bad.yaml", "real_time_hard_qp_iterations"],
     ),
+    # The elastic steps before a carried iterate are counted: a negative count is none.
+    "elastic_carry_negative": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_elastic_carry: -1}}}\n",
+        [],
+        ["bad.yaml", "real_time_elastic_carry"],
+    ),
     "missing_file": ("", ["--scenario_file", "nowhere.yaml"], ["nowhere.yaml"]),
     "unknown_scenario_name": (
         None,

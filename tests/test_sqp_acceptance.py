@@ -254,3 +254,31 @@ def test_a_proximal_elastic_step_is_the_prox_point_and_is_judged(rho):
     off = solver.solve(z0, replace(options, real_time_elastic_proximal=0.0), first_stage=stage)
     assert not off.success and "locally infeasible" in off.status
     assert off.info["iterations"] > 1
+
+
+def test_a_carried_elastic_iterate_holds_its_first_stage_and_no_more():
+    """With real_time_elastic_carry 1 the iterate after the first elastic step (the row
+    x1 >= 1 out of reach of the bound x1 <= 0.95) is applied when the first stage's rows
+    hold: with stage x2 (x2² = 4, still 2.25 off after one Newton step from x2 = 1,
+    past real_time_horizon_tolerance) not until the Newton steps hold it; with stage x0
+    (no row of x0 violated) it is, though x2² = 4 is still violated past the horizon
+    tolerance and the row x1 >= 1 by 0.05. Without it the iterations go on until the
+    elastic step vanishes (locally infeasible)."""
+    prog, _ = _row_out_of_reach()
+    options = SqpOptions(
+        max_iterations=8, real_time=True, hessian="projected", real_time_elastic_carry=1
+    )
+    z0 = np.array([0.5, 0.5, 1.0])
+    solver = SqpSolver(prog)
+    out = solver.solve(z0, options, first_stage=np.array([0]))
+    assert out.success and out.status == "real-time elastic iterate", out.status
+    assert out.info["iterations"] == out.info["elastic_steps"] == 1
+    assert out.info["first_stage_violation"] <= options.real_time_tolerance
+    assert abs(out.z[2] ** 2 - 4.0) > options.real_time_horizon_tolerance
+    assert abs(out.z[1] - 0.95) < 1e-6
+    held = solver.solve(z0, options, first_stage=np.array([2]))
+    assert held.info["iterations"] > 1  # applied only once x2² = 4 holds
+    assert abs(held.z[2] ** 2 - 4.0) <= options.real_time_tolerance
+    off = solver.solve(z0, replace(options, real_time_elastic_carry=0), first_stage=np.array([0]))
+    assert not off.success and "locally infeasible" in off.status
+    assert off.info["iterations"] > 1

@@ -45,8 +45,10 @@ the previous elastic step's rows, each by its slack there within the fraction f,
 settled the infeasibility (MPC: Eq. 10's step-length rows after a push): its iterate is
 judged by the real-time test, as is the iterate where an elastic step vanished (the
 elastic problem's least-violation point), instead of a failure (info["elastic_settled"]).
-`real_time_hard_qp_iterations` caps PIQP on the real-time hard QP: one stopped there is
-treated as near-infeasible, and the QP with slacks follows.
+With `real_time_elastic_carry` k (real-time, opt-in) an iterate from the k-th elastic
+step on is applied when the first stage's rows hold, the rest unjudged (the next period
+continues from it). `real_time_hard_qp_iterations` caps PIQP on the real-time hard QP:
+one stopped there is treated as near-infeasible, and the QP with slacks follows.
 
 Multipliers follow the QP convention: H d + c + J_Eᵀ y + J_Iᵀ z + z_b = 0, with z_i > 0
 where the upper bound of row i is active.
@@ -383,6 +385,7 @@ class SqpSolver(SqpAcceptance):
         # `real_time_elastic_settled`: the last elastic step's (rows, slacks), while the
         # elastic steps follow each other.
         settle = float(opts.real_time_elastic_settled) if opts.real_time else 0.0
+        carry = int(opts.real_time_elastic_carry) if opts.real_time else 0
         last_elastic = None
         for it in range(1, max_it + 1):
             if evaluation is None:
@@ -618,6 +621,12 @@ class SqpSolver(SqpAcceptance):
             # is unique: the next elastic steps would only approach it).
             proximal = prox > 0 and elastic and solved == "elastic"
             soft_step = soft_step and self._relaxed_are_soft()
+            # `real_time_elastic_carry`: from the k-th elastic step on, an iterate whose
+            # first stage holds is applied (the next period continues from it).
+            if carry and elastic and info["elastic_steps"] >= carry:
+                if self._first_stage_holds(self._unpriced(viol1), stage, opts):
+                    status, success = "real-time elastic iterate", True
+                    break
             if elastic and not soft_step and not repeated and not priced_step:
                 if not stalled and not proximal and not settled:
                     continue

@@ -188,6 +188,13 @@ class SqpAcceptance:
             np.all(viol[rest] <= tol)
         )
 
+    def _first_stage_holds(self, viol: np.ndarray, stage, opts: SqpOptions) -> bool:
+        """`real_time_elastic_carry`'s test: with a first stage, its rows and bounds hold
+        within real_time_tolerance (the rows past it are not judged); never without one."""
+        if stage is None:
+            return False
+        return float(viol[stage].max(initial=0.0)) <= opts.real_time_tolerance
+
     def _past_stage(self, stage: np.ndarray, tol) -> tuple:
         """(~stage, the tolerances `tol` there) for `_real_time_acceptable`, kept while
         the stage mask and the tolerance array are the same objects (both are kept per

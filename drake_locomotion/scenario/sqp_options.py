@@ -113,6 +113,13 @@ class SqpOptions:
     # near-infeasible and the QP with slacks follows. 30 with the settled stop: that p99
     # 23 ms, max 24; but push phases 3 of 10 (alone), push_recovery_2x fell [-].
     real_time_hard_qp_iterations: int = 200
+    # Real-time mode: after this many elastic steps of one solve (k >= 1), an iterate
+    # whose first stage's rows hold within real_time_tolerance is applied, the rows
+    # past the first stage not judged (real-time iteration in elastic mode: the next
+    # period's warm start continues from it, shifted by a period, its QPs starting at
+    # the elastic QP with `elastic_start`); one whose first stage does not hold goes on
+    # as without it. 0: off [-].
+    real_time_elastic_carry: int = 0
     # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
     # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
     # faster there); the MPC's programs with obstacle rows use it regardless. Off: on

@@ -81,6 +81,11 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         f" got {o.real_time_hard_qp_iterations}",
     )
     _require(
+        0 <= o.real_time_elastic_carry <= 100,
+        f"{where}.sqp.real_time_elastic_carry: must lie in [0, 100],"
+        f" got {o.real_time_elastic_carry}",
+    )
+    _require(
         0 <= o.far_row_margin < 100,
         f"{where}.sqp.far_row_margin: must lie in [0, 100), got {o.far_row_margin}",
     )
