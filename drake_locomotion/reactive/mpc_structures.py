@@ -252,10 +252,12 @@ class HorizonStructures:
         return kept[1]
 
     def _without_elastic_start(self, solver):
-        """`solver` (an MpcSolver) with sqp.elastic_start off, made once per solver."""
+        """`solver` (an MpcSolver) with sqp.elastic_start off, made once per solver; a
+        flight horizon's elastic iterate is not carried either (`real_time_elastic_carry`:
+        with it multibody jump_slope fell, 71 cm short)."""
         made = self.__dict__.setdefault("_hard_start", {})
         if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
-            sqp = replace(solver.sqp, elastic_start=False)
+            sqp = replace(solver.sqp, elastic_start=False, real_time_elastic_carry=0)
             made[id(solver)] = (solver, replace(solver, sqp=sqp))
         return made[id(solver)][1]
 
