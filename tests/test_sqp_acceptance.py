@@ -282,3 +282,15 @@ def test_a_carried_elastic_iterate_holds_its_first_stage_and_no_more():
     off = solver.solve(z0, replace(options, real_time_elastic_carry=0), first_stage=np.array([0]))
     assert not off.success and "locally infeasible" in off.status
     assert off.info["iterations"] > 1
+
+
+def test_a_flight_horizon_carries_no_elastic_iterate(obstacle_mpc):
+    """The solver a horizon with a flight runs (`_without_elastic_start`: its QPs start
+    at the hard rows) has real_time_elastic_carry off, whatever the MPC's says (with
+    it multibody jump_slope fell); the walking horizons keep the MPC's count."""
+    mpc = obstacle_mpc
+    sqp = replace(mpc.solver.sqp, real_time_elastic_carry=1)
+    solver = replace(mpc.solver, sqp=sqp)
+    flight = mpc._without_elastic_start(solver)
+    assert flight.sqp.real_time_elastic_carry == 0 and not flight.sqp.elastic_start
+    assert solver.sqp.real_time_elastic_carry == 1
