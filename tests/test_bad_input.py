@@ -214,6 +214,10 @@ CASES = {
         walk("planner: {takeoff_rows: {straddle_only: 1}}"),
         words=["bad.yaml", "planner.takeoff_rows.straddle_only"],
     ),
+    "takeoff_rows_in_mpc_text": Case(
+        walk("planner: {takeoff_rows: {in_mpc: always}}"),
+        words=["bad.yaml", "planner.takeoff_rows.in_mpc"],
+    ),
     "takeoff_rows_not_a_mapping": Case(
         walk("planner: {takeoff_rows: true}"),
         words=["bad.yaml", "planner.takeoff_rows"],

@@ -104,7 +104,7 @@ class ProblemSpec:
     # (friction, CoP, support line, unilateral contact) is on c̈ = f/m + g.
     external_acceleration: np.ndarray | None = None
     # The take-off rows (a scenario.TakeoffRows, planning/takeoff_rows.py), or None:
-    # the long-term plan's with planner.takeoff_rows, never the MPC's.
+    # the long-term plan's with planner.takeoff_rows, the MPC's with its in_mpc.
     takeoff_rows: object | None = None
     # Name used in messages.
     name: str = "program"

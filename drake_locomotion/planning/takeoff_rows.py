@@ -36,6 +36,7 @@ take-offs leave early, low and slow, and the flight falls short of the top
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,10 @@ from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning.constraints import support_line_rises, supporting_feet
+
+# The room above the predicted legs' distance a relaxed row 1 keeps [m]
+# (`measured_takeoff_rows`; step_guess.TAKEOFF_LEG_MARGIN's for Eq. 9).
+TAKEOFF_REACH_MARGIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -139,6 +144,36 @@ def add_takeoff_reach_eq9(prog: MathematicalProgram, x, spec):
             b = np.concatenate([2.0 * w, -2.0 * w])
             out.append(prog.AddQuadraticConstraint(Q, b, -np.inf, rho2 - float(w @ w), z))
     return out
+
+
+def measured_takeoff_rows(spec, rows, time_left: float = 0.0, takeoff_vz: float = 0.0):
+    """The rows of `spec`, an MPC horizon from the measured state (`rows.in_mpc`): `rows`
+    with row 1's ρ relaxed when the horizon's first step is a take-off stance in
+    progress whose legs would be past it at the take-off, as `measured_leg_bounds`
+    relaxes Eq. (9)'s r_upp (`takeoff_leg_length_max`): from the measured (c_0, v_0)
+    the CoM reaching the plan's take-off v_z,to in the `time_left` τ rises 0.5 (v_z,0⁺ +
+    v_z,to) τ while moving v_xy τ to ĉ, and ρ' = max_s ||ĉ - p^f_0 + w_s|| +
+    TAKEOFF_REACH_MARGIN (row 1's model, the horizon's foothold), when above ρ: else
+    the take-off knot has no point within ρ and the program no solution. The relaxed ρ'
+    holds for every take-off stance of that horizon (one value per program)."""
+    spec.takeoff_rows = rows
+    stances = takeoff_stances(spec)
+    if not stances or stances[0].step != 0 or stances[0].first_sample != 0:
+        return rows
+    s = stances[0]
+    v0 = np.asarray(spec.initial_velocity, dtype=float)
+    rise = 0.5 * (max(float(v0[2]), 0.0) + float(takeoff_vz)) * time_left
+    c = np.asarray(spec.initial_position, dtype=float) + (
+        v0[0] * time_left,
+        v0[1] * time_left,
+        rise,
+    )
+    p = np.asarray(spec.guess_footholds[0], dtype=float)
+    ws = hip_offsets_eq9(s.rise, s.pitch, float(spec.headings[0]), spec.robot.hip_half_length)
+    reach = max(float(np.linalg.norm(c - p + w)) for w in ws) + TAKEOFF_REACH_MARGIN
+    if reach <= rows.reach:
+        return rows
+    return dataclasses.replace(rows, reach=round(reach, 3))
 
 
 def add_takeoff_energy(prog: MathematicalProgram, x, spec):

@@ -8,12 +8,17 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_locomotion.planning import takeoff_rows
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive import landing
 from drake_locomotion.reactive.flight_guess import landing_accelerations_eq1
 from drake_locomotion.reactive.mpc_state import MpcState
-from drake_locomotion.reactive.step_guess import measured_leg_bounds, step_spec_guess
+from drake_locomotion.reactive.step_guess import (
+    measured_leg_bounds,
+    plan_takeoff_vz,
+    step_spec_guess,
+)
 from drake_locomotion.reactive.warm_footholds import (
     at_predicted_com_when_halting,
     nearer_foothold,
@@ -136,6 +141,11 @@ class HorizonSpec:
         if self.terrain.kind == "step":  # its pieces follow the guess: keep them reachable
             planned = (self.plan, state.plan_step) if sc.mpc.step_pieces_from_plan else None
             spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold, planned)
+        rows = sc.planner.takeoff_rows
+        if rows is not None and rows.in_mpc:  # beyond the paper: the plan's take-off rows
+            left = steps[0][0] * self.dt if fixed is not None and steps[0][1] > 0 else 0.0
+            vz = plan_takeoff_vz(self.plan, state.plan_step)
+            spec.takeoff_rows = takeoff_rows.measured_takeoff_rows(spec, rows, left, vz)
         return landing.with_predicted_landings(spec, self, state, steps)  # Eq. (8) on those
 
     def _guessed_stance(self, state: MpcState, i: int, steps) -> int:

@@ -261,6 +261,10 @@ class TakeoffRows:
     # True: only the stances whose pair stands on two levels (a step's edge); false:
     # every stance that ends in a flight.
     straddle_only: bool = True
+    # True: the MPC's horizon gets the same rows, row 1's reach relaxed for a take-off
+    # stance in progress to its legs' measured (model) distance when already past it
+    # (reactive/mpc_spec.py); false: the long-term plan's only.
+    in_mpc: bool = False
 
 
 @dataclass
@@ -276,7 +280,7 @@ class Planner:
     # (`problem.plan_step_box_guess`), so its pieces can be reached.
     step_forward_max: typing.Optional[float] = None  # noqa: UP045
     # The take-off rows of the long-term plan (TakeoffRows; {} for its defaults), or
-    # None: the paper's rows only. The MPC does not get them.
+    # None: the paper's rows only. The MPC gets them with their `in_mpc`.
     takeoff_rows: typing.Optional[TakeoffRows] = None  # noqa: UP045
 
 
