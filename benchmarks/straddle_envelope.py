@@ -155,35 +155,43 @@ def main(argv=None) -> int:
             [float(x) for x in args.window.split(",")],
         )
     ]
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(one_point, grid))
     print(
         "v_z asked | crouch | window | push start c_z, v_z | lowest c_z | lift-off t, c_z,"
-        " v_x, v_z | four-off t, c_z, v_z | apex | roll, pitch at lift-off [deg] | |u| max"
+        " v_x, v_z | four-off t, c_z, v_z | apex | roll, pitch at lift-off [deg] | |u| max",
+        flush=True,
     )
-    for r in rows:
-        head = f"{r['v_z_asked']:.2f} | {r['crouch']:.3f} | {r['window']:.2f} | "
-        if "liftoff_v" not in r:
-            print(head + f"no flight {r['fell']}")
-            continue
-        lv, ov = r["liftoff_v"], r["off_v"]
-        print(
-            head + f"{r['start_c_z']:.3f}, {r['start_v_z']:+.2f} | {r['low_c_z']:.3f} | "
-            f"{r['liftoff_t']:.3f}, {r['liftoff_c_z']:.3f}, {lv[0]:.2f}, {lv[2]:.2f} | "
-            f"{r['off_t']:.3f}, {r['off_c_z']:.3f}, {ov[2]:.2f} | {r['apex']:.3f} | "
-            f"{r['rpy_liftoff_deg'][0]:+.1f}, {r['rpy_liftoff_deg'][1]:+.1f} | "
-            f"{r['u_max']:.2f} {r['fell']}"
-        )
+    rows = []
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        for r in pool.map(one_point, grid):
+            rows.append(r)
+            _print_row(r)
+            if args.json:
+                with open(args.json, "w") as fh:
+                    json.dump(rows, fh, indent=1)
     if rows:
         r = rows[0]
         print(
             f"plan: take-off {r['plan_t']:.3f} s at c_z {r['plan_c_z']:.3f},"
             f" v = ({r['plan_v'][0]:.2f}, {r['plan_v'][2]:.2f}) m/s"
         )
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(rows, fh, indent=1)
     return 0
+
+
+def _print_row(r: dict) -> None:
+    """One grid point's line of the table."""
+    head = f"{r['v_z_asked']:.2f} | {r['crouch']:.3f} | {r['window']:.2f} | "
+    if "liftoff_v" not in r:
+        print(head + f"no flight {r['fell']}", flush=True)
+        return
+    lv, ov = r["liftoff_v"], r["off_v"]
+    print(
+        head + f"{r['start_c_z']:.3f}, {r['start_v_z']:+.2f} | {r['low_c_z']:.3f} | "
+        f"{r['liftoff_t']:.3f}, {r['liftoff_c_z']:.3f}, {lv[0]:.2f}, {lv[2]:.2f} | "
+        f"{r['off_t']:.3f}, {r['off_c_z']:.3f}, {ov[2]:.2f} | {r['apex']:.3f} | "
+        f"{r['rpy_liftoff_deg'][0]:+.1f}, {r['rpy_liftoff_deg'][1]:+.1f} | "
+        f"{r['u_max']:.2f} {r['fell']}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":
