@@ -16,7 +16,7 @@ from drake_locomotion.planning.check import (
     stance_knots_of_plan,
     torso_clearances,
 )
-from drake_locomotion.planning.constraints import supporting_feet
+from drake_locomotion.planning.constraints import pair_pieces, supporting_feet
 from drake_locomotion.planning.formulation import (
     Formulation,
     build_program,
@@ -78,7 +78,13 @@ def plan_long_term(
     spec = long_term_spec(scenario, start=start, start_velocity=start_velocity, **kwargs)
     sides = spec.extras["detour_sides"]
     if not any(sides):
-        return _solve_spec(spec, config, name)
+        res = _solve_spec(spec, config, name)
+        # The retry is the whole task's plan's alone: a closed loop's re-plans (from a
+        # measured start) fail or not as before.
+        fresh = start is None and from_step == 0 and previous_foothold is None
+        if res.success or not fresh or first_foothold is not None:
+            return res
+        return _retry_with_extra_straddle(res, config, name)
     mirrored = long_term_spec(
         scenario,
         start=start,
@@ -87,6 +93,54 @@ def plan_long_term(
         **kwargs,
     )
     return _solve_both_sides([spec, mirrored], config, name)
+
+
+def extra_straddle_spec_eq15(spec: ProblemSpec) -> ProblemSpec | None:
+    """`spec` with Eq. (15)'s pieces assigned to one more pair straddling a step
+    terrain's edge, or None (not a step terrain, or no step whose two feet are both
+    guessed on the top). The pieces follow the guessed footholds
+    (`constraints.pair_pieces`): the first step guessed with both feet on the top is
+    guessed instead at the farthest foothold that still straddles the edge (x = step_x
+    - margin + |r_trot,x| / 2, the straddle's box end; halfway from the step before,
+    step_transition's retry stalled at 1 mm).
+
+    Why: with the default boxes the guess's one straddling step leaves no room. Its
+    neighbours' pairs are held x <= step_x - margin - |r_x| / 2 below and x >= step_x +
+    margin + |r_x| / 2 on the top, and Eq. (10) gives two steps l_upp = 0.35 m each:
+    0.85 + 2 (0.35) = 1.55 m on step_transition, exactly tight. A heading ψ ≠ 0 (a
+    start 1 mm off the target's line) turns the pair's r_trot and Eq. (10)'s frame, and
+    for ψ > 0 with pair 0 on both sides the rows are infeasible by 4.2e-5 m (round 19,
+    docs/notes/full_physics.md). Two straddling steps have the straddle's 0.5 m box."""
+    if spec.terrain.kind != "step" or spec.guess_footholds is None:
+        return None
+    t = spec.terrain.config
+    pieces = pair_pieces(spec)
+    on_top = [j for j, pair in enumerate(pieces) if all(np.isfinite(p.x_min) for p in pair)]
+    if not on_top or on_top[0] == 0:
+        return None
+    j = on_top[0]
+    half_x = 0.5 * abs(float(spec.support_lines[j][0]))
+    guess = np.array(spec.guess_footholds, dtype=float)
+    guess[j, 0] = t.step_x - t.step_edge_margin + half_x
+    out = dataclasses.replace(spec, guess_footholds=guess)
+    if any(np.isfinite(p.x_min) for p in pair_pieces(out)[j]) and any(
+        np.isfinite(p.x_max) for p in pair_pieces(out)[j]
+    ):
+        return out
+    return None
+
+
+def _retry_with_extra_straddle(res: LongTermResult, config: Solver, name: str) -> LongTermResult:
+    """A failed whole-task plan on a step terrain planned again with one more pair
+    straddling the edge (`extra_straddle_spec_eq15`); the retry is kept if it succeeds,
+    else the first result. A plan that succeeds the first time is never retried."""
+    spec = extra_straddle_spec_eq15(res.spec)
+    if spec is None:
+        return res
+    retry = _solve_spec(spec, config, name)
+    retry.plan.metadata["solve_time_s"] += res.result.solve_time_s
+    retry.plan.metadata["extra_straddle_retry"] = True
+    return retry if retry.success else res
 
 
 # SQP iterations each detour guess gets before the better one is chosen [-]: by then
