@@ -287,6 +287,16 @@ BEYOND_FIGURES = (
         paper="not reported",
         scenario_file="scenarios/jump_after_push.yaml",
     ),
+    FigureSpec(
+        name="step_walk",
+        label="beyond the paper",
+        case="Fig. 9's 0.23 m step climbed by walking trot only (the default CoM band)",
+        paper="not reported (the paper jumps it)",
+        scenario_file="scenarios/step_walk.yaml",
+        # The step climbed under full physics since round 19 (the swing's edge hold on
+        # the measured foot, the straddle's pitch reference: both set by the file).
+        runs=("plan", "loop", "multibody"),
+    ),
 )
 FIGURES = PAPER_FIGURES + BEYOND_FIGURES
 
