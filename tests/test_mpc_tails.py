@@ -317,6 +317,34 @@ def test_a_fixed_foothold_straddling_the_edge_has_its_structure_prebuilt(monkeyp
     assert _solve_behind_the_plan(plain, plan, j, 2, 0.0, straddling)
 
 
+def _builds_in_periods(scenario, plan) -> tuple[int, int, bool]:
+    """The point-mass closed loop of `scenario`: the structures its MPC prebuilt, the
+    ones it built inside control periods, and whether it reached its target."""
+    from drake_locomotion.simulation import run
+
+    mpc = Mpc(scenario, plan)
+    prebuilt = len(mpc._cache)
+    result = run(scenario, plan, mpc=mpc, progress=False)
+    return prebuilt, len(mpc._cache) - prebuilt, result.success
+
+
+@pytest.mark.slow
+def test_two_pairs_straddling_the_edge_in_a_row_are_prebuilt(monkeypatch):
+    """step_walk (the step climbed by walking): the robot a little behind the plan
+    guesses the second foothold of its horizon at the edge, so that two pairs in a row
+    straddle where the plan has one. Those structures are prebuilt (at most one build
+    in a control period over the whole run); without `_second_straddle` the loop builds
+    them period after period."""
+    scenario = load_scenario(SCENARIOS / "step_walk.yaml")
+    plan = plan_long_term(scenario).plan
+    prebuilt, built, reached = _builds_in_periods(scenario, plan)
+    assert reached and built <= 1, built
+    monkeypatch.setattr(HorizonStructures, "_second_straddle", lambda self, spec: [])
+    plain, plain_built, plain_reached = _builds_in_periods(scenario, plan)
+    assert plain_reached and plain < prebuilt
+    assert plain_built >= 5, plain_built
+
+
 def test_a_horizon_with_a_flight_starts_at_the_hard_qp(monkeypatch):
     """The elastic start is for walking horizons only: a horizon with aerial samples
     solves with `elastic_start` off from the hard QP, even after relaxed rows."""

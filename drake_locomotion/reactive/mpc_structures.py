@@ -162,6 +162,11 @@ class HorizonStructures:
                 if self._regions(v) not in seen:
                     seen.add(self._regions(v))
                     out.append(v)
+        for base in list((spec, *out)):
+            for v in self._second_straddle(base):
+                if self._regions(v) not in seen:
+                    seen.add(self._regions(v))
+                    out.append(v)
         return out
 
     def _first_step_placements(self, spec: ProblemSpec) -> list:
@@ -187,6 +192,29 @@ class HorizonStructures:
             guess[0, 0] = x
             out.append(replace(spec, guess_footholds=guess))
         return out
+
+    def _second_straddle(self, spec: ProblemSpec) -> list:
+        """On a step terrain, when the horizon's first pair straddles the edge and the
+        second is guessed with both feet above it, `spec` with the second also
+        straddling (its guess at the edge). A robot a little behind a walking plan
+        guesses the second foothold short of the plan's, so that two pairs in a row
+        straddle where the plan has one: step_walk's point-mass loop built 10 structures
+        in control periods (36-41 ms each) without this (round 19). Moving the second
+        step's guess to every neighbouring placement removed 9 of them too, but doubled
+        the prebuild of step_transition (314 -> 620 structures) for none there."""
+        guess = spec.guess_footholds
+        if guess is None or len(guess) < 2:
+            return []
+        t = self.terrain.config
+        lines = spec.support_lines
+        half0 = abs(0.5 * float(lines[0][0]))
+        half1 = abs(0.5 * float(lines[min(1, len(lines) - 1)][0]))
+        x0, x1 = float(guess[0][0]), float(guess[1][0])
+        if abs(x0 - t.step_x) >= half0 or x1 <= t.step_x + half1:
+            return []
+        moved = np.array(guess, dtype=float)
+        moved[1, 0] = t.step_x
+        return [replace(spec, guess_footholds=moved)]
 
     def _build(self, spec: ProblemSpec, key=None):
         """The program of `spec`; with the sqp solver, its SOFT_FAMILIES rows soft.
