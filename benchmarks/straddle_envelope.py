@@ -63,13 +63,14 @@ def _patch(t_plan: float, v_x: float | None, v_z: float) -> None:
 def one_point(args_tuple) -> dict:
     """One run of the grid: (scenario name, scenario text, flight, v_x, v_z, crouch,
     window, duration after the planned take-off)."""
-    name, text, flight, v_x, v_z, crouch, window, after = args_tuple
+    name, text, flight, v_x, v_z, crouch, window, after, timed = args_tuple
     ns = argparse.Namespace(scenario=name, scenario_text=text)
     scenario, plan = diagnosis_case(ns)
     k0, k1 = planned_flights(plan)[flight]
     t_plan = float(plan.times[k0])
-    _patch(t_plan, v_x, v_z)
-    gains = ControllerGains(takeoff_crouch=crouch, takeoff_window=window)
+    if v_z is not None:
+        _patch(t_plan, v_x, v_z)
+    gains = ControllerGains(takeoff_crouch=crouch, takeoff_window=window, takeoff_timed_push=timed)
     log = record(scenario, plan, t_plan + after, playback=False, gains=gains)
     t, c, v, gap, rpy = log["t"], log["c"], log["v"], log["gap"], log["rpy"]
     stance = log["stance"].astype(bool)
@@ -80,6 +81,7 @@ def one_point(args_tuple) -> dict:
         "v_z_asked": v_z,
         "crouch": crouch,
         "window": window,
+        "timed": timed,
         "plan_t": t_plan,
         "plan_c_z": float(plan.com_position[k0][2]),
         "plan_v": [float(x) for x in plan.com_velocity[k0]],
@@ -137,22 +139,26 @@ def main(argv=None) -> int:
     parser.add_argument("--scenario", default="step_transition")
     parser.add_argument("--scenario_text", default="{}")
     parser.add_argument("--flight", type=int, default=1)
-    parser.add_argument("--vz", default="1.0,1.5,2.0,3.0", help="asked v_z [m/s]")
+    parser.add_argument(
+        "--vz", default="1.0,1.5,2.0,3.0", help="asked v_z [m/s] ('plan': the law's own)"
+    )
     parser.add_argument("--vx", default="", help="asked v_x [m/s] ('' the MPC's)")
     parser.add_argument("--crouch", default="0.02", help="takeoff_crouch [leg lengths]")
     parser.add_argument("--window", default="0.12", help="takeoff_window [s]")
     parser.add_argument("--after", type=float, default=0.25, help="run after the take-off [s]")
+    parser.add_argument("--timed", default="0", help="takeoff_timed_push per point (0, 1 or 0,1)")
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--json", default=None)
     args = parser.parse_args(argv)
     vx = [float(x) for x in args.vx.split(",")] if args.vx else [None]
     grid = [
-        (args.scenario, args.scenario_text, args.flight, a, b, c, w, args.after)
-        for a, b, c, w in itertools.product(
+        (args.scenario, args.scenario_text, args.flight, a, b, c, w, args.after, m)
+        for a, b, c, w, m in itertools.product(
             vx,
-            [float(x) for x in args.vz.split(",")],
+            [None if x == "plan" else float(x) for x in args.vz.split(",")],
             [float(x) for x in args.crouch.split(",")],
             [float(x) for x in args.window.split(",")],
+            [x.strip() == "1" for x in args.timed.split(",")],
         )
     ]
     print(
@@ -179,7 +185,9 @@ def main(argv=None) -> int:
 
 def _print_row(r: dict) -> None:
     """One grid point's line of the table."""
-    head = f"{r['v_z_asked']:.2f} | {r['crouch']:.3f} | {r['window']:.2f} | "
+    asked = "plan" if r["v_z_asked"] is None else f"{r['v_z_asked']:.2f}"
+    timed = " timed" if r.get("timed") else ""
+    head = f"{asked} | {r['crouch']:.3f} | {r['window']:.2f}{timed} | "
     if "liftoff_v" not in r:
         print(head + f"no flight {r['fell']}", flush=True)
         return

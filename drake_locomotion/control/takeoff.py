@@ -70,6 +70,22 @@ def rise_before(v_z: float, v_to: float, time_left: float) -> float:
     return max(0.0, 0.5 * (v_z + v_to) * time_left)
 
 
+def stroke_time(rise: float, v_z: float, v_target: float) -> float:
+    """T_s = 2 h / (v_z + v_target): the time a constant-acceleration stroke from v_z
+    (at least 0) to v_target takes over the rise h, its mean speed (v_z + v_target)/2
+    [s] (+inf when neither moves up)."""
+    speed = max(v_z, 0.0) + max(v_target, 0.0)
+    return 2.0 * max(rise, 0.0) / speed if speed > 0.0 else np.inf
+
+
+def timed_push_starts(time_left: float, rise: float, v_z: float, v_target: float) -> bool:
+    """Whether a push held at its stance's low starts now: T <= 2 h / (v_z + v_target),
+    the time T left to the plan's take-off no more than the stroke over the rise h
+    left to the legs' reach needs (`stroke_time`), so that it leaves at the plan's
+    time with v_target (at once with no rise left, h <= MIN_RISE)."""
+    return rise <= MIN_RISE or time_left <= stroke_time(rise, v_z, v_target)
+
+
 def landing_posture(hip: np.ndarray, target: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
     """A flying foot's target held within `reach` of its hip: `target` itself when
     |target - hip| <= reach, else the target raised onto the reach sphere straight

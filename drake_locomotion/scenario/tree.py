@@ -370,6 +370,11 @@ class Simulation:
     # touchdown (they touch then, not before); true sets
     # `ControllerGains.landing_gap_timed`.
     landing_gap_timed: bool = False
+    # Multibody: the take-off push held at the stance's low until the time left to the
+    # plan's take-off is what the stroke to the legs' reach needs (it leaves at the
+    # plan's time with the plan's flight energy); true sets
+    # `ControllerGains.takeoff_timed_push` (use with a longer `takeoff_window`).
+    takeoff_timed_push: bool = False
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the

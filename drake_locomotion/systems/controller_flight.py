@@ -22,6 +22,8 @@ from drake_locomotion.control.takeoff import (
     reach_rise,
     rise_before,
     slip_damping_force,
+    stroke_time,
+    timed_push_starts,
 )
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive.landing_foothold import (
@@ -32,6 +34,9 @@ from drake_locomotion.reactive.landing_foothold import (
     raibert_line_offset,
 )
 
+# The part of `takeoff_max_acceleration` a push from the stance's low delivers (the
+# knees bind: 26-28 of 30 m/s² measured, round 19 jump19's envelope) [-].
+PUSH_EFFICIENCY = 0.9
 # How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
 # push-off keep the point-mass leg [m].
 LEG_BOUND_MARGIN = 0.005
@@ -426,16 +431,19 @@ class FlightPhases:
         room -= self._robot.leg_length_min + LEG_BOUND_MARGIN
         return min(self._gains.takeoff_crouch, max(0.0, room))
 
-    def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
-        """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
-        the acceleration that reaches the energy-equivalent take-off velocity within the
-        rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
-        the law's take-off velocity."""
+    def _pushoff_rise(self, legs, c_pm, shift=None) -> float:
+        """How far the CoM may still rise before a stance leg's hip-foot distance
+        reaches `takeoff_reach` of the leg or the point-mass leg from the foothold the
+        plan's leg_length_max (Eq. 9, with LEG_BOUND_MARGIN) [m]; with `shift` (3), of
+        the hips and the CoM moved by it (where they will be)."""
         reach = self._gains.takeoff_reach * self._leg_length
         ctx = self._plant_context_for_hips
+        if shift is not None:
+            c_pm = c_pm + shift
         rise = min(
             reach_rise(
-                self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation(),
+                self._plant.EvalBodyPoseInWorld(ctx, self._hip_bodies[leg]).translation()
+                + (0.0 if shift is None else shift),
                 self._p_feet[leg],
                 reach,
             )
@@ -443,7 +451,7 @@ class FlightPhases:
         )
         # Nor past the plan's leg_length_max (Eq. 9) from the foothold, which the MPC
         # would find violated at its last stance sample.
-        rise = min(
+        return min(
             rise,
             reach_rise(
                 c_pm,
@@ -451,14 +459,66 @@ class FlightPhases:
                 self._robot.leg_length_max - LEG_BOUND_MARGIN,
             ),
         )
+
+    def _pushoff_force(self, legs, c_pm, c_dot, t) -> float:
+        """The vertical force of the push-off law (`control.takeoff`): m (a_z + g), a_z
+        the acceleration that reaches the energy-equivalent take-off velocity within the
+        rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
+        the law's take-off velocity. With `takeoff_timed_push`, 0 (the hold) until the
+        stroke's time (`_timed_push_hold`), then the law from v_z at least 0."""
+        rise = self._pushoff_rise(legs, c_pm)
         g = -float(GRAVITY[2])
         v_to = float(self._takeoff_velocity[2])
         time_left = self._takeoff_time - t
-        height = min(rise, rise_before(float(c_dot[2]), v_to, time_left))
+        v_z = float(c_dot[2])
+        if self._gains.takeoff_timed_push:
+            if not self._timed_pushing:
+                self._timed_pushing = self._timed_push_now(legs, c_pm, c_dot, rise, time_left)
+            if not self._timed_pushing:
+                return 0.0
+            v_z = max(v_z, 1e-3)
+        height = min(rise, rise_before(v_z, v_to, time_left))
         v_req = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + height, g)
         self._pushoff_velocity = v_req
-        a = pushoff_acceleration(float(c_dot[2]), v_req, rise, time_left)
+        a = pushoff_acceleration(v_z, v_req, rise, time_left)
         return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
+
+    def _timed_push_now(self, legs, c_pm, c_dot, rise, time_left) -> bool:
+        """Whether the timed push starts at this tick: the time left to the plan's
+        take-off is the stroke's to the legs' reach (`timed_push_starts`), or a stroke
+        started later no longer gives the plan's flight energy: the hips move on over
+        the feet, so the reach at the stroke's end (the hips shifted by the horizontal
+        velocity times the stroke's time) is what counts, and a stroke of
+        PUSH_EFFICIENCY `takeoff_max_acceleration` over it gives v_z² + 2 a h."""
+        g = -float(GRAVITY[2])
+        v_to = float(self._takeoff_velocity[2])
+        v_z = float(c_dot[2])
+        v_full = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + rise, g)
+        shift = np.array([c_dot[0], c_dot[1], 0.0]) * min(stroke_time(rise, v_z, v_full), time_left)
+        ahead = self._pushoff_rise(legs, c_pm, shift)
+        v_full = energy_takeoff_velocity(self._takeoff_height, v_to, c_pm[2] + ahead, g)
+        if timed_push_starts(time_left, ahead, v_z, v_full):
+            return True
+        a = PUSH_EFFICIENCY * self._gains.takeoff_max_acceleration
+        return max(v_z, 0.0) ** 2 + 2.0 * a * ahead <= v_full * v_full
+
+    def _timed_push_hold(self, c_d, v_d, a_d):
+        """With `takeoff_timed_push`: the stance's reference in a take-off window held
+        at the window's lowest reference height until the timed push starts (it
+        follows the reference down, not up); out of a window the hold resets. Returns
+        (c_d, v_d, a_d)."""
+        if self._takeoff_time is None:
+            self._timed_low = None
+            self._timed_pushing = False
+            return c_d, v_d, a_d
+        if self._timed_pushing:
+            return c_d, v_d, a_d
+        if self._timed_low is None or c_d[2] < self._timed_low:
+            self._timed_low = float(c_d[2])
+            return c_d, v_d, a_d
+        c_d, v_d, a_d = np.array(c_d, dtype=float), np.array(v_d, dtype=float), np.array(a_d)
+        c_d[2], v_d[2], a_d[2] = self._timed_low, 0.0, 0.0
+        return c_d, v_d, a_d
 
     def _take_off_now(self, t, planned, p_feet, c_dot) -> bool:
         """Whether the stance before a flight takes off at tick t: `takeoff_lead`

@@ -137,6 +137,13 @@ class ControllerGains:
     # (`takeoff_reach`), the vertical velocity whose ballistic apex is the plan's, and
     # takes off once it has it; at most this acceleration [m/s²] (0: off).
     takeoff_max_acceleration: float = 30.0
+    # With the push-off law: in the take-off window the stance holds its height at the
+    # window's lowest reference (it does not rise with the MPC's) and the push starts
+    # only once the time left to the plan's take-off is what the stroke to the legs'
+    # reach needs, 2 (h_reach - c_z) / (v_z + v_req) (`control.takeoff.
+    # timed_push_starts`): it leaves at the plan's time from the stance's low
+    # (pair with a longer `takeoff_window`, e.g. 0.25 s) [-].
+    takeoff_timed_push: bool = False
     # A foot in a flight (planned, or after an early take-off) is held within this
     # fraction of the leg's length from its hip, and the feet of a landing at a common
     # gap above their own ground: the touchdown posture (0: off) [-].
@@ -316,6 +323,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         force_regularization=gains.force_regularization * length**2,
         takeoff_crouch=gains.takeoff_crouch * length,
         takeoff_max_acceleration=gains.takeoff_max_acceleration,
+        takeoff_timed_push=gains.takeoff_timed_push,
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
         landing_fixed_xy=gains.landing_fixed_xy,
@@ -374,8 +382,9 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     `simulation.walk_line_max_offset` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
-    and `simulation.landing_gap_timed` true set theirs, `simulation.force_every_adaptive`
-    true sets `split_adaptive`, `simulation.swing_edge_measured` sets its own)."""
+    and `simulation.landing_gap_timed` and `simulation.takeoff_timed_push` true set
+    theirs, `simulation.force_every_adaptive` true sets `split_adaptive`,
+    `simulation.swing_edge_measured` sets its own)."""
     chosen = {
         name: float(value)
         for name in (
@@ -388,7 +397,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
-    for name in ("landing_gap_pair_only", "landing_gap_timed"):
+    for name in ("landing_gap_pair_only", "landing_gap_timed", "takeoff_timed_push"):
         if getattr(scenario.simulation, name):
             chosen[name] = True
     if scenario.simulation.force_every is not None:

@@ -363,6 +363,10 @@ class QuadrupedController(
         self._takeoff_height = 0.0
         # The push-off law's take-off velocity at this tick [m/s] (None: law off).
         self._pushoff_velocity: float | None = None
+        # `takeoff_timed_push`: the window's lowest reference height [m] (None: out of
+        # a window) and whether the timed push has started.
+        self._timed_low: float | None = None
+        self._timed_pushing = False
         # Whether the stance at this tick is one a flight follows (in the horizon).
         self._flight_next = False
         # Each leg's hip body: the child of its hip ab/adduction joint.
@@ -504,6 +508,8 @@ class QuadrupedController(
             heading = float(info.heading[k])
             if self._flight_next and gains.takeoff_crouch > 0.0 and legs:
                 c_d = c_d - (0.0, 0.0, self._crouch(c_d, legs))
+            if gains.takeoff_timed_push:
+                c_d, v_d, a_d = self._timed_push_hold(c_d, v_d, a_d)
             if legs and not self._schedule_lists.any_stance[k]:
                 # Early touchdown in a planned flight: the landing's first stance
                 # acceleration, from the measured state.
