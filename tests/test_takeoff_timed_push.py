@@ -84,3 +84,17 @@ def test_a_bad_value_is_one_error_line(value):
         load_scenario(scenario_text=f"{{simulation: {{takeoff_timed_push: {value}}}}}")
     message = str(err.value)
     assert "\n" not in message and "simulation.takeoff_timed_push" in message
+
+
+def test_the_window_and_crouch_fields_set_their_gains():
+    text = "{simulation: {takeoff_window: 0.25, takeoff_crouch: 0.08}}"
+    chosen = scenario_gains(load_scenario(scenario_text=text), ControllerGains())
+    assert (chosen.takeoff_window, chosen.takeoff_crouch) == (0.25, 0.08)
+
+
+@pytest.mark.parametrize("text", ["takeoff_window: -0.1", "takeoff_crouch: 0.5"])
+def test_a_window_or_crouch_out_of_range_is_one_error_line(text):
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario_text=f"{{simulation: {{{text}}}}}")
+    message = str(err.value)
+    assert "\n" not in message and text.split(":")[0] in message

@@ -191,6 +191,8 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "flight_swing_height": "[0, 1] m",
         "flight_carry_free_feet": "[0, 4]",
         "takeoff_pitch_momentum": "[0, 5] rad/m",
+        "takeoff_window": "[0, 1] s",
+        "takeoff_crouch": "[0, 0.2] m",
         "straddle_pitch_time": "[0, 2] s",
         "walk_line_max_offset": "[0, 0.2] m",
         "failed_foothold_max_shift": "[0, 0.4] m",

@@ -375,6 +375,13 @@ class Simulation:
     # plan's time with the plan's flight energy); true sets
     # `ControllerGains.takeoff_timed_push` (use with a longer `takeoff_window`).
     takeoff_timed_push: bool = False
+    # Multibody: the last part of a stance a flight follows that is its take-off
+    # window (early take-off, the push-off law) [s]; None: the controller's
+    # `ControllerGains.takeoff_window` (0.12).
+    takeoff_window: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: how much lower a stance a flight follows tracks the plan's CoM [m];
+    # None: the controller's `ControllerGains.takeoff_crouch` (0.02).
+    takeoff_crouch: typing.Optional[float] = None  # noqa: UP045
     # Multibody: the take-off's angular momentum about the CoM that pre-compensates
     # the legs' sweep in the flight, κ [rad/m] of the torso's nose-up turn per metre of
     # flight travel (the stance leaves with L = I_yy κ v_to nose-down); None: the

@@ -379,7 +379,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     """`gains` with the controller choices a scenario makes (`simulation.
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.straddle_pitch_time` [s],
-    `simulation.walk_line_max_offset` [m]
+    `simulation.walk_line_max_offset` [m], `simulation.takeoff_window` [s],
+    `simulation.takeoff_crouch` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
     and `simulation.landing_gap_timed` and `simulation.takeoff_timed_push` true set
@@ -394,6 +395,8 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "straddle_pitch_time",
             "walk_line_max_offset",
             "failed_foothold_max_shift",
+            "takeoff_window",
+            "takeoff_crouch",
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
