@@ -7,13 +7,16 @@ their levels), not with the module's offsets."""
 
 from __future__ import annotations
 
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from drake_locomotion.planning import takeoff_rows
 from drake_locomotion.scenario import Robot, TakeoffRows
 
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 L = Robot().hip_half_length
 # A pair straddling an edge at x 1.2 m: front foot on the 0.23 m top at x 1.2 + L, hind
 # foot on the ground at 1.2 - L (their half support line (L, 0.1, 0): feet under hips).
@@ -83,3 +86,38 @@ def test_a_horizon_that_starts_in_flight_keeps_the_reach():
     spec = _horizon((1.25, 0.0, 0.70), (0.6, 0.0, 1.0))
     spec.schedule.steps[0] = SimpleNamespace(index=0, stance_begin=0, stance_end=0, aerial_end=2)
     assert takeoff_rows.measured_takeoff_rows(spec, rows, 0.0, 1.5).reach == rows.reach
+
+
+@pytest.mark.slow
+def test_the_relaxed_reach_is_written_into_the_built_program():
+    """step_transition with the rows in the MPC: a horizon's relaxed ρ is a number the
+    QP writer scatters into the program built with the plan's ρ (no structure per ρ),
+    and the rows' bounds are then those of the program built with the relaxed ρ."""
+    from dataclasses import replace
+
+    from drake_locomotion.planning.formulation import build_program
+    from drake_locomotion.planning.long_term import plan_long_term
+    from drake_locomotion.reactive.mpc import Mpc
+    from drake_locomotion.scenario import load_scenario
+
+    scenario = load_scenario(
+        SCENARIOS / "step_transition.yaml",
+        scenario_text="{planner: {takeoff_rows: {in_mpc: true}}}",
+    )
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    forms = [f for f in mpc._cache.values() if f.bindings.get("takeoff_reach_eq9")]
+    assert forms
+    form = forms[0]
+    writer, S = form._qp_writer, form.sqp_solver().structure
+    relaxed = replace(
+        form.spec,
+        takeoff_rows=replace(form.spec.takeoff_rows, reach=form.spec.takeoff_rows.reach + 0.05),
+    )
+    assert writer.write(form, relaxed)
+    fresh = build_program(relaxed).bindings["takeoff_reach_eq9"]
+    expected = [float(r.evaluator().upper_bound()[0]) for r in fresh]
+    np.testing.assert_allclose(S.quad.ub[writer.takeoff_rows], expected, rtol=0, atol=1e-12)
+    assert not np.allclose(
+        expected,
+        [float(r.evaluator().upper_bound()[0]) for r in form.bindings["takeoff_reach_eq9"]],
+    )

@@ -408,16 +408,13 @@ class HorizonStructures:
     def _key(self, steps, fixed, spec):
         """What a program's structure and its build-time numbers depend on: the steps'
         layout, the optional parts, the terrain regions and the headings (written at
-        build only: `_QpWriter` and `update_program` keep them); with the take-off rows
-        in the horizon (`planner.takeoff_rows.in_mpc`), their reach joins the regions
-        (a build-time number the period's relaxation changes)."""
-        regions = self._regions(spec)
-        rows = spec.takeoff_rows
+        build only: `_QpWriter` and `update_program` keep them). The take-off rows' reach
+        (`planner.takeoff_rows.in_mpc`) is not part of it: `_QpWriter` writes it."""
         return (
             tuple(steps),
             fixed is not None,
             spec.previous_foothold is not None,
-            regions if rows is None else (regions, float(rows.reach)),
+            self._regions(spec),
             tuple(float(h) for h in spec.headings),
         )
 

@@ -59,10 +59,11 @@ class _QpWriter:
     into the numbers of the program's QP structure (`qp_structure.QpStructure`): the
     dynamics rows' right-hand side (the push estimate), the initial state and the fixed
     foothold (box equalities), the first step's length rows (Eq. 10, their bounds) and
-    leg length lower bounds (Eq. 9), the velocity references (Eq. 4) and the terminal
-    target (linear cost terms). Slots are found once per structure; per period only numbers
-    are scattered, no Drake binding is read or written (the program itself keeps its
-    build-time numbers for these families; `write` says when the slow path is needed).
+    leg length bounds (Eq. 9), the take-off reach rows' ρ (opt-in), the velocity
+    references (Eq. 4) and the terminal target (linear cost terms). Slots are found
+    once per structure; per period only numbers are scattered, no Drake binding is read
+    or written (the program itself keeps its build-time numbers for these families;
+    `write` says when the slow path is needed).
     """
 
     def __init__(self, form):
@@ -92,6 +93,15 @@ class _QpWriter:
         knots = [kj for i, kj in enumerate(form.x.stance_knots()) if i < len(legs)]
         first = [kj for kj in knots if kj[1] == form.x.stance_knots()[0][1]]
         self.first_leg_constants = leg_rows.row_constants(shifts, first)
+        # The take-off reach rows (`planner.takeoff_rows.in_mpc`): ρ² - |w|² each, so the
+        # period's relaxed ρ (`takeoff_rows.measured_takeoff_rows`) is a number written.
+        reach = b.get("takeoff_reach_eq9") or []
+        self.takeoff_rows = np.array([S.rows_of(r)[0] - S.m_lin for r in reach], dtype=int)
+        self.takeoff_constants = np.zeros(len(reach))
+        if reach:
+            built = float(form.spec.takeoff_rows.reach) ** 2
+            ubs = [float(r.evaluator().upper_bound()[0]) for r in reach]
+            self.takeoff_constants = built - np.array(ubs)
         # Eq. (8)'s CoM height rows at the knots of step 0 (`first_step_height_min`).
         heights = b["com_bounds_eq8"][1:]
         self.first_height_rows = np.zeros(0, dtype=int)
@@ -138,6 +148,9 @@ class _QpWriter:
             low, upp = C.first_step_leg_bounds(spec)
             S.quad.lb[self.first_leg_rows] = low - self.first_leg_constants
             S.quad.ub[self.first_leg_rows] = upp - self.first_leg_constants
+        if self.takeoff_rows.size:
+            rho2 = float(spec.takeoff_rows.reach) ** 2
+            S.quad.ub[self.takeoff_rows] = rho2 - self.takeoff_constants
         if spec.step_height_mins is not None and self.height_rows.size:
             S.lin_lb[self.height_rows] = height_mins_eq8(spec, self.height_steps)
         elif self.first_height_rows.size:

@@ -66,7 +66,7 @@ def foothold_at_predicted_com(
     return out
 
 
-def at_predicted_com_when_halting(options, last, state=None) -> bool:
+def at_predicted_com_when_halting(options, last, state) -> bool:
     """Whether a halting period's plan-made footholds take the predicted-CoM guess of
     `foothold_at_predicted_com` (the warm start of the Eq. 22-25 horizon): with
     `options.halt_foothold_at_com` always; with `halt_foothold_at_com_after_first` when
@@ -81,7 +81,6 @@ def at_predicted_com_when_halting(options, last, state=None) -> bool:
     return bool(
         options.halt_foothold_at_com_after_applied
         and halting
-        and state is not None
         and state.iterate is None
         and state.consecutive_failures == 0
     )
