@@ -23,6 +23,7 @@ import numpy as np
 import drake_locomotion.planning.qp_solvers as qp_solvers
 import drake_locomotion.planning.qp_structure as qp_structure
 import drake_locomotion.planning.sqp as sqp
+import drake_locomotion.planning.sqp_qp as sqp_qp
 import drake_locomotion.reactive.mpc as mpc_module
 import drake_locomotion.reactive.mpc_structures as mpc_structures
 from drake_locomotion.planning.long_term import plan_long_term
@@ -42,10 +43,10 @@ PARTS = [
     ),
     (qp_solvers._PiqpBackend, ["solve"]),
     (mpc_module, ["initial_guess", "solution_vector_to_plan", "solve"]),
-    (sqp, ["screened_solve"]),
+    (sqp_qp, ["screened_solve"]),
 ]
 # Labels of the module-level functions timed where they are called.
-LABELS = {"mpc.solve": "planning.solve", "sqp.screened_solve": "far_rows.screened_solve"}
+LABELS = {"mpc.solve": "planning.solve", "sqp_qp.screened_solve": "far_rows.screened_solve"}
 
 
 class _Timers:
