@@ -64,7 +64,7 @@ from pydrake.solvers import MathematicalProgram
 from drake_locomotion.planning.qp_patterns import matvec
 from drake_locomotion.planning.qp_structure import QpStructure
 from drake_locomotion.planning.sqp_acceptance import SqpAcceptance, _options
-from drake_locomotion.planning.sqp_qp import SqpQpPath
+from drake_locomotion.planning.sqp_qp import SqpQpPath, predicted_start
 from drake_locomotion.scenario import SqpOptions
 
 
@@ -188,6 +188,9 @@ class SqpSolver(SqpQpPath, SqpAcceptance):
         # elastic steps follow each other.
         settle = float(opts.real_time_elastic_settled) if opts.real_time else 0.0
         carry = int(opts.real_time_elastic_carry) if opts.real_time else 0
+        # `real_time_elastic_exit_step` and `real_time_elastic_predict` (real-time only).
+        exit_as_regular = opts.real_time and opts.real_time_elastic_exit_step
+        predict = float(opts.real_time_elastic_predict) if opts.real_time else 0.0
         last_elastic = None
         for it in range(1, max_it + 1):
             if evaluation is None:
@@ -250,11 +253,14 @@ class SqpSolver(SqpQpPath, SqpAcceptance):
                 elastic = d is not None and (
                     (mode == "elastic" and start == "hard") or self._last_relaxed.size > 0
                 )
-            if d is not None and start != "hard" and self._last_relaxed.size == 0:
+            exit_step = exit_as_regular and solved == "elastic"
+            if d is not None and start != "hard" and self._last_relaxed.size == 0 and not exit_step:
                 # A QP started at its slacks that relaxed nothing: the regular QP is
                 # feasible (an exact penalty), and its step is the one taken, as from a
                 # start at the regular QP (the slack QP's step differs from it by up to
                 # 2e-4 on the MPC's ill-conditioned QPs, enough to flip a push run).
+                # With `real_time_elastic_exit_step` the elastic QP's own step is the
+                # regular step (it is not elastic: no slack relaxed a row).
                 hard = self._qp(
                     opts, data, c, jE, bE, jI, rhs_lo[ineq], rhs_hi[ineq], xl, xu, "hard"
                 )
@@ -281,6 +287,10 @@ class SqpSolver(SqpQpPath, SqpAcceptance):
                 start = ladder[1]
             elif d is not None:
                 start = "hard"
+                if predict > 0 and elastic_start and not relaxed:
+                    # `real_time_elastic_predict`: a QP that relaxed nothing but prices
+                    # a row near the ℓ1 price predicts the next QP infeasible.
+                    start = predicted_start(start, ladder, zi, predict * opts.elastic_weight)
             settled = False
             if elastic:
                 info["elastic_steps"] += 1

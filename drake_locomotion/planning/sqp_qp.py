@@ -20,6 +20,20 @@ from drake_locomotion.scenario import SqpOptions
 _SLACK_TOLERANCE = 1e-6
 
 
+def predicted_start(start: str, ladder: list, z: np.ndarray, price: float) -> str:
+    """`SqpOptions.real_time_elastic_predict`: where the next QP starts after a QP that
+    relaxed no row. The ℓ1 penalty is exact while every inequality row's multiplier
+    |z_i| stays below the price w (the elastic QP is then the regular one); a regular
+    QP whose largest |z_i| reached `price` (a fraction of w) holds a row that the
+    next linearization will likely make infeasible (point-mass push_recovery_3x: 0.16
+    and 0.42 of w on Eq. 10's step-length rows in the period before each of its
+    regular QPs at PIQP's iteration cap), so the next QP starts at the first QP with
+    slacks (`ladder[1]`), as after an elastic QP that relaxed rows; else `start`."""
+    if z is None or z.size == 0 or len(ladder) < 2:
+        return start
+    return ladder[1] if float(np.max(np.abs(z))) >= price else start
+
+
 class SqpQpPath:
     """QP-path methods of `SqpSolver` (its program, structure and backends)."""
 

@@ -122,6 +122,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "real_time_elastic_settled": "[0, 1)",
         "real_time_hard_qp_iterations": "[1, 200]",
         "real_time_elastic_carry": "[0, 100]",
+        "real_time_elastic_predict": "[0, 1]",
         "real_time_tolerance": "(0, 1)",
         "real_time_horizon_tolerance": "(0, 1)",
         "real_time_lifted_tolerance": "(0, 1)",

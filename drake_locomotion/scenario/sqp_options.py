@@ -120,6 +120,20 @@ class SqpOptions:
     # the elastic QP with `elastic_start`); one whose first stage does not hold goes on
     # as without it. 0: off [-].
     real_time_elastic_carry: int = 0
+    # Real-time mode with elastic_start: a QP started at its slacks (the elastic QP,
+    # after a period whose elastic QP relaxed rows) whose slacks relaxed nothing solved
+    # the regular QP (an exact penalty, the multipliers below the price): its step is
+    # taken as the regular SQP step and its iterate judged at once, instead of solving
+    # the regular QP again for the step. Its step differs from the regular QP's by the
+    # QP tolerance (and with real_time_elastic_proximal by the proximal term). Off: a
+    # round-15 run of this kind flipped a push run (2e-4 in the step).
+    real_time_elastic_exit_step: bool = False
+    # Real-time mode with elastic_start: a fraction f of elastic_weight; a QP that
+    # relaxed no row but whose largest inequality multiplier reached f · elastic_weight
+    # makes the next QP (in this solve or, through qp_mode, the next period's) start at
+    # the first QP with slacks, as after an elastic QP that relaxed rows, instead of
+    # proving the regular QP infeasible first (at PIQP's iteration cap). 0: off [-].
+    real_time_elastic_predict: float = 0.0
     # PIQP factors the KKT system with the inequality rows condensed (sparse_ldlt_cond)
     # in the hard and soft QPs of every program (the elastic QP keeps the plain LDLᵀ, 7 %
     # faster there); the MPC's programs with obstacle rows use it regardless. Off: on

@@ -86,6 +86,11 @@ def _validate_sqp_options(where: str, o: SqpOptions) -> None:
         f" got {o.real_time_elastic_carry}",
     )
     _require(
+        0 <= o.real_time_elastic_predict <= 1,
+        f"{where}.sqp.real_time_elastic_predict: must lie in [0, 1],"
+        f" got {o.real_time_elastic_predict}",
+    )
+    _require(
         0 <= o.far_row_margin < 100,
         f"{where}.sqp.far_row_margin: must lie in [0, 100), got {o.far_row_margin}",
     )
