@@ -116,6 +116,12 @@ BAD_INPUTS = {
         [],
         ["bad.yaml", "real_time_elastic_carry"],
     ),
+    # A fraction of the l1 price: above 1 no multiplier of the elastic QP reaches it.
+    "elastic_predict_out_of_range": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_elastic_predict: 1.5}}}\n",
+        [],
+        ["bad.yaml", "real_time_elastic_predict"],
+    ),
     "missing_file": ("", ["--scenario_file", "nowhere.yaml"], ["nowhere.yaml"]),
     "unknown_scenario_name": (
         None,
