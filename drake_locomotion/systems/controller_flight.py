@@ -74,6 +74,7 @@ class FlightPhases:
         t: float = 0.0,
         info=None,
         airborne: list | None = None,
+        c: np.ndarray | None = None,
     ) -> None:
         """The touchdown posture of the feet in a flight (`control.takeoff`): each
         foot's swing target held within `landing_reach` of the leg's length from its
@@ -90,7 +91,10 @@ class FlightPhases:
         through the next landing, and their own touchdown one stance later gave a fall
         of metres, a target far above the hip that `landing_posture` put on its reach
         sphere's lowest point, under the ground (benchmarks/straddle_capacity_probe.py).
-        Updates `targets` (leg -> (p_d, v_d)) in place; a held foot moves with the CoM."""
+        With `landing_low_flight_margin` and the point-mass CoM `c`, a flight that
+        falls below the horizon's lowers the landing pair to the pair's own gap
+        (`_low_flight_reach`). Updates `targets` (leg -> (p_d, v_d)) in place; a held
+        foot moves with the CoM."""
         if not flying:
             return
         reach = self._gains.landing_reach * self._leg_length
@@ -113,12 +117,20 @@ class FlightPhases:
             if kn and min(kn) >= 0:
                 t_td = info.t0 + min(kn) * info.dt
                 gap = max(gap, touchdown_fall(float(c_dot[2]), t_td - t, -float(GRAVITY[2])))
+        lowered, pair_gap = (), gap
+        if self._gains.landing_low_flight_margin > 0.0 and c is not None and info is not None:
+            lowered, pair_gap = self._low_flight_reach(
+                info, targets, flying, hips, grounds, t, c, c_dot
+            )
         for leg in flying:
             p_d, v_d = targets[leg]
             p_d = p_d.copy()
             held = False
             if p_d[2] < grounds[leg] + r + gap:
                 p_d[2] = grounds[leg] + r + gap
+                held = True
+            if leg in lowered and p_d[2] > grounds[leg] + r + pair_gap:
+                p_d[2] = grounds[leg] + r + pair_gap
                 held = True
             p_d, clamped = landing_posture(hips[leg], p_d, reach)
             if held or clamped:
@@ -128,6 +140,33 @@ class FlightPhases:
                     # carry the foot (swing_kd / swing_kp) c_dot past it, about 1 cm.
                     v_d = np.array([0.0, 0.0, c_dot[2]])
             targets[leg] = (p_d, v_d)
+
+    def _low_flight_reach(self, info, targets, flying, hips, grounds, t, c, c_dot) -> tuple:
+        """(the landing pair's legs, their common landing gap [m]) when the tick is in
+        a planned flight (no stance in the horizon at t), the CoM falls (ċ_z < 0) and
+        its height `c` (point mass) is more than `landing_low_flight_margin` below the
+        horizon's at t, else ((), 0): a take-off short of the horizon's (early, or
+        slower) flies a lower arc, and feet that follow their swing arcs to the
+        planned touchdown meet the ground late, the CoM fallen further and faster
+        (step_transition's second landing: 0.565 m at -1.74 m/s against 0.652 m at
+        -1.15 m/s where the hind foot's leg first reached the ground below). The pair's
+        gap is `common_landing_gap` of the pair's own lowest-reach gaps
+        (`lowest_reach_gap`, `landing_reach`), so both feet reach their ground
+        together as soon as the one farther from it can."""
+        k = int((t - info.t0) / info.dt + 1e-9)
+        if not 0 <= k < info.n or self._schedule_lists.any_stance[k] or c_dot[2] >= 0.0:
+            return (), 0.0
+        planned = info.sample(k, t)[0]
+        if float(c[2]) > float(planned[2]) - self._gains.landing_low_flight_margin:
+            return (), 0.0
+        pair = self._landing_pair(flying)
+        reach = self._gains.landing_reach * self._leg_length
+        r = self._foot_radius
+        gaps = []
+        for leg in pair:
+            p_d = targets[leg][0]
+            gaps.append(lowest_reach_gap(hips[leg], p_d[:2], grounds[leg] + r, reach))
+        return tuple(pair), common_landing_gap(gaps)
 
     def _landing_pair(self, flying: list) -> list:
         """The flying legs that land first (the earliest next-stance sample among

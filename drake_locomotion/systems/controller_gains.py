@@ -203,6 +203,12 @@ class ControllerGains:
     # ... and at least the CoM's ballistic fall until that pair's planned touchdown
     # (the feet then touch at the plan's touchdown, not before).
     landing_gap_timed: bool = False
+    # In a planned flight falling (v_z < 0) with its CoM more than this below the
+    # horizon's at the tick (a take-off short of the plan), the landing pair's feet
+    # leave their arcs for the pair's common landing gap (the lowest they reach, or
+    # their ground): they touch as soon as their legs reach the ground, higher and
+    # slower than at the arc's end (`controller_flight._low_flight_reach`) [m] (0: off).
+    landing_low_flight_margin: float = 0.0
     # In the take-off window, the stance aims the whole robot's angular momentum about
     # its CoM at I_yy κ v_to about the heading's y axis (nose-down for a forward
     # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
@@ -342,6 +348,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_carry_free_feet=gains.flight_carry_free_feet,
         landing_gap_pair_only=gains.landing_gap_pair_only,
         landing_gap_timed=gains.landing_gap_timed,
+        landing_low_flight_margin=gains.landing_low_flight_margin * length,
         takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
         straddle_pitch_time=gains.straddle_pitch_time / f,
         stance_slip_speed=gains.stance_slip_speed * length * f,

@@ -631,7 +631,7 @@ class QuadrupedController(
                 landed = self._landing_foothold(info, targets, flying, legs, k, t, c, c_dot, shift)
                 if not landed and getattr(solution, "success", True):  # not a failed horizon
                     self._landing_cop_shift(info, targets, flying)
-                self._touchdown_posture(targets, flying, c_dot, t, info, swing)
+                self._touchdown_posture(targets, flying, c_dot, t, info, swing, c_pm)
             kp, kd, damping = gains.swing_kp, gains.swing_kd, gains.swing_joint_damping
             for leg in swing:
                 p_d, v_d_foot = targets[leg]
