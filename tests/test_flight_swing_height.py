@@ -29,6 +29,7 @@ SIMULATION_GAINS = [
     ("flight_carry_free_feet", 2.0, [-0.5, 5.0, "far"]),
     ("takeoff_pitch_momentum", 0.6, [-0.1, 6.0, "nose"]),
     ("straddle_pitch_time", 0.2, [-0.1, 3.0, "soon"]),
+    ("landing_low_flight_margin", 0.03, [-0.01, 0.5, "low"]),
 ]
 
 

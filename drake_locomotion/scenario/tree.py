@@ -370,6 +370,11 @@ class Simulation:
     # touchdown (they touch then, not before); true sets
     # `ControllerGains.landing_gap_timed`.
     landing_gap_timed: bool = False
+    # Multibody: in a planned flight falling more than this below the horizon's CoM
+    # (a take-off short of the plan), the landing pair leaves its swing arcs for the
+    # lowest its legs reach and touches as soon as they reach its ground [m]; None:
+    # the controller's `ControllerGains.landing_low_flight_margin` (0, off).
+    landing_low_flight_margin: typing.Optional[float] = None  # noqa: UP045
     # Multibody: the take-off push held at the stance's low until the time left to the
     # plan's take-off is what the stroke to the legs' reach needs (it leaves at the
     # plan's time with the plan's flight energy); true sets

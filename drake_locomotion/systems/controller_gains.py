@@ -387,7 +387,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.straddle_pitch_time` [s],
     `simulation.walk_line_max_offset` [m], `simulation.takeoff_window` [s],
-    `simulation.takeoff_crouch` [m]
+    `simulation.takeoff_crouch` [m], `simulation.landing_low_flight_margin` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
     and `simulation.landing_gap_timed` and `simulation.takeoff_timed_push` true set
@@ -404,6 +404,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "failed_foothold_max_shift",
             "takeoff_window",
             "takeoff_crouch",
+            "landing_low_flight_margin",
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
