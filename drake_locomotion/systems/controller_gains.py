@@ -203,6 +203,12 @@ class ControllerGains:
     # ... and at least the CoM's ballistic fall until that pair's planned touchdown
     # (the feet then touch at the plan's touchdown, not before).
     landing_gap_timed: bool = False
+    # In a planned flight falling (v_z < 0) with its CoM more than this below the
+    # horizon's at the tick (a take-off short of the plan), the landing pair's feet
+    # leave their arcs for the pair's common landing gap (the lowest they reach, or
+    # their ground): they touch as soon as their legs reach the ground, higher and
+    # slower than at the arc's end (`controller_flight._low_flight_reach`) [m] (0: off).
+    landing_low_flight_margin: float = 0.0
     # In the take-off window, the stance aims the whole robot's angular momentum about
     # its CoM at I_yy κ v_to about the heading's y axis (nose-down for a forward
     # take-off at v_to, the plan's forward take-off speed), κ this value [rad/m]: the
@@ -342,6 +348,7 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         flight_carry_free_feet=gains.flight_carry_free_feet,
         landing_gap_pair_only=gains.landing_gap_pair_only,
         landing_gap_timed=gains.landing_gap_timed,
+        landing_low_flight_margin=gains.landing_low_flight_margin * length,
         takeoff_pitch_momentum=gains.takeoff_pitch_momentum / length,
         straddle_pitch_time=gains.straddle_pitch_time / f,
         stance_slip_speed=gains.stance_slip_speed * length * f,
@@ -380,7 +387,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.straddle_pitch_time` [s],
     `simulation.walk_line_max_offset` [m], `simulation.takeoff_window` [s],
-    `simulation.takeoff_crouch` [m]
+    `simulation.takeoff_crouch` [m], `simulation.landing_low_flight_margin` [m]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
     when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
     and `simulation.landing_gap_timed` and `simulation.takeoff_timed_push` true set
@@ -397,6 +404,7 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "failed_foothold_max_shift",
             "takeoff_window",
             "takeoff_crouch",
+            "landing_low_flight_margin",
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
