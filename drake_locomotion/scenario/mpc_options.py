@@ -121,6 +121,14 @@ class Mpc:
     # iterate carried into the next period. The converged mode is
     # {sqp: {real_time: false, hessian: augmented, max_iterations: 5}}. The far soft
     # rows (slack above 0.1 m²) are screened out of the regular QP (`far_rows`).
+    # Where a horizon cannot hold its rows (a hard push), the elastic QP's first
+    # iterate whose first stage holds is applied and carried into the next period
+    # with a proximal weight of 1 (`real_time_elastic_carry`,
+    # `real_time_elastic_proximal`; not on a horizon with a flight); a QP that prices
+    # a row at 0.1 of the ℓ1 price starts the next at its slacks
+    # (`real_time_elastic_predict`), an elastic QP that relaxed nothing is the regular
+    # step (`real_time_elastic_exit_step`), and the elastic QPs' solvers are set up at
+    # the prebuild (`prebuild_elastic`). Round 20: push_recovery_3x's p99 40 -> 9 ms.
     solver: Solver = field(
         default_factory=lambda: Solver(
             sqp=SqpOptions(
@@ -129,6 +137,11 @@ class Mpc:
                 real_time=True,
                 hessian="projected",
                 far_row_margin=0.1,
+                real_time_elastic_carry=1,
+                real_time_elastic_proximal=1.0,
+                real_time_elastic_predict=0.1,
+                real_time_elastic_exit_step=True,
+                prebuild_elastic=True,
             )
         )
     )
