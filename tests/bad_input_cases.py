@@ -179,6 +179,14 @@ CASES = {
         walk("planner: {takeoff_rows: {in_mpc: always}}"),
         words=["bad.yaml", "planner.takeoff_rows.in_mpc"],
     ),
+    "takeoff_rows_acceleration_eq8_number": Case(
+        walk("planner: {takeoff_rows: {acceleration_eq8: 1}}"),
+        words=["bad.yaml", "planner.takeoff_rows.acceleration_eq8"],
+    ),
+    "takeoff_rows_acceleration_eq8_in_mpc_text": Case(
+        walk("planner: {takeoff_rows: {acceleration_eq8_in_mpc: yes please}}"),
+        words=["bad.yaml", "planner.takeoff_rows.acceleration_eq8_in_mpc"],
+    ),
     "takeoff_rows_not_a_mapping": Case(
         walk("planner: {takeoff_rows: true}"),
         words=["bad.yaml", "planner.takeoff_rows"],

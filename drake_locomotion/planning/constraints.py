@@ -159,13 +159,26 @@ def add_initial_state(prog: MathematicalProgram, x, position, velocity):
     return [b1, b2]
 
 
-def add_acceleration_bounds_eq8(prog: MathematicalProgram, x, spec):
-    """Eq. (8) on c̈ and unilateral contact: |c̈| <= a_max in stance with f_z >= 0, i.e.
-    c̈_z >= g_z; c̈ = g exactly in aerial phases (no foothold, no force)."""
+def acceleration_bounds_eq8(spec, takeoff_upper=None) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. (8)'s bounds (lb, ub), shape (N, 3), on c̈ per sample: |c̈| <= a_max in stance
+    with f_z >= 0 (c̈_z >= g_z), c̈ = g aloft. `takeoff_upper` (N,), or None: a stance
+    sample's c̈_z upper bound where finite in place of a_max (beyond the paper: the
+    take-off push, `takeoff_rows.takeoff_upper_eq8`)."""
     amax = spec.robot.com_acceleration_max
     stance = spec.schedule.stance
     lb = np.where(stance[:, None], np.array([-amax, -amax, max(-amax, -G)]), GRAVITY)
     ub = np.where(stance[:, None], np.full(3, amax), GRAVITY)
+    if takeoff_upper is not None:
+        raised = stance & np.isfinite(takeoff_upper)
+        ub[raised, 2] = np.asarray(takeoff_upper)[raised]
+    return lb, ub
+
+
+def add_acceleration_bounds_eq8(prog: MathematicalProgram, x, spec, takeoff_upper=None):
+    """Eq. (8) on c̈ and unilateral contact: |c̈| <= a_max in stance with f_z >= 0, i.e.
+    c̈_z >= g_z; c̈ = g exactly in aerial phases (no foothold, no force); c̈_z's upper
+    bound per sample `takeoff_upper` where given (`acceleration_bounds_eq8`)."""
+    lb, ub = acceleration_bounds_eq8(spec, takeoff_upper)
     return [prog.AddBoundingBoxConstraint(lb.ravel(), ub.ravel(), x.a.ravel())]
 
 

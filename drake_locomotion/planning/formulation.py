@@ -203,7 +203,9 @@ CONSTRAINT_FAMILIES = {
     "initial_state": lambda prog, x, spec: C.add_initial_state(
         prog, x, spec.initial_position, spec.initial_velocity
     ),
-    "acceleration_eq8": C.add_acceleration_bounds_eq8,
+    "acceleration_eq8": lambda prog, x, spec: C.add_acceleration_bounds_eq8(
+        prog, x, spec, takeoff_rows.takeoff_upper_eq8(spec)
+    ),
     "friction": C.add_friction_pyramid,
     "com_bounds_eq8": C.add_com_bounds_eq8,
     "leg_length_eq9": C.add_leg_length_eq9,

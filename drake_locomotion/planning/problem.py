@@ -106,6 +106,10 @@ class ProblemSpec:
     # The take-off rows (a scenario.TakeoffRows, planning/takeoff_rows.py), or None:
     # the long-term plan's with planner.takeoff_rows, the MPC's with its in_mpc.
     takeoff_rows: object | None = None
+    # The take-off rows whose stances get Eq. (8)'s c̈_z bound raised to their a_leg
+    # (`takeoff_rows.takeoff_upper_eq8`; their acceleration_eq8, in the MPC
+    # acceleration_eq8_in_mpc), or None: a_max on every stance sample.
+    takeoff_eq8: object | None = None
     # Name used in messages.
     name: str = "program"
     extras: dict = field(default_factory=dict)
@@ -445,12 +449,23 @@ def long_term_spec(
         guess_footholds=footholds,
         torso=torso,
         takeoff_rows=scenario.planner.takeoff_rows,
+        takeoff_eq8=takeoff_eq8_rows(scenario.planner.takeoff_rows, in_mpc=False),
         name="long-term",
         extras={"detour_sides": list(sides), "from_step": from_step},
         fixed_first_foothold=None
         if first_foothold is None
         else np.asarray(first_foothold, dtype=float).copy(),
     )
+
+
+def takeoff_eq8_rows(rows, in_mpc: bool):
+    """`ProblemSpec.takeoff_eq8` of a program from the scenario's `planner.takeoff_rows`:
+    the rows when their acceleration_eq8 (the long-term plan) or acceleration_eq8_in_mpc
+    (`in_mpc`: an MPC horizon) is on, else None."""
+    if rows is None:
+        return None
+    on = rows.acceleration_eq8_in_mpc if in_mpc else rows.acceleration_eq8
+    return rows if on else None
 
 
 def scenario_torso(scenario: Scenario) -> TorsoBox | None:

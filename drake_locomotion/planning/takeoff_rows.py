@@ -74,18 +74,19 @@ def straddle_pitch(rise: float, hip_half_length: float, largest: float) -> float
     return float(np.copysign(theta, rise))
 
 
-def _on_rows(spec, rise: float) -> bool:
+def _on_rows(spec, rise: float, rows=None) -> bool:
     """Whether a take-off stance whose support line rises `rise` gets the rows."""
-    if not spec.takeoff_rows.straddle_only:
+    if not (spec.takeoff_rows if rows is None else rows).straddle_only:
         return True
     return spec.terrain.kind == "step" and abs(rise) > 1e-9
 
 
-def takeoff_stances(spec) -> list[TakeoffStance]:
+def takeoff_stances(spec, rows=None) -> list[TakeoffStance]:
     """Every stance of `spec`'s schedule with an aerial phase after it (free timing: one
-    that may fly) that gets the rows, with its rise from the guessed footholds (the
-    pieces Eq. 15 assigns from them); empty without `spec.takeoff_rows`."""
-    rows = spec.takeoff_rows
+    that may fly) that gets the rows (`rows`, by default `spec.takeoff_rows`), with its
+    rise from the guessed footholds (the pieces Eq. 15 assigns from them); empty
+    without rows."""
+    rows = spec.takeoff_rows if rows is None else rows
     if rows is None or spec.guess_footholds is None:
         return []
     rises = support_line_rises(spec, spec.guess_footholds)
@@ -96,7 +97,7 @@ def takeoff_stances(spec) -> list[TakeoffStance]:
         if step.aerial_end <= step.stance_end or step.stance_end <= step.stance_begin:
             continue
         rise = float(rises[step.index])
-        if not _on_rows(spec, rise):
+        if not _on_rows(spec, rise, rows):
             continue
         out.append(
             TakeoffStance(
@@ -185,6 +186,29 @@ def add_takeoff_energy(prog: MathematicalProgram, x, spec):
     ks = [k for s in stances for k in range(s.first_sample, s.end_sample)]
     a = float(spec.takeoff_rows.acceleration)
     return [prog.AddBoundingBoxConstraint(-np.inf, a, x.a[ks, 2])]
+
+
+def takeoff_upper_eq8(spec):
+    """Eq. (8) per phase (`ProblemSpec.takeoff_eq8`, the rows' acceleration_eq8):
+
+        c̈_z,k <= a_leg on every sample k of a take-off stance, a_max elsewhere,
+
+    as an (N,) array of c̈_z's upper bound, NaN where a_max holds (for
+    `constraints.acceleration_bounds_eq8`), or None without it. The legs give
+    26-28 m/s² upward at the straddle's push against Eq. (8)'s 15 (full_physics.md,
+    round 19): with a_max there, a take-off within the legs' reach (row 1) has a
+    stroke too short for a flight onto the step's top, and the energy row (row 2,
+    the same bound) never binds."""
+    rows = spec.takeoff_eq8
+    if rows is None:
+        return None
+    stances = takeoff_stances(spec, rows)
+    if not stances:
+        return None
+    out = np.full(spec.schedule.num_samples, np.nan)
+    for s in stances:
+        out[s.first_sample : s.end_sample] = float(rows.acceleration)
+    return out
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_locomotion.planning import takeoff_rows
-from drake_locomotion.planning.problem import ProblemSpec
+from drake_locomotion.planning.problem import ProblemSpec, takeoff_eq8_rows
 from drake_locomotion.point_mass import GRAVITY
 from drake_locomotion.reactive import landing
 from drake_locomotion.reactive.flight_guess import landing_accelerations_eq1
@@ -142,6 +142,7 @@ class HorizonSpec:
             planned = (self.plan, state.plan_step) if sc.mpc.step_pieces_from_plan else None
             spec.guess_footholds = step_spec_guess(spec, fixed, state.previous_foothold, planned)
         rows = sc.planner.takeoff_rows
+        spec.takeoff_eq8 = takeoff_eq8_rows(rows, in_mpc=True)
         if rows is not None and rows.in_mpc:  # beyond the paper: the plan's take-off rows
             left = steps[0][0] * self.dt if fixed is not None and steps[0][1] > 0 else 0.0
             vz = plan_takeoff_vz(self.plan, state.plan_step)

@@ -265,6 +265,13 @@ class TakeoffRows:
     # stance in progress to its legs' measured (model) distance when already past it
     # (reactive/mpc_spec.py); false: the long-term plan's only.
     in_mpc: bool = False
+    # True: Eq. (8)'s upper bound on c̈_z is `acceleration` (a_leg) on the take-off
+    # stances' samples of the long-term plan instead of robot.com_acceleration_max, so
+    # the energy row counts the push at the legs' a_leg (takeoff_rows.takeoff_upper_eq8).
+    acceleration_eq8: bool = False
+    # True: the same on the take-off stances of the MPC's horizons (its own Eq. 8;
+    # the reach rows only with in_mpc).
+    acceleration_eq8_in_mpc: bool = False
 
 
 @dataclass
