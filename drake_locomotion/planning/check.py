@@ -24,12 +24,7 @@ import numpy as np
 
 from drake_locomotion.obstacles import clearance_eq16
 from drake_locomotion.planning import leg_rows, takeoff_rows
-from drake_locomotion.planning.constraints import (
-    acceleration_bounds_eq8,
-    friction_frames,
-    pair_pieces,
-    supporting_feet,
-)
+from drake_locomotion.planning.constraints import friction_frames, pair_pieces, supporting_feet
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec
 from drake_locomotion.point_mass import GRAVITY, heading_frame
@@ -190,9 +185,15 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
     out["initial_state"] = max(
         _max(np.abs(c[0] - spec.initial_position)), _max(np.abs(v[0] - spec.initial_velocity))
     )
-    lb, ub = acceleration_bounds_eq8(spec, takeoff_rows.takeoff_upper_eq8(spec))
+    amax = r.com_acceleration_max
+    # Eq. (8)'s c̈_z upper bound per sample: a_leg on the take-off stances with the
+    # rows' acceleration_eq8 (constraints.acceleration_bounds_eq8), else a_max.
+    hi = np.full((len(a), 3), amax)
+    upper = takeoff_rows.takeoff_upper_eq8(spec)
+    if upper is not None and len(upper) == len(a):
+        hi[:, 2] = np.where(np.isfinite(upper), upper, amax)
     out["acceleration_eq8"] = max(
-        _max(_box(a[stance], lb[stance], ub[stance])),
+        _max(_box(a[stance], -amax, hi[stance])),
         _max(np.abs(a[~stance] - GRAVITY)),
     )
     out["unilateral_contact"] = _max(np.maximum(-(a[stance, 2] + G), 0.0))
