@@ -160,10 +160,9 @@ def add_initial_state(prog: MathematicalProgram, x, position, velocity):
 
 
 def acceleration_bounds_eq8(spec, takeoff_upper=None) -> tuple[np.ndarray, np.ndarray]:
-    """Eq. (8)'s bounds (lb, ub), shape (N, 3), on c̈ per sample: |c̈| <= a_max in stance
-    with f_z >= 0 (c̈_z >= g_z), c̈ = g aloft. `takeoff_upper` (N,), or None: a stance
-    sample's c̈_z upper bound where finite in place of a_max (beyond the paper: the
-    take-off push, `takeoff_rows.takeoff_upper_eq8`)."""
+    """Eq. (8)'s bounds (lb, ub) (N, 3) on c̈: |c̈| <= a_max in stance with c̈_z >= g_z,
+    c̈ = g aloft; `takeoff_upper` (N,) or None: c̈_z's upper bound where finite
+    (beyond the paper: the take-off push, `takeoff_rows.takeoff_upper_eq8`)."""
     amax = spec.robot.com_acceleration_max
     stance = spec.schedule.stance
     lb = np.where(stance[:, None], np.array([-amax, -amax, max(-amax, -G)]), GRAVITY)
