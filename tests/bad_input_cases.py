@@ -247,6 +247,10 @@ CASES = {
         walk("mpc: {landing_sqp_iterations: many}"),
         words=["bad.yaml", "mpc.landing_sqp_iterations"],
     ),
+    "mpc_guess_foothold_of_step_text": Case(
+        walk("mpc: {guess_foothold_of_step: perhaps}"),
+        words=["bad.yaml", "mpc.guess_foothold_of_step"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

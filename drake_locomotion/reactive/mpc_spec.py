@@ -22,6 +22,7 @@ from drake_locomotion.reactive.step_guess import (
 from drake_locomotion.reactive.warm_footholds import (
     at_predicted_com_when_halting,
     nearer_foothold,
+    plan_foothold_of_step,
     reference_foothold,
     reseeded_last_foothold,
 )
@@ -65,19 +66,26 @@ class HorizonSpec:
 
         at_com = halt and at_predicted_com_when_halting(sc.mpc, last, state)
 
-        def planned(mid):
+        by_step = sc.mpc.guess_foothold_of_step and not stance.all()
+
+        def planned(mid, g):
             """The plan's foothold as the guess takes it (`warm_footholds`): offset to the
             measured CoM, or halting with mpc.halt_foothold_at_com(_after_first), about
-            the CoM the horizon's reference predicts at the step's middle."""
+            the CoM the horizon's reference predicts at the step's middle; with
+            mpc.guess_foothold_of_step in a horizon with a flight, the plan's step
+            `g` (a long-term step index)."""
             if at_com:
                 return self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
-            p = reference_foothold(self.plan, tau + mid)
+            if by_step:
+                p = plan_foothold_of_step(self.plan, g, tau + mid)
+            else:
+                p = reference_foothold(self.plan, tau + mid)
             p[:2] += offset[:2]
             return p
 
         k0 = 0
         for i, (n_st, n_ae, *_rest) in enumerate(steps):
-            g = state.step + i
+            g, plan_g = state.step + i, state.plan_step + i
             mid = (k0 + self._guessed_stance(state, i, steps) / 2.0) * self.dt
             if i == 0 and fixed is not None:
                 footholds[i] = fixed
@@ -85,7 +93,7 @@ class HorizonSpec:
                 footholds[i] = last.horizon.footholds[g - last.first_step]
                 if i == len(steps) - 1 and g == last.first_step + len(last.horizon.footholds) - 1:
                     if not (sc.mpc.keep_last_foothold or flight and not on_steps):
-                        p = planned(mid)
+                        p = planned(mid, plan_g)
                         beyond = sc.mpc.reseed_at_predicted_com
                         if beyond is not None and _gap(footholds[i], p) > beyond:
                             q = self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
@@ -93,7 +101,7 @@ class HorizonSpec:
                         within = sc.mpc.reseed_last_foothold_within
                         footholds[i] = reseeded_last_foothold(footholds[i], p, within)
             else:
-                footholds[i] = planned(mid)
+                footholds[i] = planned(mid, plan_g)
             k0 += n_st + n_ae
         footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
         if fixed is not None:

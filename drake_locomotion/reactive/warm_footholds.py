@@ -95,6 +95,21 @@ def reference_foothold(plan, t: float) -> np.ndarray:
     return plan.footholds[max(sos[k], 0)].copy()
 
 
+def plan_foothold_of_step(plan, step: int, t: float) -> np.ndarray:
+    """The long-term foothold of the horizon's step at reference time t [s] of `plan`:
+    the plan's foothold p_j of its step j = `step` (the step the MPC's clock says the
+    horizon step is), the last one past the plan's end, instead of
+    `reference_foothold`'s at t, which is the step before when t falls in the flight
+    before step j (the paper warm-starts each p_j from the long-term p_j). Under full
+    physics in step_transition the reference time lagged 0.15 s behind the clock at
+    the straddling landing, the middle of the horizon's last step fell in the plan's
+    flight before it, and that step was guessed on the step before's foothold, 0.10 m
+    ahead of its own step's guess instead of 0.35 m."""
+    if 0 <= step < len(plan.footholds):
+        return np.array(plan.footholds[step], dtype=float)
+    return reference_foothold(plan, t)
+
+
 def xy_gap(a, b) -> float:
     """The x-y distance between two footholds [m]."""
     d = np.asarray(a, dtype=float)[:2] - np.asarray(b, dtype=float)[:2]

@@ -280,3 +280,9 @@ class Mpc:
     # SQP iterations at most in a landing's first periods (the stance after a planned
     # flight, its foothold measured, `landing.landing_solver`), or None for the solver's.
     landing_sqp_iterations: typing.Optional[int] = None  # noqa: UP045
+    # In a horizon with a flight, each foothold the warm start takes from the long-term
+    # plan is the plan's foothold of the same step (offset to the measured CoM), not the
+    # one in use at the reference time of the step's middle, which a reference lagging
+    # behind the clock puts in the flight before it, on the step before
+    # (`warm_footholds.plan_foothold_of_step`); off: the reference time's.
+    guess_foothold_of_step: bool = False
