@@ -24,6 +24,7 @@ from drake_locomotion.reactive.qp_writer import (
     _flatten,
     _QpWriter,
 )
+from drake_locomotion.scenario.sqp_options import SqpOptions
 
 # PIQP's initial proximal weight on the MPC's programs with obstacle rows (1e-3
 # elsewhere, `qp_solvers._PiqpBackend`): near the end of obstacle_dead_ahead four QPs
@@ -282,10 +283,17 @@ class HorizonStructures:
     def _without_elastic_start(self, solver):
         """`solver` (an MpcSolver) with sqp.elastic_start off, made once per solver; a
         flight horizon's elastic iterate is not carried either (`real_time_elastic_carry`:
-        with it multibody jump_slope fell, 71 cm short)."""
+        with it multibody jump_slope fell, 71 cm short), nor is its hard QP capped
+        (`real_time_hard_qp_iterations`: with the cap multibody jump_slope ended 6.3-7.7 cm
+        off, 2.0 without)."""
         made = self.__dict__.setdefault("_hard_start", {})
         if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
-            sqp = replace(solver.sqp, elastic_start=False, real_time_elastic_carry=0)
+            sqp = replace(
+                solver.sqp,
+                elastic_start=False,
+                real_time_elastic_carry=0,
+                real_time_hard_qp_iterations=SqpOptions.real_time_hard_qp_iterations,
+            )
             made[id(solver)] = (solver, replace(solver, sqp=sqp))
         return made[id(solver)][1]
 
