@@ -286,11 +286,14 @@ def test_a_carried_elastic_iterate_holds_its_first_stage_and_no_more():
 
 def test_a_flight_horizon_carries_no_elastic_iterate(obstacle_mpc):
     """The solver a horizon with a flight runs (`_without_elastic_start`: its QPs start
-    at the hard rows) has real_time_elastic_carry off, whatever the MPC's says (with
-    it multibody jump_slope fell); the walking horizons keep the MPC's count."""
+    at the hard rows) has real_time_elastic_carry off and PIQP's hard-QP cap at its
+    default, whatever the MPC's say (with either multibody jump_slope ended off its
+    target); the walking horizons keep the MPC's."""
     mpc = obstacle_mpc
-    sqp = replace(mpc.solver.sqp, real_time_elastic_carry=1)
+    sqp = replace(mpc.solver.sqp, real_time_elastic_carry=1, real_time_hard_qp_iterations=30)
     solver = replace(mpc.solver, sqp=sqp)
     flight = mpc._without_elastic_start(solver)
     assert flight.sqp.real_time_elastic_carry == 0 and not flight.sqp.elastic_start
+    assert flight.sqp.real_time_hard_qp_iterations == SqpOptions.real_time_hard_qp_iterations
     assert solver.sqp.real_time_elastic_carry == 1
+    assert solver.sqp.real_time_hard_qp_iterations == 30
