@@ -179,6 +179,14 @@ CASES = {
         walk("planner: {takeoff_rows: {in_mpc: always}}"),
         words=["bad.yaml", "planner.takeoff_rows.in_mpc"],
     ),
+    "takeoff_rows_acceleration_eq8_number": Case(
+        walk("planner: {takeoff_rows: {acceleration_eq8: 1}}"),
+        words=["bad.yaml", "planner.takeoff_rows.acceleration_eq8"],
+    ),
+    "takeoff_rows_acceleration_eq8_in_mpc_text": Case(
+        walk("planner: {takeoff_rows: {acceleration_eq8_in_mpc: yes please}}"),
+        words=["bad.yaml", "planner.takeoff_rows.acceleration_eq8_in_mpc"],
+    ),
     "takeoff_rows_not_a_mapping": Case(
         walk("planner: {takeoff_rows: true}"),
         words=["bad.yaml", "planner.takeoff_rows"],
@@ -246,6 +254,10 @@ CASES = {
     "mpc_landing_sqp_iterations_text": Case(
         walk("mpc: {landing_sqp_iterations: many}"),
         words=["bad.yaml", "mpc.landing_sqp_iterations"],
+    ),
+    "mpc_guess_foothold_of_step_text": Case(
+        walk("mpc: {guess_foothold_of_step: perhaps}"),
+        words=["bad.yaml", "mpc.guess_foothold_of_step"],
     ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),

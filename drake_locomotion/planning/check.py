@@ -186,8 +186,14 @@ def check_plan(plan: Plan, spec: ProblemSpec) -> dict[str, float]:
         _max(np.abs(c[0] - spec.initial_position)), _max(np.abs(v[0] - spec.initial_velocity))
     )
     amax = r.com_acceleration_max
+    # Eq. (8)'s c̈_z upper bound per sample: a_leg on the take-off stances with the
+    # rows' acceleration_eq8 (constraints.acceleration_bounds_eq8), else a_max.
+    hi = np.full((len(a), 3), amax)
+    upper = takeoff_rows.takeoff_upper_eq8(spec)
+    if upper is not None and len(upper) == len(a):
+        hi[:, 2] = np.where(np.isfinite(upper), upper, amax)
     out["acceleration_eq8"] = max(
-        _max(_box(a[stance], -amax, amax)),
+        _max(_box(a[stance], -amax, hi[stance])),
         _max(np.abs(a[~stance] - GRAVITY)),
     )
     out["unilateral_contact"] = _max(np.maximum(-(a[stance, 2] + G), 0.0))
