@@ -338,6 +338,10 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
             # start, jump_slope under full physics falls at 2.8 s on average over 7
             # start offsets, without it at 5.3 s (benchmarks/jump_robustness.py).
             solver, qp_mode = self._without_elastic_start(solver), "hard"
+        sqp = getattr(solver, "sqp", None)
+        if state.consecutive_failures and sqp is not None and sqp.real_time_elastic_carry:
+            if not sqp.real_time_elastic_carry_after_failure:
+                solver = self._without_carry(solver)
         result = solve(
             form,
             solver,

@@ -289,6 +289,21 @@ class HorizonStructures:
             made[id(solver)] = (solver, replace(solver, sqp=sqp))
         return made[id(solver)][1]
 
+    def _without_carry(self, solver):
+        """`solver` with sqp.real_time_elastic_carry off, made once per solver (the solve
+        after a failed period with `real_time_elastic_carry_after_failure` false)."""
+        made = self.__dict__.setdefault("_no_carry", {})
+        if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
+            sqp = replace(
+                solver.sqp,
+                real_time_elastic_carry=0,
+                real_time_elastic_proximal=0.0,
+                real_time_elastic_exit_step=False,
+                real_time_elastic_predict=0.0,
+            )
+            made[id(solver)] = (solver, replace(solver, sqp=sqp))
+        return made[id(solver)][1]
+
     def _write(self, form, spec: ProblemSpec) -> bool:
         """The period's numbers straight into the sqp solver's QP structure
         (`_QpWriter`); False when the slow path (`update_program`) must run: another

@@ -120,6 +120,13 @@ class SqpOptions:
     # the elastic QP with `elastic_start`); one whose first stage does not hold goes on
     # as without it. 0: off [-].
     real_time_elastic_carry: int = 0
+    # The MPC with real_time_elastic_carry: false, the solve right after a failed MPC
+    # period runs without the carry, the proximal term, the exit step and the predicted
+    # start (its elastic steps go on to the real-time test, as on main): under full
+    # physics the 3x push phase -0.100 s fell with them (that solve, proximal to the
+    # failed period's iterate, applied its free-fall c̈ again). True (the default): that
+    # solve runs as any other.
+    real_time_elastic_carry_after_failure: bool = True
     # Real-time mode with elastic_start: a QP started at its slacks (the elastic QP,
     # after a period whose elastic QP relaxed rows) whose slacks relaxed nothing solved
     # the regular QP (an exact penalty, the multipliers below the price): its step is
