@@ -122,6 +122,12 @@ BAD_INPUTS = {
         [],
         ["bad.yaml", "real_time_elastic_predict"],
     ),
+    # A switch: a number is not one.
+    "elastic_carry_after_failure_not_bool": (
+        WALK + "  mpc: {solver: {name: sqp, sqp: {real_time_elastic_carry_after_failure: 2}}}\n",
+        [],
+        ["bad.yaml", "real_time_elastic_carry_after_failure"],
+    ),
     "missing_file": ("", ["--scenario_file", "nowhere.yaml"], ["nowhere.yaml"]),
     "unknown_scenario_name": (
         None,

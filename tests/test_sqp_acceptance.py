@@ -294,3 +294,59 @@ def test_a_flight_horizon_carries_no_elastic_iterate(obstacle_mpc):
     flight = mpc._without_elastic_start(solver)
     assert flight.sqp.real_time_elastic_carry == 0 and not flight.sqp.elastic_start
     assert solver.sqp.real_time_elastic_carry == 1
+
+
+@pytest.mark.parametrize("after_failure", [True, False])
+def test_the_solve_after_a_failed_period_runs_without_the_carry_set(after_failure, monkeypatch):
+    """With real_time_elastic_carry_after_failure false, the solve right after a failed
+    MPC period (consecutive_failures > 0) runs without the carry, the proximal term, the
+    exit step and the predicted start (under full physics the 3x push phase -0.100 s
+    fell with them); after a successful period, or with the option true (the default),
+    it runs with the MPC's own options."""
+    import drake_locomotion.reactive.mpc as mpc_module
+
+    carry_set = SqpOptions(
+        real_time=True,
+        real_time_elastic_carry=1,
+        real_time_elastic_proximal=1.0,
+        real_time_elastic_exit_step=True,
+        real_time_elastic_predict=0.1,
+        real_time_elastic_carry_after_failure=after_failure,
+    )
+    scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
+    mpc = Mpc(scenario, plan_long_term(scenario).plan)
+    mpc.solver = replace(mpc.solver, sqp=replace(mpc.solver.sqp, **_fields(carry_set)))
+    used = []
+    original = mpc_module.solve
+
+    def spy(form, solver, **kwargs):
+        used.append(solver.sqp)
+        return original(form, solver, **kwargs)
+
+    monkeypatch.setattr(mpc_module, "solve", spy)
+    c, v, _ = mpc.plan.sample(0.0)
+    desired = np.tile(v, (mpc.horizon_samples, 1))
+    for failures in (0, 1):
+        state = replace(mpc.initial_state(), consecutive_failures=failures)
+        mpc.solve(state, c, v, desired, 0.0)
+    ran, after = used
+    assert ran.real_time_elastic_carry == 1 and ran.real_time_elastic_proximal == 1.0
+    assert ran.real_time_elastic_exit_step and ran.real_time_elastic_predict == 0.1
+    if after_failure:
+        assert after == ran
+    else:
+        assert after.real_time_elastic_carry == 0 and after.real_time_elastic_proximal == 0
+        assert not after.real_time_elastic_exit_step and after.real_time_elastic_predict == 0
+        assert after.elastic_start == ran.elastic_start  # the rest is the MPC's
+
+
+def _fields(options: SqpOptions) -> dict:
+    """The carry set's fields of `options`."""
+    names = [
+        "real_time_elastic_carry",
+        "real_time_elastic_proximal",
+        "real_time_elastic_exit_step",
+        "real_time_elastic_predict",
+        "real_time_elastic_carry_after_failure",
+    ]
+    return {n: getattr(options, n) for n in names}
