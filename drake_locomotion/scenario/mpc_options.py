@@ -128,7 +128,9 @@ class Mpc:
     # a row at 0.1 of the ℓ1 price starts the next at its slacks
     # (`real_time_elastic_predict`), an elastic QP that relaxed nothing is the regular
     # step (`real_time_elastic_exit_step`), and the elastic QPs' solvers are set up at
-    # the prebuild (`prebuild_elastic`). Round 20: push_recovery_3x's p99 40 -> 9 ms.
+    # the prebuild (`prebuild_elastic`); the solve after a failed period runs without
+    # those four (`real_time_elastic_carry_after_failure`: false). Round 20:
+    # push_recovery_3x's p99 40 -> 9 ms.
     solver: Solver = field(
         default_factory=lambda: Solver(
             sqp=SqpOptions(
@@ -142,6 +144,7 @@ class Mpc:
                 real_time_elastic_predict=0.1,
                 real_time_elastic_exit_step=True,
                 prebuild_elastic=True,
+                real_time_elastic_carry_after_failure=False,
             )
         )
     )
