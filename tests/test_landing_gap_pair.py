@@ -113,8 +113,8 @@ def _flying_target_margins(keep_airborne: bool) -> np.ndarray:
     scenario, plan = diagnosis_case(args)
     original, margins = FlightPhases._touchdown_posture, []
 
-    def posture(self, targets, flying, c_dot, t=0.0, info=None, airborne=None):
-        original(self, targets, flying, c_dot, t, info, airborne if keep_airborne else None)
+    def posture(self, targets, flying, c_dot, t=0.0, info=None, airborne=None, c=None):
+        original(self, targets, flying, c_dot, t, info, airborne if keep_airborne else None, c)
         if airborne is not None and len(airborne) == 4 and t > 2.9:
             r = self._foot_radius
             margins.append(
