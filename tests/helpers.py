@@ -97,3 +97,40 @@ def walk_flat_lateral_drift_period(scenario_text: str, lateral_speed: float):
     desired = np.tile(v0, (mpc.horizon_samples, 1))
     _, solution = mpc.solve(state, c0, v0 + [0.0, lateral_speed, 0.0], desired, tau, t=tau)
     return scenario, mpc, solution
+
+
+STEP_TOP = 0.23  # Fig. 9's step height [m]
+
+
+class StepTerrainStub:
+    """A step terrain stub: the top (STEP_TOP) from x = 1.2 m on, the ground before."""
+
+    kind = "step"
+
+    @staticmethod
+    def height(x, y):
+        return np.where(np.asarray(x) >= 1.2, STEP_TOP, 0.0)
+
+
+def takeoff_then_top_steps() -> list:
+    """The steps of a stub horizon: a take-off stance at samples 0-2, 2 aerial samples,
+    then a stance on the top at samples 4-8 with no flight after."""
+    from types import SimpleNamespace
+
+    return [
+        SimpleNamespace(index=0, stance_begin=0, stance_end=2, aerial_end=4),
+        SimpleNamespace(index=1, stance_begin=4, stance_end=8, aerial_end=8),
+    ]
+
+
+def two_squares():
+    """x0² = 1 and x1² = 4 (feasible), a unit quadratic cost: the program and the second
+    row's binding (from (1, 1.7) the linearized rows fix Newton's step)."""
+    from pydrake.solvers import MathematicalProgram
+
+    prog = MathematicalProgram()
+    x = prog.NewContinuousVariables(2, "x")
+    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
+    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
+    second = prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
+    return prog, second

@@ -6,6 +6,7 @@ QP at the slacks), on programs whose steps and multipliers have closed forms."""
 from dataclasses import replace
 
 import numpy as np
+from helpers import two_squares
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.sqp import SqpSolver
@@ -13,14 +14,8 @@ from drake_locomotion.scenario import SqpOptions
 
 
 def _two_squares():
-    """x0² = 1 and x1² = 4 (feasible): from (1, 1.7) the linearized rows fix the step,
-    d0 = 0 and d1 = (4 - 1.7²) / (2 · 1.7), whatever the cost (Newton's step)."""
-    prog = MathematicalProgram()
-    x = prog.NewContinuousVariables(2, "x")
-    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
-    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
-    second = prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
-    return prog, second
+    """x0² = 1 and x1² = 4 (`helpers.two_squares`)."""
+    return two_squares()
 
 
 def _counted(monkeypatch):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import two_squares
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.long_term import plan_long_term
@@ -19,14 +20,8 @@ SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 
 
 def _two_squares():
-    """x0² = 1 and x1² = 4: one real-time step from (1, 1.7) holds the row of x0 and
-    leaves x1's off by Newton's quadratic error, (0.3265...)² = 0.1066."""
-    prog = MathematicalProgram()
-    x = prog.NewContinuousVariables(2, "x")
-    prog.AddQuadraticCost(np.eye(2), np.zeros(2), x, is_convex=True)
-    prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
-    second = prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
-    return prog, second
+    """x0² = 1 and x1² = 4 (`helpers.two_squares`)."""
+    return two_squares()
 
 
 def test_lifted_rows_hold_within_their_own_horizon_tolerance():

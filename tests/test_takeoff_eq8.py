@@ -11,7 +11,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, STEP_TOP, StepTerrainStub, takeoff_then_top_steps
 
 from drake_locomotion.gait import aerial_spans
 from drake_locomotion.planning import takeoff_rows
@@ -24,7 +24,7 @@ from drake_locomotion.scenario import Robot, TakeoffRows, load_scenario
 STEP_FILE = ROOT / "scenarios" / "step_transition.yaml"
 L = Robot().hip_half_length
 HALF = np.array([L, 0.1, 0.0])
-TOP = 0.23
+TOP = STEP_TOP
 A_LEG = 27.0
 # The paper's timing (0.3 s flights), round 9's straddle rows, the take-off rows.
 PAPER_ROWS = "terrain: {straddle_leg_rows: true}, planner: {takeoff_rows: {acceleration: %s%s}}"
@@ -34,23 +34,13 @@ def _horizon(rows, first_on_top: bool = False):
     """A stub horizon: a straddling (or, `first_on_top`, level) take-off stance at samples
     0-2, 2 aerial samples, then a stance on the top at samples 4-8 with no flight after."""
 
-    class Terrain:
-        kind = "step"
-
-        @staticmethod
-        def height(x, y):
-            return np.where(np.asarray(x) >= 1.2, TOP, 0.0)
-
-    steps = [
-        SimpleNamespace(index=0, stance_begin=0, stance_end=2, aerial_end=4),
-        SimpleNamespace(index=1, stance_begin=4, stance_end=8, aerial_end=8),
-    ]
+    steps = takeoff_then_top_steps()
     stance = np.array([True, True, False, False, True, True, True, True])
     first = [1.2 + (0.6 if first_on_top else 0.0), 0.0, 0.5 * TOP]
     return SimpleNamespace(
         takeoff_rows=None,
         takeoff_eq8=rows,
-        terrain=Terrain(),
+        terrain=StepTerrainStub(),
         schedule=SimpleNamespace(steps=steps, stance=stance, num_samples=8),
         guess_footholds=np.array([first, [1.9, 0.0, TOP]]),
         support_lines=np.array([2 * HALF, 2 * HALF]),

@@ -12,6 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from helpers import STEP_TOP, StepTerrainStub, takeoff_then_top_steps
 
 from drake_locomotion.planning import takeoff_rows
 from drake_locomotion.scenario import Robot, TakeoffRows
@@ -21,27 +22,17 @@ L = Robot().hip_half_length
 # A pair straddling an edge at x 1.2 m: front foot on the 0.23 m top at x 1.2 + L, hind
 # foot on the ground at 1.2 - L (their half support line (L, 0.1, 0): feet under hips).
 HALF = np.array([L, 0.1, 0.0])
-TOP = 0.23
+TOP = STEP_TOP
 
 
 def _horizon(c0, v0, rows=None):
     """A stub of an MPC horizon whose first step is a straddling take-off stance in
     progress (samples 0-2, then 2 aerial), then a stance on the top."""
 
-    class Terrain:
-        kind = "step"
-
-        @staticmethod
-        def height(x, y):
-            return np.where(np.asarray(x) >= 1.2, TOP, 0.0)
-
-    steps = [
-        SimpleNamespace(index=0, stance_begin=0, stance_end=2, aerial_end=4),
-        SimpleNamespace(index=1, stance_begin=4, stance_end=8, aerial_end=8),
-    ]
+    steps = takeoff_then_top_steps()
     return SimpleNamespace(
         takeoff_rows=None,
-        terrain=Terrain(),
+        terrain=StepTerrainStub(),
         schedule=SimpleNamespace(steps=steps),
         guess_footholds=np.array([[1.2, 0.0, 0.5 * TOP], [1.55, 0.0, TOP]]),
         support_lines=np.array([2 * HALF, 2 * HALF]),
