@@ -14,6 +14,13 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 WALK_FLAT = SCENARIOS / "walk_flat.yaml"
 WALK_LONG = SCENARIOS / "walk_long.yaml"
+# The MPC's `solver` entry of round 19 (before the elastic carry became its default), for
+# the tests of options measured on the elastic SQP without it: merge into `mpc: {...}`.
+MPC_SOLVER_WITHOUT_CARRY = (
+    "solver: {sqp: {real_time_elastic_carry: 0, real_time_elastic_proximal: 0,"
+    " real_time_elastic_predict: 0, real_time_elastic_exit_step: false,"
+    " prebuild_elastic: false}}"
+)
 
 
 @functools.cache

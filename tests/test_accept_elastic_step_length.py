@@ -6,13 +6,13 @@ support-line rows, the dynamics)."""
 
 import numpy as np
 import pytest
-from helpers import walk_flat_lateral_drift_period
+from helpers import MPC_SOLVER_WITHOUT_CARRY, walk_flat_lateral_drift_period
 
 from drake_locomotion.scenario import ScenarioError, load_scenario
 
 
 def _period(on: bool, lateral_speed: float):
-    text = f"{{mpc: {{accept_elastic_step_length: {str(on).lower()}}}}}"
+    text = f"{{mpc: {{accept_elastic_step_length: {str(on).lower()}, {MPC_SOLVER_WITHOUT_CARRY}}}}}"
     scenario, mpc, solution = walk_flat_lateral_drift_period(text, lateral_speed)
     return scenario, mpc, solution
 

@@ -107,7 +107,11 @@ def settled_run():
     the first stage's largest violation, whether the relaxed rows are Eq. (10)'s and
     past the first stage, and the first-sample acceleration with and without the option
     (the same solve from the same warm start, at its iteration limit)."""
-    text = "{mpc: {solver: {sqp: {real_time_elastic_settled: 0.1}}}}"
+    text = (
+        "{mpc: {solver: {sqp: {real_time_elastic_settled: 0.1, real_time_elastic_carry: 0,"
+        " real_time_elastic_proximal: 0, real_time_elastic_predict: 0,"
+        " real_time_elastic_exit_step: false, prebuild_elastic: false}}}}"
+    )
     scenario = load_scenario(SCENARIOS / "push_recovery_3x.yaml", scenario_text=text)
     plan = plan_long_term(scenario).plan
     mpc = Mpc(scenario, plan)

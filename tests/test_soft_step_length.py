@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import walk_flat_lateral_drift_period
+from helpers import MPC_SOLVER_WITHOUT_CARRY, walk_flat_lateral_drift_period
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.sqp import SqpSolver
@@ -50,7 +50,7 @@ def test_a_priced_row_relaxed_by_the_soft_qp_is_applied(priced):
 def _lateral_drift_solve(soft: bool, lateral_speed: float):
     """walk_flat's MPC in step 3, sample 2, on the plan but with `lateral_speed` [m/s]
     added to the measured CoM velocity."""
-    text = f"{{mpc: {{soft_step_length: {str(soft).lower()}}}}}"
+    text = f"{{mpc: {{soft_step_length: {str(soft).lower()}, {MPC_SOLVER_WITHOUT_CARRY}}}}}"
     scenario, _, solution = walk_flat_lateral_drift_period(text, lateral_speed)
     return scenario, solution
 
