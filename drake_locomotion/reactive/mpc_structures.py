@@ -280,37 +280,37 @@ class HorizonStructures:
             kept = self._robot_of = (self.scenario, body_robot(self.scenario))
         return kept[1]
 
+    def _with_sqp(self, solver, **fields):
+        """`solver` (an MpcSolver) with these sqp fields replaced, made once per solver and
+        set of fields (the entry keeps `solver` alive, so its id stays)."""
+        made = self.__dict__.setdefault("_sqp_variants", {})
+        key = (id(solver), tuple(sorted(fields.items())))
+        if key not in made:
+            made[key] = (solver, replace(solver, sqp=replace(solver.sqp, **fields)))
+        return made[key][1]
+
     def _without_elastic_start(self, solver):
-        """`solver` (an MpcSolver) with sqp.elastic_start off, made once per solver; a
-        flight horizon's elastic iterate is not carried either (`real_time_elastic_carry`:
-        with it multibody jump_slope fell, 71 cm short), nor is its hard QP capped
-        (`real_time_hard_qp_iterations`: with the cap multibody jump_slope ended 6.3-7.7 cm
-        off, 2.0 without)."""
-        made = self.__dict__.setdefault("_hard_start", {})
-        if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
-            sqp = replace(
-                solver.sqp,
-                elastic_start=False,
-                real_time_elastic_carry=0,
-                real_time_hard_qp_iterations=SqpOptions.real_time_hard_qp_iterations,
-            )
-            made[id(solver)] = (solver, replace(solver, sqp=sqp))
-        return made[id(solver)][1]
+        """`solver` with sqp.elastic_start off; a flight horizon's elastic iterate is not
+        carried either (`real_time_elastic_carry`: with it multibody jump_slope fell, 71 cm
+        short), nor is its hard QP capped (`real_time_hard_qp_iterations`: with the cap
+        multibody jump_slope ended 6.3-7.7 cm off, 2.0 without)."""
+        return self._with_sqp(
+            solver,
+            elastic_start=False,
+            real_time_elastic_carry=0,
+            real_time_hard_qp_iterations=SqpOptions.real_time_hard_qp_iterations,
+        )
 
     def _without_carry(self, solver):
-        """`solver` with sqp.real_time_elastic_carry off, made once per solver (the solve
-        after a failed period with `real_time_elastic_carry_after_failure` false)."""
-        made = self.__dict__.setdefault("_no_carry", {})
-        if id(solver) not in made:  # the entry keeps `solver` alive, so its id stays
-            sqp = replace(
-                solver.sqp,
-                real_time_elastic_carry=0,
-                real_time_elastic_proximal=0.0,
-                real_time_elastic_exit_step=False,
-                real_time_elastic_predict=0.0,
-            )
-            made[id(solver)] = (solver, replace(solver, sqp=sqp))
-        return made[id(solver)][1]
+        """`solver` without the elastic carry's options (the solve after a failed period
+        with `real_time_elastic_carry_after_failure` false)."""
+        return self._with_sqp(
+            solver,
+            real_time_elastic_carry=0,
+            real_time_elastic_proximal=0.0,
+            real_time_elastic_exit_step=False,
+            real_time_elastic_predict=0.0,
+        )
 
     def _write(self, form, spec: ProblemSpec) -> bool:
         """The period's numbers straight into the sqp solver's QP structure
