@@ -85,6 +85,8 @@ def one_point(args_tuple) -> dict:
         "plan_t": t_plan,
         "plan_c_z": float(plan.com_position[k0][2]),
         "plan_v": [float(x) for x in plan.com_velocity[k0]],
+        "plan_touchdown_t": float(plan.times[k1]),
+        "plan_touchdown_c": [float(x) for x in plan.com_position[k1]],
         "fell": log["fell"],
     }
     start = np.flatnonzero((t >= t_plan - window - 0.01) & (t <= t_plan + NEAR))
@@ -128,6 +130,7 @@ def one_point(args_tuple) -> dict:
         stance_legs=[int(x) for x in np.flatnonzero(stance[i_w])],
         u_max=float(u.max()),
         touchdown_t=float(t[min(i_td, len(t) - 1)]),
+        touchdown_c=[float(x) for x in c[min(i_td, len(t) - 1)]],
     )
     return out
 
@@ -163,7 +166,8 @@ def main(argv=None) -> int:
     ]
     print(
         "v_z asked | crouch | window | push start c_z, v_z | lowest c_z | lift-off t, c_z,"
-        " v_x, v_z | four-off t, c_z, v_z | apex | roll, pitch at lift-off [deg] | |u| max",
+        " v_x, v_z | four-off t, c_z, v_z | apex | roll, pitch at lift-off [deg] | |u| max"
+        " | touchdown t, (c_x, c_z)",
         flush=True,
     )
     rows = []
@@ -178,7 +182,9 @@ def main(argv=None) -> int:
         r = rows[0]
         print(
             f"plan: take-off {r['plan_t']:.3f} s at c_z {r['plan_c_z']:.3f},"
-            f" v = ({r['plan_v'][0]:.2f}, {r['plan_v'][2]:.2f}) m/s"
+            f" v = ({r['plan_v'][0]:.2f}, {r['plan_v'][2]:.2f}) m/s; touchdown"
+            f" {r['plan_touchdown_t']:.3f} s at ({r['plan_touchdown_c'][0]:.3f},"
+            f" {r['plan_touchdown_c'][2]:.3f})"
         )
     return 0
 
@@ -197,7 +203,8 @@ def _print_row(r: dict) -> None:
         f"{r['liftoff_t']:.3f}, {r['liftoff_c_z']:.3f}, {lv[0]:.2f}, {lv[2]:.2f} | "
         f"{r['off_t']:.3f}, {r['off_c_z']:.3f}, {ov[2]:.2f} | {r['apex']:.3f} | "
         f"{r['rpy_liftoff_deg'][0]:+.1f}, {r['rpy_liftoff_deg'][1]:+.1f} | "
-        f"{r['u_max']:.2f} {r['fell']}",
+        f"{r['u_max']:.2f} | {r['touchdown_t']:.3f}, ({r['touchdown_c'][0]:.3f},"
+        f" {r['touchdown_c'][2]:.3f}) {r['fell']}",
         flush=True,
     )
 

@@ -86,6 +86,92 @@ def timed_push_starts(time_left: float, rise: float, v_z: float, v_target: float
     return rise <= MIN_RISE or time_left <= stroke_time(rise, v_z, v_target)
 
 
+def plan_arc_point(
+    z_to: float, v_to: float, t_to: float, z: float, g: float
+) -> tuple[float, float]:
+    """The point of the plan's ballistic flight arc
+
+        z_p(t) = z_to + v_to (t - t_to) - g (t - t_to)² / 2
+
+    at height z on its rising branch: (t, v) with v = sqrt(v_to² + 2 g (z_to - z)) (the
+    plan's flight energy at z) and t = t_to + (v_to - v) / g (before the plan's take-off
+    for z < z_to, after it above); above the apex z_to + v_to²/2g, the apex (t_to +
+    v_to/g, 0). A robot that leaves the ground there, so, flies the plan's arc: its
+    apex, and its landing's time and height."""
+    v2 = v_to * v_to + 2.0 * g * (z_to - z)
+    v = float(np.sqrt(v2)) if v2 > 0.0 else 0.0
+    return float(t_to + (v_to - v) / g), v
+
+
+def return_time_acceleration(v_z: float, rise: float, time_to_return: float, g: float) -> float:
+    """The constant acceleration a of a stroke from v_z over the rise h to the legs'
+    reach after which the flight comes back down through the reach height in
+    `time_to_return` R [s]: the stroke takes T = 2 h / (v_z + u) and leaves at
+    u = sqrt(v_z² + 2 a h), the flight returns 2 u / g later, so
+
+        (2/g) u² + (2 v_z / g - R) u + (2 h - R v_z) = 0,   a = (u² - v_z²) / (2 h)
+
+    (u the larger root; a later return needs a harder push, from a higher arc). With
+    no root (R too short for any stroke) the a of the smallest return time [m/s²]."""
+    h = max(rise, MIN_RISE)
+    b = 2.0 * v_z / g - time_to_return
+    disc = b * b - (8.0 / g) * (2.0 * h - time_to_return * v_z)
+    u = (-b + float(np.sqrt(max(disc, 0.0)))) * g / 4.0
+    u = max(u, abs(v_z))
+    return (u * u - v_z * v_z) / (2.0 * h)
+
+
+def arc_stroke(
+    t: float,
+    z: float,
+    v_z: float,
+    z_reach: float,
+    arc: tuple[float, float, float],
+    a_leg: float,
+    g: float,
+) -> tuple[tuple[float, float, float], float, float, float]:
+    """The take-off stroke aimed at the legs' reach on the plan's flight arc: the
+    stroke ends where the legs run out of reach, z_reach, at the point (t*, v*) of the
+    plan's arc `arc` = (z_to, v_to, t_to) at that height (`plan_arc_point`); a flight
+    leaving there has the plan's apex and comes back through z_reach at the plan's
+    t_ret = t* + 2 v*/g (the plan's landing time). Backward from it at the legs'
+    acceleration a_leg, the stroke starts v*/a_leg before t* from its low
+    z_reach - v*²/(2 a_leg); before that (s = t* - t > v*/a_leg) the stance's
+    reference is that low held (z_ref, v_ref, a_ref) = (low, 0, 0) and no push. In the
+    stroke the push-off acceleration is the one whose flight returns at t_ret
+    (`return_time_acceleration`, from (z, v_z) with h = z_reach - z; 0 at v_z >= v*
+    past t*), the reference the state itself with it, (z, v_z, a). Returns
+    ((z_ref, v_ref, a_ref), a, t*, v*)."""
+    z_to, v_to, t_to = arc
+    t_star, v_star = plan_arc_point(z_to, v_to, t_to, z_reach, g)
+    s = t_star - t
+    if s > v_star / a_leg:
+        return (z_reach - v_star * v_star / (2.0 * a_leg), 0.0, 0.0), 0.0, t_star, v_star
+    a = return_time_acceleration(v_z, z_reach - z, s + 2.0 * v_star / g, g)
+    if s <= 0.0 and v_z >= v_star:
+        a = 0.0
+    return (z, v_z, a), a, t_star, v_star
+
+
+def landing_place_acceleration(
+    c_xy: np.ndarray, v_xy: np.ndarray, stroke_left: float, flight_time: float, land_xy: np.ndarray
+) -> np.ndarray:
+    """The horizontal acceleration of a take-off stroke that lands its flight at the
+    plan's landing place: constant over the stroke's time left s, from (c, v) it leaves
+    at c + (v + v*) s / 2 with v*, and flies v* for the flight's time T_f, so
+
+        v* = (p_land - c - v s / 2) / (T_f + s / 2),   a = (v* - v) / s
+
+    (`land_xy` p_land, the plan's CoM where it lands) [m/s²] (s at least MIN_TIME)."""
+    c = np.asarray(c_xy, dtype=float)
+    v = np.asarray(v_xy, dtype=float)
+    s = max(stroke_left, MIN_TIME)
+    v_star = (np.asarray(land_xy, dtype=float) - c - 0.5 * s * v) / (
+        max(flight_time, 0.0) + 0.5 * s
+    )
+    return (v_star - v) / s
+
+
 def landing_posture(hip: np.ndarray, target: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:
     """A flying foot's target held within `reach` of its hip: `target` itself when
     |target - hip| <= reach, else the target raised onto the reach sphere straight

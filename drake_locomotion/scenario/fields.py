@@ -196,6 +196,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "takeoff_crouch": "[0, 0.2] m",
         "straddle_pitch_time": "[0, 2] s",
         "landing_low_flight_margin": "[0, 0.3] m",
+        "takeoff_arc_stroke": "[0, 60] m/s²",
         "walk_line_max_offset": "[0, 0.2] m",
         "failed_foothold_max_shift": "[0, 0.4] m",
         "force_every": "[1, 10]",

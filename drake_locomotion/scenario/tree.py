@@ -387,6 +387,15 @@ class Simulation:
     # plan's time with the plan's flight energy); true sets
     # `ControllerGains.takeoff_timed_push` (use with a longer `takeoff_window`).
     takeoff_timed_push: bool = False
+    # Multibody: the take-off stroke aimed at the legs' reach on the plan's flight arc,
+    # at this acceleration a_leg (the legs' push, 26-28 m/s² measured on the straddle):
+    # the stance leaves where its legs run out of reach at the arc's point of that
+    # height (the plan's apex and landing time), the stroke's low held before it; sets
+    # `ControllerGains.takeoff_arc_stroke` [m/s²]; None: off (0).
+    takeoff_arc_stroke: typing.Optional[float] = None  # noqa: UP045
+    # Multibody: with `takeoff_arc_stroke`, the stroke also pushes horizontally toward
+    # the plan's landing place; true sets `ControllerGains.takeoff_arc_stroke_xy`.
+    takeoff_arc_stroke_xy: bool = False
     # Multibody: the last part of a stance a flight follows that is its take-off
     # window (early take-off, the push-off law) [s]; None: the controller's
     # `ControllerGains.takeoff_window` (0.12).

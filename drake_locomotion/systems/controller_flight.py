@@ -10,14 +10,17 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_locomotion.control.takeoff import (
+    arc_stroke,
     attitude_error,
     common_landing_gap,
     contact_point_velocity,
     energy_takeoff_velocity,
     flight_attitude_torques,
     landing_line_shift,
+    landing_place_acceleration,
     landing_posture,
     lowest_reach_gap,
+    plan_arc_point,
     pushoff_acceleration,
     reach_rise,
     rise_before,
@@ -37,6 +40,9 @@ from drake_locomotion.reactive.landing_foothold import (
 # The part of `takeoff_max_acceleration` a push from the stance's low delivers (the
 # knees bind: 26-28 of 30 m/s² measured, round 19 jump19's envelope) [-].
 PUSH_EFFICIENCY = 0.9
+# The largest horizontal acceleration of the arc stroke's push to the landing place,
+# per unit of its vertical c̈_z + g (within the feet's friction cone, μ 0.6-1) [-].
+ARC_FRICTION = 0.3
 # How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
 # push-off keep the point-mass leg [m].
 LEG_BOUND_MARGIN = 0.005
@@ -505,6 +511,13 @@ class FlightPhases:
         rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
         the law's take-off velocity. With `takeoff_timed_push`, 0 (the hold) until the
         stroke's time (`_timed_push_hold`), then the law from v_z at least 0."""
+        if self._arc_push is not None:
+            a, self._pushoff_velocity = self._arc_push
+            return (
+                self._mass * (min(a, self._gains.takeoff_max_acceleration) - GRAVITY[2])
+                if a > 0
+                else 0.0
+            )
         rise = self._pushoff_rise(legs, c_pm)
         g = -float(GRAVITY[2])
         v_to = float(self._takeoff_velocity[2])
@@ -521,6 +534,46 @@ class FlightPhases:
         self._pushoff_velocity = v_req
         a = pushoff_acceleration(v_z, v_req, rise, time_left)
         return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
+
+    def _arc_stroke_reference(self, c_d, v_d, a_d, legs, c_pm, c_dot, t):
+        """With `takeoff_arc_stroke` a_leg > 0, in a take-off window: the stance's
+        vertical reference of the stroke aimed at the legs' reach on the plan's flight
+        arc (`control.takeoff.arc_stroke`), the reach height z_reach = c_z + the rise
+        the stance legs have left with the hips where they will be at the arc's point
+        t* (moved by the CoM's horizontal velocity times t* - t; two passes from the
+        plan's take-off time). Before the stroke, the MPC's reference where it is
+        lower than the stroke's low. Sets the law's (acceleration, v*) for
+        `_pushoff_force`. Returns (c_d, v_d, a_d)."""
+        g = -float(GRAVITY[2])
+        arc = (self._takeoff_height, float(self._takeoff_velocity[2]), self._takeoff_time)
+        t_star, z = self._takeoff_time, float(c_pm[2])
+        for _ in range(2):
+            shift = np.array([c_dot[0], c_dot[1], 0.0]) * max(t_star - t, 0.0)
+            z_reach = z + self._pushoff_rise(legs, c_pm, shift)
+            t_star = plan_arc_point(*arc, z_reach, g)[0]
+        a_leg = self._gains.takeoff_arc_stroke
+        ref, a, t_star, v_star = arc_stroke(t, z, float(c_dot[2]), z_reach, arc, a_leg, g)
+        self._arc_push = (a, v_star)
+        self.arc_strokes.append((t, z_reach, t_star, v_star, a))
+        if a == 0.0 and ref[1] == 0.0 and c_d[2] <= ref[0]:
+            return c_d, v_d, a_d
+        c_d, v_d, a_d = np.array(c_d, dtype=float), np.array(v_d, dtype=float), np.array(a_d)
+        c_d[2], v_d[2] = ref[0], ref[1]
+        a_d[2] = min(ref[2], self._gains.takeoff_max_acceleration)
+        s = t_star - t
+        if self._gains.takeoff_arc_stroke_xy and s <= v_star / a_leg:
+            # The stroke's horizontal push to the plan's landing place (where the
+            # plan's CoM is when its arc comes back through the reach height).
+            flight = 2.0 * v_star / g
+            v_to = self._takeoff_velocity[:2]
+            land = self._takeoff_xy + v_to * (t_star + flight - self._takeoff_time)
+            a_xy = landing_place_acceleration(c_pm[:2], c_dot[:2], s, flight, land)
+            cap = ARC_FRICTION * (a_d[2] + g)
+            norm = float(np.hypot(a_xy[0], a_xy[1]))
+            if norm > cap:
+                a_xy = a_xy * (cap / norm)
+            c_d[:2], v_d[:2], a_d[:2] = c_pm[:2], c_dot[:2], a_xy
+        return c_d, v_d, a_d
 
     def _timed_push_now(self, legs, c_pm, c_dot, rise, time_left) -> bool:
         """Whether the timed push starts at this tick: the time left to the plan's

@@ -144,6 +144,15 @@ class ControllerGains:
     # timed_push_starts`): it leaves at the plan's time from the stance's low
     # (pair with a longer `takeoff_window`, e.g. 0.25 s) [-].
     takeoff_timed_push: bool = False
+    # With a_leg > 0: the stance before a flight aims its push at the legs' reach on
+    # the plan's flight arc (`control.takeoff.arc_stroke`): it leaves where its legs
+    # run out of reach at the arc's point of that height (the plan's flight energy,
+    # apex and landing time), its stroke at a_leg backward from there (the stroke's
+    # low held before it) [m/s²] (0: off, the push-off law above).
+    takeoff_arc_stroke: float = 0.0
+    # With `takeoff_arc_stroke`: the stroke also pushes horizontally toward the plan's
+    # landing place (`control.takeoff.landing_place_acceleration`) [-].
+    takeoff_arc_stroke_xy: bool = False
     # A foot in a flight (planned, or after an early take-off) is held within this
     # fraction of the leg's length from its hip, and the feet of a landing at a common
     # gap above their own ground: the touchdown posture (0: off) [-].
@@ -330,6 +339,8 @@ def scaled_gains(gains: ControllerGains, ref: RobotScale, robot: RobotScale) -> 
         takeoff_crouch=gains.takeoff_crouch * length,
         takeoff_max_acceleration=gains.takeoff_max_acceleration,
         takeoff_timed_push=gains.takeoff_timed_push,
+        takeoff_arc_stroke=gains.takeoff_arc_stroke,
+        takeoff_arc_stroke_xy=gains.takeoff_arc_stroke_xy,
         landing_reach=gains.landing_reach,
         landing_cop_max_shift=gains.landing_cop_max_shift * length,
         landing_fixed_xy=gains.landing_fixed_xy,
@@ -387,10 +398,12 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
     flight_swing_height` [m], `simulation.flight_carry_free_feet` [-],
     `simulation.takeoff_pitch_momentum` [rad/m], `simulation.straddle_pitch_time` [s],
     `simulation.walk_line_max_offset` [m], `simulation.takeoff_window` [s],
-    `simulation.takeoff_crouch` [m], `simulation.landing_low_flight_margin` [m]
+    `simulation.takeoff_crouch` [m], `simulation.landing_low_flight_margin` [m],
+    `simulation.takeoff_arc_stroke` [m/s²]
     and `simulation.failed_foothold_max_shift` [m], and `simulation.force_every` [ticks],
-    when set, replace the gains of the same names; `simulation.landing_gap_pair_only`
-    and `simulation.landing_gap_timed` and `simulation.takeoff_timed_push` true set
+    when set, replace the gains of the same names; `simulation.landing_gap_pair_only`,
+    `simulation.landing_gap_timed`, `simulation.takeoff_timed_push` and
+    `simulation.takeoff_arc_stroke_xy` true set
     theirs, `simulation.force_every_adaptive` true sets `split_adaptive`,
     `simulation.swing_edge_measured` sets its own)."""
     chosen = {
@@ -405,10 +418,16 @@ def scenario_gains(scenario, gains: ControllerGains) -> ControllerGains:
             "takeoff_window",
             "takeoff_crouch",
             "landing_low_flight_margin",
+            "takeoff_arc_stroke",
         )
         if (value := getattr(scenario.simulation, name)) is not None
     }
-    for name in ("landing_gap_pair_only", "landing_gap_timed", "takeoff_timed_push"):
+    for name in (
+        "landing_gap_pair_only",
+        "landing_gap_timed",
+        "takeoff_timed_push",
+        "takeoff_arc_stroke_xy",
+    ):
         if getattr(scenario.simulation, name):
             chosen[name] = True
     if scenario.simulation.force_every is not None:

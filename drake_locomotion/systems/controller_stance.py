@@ -180,6 +180,7 @@ class StancePhases:
                         self._takeoff_time = t_end
                         self._takeoff_velocity = info.com_velocity[k1 + 1]
                         self._takeoff_height = float(info.com_position[k1 + 1][2])
+                        self._takeoff_xy = info.com_position[k1 + 1][:2]
                 # A foot that took off early flies to its stance after this one.
                 next_k[leg] = next_stance[k1 + 1][leg] if k1 + 1 < info.n else -1
             else:

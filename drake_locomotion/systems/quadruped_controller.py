@@ -361,12 +361,18 @@ class QuadrupedController(
         self._takeoff_time: float | None = None
         self._takeoff_velocity = np.zeros(3)
         self._takeoff_height = 0.0
+        self._takeoff_xy = np.zeros(2)
         # The push-off law's take-off velocity at this tick [m/s] (None: law off).
         self._pushoff_velocity: float | None = None
         # `takeoff_timed_push`: the window's lowest reference height [m] (None: out of
         # a window) and whether the timed push has started.
         self._timed_low: float | None = None
         self._timed_pushing = False
+        # `takeoff_arc_stroke`: the stroke's push-off (acceleration [m/s²], v* [m/s]) at
+        # this tick (None: off or out of a window), and per tick of it (t, z_reach, t*,
+        # v*, a).
+        self._arc_push: tuple[float, float] | None = None
+        self.arc_strokes: list = []
         # Whether the stance at this tick is one a flight follows (in the horizon).
         self._flight_next = False
         # Each leg's hip body: the child of its hip ab/adduction joint.
@@ -488,6 +494,7 @@ class QuadrupedController(
         legs_ix = legs_index[0]
 
         # Net force and the attitude target.
+        self._arc_push = None
         if info is None:
             if hold[0] == 0.0:
                 hold[1], hold[2] = c_pm[0], c_pm[1]
@@ -510,6 +517,8 @@ class QuadrupedController(
                 c_d = c_d - (0.0, 0.0, self._crouch(c_d, legs))
             if gains.takeoff_timed_push:
                 c_d, v_d, a_d = self._timed_push_hold(c_d, v_d, a_d)
+            if gains.takeoff_arc_stroke > 0.0 and self._takeoff_time is not None and legs:
+                c_d, v_d, a_d = self._arc_stroke_reference(c_d, v_d, a_d, legs, c_pm, c_dot, t)
             if legs and not self._schedule_lists.any_stance[k]:
                 # Early touchdown in a planned flight: the landing's first stance
                 # acceleration, from the measured state.
