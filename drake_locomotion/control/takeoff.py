@@ -103,24 +103,6 @@ def plan_arc_point(
     return float(t_to + (v_to - v) / g), v
 
 
-def return_time_acceleration(v_z: float, rise: float, time_to_return: float, g: float) -> float:
-    """The constant acceleration a of a stroke from v_z over the rise h to the legs'
-    reach after which the flight comes back down through the reach height in
-    `time_to_return` R [s]: the stroke takes T = 2 h / (v_z + u) and leaves at
-    u = sqrt(v_z² + 2 a h), the flight returns 2 u / g later, so
-
-        (2/g) u² + (2 v_z / g - R) u + (2 h - R v_z) = 0,   a = (u² - v_z²) / (2 h)
-
-    (u the larger root; a later return needs a harder push, from a higher arc). With
-    no root (R too short for any stroke) the a of the smallest return time [m/s²]."""
-    h = max(rise, MIN_RISE)
-    b = 2.0 * v_z / g - time_to_return
-    disc = b * b - (8.0 / g) * (2.0 * h - time_to_return * v_z)
-    u = (-b + float(np.sqrt(max(disc, 0.0)))) * g / 4.0
-    u = max(u, abs(v_z))
-    return (u * u - v_z * v_z) / (2.0 * h)
-
-
 def arc_stroke(
     t: float,
     z: float,
@@ -133,24 +115,27 @@ def arc_stroke(
     """The take-off stroke aimed at the legs' reach on the plan's flight arc: the
     stroke ends where the legs run out of reach, z_reach, at the point (t*, v*) of the
     plan's arc `arc` = (z_to, v_to, t_to) at that height (`plan_arc_point`); a flight
-    leaving there has the plan's apex and comes back through z_reach at the plan's
-    t_ret = t* + 2 v*/g (the plan's landing time). Backward from it at the legs'
-    acceleration a_leg, the stroke starts v*/a_leg before t* from its low
-    z_reach - v*²/(2 a_leg); before that (s = t* - t > v*/a_leg) the stance's
-    reference is that low held (z_ref, v_ref, a_ref) = (low, 0, 0) and no push. In the
-    stroke the push-off acceleration is the one whose flight returns at t_ret
-    (`return_time_acceleration`, from (z, v_z) with h = z_reach - z; 0 at v_z >= v*
-    past t*), the reference the state itself with it, (z, v_z, a). Returns
-    ((z_ref, v_ref, a_ref), a, t*, v*)."""
+    leaving there has the plan's apex and lands when the plan's does. Backward from it
+    at the legs' acceleration a_leg, the stroke's reference at s = t* - t is
+
+        z_ref = z_reach - v* s + a_leg s² / 2,  v_ref = v* - a_leg s,  a_ref = a_leg
+
+    for s <= v*/a_leg, and before that the stroke's low z_reach - v*²/(2 a_leg) held
+    (v_ref = a_ref = 0, no push): the push starts v*/a_leg before t*, from the low. In
+    the stroke the push-off acceleration is `pushoff_acceleration` toward v* by t*,
+
+        a = max((v*² - v_z²) / (2 h), (v* - v_z) / s),   h = z_reach - z
+
+    (0 at v_z <= 0 or v_z >= v*). Returns ((z_ref, v_ref, a_ref), a, t*, v*)."""
     z_to, v_to, t_to = arc
     t_star, v_star = plan_arc_point(z_to, v_to, t_to, z_reach, g)
     s = t_star - t
-    if s > v_star / a_leg:
+    t_stroke = v_star / a_leg
+    if s > t_stroke:
         return (z_reach - v_star * v_star / (2.0 * a_leg), 0.0, 0.0), 0.0, t_star, v_star
-    a = return_time_acceleration(v_z, z_reach - z, s + 2.0 * v_star / g, g)
-    if s <= 0.0 and v_z >= v_star:
-        a = 0.0
-    return (z, v_z, a), a, t_star, v_star
+    sc = max(s, 0.0)
+    ref = (z_reach - v_star * sc + 0.5 * a_leg * sc * sc, v_star - a_leg * sc, a_leg)
+    return ref, pushoff_acceleration(v_z, v_star, z_reach - z, max(s, 0.0)), t_star, v_star
 
 
 def landing_place_acceleration(

@@ -558,8 +558,7 @@ class FlightPhases:
         if a == 0.0 and ref[1] == 0.0 and c_d[2] <= ref[0]:
             return c_d, v_d, a_d
         c_d, v_d, a_d = np.array(c_d, dtype=float), np.array(v_d, dtype=float), np.array(a_d)
-        c_d[2], v_d[2] = ref[0], ref[1]
-        a_d[2] = min(ref[2], self._gains.takeoff_max_acceleration)
+        c_d[2], v_d[2], a_d[2] = ref
         s = t_star - t
         if self._gains.takeoff_arc_stroke_xy and s <= v_star / a_leg:
             # The stroke's horizontal push to the plan's landing place (where the
@@ -572,7 +571,7 @@ class FlightPhases:
             norm = float(np.hypot(a_xy[0], a_xy[1]))
             if norm > cap:
                 a_xy = a_xy * (cap / norm)
-            c_d[:2], v_d[:2], a_d[:2] = c_pm[:2], c_dot[:2], a_xy
+            a_d[:2] = a_xy
         return c_d, v_d, a_d
 
     def _timed_push_now(self, legs, c_pm, c_dot, rise, time_left) -> bool:
