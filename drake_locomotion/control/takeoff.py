@@ -28,6 +28,12 @@ import numpy as np
 MIN_RISE = 0.005
 # Smallest time left the acceleration divides by [s].
 MIN_TIME = 0.005
+# The arc stroke (`arc_stroke`) acts in this last part of a stance a flight follows
+# (from the straddle's low, 0.25 s before step_transition's take-off) [s] ...
+ARC_WINDOW = 0.25
+# ... on a take-off the legs' reach falls this much short of (the plan's take-off
+# height above the reach height; on level ground the reach is the take-off's) [m].
+ARC_MIN_SHORTFALL = 0.03
 
 
 def reach_rise(hip: np.ndarray, foot: np.ndarray, reach: float) -> float:

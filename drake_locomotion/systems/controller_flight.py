@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_locomotion.control.takeoff import (
+    ARC_MIN_SHORTFALL,
     arc_stroke,
     attitude_error,
     common_landing_gap,
@@ -536,36 +537,42 @@ class FlightPhases:
         return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
 
     def _arc_stroke_reference(self, c_d, v_d, a_d, legs, c_pm, c_dot, t):
-        """With `takeoff_arc_stroke` a_leg > 0, in a take-off window: the stance's
-        vertical reference of the stroke aimed at the legs' reach on the plan's flight
-        arc (`control.takeoff.arc_stroke`), the reach height z_reach = c_z + the rise
-        the stance legs have left with the hips where they will be at the arc's point
-        t* (moved by the CoM's horizontal velocity times t* - t; two passes from the
-        plan's take-off time). Before the stroke, the MPC's reference where it is
-        lower than the stroke's low. Sets the law's (acceleration, v*) for
-        `_pushoff_force`. Returns (c_d, v_d, a_d)."""
+        """With `takeoff_arc_stroke` a_leg > 0, in the last `ARC_WINDOW` of a stance a
+        flight follows: the stance's reference of the stroke aimed at the legs' reach
+        on the plan's flight arc (`control.takeoff.arc_stroke`), the reach height
+        z_reach = c_z + the rise the stance legs have left with the hips where they
+        will be at the arc's point t* (moved by the CoM's horizontal velocity times
+        t* - t; two passes from the plan's take-off time), on a take-off whose height
+        is more than `ARC_MIN_SHORTFALL` above z_reach (else main's law, unchanged).
+        Before the stroke, the MPC's reference where it is lower than the stroke's low;
+        in it, with `takeoff_arc_stroke_xy`, the horizontal push to the plan's landing
+        place (`landing_place_acceleration`, within ARC_FRICTION of the vertical
+        force). Sets the law's (acceleration, v*) for `_pushoff_force`. Returns
+        (c_d, v_d, a_d)."""
         g = -float(GRAVITY[2])
-        arc = (self._takeoff_height, float(self._takeoff_velocity[2]), self._takeoff_time)
-        t_star, z = self._takeoff_time, float(c_pm[2])
+        z_to, v_to, t_to, xy_to = self._arc_takeoff
+        arc = (z_to, float(v_to[2]), t_to)
+        t_star, z = t_to, float(c_pm[2])
         for _ in range(2):
             shift = np.array([c_dot[0], c_dot[1], 0.0]) * max(t_star - t, 0.0)
             z_reach = z + self._pushoff_rise(legs, c_pm, shift)
             t_star = plan_arc_point(*arc, z_reach, g)[0]
+        if z_to - z_reach <= ARC_MIN_SHORTFALL:
+            return c_d, v_d, a_d
         a_leg = self._gains.takeoff_arc_stroke
         ref, a, t_star, v_star = arc_stroke(t, z, float(c_dot[2]), z_reach, arc, a_leg, g)
         self._arc_push = (a, v_star)
         self.arc_strokes.append((t, z_reach, t_star, v_star, a))
-        if a == 0.0 and ref[1] == 0.0 and c_d[2] <= ref[0]:
+        s = t_star - t
+        if s > v_star / a_leg and c_d[2] <= ref[0]:
             return c_d, v_d, a_d
         c_d, v_d, a_d = np.array(c_d, dtype=float), np.array(v_d, dtype=float), np.array(a_d)
         c_d[2], v_d[2], a_d[2] = ref
-        s = t_star - t
         if self._gains.takeoff_arc_stroke_xy and s <= v_star / a_leg:
             # The stroke's horizontal push to the plan's landing place (where the
             # plan's CoM is when its arc comes back through the reach height).
             flight = 2.0 * v_star / g
-            v_to = self._takeoff_velocity[:2]
-            land = self._takeoff_xy + v_to * (t_star + flight - self._takeoff_time)
+            land = xy_to + v_to[:2] * (t_star + flight - t_to)
             a_xy = landing_place_acceleration(c_pm[:2], c_dot[:2], s, flight, land)
             cap = ARC_FRICTION * (a_d[2] + g)
             norm = float(np.hypot(a_xy[0], a_xy[1]))

@@ -16,6 +16,7 @@ from drake_locomotion.control.contact_events import (
     foot_in_contact,
 )
 from drake_locomotion.control.pitch_reference import PitchRamp
+from drake_locomotion.control.takeoff import ARC_WINDOW
 
 
 def _skew(r: np.ndarray) -> np.ndarray:
@@ -165,6 +166,7 @@ class StancePhases:
         next_k = self._swing_next
         pre_flight_end = False
         self._takeoff_time = None
+        self._arc_takeoff = None
         self._flight_next = False
         lists = self._schedule_lists
         run_end, next_stance = lists.run_end[k], lists.next_stance
@@ -180,7 +182,13 @@ class StancePhases:
                         self._takeoff_time = t_end
                         self._takeoff_velocity = info.com_velocity[k1 + 1]
                         self._takeoff_height = float(info.com_position[k1 + 1][2])
-                        self._takeoff_xy = info.com_position[k1 + 1][:2]
+                    if 0.0 < self._gains.takeoff_arc_stroke and t_end - t < ARC_WINDOW:
+                        self._arc_takeoff = (
+                            float(info.com_position[k1 + 1][2]),
+                            info.com_velocity[k1 + 1],
+                            t_end,
+                            info.com_position[k1 + 1][:2],
+                        )
                 # A foot that took off early flies to its stance after this one.
                 next_k[leg] = next_stance[k1 + 1][leg] if k1 + 1 < info.n else -1
             else:

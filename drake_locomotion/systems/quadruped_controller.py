@@ -361,7 +361,9 @@ class QuadrupedController(
         self._takeoff_time: float | None = None
         self._takeoff_velocity = np.zeros(3)
         self._takeoff_height = 0.0
-        self._takeoff_xy = np.zeros(2)
+        # `takeoff_arc_stroke`: the horizon's take-off knot (z, v, t, xy) of the flight
+        # after this stance when the tick is in its last `control.takeoff.ARC_WINDOW`.
+        self._arc_takeoff: tuple | None = None
         # The push-off law's take-off velocity at this tick [m/s] (None: law off).
         self._pushoff_velocity: float | None = None
         # `takeoff_timed_push`: the window's lowest reference height [m] (None: out of
@@ -517,7 +519,7 @@ class QuadrupedController(
                 c_d = c_d - (0.0, 0.0, self._crouch(c_d, legs))
             if gains.takeoff_timed_push:
                 c_d, v_d, a_d = self._timed_push_hold(c_d, v_d, a_d)
-            if gains.takeoff_arc_stroke > 0.0 and self._takeoff_time is not None and legs:
+            if gains.takeoff_arc_stroke > 0.0 and self._arc_takeoff is not None and legs:
                 c_d, v_d, a_d = self._arc_stroke_reference(c_d, v_d, a_d, legs, c_pm, c_dot, t)
             if legs and not self._schedule_lists.any_stance[k]:
                 # Early touchdown in a planned flight: the landing's first stance
@@ -541,7 +543,8 @@ class QuadrupedController(
         else:
             f = np.zeros(3)
         self._pushoff_velocity = None
-        if legs and self._takeoff_time is not None and gains.takeoff_max_acceleration > 0.0:
+        in_window = self._takeoff_time is not None or self._arc_push is not None
+        if legs and in_window and gains.takeoff_max_acceleration > 0.0:
             f[2] = max(f[2], self._pushoff_force(legs, c_pm, c_dot, t))
 
         forces = np.zeros((4, 3))
