@@ -541,8 +541,10 @@ class FlightPhases:
         flight follows: the stance's reference of the stroke aimed at the legs' reach
         on the plan's flight arc (`control.takeoff.arc_stroke`), the reach height
         z_reach = c_z + the rise the stance legs have left with the hips where they
-        will be at the arc's point t* (moved by the CoM's horizontal velocity times
-        t* - t; two passes from the plan's take-off time), on a take-off whose height
+        will be at the arc's point t* (moved by the mean of the CoM's horizontal
+        velocity and the take-off's times t* - t; two passes from the plan's take-off
+        time; the measured velocity alone predicted a reach 4.5 cm too high at +2 mm,
+        the stroke accelerating the CoM forward), on a take-off whose height
         is more than `ARC_MIN_SHORTFALL` above z_reach (else main's law, unchanged).
         Before the stroke, the MPC's reference where it is lower than the stroke's low;
         in it, with `takeoff_arc_stroke_xy`, the horizontal push to the plan's landing
@@ -554,7 +556,8 @@ class FlightPhases:
         arc = (z_to, float(v_to[2]), t_to)
         t_star, z = t_to, float(c_pm[2])
         for _ in range(2):
-            shift = np.array([c_dot[0], c_dot[1], 0.0]) * max(t_star - t, 0.0)
+            v_mean = 0.5 * (c_dot[:2] + v_to[:2])
+            shift = np.array([v_mean[0], v_mean[1], 0.0]) * max(t_star - t, 0.0)
             z_reach = z + self._pushoff_rise(legs, c_pm, shift)
             t_star = plan_arc_point(*arc, z_reach, g)[0]
         if z_to - z_reach <= ARC_MIN_SHORTFALL:
