@@ -28,6 +28,12 @@ import numpy as np
 MIN_RISE = 0.005
 # Smallest time left the acceleration divides by [s].
 MIN_TIME = 0.005
+# The arc stroke (`arc_stroke`) acts in this last part of a stance a flight follows
+# (from the straddle's low, 0.25 s before step_transition's take-off) [s] ...
+ARC_WINDOW = 0.25
+# ... on a take-off the legs' reach falls this much short of (the plan's take-off
+# height above the reach height; on level ground the reach is the take-off's) [m].
+ARC_MIN_SHORTFALL = 0.03
 
 
 def reach_rise(hip: np.ndarray, foot: np.ndarray, reach: float) -> float:
@@ -84,6 +90,77 @@ def timed_push_starts(time_left: float, rise: float, v_z: float, v_target: float
     left to the legs' reach needs (`stroke_time`), so that it leaves at the plan's
     time with v_target (at once with no rise left, h <= MIN_RISE)."""
     return rise <= MIN_RISE or time_left <= stroke_time(rise, v_z, v_target)
+
+
+def plan_arc_point(
+    z_to: float, v_to: float, t_to: float, z: float, g: float
+) -> tuple[float, float]:
+    """The point of the plan's ballistic flight arc
+
+        z_p(t) = z_to + v_to (t - t_to) - g (t - t_to)² / 2
+
+    at height z on its rising branch: (t, v) with v = sqrt(v_to² + 2 g (z_to - z)) (the
+    plan's flight energy at z) and t = t_to + (v_to - v) / g (before the plan's take-off
+    for z < z_to, after it above); above the apex z_to + v_to²/2g, the apex (t_to +
+    v_to/g, 0). A robot that leaves the ground there, so, flies the plan's arc: its
+    apex, and its landing's time and height."""
+    v2 = v_to * v_to + 2.0 * g * (z_to - z)
+    v = float(np.sqrt(v2)) if v2 > 0.0 else 0.0
+    return float(t_to + (v_to - v) / g), v
+
+
+def arc_stroke(
+    t: float,
+    z: float,
+    v_z: float,
+    z_reach: float,
+    arc: tuple[float, float, float],
+    a_leg: float,
+    g: float,
+) -> tuple[tuple[float, float, float], float, float, float]:
+    """The take-off stroke aimed at the legs' reach on the plan's flight arc: the
+    stroke ends where the legs run out of reach, z_reach, at the point (t*, v*) of the
+    plan's arc `arc` = (z_to, v_to, t_to) at that height (`plan_arc_point`); a flight
+    leaving there has the plan's apex and lands when the plan's does. Backward from it
+    at the legs' acceleration a_leg, the stroke's reference at s = t* - t is
+
+        z_ref = z_reach - v* s + a_leg s² / 2,  v_ref = v* - a_leg s,  a_ref = a_leg
+
+    for s <= v*/a_leg, and before that the stroke's low z_reach - v*²/(2 a_leg) held
+    (v_ref = a_ref = 0, no push): the push starts v*/a_leg before t*, from the low. In
+    the stroke the push-off acceleration is `pushoff_acceleration` toward v* by t*,
+
+        a = max((v*² - v_z²) / (2 h), (v* - v_z) / s),   h = z_reach - z
+
+    (0 at v_z <= 0 or v_z >= v*). Returns ((z_ref, v_ref, a_ref), a, t*, v*)."""
+    z_to, v_to, t_to = arc
+    t_star, v_star = plan_arc_point(z_to, v_to, t_to, z_reach, g)
+    s = t_star - t
+    t_stroke = v_star / a_leg
+    if s > t_stroke:
+        return (z_reach - v_star * v_star / (2.0 * a_leg), 0.0, 0.0), 0.0, t_star, v_star
+    sc = max(s, 0.0)
+    ref = (z_reach - v_star * sc + 0.5 * a_leg * sc * sc, v_star - a_leg * sc, a_leg)
+    return ref, pushoff_acceleration(v_z, v_star, z_reach - z, max(s, 0.0)), t_star, v_star
+
+
+def landing_place_acceleration(
+    c_xy: np.ndarray, v_xy: np.ndarray, stroke_left: float, flight_time: float, land_xy: np.ndarray
+) -> np.ndarray:
+    """The horizontal acceleration of a take-off stroke that lands its flight at the
+    plan's landing place: constant over the stroke's time left s, from (c, v) it leaves
+    at c + (v + v*) s / 2 with v*, and flies v* for the flight's time T_f, so
+
+        v* = (p_land - c - v s / 2) / (T_f + s / 2),   a = (v* - v) / s
+
+    (`land_xy` p_land, the plan's CoM where it lands) [m/s²] (s at least MIN_TIME)."""
+    c = np.asarray(c_xy, dtype=float)
+    v = np.asarray(v_xy, dtype=float)
+    s = max(stroke_left, MIN_TIME)
+    v_star = (np.asarray(land_xy, dtype=float) - c - 0.5 * s * v) / (
+        max(flight_time, 0.0) + 0.5 * s
+    )
+    return (v_star - v) / s
 
 
 def landing_posture(hip: np.ndarray, target: np.ndarray, reach: float) -> tuple[np.ndarray, bool]:

@@ -10,14 +10,18 @@ import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_locomotion.control.takeoff import (
+    ARC_MIN_SHORTFALL,
+    arc_stroke,
     attitude_error,
     common_landing_gap,
     contact_point_velocity,
     energy_takeoff_velocity,
     flight_attitude_torques,
     landing_line_shift,
+    landing_place_acceleration,
     landing_posture,
     lowest_reach_gap,
+    plan_arc_point,
     pushoff_acceleration,
     reach_rise,
     rise_before,
@@ -37,6 +41,9 @@ from drake_locomotion.reactive.landing_foothold import (
 # The part of `takeoff_max_acceleration` a push from the stance's low delivers (the
 # knees bind: 26-28 of 30 m/s² measured, round 19 jump19's envelope) [-].
 PUSH_EFFICIENCY = 0.9
+# The largest horizontal acceleration of the arc stroke's push to the landing place,
+# per unit of its vertical c̈_z + g (within the feet's friction cone, μ 0.6-1) [-].
+ARC_FRICTION = 0.3
 # How far inside the plan's leg length bounds (Eq. 9) the take-off's crouch and
 # push-off keep the point-mass leg [m].
 LEG_BOUND_MARGIN = 0.005
@@ -505,6 +512,13 @@ class FlightPhases:
         rise the stance legs have left (at most `takeoff_max_acceleration`) [N]; sets
         the law's take-off velocity. With `takeoff_timed_push`, 0 (the hold) until the
         stroke's time (`_timed_push_hold`), then the law from v_z at least 0."""
+        if self._arc_push is not None:
+            a, self._pushoff_velocity = self._arc_push
+            return (
+                self._mass * (min(a, self._gains.takeoff_max_acceleration) - GRAVITY[2])
+                if a > 0
+                else 0.0
+            )
         rise = self._pushoff_rise(legs, c_pm)
         g = -float(GRAVITY[2])
         v_to = float(self._takeoff_velocity[2])
@@ -521,6 +535,54 @@ class FlightPhases:
         self._pushoff_velocity = v_req
         a = pushoff_acceleration(v_z, v_req, rise, time_left)
         return self._mass * (min(a, self._gains.takeoff_max_acceleration) + g) if a > 0 else 0.0
+
+    def _arc_stroke_reference(self, c_d, v_d, a_d, legs, c_pm, c_dot, t):
+        """With `takeoff_arc_stroke` a_leg > 0, in the last `ARC_WINDOW` of a stance a
+        flight follows: the stance's reference of the stroke aimed at the legs' reach
+        on the plan's flight arc (`control.takeoff.arc_stroke`), the reach height
+        z_reach = c_z + the rise the stance legs have left with the hips where they
+        will be at the arc's point t* (moved by the mean of the CoM's horizontal
+        velocity and the take-off's times t* - t; two passes from the plan's take-off
+        time; the measured velocity alone predicted a reach 4.5 cm too high at +2 mm,
+        the stroke accelerating the CoM forward), on a take-off whose height
+        is more than `ARC_MIN_SHORTFALL` above z_reach (else main's law, unchanged).
+        Before the stroke, the MPC's reference where it is lower than the stroke's low;
+        in it, with `takeoff_arc_stroke_xy`, the horizontal push to the plan's landing
+        place (`landing_place_acceleration`, within ARC_FRICTION of the vertical
+        force). Sets the law's (acceleration, v*) for `_pushoff_force`. Returns
+        (c_d, v_d, a_d)."""
+        g = -float(GRAVITY[2])
+        z_to, v_to, t_to, xy_to = self._arc_takeoff
+        arc = (z_to, float(v_to[2]), t_to)
+        t_star, z = t_to, float(c_pm[2])
+        for _ in range(2):
+            v_mean = 0.5 * (c_dot[:2] + v_to[:2])
+            shift = np.array([v_mean[0], v_mean[1], 0.0]) * max(t_star - t, 0.0)
+            z_reach = z + self._pushoff_rise(legs, c_pm, shift)
+            t_star = plan_arc_point(*arc, z_reach, g)[0]
+        if z_to - z_reach <= ARC_MIN_SHORTFALL:
+            return c_d, v_d, a_d
+        a_leg = self._gains.takeoff_arc_stroke
+        ref, a, t_star, v_star = arc_stroke(t, z, float(c_dot[2]), z_reach, arc, a_leg, g)
+        self._arc_push = (a, v_star)
+        self.arc_strokes.append((t, z_reach, t_star, v_star, a))
+        s = t_star - t
+        if s > v_star / a_leg and c_d[2] <= ref[0]:
+            return c_d, v_d, a_d
+        c_d, v_d, a_d = np.array(c_d, dtype=float), np.array(v_d, dtype=float), np.array(a_d)
+        c_d[2], v_d[2], a_d[2] = ref
+        if self._gains.takeoff_arc_stroke_xy and s <= v_star / a_leg:
+            # The stroke's horizontal push to the plan's landing place (where the
+            # plan's CoM is when its arc comes back through the reach height).
+            flight = 2.0 * v_star / g
+            land = xy_to + v_to[:2] * (t_star + flight - t_to)
+            a_xy = landing_place_acceleration(c_pm[:2], c_dot[:2], s, flight, land)
+            cap = ARC_FRICTION * (a_d[2] + g)
+            norm = float(np.hypot(a_xy[0], a_xy[1]))
+            if norm > cap:
+                a_xy = a_xy * (cap / norm)
+            a_d[:2] = a_xy
+        return c_d, v_d, a_d
 
     def _timed_push_now(self, legs, c_pm, c_dot, rise, time_left) -> bool:
         """Whether the timed push starts at this tick: the time left to the plan's
