@@ -259,6 +259,18 @@ CASES = {
         walk("mpc: {guess_foothold_of_step: perhaps}"),
         words=["bad.yaml", "mpc.guess_foothold_of_step"],
     ),
+    "mpc_guess_step_after_flight_from_plan_text": Case(
+        walk("mpc: {guess_step_after_flight_from_plan: perhaps}"),
+        words=["bad.yaml", "mpc.guess_step_after_flight_from_plan"],
+    ),
+    "mpc_flight_elastic_iterate_warm_start_text": Case(
+        walk("mpc: {flight_elastic_iterate_warm_start: 2}"),
+        words=["bad.yaml", "mpc.flight_elastic_iterate_warm_start"],
+    ),
+    "mpc_flight_elastic_carry_text": Case(
+        walk("mpc: {flight_elastic_carry: carry}"),
+        words=["bad.yaml", "mpc.flight_elastic_carry"],
+    ),
     "mpc_step_pieces_from_plan_text": Case(
         walk("mpc: {step_pieces_from_plan: sometimes}"),
         words=["bad.yaml", "mpc.step_pieces_from_plan"],

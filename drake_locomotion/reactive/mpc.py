@@ -333,11 +333,14 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
             z0 = initial_guess(form)
         duals = self._shifted_multipliers(form, state)
         solver, qp_mode = landing.landing_solver(self, state, solver or self.solver), state.qp_mode
-        if solver.sqp.elastic_start and any(n_ae > 0 for _n_st, n_ae, *_ in steps):
+        sc_mpc = self.scenario.mpc
+        flight = any(n_ae > 0 for _n_st, n_ae, *_ in steps)
+        if solver.sqp.elastic_start and flight:
             # A horizon with a flight starts its QPs at the hard rows: with the elastic
             # start, jump_slope under full physics falls at 2.8 s on average over 7
             # start offsets, without it at 5.3 s (benchmarks/jump_robustness.py).
-            solver, qp_mode = self._without_elastic_start(solver), "hard"
+            carry = solver.sqp.real_time_elastic_carry if sc_mpc.flight_elastic_carry else 0
+            solver, qp_mode = self._without_elastic_start(solver, carry), "hard"
         sqp = getattr(solver, "sqp", None)
         if state.consecutive_failures and sqp is not None and sqp.real_time_elastic_carry:
             if not sqp.real_time_elastic_carry_after_failure:
@@ -366,10 +369,12 @@ class Mpc(HorizonSpec, HorizonStructures, FallbackControl, PushEstimate):
         )
         elastic_eq10 = not ok and self._elastic_step_length_holds(form, result)
         ok = ok or elastic_eq10
+        # mpc.flight_elastic_iterate_warm_start: a flight horizon's elastic iterate too.
+        elastic_kept = flight and sc_mpc.flight_elastic_iterate_warm_start
         if (
             not ok
             and result.status.startswith("iteration limit")
-            and info.get("elastic_steps", 1) == 0
+            and (info.get("elastic_steps", 1) == 0 or elastic_kept)
         ):
             # Not applied, but carried: the next period's warm start continues from this
             # iterate (real-time iteration), not from an older solution.

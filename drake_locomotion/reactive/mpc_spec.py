@@ -67,8 +67,12 @@ class HorizonSpec:
         at_com = halt and at_predicted_com_when_halting(sc.mpc, last, state)
 
         by_step = sc.mpc.guess_foothold_of_step and not stance.all()
+        # mpc.guess_step_after_flight_from_plan: the horizon step after its first flight.
+        after_flight = (
+            first_step_after_flight(steps) if sc.mpc.guess_step_after_flight_from_plan else None
+        )
 
-        def planned(mid, g):
+        def planned(mid, g, of_step=False):
             """The plan's foothold as the guess takes it (`warm_footholds`): offset to the
             measured CoM, or halting with mpc.halt_foothold_at_com(_after_first), about
             the CoM the horizon's reference predicts at the step's middle; with
@@ -76,7 +80,7 @@ class HorizonSpec:
             `g` (a long-term step index)."""
             if at_com:
                 return self.predicted_com_foothold(tau + mid, c0, ref, mid, N)
-            if by_step:
+            if by_step or of_step:
                 p = plan_foothold_of_step(self.plan, g, tau + mid)
             else:
                 p = reference_foothold(self.plan, tau + mid)
@@ -102,6 +106,8 @@ class HorizonSpec:
                         footholds[i] = reseeded_last_foothold(footholds[i], p, within)
             else:
                 footholds[i] = planned(mid, plan_g)
+            if i == after_flight:
+                footholds[i] = planned(mid, plan_g, of_step=True)
             k0 += n_st + n_ae
         footholds[:, 2] = self.terrain.height(footholds[:, 0], footholds[:, 1])
         if fixed is not None:
@@ -170,3 +176,14 @@ class HorizonSpec:
             return n_st
         full = self._step_layout(state.step + i, state.plan_step + i)[0]
         return max(n_st, full - (state.next_cut if i == 1 else 0)) if i > 0 else n_st
+
+
+def first_step_after_flight(steps) -> int | None:
+    """The index of the horizon step that follows its first flight (`steps`: (stance
+    samples, aerial samples, ...) per step), None without one: the landing's foothold,
+    whose guess the take-off and flight periods take from the long-term plan's p_j with
+    mpc.guess_step_after_flight_from_plan (the paper warm-starts p_j from the plan's)."""
+    for i, (_n_st, n_ae, *_rest) in enumerate(steps[:-1]):
+        if n_ae > 0:
+            return i + 1
+    return None

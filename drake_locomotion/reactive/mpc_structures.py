@@ -289,15 +289,16 @@ class HorizonStructures:
             made[key] = (solver, replace(solver, sqp=replace(solver.sqp, **fields)))
         return made[key][1]
 
-    def _without_elastic_start(self, solver):
+    def _without_elastic_start(self, solver, carry: int = 0):
         """`solver` with sqp.elastic_start off; a flight horizon's elastic iterate is not
         carried either (`real_time_elastic_carry`: with it multibody jump_slope fell, 71 cm
-        short), nor is its hard QP capped (`real_time_hard_qp_iterations`: with the cap
-        multibody jump_slope ended 6.3-7.7 cm off, 2.0 without)."""
+        short; `carry`, from mpc.flight_elastic_carry, keeps it), nor is its hard QP capped
+        (`real_time_hard_qp_iterations`: with the cap multibody jump_slope ended 6.3-7.7
+        cm off, 2.0 without)."""
         return self._with_sqp(
             solver,
             elastic_start=False,
-            real_time_elastic_carry=0,
+            real_time_elastic_carry=int(carry),
             real_time_hard_qp_iterations=SqpOptions.real_time_hard_qp_iterations,
         )
 

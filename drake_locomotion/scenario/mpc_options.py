@@ -302,3 +302,17 @@ class Mpc:
     # behind the clock puts in the flight before it, on the step before
     # (`warm_footholds.plan_foothold_of_step`); off: the reference time's.
     guess_foothold_of_step: bool = False
+    # In a horizon with a flight, the first step after the flight is guessed on the
+    # long-term plan's foothold of that step (offset to the measured CoM, as
+    # `guess_foothold_of_step` takes it), even when the shifted solution covers it:
+    # the take-off periods re-seed the landing's foothold from the plan instead of
+    # keeping the solves' own (`warm_footholds.plan_foothold_of_step`); off: the
+    # solution's.
+    guess_step_after_flight_from_plan: bool = False
+    # A failed real-time period of a horizon with a flight whose QPs were elastic
+    # leaves its last iterate as the next period's warm start (not applied), as a
+    # failed period without elastic QPs does; off: the last applied solution.
+    flight_elastic_iterate_warm_start: bool = False
+    # A horizon with a flight keeps the solver's `real_time_elastic_carry` (an elastic
+    # iterate whose first stage holds is applied); off: a flight horizon carries none.
+    flight_elastic_carry: bool = False
