@@ -60,6 +60,9 @@ class FreePhase:
     interval_guess: float
     # Weight ω_T of the phase's duration n h in the cost [1/s].
     duration_weight: float
+    # An aerial phase that flies lasts at least this [s] (StepTiming.flight_duration_min;
+    # 0: none).
+    flight_min: float = 0.0
 
     @property
     def num_samples(self) -> int:
@@ -207,7 +210,17 @@ def _free_phases(seg, j: int, k: int, n_stance: int, n_aerial: int, dt: float, f
             first = k + n_stance
             guess = seg.aerial_duration / n_aerial
             phases.append(
-                FreePhase(j, True, first, first + n_aerial, lo / n_aerial, hi / n_aerial, guess, w)
+                FreePhase(
+                    j,
+                    True,
+                    first,
+                    first + n_aerial,
+                    lo / n_aerial,
+                    hi / n_aerial,
+                    guess,
+                    w,
+                    float(timing.flight_duration_min or 0.0),
+                )
             )
     return n_aerial, phases
 

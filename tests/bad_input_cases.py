@@ -179,6 +179,27 @@ CASES = {
         walk("planner: {takeoff_rows: {in_mpc: always}}"),
         words=["bad.yaml", "planner.takeoff_rows.in_mpc"],
     ),
+    "flight_duration_min_above_max": Case(
+        walk(
+            "gait: {segments: [{kind: walking_trot, steps: 8, stance_duration: 0.5, timing:"
+            " {aerial_duration: [0.0, 0.3], flight_duration_min: 0.5}}]}"
+        ),
+        words=["bad.yaml", "gait.segments[0].timing.flight_duration_min", "max"],
+    ),
+    "flight_duration_min_negative": Case(
+        walk(
+            "gait: {segments: [{kind: walking_trot, steps: 8, stance_duration: 0.5, timing:"
+            " {aerial_duration: [0.0, 0.3], flight_duration_min: -0.1}}]}"
+        ),
+        words=["bad.yaml", "gait.segments[0].timing.flight_duration_min"],
+    ),
+    "flight_duration_min_fixed_flight": Case(
+        walk(
+            "gait: {segments: [{kind: walking_trot, steps: 8, stance_duration: 0.5, timing:"
+            " {stance_duration: [0.3, 0.6], flight_duration_min: 0.2}}]}"
+        ),
+        words=["bad.yaml", "gait.segments[0].timing.flight_duration_min", "aerial_duration"],
+    ),
     "takeoff_rows_acceleration_eq8_number": Case(
         walk("planner: {takeoff_rows: {acceleration_eq8: 1}}"),
         words=["bad.yaml", "planner.takeoff_rows.acceleration_eq8"],

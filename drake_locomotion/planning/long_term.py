@@ -25,7 +25,11 @@ from drake_locomotion.planning.formulation import (
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.problem import ProblemSpec, long_term_spec
 from drake_locomotion.planning.solve import SolveResult, solve
-from drake_locomotion.planning.timing import snap_short_flights, timing_figures
+from drake_locomotion.planning.timing import (
+    lengthen_short_flights,
+    snap_short_flights,
+    timing_figures,
+)
 from drake_locomotion.scenario import Scenario, Solver
 
 
@@ -234,7 +238,7 @@ def _solve_spec(
     form = build_program(spec) if form is None else form
     result = solve(form, config, initial_guess=initial_guess)
     if spec.schedule.is_timed:
-        result = snap_short_flights(form, config, result)
+        result = lengthen_short_flights(form, config, snap_short_flights(form, config, result))
     prog = form.prog
     plan = solution_vector_to_plan(
         form,

@@ -58,6 +58,47 @@ def snap_short_flights(form: Formulation, config: Solver, result: SolveResult) -
     )
 
 
+def lengthen_short_flights(form: Formulation, config: Solver, result: SolveResult) -> SolveResult:
+    """Every free aerial phase of `result` that flies (longer than SNAP_FLIGHT) but
+    shorter than its `flight_min` (StepTiming.flight_duration_min) gets that minimum as
+    its lower bound, n h >= flight_min, and the program is solved again from `result`
+    with those flights at their minimum (solve time and iterations added on). The
+    optimizer still decides which steps fly; a step that flies is at least that long.
+    Returns `result` when no flight is short; the new solve (successful or not: the
+    plan's checks report it) otherwise, with the bounds kept."""
+    phases = form.spec.schedule.free_phases
+    if not phases or not form.bindings.get("timing"):
+        return result
+    x = form.x
+    h = result.z[[x.ih(f) for f in range(len(phases))]]
+    short = [
+        f
+        for f, ph in enumerate(phases)
+        if ph.aerial
+        and ph.flight_min > 0.0
+        and SNAP_FLIGHT <= ph.num_samples * h[f] < ph.flight_min - 1e-9
+    ]
+    if not short:
+        return result
+    binding = form.bindings["timing"][0]
+    box = binding.evaluator()
+    lo, hi = box.lower_bound().copy(), box.upper_bound().copy()
+    z0 = result.z.copy()
+    for f in short:
+        least = min(phases[f].flight_min / phases[f].num_samples, hi[f])
+        lo[f] = least
+        z0[x.ih(f)] = least
+    box.set_bounds(lo, hi)
+    _refresh(form, config, binding)
+    again = solve(form, config, initial_guess=z0)
+    info = dict(again.info)
+    info["iterations"] = int(result.info.get("iterations", 0)) + int(info.get("iterations", 0))
+    info["lengthened_flights"] = len(short)
+    return dataclasses.replace(
+        again, solve_time_s=result.solve_time_s + again.solve_time_s, info=info
+    )
+
+
 def _refresh(form: Formulation, config: Solver, binding) -> None:
     if config.name == "sqp":
         form.sqp_solver().refresh([binding])

@@ -69,6 +69,7 @@ _LIMITS_TEXT: dict[type, dict[str, str]] = {
         "stance_duration": "(0, 60] s",
         "aerial_duration": "[0, 10] s",
         "duration_weight": "[0, 1e6] 1/s",
+        "flight_duration_min": "(0, 10] s",
     },
     Terrain: {
         "height": "[-1000, 1000] m",

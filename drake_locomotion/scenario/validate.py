@@ -131,6 +131,15 @@ def _validate_step_timing(p: str, seg: GaitSegment) -> None:
             lo - 1e-9 <= value <= hi + 1e-9,
             f"{where}: the segment's {name} {value} s (the guess) is outside [{lo}, {hi}] s",
         )
+    least = seg.timing.flight_duration_min
+    if least is not None:
+        bounds = seg.timing.aerial_duration
+        where = f"{p}.timing.flight_duration_min"
+        _require(len(bounds) == 2, f"{where}: needs a free aerial_duration [min, max]")
+        _require(
+            least <= bounds[1] + 1e-9,
+            f"{where}: {least} s is above aerial_duration's max {bounds[1]} s",
+        )
 
 
 def validate_scenario(s: Scenario) -> None:
