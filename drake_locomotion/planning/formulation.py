@@ -455,7 +455,9 @@ def _timed_plan(form: Formulation, z: np.ndarray, metadata: dict | None) -> Plan
     meta["step_timing"] = {
         "stance_duration_s": stance_time.tolist(),
         "aerial_duration_s": aerial_time.tolist(),
-        "flight_steps": [int(j) for j in np.flatnonzero(aerial_time > 0)],
+        # A flight shorter than timing.SNAP_FLIGHT is not one (a lengthened re-solve,
+        # timing.lengthen_short_flights, may leave such; the closed loop drops them).
+        "flight_steps": [int(j) for j in np.flatnonzero(aerial_time >= _snap_flight())],
     }
     return Plan(
         dt=sched.dt,
@@ -477,3 +479,9 @@ def _timed_plan(form: Formulation, z: np.ndarray, metadata: dict | None) -> Plan
         ),
         metadata=meta,
     )
+
+
+def _snap_flight() -> float:
+    from drake_locomotion.planning.timing import SNAP_FLIGHT  # noqa: PLC0415 (a cycle)
+
+    return SNAP_FLIGHT

@@ -105,7 +105,8 @@ def _refresh(form: Formulation, config: Solver, binding) -> None:
 
 
 def timing_figures(plan: Plan, nominal_leg: float) -> dict:
-    """Per step its stance and aerial durations [s], the steps that fly, the plan's
+    """Per step its stance and aerial durations [s], the steps that fly (at least
+    SNAP_FLIGHT), the plan's
     duration [s] and its largest leg compression: the nominal leg length (the nominal CoM
     height) less the shortest ||c_k - p^f_j|| over stance knots [m]."""
     stance, aerial = step_durations(plan)
@@ -115,7 +116,9 @@ def timing_figures(plan: Plan, nominal_leg: float) -> dict:
         "duration_s": plan.duration,
         "stance_duration_s": stance.tolist(),
         "aerial_duration_s": aerial.tolist(),
-        "flight_steps": [int(j) for j in np.flatnonzero(aerial > 0)],
+        # A flight shorter than SNAP_FLIGHT is not one (lengthen_short_flights' re-solve
+        # may leave such; the closed loop's whole samples drop them).
+        "flight_steps": [int(j) for j in np.flatnonzero(aerial >= SNAP_FLIGHT)],
         "leg_length_min": float(legs.min()) if legs.size else float("nan"),
         "leg_compression_max": float(nominal_leg - legs.min()) if legs.size else float("nan"),
     }
