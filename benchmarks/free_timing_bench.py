@@ -7,7 +7,7 @@ Cases:
   trot_free       2 m trot with free stance and aerial durations: solve <= 0.87 s
                   (1/10 of TOWR's 8.7 s with optimized durations on this machine)
   step_emergent   "walking trot" only, free flights, 0.23 m step: flight emerges at the
-                  step; compared with the hand-timed step_transition on the same robot
+                  step; compared with the hand-timed step_transition (its own file)
   step_count      the fewest steps of walk_flat (planning/step_count.py), total time
 
 Each solve is timed over --repeats from the same initial guess on a program built once
@@ -156,15 +156,20 @@ def main(argv=None) -> int:
     emergent_scenario = load_scenario(SCENARIOS / "step_emergent.yaml", "step_emergent")
     emergent = plan_long_term(emergent_scenario)
     robot = emergent_scenario.robot
-    hand = plan_long_term(
+    # The hand-timed plan in step_emergent's CoM band: its 0.3 s flights need the CoM
+    # higher than the band lets it (Eq. 8), so the comparison is with step_transition's
+    # own file (robot defaults), and whether it plans in the band is printed.
+    hand_in_band = plan_long_term(
         load_scenario(
             SCENARIOS / "step_transition.yaml",
             scenario_text=(
                 f"{{robot: {{com_height_min: {robot.com_height_min},"
-                f" com_height_max: {robot.com_height_max}}}}}"
+                f" com_height_max: {robot.com_height_max},"
+                f" nominal_com_height: {robot.nominal_com_height}}}}}"
             ),
         )
     )
+    hand = plan_long_term(load_scenario(SCENARIOS / "step_transition.yaml"))
     walking = plan_long_term(
         load_scenario(
             SCENARIOS / "step_emergent.yaml",
@@ -184,6 +189,7 @@ def main(argv=None) -> int:
             "flights": flight_places(emergent),
         },
         "hand_timed": {
+            "plans_in_emergent_band": hand_in_band.success,
             "success": hand.success,
             "cost": float(hand.result.cost),
             **timing_figures(hand.plan, robot.nominal_com_height),
@@ -207,7 +213,8 @@ def main(argv=None) -> int:
             f"  step {f['step']}: CoM x lift-off -> touch-down",
             f"{f['com_x_liftoff']:.3f} -> {f['com_x_touchdown']:.3f}",
         )
-    _row("cost: emergent vs hand-timed", f"{e['cost']:.4f} vs {h['cost']:.4f}")
+    _row("hand-timed plans in the emergent CoM band", h["plans_in_emergent_band"])
+    _row("cost: emergent vs hand-timed (its file)", f"{e['cost']:.4f} vs {h['cost']:.4f}")
     _row("duration [s]: emergent vs hand-timed", f"{e['duration_s']:.3f} vs {h['duration_s']:.3f}")
     _row(
         "largest leg compression [m]: emergent vs hand",
