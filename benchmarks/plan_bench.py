@@ -27,8 +27,10 @@ from pathlib import Path
 from drake_locomotion.cli import write_json
 from drake_locomotion.planning.check import check_plan, is_feasible
 from drake_locomotion.planning.formulation import build_program, solution_vector_to_plan
+from drake_locomotion.planning.long_term import extra_straddle_spec_eq15
 from drake_locomotion.planning.problem import long_term_spec
 from drake_locomotion.planning.solve import solve
+from drake_locomotion.planning.timing import lengthen_short_flights, snap_short_flights
 from drake_locomotion.scenario import (
     SOLVER_NAMES,
     Scenario,
@@ -94,20 +96,58 @@ def sweep_cases(steps: list[int]) -> list[tuple[str, Scenario]]:
 
 
 def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) -> dict:
-    """Builds the program once and times `solve()` `repeats` times."""
-    t0 = time.perf_counter()
-    spec = long_term_spec(scenario)
+    """Builds the program once and times `solve()` `repeats` times. A step terrain's
+    program that fails is planned again with one more pair straddling the edge, as
+    `plan_long_term` does (`extra_straddle_spec_eq15`): each repeat's time is then both
+    solves', and the row is the retry's (`extra_straddle_retry`)."""
+    row = _bench_spec(name, long_term_spec(scenario), scenario, solver_name, repeats)
+    retry_spec = None if row["success"] else extra_straddle_spec_eq15(row.pop("spec"))
+    if retry_spec is None:
+        row.pop("spec", None)
+        return row
+    retry = _bench_spec(name, retry_spec, scenario, solver_name, repeats)
+    retry.pop("spec")
+    for key in ("times_s", "cpu_s"):
+        retry[key] = [a + b for a, b in zip(row[key], retry[key], strict=True)]
+    retry.update(
+        median_s=statistics.median(retry["times_s"]),
+        min_s=min(retry["times_s"]),
+        max_s=max(retry["times_s"]),
+        cpu_median_s=statistics.median(retry["cpu_s"]),
+        build_s=row["build_s"] + retry["build_s"],
+        extra_straddle_retry=True,
+    )
+    return retry
+
+
+def _built(spec, solver_name: str):
+    """The program of `spec`, its SQP's QP compiled (outside the timed solves)."""
     form = build_program(spec)
     if solver_name == "sqp":
-        form.sqp_solver()  # compile the SQP's QP once, outside the timed solves
+        form.sqp_solver()
+    return form
+
+
+def _bench_spec(name: str, spec, scenario: Scenario, solver_name: str, repeats: int) -> dict:
+    """One program of `spec`, built once, `solve()` timed `repeats` times. With free
+    durations the solve is `plan_long_term`'s: the short flights snapped to zero or
+    lengthened to their minimum (planning/timing.py), which move the program's bounds,
+    so each repeat then gets its own program, built outside the timed solve."""
+    t0 = time.perf_counter()
+    form = _built(spec, solver_name)
     build_s = time.perf_counter() - t0
     config = dataclasses.replace(scenario.solver, name=solver_name)
     if solver_name != scenario.solver.name:
         config = dataclasses.replace(config, options={})  # options belong to their solver
     times, cpu, successes, result = [], [], [], None
-    for _ in range(repeats):
+    for k in range(repeats):
+        if spec.schedule.is_timed and k > 0:
+            form = _built(spec, solver_name)
         t0, c0 = time.perf_counter(), time.process_time()
         result = solve(form, config)
+        if spec.schedule.is_timed:
+            result = snap_short_flights(form, config, result)
+            result = lengthen_short_flights(form, config, result)
         times.append(time.perf_counter() - t0)
         cpu.append(time.process_time() - c0)
         plan = solution_vector_to_plan(form, result.z)
@@ -124,6 +164,7 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
         "min_s": min(times),
         "max_s": max(times),
         "times_s": times,
+        "cpu_s": cpu,
         # CPU time of this process (other load on the machine inflates it less) [s].
         "cpu_median_s": statistics.median(cpu),
         "success": all(successes),
@@ -131,6 +172,7 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
         "status": result.status,
         "cost": result.cost,
         "info": result.info,
+        "spec": spec,
     }
 
 

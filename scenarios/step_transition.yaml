@@ -14,3 +14,10 @@ step_transition:
   task:
     start: [0.0, 0.0]
     target: [2.4, 0.0]
+  # Under full physics (round 21): the MPC's warm start takes each foothold of its own
+  # step in a horizon with a flight, and its terrain pieces from the plan's; a flight
+  # falling below its horizon lowers the landing pair to its reach; the controller keeps
+  # the straddle's pitch. Together they reach at 2 of 5 start offsets, the table's among
+  # them, where the defaults reach at none (docs/notes/full_physics.md, round 21).
+  mpc: {guess_foothold_of_step: true, step_pieces_from_plan: true}
+  simulation: {landing_low_flight_margin: 0.03, straddle_pitch_time: 0.25}

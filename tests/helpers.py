@@ -21,6 +21,13 @@ MPC_SOLVER_WITHOUT_CARRY = (
     " real_time_elastic_predict: 0, real_time_elastic_exit_step: false,"
     " prebuild_elastic: false}}"
 )
+# step_transition.yaml's round-21 options, off (the file as the tests of the default
+# code path measured it before round 21): merge into `mpc: {...}` and `simulation: {...}`.
+STEP_TRANSITION_MPC_OFF = "guess_foothold_of_step: false, step_pieces_from_plan: false"
+STEP_TRANSITION_SIMULATION_OFF = "landing_low_flight_margin: 0.0, straddle_pitch_time: 0.0"
+STEP_TRANSITION_OPTIONS_OFF = (
+    f"{{mpc: {{{STEP_TRANSITION_MPC_OFF}}}, simulation: {{{STEP_TRANSITION_SIMULATION_OFF}}}}}"
+)
 
 
 @functools.cache

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import STEP_TRANSITION_OPTIONS_OFF
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.long_term import plan_long_term
@@ -274,7 +275,10 @@ def test_the_structures_of_the_other_terrain_piece_are_prebuilt(monkeypatch):
     horizon is guessed a step back, one of its feet on the lower piece where the plan
     has it on the upper one. The prebuilt structure of that piece is the one used (no
     build in the period); without the edge variants the period builds it."""
-    scenario = load_scenario(SCENARIOS / "step_transition.yaml")
+    # The warm start's own pieces (the file's `step_pieces_from_plan` off).
+    scenario = load_scenario(
+        SCENARIOS / "step_transition.yaml", scenario_text=STEP_TRANSITION_OPTIONS_OFF
+    )
     plan = plan_long_term(scenario).plan
     cases = [(2, 5, 0.1), (2, 7, 0.1)]
     mpc = Mpc(scenario, plan)

@@ -36,14 +36,6 @@ MAX_PATH_DISTANCE = 0.15
 # the time it stopped [-].
 MIN_PROGRESS = 0.5
 
-STEP_FAILS = (
-    "all three planned flights are airborne now (the torso over a straddling pair is"
-    " measured from between the step's levels), but the pair lands 8 cm short of the"
-    " plan's foothold (the CoM 6.5 cm behind at take-off, the plan's steps at Eq. 10's"
-    " 0.35 m bound) and 4.5 cm low, the second take-off leaves 8 cm low and drifting"
-    " sideways, and every MPC period fails from the second landing (tilted 20 deg at"
-    " 4.72 s; 4.17-5.14 s over 3 start offsets)"
-)
 # case: (time limit [s] or None for the scenario's, the run must reach the target).
 # Cut short where the scenario is long or where test_multibody.py runs it already.
 CASES = {
@@ -70,7 +62,10 @@ CASES = {
 # too (obstacle_avoidance.torso: auto). The torso and legs collide with the obstacles
 # (`multibody_world.add_body_obstacle_collision`), and `_assert_body_clear` asserts that
 # no body touches one (`body_clearance`).
-XFAIL = {"step_transition": STEP_FAILS}
+# step_transition was a strict xfail until round 21, when its file's MPC and controller
+# options (the warm start's footholds and terrain pieces from the plan, the low-flight
+# landing margin, the straddle's pitch) made the table's start reach.
+XFAIL: dict[str, str] = {}
 # Runs at the edge of their margins end differently on CPUs whose floating-point
 # kernels differ (PIQP, OpenBLAS and numpy pick AVX-512 or AVX2 code by the CPU:
 # `report.machine.simd_kernels`): the same code gives the same program to the last bits

@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 import pytest
-from helpers import ROOT
+from helpers import ROOT, STEP_TRANSITION_MPC_OFF
 
 from drake_locomotion.control.pitch_reference import PitchRamp
 
@@ -47,7 +47,11 @@ def _straddle_takeoff(pitch_time: float) -> dict:
 
     # On the every-tick controller the option was measured on (round 18's helper pitch):
     # under the split rate (the default) this run falls before its straddle take-off.
-    text = f"{{simulation: {{{GAPS}, straddle_pitch_time: {pitch_time}, force_every: 1}}}}"
+    # The file's other round-21 options off: the pitch reference alone.
+    text = (
+        f"{{mpc: {{{STEP_TRANSITION_MPC_OFF}}}, simulation: {{{GAPS},"
+        f" straddle_pitch_time: {pitch_time}, force_every: 1, landing_low_flight_margin: 0.0}}}}"
+    )
     args = diagnosis_parser("", 3.06, gains=False).parse_args(
         ["--scenario", "step_transition", "--scenario_text", text]
     )
