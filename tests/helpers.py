@@ -148,3 +148,19 @@ def two_squares():
     prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 1.0, 1.0, x[:1])
     second = prog.AddQuadraticConstraint(2 * np.eye(1), np.zeros(1), 4.0, 4.0, x[1:])
     return prog, second
+
+
+def spy_mpc_sqp_options(monkeypatch) -> list:
+    """The list each MPC solve appends its solver's `sqp` options to (a spy on
+    `reactive.mpc.solve`, which it still calls)."""
+    import drake_locomotion.reactive.mpc as mpc_module  # noqa: PLC0415
+
+    used = []
+    original = mpc_module.solve
+
+    def spy(form, solver, **kwargs):
+        used.append(solver.sqp)
+        return original(form, solver, **kwargs)
+
+    monkeypatch.setattr(mpc_module, "solve", spy)
+    return used

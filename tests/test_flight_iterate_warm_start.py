@@ -16,7 +16,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from helpers import SCENARIOS
+from helpers import SCENARIOS, spy_mpc_sqp_options
 
 from drake_locomotion.planning.constraints import pair_pieces
 from drake_locomotion.planning.long_term import plan_long_term
@@ -127,18 +127,10 @@ def test_a_failed_elastic_flight_period_leaves_its_iterate_as_the_warm_start(
 def test_a_flight_horizon_keeps_the_elastic_carry_only_with_the_option(
     plan_and_scenario, monkeypatch
 ):
-    import drake_locomotion.reactive.mpc as mpc_module
 
     scenario, plan = plan_and_scenario
     assert scenario.mpc.solver.sqp.real_time_elastic_carry > 0  # the MPC's default carries
-    used = []
-    original = mpc_module.solve
-
-    def spy(form, solver, **kwargs):
-        used.append(solver.sqp)
-        return original(form, solver, **kwargs)
-
-    monkeypatch.setattr(mpc_module, "solve", spy)
+    used = spy_mpc_sqp_options(monkeypatch)
     for on in (False, True):
         mpc = _mpc(scenario, plan, flight_elastic_carry=on)
         state, _steps, desired = _landed(mpc)

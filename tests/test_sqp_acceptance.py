@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import two_squares
+from helpers import spy_mpc_sqp_options, two_squares
 from pydrake.solvers import MathematicalProgram
 
 from drake_locomotion.planning.long_term import plan_long_term
@@ -301,7 +301,6 @@ def test_the_solve_after_a_failed_period_runs_without_the_carry_set(after_failur
     exit step and the predicted start (under full physics the 3x push phase -0.100 s
     fell with them); after a successful period, or with the option true (the default),
     it runs with the MPC's own options."""
-    import drake_locomotion.reactive.mpc as mpc_module
 
     carry_set = SqpOptions(
         real_time=True,
@@ -314,14 +313,7 @@ def test_the_solve_after_a_failed_period_runs_without_the_carry_set(after_failur
     scenario = load_scenario(SCENARIOS / "walk_flat.yaml")
     mpc = Mpc(scenario, plan_long_term(scenario).plan)
     mpc.solver = replace(mpc.solver, sqp=replace(mpc.solver.sqp, **_fields(carry_set)))
-    used = []
-    original = mpc_module.solve
-
-    def spy(form, solver, **kwargs):
-        used.append(solver.sqp)
-        return original(form, solver, **kwargs)
-
-    monkeypatch.setattr(mpc_module, "solve", spy)
+    used = spy_mpc_sqp_options(monkeypatch)
     c, v, _ = mpc.plan.sample(0.0)
     desired = np.tile(v, (mpc.horizon_samples, 1))
     for failures in (0, 1):

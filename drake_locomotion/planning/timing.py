@@ -24,11 +24,9 @@ def snap_short_flights(form: Formulation, config: Solver, result: SolveResult) -
     and solves again from `result` (its solve time and iterations added on). Keeps
     `result` when there is none, or when the snapped program does not solve (its bounds
     are then restored)."""
-    phases = form.spec.schedule.free_phases
-    if not phases or not form.bindings.get("timing"):
+    if (free := _free_intervals(form, result)) is None:
         return result
-    x = form.x
-    h = result.z[[x.ih(f) for f in range(len(phases))]]
+    phases, x, h = free
     short = [
         f
         for f, ph in enumerate(phases)
@@ -66,11 +64,9 @@ def lengthen_short_flights(form: Formulation, config: Solver, result: SolveResul
     optimizer still decides which steps fly; a step that flies is at least that long.
     Returns `result` when no flight is short; the new solve (successful or not: the
     plan's checks report it) otherwise, with the bounds kept."""
-    phases = form.spec.schedule.free_phases
-    if not phases or not form.bindings.get("timing"):
+    if (free := _free_intervals(form, result)) is None:
         return result
-    x = form.x
-    h = result.z[[x.ih(f) for f in range(len(phases))]]
+    phases, x, h = free
     short = [
         f
         for f, ph in enumerate(phases)
@@ -97,6 +93,16 @@ def lengthen_short_flights(form: Formulation, config: Solver, result: SolveResul
     return dataclasses.replace(
         again, solve_time_s=result.solve_time_s + again.solve_time_s, info=info
     )
+
+
+def _free_intervals(form: Formulation, result: SolveResult):
+    """(the free phases, the variable layout, each phase's sample interval h in
+    `result`), or None when the program has no free durations."""
+    phases = form.spec.schedule.free_phases
+    if not phases or not form.bindings.get("timing"):
+        return None
+    x = form.x
+    return phases, x, result.z[[x.ih(f) for f in range(len(phases))]]
 
 
 def _refresh(form: Formulation, config: Solver, binding) -> None:
