@@ -120,29 +120,31 @@ def bench_case(name: str, scenario: Scenario, solver_name: str, repeats: int) ->
     return retry
 
 
-def _built(spec, solver_name: str):
-    """The program of `spec`, its SQP's QP compiled (outside the timed solves)."""
-    form = build_program(spec)
-    if solver_name == "sqp":
-        form.sqp_solver()
-    return form
-
-
 def _bench_spec(name: str, spec, scenario: Scenario, solver_name: str, repeats: int) -> dict:
     """One program of `spec`, built once, `solve()` timed `repeats` times. With free
     durations the solve is `plan_long_term`'s: the short flights snapped to zero or
-    lengthened to their minimum (planning/timing.py), which move the program's bounds,
-    so each repeat then gets its own program, built outside the timed solve."""
+    lengthened to their minimum (planning/timing.py), which move the durations' bounds:
+    each repeat starts from the bounds as built."""
     t0 = time.perf_counter()
-    form = _built(spec, solver_name)
+    form = build_program(spec)
+    if solver_name == "sqp":
+        form.sqp_solver()  # compile the SQP's QP once, outside the timed solves
     build_s = time.perf_counter() - t0
+    timing = form.bindings.get("timing") if spec.schedule.is_timed else None
+    built_bounds = (
+        (timing[0].evaluator().lower_bound().copy(), timing[0].evaluator().upper_bound().copy())
+        if timing
+        else None
+    )
     config = dataclasses.replace(scenario.solver, name=solver_name)
     if solver_name != scenario.solver.name:
         config = dataclasses.replace(config, options={})  # options belong to their solver
     times, cpu, successes, result = [], [], [], None
     for k in range(repeats):
-        if spec.schedule.is_timed and k > 0:
-            form = _built(spec, solver_name)
+        if timing and k > 0:
+            timing[0].evaluator().set_bounds(*built_bounds)
+            if solver_name == "sqp":
+                form.sqp_solver().refresh([timing[0]])
         t0, c0 = time.perf_counter(), time.process_time()
         result = solve(form, config)
         if spec.schedule.is_timed:

@@ -40,6 +40,13 @@ class Step:
     pair: int
 
 
+# A free flight the solver left shorter than this is not a flight: planning/timing.py
+# solves the program again with it held at zero [s]. (Local optima keep flights of
+# 0.2-2 ms at walking exchanges, worth about 1e-4 of the cost; a step of the 0.05 s
+# grid lasts 50 ms.)
+SNAP_FLIGHT = 0.005
+
+
 @dataclass(frozen=True)
 class FreePhase:
     """The stance or the aerial part of one step whose sample interval h is a decision

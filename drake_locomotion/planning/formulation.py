@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.solvers import MathematicalProgram
 
+from drake_locomotion.gait import SNAP_FLIGHT
 from drake_locomotion.planning import constraints as C
 from drake_locomotion.planning import costs as J
 from drake_locomotion.planning import obstacle_rows, takeoff_rows
@@ -455,9 +456,9 @@ def _timed_plan(form: Formulation, z: np.ndarray, metadata: dict | None) -> Plan
     meta["step_timing"] = {
         "stance_duration_s": stance_time.tolist(),
         "aerial_duration_s": aerial_time.tolist(),
-        # A flight shorter than timing.SNAP_FLIGHT is not one (a lengthened re-solve,
+        # A flight shorter than SNAP_FLIGHT is not one (a lengthened re-solve,
         # timing.lengthen_short_flights, may leave such; the closed loop drops them).
-        "flight_steps": [int(j) for j in np.flatnonzero(aerial_time >= _snap_flight())],
+        "flight_steps": [int(j) for j in np.flatnonzero(aerial_time >= SNAP_FLIGHT)],
     }
     return Plan(
         dt=sched.dt,
@@ -479,9 +480,3 @@ def _timed_plan(form: Formulation, z: np.ndarray, metadata: dict | None) -> Plan
         ),
         metadata=meta,
     )
-
-
-def _snap_flight() -> float:
-    from drake_locomotion.planning.timing import SNAP_FLIGHT  # noqa: PLC0415 (a cycle)
-
-    return SNAP_FLIGHT

@@ -7,16 +7,14 @@ import dataclasses
 
 import numpy as np
 
+from drake_locomotion.gait import SNAP_FLIGHT
 from drake_locomotion.planning.check import stance_knots_of_plan, step_durations
 from drake_locomotion.planning.formulation import Formulation
 from drake_locomotion.planning.plan import Plan
 from drake_locomotion.planning.solve import SolveResult, solve
 from drake_locomotion.scenario import Solver
 
-# A free flight the solver left shorter than this is not a flight: the program is
-# solved again with it held at zero [s]. (Local optima keep flights of 0.2-2 ms at
-# walking exchanges, worth about 1e-4 of the cost; a step of the 0.05 s grid lasts 50 ms.)
-SNAP_FLIGHT = 0.005
+__all__ = ["SNAP_FLIGHT", "lengthen_short_flights", "snap_short_flights", "timing_figures"]
 
 
 def snap_short_flights(form: Formulation, config: Solver, result: SolveResult) -> SolveResult:

@@ -97,7 +97,7 @@ class StepTiming:
     # Weight ω_T of the segment's total duration in the cost (a linear term ω_T Σ t) [1/s].
     duration_weight: float = 0.0
     # Once the optimizer makes a step of the segment fly (a free flight longer than
-    # planning/timing.py's SNAP_FLIGHT), its aerial duration is at least this [s]: the
+    # gait.SNAP_FLIGHT), its aerial duration is at least this [s]: the
     # program is solved again with those flights' lower bounds raised
     # (timing.lengthen_short_flights), so that the optimizer still decides which steps
     # fly, but a step that flies is a jump the legs can time. None: any length within
